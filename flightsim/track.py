@@ -1,0 +1,140 @@
+"""The :class:`FlownTrack` record: what a flight hands to telemetry.
+
+Also :func:`ideal_track`, a perfect flyer that moves along the plan's polyline at constant
+speed; telemetry uses it as the reference where a flown track must reproduce the checker.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+FlightStatus = Literal["completed", "timeout", "crashed", "stalled", "diverged", "left-area"]
+
+
+@dataclass(frozen=True)
+class FlownTrack:
+    """A flight sampled at a fixed rate: ``N`` samples, SI units, local ENU metres.
+
+    Arrays (``N`` rows): ``t_s`` ``(N,)`` simulation time from release; ``pos_enu_m`` ``(N, 3)``
+    true position (east, north, up above the area's ground); ``lat_deg``, ``lon_deg``,
+    ``alt_m`` ``(N,)`` the same position geodetic (WGS84, ``alt_m`` above the ellipsoid);
+    ``vel_enu_mps`` ``(N, 3)`` ground velocity; ``air_vel_enu_mps`` ``(N, 3)`` velocity
+    relative to the air mass; ``airspeed_mps`` ``(N,)``; ``attitude_rad`` ``(N, 3)`` roll,
+    pitch, true heading; ``nav_pos_enu_m`` ``(N, 3)`` the navigation filter's estimate that
+    guidance flew on; ``leg`` ``(N,)`` int index of the active leg (leg ``i`` joins waypoints
+    ``i`` and ``i + 1``); ``cross_track_m`` ``(N,)`` signed distance of the true position from
+    the active leg (positive to the right of travel).
+
+    ``status`` says how the flight ended; anything but ``"completed"`` carries a ``reason``.
+    """
+
+    t_s: NDArray[np.float64]
+    pos_enu_m: NDArray[np.float64]
+    lat_deg: NDArray[np.float64]
+    lon_deg: NDArray[np.float64]
+    alt_m: NDArray[np.float64]
+    vel_enu_mps: NDArray[np.float64]
+    air_vel_enu_mps: NDArray[np.float64]
+    airspeed_mps: NDArray[np.float64]
+    attitude_rad: NDArray[np.float64]
+    nav_pos_enu_m: NDArray[np.float64]
+    leg: NDArray[np.int64]
+    cross_track_m: NDArray[np.float64]
+    status: FlightStatus
+    reason: str
+    airframe: str
+    output_hz: float
+    waypoints_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
+
+    def __post_init__(self) -> None:
+        n = len(self.t_s)
+        for name, cols in (
+            ("pos_enu_m", 3),
+            ("vel_enu_mps", 3),
+            ("air_vel_enu_mps", 3),
+            ("attitude_rad", 3),
+            ("nav_pos_enu_m", 3),
+        ):
+            a = getattr(self, name)
+            if a.shape != (n, cols):
+                raise ValueError(f"FlownTrack.{name}: shape {a.shape}, expected ({n}, {cols})")
+        for name in ("lat_deg", "lon_deg", "alt_m", "airspeed_mps", "leg", "cross_track_m"):
+            a = getattr(self, name)
+            if a.shape != (n,):
+                raise ValueError(f"FlownTrack.{name}: shape {a.shape}, expected ({n},)")
+
+    @property
+    def n(self) -> int:
+        return len(self.t_s)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0]) if self.n else 0.0
+
+    @property
+    def length_m(self) -> float:
+        """Horizontal length flown (sum of sample-to-sample distances)."""
+        if self.n < 2:
+            return 0.0
+        d = np.diff(self.pos_enu_m[:, :2], axis=0)
+        return float(np.hypot(d[:, 0], d[:, 1]).sum())
+
+
+def ideal_track(
+    waypoints_m: NDArray[np.float64],
+    speed_mps: float,
+    altitude_m: float,
+    output_hz: float = 20.0,
+    geodetic: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> FlownTrack:
+    """A perfect flight along ``waypoints_m`` ``(N, 2)`` at ``speed_mps`` and ``altitude_m``.
+
+    Samples every ``1 / output_hz`` seconds plus one at the finish. ``geodetic`` optionally
+    supplies ``(lat, lon, alt)`` arrays for the samples; otherwise they are NaN.
+    """
+    pts = np.asarray(waypoints_m, dtype=np.float64)
+    seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(cum[-1])
+    duration = total / speed_mps
+    t = np.arange(0.0, duration, 1.0 / output_hz)
+    t = np.append(t, duration) if (len(t) == 0 or t[-1] < duration) else t
+    s = np.minimum(t * speed_mps, total)
+    leg = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, max(len(pts) - 2, 0))
+    if len(pts) > 1:
+        frac = np.where(seg[leg] > 0, (s - cum[leg]) / np.where(seg[leg] > 0, seg[leg], 1), 0.0)
+        xy = pts[leg] + (pts[leg + 1] - pts[leg]) * frac[:, None]
+        d = pts[leg + 1] - pts[leg]
+        heading = np.arctan2(d[:, 0], d[:, 1])  # clockwise from north
+        u = d / np.where(seg[leg] > 0, seg[leg], 1)[:, None]
+    else:
+        xy = np.repeat(pts[:1], len(t), axis=0)
+        heading = np.zeros(len(t))
+        u = np.zeros((len(t), 2))
+    n = len(t)
+    pos = np.column_stack([xy, np.full(n, altitude_m)])
+    vel = np.column_stack([u * speed_mps, np.zeros(n)])
+    lat, lon, alt = geodetic if geodetic is not None else (np.full(n, np.nan),) * 3
+    return FlownTrack(
+        t_s=t,
+        pos_enu_m=pos,
+        lat_deg=lat,
+        lon_deg=lon,
+        alt_m=alt,
+        vel_enu_mps=vel,
+        air_vel_enu_mps=vel.copy(),
+        airspeed_mps=np.full(n, speed_mps),
+        attitude_rad=np.column_stack([np.zeros(n), np.zeros(n), heading]),
+        nav_pos_enu_m=pos.copy(),
+        leg=leg.astype(np.int64),
+        cross_track_m=np.zeros(n),
+        status="completed",
+        reason="",
+        airframe="ideal",
+        output_hz=output_hz,
+        waypoints_m=pts,
+    )

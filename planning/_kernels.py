@@ -1,0 +1,108 @@
+"""Hot geometry kernels (numba): covered intervals of a segment against a set of disks.
+
+Everything Tether says about coverage along a path goes through :func:`segment_cover`, so the
+planners, the checker and telemetry agree to the last bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: A point within this distance outside a disk still counts as covered. It absorbs rounding
+#: (a bend placed on a circle lands a few nanometres off it) and nothing else.
+COVER_TOL_M = 1e-7
+
+
+@njit(cache=True)
+def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):  # type: ignore[no-untyped-def]
+    """Merged covered intervals of segment A->B, as distances from A (metres).
+
+    ``cx, cy, r``: disk centres and radii (shape ``(K,)``; disks with ``r <= 0`` are skipped).
+    ``lo, hi``: output buffers of shape ``(K,)`` (at least); returns the number ``n`` of
+    disjoint intervals written, sorted, ``lo[k] <= hi[k]``. Zero-length intervals are kept:
+    they are tangent touches (grazing contacts).
+    """
+    dx = bx - ax
+    dy = by - ay
+    seg = math.sqrt(dx * dx + dy * dy)
+    n = 0
+    for k in range(cx.shape[0]):
+        rk = r[k]
+        if rk <= 0.0:
+            continue
+        rr = rk + COVER_TOL_M
+        px = ax - cx[k]
+        py = ay - cy[k]
+        c = px * px + py * py - rr * rr
+        if seg == 0.0:
+            if c <= 0.0:
+                lo[n] = 0.0
+                hi[n] = 0.0
+                n += 1
+            continue
+        ux = dx / seg
+        uy = dy / seg
+        b = px * ux + py * uy
+        disc = b * b - c
+        if disc < 0.0:
+            continue
+        sq = math.sqrt(disc)
+        t0 = -b - sq
+        t1 = -b + sq
+        if t1 < 0.0 or t0 > seg:
+            continue
+        lo[n] = max(t0, 0.0)
+        hi[n] = min(t1, seg)
+        n += 1
+    # insertion sort by start, then merge overlapping or touching intervals
+    for i in range(1, n):
+        a = lo[i]
+        z = hi[i]
+        j = i - 1
+        while j >= 0 and lo[j] > a:
+            lo[j + 1] = lo[j]
+            hi[j + 1] = hi[j]
+            j -= 1
+        lo[j + 1] = a
+        hi[j + 1] = z
+    m = 0
+    for i in range(n):
+        if m > 0 and lo[i] <= hi[m - 1]:
+            if hi[i] > hi[m - 1]:
+                hi[m - 1] = hi[i]
+        else:
+            lo[m] = lo[i]
+            hi[m] = hi[i]
+            m += 1
+    return m
+
+
+@njit(cache=True)
+def segment_profile(ax, ay, bx, by, cx, cy, r, lo, hi):  # type: ignore[no-untyped-def]
+    """Outage profile of segment A->B: ``(length, prefix, max_gap, suffix, any_cover)``.
+
+    ``prefix``: uncovered length from A to the first cover (the whole length if none);
+    ``max_gap``: longest uncovered gap strictly between two covered intervals (0 if none);
+    ``suffix``: uncovered length from the last cover to B. A run entering at A with ``I``
+    metres already uncovered ends up ``I + prefix`` long (``I + length`` if no cover).
+    """
+    dx = bx - ax
+    dy = by - ay
+    seg = math.sqrt(dx * dx + dy * dy)
+    n = segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi)
+    if n == 0:
+        return seg, seg, 0.0, seg, False
+    gap = 0.0
+    for i in range(n - 1):
+        g = lo[i + 1] - hi[i]
+        if g > gap:
+            gap = g
+    return seg, lo[0], gap, seg - hi[n - 1], True
+
+
+def buffers(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Scratch buffers for :func:`segment_cover` with ``k`` disks."""
+    return np.empty(max(k, 1)), np.empty(max(k, 1))

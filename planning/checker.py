@@ -1,0 +1,188 @@
+"""The path checker: exact coverage along a polyline, from segment/disk intersections.
+
+Every planner's output is re-verified here, and telemetry judges ideally flown tracks with the
+same code. Nothing is sampled: covered intervals come from solving each segment against each
+disk; runs are carried across vertices.
+
+Definitions (``shared/notes/problem.md``): an *outage run* is a maximal uncovered stretch of the
+path; the runs at the start and at the finish count like any other. A *connected stretch* is a
+maximal covered one. A covered stretch shorter than :data:`GRAZE_M` is a *grazing contact*: it
+ends a run mathematically, but no real flight would keep a link through it, so it is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planning._kernels import COVER_TOL_M, buffers, segment_cover
+
+#: A connected stretch shorter than this (metres) is reported as a grazing contact.
+GRAZE_M = 0.05
+#: Slack (metres) when comparing a run with a limit: absorbs rounding, nothing more.
+LENGTH_TOL_M = 1e-6
+
+
+@dataclass(frozen=True)
+class OutageRun:
+    """An uncovered stretch ``[start_m, start_m + length_m]`` of arclength along the path."""
+
+    start_m: float
+    length_m: float
+    at_start: bool
+    at_finish: bool
+
+    @property
+    def end_m(self) -> float:
+        return self.start_m + self.length_m
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """A connected stretch ``[start_m, start_m + length_m]`` of arclength along the path."""
+
+    start_m: float
+    length_m: float
+    after_outage: bool
+    at_finish: bool
+
+    @property
+    def end_m(self) -> float:
+        return self.start_m + self.length_m
+
+    @property
+    def grazing(self) -> bool:
+        return self.length_m < GRAZE_M
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """What a polyline does against the coverage disks.
+
+    Runs and stretches alternate and tile ``[0, length_m]`` in order.
+    """
+
+    length_m: float
+    outages: tuple[OutageRun, ...]
+    connected: tuple[Stretch, ...]
+    inside_area: bool
+
+    @property
+    def longest_outage_m(self) -> float:
+        return max((o.length_m for o in self.outages), default=0.0)
+
+    @property
+    def grazing_m(self) -> tuple[float, ...]:
+        """Arclength positions of grazing contacts."""
+        return tuple(s.start_m for s in self.connected if s.grazing)
+
+    def short_reconnects(self, min_reconnect_m: float) -> tuple[Stretch, ...]:
+        """Connected stretches that follow an outage, do not end at the finish, and are
+        shorter than ``min_reconnect_m`` (the tau_min rule, paper eq. 7)."""
+        if min_reconnect_m <= 0.0:
+            return ()
+        return tuple(
+            s
+            for s in self.connected
+            if s.after_outage
+            and not s.at_finish
+            and s.length_m < min_reconnect_m - LENGTH_TOL_M
+        )
+
+    def violations(self, max_disconnect_m: float, min_reconnect_m: float = 0.0) -> list[str]:
+        """Human-readable reasons the path breaks the mission's rules (empty when it is fine)."""
+        out: list[str] = []
+        for o in self.outages:
+            if o.length_m > max_disconnect_m + LENGTH_TOL_M:
+                out.append(
+                    f"outage at {o.start_m:.1f} m lasts {o.length_m:.2f} m > limit "
+                    f"{max_disconnect_m:.2f} m"
+                )
+        for s in self.short_reconnects(min_reconnect_m):
+            out.append(
+                f"reconnection at {s.start_m:.1f} m lasts {s.length_m:.2f} m < "
+                f"{min_reconnect_m:.2f} m before the next outage"
+            )
+        if not self.inside_area:
+            out.append("path leaves the area")
+        return out
+
+    def feasible(self, max_disconnect_m: float, min_reconnect_m: float = 0.0) -> bool:
+        return not self.violations(max_disconnect_m, min_reconnect_m)
+
+
+def covered_intervals(
+    waypoints_m: ArrayLike, disks_m: ArrayLike
+) -> tuple[float, NDArray[np.float64]]:
+    """Total length and the merged covered intervals ``(n, 2)`` along the polyline."""
+    pts = _as_points(waypoints_m)
+    disks = np.asarray(disks_m, dtype=np.float64).reshape(-1, 3)
+    cx = np.ascontiguousarray(disks[:, 0])
+    cy = np.ascontiguousarray(disks[:, 1])
+    r = np.ascontiguousarray(disks[:, 2])
+    lo, hi = buffers(len(r))
+    merged: list[list[float]] = []
+    s = 0.0
+    for i in range(len(pts) - 1):
+        (ax, ay), (bx, by) = pts[i], pts[i + 1]
+        seg = float(np.hypot(bx - ax, by - ay))
+        n = segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi)
+        for k in range(n):
+            a, b = s + lo[k], s + hi[k]
+            if merged and a <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], b)
+            else:
+                merged.append([a, b])
+        s += seg
+    if len(pts) == 1:
+        n = segment_cover(pts[0, 0], pts[0, 1], pts[0, 0], pts[0, 1], cx, cy, r, lo, hi)
+        if n:
+            merged.append([0.0, 0.0])
+    return s, np.array(merged, dtype=np.float64).reshape(-1, 2)
+
+
+def check_path(
+    waypoints_m: ArrayLike,
+    disks_m: ArrayLike,
+    area_m: tuple[float, float] | None = None,
+) -> PathCheck:
+    """Check polyline ``waypoints_m`` (shape ``(N, 2)``, N >= 1) against ``disks_m``
+    (shape ``(K, 3)``: x, y, radius). ``area_m = (width, height)`` adds the area test."""
+    pts = _as_points(waypoints_m)
+    total, cov = covered_intervals(pts, disks_m)
+    outages: list[OutageRun] = []
+    connected: list[Stretch] = []
+    pos = 0.0
+    for a, b in cov:
+        if a > pos:
+            outages.append(OutageRun(pos, a - pos, at_start=pos == 0.0, at_finish=False))
+        connected.append(
+            Stretch(float(a), float(b - a), after_outage=bool(outages), at_finish=b >= total)
+        )
+        pos = float(b)
+    if pos < total or not len(cov):
+        outages.append(
+            OutageRun(pos, total - pos, at_start=pos == 0.0, at_finish=True)
+        )
+    inside = True
+    if area_m is not None:
+        w, h = area_m
+        eps = COVER_TOL_M
+        inside = bool(
+            np.all(pts[:, 0] >= -eps)
+            and np.all(pts[:, 0] <= w + eps)
+            and np.all(pts[:, 1] >= -eps)
+            and np.all(pts[:, 1] <= h + eps)
+        )
+    return PathCheck(total, tuple(outages), tuple(connected), inside)
+
+
+def _as_points(waypoints_m: ArrayLike) -> NDArray[np.float64]:
+    pts = np.asarray(waypoints_m, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
+        raise ValueError(f"waypoints must have shape (N, 2) with N >= 1, got {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("waypoints must be finite")
+    return pts

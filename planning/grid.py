@@ -1,0 +1,115 @@
+"""The paper's grid and neighbour stencil, with every step's exact outage profile.
+
+Nodes sit at ``(i * cell_m, j * cell_m)`` inside the area, index ``k = j * nx + i``. A node's
+neighbours are the offsets ``(di, dj) != (0, 0)`` with ``di**2 + dj**2 <= n_r**2`` (the paper's
+N(i, j); its printed ``dist`` adds the altitude term, which would make the stencil empty for
+any sensible ``n_r``, so the horizontal distance is meant).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from planning._kernels import segment_profile
+from planning.problem import Problem
+from scenarios.errors import InputError
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Grid nodes and, per ``(node, offset)``, the step's outage profile.
+
+    ``offsets``: ``(O, 2)`` int; ``step_m``: ``(O,)``. ``profile``: ``(nx * ny, O, 4)`` with
+    ``(prefix, max_gap, suffix, any_cover)`` of the step from the node along the offset
+    (``any_cover`` 1.0 or 0.0; ``prefix`` is -1 where the step leaves the grid).
+    """
+
+    cell_m: float
+    nx: int
+    ny: int
+    offsets: NDArray[np.int64]
+    step_m: NDArray[np.float64]
+    profile: NDArray[np.float64]
+    start: int
+    finish: int
+
+    def xy(self, k: int) -> tuple[float, float]:
+        return (k % self.nx) * self.cell_m, (k // self.nx) * self.cell_m
+
+    def nearest(self, p: tuple[float, float]) -> int:
+        i = min(max(round(p[0] / self.cell_m), 0), self.nx - 1)
+        j = min(max(round(p[1] / self.cell_m), 0), self.ny - 1)
+        return int(j * self.nx + i)
+
+
+def stencil(n_r: int) -> NDArray[np.int64]:
+    """Offsets within ``n_r`` cells, sorted by angle (deterministic order)."""
+    offs = [
+        (di, dj)
+        for di in range(-n_r, n_r + 1)
+        for dj in range(-n_r, n_r + 1)
+        if (di, dj) != (0, 0) and di * di + dj * dj <= n_r * n_r
+    ]
+    offs.sort(key=lambda o: (math.atan2(o[1], o[0]), o[0] ** 2 + o[1] ** 2))
+    return np.array(offs, dtype=np.int64).reshape(-1, 2)
+
+
+def build_grid(problem: Problem, cell_m: float, n_r: int) -> Grid:
+    if not (math.isfinite(cell_m) and cell_m > 0):
+        raise InputError(f"--cell-m: must be a positive number of metres, got {cell_m!r}")
+    if n_r < 1:
+        raise InputError(f"--neighbor-range: must be >= 1 cell, got {n_r!r}")
+    nx = int(math.floor(problem.width_m / cell_m + 1e-9)) + 1
+    ny = int(math.floor(problem.height_m / cell_m + 1e-9)) + 1
+    if nx * ny > 20_000_000:
+        raise InputError(f"--cell-m: {cell_m:g} m makes a grid of {nx} x {ny} nodes (too many)")
+    offsets = stencil(n_r)
+    step = np.hypot(offsets[:, 0], offsets[:, 1]) * cell_m
+    profile = _profiles(nx, ny, cell_m, offsets, problem.cx, problem.cy, problem.r)
+    g = Grid(cell_m, nx, ny, offsets, step, profile, 0, 0)
+    return Grid(
+        cell_m, nx, ny, offsets, step, profile, g.nearest(problem.start_m), g.nearest(problem.finish_m)
+    )
+
+
+@njit(cache=True)
+def _profiles(nx, ny, cell, offsets, cx, cy, r):  # type: ignore[no-untyped-def]
+    n_off = offsets.shape[0]
+    out = np.empty((nx * ny, n_off, 4))
+    lo = np.empty(max(cx.shape[0], 1))
+    hi = np.empty(max(cx.shape[0], 1))
+    for j in range(ny):
+        for i in range(nx):
+            k = j * nx + i
+            for o in range(n_off):
+                i2 = i + offsets[o, 0]
+                j2 = j + offsets[o, 1]
+                if i2 < 0 or i2 >= nx or j2 < 0 or j2 >= ny:
+                    out[k, o, 0] = -1.0
+                    continue
+                _, pre, gap, suf, anyc = segment_profile(
+                    i * cell, j * cell, i2 * cell, j2 * cell, cx, cy, r, lo, hi
+                )
+                out[k, o, 0] = pre
+                out[k, o, 1] = gap
+                out[k, o, 2] = suf
+                out[k, o, 3] = 1.0 if anyc else 0.0
+    return out
+
+
+@njit(cache=True)
+def step_run(i_in, step, pre, gap, suf, anyc, d_max):  # type: ignore[no-untyped-def]
+    """Outage run carried out of a step entered with ``i_in`` metres uncovered, or -1 when
+    the step would make some run exceed ``d_max`` (metres, with 1e-6 m slack)."""
+    tol = 1e-6
+    if anyc == 0.0:
+        out = i_in + step
+        return out if out <= d_max + tol else -1.0
+    if i_in + pre > d_max + tol or gap > d_max + tol or suf > d_max + tol:
+        return -1.0
+    return suf

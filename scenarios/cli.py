@@ -1,0 +1,59 @@
+"""``tether``: a thin command line over typed functions.
+
+Each subcommand lives in ``scenarios/commands/<name>.py`` and exposes ``HELP``,
+``add_arguments(parser)`` and ``run(args) -> int``. A :class:`TetherError` becomes one line on
+stderr and its exit code (2 for bad input); nothing else is caught, so a bug still shows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+from collections.abc import Sequence
+
+from scenarios.errors import TetherError
+
+#: Subcommands, in the order ``tether --help`` lists them.
+COMMANDS = ["run", "plan", "fly", "review", "replay", "scenario", "airframes"]
+
+
+def _available() -> list[str]:
+    return [
+        name for name in COMMANDS if importlib.util.find_spec(f"scenarios.commands.{name}")
+    ]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tether",
+        description="Plan and validate flights of cellular-connected drones.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in _available():
+        mod = importlib.import_module(f"scenarios.commands.{name}")
+        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args))
+    except TetherError as exc:
+        print(f"tether {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except BrokenPipeError:  # e.g. `tether plan --json | head`
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print(f"tether {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

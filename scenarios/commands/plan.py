@@ -1,0 +1,89 @@
+"""``tether plan``: the shortest path under the outage limit."""
+
+from __future__ import annotations
+
+import argparse
+
+from planning import PLANNERS, PlanOptions, plan
+from planning.api import DEFAULT_METHOD
+from planning.records import Plan
+from scenarios.commands._common import (
+    add_scenario_argument,
+    finite_float,
+    load_scenario,
+    print_json,
+    table,
+    with_mission_overrides,
+)
+
+HELP = "plan the shortest path that keeps every outage within the limit"
+
+EXIT_INFEASIBLE = 3
+
+
+def add_plan_options(p: argparse.ArgumentParser) -> None:
+    """Options shared by every command that plans (plan, fly, run)."""
+    p.add_argument("--method", choices=list(PLANNERS), default=DEFAULT_METHOD,
+                   help=f"planner [default: {DEFAULT_METHOD}]")
+    p.add_argument("--max-disconnect-s", type=finite_float("--max-disconnect-s"), metavar="T",
+                   help="outage limit tau_max (s), overriding the scenario")
+    p.add_argument("--min-reconnect-s", type=finite_float("--min-reconnect-s"), metavar="T",
+                   help="tau_min (s): least connected time after an outage, overriding the scenario")
+    p.add_argument("--cell-m", type=finite_float("--cell-m"), metavar="C",
+                   help="grid spacing of the grid methods (m) [default: V x 1 s]")
+    p.add_argument("--neighbor-range", type=int, default=3, metavar="N",
+                   help="grid neighbour range n_r in cells [default: 3]")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_scenario_argument(p)
+    add_plan_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def plan_from_args(args: argparse.Namespace) -> tuple[object, Plan]:
+    scenario = with_mission_overrides(load_scenario(args.scenario), args)
+    options = PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range)
+    return scenario, plan(scenario, args.method, options)
+
+
+def human(p: Plan) -> str:
+    rows = [("scenario", p.scenario), ("method", p.method)]
+    limit = f"{p.max_disconnect_s:g} s ({p.max_disconnect_s * p.speed_mps:.0f} m at {p.speed_mps:g} m/s)"
+    rows.append(("outage limit", limit))
+    if p.min_reconnect_s > 0:
+        rows.append(("min reconnect", f"{p.min_reconnect_s:g} s"))
+    rows.append(("feasible", "yes" if p.feasible else "NO"))
+    if p.check is not None:
+        rows += [
+            ("length", f"{p.check.length_m:.1f} m ({p.check.length_m / p.speed_mps:.1f} s)"),
+            ("waypoints", str(len(p.waypoints_m))),
+            ("outages", str(len(p.check.outages))),
+            ("longest outage", f"{p.check.longest_outage_m:.1f} m "
+             f"({p.check.longest_outage_m / p.speed_mps:.2f} s)"),
+        ]
+        if p.check.grazing_m:
+            rows.append(("grazing contacts", str(len(p.check.grazing_m))))
+    if p.min_feasible_disconnect_s is not None:
+        rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s"))
+    for key in ("sweeps", "iteration_bound_X", "labels"):
+        if key in p.stats:
+            v = p.stats[key]
+            rows.append((key, f"{v:.2f}" if isinstance(v, float) else str(v)))
+    rows.append(("plan time", f"{p.plan_time_s * 1000:.1f} ms"))
+    out = table(rows)
+    if not p.feasible:
+        line = p.reason or "no feasible path"
+        if p.min_feasible_disconnect_s is not None:
+            line += f"; the smallest feasible limit is {p.min_feasible_disconnect_s:.3f} s"
+        out += "\n" + f"infeasible: {line}"
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    _, p = plan_from_args(args)
+    if args.json:
+        print_json(p.to_json())
+    else:
+        print(human(p))
+    return 0 if p.feasible else EXIT_INFEASIBLE
