@@ -1,0 +1,1 @@
+"""Telemetry: the link along the flown track, MCAP logs and rerun recordings."""
