@@ -1,0 +1,193 @@
+"""Hot kernels of the link measurement (numba): where along a sampled track coverage holds.
+
+A track of ``N`` samples is parametrised by ``u`` in ``[0, N - 1]``: sample ``i`` is at
+``u = i`` and the chord from sample ``i`` to ``i + 1`` is ``u in [i, i + 1]``, position and
+time varying linearly along it. Both kernels return the merged covered intervals in ``u``
+(zero-length intervals are kept: a tangent touch ends an outage, as in the planner's checker).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from planning._kernels import COVER_TOL_M
+
+
+@njit(cache=True)
+def _append(lo, hi, m, a, b):  # type: ignore[no-untyped-def]
+    """Append ``[a, b]`` to the merged list ``lo[:m], hi[:m]`` (inputs sorted by ``a``)."""
+    if m > 0 and a <= hi[m - 1]:
+        if b > hi[m - 1]:
+            hi[m - 1] = b
+        return m
+    lo[m] = a
+    hi[m] = b
+    return m + 1
+
+
+@njit(cache=True)
+def _sort_pairs(a, b, n):  # type: ignore[no-untyped-def]
+    for i in range(1, n):
+        x = a[i]
+        y = b[i]
+        j = i - 1
+        while j >= 0 and a[j] > x:
+            a[j + 1] = a[j]
+            b[j + 1] = b[j]
+            j -= 1
+        a[j + 1] = x
+        b[j + 1] = y
+
+
+@njit(cache=True)
+def sphere_cover(pos, centres, radius):  # type: ignore[no-untyped-def]
+    """Covered intervals of the polyline through ``pos`` ``(N, 3)`` by balls.
+
+    ``centres`` ``(K, 3)`` and ``radius`` ``(K,)`` (metres; ``radius <= 0`` = no coverage).
+    A point is covered when its 3-D distance to some centre is at most ``radius +``
+    :data:`planning._kernels.COVER_TOL_M`. Each chord is solved exactly (a quadratic per
+    ball). Returns ``(lo, hi, m)``: the first ``m`` entries are the merged intervals in ``u``.
+    """
+    n = pos.shape[0]
+    k = centres.shape[0]
+    cap = max(2 * (n * k + 1), 2)
+    lo = np.empty(cap)
+    hi = np.empty(cap)
+    m = 0
+    a = np.empty(max(k, 1))
+    b = np.empty(max(k, 1))
+    if n == 1:
+        for j in range(k):
+            if radius[j] <= 0.0:
+                continue
+            rr = radius[j] + COVER_TOL_M
+            dx = pos[0, 0] - centres[j, 0]
+            dy = pos[0, 1] - centres[j, 1]
+            dz = pos[0, 2] - centres[j, 2]
+            if dx * dx + dy * dy + dz * dz <= rr * rr:
+                lo[0] = 0.0
+                hi[0] = 0.0
+                return lo, hi, 1
+        return lo, hi, 0
+    for i in range(n - 1):
+        ex = pos[i + 1, 0] - pos[i, 0]
+        ey = pos[i + 1, 1] - pos[i, 1]
+        ez = pos[i + 1, 2] - pos[i, 2]
+        qa = ex * ex + ey * ey + ez * ez
+        c = 0
+        for j in range(k):
+            if radius[j] <= 0.0:
+                continue
+            rr = radius[j] + COVER_TOL_M
+            px = pos[i, 0] - centres[j, 0]
+            py = pos[i, 1] - centres[j, 1]
+            pz = pos[i, 2] - centres[j, 2]
+            qc = px * px + py * py + pz * pz - rr * rr
+            if qa == 0.0:
+                if qc <= 0.0:
+                    a[c] = 0.0
+                    b[c] = 1.0
+                    c += 1
+                continue
+            # |p + f e|^2 = rr^2  <=>  qa f^2 + 2 qb f + qc = 0, solved in arclength units
+            # (f * L) like the planner's kernel so rounding matches it.
+            seg = math.sqrt(qa)
+            bb = (px * ex + py * ey + pz * ez) / seg
+            disc = bb * bb - qc
+            if disc < 0.0:
+                continue
+            sq = math.sqrt(disc)
+            t0 = -bb - sq
+            t1 = -bb + sq
+            if t1 < 0.0 or t0 > seg:
+                continue
+            a[c] = max(t0, 0.0) / seg
+            b[c] = min(t1, seg) / seg
+            c += 1
+        _sort_pairs(a, b, c)
+        for q in range(c):
+            m = _append(lo, hi, m, i + a[q], i + b[q])
+    return lo, hi, m
+
+
+@njit(cache=True)
+def margin_cover(margin):  # type: ignore[no-untyped-def]
+    """Covered intervals where some station's margin, interpolated linearly along each chord,
+    is ``>= 0``. ``margin`` ``(N, K)``: SNR minus the threshold at the samples (dB)."""
+    n = margin.shape[0]
+    k = margin.shape[1]
+    cap = max(2 * (n * k + 1), 2)
+    lo = np.empty(cap)
+    hi = np.empty(cap)
+    m = 0
+    a = np.empty(max(k, 1))
+    b = np.empty(max(k, 1))
+    if n == 1:
+        for j in range(k):
+            if margin[0, j] >= 0.0:
+                lo[0] = 0.0
+                hi[0] = 0.0
+                return lo, hi, 1
+        return lo, hi, 0
+    for i in range(n - 1):
+        c = 0
+        for j in range(k):
+            m0 = margin[i, j]
+            m1 = margin[i + 1, j]
+            if m0 >= 0.0 and m1 >= 0.0:
+                a[c] = 0.0
+                b[c] = 1.0
+                c += 1
+            elif m0 >= 0.0:
+                a[c] = 0.0
+                b[c] = m0 / (m0 - m1)
+                c += 1
+            elif m1 >= 0.0:
+                a[c] = m0 / (m0 - m1)
+                b[c] = 1.0
+                c += 1
+        _sort_pairs(a, b, c)
+        for q in range(c):
+            m = _append(lo, hi, m, i + a[q], i + b[q])
+    return lo, hi, m
+
+
+@njit(cache=True)
+def ar1_along(step_m, decorrelation_m, white):  # type: ignore[no-untyped-def]
+    """Unit-variance Gauss-Markov process along a track (Gudmundson's model).
+
+    ``step_m`` ``(N,)`` distance moved since the previous sample (``step_m[0]`` ignored);
+    ``white`` ``(N, K)`` independent standard normals. Returns ``(N, K)`` with correlation
+    ``exp(-|d| / decorrelation_m)`` between points ``d`` metres apart along the track.
+    """
+    n = white.shape[0]
+    k = white.shape[1]
+    out = np.empty((n, k))
+    for j in range(k):
+        out[0, j] = white[0, j]
+    for i in range(1, n):
+        rho = math.exp(-step_m[i] / decorrelation_m)
+        s = math.sqrt(max(0.0, 1.0 - rho * rho))
+        for j in range(k):
+            out[i, j] = rho * out[i - 1, j] + s * white[i, j]
+    return out
+
+
+@njit(cache=True)
+def std_normal_cdf(z):  # type: ignore[no-untyped-def]
+    """Elementwise standard normal CDF of a 2-D array."""
+    out = np.empty_like(z)
+    for i in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            out[i, j] = 0.5 * (1.0 + math.erf(z[i, j] / math.sqrt(2.0)))
+    return out
+
+
+def intervals(result: tuple[NDArray[np.float64], NDArray[np.float64], int]) -> NDArray[np.float64]:
+    """``(M, 2)`` array from a kernel's ``(lo, hi, m)``."""
+    lo, hi, m = result
+    return np.column_stack([lo[:m], hi[:m]]).astype(np.float64)

@@ -1,0 +1,271 @@
+"""Link models: SNR from every station to every sample of a flown track.
+
+A model is a small object with :meth:`LinkModel.sample` (SNR and line-of-sight state at the
+samples) and :meth:`LinkModel.cover` (where along the track, between samples too, some
+station is connected). :func:`model_for` picks the scenario's ``[link] model``:
+
+``free-space``
+    The paper's model: ``snr_db = ref_snr_db - 20 log10(d_3D)``, unit gains. Connected means
+    within the 3-D range ``10**((ref_snr_db - min_snr_db) / 20)`` of a station, so coverage
+    crossings are solved exactly on every sample-to-sample chord; on a track flown exactly
+    along the plan at constant altitude this reproduces the planner's checker.
+``3gpp-rma-av``, ``3gpp-uma-av``
+    3GPP TR 36.777 Annex B aerial-UE models (rural / urban macro): LoS probability, LoS and
+    NLoS path loss, log-normal shadow fading, with the station's transmit power, the
+    bandwidth and the UAV receiver's noise figure turning path loss into SNR::
+
+        snr_db = tx_power_dbm + G_bs_dbi - PL_db - SF_db - (-174 + 10 log10(B_Hz) + NF_db)
+
+    Defaults (``scenarios.model.Link``): 46 dBm, 10 MHz, 7 dB, so the noise floor is -97 dBm.
+    The LoS state and the shadow fading are spatially correlated along the track: each station
+    has two unit Gauss-Markov processes in distance flown (decorrelation
+    ``shadow_decorrelation_m``); LoS holds where ``Phi(z_los) < P_LoS``, and
+    ``SF = sigma(state) * z_sf``. All draws come from the ``rng`` passed in. Crossings are
+    located by interpolating each station's SNR margin linearly between samples.
+
+Antennas: ``omni`` (0 dBi for the 3GPP models; unit gain for free space) or ``sector``: the
+3GPP element pattern (TR 38.901 Table 7.3-1: 65 deg 3 dB beamwidths, 30 dB side-lobe and
+front-to-back limits, 8 dBi peak) pointed at the station's ``azimuth_deg`` and tilted down by
+``downtilt_deg``. With free space the sector pattern is applied relative to its peak
+(``ref_snr_db`` already holds the gains) and crossings are then interpolated, not exact.
+
+Formulas (d in m, f_c in GHz, h = UAV height above ground in m; verified against the TR's
+tables, see ``../shared/notes/channel-models.md``):
+
+- LoS probability: 1 if ``d_2D <= d1`` else ``d1/d_2D + exp(-d_2D/p1) (1 - d1/d_2D)``.
+  RMa-AV: 1 for h > 40; for 10 < h <= 40 ``p1 = max(15021 log10 h - 16053, 1000)``,
+  ``d1 = max(1350.8 log10 h - 1602, 18)``. UMa-AV: 1 for h > 100; for 22.5 < h <= 100
+  ``p1 = 4300 log10 h - 3800``, ``d1 = max(460 log10 h - 700, 18)``.
+- RMa-AV LoS ``max(23.9 - 1.8 log10 h, 20) log10 d_3D + 20 log10(40 pi f_c / 3)``;
+  NLoS ``max(PL_LoS, -12 + (35 - 5.3 log10 h) log10 d_3D + 20 log10(40 pi f_c / 3))``.
+- UMa-AV LoS ``28 + 22 log10 d_3D + 20 log10 f_c``;
+  NLoS ``-17.5 + (46 - 7 log10 h) log10 d_3D + 20 log10(40 pi f_c / 3)``.
+- Shadow fading sigma: RMa-AV LoS ``4.2 exp(-0.0046 h)``, NLoS 6; UMa-AV LoS
+  ``4.64 exp(-0.0066 h)``, NLoS 6.
+
+The aerial formulas hold for 10 (RMa) or 22.5 (UMa) < h <= 300 m; heights outside are
+clamped into that range (Tether's UAV flies at tens to hundreds of metres) and ``d_3D`` is
+floored at 10 m. The correlation is along the track, not a 2-D field: flying over the same
+spot twice draws new values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planning.link import max_range_m
+from scenarios.model import Link, Scenario, Station
+from telemetry import _kernels
+
+#: Thermal noise density at 290 K (dBm/Hz).
+THERMAL_NOISE_DBM_PER_HZ = -174.0
+#: 3GPP element pattern (TR 38.901 Table 7.3-1).
+SECTOR_BEAMWIDTH_DEG = 65.0
+SECTOR_SIDE_LOBE_DB = 30.0
+SECTOR_FRONT_BACK_DB = 30.0
+SECTOR_PEAK_DBI = 8.0
+#: Shortest 3-D distance the 3GPP formulas are evaluated at (m).
+MIN_DISTANCE_M = 10.0
+
+
+@dataclass(frozen=True)
+class LinkSample:
+    """SNR ``snr_db`` ``(N, K)`` (dB) and line-of-sight state ``los`` ``(N, K)``."""
+
+    snr_db: NDArray[np.float64]
+    los: NDArray[np.bool_]
+
+
+class LinkModel(Protocol):
+    """What :func:`telemetry.link.evaluate` needs from a link model."""
+
+    name: str
+    min_snr_db: float
+
+    def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
+        """SNR to every station at positions ``pos_enu_m`` ``(N, 3)`` (ENU m, up above
+        ground), in track order (correlated models use the order)."""
+        ...
+
+    def cover(self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Merged connected intervals ``(M, 2)`` in the track parameter ``u`` (see
+        :mod:`telemetry._kernels`), given the samples' SNR from :meth:`sample`."""
+        ...
+
+
+def station_positions(stations: tuple[Station, ...]) -> NDArray[np.float64]:
+    """``(K, 3)`` antenna positions (x, y, height) in ENU metres."""
+    return np.array([(s.x_m, s.y_m, s.height_m) for s in stations], dtype=np.float64).reshape(-1, 3)
+
+
+def sector_gain_db(
+    pos_enu_m: NDArray[np.float64],
+    stations: tuple[Station, ...],
+    downtilt_deg: float,
+) -> NDArray[np.float64]:
+    """3GPP sector element gain ``(N, K)`` (dBi, peak :data:`SECTOR_PEAK_DBI`) towards each
+    sample, for antennas pointed at each station's ``azimuth_deg`` (clockwise from north) and
+    tilted ``downtilt_deg`` below the horizon."""
+    st = station_positions(stations)
+    d = pos_enu_m[:, None, :] - st[None, :, :]
+    horiz = np.hypot(d[..., 0], d[..., 1])
+    elev_deg = np.degrees(np.arctan2(d[..., 2], horiz))
+    bearing_deg = np.degrees(np.arctan2(d[..., 0], d[..., 1]))
+    az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
+    phi = (bearing_deg - az[None, :] + 180.0) % 360.0 - 180.0
+    a_v = np.minimum(12.0 * ((elev_deg + downtilt_deg) / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_SIDE_LOBE_DB)
+    a_h = np.minimum(12.0 * (phi / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_FRONT_BACK_DB)
+    return SECTOR_PEAK_DBI - np.minimum(a_v + a_h, SECTOR_FRONT_BACK_DB)
+
+
+def _distances(
+    pos_enu_m: NDArray[np.float64], stations: tuple[Station, ...]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    st = station_positions(stations)
+    d = pos_enu_m[:, None, :] - st[None, :, :]
+    d2 = np.hypot(d[..., 0], d[..., 1])
+    return d2, np.sqrt(d2 * d2 + d[..., 2] ** 2)
+
+
+@dataclass(frozen=True)
+class FreeSpace:
+    """The paper's free-space line-of-sight link (see the module docstring)."""
+
+    stations: tuple[Station, ...]
+    ref_snr_db: float
+    min_snr_db: float
+    sector: bool = False
+    downtilt_deg: float = 0.0
+    name: str = "free-space"
+
+    def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
+        _, d3 = _distances(pos_enu_m, self.stations)
+        snr = self.ref_snr_db - 20.0 * np.log10(d3)
+        if self.sector:
+            snr = snr + sector_gain_db(pos_enu_m, self.stations, self.downtilt_deg) - SECTOR_PEAK_DBI
+        return LinkSample(snr, np.ones(snr.shape, dtype=np.bool_))
+
+    def cover(self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self.sector:
+            return _kernels.intervals(_kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db)))
+        reach = max_range_m(self.ref_snr_db, self.min_snr_db)
+        radius = np.full(len(self.stations), reach)
+        return _kernels.intervals(
+            _kernels.sphere_cover(
+                np.ascontiguousarray(pos_enu_m), station_positions(self.stations), radius
+            )
+        )
+
+
+Environment = Literal["rma", "uma"]
+
+
+def los_probability(env: Environment, d2d_m: NDArray[np.float64], h_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """TR 36.777 aerial LoS probability (any matching shapes); heights are clamped into the
+    model's range (RMa-AV 10-300 m, UMa-AV 22.5-300 m)."""
+    lo_h, flat_h, a_p, b_p, p_floor, a_d, b_d = (
+        (10.0, 40.0, 15021.0, -16053.0, 1000.0, 1350.8, -1602.0)
+        if env == "rma"
+        else (22.5, 100.0, 4300.0, -3800.0, -math.inf, 460.0, -700.0)
+    )
+    h = np.clip(h_m, lo_h, 300.0)
+    lh = np.log10(h)
+    p1 = np.maximum(a_p * lh + b_p, p_floor)
+    d1 = np.maximum(a_d * lh + b_d, 18.0)
+    d = np.maximum(d2d_m, 1e-9)
+    p = d1 / d + np.exp(-d / p1) * (1.0 - d1 / d)
+    p = np.where(d <= d1, 1.0, p)
+    return np.where(h > flat_h, 1.0, np.clip(p, 0.0, 1.0))
+
+
+def path_loss_db(
+    env: Environment,
+    los: NDArray[np.bool_] | bool,
+    d3d_m: NDArray[np.float64],
+    h_m: NDArray[np.float64],
+    carrier_ghz: float,
+) -> NDArray[np.float64]:
+    """TR 36.777 aerial path loss (dB) in LoS (``los`` true) or NLoS."""
+    lo_h = 10.0 if env == "rma" else 22.5
+    h = np.clip(h_m, lo_h, 300.0)
+    lh = np.log10(h)
+    ld = np.log10(np.maximum(d3d_m, MIN_DISTANCE_M))
+    fs = 20.0 * math.log10(40.0 * math.pi * carrier_ghz / 3.0)
+    if env == "rma":
+        pl_los = np.maximum(23.9 - 1.8 * lh, 20.0) * ld + fs
+        pl_nlos = np.maximum(pl_los, -12.0 + (35.0 - 5.3 * lh) * ld + fs)
+    else:
+        pl_los = 28.0 + 22.0 * ld + 20.0 * math.log10(carrier_ghz)
+        pl_nlos = -17.5 + (46.0 - 7.0 * lh) * ld + fs
+    return np.where(los, pl_los, pl_nlos)
+
+
+def shadow_sigma_db(env: Environment, los: NDArray[np.bool_] | bool, h_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """TR 36.777 aerial shadow-fading standard deviation (dB)."""
+    lo_h = 10.0 if env == "rma" else 22.5
+    h = np.clip(h_m, lo_h, 300.0)
+    sig_los = 4.2 * np.exp(-0.0046 * h) if env == "rma" else 4.64 * np.exp(-0.0066 * h)
+    return np.where(los, sig_los, 6.0)
+
+
+def noise_dbm(bandwidth_mhz: float, noise_figure_db: float) -> float:
+    """Receiver noise power (dBm): thermal noise over the bandwidth plus the noise figure."""
+    return THERMAL_NOISE_DBM_PER_HZ + 10.0 * math.log10(bandwidth_mhz * 1e6) + noise_figure_db
+
+
+@dataclass(frozen=True)
+class Aerial3gpp:
+    """TR 36.777 aerial-UE link (see the module docstring)."""
+
+    env: Environment
+    stations: tuple[Station, ...]
+    link: Link
+    name: str
+    min_snr_db: float
+
+    def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
+        n, k = len(pos_enu_m), len(self.stations)
+        d2, d3 = _distances(pos_enu_m, self.stations)
+        h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
+        step = np.zeros(n)
+        if n > 1:
+            step[1:] = np.linalg.norm(np.diff(pos_enu_m, axis=0), axis=1)
+        # both draws are made whether or not shadowing is on, so toggling it keeps LoS states
+        z_los = _kernels.ar1_along(step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k)))
+        z_sf = _kernels.ar1_along(step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k)))
+        los = _kernels.std_normal_cdf(z_los) < los_probability(self.env, d2, h)
+        pl = path_loss_db(self.env, los, d3, h, self.link.carrier_ghz)
+        if self.link.shadowing:
+            pl = pl + shadow_sigma_db(self.env, los, h) * z_sf
+        gain = (
+            sector_gain_db(pos_enu_m, self.stations, self.link.downtilt_deg)
+            if self.link.antenna == "sector"
+            else 0.0
+        )
+        snr = self.link.tx_power_dbm + gain - pl - noise_dbm(
+            self.link.bandwidth_mhz, self.link.noise_figure_db
+        )
+        return LinkSample(np.asarray(snr, dtype=np.float64).reshape(n, k), los)
+
+    def cover(self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]) -> NDArray[np.float64]:
+        return _kernels.intervals(_kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db)))
+
+
+def model_for(scenario: Scenario) -> LinkModel:
+    """The link model named by ``scenario.link.model``."""
+    link = scenario.link
+    if link.model == "free-space":
+        return FreeSpace(
+            scenario.stations,
+            link.ref_snr_db,
+            link.min_snr_db,
+            sector=link.antenna == "sector",
+            downtilt_deg=link.downtilt_deg,
+        )
+    env: Environment = "rma" if link.model == "3gpp-rma-av" else "uma"
+    return Aerial3gpp(env, scenario.stations, link, link.model, link.min_snr_db)

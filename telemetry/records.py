@@ -1,0 +1,202 @@
+"""Typed records of telemetry: ``FlownTrack -> LinkTrace -> Verdict``.
+
+Everything here is a frozen dataclass with SI units in the field names. Times are seconds of
+simulation time from release (``t_s``); lengths are horizontal metres along the flown track
+(the same measure the planner's checker uses along the plan's polyline).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planning.checker import GRAZE_M
+
+#: Slack (seconds) when comparing a flown outage with ``tau_max`` or a stretch with
+#: ``tau_min``: absorbs floating-point rounding, nothing more (1 us = 50 um at 50 m/s).
+TIME_TOL_S = 1e-6
+
+VerdictWord = Literal["pass", "fail"]
+
+
+@dataclass(frozen=True)
+class FlownOutage:
+    """A maximal stretch of the flown track with no station connected.
+
+    Its ends are located between samples (interpolated), so ``duration_s`` is not a multiple
+    of the sample period. ``at_start``/``at_finish``: the run begins at the first sample or
+    ends at the last one (such runs count like any other).
+    """
+
+    start_s: float
+    end_s: float
+    start_m: float
+    end_m: float
+    at_start: bool
+    at_finish: bool
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    @property
+    def length_m(self) -> float:
+        return self.end_m - self.start_m
+
+
+@dataclass(frozen=True)
+class FlownStretch:
+    """A maximal connected stretch of the flown track.
+
+    ``after_outage``: an outage came before it (the tau_min rule applies to it unless it also
+    ``at_finish``). ``grazing``: shorter than :data:`planning.checker.GRAZE_M` metres.
+    """
+
+    start_s: float
+    end_s: float
+    start_m: float
+    end_m: float
+    after_outage: bool
+    at_finish: bool
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    @property
+    def length_m(self) -> float:
+        return self.end_m - self.start_m
+
+    @property
+    def grazing(self) -> bool:
+        return self.length_m < GRAZE_M
+
+
+@dataclass(frozen=True)
+class Handover:
+    """The serving (best) station changed from ``from_station`` to ``to_station`` (indices
+    into the scenario's stations) at ``t_s``, inside one connected stretch."""
+
+    t_s: float
+    s_m: float
+    from_station: int
+    to_station: int
+
+
+@dataclass(frozen=True)
+class LinkTrace:
+    """The link measured along a flown track: ``N`` samples, ``K`` stations.
+
+    Arrays: ``t_s`` ``(N,)`` simulation time (s); ``s_m`` ``(N,)`` horizontal arclength flown
+    (m, ``s_m[0] == 0``); ``snr_db`` ``(N, K)`` SNR to every station (dB); ``los`` ``(N, K)``
+    line-of-sight state drawn by the channel model (all true for free space);
+    ``best_station`` ``(N,)`` index of the strongest station (-1 when ``K == 0``);
+    ``best_snr_db`` ``(N,)`` its SNR (``-inf`` when ``K == 0``); ``connected`` ``(N,)``
+    whether the sample lies in a connected stretch; ``outage_s`` ``(N,)`` how long the
+    current outage has lasted at the sample (0 when connected).
+
+    ``outages`` and ``stretches`` alternate and tile ``[t_s[0], t_s[-1]]`` in order; their
+    ends come from interpolating between samples (exactly, for the free-space model).
+    """
+
+    model: str
+    station_names: tuple[str, ...]
+    min_snr_db: float
+    t_s: NDArray[np.float64]
+    s_m: NDArray[np.float64]
+    snr_db: NDArray[np.float64]
+    los: NDArray[np.bool_]
+    best_station: NDArray[np.int64]
+    best_snr_db: NDArray[np.float64]
+    connected: NDArray[np.bool_]
+    outage_s: NDArray[np.float64]
+    outages: tuple[FlownOutage, ...]
+    stretches: tuple[FlownStretch, ...]
+    handovers: tuple[Handover, ...]
+
+    def __post_init__(self) -> None:
+        n, k = len(self.t_s), len(self.station_names)
+        for name, shape in (
+            ("s_m", (n,)),
+            ("snr_db", (n, k)),
+            ("los", (n, k)),
+            ("best_station", (n,)),
+            ("best_snr_db", (n,)),
+            ("connected", (n,)),
+            ("outage_s", (n,)),
+        ):
+            a = getattr(self, name)
+            if a.shape != shape:
+                raise ValueError(f"LinkTrace.{name}: shape {a.shape}, expected {shape}")
+
+    @property
+    def n(self) -> int:
+        return len(self.t_s)
+
+    @property
+    def longest_outage_s(self) -> float:
+        return max((o.duration_s for o in self.outages), default=0.0)
+
+    @property
+    def longest_outage_m(self) -> float:
+        return max((o.length_m for o in self.outages), default=0.0)
+
+    @property
+    def length_m(self) -> float:
+        return float(self.s_m[-1]) if self.n else 0.0
+
+    def time_over_limit_s(self, max_disconnect_s: float) -> float:
+        """Total time spent in outages beyond ``max_disconnect_s`` (s)."""
+        return float(sum(max(0.0, o.duration_s - max_disconnect_s) for o in self.outages))
+
+    def short_reconnects(self, min_reconnect_s: float) -> tuple[FlownStretch, ...]:
+        """Connected stretches after an outage, not at the finish, shorter than tau_min."""
+        if min_reconnect_s <= 0.0:
+            return ()
+        return tuple(
+            s
+            for s in self.stretches
+            if s.after_outage and not s.at_finish and s.duration_s < min_reconnect_s - TIME_TOL_S
+        )
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Planned beside flown, and whether the flight kept the mission's rules.
+
+    ``passed`` when the plan was feasible, the flight completed, every flown outage lasted at
+    most ``max_disconnect_s`` and every connected stretch after an outage (but the last) lasted
+    at least ``min_reconnect_s``. ``reasons`` lists every broken rule (empty on a pass).
+    Planned figures are ``None`` when there was no planned path.
+    """
+
+    passed: bool
+    reasons: tuple[str, ...]
+    max_disconnect_s: float
+    min_reconnect_s: float
+    planned_feasible: bool
+    planned_length_m: float | None
+    flown_length_m: float
+    planned_longest_outage_s: float | None
+    flown_longest_outage_s: float
+    flown_longest_outage_m: float
+    time_over_limit_s: float
+    short_reconnects: tuple[FlownStretch, ...]
+    flight_status: str
+    flight_reason: str
+
+    @property
+    def word(self) -> VerdictWord:
+        return "pass" if self.passed else "fail"
+
+    @property
+    def reason(self) -> str:
+        if self.passed:
+            return (
+                f"every outage within {self.max_disconnect_s:g} s "
+                f"(longest {self.flown_longest_outage_s:.2f} s)"
+            )
+        return "; ".join(self.reasons)

@@ -1,0 +1,158 @@
+"""The verdict on a flight: planned beside flown, and the mission's rules on the flown track.
+
+:func:`judge` works from plain figures so that ``tether review`` can judge a log it has
+re-measured; :func:`judge_run` is the in-memory shortcut. :func:`summary` is the object
+``summary.json`` and the log's ``/summary`` channel hold (a contract, see README).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flightsim.track import FlownTrack
+from planning.records import Plan
+from telemetry.records import TIME_TOL_S, LinkTrace, Verdict
+
+
+def judge(
+    trace: LinkTrace,
+    *,
+    max_disconnect_s: float,
+    min_reconnect_s: float,
+    planned_feasible: bool,
+    planned_length_m: float | None,
+    planned_longest_outage_s: float | None,
+    flight_status: str,
+    flight_reason: str = "",
+    plan_reason: str = "",
+) -> Verdict:
+    """Judge the flown ``trace`` against ``tau_max``/``tau_min`` (s).
+
+    A verdict fails for each of: an infeasible plan, a flight that did not complete, a flown
+    outage longer than ``max_disconnect_s`` (+ :data:`~telemetry.records.TIME_TOL_S`), a
+    connected stretch after an outage (not the last) shorter than ``min_reconnect_s``.
+    """
+    reasons: list[str] = []
+    if not planned_feasible:
+        reasons.append("the plan is infeasible" + (f": {plan_reason}" if plan_reason else ""))
+    if flight_status != "completed":
+        reasons.append(f"flight {flight_status}" + (f": {flight_reason}" if flight_reason else ""))
+    over = [o for o in trace.outages if o.duration_s > max_disconnect_s + TIME_TOL_S]
+    if over:
+        worst = max(over, key=lambda o: o.duration_s)
+        reasons.append(
+            f"{len(over)} outage(s) over the {max_disconnect_s:g} s limit; longest "
+            f"{worst.duration_s:.2f} s ({worst.length_m:.0f} m) from t = {worst.start_s:.1f} s"
+        )
+    short = trace.short_reconnects(min_reconnect_s)
+    if short:
+        first = short[0]
+        reasons.append(
+            f"{len(short)} reconnection(s) shorter than {min_reconnect_s:g} s; first "
+            f"{first.duration_s:.2f} s at t = {first.start_s:.1f} s"
+        )
+    return Verdict(
+        passed=not reasons,
+        reasons=tuple(reasons),
+        max_disconnect_s=max_disconnect_s,
+        min_reconnect_s=min_reconnect_s,
+        planned_feasible=planned_feasible,
+        planned_length_m=planned_length_m,
+        flown_length_m=trace.length_m,
+        planned_longest_outage_s=planned_longest_outage_s,
+        flown_longest_outage_s=trace.longest_outage_s,
+        flown_longest_outage_m=trace.longest_outage_m,
+        time_over_limit_s=trace.time_over_limit_s(max_disconnect_s),
+        short_reconnects=short,
+        flight_status=flight_status,
+        flight_reason=flight_reason,
+    )
+
+
+def judge_run(plan: Plan, track: FlownTrack, trace: LinkTrace) -> Verdict:
+    """:func:`judge` with the figures taken from the plan and the flight."""
+    planned_out = None if plan.longest_outage_m is None else plan.longest_outage_m / plan.speed_mps
+    return judge(
+        trace,
+        max_disconnect_s=plan.max_disconnect_s,
+        min_reconnect_s=plan.min_reconnect_s,
+        planned_feasible=plan.feasible,
+        planned_length_m=plan.length_m,
+        planned_longest_outage_s=planned_out,
+        flight_status=track.status,
+        flight_reason=track.reason,
+        plan_reason=plan.reason,
+    )
+
+
+def summary(
+    verdict: Verdict,
+    trace: LinkTrace,
+    *,
+    scenario: str,
+    method: str,
+    airframe: str,
+    seed: int,
+    planned_outages: list[dict[str, float]] | None = None,
+) -> dict[str, Any]:
+    """The ``summary.json`` object (JSON-ready: finite floats, plain types)."""
+    limit = verdict.max_disconnect_s
+    return {
+        "scenario": scenario,
+        "method": method,
+        "airframe": airframe,
+        "link_model": trace.model,
+        "seed": seed,
+        "feasible": verdict.planned_feasible,
+        "planned_length_m": verdict.planned_length_m,
+        "flown_length_m": verdict.flown_length_m,
+        "flight_status": verdict.flight_status,
+        "flight_reason": verdict.flight_reason,
+        "duration_s": float(trace.t_s[-1] - trace.t_s[0]) if trace.n else 0.0,
+        "max_disconnect_s": limit,
+        "min_reconnect_s": verdict.min_reconnect_s,
+        "planned_longest_outage_s": verdict.planned_longest_outage_s,
+        "flown_longest_outage_s": verdict.flown_longest_outage_s,
+        "flown_longest_outage_m": verdict.flown_longest_outage_m,
+        "time_over_limit_s": verdict.time_over_limit_s,
+        "planned_outages": planned_outages or [],
+        "outages": [
+            {
+                "start_s": o.start_s,
+                "end_s": o.end_s,
+                "duration_s": o.duration_s,
+                "start_m": o.start_m,
+                "length_m": o.length_m,
+                "at_start": o.at_start,
+                "at_finish": o.at_finish,
+                "over_limit": o.duration_s > limit + TIME_TOL_S,
+            }
+            for o in trace.outages
+        ],
+        "handovers": len(trace.handovers),
+        "handover_events": [
+            {
+                "t_s": h.t_s,
+                "s_m": h.s_m,
+                "from": trace.station_names[h.from_station],
+                "to": trace.station_names[h.to_station],
+            }
+            for h in trace.handovers
+        ],
+        "short_reconnects": [
+            {"start_s": s.start_s, "duration_s": s.duration_s, "start_m": s.start_m}
+            for s in verdict.short_reconnects
+        ],
+        "verdict": verdict.word,
+        "reason": verdict.reason,
+    }
+
+
+def planned_outages(plan: Plan) -> list[dict[str, float]]:
+    """The plan's outage runs with their durations at the planned speed."""
+    if plan.check is None:
+        return []
+    return [
+        {"start_m": o.start_m, "length_m": o.length_m, "duration_s": o.length_m / plan.speed_mps}
+        for o in plan.check.outages
+    ]
