@@ -1,0 +1,59 @@
+"""``tether scenario``: list the bundled scenarios, check a scenario file."""
+
+from __future__ import annotations
+
+import argparse
+
+from planning.coverage import covered_fraction
+from planning.problem import coverage_disks
+from scenarios import library
+from scenarios.commands._common import load_scenario, print_json, table
+
+HELP = "list bundled scenarios or check a scenario file"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    sub.add_parser("list", help="list the bundled scenarios", description="list the bundled scenarios")
+    chk = sub.add_parser("check", help="validate a scenario and report its coverage",
+                         description="validate a scenario and report its coverage")
+    chk.add_argument("scenario", metavar="SCENARIO", help="a scenario file or bundled name")
+    chk.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.action == "list":
+        for name in library.bundled_names():
+            s = library.load(name)
+            print(f"{name:<24} {s.description}")
+        return 0
+    s = load_scenario(args.scenario)
+    disks = coverage_disks(s)
+    w, h = s.area.width_m, s.area.height_m
+    stations = []
+    for i, (st, (_, _, r)) in enumerate(zip(s.stations, disks, strict=True)):
+        notes = []
+        if not (0 <= st.x_m <= w and 0 <= st.y_m <= h):
+            notes.append("outside the area")
+        if r <= 0:
+            notes.append("no coverage at the flight altitude")
+        stations.append({"index": i, "name": st.name or f"#{i}", "x_m": st.x_m, "y_m": st.y_m,
+                         "height_m": st.height_m, "coverage_radius_m": float(r), "notes": notes})
+    frac = covered_fraction(disks, w, h)
+    if args.json:
+        print_json({"scenario": s.name, "source": s.source, "valid": True,
+                    "covered_fraction": frac, "stations": stations})
+        return 0
+    print(f"{s.source}: valid scenario '{s.name}'")
+    print(table([
+        ("area", f"{w:g} x {h:g} m"),
+        ("altitude, speed", f"{s.uav.altitude_m:g} m, {s.uav.speed_mps:g} m/s"),
+        ("outage limit", f"{s.mission.max_disconnect_s:g} s ({s.max_disconnect_m:g} m)"),
+        ("stations", str(len(s.stations))),
+        ("area covered", f"{100 * frac:.1f}%"),
+    ]))
+    for st in stations:
+        note = f"  ({'; '.join(st['notes'])})" if st["notes"] else ""
+        print(f"  {st['name']:<10} at ({st['x_m']:8.1f}, {st['y_m']:8.1f}) m  "
+              f"radius {st['coverage_radius_m']:6.1f} m{note}")
+    return 0
