@@ -1,0 +1,479 @@
+"""Hot kernels (numba) of the exact planners: an array-backed heap, the outage/reconnect
+transition of one straight step, and the label-setting searches built on them.
+
+A *state* at a point of a path is ``(in_cover, c, run)``:
+
+* ``in_cover``: the point is covered;
+* ``c``: connected length (metres) of the current connected stretch, saturated at ``m_r``
+  (``tau_min`` as a length). A stretch that does not follow an outage is exempt from
+  ``tau_min`` and starts saturated. With ``m_r = 0`` every ``c`` is 0;
+* ``run``: when uncovered, the length of the outage run so far (0 when covered).
+
+All coverage comes from :func:`planning._kernels.segment_cover`, the checker's own kernel.
+The tests here are strict (``run <= d_max``, ``c >= m_r`` with no slack) while the checker
+allows ``1e-6`` m, so a path the planners accept always passes the checker.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planning._kernels import segment_cover
+
+# ---------------------------------------------------------------------------------------------
+# an array-backed binary min-heap of (key, value)
+
+
+@njit(cache=True)
+def heap_push(keys, vals, n, key, val):  # type: ignore[no-untyped-def]
+    """Push ``(key, val)`` onto the heap of size ``n`` (capacity must exceed ``n``); returns
+    the new size."""
+    i = n
+    keys[i] = key
+    vals[i] = val
+    while i > 0:
+        p = (i - 1) >> 1
+        if keys[p] <= keys[i]:
+            break
+        keys[p], keys[i] = keys[i], keys[p]
+        vals[p], vals[i] = vals[i], vals[p]
+        i = p
+    return n + 1
+
+
+@njit(cache=True)
+def heap_pop(keys, vals, n):  # type: ignore[no-untyped-def]
+    """Pop the smallest key from a heap of size ``n >= 1``: ``(key, val, new_size)``."""
+    key = keys[0]
+    val = vals[0]
+    n -= 1
+    if n > 0:
+        keys[0] = keys[n]
+        vals[0] = vals[n]
+        i = 0
+        while True:
+            a = 2 * i + 1
+            if a >= n:
+                break
+            b = a + 1
+            m = b if b < n and keys[b] < keys[a] else a
+            if keys[m] >= keys[i]:
+                break
+            keys[m], keys[i] = keys[i], keys[m]
+            vals[m], vals[i] = vals[i], vals[m]
+            i = m
+    return key, val, n
+
+
+@njit(cache=True)
+def grow_f(a, n):  # type: ignore[no-untyped-def]
+    out = np.empty(n, dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@njit(cache=True)
+def grow_i(a, n):  # type: ignore[no-untyped-def]
+    out = np.empty(n, dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@njit(cache=True)
+def grow_b(a, n):  # type: ignore[no-untyped-def]
+    out = np.zeros(n, dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# one straight step
+
+
+@njit(cache=True)
+def step_state(ax, ay, bx, by, cx, cy, r, lo, hi, in_cover, c, run, d_max, m_r):  # type: ignore[no-untyped-def]
+    """Carry a state ``(in_cover, c, run)`` along segment A->B (metres).
+
+    Returns ``(ok, in_cover, c, run, length)``: ``ok`` is False when the step makes an outage
+    run exceed ``d_max`` or ends a connected stretch that follows an outage before it reaches
+    ``m_r``. The stretch still open at B is not judged (it may end at the finish, exempt).
+    """
+    dx = bx - ax
+    dy = by - ay
+    seg = math.sqrt(dx * dx + dy * dy)
+    n = segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi)
+    pos = 0.0
+    for k in range(n):
+        a = lo[k]
+        b = hi[k]
+        if a > pos or not in_cover:
+            if in_cover:
+                if c < m_r:
+                    return False, in_cover, c, run, seg
+                run = a - pos
+            else:
+                run += a - pos
+            if run > d_max:
+                return False, in_cover, c, run, seg
+            in_cover = True
+            c = b - a
+            run = 0.0
+        else:
+            c += b - pos
+        pos = b
+    if pos < seg:
+        if in_cover:
+            if c < m_r:
+                return False, in_cover, c, run, seg
+            run = seg - pos
+            in_cover = False
+        else:
+            run += seg - pos
+        if run > d_max:
+            return False, in_cover, c, run, seg
+    if c > m_r:
+        c = m_r
+    return True, in_cover, c, run, seg
+
+
+@njit(cache=True)
+def point_covered(x, y, cx, cy, r, lo, hi):  # type: ignore[no-untyped-def]
+    """True when the point is covered (the checker's zero-length-segment rule)."""
+    return segment_cover(x, y, x, y, cx, cy, r, lo, hi) > 0
+
+
+# ---------------------------------------------------------------------------------------------
+# label setting over a set of points (the continuous planner's graph)
+
+
+@njit(cache=True)
+def graph_search(px, py, layer, max_skip, start, finish, cx, cy, r, d_max, m_r, max_labels):  # type: ignore[no-untyped-def]
+    """Shortest feasible polyline from ``start`` to ``finish`` through points ``(px, py)``.
+
+    Every pair of points is a candidate edge (``layer[u] < 0``), or only pairs with
+    ``1 <= layer[v] - layer[u] <= max_skip`` (a corridor). Edges are evaluated lazily, when a
+    label leaves the heap (A* with the straight-line distance to the finish). Labels are
+    Pareto-optimal ``(D, c, run)`` per point; with ``m_r = 0`` and covered intermediate points
+    one label per point survives, and the search is Dijkstra's.
+
+    Returns ``(path, length, labels, edges)``: the point indices of the path (empty when
+    there is none, or when ``max_labels`` labels were made), its length (m), the number of
+    labels created and of edges evaluated.
+    """
+    n = px.shape[0]
+    lo = np.empty(max(cx.shape[0], 1))
+    hi = np.empty(max(cx.shape[0], 1))
+    fx = px[finish]
+    fy = py[finish]
+    h = np.empty(n)
+    cov = np.zeros(n, dtype=np.bool_)
+    for v in range(n):
+        h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
+        cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+    cap = 4 * n + 16
+    l_node = np.empty(cap, dtype=np.int64)
+    l_prev = np.empty(cap, dtype=np.int64)
+    l_next = np.empty(cap, dtype=np.int64)
+    l_d = np.empty(cap)
+    l_c = np.empty(cap)
+    l_run = np.empty(cap)
+    l_cov = np.zeros(cap, dtype=np.bool_)
+    l_alive = np.zeros(cap, dtype=np.bool_)
+    head = np.full(n, -1, dtype=np.int64)
+    settled = np.zeros(n, dtype=np.bool_)
+    hk = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    hn = 0
+    nl = 1
+    l_node[0] = start
+    l_prev[0] = -1
+    l_next[0] = -1
+    l_d[0] = 0.0
+    l_c[0] = m_r
+    l_run[0] = 0.0
+    l_cov[0] = cov[start]
+    l_alive[0] = True
+    head[start] = 0
+    hn = heap_push(hk, hv, hn, h[start], 0)
+    edges = 0
+    single = m_r <= 0.0
+    while hn > 0:
+        _, li, hn = heap_pop(hk, hv, hn)
+        if not l_alive[li]:
+            continue
+        u = l_node[li]
+        if u == finish:
+            cnt = 0
+            k = li
+            while k >= 0:
+                cnt += 1
+                k = l_prev[k]
+            path = np.empty(cnt, dtype=np.int64)
+            k = li
+            for q in range(cnt - 1, -1, -1):
+                path[q] = l_node[k]
+                k = l_prev[k]
+            return path, l_d[li], nl, edges
+        if single:
+            if settled[u]:
+                continue
+            settled[u] = True
+        du = l_d[li]
+        for v in range(n):
+            if v == u or v == start:
+                continue
+            if layer[u] >= 0:
+                dl = layer[v] - layer[u]
+                if dl < 1 or dl > max_skip:
+                    continue
+            if single and settled[v]:
+                continue
+            dist = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
+            nd = du + dist
+            # cheap pre-check: a label already at v that is at least as good as anything
+            # this edge could make
+            skip = False
+            k = head[v]
+            while k >= 0:
+                if l_alive[k] and l_d[k] <= nd and l_c[k] >= m_r and l_run[k] == 0.0:
+                    skip = True
+                    break
+                k = l_next[k]
+            if skip:
+                continue
+            edges += 1
+            if single and dist <= d_max and (l_cov[li] or l_run[li] == 0.0) and (
+                cov[v] or v == finish
+            ):
+                ok, ncov, nc, nrun = True, cov[v], 0.0, 0.0
+            else:
+                ok, ncov, nc, nrun, _ = step_state(
+                    px[u], py[u], px[v], py[v], cx, cy, r, lo, hi,
+                    l_cov[li], l_c[li], l_run[li], d_max, m_r,
+                )
+            if not ok:
+                continue
+            # dominance against v's labels
+            dominated = False
+            k = head[v]
+            while k >= 0:
+                if (
+                    l_alive[k]
+                    and l_cov[k] == ncov
+                    and l_d[k] <= nd
+                    and l_c[k] >= nc
+                    and l_run[k] <= nrun
+                ):
+                    dominated = True
+                    break
+                k = l_next[k]
+            if dominated:
+                continue
+            k = head[v]
+            while k >= 0:
+                if (
+                    l_alive[k]
+                    and l_cov[k] == ncov
+                    and nd <= l_d[k]
+                    and nc >= l_c[k]
+                    and nrun <= l_run[k]
+                ):
+                    l_alive[k] = False
+                k = l_next[k]
+            if nl >= max_labels:
+                return np.empty(0, dtype=np.int64), np.inf, nl, edges
+            if nl == l_node.shape[0]:
+                m = 2 * nl
+                l_node = grow_i(l_node, m)
+                l_prev = grow_i(l_prev, m)
+                l_next = grow_i(l_next, m)
+                l_d = grow_f(l_d, m)
+                l_c = grow_f(l_c, m)
+                l_run = grow_f(l_run, m)
+                l_cov = grow_b(l_cov, m)
+                l_alive = grow_b(l_alive, m)
+            l_node[nl] = v
+            l_prev[nl] = li
+            l_next[nl] = head[v]
+            head[v] = nl
+            l_d[nl] = nd
+            l_c[nl] = nc
+            l_run[nl] = nrun
+            l_cov[nl] = ncov
+            l_alive[nl] = True
+            if hn == hk.shape[0]:
+                hk = grow_f(hk, 2 * hn)
+                hv = grow_i(hv, 2 * hn)
+            hn = heap_push(hk, hv, hn, nd + h[v], nl)
+            nl += 1
+    return np.empty(0, dtype=np.int64), np.inf, nl, edges
+
+
+# ---------------------------------------------------------------------------------------------
+# label setting on the paper's grid (grid-exact)
+
+
+@njit(cache=True)
+def _step_run(i_in, step, pre, gap, suf, anyc, d_max):  # type: ignore[no-untyped-def]
+    # planning.grid.step_run, repeated here so this module does not import planning.grid
+    tol = 1e-6
+    if anyc == 0.0:
+        out = i_in + step
+        return out if out <= d_max + tol else -1.0
+    if i_in + pre > d_max + tol or gap > d_max + tol or suf > d_max + tol:
+        return -1.0
+    return suf
+
+
+@njit(cache=True)
+def grid_search(  # type: ignore[no-untyped-def]
+    nx, cell, offsets, step, profile, gs, gf, fx, fy,
+    init_cov, init_c, init_run, cx, cy, r, d_max, m_r, max_labels,
+):
+    """Exact shortest walk on the grid from node ``gs`` to node ``gf`` then to ``(fx, fy)``.
+
+    Labels are Pareto-optimal per node. With ``m_r = 0`` a label is ``(D, I)`` and steps use
+    the grid's precomputed ``profile`` with the paper-dp step rule (``planning.grid.step_run``),
+    so any walk paper-dp accepts is a walk this search considers. With ``m_r > 0`` a label is
+    ``(D, cov, c, run)`` carried with :func:`step_state`. A* on the distance to ``gf``.
+
+    ``init_*`` is the state after the attachment segment from the start point to ``gs``. The
+    attachment from ``gf`` to the finish point is checked when a label leaves the heap at
+    ``gf``. Returns ``(nodes, length_to_gf, labels)`` (``nodes`` empty when there is none).
+    """
+    n = profile.shape[0]
+    ny = n // nx
+    n_off = offsets.shape[0]
+    lo = np.empty(max(cx.shape[0], 1))
+    hi = np.empty(max(cx.shape[0], 1))
+    gfi = gf % nx
+    gfj = gf // nx
+    tau = m_r > 0.0
+    cap = 4 * n + 16
+    l_node = np.empty(cap, dtype=np.int64)
+    l_prev = np.empty(cap, dtype=np.int64)
+    l_next = np.empty(cap, dtype=np.int64)
+    l_d = np.empty(cap)
+    l_c = np.empty(cap)
+    l_run = np.empty(cap)
+    l_cov = np.zeros(cap, dtype=np.bool_)
+    l_alive = np.zeros(cap, dtype=np.bool_)
+    head = np.full(n, -1, dtype=np.int64)
+    hk = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    hn = 0
+    l_node[0] = gs
+    l_prev[0] = -1
+    l_next[0] = -1
+    l_d[0] = 0.0
+    l_c[0] = init_c
+    l_run[0] = init_run
+    l_cov[0] = init_cov
+    l_alive[0] = True
+    head[gs] = 0
+    nl = 1
+    hn = heap_push(hk, hv, hn, cell * math.sqrt((gs % nx - gfi) ** 2 + (gs // nx - gfj) ** 2), 0)
+    while hn > 0:
+        _, li, hn = heap_pop(hk, hv, hn)
+        if not l_alive[li]:
+            continue
+        u = l_node[li]
+        ui = u % nx
+        uj = u // nx
+        if u == gf:
+            ok, _, _, _, _ = step_state(
+                ui * cell, uj * cell, fx, fy, cx, cy, r, lo, hi,
+                l_cov[li], l_c[li], l_run[li], d_max, m_r,
+            )
+            if ok:
+                cnt = 0
+                k = li
+                while k >= 0:
+                    cnt += 1
+                    k = l_prev[k]
+                path = np.empty(cnt, dtype=np.int64)
+                k = li
+                for q in range(cnt - 1, -1, -1):
+                    path[q] = l_node[k]
+                    k = l_prev[k]
+                return path, l_d[li], nl
+        du = l_d[li]
+        for o in range(n_off):
+            vi = ui + offsets[o, 0]
+            vj = uj + offsets[o, 1]
+            if vi < 0 or vi >= nx or vj < 0 or vj >= ny:
+                continue
+            v = vj * nx + vi
+            nd = du + step[o]
+            if tau:
+                ok, ncov, nc, nrun, _ = step_state(
+                    ui * cell, uj * cell, vi * cell, vj * cell, cx, cy, r, lo, hi,
+                    l_cov[li], l_c[li], l_run[li], d_max, m_r,
+                )
+                if not ok:
+                    continue
+            else:
+                nrun = _step_run(
+                    l_run[li], step[o], profile[u, o, 0], profile[u, o, 1],
+                    profile[u, o, 2], profile[u, o, 3], d_max,
+                )
+                if nrun < 0.0:
+                    continue
+                ncov = nrun == 0.0
+                nc = 0.0
+            dominated = False
+            k = head[v]
+            while k >= 0:
+                if (
+                    l_alive[k]
+                    and l_cov[k] == ncov
+                    and l_d[k] <= nd
+                    and l_c[k] >= nc
+                    and l_run[k] <= nrun
+                ):
+                    dominated = True
+                    break
+                k = l_next[k]
+            if dominated:
+                continue
+            k = head[v]
+            while k >= 0:
+                if (
+                    l_alive[k]
+                    and l_cov[k] == ncov
+                    and nd <= l_d[k]
+                    and nc >= l_c[k]
+                    and nrun <= l_run[k]
+                ):
+                    l_alive[k] = False
+                k = l_next[k]
+            if nl >= max_labels:
+                return np.empty(0, dtype=np.int64), np.inf, nl
+            if nl == l_node.shape[0]:
+                m = 2 * nl
+                l_node = grow_i(l_node, m)
+                l_prev = grow_i(l_prev, m)
+                l_next = grow_i(l_next, m)
+                l_d = grow_f(l_d, m)
+                l_c = grow_f(l_c, m)
+                l_run = grow_f(l_run, m)
+                l_cov = grow_b(l_cov, m)
+                l_alive = grow_b(l_alive, m)
+            l_node[nl] = v
+            l_prev[nl] = li
+            l_next[nl] = head[v]
+            head[v] = nl
+            l_d[nl] = nd
+            l_c[nl] = nc
+            l_run[nl] = nrun
+            l_cov[nl] = ncov
+            l_alive[nl] = True
+            if hn == hk.shape[0]:
+                hk = grow_f(hk, 2 * hn)
+                hv = grow_i(hv, 2 * hn)
+            hn = heap_push(hk, hv, hn, nd + cell * math.sqrt((vi - gfi) ** 2 + (vj - gfj) ** 2), nl)
+            nl += 1
+    return np.empty(0, dtype=np.int64), np.inf, nl

@@ -1,0 +1,302 @@
+"""``exact``: the continuous shortest path under the outage limit (no grid).
+
+Why a finite graph is enough (``shared/notes/problem.md``, "Continuous optimum"): inside
+coverage and inside an outage a bend can be straightened without lengthening any outage run,
+so an optimal path is a polyline whose bends lie on coverage circles (circle-circle
+intersections included). Every bend is covered, so the outage counter resets at every node.
+
+The planner works in three stages:
+
+1. **Graph.** Nodes are ``L_S``, ``L_F``, ``M`` samples on every circle (inside the area),
+   every circle-circle and circle-edge intersection in the area, and the nearest points of
+   every pair of clipped disks (and of ``L_S``/``L_F`` to every disk) that lie within
+   ``d_max`` of each other; the last are what the bottleneck path uses
+   (:mod:`planning.bottleneck`), so the graph has a feasible path whenever one exists. An
+   edge is any straight segment whose outage runs all fit ``d_max`` (evaluated lazily with
+   the checker's own coverage kernel). A* over this graph gives an upper bound on the optimum
+   that converges from above as ``M`` grows.
+2. **Polish.** Each bend slides along its circle: a corridor graph with ``2 m + 1`` samples
+   per bend in a window around the current position (both circles for an intersection
+   point), edges between consecutive bends or skipping one, searched exactly; the window
+   shrinks around the best position until it is below a micrometre. Each round's path is
+   feasible and no longer than the last.
+3. **Verify.** The result is checked with :func:`planning.checker.check_path`; if the polish
+   ever produced something the checker refuses, the graph path is returned instead.
+
+With ``tau_min`` the same graphs are searched with labels that also carry the connected
+length since the last outage (Pareto-optimal per node). Bends stay on circles: a connected
+stretch of any length can be made of chords inside a disk.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planning import bottleneck
+from planning._search_kernels import graph_search
+from planning.checker import check_path
+from planning.problem import Problem
+
+#: Label budget of one search (a search that makes more gives up and says so).
+MAX_LABELS = 20_000_000
+#: Bend samples on each side of the current position in a polish round.
+POLISH_SIDE = 4
+#: Polish stops when every window is below this arc length (m).
+POLISH_TOL_M = 1e-7
+POLISH_MAX_ROUNDS = 400
+#: Area test slack (m), as in the checker.
+AREA_TOL_M = 1e-7
+
+
+def default_samples(n_disks: int) -> int:
+    """Samples per circle when the caller does not choose: about 2000 graph nodes in all,
+    between 16 and 96 per circle."""
+    return int(min(96, max(16, 2000 // max(n_disks, 1))))
+
+
+@dataclass
+class _Nodes:
+    """Graph nodes: coordinates and where each lies (circle index and angle, twice for an
+    intersection point; -1 when the node cannot slide)."""
+
+    x: list[float]
+    y: list[float]
+    ca: list[int]
+    ta: list[float]
+    cb: list[int]
+    tb: list[float]
+
+    def add(self, x: float, y: float, ca: int = -1, ta: float = 0.0, cb: int = -1,
+            tb: float = 0.0) -> None:
+        self.x.append(float(x))
+        self.y.append(float(y))
+        self.ca.append(ca)
+        self.ta.append(float(ta))
+        self.cb.append(cb)
+        self.tb.append(float(tb))
+
+
+def _inside(x: float, y: float, w: float, h: float) -> bool:
+    return -AREA_TOL_M <= x <= w + AREA_TOL_M and -AREA_TOL_M <= y <= h + AREA_TOL_M
+
+
+def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _Nodes:
+    """Nodes of the stage-1 graph (index 0 the start, 1 the finish)."""
+    w, h = problem.width_m, problem.height_m
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    use = bottleneck.usable_disks(problem)
+    nodes = _Nodes([], [], [], [], [], [])
+    nodes.add(*problem.start_m)
+    nodes.add(*problem.finish_m)
+    d_max = problem.max_disconnect_m
+    idx = np.flatnonzero(use)
+    for k in idx:
+        for q in range(samples):
+            t = 2.0 * math.pi * q / samples
+            x, y = cx[k] + r[k] * math.cos(t), cy[k] + r[k] * math.sin(t)
+            if _inside(x, y, w, h):
+                nodes.add(x, y, int(k), t)
+        # circle-edge intersections
+        for ex in (0.0, w):
+            s2 = r[k] ** 2 - (ex - cx[k]) ** 2
+            if s2 >= 0:
+                for sg in (-1.0, 1.0):
+                    y = cy[k] + sg * math.sqrt(s2)
+                    if -AREA_TOL_M <= y <= h + AREA_TOL_M:
+                        nodes.add(ex, y, int(k), math.atan2(y - cy[k], ex - cx[k]))
+        for ey in (0.0, h):
+            s2 = r[k] ** 2 - (ey - cy[k]) ** 2
+            if s2 >= 0:
+                for sg in (-1.0, 1.0):
+                    x = cx[k] + sg * math.sqrt(s2)
+                    if -AREA_TOL_M <= x <= w + AREA_TOL_M:
+                        nodes.add(x, ey, int(k), math.atan2(ey - cy[k], x - cx[k]))
+    # circle-circle intersections
+    for a_i, a in enumerate(idx):
+        for b in idx[a_i + 1:]:
+            dx, dy = cx[b] - cx[a], cy[b] - cy[a]
+            dc = math.hypot(dx, dy)
+            if dc == 0.0 or dc >= r[a] + r[b] or dc <= abs(r[a] - r[b]):
+                continue
+            along = (r[a] ** 2 - r[b] ** 2 + dc * dc) / (2.0 * dc)
+            half = math.sqrt(max(r[a] ** 2 - along * along, 0.0))
+            mx, my = cx[a] + along * dx / dc, cy[a] + along * dy / dc
+            for sg in (-1.0, 1.0):
+                x, y = mx - sg * half * dy / dc, my + sg * half * dx / dc
+                if _inside(x, y, w, h):
+                    nodes.add(x, y, int(a), math.atan2(y - cy[a], x - cx[a]),
+                              int(b), math.atan2(y - cy[b], x - cx[b]))
+    # nearest points of clipped disks within d_max (the bottleneck path's own points)
+    kk = len(r)
+    wt, pts = bn.weights_m, bn.points_m
+    for a_i, a in enumerate(idx):
+        for b in list(idx[a_i + 1:]) + [kk, kk + 1]:
+            if not wt[a, b] <= d_max:
+                continue
+            if wt[a, b] == 0.0 and b < kk:
+                # overlapping: only needed when their intersection points lie outside the area
+                px, py = pts[a, b]
+                nodes.add(px, py)
+                continue
+            for i, j in ((a, b), (b, a)):
+                if j >= kk and i >= kk:
+                    continue
+                if i >= kk:
+                    continue
+                px, py = pts[i, j]
+                if math.isclose(math.hypot(px - cx[i], py - cy[i]), r[i], abs_tol=1e-6):
+                    nodes.add(px, py, int(i), math.atan2(py - cy[i], px - cx[i]))
+                else:
+                    nodes.add(px, py)
+    return nodes
+
+
+def _search(
+    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64],
+    layer: NDArray[np.int64], skip: int, finish: int,
+) -> tuple[NDArray[np.int64], float, int, int]:
+    path, length, labels, edges = graph_search(
+        x, y, layer, skip, 0, finish, problem.cx, problem.cy, problem.r,
+        problem.max_disconnect_m, problem.min_reconnect_m, MAX_LABELS,
+    )
+    return path, float(length), int(labels), int(edges)
+
+
+def _polish(
+    problem: Problem, nodes: _Nodes, path: list[int], window0: float
+) -> tuple[NDArray[np.float64], int]:
+    """Stage 2: slide the bends along their circles. Returns waypoints and rounds used."""
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    w, h = problem.width_m, problem.height_m
+    # one record per bend: [x, y, ca, ta, cb, tb, window_a, window_b]
+    bends = [
+        [nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i],
+         window0, window0]
+        for i in path
+    ]
+    m = POLISH_SIDE
+    rounds = 0
+    best_len = math.inf
+    for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
+        xs: list[float] = []
+        ys: list[float] = []
+        ls: list[int] = []
+        src: list[tuple[int, int, int]] = []  # (bend, circle slot 0/1/-1, k)
+        for li, b in enumerate(bends):
+            xs.append(b[0])
+            ys.append(b[1])
+            ls.append(li)
+            src.append((li, -1, 0))
+            if li == 0 or li == len(bends) - 1:
+                continue
+            for slot in (0, 1):
+                c = int(b[2 + 2 * slot])
+                if c < 0:
+                    continue
+                t0 = b[3 + 2 * slot]
+                win = b[6 + slot]
+                for k in range(-m, m + 1):
+                    if k == 0:
+                        continue
+                    t = t0 + win * k / m
+                    px, py = cx[c] + r[c] * math.cos(t), cy[c] + r[c] * math.sin(t)
+                    if _inside(px, py, w, h):
+                        xs.append(px)
+                        ys.append(py)
+                        ls.append(li)
+                        src.append((li, slot, k))
+        finish = len(xs) - 1
+        p, length, _, _ = _search(
+            problem, np.array(xs), np.array(ys), np.array(ls, dtype=np.int64), 2, finish
+        )
+        if len(p) == 0:  # cannot happen: the current path is in the corridor
+            break
+        new = []
+        for q in p:
+            li, slot, k = src[int(q)]
+            b = list(bends[li])
+            if slot >= 0:
+                c = int(b[2 + 2 * slot])
+                win = b[6 + slot]
+                t = b[3 + 2 * slot] + win * k / m
+                b = [xs[int(q)], ys[int(q)], c, t, -1, 0.0,
+                     win if abs(k) == m else win * 0.5, 0.0]
+            else:
+                b[6] *= 0.5
+                b[7] *= 0.5
+            new.append(b)
+        bends = new
+        improved = length < best_len - 1e-9
+        best_len = min(best_len, length)
+        widest = 0.0
+        for b in bends[1:-1]:
+            for slot in (0, 1):
+                c = int(b[2 + 2 * slot])
+                if c >= 0:
+                    widest = max(widest, b[6 + slot] * r[c])
+        if widest < POLISH_TOL_M and not improved:
+            break
+    return np.array([[b[0], b[1]] for b in bends], dtype=np.float64), rounds
+
+
+def solve(
+    problem: Problem, samples_per_circle: int | None = None, polish: bool = True
+) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
+    """The continuous shortest feasible path.
+
+    Parameters
+    ----------
+    problem
+        The planning problem (metres).
+    samples_per_circle
+        ``M``, samples on every coverage circle in the stage-1 graph (default:
+        :func:`default_samples`).
+    polish
+        Run stage 2 (sliding the bends); without it the result is the stage-1 graph path.
+
+    Returns
+    -------
+    waypoints, stats, reason
+        Waypoints ``(N, 2)`` (m) or ``None`` when no path exists; statistics
+        (``graph_nodes``, ``graph_edges``, ``labels``, ``graph_length_m``, ``polish_rounds``,
+        ``bottleneck_m``); the reason when there is no path.
+    """
+    bn = bottleneck.solve(problem)
+    use = bottleneck.usable_disks(problem)
+    samples = samples_per_circle if samples_per_circle is not None else default_samples(
+        int(use.sum())
+    )
+    stats: dict[str, Any] = {"samples_per_circle": int(samples), "bottleneck_m": bn.value_m}
+    d_max = problem.max_disconnect_m
+    if bn.value_m > d_max:
+        return None, stats, (
+            f"no path exists: some outage must last {bn.value_m:.1f} m "
+            f"> limit {d_max:.1f} m"
+        )
+    nodes = build_nodes(problem, samples, bn)
+    x, y = np.array(nodes.x), np.array(nodes.y)
+    layer = np.full(len(x), -1, dtype=np.int64)
+    path, length, labels, edges = _search(problem, x, y, layer, 0, 1)
+    stats.update(graph_nodes=len(x), graph_edges=edges, labels=labels)
+    if len(path) == 0:
+        if labels >= MAX_LABELS:
+            return None, stats, f"exact: gave up after {MAX_LABELS} labels"
+        return None, stats, "exact: no feasible path in the graph"
+    stats["graph_length_m"] = length
+    coarse = np.column_stack([x[path], y[path]])
+    if not polish:
+        stats["polish_rounds"] = 0
+        return coarse, stats, ""
+    pts, rounds = _polish(problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples)
+    stats["polish_rounds"] = rounds
+    area = (problem.width_m, problem.height_m)
+    chk = check_path(pts, problem.disks_m, area)
+    if chk.violations(d_max, problem.min_reconnect_m) or chk.length_m > length + 1e-6:
+        stats["polish_fallback"] = True
+        return coarse, stats, ""
+    return pts, stats, ""
