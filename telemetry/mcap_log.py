@@ -1,0 +1,209 @@
+"""The MCAP seam: the only module that imports ``mcap``.
+
+:func:`write_log` writes one run's log: JSON channels with JSON schemas (Foxglove's schema
+names for ``/uav/fix``, ``/uav/pose`` and ``/scene``), message times in simulation
+nanoseconds, zstd chunks closed at every simulated second (a crash loses at most that much),
+the scenario file's text as the attachment ``scenario.toml`` and the run's facts as the
+metadata record ``tether.run`` (both written first, so a truncated log still carries them).
+
+:func:`read_log` reads a log in one forward pass (``mcap``'s stream reader), so it also reads
+a truncated one: it keeps every message before the cut and says how many it recovered.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+from numpy.typing import NDArray
+
+from scenarios.errors import InputError
+from telemetry.schemas import CHANNELS
+
+PROFILE = ""  # no ROS profile: plain JSON channels
+LIBRARY = "tether"
+SCENARIO_ATTACHMENT = "scenario.toml"
+RUN_METADATA = "tether.run"
+
+
+def _json(obj: Any) -> bytes:
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
+
+
+def write_log(
+    path: str | Path,
+    messages: Iterable[tuple[int, str, Mapping[str, Any]]],
+    *,
+    scenario_text: str,
+    metadata: Mapping[str, str],
+    station_names: tuple[str, ...],
+    flush_every_ns: int = 1_000_000_000,
+) -> int:
+    """Write ``messages`` (``(log_time_ns, topic, message)``, in time order) to ``path``.
+
+    Chunks are closed whenever the log time enters a new ``flush_every_ns`` window. Returns
+    the number of messages written. Raises ``ValueError`` on a message out of time order or
+    an unknown topic (programming errors).
+    """
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    count = 0
+    with p.open("wb") as f:
+        writer = Writer(f, compression=CompressionType.ZSTD)
+        writer.start(profile=PROFILE, library=LIBRARY)
+        writer.add_attachment(
+            create_time=0,
+            log_time=0,
+            name=SCENARIO_ATTACHMENT,
+            media_type="application/toml",
+            data=scenario_text.encode(),
+        )
+        writer.add_metadata(RUN_METADATA, dict(metadata))
+        channels: dict[str, int] = {}
+        for topic, schema in CHANNELS.items():
+            sid = writer.register_schema(
+                name=schema["title"], encoding="jsonschema", data=_json(schema)
+            )
+            meta = {"stations": json.dumps(list(station_names))} if topic.startswith("/link/") else {}
+            channels[topic] = writer.register_channel(
+                topic=topic, message_encoding="json", schema_id=sid, metadata=meta
+            )
+        seq: dict[str, int] = dict.fromkeys(channels, 0)
+        last = -1
+        window = -1
+        for t_ns, topic, msg in messages:
+            if t_ns < last:
+                raise ValueError(f"message on {topic} at {t_ns} ns is before {last} ns")
+            if topic not in channels:
+                raise ValueError(f"unknown topic {topic!r}")
+            w = t_ns // flush_every_ns
+            if w != window and window >= 0:
+                writer.flush()  # close the chunk: at most one window is lost in a crash
+            window = w
+            writer.add_message(
+                channel_id=channels[topic],
+                log_time=t_ns,
+                publish_time=t_ns,
+                data=_json(msg),
+                sequence=seq[topic],
+            )
+            seq[topic] += 1
+            last = t_ns
+            count += 1
+        writer.finish()
+    return count
+
+
+@dataclass(frozen=True)
+class LogContent:
+    """What a log holds, read back in one pass.
+
+    ``messages[topic]``: ``(log_time_ns, decoded JSON)`` pairs in file order. ``truncated``:
+    the file ended before its footer; ``problem`` says how reading stopped (empty when it
+    ended cleanly).
+    """
+
+    path: str
+    scenario_text: str | None
+    metadata: dict[str, dict[str, str]]
+    schemas: dict[str, str]
+    channel_metadata: dict[str, dict[str, str]]
+    messages: dict[str, list[tuple[int, Any]]]
+    truncated: bool
+    problem: str = ""
+    attachments: tuple[str, ...] = field(default=())
+
+    @property
+    def message_count(self) -> int:
+        return sum(len(v) for v in self.messages.values())
+
+    def times(self, topic: str) -> NDArray[np.int64]:
+        return np.array([t for t, _ in self.messages.get(topic, [])], dtype=np.int64)
+
+
+def read_log(path: str | Path) -> LogContent:
+    """Read ``path`` forward to its end or to where it was cut.
+
+    Raises :class:`~scenarios.errors.InputError` (one line naming the file) when the file is
+    missing, unreadable or not an MCAP file at all.
+    """
+    p = Path(path)
+    try:
+        f = p.open("rb")
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{p}: is a directory, not an MCAP log") from None
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    schemas: dict[int, str] = {}
+    channels: dict[int, Channel] = {}
+    messages: dict[str, list[tuple[int, Any]]] = {}
+    metadata: dict[str, dict[str, str]] = {}
+    chan_meta: dict[str, dict[str, str]] = {}
+    attachments: list[str] = []
+    scenario_text: str | None = None
+    footer = False
+    problem = ""
+    records = 0
+    with f:
+        head = f.read(8)
+        if len(head) < 8 or not head.startswith(b"\x89MCAP"):
+            raise InputError(f"{p}: not an MCAP file" + (" (empty)" if not head else ""))
+        f.seek(0)
+        reader = StreamReader(f, validate_crcs=True)
+        try:
+            for rec in reader.records:
+                records += 1
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                    chan_meta[rec.topic] = dict(rec.metadata)
+                elif isinstance(rec, Message):
+                    ch = channels.get(rec.channel_id)
+                    if ch is None or ch.message_encoding != "json":
+                        continue
+                    messages.setdefault(ch.topic, []).append((rec.log_time, json.loads(rec.data)))
+                elif isinstance(rec, Attachment):
+                    attachments.append(rec.name)
+                    if rec.name == SCENARIO_ATTACHMENT:
+                        scenario_text = rec.data.decode("utf-8", errors="replace")
+                elif isinstance(rec, Metadata):
+                    metadata[rec.name] = dict(rec.metadata)
+                elif isinstance(rec, Footer):
+                    footer = True
+        except (McapError, EOFError, ValueError, OSError) as exc:
+            # a cut mid-record or mid-chunk: keep what came before
+            problem = f"{type(exc).__name__}: {exc}".strip().rstrip(":")
+        except Exception as exc:  # zstd raises its own error type on a cut chunk
+            if "zstd" not in type(exc).__module__.lower() and "Zstd" not in type(exc).__name__:
+                raise
+            problem = f"{type(exc).__name__}: {exc}"
+    if records == 0:
+        raise InputError(f"{p}: not a readable MCAP file ({problem or 'no records'})")
+    topic_schema = {ch.topic: schemas.get(ch.schema_id, "") for ch in channels.values()}
+    return LogContent(
+        path=str(p),
+        scenario_text=scenario_text,
+        metadata=metadata,
+        schemas=topic_schema,
+        channel_metadata=chan_meta,
+        messages=messages,
+        truncated=not footer,
+        problem=problem if not footer else "",
+        attachments=tuple(attachments),
+    )
+
+
+def finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
