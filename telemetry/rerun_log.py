@@ -215,3 +215,18 @@ def _track(
                 text=[ev_text[i] for i in order], level=[ev_level[i] for i in order]
             ),
         )
+
+
+def open_viewer(path: str | Path) -> None:
+    """Open ``path`` in the rerun viewer that comes with the SDK (a separate process)."""
+    import shutil
+    import subprocess
+    import sys
+
+    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    try:
+        subprocess.Popen([exe, str(path)])
+    except OSError as exc:
+        from scenarios.errors import InputError
+
+        raise InputError(f"--spawn: cannot start the rerun viewer ({exe}): {exc}") from None

@@ -1,0 +1,67 @@
+"""``tether review``: re-measure a run from its MCAP log alone and set planned beside flown."""
+
+from __future__ import annotations
+
+import argparse
+
+from scenarios.commands._common import print_json, table
+from telemetry.report import outage_rows, planned_vs_flown, verdict_line
+from telemetry.review import AGREE_TOL_S, Review, review_log
+
+HELP = "read a run's MCAP log (a truncated one too), recompute its outages, print planned vs flown"
+
+EXIT_FAIL = 4
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("log", metavar="LOG.mcap", help="a log written by tether run")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="save SNR against time (threshold, outages shaded) beside the map")
+    p.epilog = f"exit status: 0 pass, {EXIT_FAIL} the recomputed verdict fails, 2 bad or missing log"
+
+
+def human(r: Review) -> str:
+    s = r.summary
+    if r.truncated:
+        state = f"TRUNCATED ({r.problem or 'no footer'}); covers t = {s['duration_s']:.1f} s of flight"
+    else:
+        state = "complete"
+    rows = [
+        ("log", r.path),
+        ("messages recovered", f"{r.messages_recovered} ({state})"),
+        ("scenario", f"{s['scenario']}" + ("" if r.scenario is not None else " (scenario text missing)")),
+        ("method", str(s["method"])),
+        ("airframe", str(s["airframe"])),
+        ("link model", str(s["link_model"])),
+        ("flight (logged)", str(s["flight_status"])),
+        ("outage limit", f"{s['max_disconnect_s']:g} s"),
+    ]
+    parts = [table(rows), "", "recomputed from /link/snr:", planned_vs_flown(s)]
+    if s.get("outages"):
+        parts += ["", "flown outages:", outage_rows(s)]
+    parts += ["", verdict_line(s)]
+    if r.truncated:
+        parts.append("(the verdict covers the recovered part of the flight only)")
+    if r.logged_summary is None:
+        parts.append("/summary: not in the log" + (" (cut before the end)" if r.truncated else ""))
+    elif r.disagreements:
+        parts.append("/summary DISAGREES with the recomputation: " + "; ".join(r.disagreements))
+    else:
+        parts.append(f"/summary agrees with the recomputation (within {AGREE_TOL_S:g} s)")
+    return "\n".join(parts)
+
+
+def run(args: argparse.Namespace) -> int:
+    r = review_log(args.log)
+    if args.plot:
+        from telemetry.plot import save_review_plot
+
+        save_review_plot(r, args.plot)
+    if args.json:
+        print_json(r.to_json())
+    else:
+        print(human(r))
+        if args.plot:
+            print(f"wrote {args.plot}")
+    return 0 if r.summary["verdict"] == "pass" else EXIT_FAIL

@@ -1,0 +1,40 @@
+"""Rebuild a run's rerun recording from its MCAP log alone (what ``tether replay`` does)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from scenarios.errors import InputError
+from telemetry.review import Review, review_log
+
+
+def replay(log_path: str | Path, rrd_path: str | Path) -> Review:
+    """Read ``log_path``, re-measure it (:func:`telemetry.review.review_log`) and write the
+    recording to ``rrd_path``. The log must carry its scenario (attachment
+    ``scenario.toml``): the 3-D scene needs the stations. Returns the review it drew on."""
+    from telemetry.rerun_log import write_recording
+
+    r = review_log(log_path)
+    if r.scenario is None:
+        raise InputError(f"{log_path}: the log carries no readable scenario.toml attachment")
+    waypoints = np.asarray((r.plan or {}).get("waypoints_m", []), dtype=np.float64).reshape(-1, 2)
+    meta = r.metadata
+    rec_id = "tether:{}:{}:{}:seed{}".format(
+        meta.get("scenario", r.scenario.name),
+        meta.get("method", ""),
+        meta.get("airframe", ""),
+        meta.get("seed", r.scenario.seed),
+    )
+    write_recording(
+        rrd_path,
+        r.scenario,
+        waypoints,
+        r.track,
+        r.trace,
+        max_disconnect_s=r.verdict.max_disconnect_s,
+        recording_id=rec_id,
+        summary=r.logged_summary or r.summary,
+    )
+    return r
