@@ -156,12 +156,11 @@ def check_path(
     connected: list[Stretch] = []
     pos = 0.0
     for a, b in cov:
+        a, b = float(a), float(b)
         if a > pos:
             outages.append(OutageRun(pos, a - pos, at_start=pos == 0.0, at_finish=False))
-        connected.append(
-            Stretch(float(a), float(b - a), after_outage=bool(outages), at_finish=b >= total)
-        )
-        pos = float(b)
+        connected.append(Stretch(a, b - a, after_outage=bool(outages), at_finish=b >= total))
+        pos = b
     if pos < total or not len(cov):
         outages.append(
             OutageRun(pos, total - pos, at_start=pos == 0.0, at_finish=True)
@@ -176,7 +175,7 @@ def check_path(
             and np.all(pts[:, 1] >= -eps)
             and np.all(pts[:, 1] <= h + eps)
         )
-    return PathCheck(total, tuple(outages), tuple(connected), inside)
+    return PathCheck(float(total), tuple(outages), tuple(connected), inside)
 
 
 def _as_points(waypoints_m: ArrayLike) -> NDArray[np.float64]:

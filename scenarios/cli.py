@@ -11,6 +11,7 @@ import argparse
 import importlib
 import importlib.util
 import sys
+import typing
 from collections.abc import Sequence
 
 from scenarios.errors import TetherError
@@ -25,8 +26,15 @@ def _available() -> list[str]:
     ]
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage dump) and exit code 2."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tether",
         description="Plan and validate flights of cellular-connected drones.",
     )

@@ -1,0 +1,76 @@
+"""``tether plan``: the JSON contract, the human table and the exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from planning.checker import check_path
+from planning.problem import coverage_disks
+from scenarios import library
+
+KEYS = {"scenario", "method", "feasible", "length_m", "longest_outage_m", "max_disconnect_s",
+        "speed_mps", "waypoints_m", "outages", "plan_time_s"}
+
+
+def tether(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "scenarios.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_json_contract_and_exit_0() -> None:
+    r = tether("plan", "paper/map2", "--method", "paper-dp", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert KEYS <= set(out)
+    assert out["scenario"] == "paper-map2" and out["method"] == "paper-dp"
+    assert out["feasible"] is True and out["max_disconnect_s"] == 12.0
+    s = library.load("paper/map2")
+    assert out["waypoints_m"][0] == list(s.mission.start_m)
+    assert out["waypoints_m"][-1] == list(s.mission.finish_m)
+    # the numbers are the checker's, recomputed here from the waypoints alone
+    c = check_path(out["waypoints_m"], coverage_disks(s))
+    assert out["length_m"] == pytest.approx(c.length_m)
+    assert out["longest_outage_m"] == pytest.approx(c.longest_outage_m)
+    assert [o["start_m"] for o in out["outages"]] == pytest.approx([o.start_m for o in c.outages])
+    assert [o["length_m"] for o in out["outages"]] == pytest.approx(
+        [o.length_m for o in c.outages])
+    assert out["longest_outage_m"] <= out["max_disconnect_s"] * out["speed_mps"]
+
+
+def test_infeasible_prints_json_and_exits_3() -> None:
+    r = tether("plan", "paper/map2", "--method", "paper-dp", "--max-disconnect-s", "1", "--json")
+    assert r.returncode == 3
+    out = json.loads(r.stdout)
+    assert out["feasible"] is False and out["length_m"] is None and out["waypoints_m"] == []
+
+
+def test_human_table() -> None:
+    r = tether("plan", "paper/map1", "--method", "paper-dp", "--max-disconnect-s", "0")
+    assert r.returncode == 0
+    assert "feasible" in r.stdout and "yes" in r.stdout and "length" in r.stdout
+    r = tether("plan", "paper/map2", "--method", "paper-dp", "--max-disconnect-s", "1")
+    assert r.returncode == 3
+    assert r.stdout.strip().splitlines()[-1].startswith("infeasible:")
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--max-disconnect-s", "-1"], "--max-disconnect-s"),
+        (["--max-disconnect-s", "nan"], "--max-disconnect-s"),
+        (["--cell-m", "0"], "--cell-m"),
+        (["--neighbor-range", "0"], "--neighbor-range"),
+        (["--method", "magic"], "--method"),
+    ],
+)
+def test_bad_options_exit_2_with_one_line(args: list[str], fragment: str) -> None:
+    r = tether("plan", "paper/map2", *args)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert fragment in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert r.stdout == ""

@@ -1,0 +1,191 @@
+"""Scenario files: strict reading, one-line errors naming file and key, bundled lookup."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from scenarios import library
+from scenarios.errors import ScenarioError
+from scenarios.model import load_file, load_text
+
+GOOD = """
+name = "t"
+description = "a test"
+seed = 7
+[area]
+width_m = 1000
+height_m = 800
+[link]
+ref_snr_db = 80
+min_snr_db = 26.02
+[uav]
+altitude_m = 90
+speed_mps = 50
+[mission]
+start_m = [100, 100]
+finish_m = [900, 700]
+max_disconnect_s = 3
+[[stations]]
+x_m = 500
+y_m = 400
+height_m = 12.5
+"""
+
+
+def with_line(text: str, table: str, line: str) -> str:
+    """Insert ``line`` right after the ``[table]`` header."""
+    return text.replace(f"[{table}]\n", f"[{table}]\n{line}\n", 1)
+
+
+def test_good_file_reads_into_typed_records() -> None:
+    s = load_text(GOOD, "good.toml")
+    assert s.name == "t" and s.seed == 7
+    assert s.area.width_m == 1000.0 and isinstance(s.area.width_m, float)
+    assert s.mission.start_m == (100.0, 100.0)
+    assert s.mission.min_reconnect_s == 0.0
+    assert s.link.model == "free-space"
+    assert s.max_disconnect_m == 150.0
+    assert len(s.stations) == 1 and s.stations[0].height_m == 12.5
+    assert s.flight.turbulence == "none" and s.gnss.rate_hz > 0
+    assert s.text == GOOD
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "fragment"),
+    [
+        (with_line(GOOD, "area", "colour = 3"), "area.colour", "unknown key"),
+        (GOOD.replace("width_m = 1000\n", ""), "area.width_m", "missing key"),
+        (GOOD.replace("width_m = 1000", 'width_m = "wide"'), "area.width_m", "must be a number"),
+        (GOOD.replace("width_m = 1000", "width_m = nan"), "area.width_m", "finite"),
+        (GOOD.replace("width_m = 1000", "width_m = inf"), "area.width_m", "finite"),
+        (GOOD.replace("width_m = 1000", "width_m = 0"), "area.width_m", "> 0"),
+        (GOOD.replace("speed_mps = 50", "speed_mps = -5"), "uav.speed_mps", "> 0"),
+        (GOOD.replace("speed_mps = 50", "speed_mps = true"), "uav.speed_mps", "number"),
+        (GOOD.replace("max_disconnect_s = 3", "max_disconnect_s = -1"),
+         "mission.max_disconnect_s", ">= 0"),
+        (GOOD.replace("start_m = [100, 100]", "start_m = [100]"), "mission.start_m", "2 numbers"),
+        (GOOD.replace("start_m = [100, 100]", "start_m = [1100, 100]"),
+         "mission.start_m", "outside the area"),
+        (GOOD.replace("finish_m = [900, 700]", "finish_m = [900, -1]"),
+         "mission.finish_m", "outside the area"),
+        (GOOD.replace('name = "t"', "name = 3"), "name", "string"),
+        (GOOD.replace('name = "t"', 'name = " "'), "name", "empty"),
+        (GOOD.replace("[uav]", "[uav]\nairframe = 3"), "uav.airframe", "string"),
+        (GOOD.replace("[link]", '[link]\nmodel = "magic"'), "link.model", "one of"),
+        (GOOD.replace("seed = 7", "seed = 1.5"), "seed", "integer"),
+        ("extra = 1\n" + GOOD, "extra", "unknown key"),
+        (GOOD + "\nextra = 1\n", "stations[0].extra", "unknown key"),
+        (GOOD.replace("height_m = 12.5", "height_m = -2"), "stations[0].height_m", ">= 0"),
+        (GOOD.replace("[mission]\n", "").replace("start_m = [100, 100]\n", "")
+         .replace("finish_m = [900, 700]\n", "").replace("max_disconnect_s = 3\n", ""),
+         "mission", "missing table"),
+        ("area = 5\n" + GOOD.replace("[area]\nwidth_m = 1000\nheight_m = 800\n", ""),
+         "area", "must be a table"),
+    ],
+)
+def test_bad_values_name_file_and_key(text: str, key: str, fragment: str) -> None:
+    with pytest.raises(ScenarioError) as info:
+        load_text(text, "bad.toml")
+    msg = str(info.value)
+    assert msg.startswith(f"bad.toml: {key}: "), msg
+    assert fragment in msg
+    assert "\n" not in msg
+
+
+def test_malformed_toml_reports_its_line() -> None:
+    text = GOOD.replace("width_m = 1000", "width_m = = 1000")
+    with pytest.raises(ScenarioError) as info:
+        load_text(text, "broken.toml")
+    assert "malformed TOML" in str(info.value)
+    assert "line 6" in str(info.value)
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_file(tmp_path / "nope.toml")
+
+
+def test_stations_outside_area_and_without_coverage_are_allowed() -> None:
+    text = GOOD + "\n[[stations]]\nx_m = -300\ny_m = 4000\nheight_m = 800\n"
+    s = load_text(text, "ok.toml")
+    assert s.stations[1].x_m == -300.0
+
+
+def test_with_mission_validates_overrides() -> None:
+    s = load_text(GOOD, "good.toml")
+    assert s.with_mission(max_disconnect_s=9.0).mission.max_disconnect_s == 9.0
+    with pytest.raises(ScenarioError, match="mission.max_disconnect_s"):
+        s.with_mission(max_disconnect_s=-1.0)
+    with pytest.raises(ScenarioError, match="finite"):
+        s.with_mission(max_disconnect_s=math.nan)
+
+
+def test_bundled_scenarios_are_listed_and_load() -> None:
+    names = library.bundled_names()
+    assert {"paper/map1", "paper/map2"} <= set(names)
+    for name in names:
+        s = library.load(name)
+        assert s.source == f"bundled:{name}"
+        assert s.text.strip()
+
+
+def test_unknown_name_is_one_clear_error() -> None:
+    with pytest.raises(ScenarioError, match="no such file or bundled scenario"):
+        library.load("paper/map9")
+
+
+def _tether(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "scenarios.cli", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+@pytest.mark.parametrize(
+    ("content", "fragment"),
+    [
+        (None, "no such file"),
+        (GOOD.replace("width_m = 1000", "width_m = -1"), "area.width_m: must be > 0"),
+        ("name = ", "malformed TOML"),
+    ],
+)
+def test_cli_bad_scenario_is_one_line_and_exit_2(
+    tmp_path: Path, content: str | None, fragment: str
+) -> None:
+    path = tmp_path / "s.toml"
+    if content is not None:
+        path.write_text(content)
+    r = _tether("scenario", "check", str(path))
+    assert r.returncode == 2
+    assert r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and str(path) in lines[0]
+    assert "Traceback" not in r.stderr
+
+
+def test_cli_scenario_check_reports_radius_and_coverage(tmp_path: Path) -> None:
+    text = (
+        GOOD.replace("width_m = 1000", "width_m = 2000")
+        .replace("height_m = 800", "height_m = 2000")
+        .replace("x_m = 500\ny_m = 400", "x_m = 1000\ny_m = 1000")
+        + "\n[[stations]]\nx_m = -300\ny_m = 4000\nheight_m = 800\n"
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    r = _tether("scenario", "check", str(path))
+    assert r.returncode == 0, r.stderr
+    assert "radius  494.0 m" in r.stdout
+    assert "outside the area; no coverage at the flight altitude" in r.stdout
+    # one disk of r = 494 m wholly inside a 2000 x 2000 m area
+    expected = math.pi * 494.0**2 / (2000 * 2000)
+    assert f"{100 * expected:.1f}%" in r.stdout
+
+
+def test_cli_scenario_list() -> None:
+    r = _tether("scenario", "list")
+    assert r.returncode == 0
+    assert "paper/map1" in r.stdout and "paper/map2" in r.stdout
