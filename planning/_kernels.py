@@ -17,7 +17,7 @@ COVER_TOL_M = 1e-7
 
 
 @njit(cache=True)
-def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):  # type: ignore[no-untyped-def]
+def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):
     """Merged covered intervals of segment A->B, as distances from A (metres).
 
     ``cx, cy, r``: disk centres and radii (shape ``(K,)``; disks with ``r <= 0`` are skipped).
@@ -81,7 +81,7 @@ def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):  # type: ignore[no-untyped
 
 
 @njit(cache=True)
-def segment_profile(ax, ay, bx, by, cx, cy, r, lo, hi):  # type: ignore[no-untyped-def]
+def segment_profile(ax, ay, bx, by, cx, cy, r, lo, hi):
     """Outage profile of segment A->B: ``(length, prefix, max_gap, suffix, any_cover)``.
 
     ``prefix``: uncovered length from A to the first cover (the whole length if none);

@@ -86,9 +86,7 @@ class PathCheck:
         return tuple(
             s
             for s in self.connected
-            if s.after_outage
-            and not s.at_finish
-            and s.length_m < min_reconnect_m - LENGTH_TOL_M
+            if s.after_outage and not s.at_finish and s.length_m < min_reconnect_m - LENGTH_TOL_M
         )
 
     def violations(self, max_disconnect_m: float, min_reconnect_m: float = 0.0) -> list[str]:
@@ -162,9 +160,7 @@ def check_path(
         connected.append(Stretch(a, b - a, after_outage=bool(outages), at_finish=b >= total))
         pos = b
     if pos < total or not len(cov):
-        outages.append(
-            OutageRun(pos, total - pos, at_start=pos == 0.0, at_finish=True)
-        )
+        outages.append(OutageRun(pos, total - pos, at_start=pos == 0.0, at_finish=True))
     inside = True
     if area_m is not None:
         w, h = area_m

@@ -6,7 +6,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def covered_fraction(disks_m: ArrayLike, width_m: float, height_m: float, rows: int = 4000) -> float:
+def covered_fraction(
+    disks_m: ArrayLike, width_m: float, height_m: float, rows: int = 4000
+) -> float:
     """Fraction of the ``width_m x height_m`` area inside at least one disk.
 
     Exact along x (the union of each row's chords), midpoint rule along y with ``rows`` rows:

@@ -73,12 +73,19 @@ def build_grid(problem: Problem, cell_m: float, n_r: int) -> Grid:
     profile = _profiles(nx, ny, cell_m, offsets, problem.cx, problem.cy, problem.r)
     g = Grid(cell_m, nx, ny, offsets, step, profile, 0, 0)
     return Grid(
-        cell_m, nx, ny, offsets, step, profile, g.nearest(problem.start_m), g.nearest(problem.finish_m)
+        cell_m,
+        nx,
+        ny,
+        offsets,
+        step,
+        profile,
+        g.nearest(problem.start_m),
+        g.nearest(problem.finish_m),
     )
 
 
 @njit(cache=True)
-def _profiles(nx, ny, cell, offsets, cx, cy, r):  # type: ignore[no-untyped-def]
+def _profiles(nx, ny, cell, offsets, cx, cy, r):
     n_off = offsets.shape[0]
     out = np.empty((nx * ny, n_off, 4))
     lo = np.empty(max(cx.shape[0], 1))
@@ -103,7 +110,7 @@ def _profiles(nx, ny, cell, offsets, cx, cy, r):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def step_run(i_in, step, pre, gap, suf, anyc, d_max):  # type: ignore[no-untyped-def]
+def step_run(i_in, step, pre, gap, suf, anyc, d_max):
     """Outage run carried out of a step entered with ``i_in`` metres uncovered, or -1 when
     the step would make some run exceed ``d_max`` (metres, with 1e-6 m slack)."""
     tol = 1e-6

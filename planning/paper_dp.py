@@ -44,7 +44,7 @@ def iteration_bound(problem: Problem, grid: Grid, n_r: int) -> float:
 
 
 @njit(cache=True)
-def _relax(nx, ny, offsets, step, profile, start, d_max, max_sweeps):  # type: ignore[no-untyped-def]
+def _relax(nx, ny, offsets, step, profile, start, d_max, max_sweeps):
     n = nx * ny
     n_off = offsets.shape[0]
     d_prev = np.full(n, np.inf)
@@ -72,8 +72,13 @@ def _relax(nx, ny, offsets, step, profile, start, d_max, max_sweeps):  # type: i
                 cand = dp + step[o]
                 if cand < d_cur[q] - 1e-9:
                     run = step_run(
-                        i_prev[p], step[o], profile[p, o, 0], profile[p, o, 1],
-                        profile[p, o, 2], profile[p, o, 3], d_max,
+                        i_prev[p],
+                        step[o],
+                        profile[p, o, 0],
+                        profile[p, o, 1],
+                        profile[p, o, 2],
+                        profile[p, o, 3],
+                        d_max,
                     )
                     if run >= 0.0:
                         d_cur[q] = cand
@@ -107,8 +112,14 @@ def solve(problem: Problem, cell_m: float, n_r: int) -> tuple[np.ndarray | None,
     grid = build_grid(problem, cell_m, n_r)
     max_sweeps = grid.nx * grid.ny + 1
     d, _, pi, sweeps = _relax(
-        grid.nx, grid.ny, grid.offsets, grid.step_m, grid.profile, grid.start,
-        problem.max_disconnect_m, max_sweeps,
+        grid.nx,
+        grid.ny,
+        grid.offsets,
+        grid.step_m,
+        grid.profile,
+        grid.start,
+        problem.max_disconnect_m,
+        max_sweeps,
     )
     stats = {
         "grid_nodes": grid.nx * grid.ny,
@@ -125,8 +136,8 @@ def solve(problem: Problem, cell_m: float, n_r: int) -> tuple[np.ndarray | None,
     if nodes is None:
         return None, stats, "paper-dp's predecessor array does not lead back to the start"
     pts = [grid.xy(k) for k in nodes]
-    if pts[0] != tuple(problem.start_m):
-        pts.insert(0, tuple(problem.start_m))
-    if pts[-1] != tuple(problem.finish_m):
-        pts.append(tuple(problem.finish_m))
+    if pts[0] != problem.start_m:
+        pts.insert(0, problem.start_m)
+    if pts[-1] != problem.finish_m:
+        pts.append(problem.finish_m)
     return np.array(pts, dtype=np.float64), stats, ""

@@ -21,9 +21,7 @@ COMMANDS = ["run", "plan", "fly", "review", "replay", "scenario", "airframes"]
 
 
 def _available() -> list[str]:
-    return [
-        name for name in COMMANDS if importlib.util.find_spec(f"scenarios.commands.{name}")
-    ]
+    return [name for name in COMMANDS if importlib.util.find_spec(f"scenarios.commands.{name}")]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -36,6 +36,4 @@ def load(name_or_path: str | Path) -> Scenario:
     if name in bundled_names():
         res = resources.files(_PACKAGE).joinpath(*f"{name}.toml".split("/"))
         return load_text(res.read_text(encoding="utf-8"), f"bundled:{name}")
-    raise ScenarioError(
-        name, None, "no such file or bundled scenario (see 'tether scenario list')"
-    )
+    raise ScenarioError(name, None, "no such file or bundled scenario (see 'tether scenario list')")

@@ -46,7 +46,10 @@ def load_scenario(name_or_path: str) -> Scenario:
 def with_mission_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:
     """Apply ``--max-disconnect-s`` / ``--min-reconnect-s`` if given (validated)."""
     changes = {}
-    for opt, key in (("max_disconnect_s", "max_disconnect_s"), ("min_reconnect_s", "min_reconnect_s")):
+    for opt, key in (
+        ("max_disconnect_s", "max_disconnect_s"),
+        ("min_reconnect_s", "min_reconnect_s"),
+    ):
         v = getattr(args, opt, None)
         if v is not None:
             if v < 0:

@@ -23,16 +23,37 @@ EXIT_INFEASIBLE = 3
 
 def add_plan_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that plans (plan, fly, run)."""
-    p.add_argument("--method", choices=list(PLANNERS), default=DEFAULT_METHOD,
-                   help=f"planner [default: {DEFAULT_METHOD}]")
-    p.add_argument("--max-disconnect-s", type=finite_float("--max-disconnect-s"), metavar="T",
-                   help="outage limit tau_max (s), overriding the scenario")
-    p.add_argument("--min-reconnect-s", type=finite_float("--min-reconnect-s"), metavar="T",
-                   help="tau_min (s): least connected time after an outage, overriding the scenario")
-    p.add_argument("--cell-m", type=finite_float("--cell-m"), metavar="C",
-                   help="grid spacing of the grid methods (m) [default: V x 1 s]")
-    p.add_argument("--neighbor-range", type=int, default=3, metavar="N",
-                   help="grid neighbour range n_r in cells [default: 3]")
+    p.add_argument(
+        "--method",
+        choices=list(PLANNERS),
+        default=DEFAULT_METHOD,
+        help=f"planner [default: {DEFAULT_METHOD}]",
+    )
+    p.add_argument(
+        "--max-disconnect-s",
+        type=finite_float("--max-disconnect-s"),
+        metavar="T",
+        help="outage limit tau_max (s), overriding the scenario",
+    )
+    p.add_argument(
+        "--min-reconnect-s",
+        type=finite_float("--min-reconnect-s"),
+        metavar="T",
+        help="tau_min (s): least connected time after an outage, overriding the scenario",
+    )
+    p.add_argument(
+        "--cell-m",
+        type=finite_float("--cell-m"),
+        metavar="C",
+        help="grid spacing of the grid methods (m) [default: V x 1 s]",
+    )
+    p.add_argument(
+        "--neighbor-range",
+        type=int,
+        default=3,
+        metavar="N",
+        help="grid neighbour range n_r in cells [default: 3]",
+    )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -49,7 +70,8 @@ def plan_from_args(args: argparse.Namespace) -> tuple[object, Plan]:
 
 def human(p: Plan) -> str:
     rows = [("scenario", p.scenario), ("method", p.method)]
-    limit = f"{p.max_disconnect_s:g} s ({p.max_disconnect_s * p.speed_mps:.0f} m at {p.speed_mps:g} m/s)"
+    d_max = p.max_disconnect_s * p.speed_mps
+    limit = f"{p.max_disconnect_s:g} s ({d_max:.0f} m at {p.speed_mps:g} m/s)"
     rows.append(("outage limit", limit))
     if p.min_reconnect_s > 0:
         rows.append(("min reconnect", f"{p.min_reconnect_s:g} s"))
@@ -59,8 +81,11 @@ def human(p: Plan) -> str:
             ("length", f"{p.check.length_m:.1f} m ({p.check.length_m / p.speed_mps:.1f} s)"),
             ("waypoints", str(len(p.waypoints_m))),
             ("outages", str(len(p.check.outages))),
-            ("longest outage", f"{p.check.longest_outage_m:.1f} m "
-             f"({p.check.longest_outage_m / p.speed_mps:.2f} s)"),
+            (
+                "longest outage",
+                f"{p.check.longest_outage_m:.1f} m "
+                f"({p.check.longest_outage_m / p.speed_mps:.2f} s)",
+            ),
         ]
         if p.check.grazing_m:
             rows.append(("grazing contacts", str(len(p.check.grazing_m))))

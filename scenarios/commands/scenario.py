@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from planning.coverage import covered_fraction
 from planning.problem import coverage_disks
@@ -14,9 +15,14 @@ HELP = "list bundled scenarios or check a scenario file"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
-    sub.add_parser("list", help="list the bundled scenarios", description="list the bundled scenarios")
-    chk = sub.add_parser("check", help="validate a scenario and report its coverage",
-                         description="validate a scenario and report its coverage")
+    sub.add_parser(
+        "list", help="list the bundled scenarios", description="list the bundled scenarios"
+    )
+    chk = sub.add_parser(
+        "check",
+        help="validate a scenario and report its coverage",
+        description="validate a scenario and report its coverage",
+    )
     chk.add_argument("scenario", metavar="SCENARIO", help="a scenario file or bundled name")
     chk.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -30,30 +36,52 @@ def run(args: argparse.Namespace) -> int:
     s = load_scenario(args.scenario)
     disks = coverage_disks(s)
     w, h = s.area.width_m, s.area.height_m
-    stations = []
+    stations: list[dict[str, Any]] = []
     for i, (st, (_, _, r)) in enumerate(zip(s.stations, disks, strict=True)):
         notes = []
         if not (0 <= st.x_m <= w and 0 <= st.y_m <= h):
             notes.append("outside the area")
         if r <= 0:
             notes.append("no coverage at the flight altitude")
-        stations.append({"index": i, "name": st.name or f"#{i}", "x_m": st.x_m, "y_m": st.y_m,
-                         "height_m": st.height_m, "coverage_radius_m": float(r), "notes": notes})
+        stations.append(
+            {
+                "index": i,
+                "name": st.name or f"#{i}",
+                "x_m": st.x_m,
+                "y_m": st.y_m,
+                "height_m": st.height_m,
+                "coverage_radius_m": float(r),
+                "notes": notes,
+            }
+        )
     frac = covered_fraction(disks, w, h)
     if args.json:
-        print_json({"scenario": s.name, "source": s.source, "valid": True,
-                    "covered_fraction": frac, "stations": stations})
+        print_json(
+            {
+                "scenario": s.name,
+                "source": s.source,
+                "valid": True,
+                "covered_fraction": frac,
+                "stations": stations,
+            }
+        )
         return 0
     print(f"{s.source}: valid scenario '{s.name}'")
-    print(table([
-        ("area", f"{w:g} x {h:g} m"),
-        ("altitude, speed", f"{s.uav.altitude_m:g} m, {s.uav.speed_mps:g} m/s"),
-        ("outage limit", f"{s.mission.max_disconnect_s:g} s ({s.max_disconnect_m:g} m)"),
-        ("stations", str(len(s.stations))),
-        ("area covered", f"{100 * frac:.1f}%"),
-    ]))
-    for st in stations:
-        note = f"  ({'; '.join(st['notes'])})" if st["notes"] else ""
-        print(f"  {st['name']:<10} at ({st['x_m']:8.1f}, {st['y_m']:8.1f}) m  "
-              f"radius {st['coverage_radius_m']:6.1f} m{note}")
+    print(
+        table(
+            [
+                ("area", f"{w:g} x {h:g} m"),
+                ("altitude, speed", f"{s.uav.altitude_m:g} m, {s.uav.speed_mps:g} m/s"),
+                ("outage limit", f"{s.mission.max_disconnect_s:g} s ({s.max_disconnect_m:g} m)"),
+                ("stations", str(len(s.stations))),
+                ("area covered", f"{100 * frac:.1f}%"),
+            ]
+        )
+    )
+    for row in stations:
+        note = f"  ({'; '.join(row['notes'])})" if row["notes"] else ""
+        print(
+            f"  {row['name']:<10} at ({row['x_m']:8.1f}, {row['y_m']:8.1f}) m  "
+            f"radius {row['coverage_radius_m']:6.1f} m{note}"
+        )
     return 0

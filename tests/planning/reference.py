@@ -10,7 +10,9 @@ import numpy as np
 from planning._kernels import COVER_TOL_M
 
 
-def covered(ax: float, ay: float, bx: float, by: float, disks: np.ndarray) -> list[tuple[float, float]]:
+def covered(
+    ax: float, ay: float, bx: float, by: float, disks: np.ndarray
+) -> list[tuple[float, float]]:
     """Merged covered intervals of segment A->B (distances from A), solved per disk."""
     seg = math.hypot(bx - ax, by - ay)
     out = []
@@ -39,8 +41,9 @@ def covered(ax: float, ay: float, bx: float, by: float, disks: np.ndarray) -> li
     return [(a, z) for a, z in merged]
 
 
-def step_run(i_in: float, a: tuple[float, float], b: tuple[float, float], disks: np.ndarray,
-             d_max: float) -> float | None:
+def step_run(
+    i_in: float, a: tuple[float, float], b: tuple[float, float], disks: np.ndarray, d_max: float
+) -> float | None:
     """Outage run leaving the step A->B entered with ``i_in`` uncovered, or None if too long."""
     seg = math.hypot(b[0] - a[0], b[1] - a[1])
     cov = covered(a[0], a[1], b[0], b[1], disks)
@@ -60,9 +63,16 @@ def neighbours(n_r: int) -> list[tuple[int, int]]:
     return [tuple(o) for o in stencil(n_r).tolist()]  # type: ignore[misc]
 
 
-def paper_dp_literal(nx: int, ny: int, cell: float, n_r: int, disks: np.ndarray,
-                     start: tuple[int, int], finish: tuple[int, int], d_max: float
-                     ) -> tuple[float, dict[tuple[int, int], tuple[int, int]], int]:
+def paper_dp_literal(
+    nx: int,
+    ny: int,
+    cell: float,
+    n_r: int,
+    disks: np.ndarray,
+    start: tuple[int, int],
+    finish: tuple[int, int],
+    d_max: float,
+) -> tuple[float, dict[tuple[int, int], tuple[int, int]], int]:
     """Algorithm 1 written out with its layers ``D[i][j][t]``, ``I[i][j][t]`` (carried forward)."""
     offs = neighbours(n_r)
     inf = math.inf
@@ -86,8 +96,13 @@ def paper_dp_literal(nx: int, ny: int, cell: float, n_r: int, disks: np.ndarray,
                     dd = math.hypot(di, dj) * cell
                     cand = D[t - 1][p] + dd
                     if cand < D[t][(i, j)] - 1e-9:
-                        run = step_run(I_[t - 1][p], (p[0] * cell, p[1] * cell),
-                                       (i * cell, j * cell), disks, d_max)
+                        run = step_run(
+                            I_[t - 1][p],
+                            (p[0] * cell, p[1] * cell),
+                            (i * cell, j * cell),
+                            disks,
+                            d_max,
+                        )
                         if run is not None:
                             D[t][(i, j)] = cand
                             I_[t][(i, j)] = run
@@ -97,9 +112,16 @@ def paper_dp_literal(nx: int, ny: int, cell: float, n_r: int, disks: np.ndarray,
             return D[t][finish], Pi, t
 
 
-def brute_force_grid(nx: int, ny: int, cell: float, n_r: int, disks: np.ndarray,
-                     start: tuple[int, int], finish: tuple[int, int], d_max: float
-                     ) -> float:
+def brute_force_grid(
+    nx: int,
+    ny: int,
+    cell: float,
+    n_r: int,
+    disks: np.ndarray,
+    start: tuple[int, int],
+    finish: tuple[int, int],
+    d_max: float,
+) -> float:
     """Shortest feasible grid path by exhaustive depth-first search over simple paths."""
     offs = neighbours(n_r)
     best = math.inf
@@ -115,8 +137,9 @@ def brute_force_grid(nx: int, ny: int, cell: float, n_r: int, disks: np.ndarray,
             q = (node[0] + di, node[1] + dj)
             if not (0 <= q[0] < nx and 0 <= q[1] < ny) or q in seen:
                 continue
-            r = step_run(run, (node[0] * cell, node[1] * cell), (q[0] * cell, q[1] * cell),
-                         disks, d_max)
+            r = step_run(
+                run, (node[0] * cell, node[1] * cell), (q[0] * cell, q[1] * cell), disks, d_max
+            )
             if r is None:
                 continue
             seen.add(q)

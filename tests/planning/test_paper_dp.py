@@ -20,26 +20,54 @@ from scenarios.model import from_mapping
 from tests.planning.reference import brute_force_grid, paper_dp_literal
 
 
-def tiny_problem(nx: int, ny: int, cell: float, disks: np.ndarray, start: tuple[int, int],
-                 finish: tuple[int, int], d_max: float) -> Problem:
+def tiny_problem(
+    nx: int,
+    ny: int,
+    cell: float,
+    disks: np.ndarray,
+    start: tuple[int, int],
+    finish: tuple[int, int],
+    d_max: float,
+) -> Problem:
     return Problem(
-        name="tiny", width_m=(nx - 1) * cell, height_m=(ny - 1) * cell,
-        start_m=(start[0] * cell, start[1] * cell), finish_m=(finish[0] * cell, finish[1] * cell),
+        name="tiny",
+        width_m=(nx - 1) * cell,
+        height_m=(ny - 1) * cell,
+        start_m=(start[0] * cell, start[1] * cell),
+        finish_m=(finish[0] * cell, finish[1] * cell),
         disks_m=np.asarray(disks, dtype=np.float64).reshape(-1, 3),
-        max_disconnect_m=d_max, min_reconnect_m=0.0, speed_mps=cell,
+        max_disconnect_m=d_max,
+        min_reconnect_m=0.0,
+        speed_mps=cell,
     )
 
 
-def scenario(stations: list[tuple[float, float]], tau: float, *, start=(100.0, 100.0),
-             finish=(900.0, 700.0), width=1000.0, height=800.0, tau_min: float = 0.0):
-    return from_mapping({
-        "name": "t", "area": {"width_m": width, "height_m": height},
-        "link": {"ref_snr_db": 80.0, "min_snr_db": 26.02},
-        "uav": {"altitude_m": 90.0, "speed_mps": 50.0},
-        "mission": {"start_m": list(start), "finish_m": list(finish), "max_disconnect_s": tau,
-                    "min_reconnect_s": tau_min},
-        "stations": [{"x_m": x, "y_m": y, "height_m": 12.5} for x, y in stations],
-    }, "test")
+def scenario(
+    stations: list[tuple[float, float]],
+    tau: float,
+    *,
+    start=(100.0, 100.0),
+    finish=(900.0, 700.0),
+    width=1000.0,
+    height=800.0,
+    tau_min: float = 0.0,
+):
+    return from_mapping(
+        {
+            "name": "t",
+            "area": {"width_m": width, "height_m": height},
+            "link": {"ref_snr_db": 80.0, "min_snr_db": 26.02},
+            "uav": {"altitude_m": 90.0, "speed_mps": 50.0},
+            "mission": {
+                "start_m": list(start),
+                "finish_m": list(finish),
+                "max_disconnect_s": tau,
+                "min_reconnect_s": tau_min,
+            },
+            "stations": [{"x_m": x, "y_m": y, "height_m": 12.5} for x, y in stations],
+        },
+        "test",
+    )
 
 
 def test_stencil_is_the_papers_neighbourhood() -> None:
@@ -70,8 +98,16 @@ def test_kernel_matches_the_literal_algorithm_and_brute_force(case) -> None:  # 
     d = np.array(disks, dtype=np.float64).reshape(-1, 3)
     prob = tiny_problem(nx, ny, cell, d, start, finish, d_max)
     grid = build_grid(prob, cell, n_r)
-    dk, _, pik, sweeps = _relax(grid.nx, grid.ny, grid.offsets, grid.step_m, grid.profile,
-                                grid.start, d_max, grid.nx * grid.ny + 1)
+    dk, _, pik, sweeps = _relax(
+        grid.nx,
+        grid.ny,
+        grid.offsets,
+        grid.step_m,
+        grid.profile,
+        grid.start,
+        d_max,
+        grid.nx * grid.ny + 1,
+    )
     d_ref, pi_ref, sweeps_ref = paper_dp_literal(nx, ny, cell, n_r, d, start, finish, d_max)
     k_fin = finish[1] * nx + finish[0]
     assert dk[k_fin] == d_ref or (math.isinf(dk[k_fin]) and math.isinf(d_ref))
@@ -160,8 +196,9 @@ def test_reports_sweeps_beside_the_papers_bound() -> None:
     grid = build_grid(p_problem(s), 50.0, 3)
     assert p.stats["iteration_bound_X"] == pytest.approx(iteration_bound(p_problem(s), grid, 3))
     # eq. (6) gives X = 80 * 60 / (4 * 9.88^2 * 9) = 1.37 sweeps; the DP needs far more
-    assert p.stats["iteration_bound_X"] == pytest.approx(80 * 60 / (4 * (494.0 / 50) ** 2 * 9),
-                                                          rel=1e-3)
+    assert p.stats["iteration_bound_X"] == pytest.approx(
+        80 * 60 / (4 * (494.0 / 50) ** 2 * 9), rel=1e-3
+    )
     assert p.stats["sweeps"] > 10 * p.stats["iteration_bound_X"]
 
 

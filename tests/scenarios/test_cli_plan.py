@@ -12,20 +12,31 @@ from planning.checker import check_path
 from planning.problem import coverage_disks
 from scenarios import library
 
-KEYS = {"scenario", "method", "feasible", "length_m", "longest_outage_m", "max_disconnect_s",
-        "speed_mps", "waypoints_m", "outages", "plan_time_s"}
+KEYS = {
+    "scenario",
+    "method",
+    "feasible",
+    "length_m",
+    "longest_outage_m",
+    "max_disconnect_s",
+    "speed_mps",
+    "waypoints_m",
+    "outages",
+    "plan_time_s",
+}
 
 
 def tether(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "scenarios.cli", *args],
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "scenarios.cli", *args], capture_output=True, text=True, timeout=300
+    )
 
 
 def test_json_contract_and_exit_0() -> None:
     r = tether("plan", "paper/map2", "--method", "paper-dp", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert KEYS <= set(out)
+    assert set(out) >= KEYS
     assert out["scenario"] == "paper-map2" and out["method"] == "paper-dp"
     assert out["feasible"] is True and out["max_disconnect_s"] == 12.0
     s = library.load("paper/map2")
@@ -36,8 +47,7 @@ def test_json_contract_and_exit_0() -> None:
     assert out["length_m"] == pytest.approx(c.length_m)
     assert out["longest_outage_m"] == pytest.approx(c.longest_outage_m)
     assert [o["start_m"] for o in out["outages"]] == pytest.approx([o.start_m for o in c.outages])
-    assert [o["length_m"] for o in out["outages"]] == pytest.approx(
-        [o.length_m for o in c.outages])
+    assert [o["length_m"] for o in out["outages"]] == pytest.approx([o.length_m for o in c.outages])
     assert out["longest_outage_m"] <= out["max_disconnect_s"] * out["speed_mps"]
 
 

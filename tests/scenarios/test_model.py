@@ -66,13 +66,22 @@ def test_good_file_reads_into_typed_records() -> None:
         (GOOD.replace("width_m = 1000", "width_m = 0"), "area.width_m", "> 0"),
         (GOOD.replace("speed_mps = 50", "speed_mps = -5"), "uav.speed_mps", "> 0"),
         (GOOD.replace("speed_mps = 50", "speed_mps = true"), "uav.speed_mps", "number"),
-        (GOOD.replace("max_disconnect_s = 3", "max_disconnect_s = -1"),
-         "mission.max_disconnect_s", ">= 0"),
+        (
+            GOOD.replace("max_disconnect_s = 3", "max_disconnect_s = -1"),
+            "mission.max_disconnect_s",
+            ">= 0",
+        ),
         (GOOD.replace("start_m = [100, 100]", "start_m = [100]"), "mission.start_m", "2 numbers"),
-        (GOOD.replace("start_m = [100, 100]", "start_m = [1100, 100]"),
-         "mission.start_m", "outside the area"),
-        (GOOD.replace("finish_m = [900, 700]", "finish_m = [900, -1]"),
-         "mission.finish_m", "outside the area"),
+        (
+            GOOD.replace("start_m = [100, 100]", "start_m = [1100, 100]"),
+            "mission.start_m",
+            "outside the area",
+        ),
+        (
+            GOOD.replace("finish_m = [900, 700]", "finish_m = [900, -1]"),
+            "mission.finish_m",
+            "outside the area",
+        ),
         (GOOD.replace('name = "t"', "name = 3"), "name", "string"),
         (GOOD.replace('name = "t"', 'name = " "'), "name", "empty"),
         (GOOD.replace("[uav]", "[uav]\nairframe = 3"), "uav.airframe", "string"),
@@ -81,11 +90,19 @@ def test_good_file_reads_into_typed_records() -> None:
         ("extra = 1\n" + GOOD, "extra", "unknown key"),
         (GOOD + "\nextra = 1\n", "stations[0].extra", "unknown key"),
         (GOOD.replace("height_m = 12.5", "height_m = -2"), "stations[0].height_m", ">= 0"),
-        (GOOD.replace("[mission]\n", "").replace("start_m = [100, 100]\n", "")
-         .replace("finish_m = [900, 700]\n", "").replace("max_disconnect_s = 3\n", ""),
-         "mission", "missing table"),
-        ("area = 5\n" + GOOD.replace("[area]\nwidth_m = 1000\nheight_m = 800\n", ""),
-         "area", "must be a table"),
+        (
+            GOOD.replace("[mission]\n", "")
+            .replace("start_m = [100, 100]\n", "")
+            .replace("finish_m = [900, 700]\n", "")
+            .replace("max_disconnect_s = 3\n", ""),
+            "mission",
+            "missing table",
+        ),
+        (
+            "area = 5\n" + GOOD.replace("[area]\nwidth_m = 1000\nheight_m = 800\n", ""),
+            "area",
+            "must be a table",
+        ),
     ],
 )
 def test_bad_values_name_file_and_key(text: str, key: str, fragment: str) -> None:

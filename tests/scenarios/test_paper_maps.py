@@ -53,8 +53,11 @@ def straight(s: Scenario) -> float:
 
 def covering(s: Scenario, xy: np.ndarray) -> list[str]:
     d = coverage_disks(s)
-    return [st.name for st, (x, y, r) in zip(s.stations, d, strict=True)
-            if math.hypot(xy[0] - x, xy[1] - y) <= r + 1e-6]
+    return [
+        st.name
+        for st, (x, y, r) in zip(s.stations, d, strict=True)
+        if math.hypot(xy[0] - x, xy[1] - y) <= r + 1e-6
+    ]
 
 
 def point_at(waypoints: np.ndarray, s_m: float) -> np.ndarray:
