@@ -30,6 +30,12 @@ class FlownTrack:
     the active leg (positive to the right of travel).
 
     ``status`` says how the flight ended; anything but ``"completed"`` carries a ``reason``.
+
+    Optional extras (empty when a producer does not supply them): ``wind_enu_mps`` ``(N, 3)``
+    the total wind (steady + turbulence + gusts) at each sample; ``gnss_t_s`` ``(M,)`` and
+    ``gnss_enu_m`` ``(M, 3)`` the raw GNSS fixes the navigation filter received (time and
+    ENU position, up above the ground); ``speed_mps`` and ``altitude_m`` the commanded
+    ``V`` and ``H``.
     """
 
     t_s: NDArray[np.float64]
@@ -49,6 +55,11 @@ class FlownTrack:
     airframe: str
     output_hz: float
     waypoints_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
+    wind_enu_mps: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    gnss_t_s: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    gnss_enu_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    speed_mps: float = float("nan")
+    altitude_m: float = float("nan")
 
     def __post_init__(self) -> None:
         n = len(self.t_s)
@@ -66,6 +77,13 @@ class FlownTrack:
             a = getattr(self, name)
             if a.shape != (n,):
                 raise ValueError(f"FlownTrack.{name}: shape {a.shape}, expected ({n},)")
+        if self.wind_enu_mps.shape not in ((n, 3), (0, 3)):
+            raise ValueError(f"FlownTrack.wind_enu_mps: shape {self.wind_enu_mps.shape}")
+        m = len(self.gnss_t_s)
+        if self.gnss_enu_m.shape != (m, 3):
+            raise ValueError(
+                f"FlownTrack.gnss_enu_m: shape {self.gnss_enu_m.shape}, expected ({m}, 3)"
+            )
 
     @property
     def n(self) -> int:

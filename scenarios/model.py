@@ -118,7 +118,8 @@ class Flight:
 
     wind_mps: tuple[float, float] = _field((0.0, 0.0), doc="steady wind, [east, north]")
     turbulence: Turbulence = _field("none")
-    gust_mps: float = _field(0.0, non_negative)
+    gust_mps: float = _field(0.0, non_negative, doc="1-cosine gust magnitude, 0 = no gusts")
+    gust_interval_s: float = _field(30.0, positive, doc="mean time between gusts (Poisson)")
     output_hz: float = _field(20.0, positive)
     time_limit_s: float = _field(0.0, non_negative, doc="0 = derived from the plan")
 
@@ -318,12 +319,12 @@ def _coerce(value: Any, tp: Any, source: str, key: str) -> Any:
         args = [a for a in get_args(tp) if a is not type(None)]
         return _coerce(value, args[0], source, key)
     if origin is tuple:
-        args = get_args(tp)
-        if not isinstance(value, list | tuple) or len(value) != len(args):
+        parts = get_args(tp)
+        if not isinstance(value, list | tuple) or len(value) != len(parts):
             raise ScenarioError(
-                source, key, f"must be an array of {len(args)} numbers, got {value!r}"
+                source, key, f"must be an array of {len(parts)} numbers, got {value!r}"
             )
-        return tuple(_coerce(v, a, source, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        return tuple(_coerce(v, a, source, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, parts, strict=True)))
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ScenarioError(source, key, f"must be a number, got {_tname(value)} {value!r}")

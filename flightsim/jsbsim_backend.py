@@ -1,0 +1,327 @@
+"""The JSBSim seam: the only module that imports ``jsbsim``.
+
+Everything that crosses this module's boundary is SI (metres, m/s, radians, newtons, N m);
+feet, knots, pounds and slugs stay inside. :class:`JsbsimAircraft` wraps one ``FGFDMExec``:
+initial conditions and trim, disturbances (steady wind, JSBSim's MIL-F-8785C Dryden
+turbulence, its 1-cosine gust), control inputs, stepping, and a state snapshot.
+
+Property names written here are checked to exist once, at start-up (JSBSim silently
+creates a new property on a write to a misspelt name).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import jsbsim
+
+from flightsim.airframes import Airframe
+from scenarios.errors import TetherError
+
+FT = 0.3048  # m per ft
+LBF = 4.4482216152605  # N per lbf
+LBFFT = LBF * FT  # N m per lbf ft
+
+Turbulence = Literal["none", "light", "moderate", "severe"]
+
+#: MIL-F-8785C reference values as JSBSim documents them (FGWinds.h): wind at 20 ft (ft/s)
+#: and probability-of-exceedance severity index for the Dryden ("milspec") model.
+_TURBULENCE: dict[str, tuple[float, int]] = {
+    "light": (25.0, 3),  # 15 kt
+    "moderate": (50.0, 4),  # 30 kt
+    "severe": (75.0, 6),  # 45 kt
+}
+_TURB_MILSPEC = 3
+
+_FIXED_WING_INPUTS = (
+    "fcs/aileron-cmd-norm",
+    "fcs/elevator-cmd-norm",
+    "fcs/rudder-cmd-norm",
+    "fcs/throttle-cmd-norm",
+)
+_MULTIROTOR_INPUTS = (
+    "tether/mr/roll-cmd-rad",
+    "tether/mr/pitch-cmd-rad",
+    "tether/mr/yaw-rate-cmd-rps",
+    "tether/mr/thrust-cmd-lbs",
+)
+_ENVIRONMENT = (
+    "atmosphere/wind-north-fps",
+    "atmosphere/wind-east-fps",
+    "atmosphere/turb-type",
+    "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+    "atmosphere/turbulence/milspec/severity",
+    "atmosphere/randomseed",
+    "atmosphere/cosine-gust/startup-duration-sec",
+    "atmosphere/cosine-gust/steady-duration-sec",
+    "atmosphere/cosine-gust/end-duration-sec",
+    "atmosphere/cosine-gust/magnitude-ft_sec",
+    "atmosphere/cosine-gust/frame",
+    "atmosphere/cosine-gust/X-velocity-ft_sec",
+    "atmosphere/cosine-gust/Y-velocity-ft_sec",
+    "atmosphere/cosine-gust/Z-velocity-ft_sec",
+    "atmosphere/cosine-gust/start",
+)
+
+
+class BackendError(TetherError):
+    """JSBSim could not load or initialise a model (a broken install or model file)."""
+
+
+@dataclass(frozen=True)
+class State:
+    """A snapshot of the aircraft, SI units.
+
+    ``east_m``, ``north_m``: horizontal offset from the release point (m, JSBSim's local
+    level frame at the release point); ``h_agl_m`` height above the ground; ``lat_deg``,
+    ``lon_deg``, ``alt_m`` geodetic position (``alt_m`` above the ellipsoid);
+    ``v_{east,north,up}_mps`` ground velocity; ``w_{east,north,up}_mps`` the total wind
+    (steady + turbulence + gust); ``airspeed_mps`` true airspeed; ``roll_rad``,
+    ``pitch_rad``, ``heading_rad`` Euler angles (heading true, clockwise from north);
+    ``p_rps``, ``q_rps``, ``r_rps`` body rates; ``alpha_rad`` angle of attack.
+    """
+
+    t_s: float
+    east_m: float
+    north_m: float
+    h_agl_m: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    v_east_mps: float
+    v_north_mps: float
+    v_up_mps: float
+    w_east_mps: float
+    w_north_mps: float
+    w_up_mps: float
+    airspeed_mps: float
+    roll_rad: float
+    pitch_rad: float
+    heading_rad: float
+    p_rps: float
+    q_rps: float
+    r_rps: float
+    alpha_rad: float
+
+
+def _quiet() -> None:
+    jsbsim.FGJSBBase().debug_lvl = 0
+    jsbsim.set_logger(jsbsim.DefaultLogger(jsbsim.LogLevel.FATAL))
+
+
+class JsbsimAircraft:
+    """One JSBSim model, flown through SI inputs.
+
+    Parameters
+    ----------
+    airframe : Airframe
+        Registry entry naming the model and how to start its engines.
+    sim_hz : float
+        JSBSim integration rate (Hz); every :meth:`step` advances ``1 / sim_hz`` s.
+    """
+
+    def __init__(self, airframe: Airframe, sim_hz: float) -> None:
+        _quiet()
+        self.airframe = airframe
+        self.dt_s = 1.0 / sim_hz
+        root = os.path.dirname(jsbsim.__file__)
+        self._outdir = tempfile.TemporaryDirectory(prefix="tether-jsbsim-")
+        fdm = jsbsim.FGFDMExec(root)
+        fdm.set_output_path(self._outdir.name)  # c172x writes a CSV on load
+        if airframe.model_dir is not None:
+            fdm.set_aircraft_path(str(Path(airframe.model_dir)))
+        try:
+            ok = fdm.load_model(airframe.model)
+        except Exception as exc:  # JSBSim raises bare RuntimeErrors on broken files
+            raise BackendError(
+                f"airframe {airframe.name}: JSBSim cannot load model: {exc}"
+            ) from None
+        if not ok:
+            raise BackendError(
+                f"airframe {airframe.name}: JSBSim cannot load model {airframe.model!r}"
+            )
+        fdm.set_dt(self.dt_s)
+        self._fdm = fdm
+        inputs = _FIXED_WING_INPUTS if airframe.kind == "fixed-wing" else _MULTIROTOR_INPUTS
+        pm = fdm.get_property_manager()
+        missing = [p for p in (*inputs, *_ENVIRONMENT) if not pm.hasNode(p)]
+        if missing:
+            raise BackendError(f"airframe {airframe.name}: model lacks properties {missing}")
+        self._run = fdm.run
+        self._gust_ends_s = -1.0
+
+    def close(self) -> None:
+        """Release the temporary output folder."""
+        self._outdir.cleanup()
+
+    # ------------------------------------------------------------------ set-up
+
+    def initialize(
+        self,
+        lat_deg: float,
+        lon_deg: float,
+        ground_alt_m: float,
+        h_agl_m: float,
+        airspeed_mps: float,
+        heading_rad: float,
+        seed: int,
+    ) -> dict[str, float]:
+        """Release the aircraft airborne, wings level, at ``airspeed_mps`` on ``heading_rad``.
+
+        Starts the engines and, for a fixed-wing, trims for straight and level flight.
+        ``seed`` seeds JSBSim's own random generators (turbulence). Returns the trim values
+        (``throttle``, ``elevator``: normalised commands the controllers start from; the
+        elevator trim lives in the model's pitch-trim, so the returned elevator is 0).
+        """
+        fdm = self._fdm
+        fdm["simulation/randomseed"] = float(seed % 2_000_000_000)
+        fdm["atmosphere/randomseed"] = float(seed % 2_000_000_000)
+        fdm["ic/lat-geod-deg"] = lat_deg
+        fdm["ic/long-gc-deg"] = lon_deg
+        fdm["ic/terrain-elevation-ft"] = ground_alt_m / FT
+        fdm["ic/h-agl-ft"] = h_agl_m / FT
+        fdm["ic/vt-fps"] = airspeed_mps / FT
+        fdm["ic/psi-true-deg"] = math.degrees(heading_rad)
+        fdm["ic/gamma-deg"] = 0.0
+        if not fdm.run_ic():
+            raise BackendError(f"airframe {self.airframe.name}: JSBSim rejected the initial state")
+        trim: dict[str, float] = {"throttle": 0.0, "elevator": 0.0}
+        if self.airframe.kind == "fixed-wing":
+            self._start_engines()
+            try:
+                fdm["simulation/do_simple_trim"] = 1
+            except jsbsim.TrimFailureError:
+                raise BackendError(
+                    f"airframe {self.airframe.name}: cannot trim for level flight at "
+                    f"{airspeed_mps:g} m/s"
+                ) from None
+            trim["throttle"] = float(fdm["fcs/throttle-cmd-norm"])
+            trim["elevator"] = float(fdm["fcs/elevator-cmd-norm"])
+        else:
+            fdm["tether/mr/thrust-cmd-lbs"] = float(fdm["inertia/weight-lbs"])
+        return trim
+
+    def _start_engines(self) -> None:
+        fdm = self._fdm
+        pm = fdm.get_property_manager()
+        for prop in ("ap/attitude_hold", "ap/altitude_hold", "ap/heading_hold"):
+            if pm.hasNode(prop):
+                fdm[prop] = 0
+        if self.airframe.engine_start == "set-running":
+            fdm["propulsion/set-running"] = -1
+        elif self.airframe.engine_start == "magnetos":
+            fdm["propulsion/magneto_cmd"] = 3
+            fdm["propulsion/starter_cmd"] = 1
+            n = int(fdm["propulsion/num-engines"]) if pm.hasNode("propulsion/num-engines") else 1
+            for i in range(max(n, 1)):
+                name = f"fcs/mixture-cmd-norm[{i}]"
+                if pm.hasNode(name):
+                    fdm[name] = 1.0
+
+    @property
+    def mass_kg(self) -> float:
+        return float(self._fdm["inertia/mass-slugs"]) * 14.593902937206364
+
+    def set_wind(self, east_mps: float, north_mps: float) -> None:
+        """Steady horizontal wind the air mass moves with (m/s, towards east / north)."""
+        self._fdm["atmosphere/wind-east-fps"] = east_mps / FT
+        self._fdm["atmosphere/wind-north-fps"] = north_mps / FT
+
+    def set_turbulence(self, level: Turbulence) -> None:
+        """JSBSim's MIL-F-8785C Dryden turbulence at the documented reference intensity."""
+        if level == "none":
+            self._fdm["atmosphere/turb-type"] = 0
+            return
+        w20_fps, severity = _TURBULENCE[level]
+        self._fdm["atmosphere/turb-type"] = _TURB_MILSPEC
+        self._fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_fps
+        self._fdm["atmosphere/turbulence/milspec/severity"] = severity
+
+    def start_gust(
+        self, east_mps: float, north_mps: float, rise_s: float, steady_s: float, decay_s: float
+    ) -> None:
+        """Start JSBSim's 1-cosine gust, a horizontal wind step of the given vector (m/s)."""
+        mag = math.hypot(east_mps, north_mps)
+        if mag <= 0.0:
+            return
+        fdm = self._fdm
+        fdm["atmosphere/cosine-gust/startup-duration-sec"] = rise_s
+        fdm["atmosphere/cosine-gust/steady-duration-sec"] = steady_s
+        fdm["atmosphere/cosine-gust/end-duration-sec"] = decay_s
+        fdm["atmosphere/cosine-gust/magnitude-ft_sec"] = mag / FT
+        fdm["atmosphere/cosine-gust/frame"] = 2  # local NED
+        fdm["atmosphere/cosine-gust/X-velocity-ft_sec"] = north_mps / mag
+        fdm["atmosphere/cosine-gust/Y-velocity-ft_sec"] = east_mps / mag
+        fdm["atmosphere/cosine-gust/Z-velocity-ft_sec"] = 0.0
+        fdm["atmosphere/cosine-gust/start"] = 1
+
+    # ------------------------------------------------------------------ controls
+
+    def set_surfaces(self, aileron: float, elevator: float, rudder: float, throttle: float) -> None:
+        """Fixed-wing inputs, normalised: aileron +1 rolls right, elevator +1 pitches down,
+        rudder +1 yaws left, throttle 0..1 (applied to every engine)."""
+        fdm = self._fdm
+        fdm["fcs/aileron-cmd-norm"] = aileron
+        fdm["fcs/elevator-cmd-norm"] = elevator
+        fdm["fcs/rudder-cmd-norm"] = rudder
+        fdm["fcs/throttle-cmd-norm"] = throttle
+
+    def set_attitude_command(
+        self, roll_rad: float, pitch_rad: float, yaw_rate_rps: float, thrust_n: float
+    ) -> None:
+        """Multirotor inputs for the model's attitude loops: roll and pitch angles (rad),
+        yaw rate (rad/s) and collective thrust (N)."""
+        fdm = self._fdm
+        fdm["tether/mr/roll-cmd-rad"] = roll_rad
+        fdm["tether/mr/pitch-cmd-rad"] = pitch_rad
+        fdm["tether/mr/yaw-rate-cmd-rps"] = yaw_rate_rps
+        fdm["tether/mr/thrust-cmd-lbs"] = thrust_n / LBF
+
+    def poke(self, name: str, value: float) -> None:
+        """Write a raw JSBSim property (fault injection in tests). The name must exist."""
+        if not self._fdm.get_property_manager().hasNode(name):
+            raise KeyError(name)
+        self._fdm[name] = value
+
+    # ------------------------------------------------------------------ stepping
+
+    def step(self, n: int) -> None:
+        """Advance ``n`` integration steps."""
+        run = self._run
+        for _ in range(n):
+            run()
+
+    def state(self) -> State:
+        """The current state, SI."""
+        f = self._fdm
+        vn = f["velocities/v-north-fps"] * FT
+        ve = f["velocities/v-east-fps"] * FT
+        vd = f["velocities/v-down-fps"] * FT
+        return State(
+            t_s=f["simulation/sim-time-sec"],
+            east_m=f["position/from-start-neu-e-ft"] * FT,
+            north_m=f["position/from-start-neu-n-ft"] * FT,
+            h_agl_m=f["position/h-agl-ft"] * FT,
+            lat_deg=f["position/lat-geod-deg"],
+            lon_deg=f["position/long-gc-deg"],
+            alt_m=f["position/geod-alt-ft"] * FT,
+            v_east_mps=ve,
+            v_north_mps=vn,
+            v_up_mps=-vd,
+            w_east_mps=f["atmosphere/total-wind-east-fps"] * FT,
+            w_north_mps=f["atmosphere/total-wind-north-fps"] * FT,
+            w_up_mps=-f["atmosphere/total-wind-down-fps"] * FT,
+            airspeed_mps=f["velocities/vt-fps"] * FT,
+            roll_rad=f["attitude/phi-rad"],
+            pitch_rad=f["attitude/theta-rad"],
+            heading_rad=f["attitude/psi-rad"],
+            p_rps=f["velocities/p-rad_sec"],
+            q_rps=f["velocities/q-rad_sec"],
+            r_rps=f["velocities/r-rad_sec"],
+            alpha_rad=f["aero/alpha-rad"],
+        )

@@ -1,0 +1,166 @@
+"""Navigation: a GNSS receiver model and the Kalman filter that guidance flies on.
+
+:class:`GnssReceiver` turns the true position into fixes at ``rate_hz`` with Gaussian
+horizontal/vertical noise, a constant bias and dropouts (a Poisson process of outages of
+fixed length). :class:`NavFilter` is a filterpy ``KalmanFilter`` over
+``[east, north, up, v_east, v_north, v_up]`` driven by the accelerometer (modelled as the
+true ENU acceleration plus a constant bias and white noise) and corrected by each fix. Both
+take their randomness from a ``numpy.random.Generator`` handed in by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import KalmanFilter
+from numpy.typing import NDArray
+
+from scenarios.model import Gnss
+
+#: Accelerometer white noise per sample (m/s^2) and the spread of its constant bias.
+IMU_NOISE_MPS2 = 0.05
+IMU_BIAS_SIGMA_MPS2 = 0.01
+
+
+class GnssReceiver:
+    """Fixes of the true position: ``truth + bias + N(0, diag(sh, sh, sv)^2)``.
+
+    Parameters
+    ----------
+    gnss : Gnss
+        Rate, noise, bias and dropout model.
+    rng : numpy.random.Generator
+        Source of the noise and of the dropout schedule.
+    horizon_s : float
+        Longest flight the dropout schedule must cover (s).
+    """
+
+    def __init__(self, gnss: Gnss, rng: np.random.Generator, horizon_s: float) -> None:
+        self.gnss = gnss
+        self.period_s = 1.0 / gnss.rate_hz
+        self._rng = rng
+        self._bias = np.asarray(gnss.bias_m, dtype=np.float64)
+        self._sigma = np.array([gnss.sigma_h_m, gnss.sigma_h_m, gnss.sigma_v_m])
+        self.dropouts_s = _dropout_schedule(gnss, rng, horizon_s)
+        self.next_fix_s = 0.0
+
+    def in_dropout(self, t_s: float) -> bool:
+        """Whether ``t_s`` falls in a dropout."""
+        for a, b in self.dropouts_s:
+            if a <= t_s < b:
+                return True
+            if a > t_s:
+                break
+        return False
+
+    def due(self, t_s: float) -> bool:
+        """Whether a fix is due at ``t_s`` (fixes come every ``1 / rate_hz`` s)."""
+        return t_s + 1e-9 >= self.next_fix_s
+
+    def fix(
+        self, t_s: float, truth_enu_m: tuple[float, float, float]
+    ) -> NDArray[np.float64] | None:
+        """The fix at ``t_s`` ``(3,)``, or ``None`` during a dropout. Advances the schedule.
+
+        The noise is drawn whether or not the fix is lost, so a dropout does not shift the
+        noise of later fixes (runs with and without dropouts stay comparable).
+        """
+        self.next_fix_s += self.period_s
+        while self.next_fix_s <= t_s:
+            self.next_fix_s += self.period_s
+        noise = self._rng.standard_normal(3) * self._sigma
+        if self.in_dropout(t_s):
+            return None
+        return np.asarray(truth_enu_m, dtype=np.float64) + self._bias + noise
+
+
+def _dropout_schedule(
+    gnss: Gnss, rng: np.random.Generator, horizon_s: float
+) -> tuple[tuple[float, float], ...]:
+    """Outage intervals ``(start_s, end_s)``: Poisson arrivals at ``dropout_rate_per_min``,
+    each ``dropout_duration_s`` long."""
+    if gnss.dropout_rate_per_min <= 0 or gnss.dropout_duration_s <= 0:
+        return ()
+    rate_hz = gnss.dropout_rate_per_min / 60.0
+    out = []
+    t = float(rng.exponential(1.0 / rate_hz))
+    while t < horizon_s:
+        out.append((t, t + gnss.dropout_duration_s))
+        t += gnss.dropout_duration_s + float(rng.exponential(1.0 / rate_hz))
+    return tuple(out)
+
+
+class Accelerometer:
+    """ENU acceleration as an IMU would report it: truth + constant bias + white noise."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self.bias = rng.standard_normal(3) * IMU_BIAS_SIGMA_MPS2
+
+    def measure(self, truth_mps2: NDArray[np.float64]) -> NDArray[np.float64]:
+        return truth_mps2 + self.bias + self._rng.standard_normal(3) * IMU_NOISE_MPS2
+
+
+class NavFilter:
+    """Loosely coupled GNSS/accelerometer Kalman filter (filterpy ``KalmanFilter``).
+
+    State ``[east, north, up, v_east, v_north, v_up, b_east, b_north, b_up]`` (m, m/s,
+    m/s^2): position, velocity and the accelerometer's bias. The measured acceleration
+    drives the prediction (``u``), the bias is subtracted from it, and each GNSS fix
+    corrects position (and, through the correlations, velocity and bias).
+
+    Parameters
+    ----------
+    dt_s : float
+        Prediction step (s): the guidance interval.
+    gnss : Gnss
+        Fix noise (sets the measurement covariance ``R``).
+    x0 : numpy.ndarray
+        Initial position and velocity ``(6,)``; the bias starts at 0.
+    """
+
+    def __init__(self, dt_s: float, gnss: Gnss, x0: NDArray[np.float64]) -> None:
+        kf = KalmanFilter(dim_x=9, dim_z=3, dim_u=3)
+        i3 = np.eye(3)
+        z3 = np.zeros((3, 3))
+        h2 = 0.5 * dt_s * dt_s
+        kf.F = np.block([[i3, dt_s * i3, -h2 * i3], [z3, i3, -dt_s * i3], [z3, z3, i3]])
+        kf.B = np.vstack([h2 * i3, dt_s * i3, z3])
+        kf.H = np.hstack([i3, z3, z3])
+        q = np.zeros((9, 9))
+        # accelerometer white noise enters position and velocity; the bias drifts slowly
+        q[:6, :6] = Q_discrete_white_noise(
+            dim=2, dt=dt_s, var=4.0 * IMU_NOISE_MPS2**2, block_size=3, order_by_dim=False
+        )
+        q[6:, 6:] = i3 * (1e-4 * IMU_BIAS_SIGMA_MPS2) ** 2 * dt_s
+        kf.Q = q
+        r = np.array([gnss.sigma_h_m, gnss.sigma_h_m, gnss.sigma_v_m]) ** 2
+        kf.R = np.diag(np.maximum(r, 1e-4))
+        kf.x = np.concatenate([np.asarray(x0, dtype=np.float64), np.zeros(3)]).reshape(9, 1)
+        kf.P = np.diag(
+            np.concatenate(
+                [np.maximum(r, 1.0), [1.0, 1.0, 1.0], [(3 * IMU_BIAS_SIGMA_MPS2) ** 2] * 3]
+            )
+        )
+        self._kf = kf
+
+    def predict(self, accel_enu_mps2: NDArray[np.float64]) -> None:
+        """Propagate one step with the measured acceleration ``(3,)``."""
+        self._kf.predict(u=accel_enu_mps2.reshape(3, 1))
+
+    def update(self, fix_enu_m: NDArray[np.float64]) -> None:
+        """Correct with a position fix ``(3,)``."""
+        self._kf.update(fix_enu_m.reshape(3, 1))
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """State estimate ``(9,)``."""
+        return self._kf.x[:, 0]
+
+    @property
+    def position_sigma_m(self) -> float:
+        """RMS horizontal position standard deviation (m)."""
+        p = self._kf.P
+        return math.sqrt(0.5 * (p[0, 0] + p[1, 1]))

@@ -1,0 +1,593 @@
+"""``fly``: a JSBSim airframe flies a plan's polyline at the scenario's V and H.
+
+The loop: JSBSim integrates at ``sim_hz`` (about 120 Hz); every ``1 / guidance_hz`` s the
+navigation filter takes the accelerometer and any GNSS fix that is due, guidance picks the
+active leg and computes its command on the *estimate*, the controller sets the inputs, and
+the flight is checked for failures on the *truth*. Every ``1 / output_hz`` s the truth and
+the estimate are recorded. All randomness (GNSS noise and dropouts, accelerometer errors,
+gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
+gives the same track, sample for sample.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flightsim import geodesy
+from flightsim.airframes import DEFAULT_AIRFRAME, G_MPS2, Airframe, get_airframe
+from flightsim.control import FixedWingAutopilot, MultirotorController
+from flightsim.guidance import (
+    Fillet,
+    PathGeometry,
+    anticipation_m,
+    circle_lateral_accel,
+    corner_speeds_mps,
+    fillet,
+    l1_lateral_accel,
+    l1_length_m,
+    leg_frame,
+)
+from flightsim.jsbsim_backend import JsbsimAircraft, State
+from flightsim.navigation import Accelerometer, GnssReceiver, NavFilter
+from flightsim.track import FlightStatus, FlownTrack
+from planning.records import Plan
+from scenarios.errors import InputError
+from scenarios.model import Scenario
+
+FaultKind = Literal["dive", "engine-out", "nan"]
+
+#: How far outside the area rectangle a flight may stray before it is ended (m).
+LEAVE_AREA_MARGIN_M = 1000.0
+
+# fixed-wing turns: fly a fillet circle for bends above this angle, until lined up with the
+# new leg within this angle; the L1 cross-track integrator (ArduPilot's NAVL1_XTRACK_I)
+_ARC_MIN_TURN_RAD = math.radians(15.0)
+_TURN_BANK_FRACTION = 0.8
+_ROLL_IN_S = 0.8
+# multirotor: brake for corners at this fraction of the airframe's acceleration budget
+_BRAKE_FRACTION = 0.7
+_ARC_EXIT_RAD = math.radians(10.0)
+_XTRACK_I_GAIN = 0.02
+_XTRACK_I_MAX = 0.1
+_XTRACK_I_ZONE_M = 30.0
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A planted failure (for tests and demonstrations).
+
+    ``dive``: elevator full down and full throttle from ``at_s``; ``engine-out``: throttle
+    cut from ``at_s``; ``nan``: a NaN written into JSBSim's wind at ``at_s``.
+    """
+
+    kind: FaultKind
+    at_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class FlyOptions:
+    """Options of :func:`fly`.
+
+    Parameters
+    ----------
+    airframe : str or None
+        Registry name overriding the scenario's ``[uav] airframe``.
+    sim_hz : float
+        Target JSBSim integration rate (Hz); the rate used is the nearest multiple of the
+        output rate.
+    guidance_hz : float
+        Rate of navigation, guidance and control (Hz).
+    check_envelope : bool
+        Refuse a ``V`` outside the airframe's speed range (:class:`InputError`). Turn off to
+        watch what happens (a stall, for instance).
+    l1_period_s, l1_damping : float
+        Fixed-wing L1 guidance period (s) and damping.
+    acceptance_m : float or None
+        Radius around the finish that ends the flight (m); default 30 m for a fixed-wing
+        and 3 m for a multirotor.
+    corner_tolerance_m : float
+        Multirotor: the overshoot its corner speeds are planned for (m).
+    time_limit_s : float or None
+        Overrides ``[flight] time_limit_s``; ``0`` or ``None`` derive it from the plan
+        (``2.5 L / V + 120`` s).
+    fault : Fault or None
+        A planted failure.
+    """
+
+    airframe: str | None = None
+    sim_hz: float = 120.0
+    guidance_hz: float = 30.0
+    check_envelope: bool = True
+    l1_period_s: float = 15.0
+    l1_damping: float = 0.75
+    acceptance_m: float | None = None
+    corner_tolerance_m: float = 1.5
+    time_limit_s: float | None = None
+    fault: Fault | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("sim_hz", "guidance_hz", "l1_period_s", "l1_damping", "corner_tolerance_m"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"FlyOptions.{name}: must be a positive number, got {v!r}")
+        if self.acceptance_m is not None and not self.acceptance_m > 0:
+            raise InputError(f"FlyOptions.acceptance_m: must be > 0, got {self.acceptance_m!r}")
+
+
+ProgressFn = Callable[[float, float], None]
+
+
+def resolve_airframe(scenario: Scenario, options: FlyOptions) -> Airframe:
+    """The airframe a flight uses: the option's, else the scenario's."""
+    if options.airframe is not None:
+        return get_airframe(options.airframe, "--airframe")
+    return get_airframe(scenario.uav.airframe or DEFAULT_AIRFRAME, "uav.airframe")
+
+
+def fly(
+    plan: Plan,
+    scenario: Scenario,
+    options: FlyOptions | None = None,
+    rng: np.random.Generator | None = None,
+    progress: ProgressFn | None = None,
+) -> FlownTrack:
+    """Fly ``plan`` in ``scenario`` and return the track.
+
+    Parameters
+    ----------
+    plan : Plan
+        The path; its ``waypoints_m`` ``(N >= 2, 2)`` are flown in order.
+    scenario : Scenario
+        Speed ``V`` and altitude ``H`` (``[uav]``), disturbances (``[flight]``), the GNSS
+        model (``[gnss]``) and the area (geodesy, the leave-the-area check).
+    options : FlyOptions, optional
+    rng : numpy.random.Generator, optional
+        The one source of randomness; default ``numpy.random.default_rng(scenario.seed)``.
+    progress : callable, optional
+        Called now and then with ``(sim_time_s, time_limit_s)``.
+
+    Returns
+    -------
+    FlownTrack
+        Sampled at ``[flight] output_hz`` (plus a last sample where the flight ended).
+        ``status`` is ``completed`` only if the finish was reached; a crash, stall, NaN
+        state, loss of control, leaving the area by more than 1 km or the time limit end
+        the flight early with that status and a reason.
+
+    Raises
+    ------
+    InputError
+        The plan has no path, the airframe is unknown, or ``V`` is outside the airframe's
+        speed range.
+    """
+    options = options or FlyOptions()
+    rng = rng if rng is not None else np.random.default_rng(scenario.seed)
+    airframe = resolve_airframe(scenario, options)
+    if len(plan.waypoints_m) < 2:
+        raise InputError(f"plan has no path to fly ({plan.reason or 'no waypoints'})")
+    speed = scenario.uav.speed_mps
+    if options.check_envelope or airframe.kind == "multirotor":
+        airframe.check_speed(speed)
+    try:
+        geo = PathGeometry.from_waypoints(plan.waypoints_m)
+    except ValueError as exc:
+        raise InputError(f"plan: {exc}") from None
+    return _Flight(plan, scenario, options, rng, airframe, geo, progress).run()
+
+
+class _Flight:
+    """One flight's state machine (private: :func:`fly` is the interface)."""
+
+    def __init__(
+        self,
+        plan: Plan,
+        scenario: Scenario,
+        options: FlyOptions,
+        rng: np.random.Generator,
+        airframe: Airframe,
+        geo: PathGeometry,
+        progress: ProgressFn | None,
+    ) -> None:
+        self.plan = plan
+        self.sc = scenario
+        self.opt = options
+        self.af = airframe
+        self.geo = geo
+        self.progress = progress
+        self.speed = scenario.uav.speed_mps
+        self.alt = scenario.uav.altitude_m
+        fl = scenario.flight
+        self.k_out = max(1, round(options.sim_hz / fl.output_hz))
+        self.sim_hz = fl.output_hz * self.k_out
+        self.m_guid = max(1, round(self.sim_hz / options.guidance_hz))
+        self.dt = 1.0 / self.sim_hz
+        self.dt_g = self.m_guid * self.dt
+        limit = options.time_limit_s if options.time_limit_s else fl.time_limit_s
+        self.time_limit_s = limit if limit > 0 else 2.5 * geo.total_m / self.speed + 120.0
+        # independent streams, so that changing one model does not reshuffle the others
+        jsb_seed = int(rng.integers(1, 2**31 - 1))
+        gnss_rng, imu_rng, gust_rng = rng.spawn(3)
+        self.gnss = GnssReceiver(scenario.gnss, gnss_rng, self.time_limit_s + 1.0)
+        self.imu = Accelerometer(imu_rng)
+        self.gusts = _gust_schedule(fl.gust_mps, fl.gust_interval_s, gust_rng, self.time_limit_s)
+        self.accept = options.acceptance_m or (30.0 if airframe.kind == "fixed-wing" else 3.0)
+        self.jsb_seed = jsb_seed
+
+    # ------------------------------------------------------------------ run
+
+    def run(self) -> FlownTrack:
+        ac = JsbsimAircraft(self.af, self.sim_hz)
+        try:
+            return self._run(ac)
+        finally:
+            ac.close()
+
+    def _run(self, ac: JsbsimAircraft) -> FlownTrack:
+        sc, geo, af = self.sc, self.geo, self.af
+        e0, n0 = geo.points[0]
+        lat0, lon0, _ = geodesy.enu_to_geodetic(sc.area, e0, n0, 0.0)
+        heading0 = geo.heading_rad(0)
+        ac.set_wind(*sc.flight.wind_mps)
+        trim = ac.initialize(
+            float(lat0),
+            float(lon0),
+            sc.area.origin_alt_m,
+            self.alt,
+            self.speed,
+            heading0,
+            self.jsb_seed,
+        )
+        ac.set_turbulence(sc.flight.turbulence)
+        st = ac.state()
+        we, wn = sc.flight.wind_mps
+        vx0 = (st.v_east_mps, st.v_north_mps, st.v_up_mps)
+        x0 = np.array([e0, n0, self.alt, *vx0])
+        nav = NavFilter(self.dt_g, sc.gnss, x0)
+        if af.kind == "fixed-wing":
+            fw: FixedWingAutopilot | None = FixedWingAutopilot(
+                af, self.alt, self.speed, trim["throttle"], st.pitch_rad, self.dt_g
+            )
+            mr: MultirotorController | None = None
+            # plan the turns for 80% of the bank limit (margin for the roll loop and
+            # gusts) at the highest ground speed the wind allows, and start them earlier by
+            # the distance flown while rolling in
+            gs = self.speed + math.hypot(we, wn)
+            radius = gs * gs / (G_MPS2 * math.tan(_TURN_BANK_FRACTION * af.bank_limit_rad))
+            antic = tuple(
+                anticipation_m(geo.turn_rad[i], radius, geo.length_m[i + 1])
+                if i + 1 < geo.n_legs
+                else 0.0
+                for i in range(geo.n_legs)
+            )
+            lead = tuple(
+                _ROLL_IN_S * gs if geo.turn_rad[i] > _ARC_MIN_TURN_RAD else 0.0
+                for i in range(geo.n_legs)
+            )
+            corner: tuple[float, ...] = ()
+            decel = 0.0
+        else:
+            fw = None
+            mr = MultirotorController(af, ac.mass_kg, self.alt, self.dt_g)
+            antic = (0.0,) * geo.n_legs
+            lead = antic
+            decel = _BRAKE_FRACTION * af.max_accel_mps2
+            corner = corner_speeds_mps(
+                geo, self.speed, af.max_accel_mps2, decel, self.opt.corner_tolerance_m
+            )
+        v_along_cmd = self.speed
+        fault = self.opt.fault
+        fault_armed = fault is not None
+
+        rows: list[tuple[float, ...]] = []
+        leg = 0
+        arc: Fillet | None = None
+        xt_i = 0.0  # L1 cross-track integrator (rad)
+        ret_leg: tuple[float, float, float, float, float] | None = None  # go-around leg
+        status: FlightStatus | None = None
+        reason = ""
+        stall_s = 0.0
+        gust_i = 0
+        prev_v = np.array(vx0)
+        cmd = (0.0, 0.0, 0.0, 0.0)
+        last_fix: list[tuple[float, float, float, float]] = []
+        area_w, area_h = sc.area.width_m, sc.area.height_m
+        fe, fn = geo.points[-1]
+        kmax = geo.n_legs - 1
+        i = 0
+        next_g = 0
+        next_o = 0
+        ticks = 0
+        while True:
+            st = ac.state()
+            t = i * self.dt
+            if i == next_g:
+                next_g += self.m_guid
+                ticks += 1
+                # ---- failure checks, on the truth
+                status, reason, stall_s = self._check(st, t, stall_s, area_w, area_h)
+                if status is not None:
+                    rows.append(self._row(st, nav.x, geo.index[leg], e0, n0))
+                    break
+                # ---- navigation
+                v = np.array([st.v_east_mps, st.v_north_mps, st.v_up_mps])
+                if ticks > 1:
+                    nav.predict(self.imu.measure((v - prev_v) / self.dt_g))
+                prev_v = v
+                if self.gnss.due(t):
+                    truth = (e0 + st.east_m, n0 + st.north_m, st.h_agl_m)
+                    z = self.gnss.fix(t, truth)
+                    if z is not None:
+                        nav.update(z)
+                        last_fix.append((t, float(z[0]), float(z[1]), float(z[2])))
+                x = nav.x
+                pe, pn, pu, ve, vn, vu = x[:6].tolist()
+                # ---- leg sequencing on the estimate
+                along, cross = leg_frame(geo, leg, pe, pn)
+                ux, uy = geo.unit[leg]
+                if arc is not None:  # leave the turn once lined up with the new leg
+                    nu2 = math.atan2(ve * uy - vn * ux, ve * ux + vn * uy)
+                    if abs(nu2) < _ARC_EXIT_RAD or along >= geo.length_m[leg]:
+                        arc = None
+                if arc is None:
+                    while leg < kmax and along >= geo.length_m[leg] - antic[leg] - lead[leg]:
+                        f = fillet(geo, leg, antic[leg]) if fw is not None else None
+                        leg += 1
+                        along, cross = leg_frame(geo, leg, pe, pn)
+                        if f is not None and geo.turn_rad[leg - 1] > _ARC_MIN_TURN_RAD:
+                            arc = f
+                            break
+                    ux, uy = geo.unit[leg]
+                if leg == kmax:
+                    dist = math.hypot(pe - fe, pn - fn)
+                    if dist <= self.accept:
+                        status, reason = "completed", ""
+                        rows.append(self._row(st, x, geo.index[leg], e0, n0))
+                        break
+                    if af.kind == "fixed-wing":
+                        if ret_leg is None and along >= geo.length_m[leg]:
+                            ret_leg = _leg_to(pe, pn, fe, fn)  # missed: come round again
+                        elif ret_leg is not None:
+                            ra = (pe - ret_leg[0]) * ret_leg[2] + (pn - ret_leg[1]) * ret_leg[3]
+                            if ra >= ret_leg[4]:
+                                ret_leg = _leg_to(pe, pn, fe, fn)
+                        if ret_leg is not None:
+                            ux, uy = ret_leg[2], ret_leg[3]
+                            dx, dy = pe - ret_leg[0], pn - ret_leg[1]
+                            cross = dx * uy - dy * ux
+                # ---- disturbances that start now
+                while gust_i < len(self.gusts) and self.gusts[gust_i][0] <= t:
+                    _, ge, gn = self.gusts[gust_i]
+                    ac.start_gust(ge, gn, 2.0, 2.0, 2.0)
+                    gust_i += 1
+                # ---- guidance and control
+                if fw is not None:
+                    if arc is not None:
+                        a_lat = circle_lateral_accel(arc, pe, pn, ve, vn)
+                    else:
+                        if abs(cross) < _XTRACK_I_ZONE_M:
+                            l1 = l1_length_m(
+                                math.hypot(ve, vn), self.opt.l1_period_s, self.opt.l1_damping
+                            )
+                            xt_i += (
+                                _XTRACK_I_GAIN
+                                * math.asin(max(-0.7, min(0.7, cross / l1)))
+                                * self.dt_g
+                            )
+                            xt_i = max(-_XTRACK_I_MAX, min(_XTRACK_I_MAX, xt_i))
+                        a_lat = l1_lateral_accel(
+                            cross,
+                            ux,
+                            uy,
+                            ve,
+                            vn,
+                            self.opt.l1_period_s,
+                            self.opt.l1_damping,
+                            bias_rad=xt_i,
+                        )
+                    cmd = fw.update(
+                        a_lat,
+                        pu,
+                        vu,
+                        st.airspeed_mps,
+                        st.roll_rad,
+                        st.pitch_rad,
+                        st.p_rps,
+                        st.q_rps,
+                        st.r_rps,
+                    )
+                    ail, elev, rud, thr = cmd
+                    if fault_armed and fault is not None and t >= fault.at_s:
+                        if fault.kind == "dive":
+                            elev, thr = 1.0, 1.0
+                        elif fault.kind == "engine-out":
+                            thr = 0.0
+                    ac.set_surfaces(ail, elev, rud, thr)
+                else:
+                    assert mr is not None
+                    remaining = max(geo.length_m[leg] - along, 0.0)
+                    v_brake = math.sqrt(corner[leg] ** 2 + 2.0 * decel * remaining)
+                    # speed up no faster than the braking rate, so that the cross-track
+                    # loop keeps its share of the tilt after a corner
+                    v_along = min(self.speed, v_brake, v_along_cmd + decel * self.dt_g)
+                    a_ff = -decel if v_brake < self.speed else 0.0
+                    v_along_cmd = v_along
+                    g = mr.g
+                    v_cross = max(-g.max_cross_mps, min(g.max_cross_mps, -g.cross_p * cross))
+                    vce = v_along * ux + v_cross * uy
+                    vcn = v_along * uy - v_cross * ux
+                    cmd = mr.update(
+                        vce,
+                        vcn,
+                        pu,
+                        ve,
+                        vn,
+                        vu,
+                        math.atan2(ux, uy),
+                        st.heading_rad,
+                        a_ff * ux,
+                        a_ff * uy,
+                    )
+                    ac.set_attitude_command(*cmd)
+                if fault_armed and fault is not None and t >= fault.at_s and fault.kind == "nan":
+                    ac.poke("atmosphere/wind-north-fps", math.nan)
+                    fault_armed = False
+                if self.progress is not None and ticks % 300 == 0:
+                    self.progress(t, self.time_limit_s)
+            if i == next_o:
+                next_o += self.k_out
+                rows.append(self._row(st, nav.x, geo.index[leg], e0, n0))
+            nxt = min(next_g, next_o)
+            ac.step(nxt - i)
+            i = nxt
+        if self.progress is not None:
+            self.progress(self.time_limit_s if status == "completed" else t, self.time_limit_s)
+        return self._track(rows, status, reason, last_fix, we, wn)
+
+    # ------------------------------------------------------------------ helpers
+
+    def _check(
+        self, st: State, t: float, stall_s: float, area_w: float, area_h: float
+    ) -> tuple[FlightStatus | None, str, float]:
+        af = self.af
+        vals = (
+            st.east_m,
+            st.north_m,
+            st.h_agl_m,
+            st.v_east_mps,
+            st.v_north_mps,
+            st.v_up_mps,
+            st.roll_rad,
+            st.pitch_rad,
+            st.airspeed_mps,
+        )
+        if not all(math.isfinite(v) for v in vals):
+            return "diverged", f"the simulation state became NaN/infinite at t = {t:.2f} s", stall_s
+        crash_h = 1.5 if af.kind == "fixed-wing" else 0.3
+        if st.h_agl_m < crash_h:
+            return (
+                "crashed",
+                f"hit the ground at t = {t:.2f} s, descending at {-st.v_up_mps:.1f} m/s",
+                stall_s,
+            )
+        if af.kind == "fixed-wing":
+            stall_s = stall_s + self.dt_g if st.alpha_rad > af.stall_alpha_rad else 0.0
+            if stall_s >= 0.5:
+                return (
+                    "stalled",
+                    f"angle of attack {math.degrees(st.alpha_rad):.1f} deg above the stall angle "
+                    f"{math.degrees(af.stall_alpha_rad):.0f} deg for 0.5 s at t = {t:.2f} s "
+                    f"(airspeed {st.airspeed_mps:.1f} m/s)",
+                    stall_s,
+                )
+            if abs(st.roll_rad) > math.radians(100) or abs(st.pitch_rad) > math.radians(70):
+                return (
+                    "diverged",
+                    f"lost control at t = {t:.2f} s (roll {math.degrees(st.roll_rad):.0f} deg, "
+                    f"pitch {math.degrees(st.pitch_rad):.0f} deg)",
+                    stall_s,
+                )
+        elif math.cos(st.roll_rad) * math.cos(st.pitch_rad) < math.cos(math.radians(70)):
+            return "diverged", f"lost control at t = {t:.2f} s (tilt beyond 70 deg)", stall_s
+        e0, n0 = self.geo.points[0]
+        e, n = e0 + st.east_m, n0 + st.north_m
+        out = max(-e, e - area_w, -n, n - area_h)
+        if out > LEAVE_AREA_MARGIN_M:
+            return (
+                "left-area",
+                f"{out:.0f} m outside the area at t = {t:.2f} s "
+                f"(limit {LEAVE_AREA_MARGIN_M:.0f} m)",
+                stall_s,
+            )
+        if t >= self.time_limit_s:
+            return "timeout", f"time limit of {self.time_limit_s:.0f} s reached", stall_s
+        return None, "", stall_s
+
+    def _row(
+        self, st: State, x: NDArray[np.float64], leg: int, e0: float, n0: float
+    ) -> tuple[float, ...]:
+        return (
+            st.t_s, st.lat_deg, st.lon_deg, st.alt_m, st.h_agl_m,
+            st.v_east_mps, st.v_north_mps, st.v_up_mps,
+            st.w_east_mps, st.w_north_mps, st.w_up_mps, st.airspeed_mps,
+            st.roll_rad, st.pitch_rad, st.heading_rad,
+            float(x[0]), float(x[1]), float(x[2]), float(leg),
+            e0 + st.east_m, n0 + st.north_m,
+        )  # fmt: skip
+
+    def _track(
+        self,
+        rows: list[tuple[float, ...]],
+        status: FlightStatus | None,
+        reason: str,
+        fixes: list[tuple[float, float, float, float]],
+        we: float,
+        wn: float,
+    ) -> FlownTrack:
+        a = np.asarray(rows, dtype=np.float64).reshape(-1, 21)
+        t = a[:, 0] - a[0, 0] if len(a) else a[:, 0]
+        lat, lon, alt, h = a[:, 1], a[:, 2], a[:, 3], a[:, 4]
+        e, n, _ = geodesy.geodetic_to_enu(self.sc.area, lat, lon, alt)
+        pos = np.column_stack([e, n, h])
+        vel = a[:, 5:8]
+        wind = a[:, 8:11]
+        leg = a[:, 18].astype(np.int64)
+        pts = np.asarray(self.plan.waypoints_m, dtype=np.float64)
+        d = pts[leg + 1] - pts[leg]
+        norm = np.hypot(d[:, 0], d[:, 1])
+        norm = np.where(norm > 0, norm, 1.0)
+        rel = pos[:, :2] - pts[leg]
+        cross = (rel[:, 0] * d[:, 1] - rel[:, 1] * d[:, 0]) / norm
+        fx = np.asarray(fixes, dtype=np.float64).reshape(-1, 4)
+        return FlownTrack(
+            t_s=t,
+            pos_enu_m=pos,
+            lat_deg=lat.copy(),
+            lon_deg=lon.copy(),
+            alt_m=alt.copy(),
+            vel_enu_mps=vel.copy(),
+            air_vel_enu_mps=vel - wind,
+            airspeed_mps=a[:, 11].copy(),
+            attitude_rad=a[:, 12:15].copy(),
+            nav_pos_enu_m=a[:, 15:18].copy(),
+            leg=leg,
+            cross_track_m=cross,
+            status=status or "timeout",
+            reason=reason,
+            airframe=self.af.name,
+            output_hz=self.sc.flight.output_hz,
+            waypoints_m=pts.copy(),
+            wind_enu_mps=wind.copy(),
+            gnss_t_s=fx[:, 0] - (a[0, 0] if len(a) else 0.0),
+            gnss_enu_m=fx[:, 1:4].copy(),
+            speed_mps=self.speed,
+            altitude_m=self.alt,
+        )
+
+
+def _leg_to(pe: float, pn: float, fe: float, fn: float) -> tuple[float, float, float, float, float]:
+    """A go-around leg from the current position to the finish: ``(ax, ay, ux, uy, len)``."""
+    d = math.hypot(fe - pe, fn - pn)
+    if d < 1e-6:
+        return pe, pn, 1.0, 0.0, 0.0
+    return pe, pn, (fe - pe) / d, (fn - pn) / d, d
+
+
+def _gust_schedule(
+    gust_mps: float, interval_s: float, rng: np.random.Generator, horizon_s: float
+) -> tuple[tuple[float, float, float], ...]:
+    """Gust onsets ``(t_s, east_mps, north_mps)``: Poisson arrivals, uniform directions."""
+    if gust_mps <= 0:
+        return ()
+    out = []
+    t = float(rng.exponential(interval_s))
+    while t < horizon_s:
+        az = float(rng.uniform(0.0, 2.0 * math.pi))
+        out.append((t, gust_mps * math.sin(az), gust_mps * math.cos(az)))
+        t += max(float(rng.exponential(interval_s)), 6.0)  # one 6 s gust at a time
+    return tuple(out)
