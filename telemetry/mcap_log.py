@@ -13,7 +13,6 @@ a truncated one: it keeps every message before the cut and says how many it reco
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -190,7 +189,7 @@ def read_log(path: str | Path) -> LogContent:
                 raise
             problem = f"{type(exc).__name__}: {exc}"
     if records == 0:
-        raise InputError(f"{p}: not a readable MCAP file ({problem or 'no records'})")
+        raise InputError(f"{p}: an MCAP file cut before its first record ({problem or 'empty'})")
     topic_schema = {ch.topic: schemas.get(ch.schema_id, "") for ch in channels.values()}
     return LogContent(
         path=str(p),
@@ -203,7 +202,3 @@ def read_log(path: str | Path) -> LogContent:
         problem=problem if not footer else "",
         attachments=tuple(attachments),
     )
-
-
-def finite_or_none(x: float) -> float | None:
-    return x if math.isfinite(x) else None

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from flightsim.track import FlownTrack, ideal_track
+from flightsim.track import FlownTrack
 from scenarios.model import Scenario, load_text
+from scenarios.runner import polyline_flight
 
 SCENARIO_TOML = """
 name = "telemetry-test"
@@ -59,39 +60,15 @@ def scenario() -> Scenario:
 def polyline_track(
     waypoints_m: NDArray[np.float64], speed_mps: float, altitude_m: float, hz: float = 20.0
 ) -> FlownTrack:
-    """Like :func:`flightsim.track.ideal_track` but with a sample on every waypoint, so the
-    sampled chords are exactly the polyline (``ideal_track`` cuts corners between samples)."""
-    pts = np.asarray(waypoints_m, dtype=np.float64)
-    seg = np.hypot(*np.diff(pts, axis=0).T)
-    t_wp = np.concatenate([[0.0], np.cumsum(seg)]) / speed_mps
-    base = ideal_track(pts, speed_mps, altitude_m, hz)
-    t = np.union1d(base.t_s, t_wp)
-    t = t[np.concatenate([[True], np.diff(t) > 1e-9])]
-    xy = np.column_stack([np.interp(t, t_wp, pts[:, 0]), np.interp(t, t_wp, pts[:, 1])])
-    leg = np.clip(np.searchsorted(t_wp, t, side="right") - 1, 0, len(pts) - 2)
-    n = len(t)
-    pos = np.column_stack([xy, np.full(n, altitude_m)])
-    d = pts[leg + 1] - pts[leg]
-    u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
-    vel = np.column_stack([u * speed_mps, np.zeros(n)])
-    heading = np.arctan2(d[:, 0], d[:, 1])
-    nan = np.full(n, np.nan)
-    return FlownTrack(
-        t_s=t,
-        pos_enu_m=pos,
-        lat_deg=nan,
-        lon_deg=nan.copy(),
-        alt_m=nan.copy(),
-        vel_enu_mps=vel,
-        air_vel_enu_mps=vel.copy(),
-        airspeed_mps=np.full(n, speed_mps),
-        attitude_rad=np.column_stack([np.zeros(n), np.zeros(n), heading]),
-        nav_pos_enu_m=pos.copy(),
-        leg=leg.astype(np.int64),
-        cross_track_m=np.zeros(n),
-        status="completed",
-        reason="",
-        airframe="ideal",
-        output_hz=hz,
-        waypoints_m=pts,
-    )
+    """An exactly flown polyline (a sample on every waypoint)."""
+    return polyline_flight(waypoints_m, speed_mps, altitude_m, hz)
+
+
+@pytest.fixture(scope="session")
+def run_dir(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario):  # type: ignore[no-untyped-def]
+    """One ideal run of the test scenario, logged: ``(result, folder)``."""
+    from scenarios.runner import RunOptions, run
+
+    out = tmp_path_factory.mktemp("run")
+    result = run(scenario, RunOptions(airframe="ideal", out_dir=out))
+    return result, out

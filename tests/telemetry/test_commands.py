@@ -1,0 +1,136 @@
+"""``tether run``, ``review`` and ``replay`` end to end (ideal flyer: fast and exact)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flightsim.track import FlownTrack
+from planning.records import Plan
+from scenarios.cli import main
+from scenarios.model import Scenario
+from scenarios.runner import RunOptions, ideal_flight, run
+
+from .conftest import SCENARIO_TOML
+
+SUMMARY_KEYS = {
+    "scenario", "method", "airframe", "feasible", "planned_length_m", "flown_length_m",
+    "flight_status", "duration_s", "max_disconnect_s", "planned_longest_outage_s",
+    "flown_longest_outage_s", "outages", "handovers", "verdict", "reason",
+}
+
+
+@pytest.fixture()
+def scenario_file(tmp_path: Path) -> Path:
+    p = tmp_path / "s.toml"
+    p.write_text(SCENARIO_TOML)
+    return p
+
+
+def test_run_writes_the_four_files(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "verdict: PASS" in text and "planned" in text and "flown" in text
+    assert sorted(p.name for p in out.iterdir()) == ["plan.json", "run.mcap", "run.rrd", "summary.json"]
+    s = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert s["verdict"] == "pass" and s["airframe"] == "ideal" and s["flight_status"] == "completed"
+    assert s["flown_longest_outage_s"] == pytest.approx(s["planned_longest_outage_s"], abs=1e-4)
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["feasible"] and plan["waypoints_m"]
+
+    assert main(["review", str(out / "run.mcap"), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["complete"] and r["agrees_with_logged_summary"] is True
+    assert r["recomputed"]["verdict"] == s["verdict"]
+    assert r["recomputed"]["flown_longest_outage_s"] == pytest.approx(s["flown_longest_outage_s"], abs=1e-3)
+
+    png = tmp_path / "review.png"
+    assert main(["review", str(out / "run.mcap"), "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    assert "agrees" in text and png.stat().st_size > 10_000
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_run_json_equals_summary_file(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "o"
+    assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out), "--json", "--no-rrd"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed == json.loads((out / "summary.json").read_text())
+    assert not (out / "run.rrd").exists()
+
+
+def test_infeasible_plan_exits_3_and_flies_nothing(scenario_file: Path, tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    rc = main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out), "--max-disconnect-s", "0"])
+    assert rc == 3
+    s = json.loads((out / "summary.json").read_text())
+    assert s["verdict"] == "fail" and s["flight_status"] == "not-flown" and not s["feasible"]
+    assert not (out / "run.mcap").exists()
+
+
+def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
+    weak = SCENARIO_TOML.replace('min_snr_db = 26.02', 'min_snr_db = 26.02\ntx_power_dbm = -20.0')
+    path = tmp_path / "weak.toml"
+    path.write_text(weak)
+    out = tmp_path / "o"
+    rc = main(["run", str(path), "--airframe", "ideal", "--out", str(out), "--link-model", "3gpp-uma-av", "--no-rrd"])
+    assert rc == 4
+    s = json.loads((out / "summary.json").read_text())
+    assert s["verdict"] == "fail" and s["link_model"] == "3gpp-uma-av"
+    assert s["flown_longest_outage_s"] > s["max_disconnect_s"]
+    assert main(["review", str(out / "run.mcap")]) == 4
+
+
+def test_3gpp_link_is_seeded(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    outs = []
+    for i, seed in enumerate((1, 1, 2)):
+        out = tmp_path / f"o{i}"
+        main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out), "--no-rrd",
+              "--link-model", "3gpp-uma-av", "--seed", str(seed), "--json"])
+        outs.append(json.loads(capsys.readouterr().out))
+    assert outs[0] == outs[1]
+    assert outs[0]["seed"] == 1 and outs[2]["seed"] == 2
+
+
+def test_bundled_map2_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "m2"
+    assert main(["run", "--airframe", "ideal", "--out", str(out), "--no-rrd"]) == 0
+    assert "paper-map2" in capsys.readouterr().out
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "paper-map2"
+
+
+def test_bad_options_are_one_line_exit_2(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", str(tmp_path / "missing.toml"), "--airframe", "ideal"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "missing.toml" in err
+    assert main(["run", str(scenario_file), "--airframe", "ideal", "--seed", "-1"]) == 2
+    assert "--seed" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(blocker / "sub")]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def _shifted(dy: float):  # type: ignore[no-untyped-def]
+    def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
+        t = ideal_flight(p, s, rng)
+        pos = t.pos_enu_m.copy()
+        pos[:, 1] += dy
+        return dataclasses.replace(t, pos_enu_m=pos, nav_pos_enu_m=pos.copy(), airframe="shifted")
+
+    return flyer
+
+
+def test_a_flight_off_the_plan_is_measured_where_it_flew(scenario: Scenario) -> None:
+    on = run(scenario, RunOptions(airframe="ideal"))
+    off = run(scenario, RunOptions(airframe="ideal"), flyer=_shifted(450.0))
+    assert on.summary["verdict"] == "pass"
+    assert off.summary["airframe"] == "shifted"
+    assert off.summary["flown_longest_outage_s"] > on.summary["flown_longest_outage_s"] + 1.0
+    assert off.summary["planned_longest_outage_s"] == on.summary["planned_longest_outage_s"]

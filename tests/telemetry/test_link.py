@@ -1,0 +1,153 @@
+"""Outage runs along flown tracks against the planner's exact checker, and their invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flightsim.track import ideal_track
+from planning.checker import check_path
+from planning.problem import coverage_disks
+from scenarios.model import Scenario, Station
+from telemetry.link import evaluate, measure_samples
+
+from .conftest import polyline_track
+
+V, H = 50.0, 90.0
+CM = 0.01
+
+
+def _rng() -> np.random.Generator:
+    return np.random.default_rng(0)
+
+
+def _assert_matches_checker(scenario: Scenario, wp: np.ndarray, hz: float = 20.0) -> None:
+    track = polyline_track(wp, V, H, hz)
+    trace = evaluate(track, scenario, _rng())
+    check = check_path(wp, coverage_disks(scenario))
+    assert len(trace.outages) == len(check.outages)
+    assert len(trace.stretches) == len(check.connected)
+    for flown, planned in zip(trace.outages, check.outages, strict=True):
+        assert flown.start_m == pytest.approx(planned.start_m, abs=CM)
+        assert flown.length_m == pytest.approx(planned.length_m, abs=CM)
+        assert flown.duration_s == pytest.approx(planned.length_m / V, abs=CM / V)
+        assert (flown.at_start, flown.at_finish) == (planned.at_start, planned.at_finish)
+    for flown_s, planned_s in zip(trace.stretches, check.connected, strict=True):
+        assert flown_s.start_m == pytest.approx(planned_s.start_m, abs=CM)
+        assert flown_s.length_m == pytest.approx(planned_s.length_m, abs=CM)
+    assert trace.length_m == pytest.approx(check.length_m, abs=1e-6)
+
+
+def test_straight_ideal_track_equals_checker(scenario: Scenario) -> None:
+    wp = np.array([scenario.mission.start_m, scenario.mission.finish_m])
+    track = ideal_track(wp, V, H, 20.0)
+    trace = evaluate(track, scenario, _rng())
+    check = check_path(wp, coverage_disks(scenario))
+    assert [round(o.length_m, 2) for o in trace.outages] == [round(o.length_m, 2) for o in check.outages]
+    assert trace.longest_outage_m == pytest.approx(check.longest_outage_m, abs=CM)
+
+
+@pytest.mark.parametrize("hz", [2.0, 20.0, 50.0])
+def test_zigzag_equals_checker_at_any_rate(scenario: Scenario, hz: float) -> None:
+    wp = np.array([[100, 750], [700, 1200], [1400, 300], [2000, 900], [2600, 200], [2900, 750.0]])
+    _assert_matches_checker(scenario, wp, hz)
+
+
+def test_start_and_finish_outside_coverage(scenario: Scenario) -> None:
+    wp = np.array([[0.0, 0.0], [1500.0, 1500.0], [3000.0, 0.0]])
+    _assert_matches_checker(scenario, wp)
+    trace = evaluate(polyline_track(wp, V, H), scenario, _rng())
+    assert trace.outages[0].at_start and trace.outages[-1].at_finish
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(0, 3000), st.floats(0, 1500)), min_size=2, max_size=6, unique=True
+    )
+)
+def test_random_polylines_equal_checker(scenario: Scenario, pts: list[tuple[float, float]]) -> None:
+    wp = np.array(pts, dtype=np.float64)
+    seg = np.hypot(*np.diff(wp, axis=0).T)
+    if np.any(seg < 1.0):
+        return
+    _assert_matches_checker(scenario, wp, 10.0)
+
+
+def test_runs_tile_the_flight_and_samples_agree(scenario: Scenario) -> None:
+    wp = np.array([[100, 750], [1400, 300], [2900, 750.0]])
+    trace = evaluate(polyline_track(wp, V, H), scenario, _rng())
+    pieces = sorted([(o.start_s, o.end_s) for o in trace.outages] + [(s.start_s, s.end_s) for s in trace.stretches])
+    assert pieces[0][0] == trace.t_s[0] and pieces[-1][1] == pytest.approx(trace.t_s[-1])
+    for (_, b), (a, _) in zip(pieces, pieces[1:], strict=False):
+        assert a == pytest.approx(b, abs=1e-9)
+    # sample state agrees with the SNR threshold (away from the boundary)
+    margin = trace.best_snr_db - trace.min_snr_db
+    clear = np.abs(margin) > 1e-6
+    assert np.array_equal(trace.connected[clear], margin[clear] >= 0)
+    # the current outage length grows at 1 s/s inside each outage and is 0 when connected
+    assert np.all(trace.outage_s[trace.connected] == 0)
+    for o in trace.outages:
+        m = (trace.t_s > o.start_s + 1e-6) & (trace.t_s < o.end_s - 1e-6)
+        assert np.allclose(trace.outage_s[m], trace.t_s[m] - o.start_s)
+    assert trace.outage_s.max() <= trace.longest_outage_s + 1e-9
+
+
+def test_handover_between_overlapping_stations() -> None:
+    from dataclasses import replace
+
+    from .conftest import SCENARIO_TOML
+    from scenarios.model import load_text
+
+    base = load_text(SCENARIO_TOML, "test")
+    s = replace(
+        base,
+        stations=(Station(x_m=1000.0, y_m=750.0, height_m=12.5, name="a"),
+                  Station(x_m=1600.0, y_m=750.0, height_m=12.5, name="b")),
+    )
+    wp = np.array([[800.0, 750.0], [1800.0, 750.0]])
+    trace = evaluate(polyline_track(wp, V, H), s, _rng())
+    assert len(trace.outages) == 0
+    assert len(trace.handovers) == 1
+    ho = trace.handovers[0]
+    assert (ho.from_station, ho.to_station) == (0, 1)
+    # equal SNR halfway between the stations: x = 1300 m, 500 m flown
+    assert ho.s_m == pytest.approx(500.0, abs=0.01)
+    assert ho.t_s == pytest.approx(10.0, abs=0.001)
+
+
+def test_interpolated_crossings_agree_with_exact_ones(scenario: Scenario) -> None:
+    wp = np.array([[100, 750], [700, 1200], [1400, 300], [2900, 750.0]])
+    track = polyline_track(wp, V, H)
+    exact = evaluate(track, scenario, _rng())
+    approx = measure_samples(track.t_s, track.pos_enu_m, exact.snr_db, exact.min_snr_db, exact.station_names)
+    assert len(approx.outages) == len(exact.outages)
+    for a, b in zip(approx.outages, exact.outages, strict=True):
+        assert a.start_s == pytest.approx(b.start_s, abs=1e-3)
+        assert a.duration_s == pytest.approx(b.duration_s, abs=1e-3)
+
+
+def test_one_sample_and_no_stations(scenario: Scenario) -> None:
+    from dataclasses import replace
+
+    one = evaluate(polyline_track(np.array([[500.0, 800.0], [500.0, 900.0]]), V, H, 1.0), scenario, _rng())
+    assert one.n >= 2
+    none = replace(scenario, stations=())
+    trace = evaluate(polyline_track(np.array([[0.0, 0.0], [500.0, 0.0]]), V, H), none, _rng())
+    assert len(trace.outages) == 1 and trace.outages[0].at_start and trace.outages[0].at_finish
+    assert trace.longest_outage_m == pytest.approx(500.0)
+    assert np.all(trace.best_station == -1)
+
+
+@pytest.mark.parametrize("model", ["3gpp-rma-av", "3gpp-uma-av"])
+def test_3gpp_trace_is_consistent(scenario: Scenario, model: str) -> None:
+    s = scenario.with_changes("link", model=model, tx_power_dbm=0.0)
+    wp = np.array([[100, 750], [1400, 300], [2900, 750.0]])
+    trace = evaluate(polyline_track(wp, V, H), s, np.random.default_rng(4))
+    assert trace.model == model
+    margin = trace.best_snr_db - trace.min_snr_db
+    assert np.array_equal(trace.connected, margin >= 0)
+    again = evaluate(polyline_track(wp, V, H), s, np.random.default_rng(4))
+    assert [o.start_s for o in again.outages] == [o.start_s for o in trace.outages]

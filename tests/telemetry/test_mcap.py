@@ -1,0 +1,188 @@
+"""The MCAP log read back with the mcap library: schemas, counts, times, JSON, truncation."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.writer import Writer
+
+from scenarios.cli import main
+from telemetry.mcap_log import read_log
+from telemetry.review import review_log
+from telemetry.schemas import CHANNELS
+
+from .jsonschema_lite import errors
+
+FOXGLOVE = {
+    "/uav/fix": "foxglove.LocationFix",
+    "/uav/pose": "foxglove.PoseInFrame",
+    "/scene": "foxglove.SceneUpdate",
+}
+PER_SAMPLE = ("/uav/fix", "/uav/pose", "/link/snr", "/link/state")
+
+
+def _read_all(path: Path):  # type: ignore[no-untyped-def]
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        msgs = list(reader.iter_messages(log_time_order=False))
+        attachments = list(reader.iter_attachments())
+        metadata = list(reader.iter_metadata())
+    return summary, msgs, attachments, metadata
+
+
+def test_channels_schemas_and_counts(run_dir) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    summary, msgs, attachments, metadata = _read_all(out / "run.mcap")
+    assert summary is not None and summary.statistics is not None
+    topics = {ch.topic: ch for ch in summary.channels.values()}
+    assert set(topics) == set(CHANNELS)
+    for topic, ch in topics.items():
+        schema = summary.schemas[ch.schema_id]
+        assert ch.message_encoding == "json"
+        assert schema.encoding == "jsonschema"
+        assert schema.name == FOXGLOVE.get(topic, CHANNELS[topic]["title"])
+        if topic in FOXGLOVE:
+            assert schema.name.startswith("foxglove.")
+    counts = summary.statistics.channel_message_counts
+    n = result.track.n
+    for topic in PER_SAMPLE:
+        assert counts[topics[topic].id] == n
+    assert counts[topics["/plan"].id] == 1
+    assert counts[topics["/summary"].id] == 1
+    assert counts[topics["/link/outage"].id] == len(result.trace.outages)
+    # the flown path grows once per simulated second (+ the static scene)
+    assert counts[topics["/scene"].id] >= int(result.track.duration_s)
+    assert summary.statistics.message_count == len(msgs)
+    # attachment and metadata: a self-contained log
+    assert [a.name for a in attachments] == ["scenario.toml"]
+    assert attachments[0].data.decode() == result.scenario.text
+    run_meta = {m.name: m.metadata for m in metadata}["tether.run"]
+    assert run_meta["flight_status"] == "completed" and run_meta["airframe"] == "ideal"
+
+
+def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    _, msgs, _, _ = _read_all(out / "run.mcap")
+    times = [m.log_time for _, _, m in msgs]
+    assert times == sorted(times)
+    assert times[0] == 0
+    assert times[-1] == round(result.track.t_s[-1] * 1e9)
+    for _, ch, m in msgs:
+        data = json.loads(m.data)
+        if "timestamp" in data and ch.topic != "/link/outage":
+            assert data["timestamp"]["sec"] * 10**9 + data["timestamp"]["nsec"] == m.log_time
+    fix_times = [m.log_time for _, ch, m in msgs if ch.topic == "/uav/fix"]
+    assert fix_times == [round(t * 1e9) for t in result.track.t_s]
+
+
+def test_chunks_close_every_simulated_second(run_dir) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    with (out / "run.mcap").open("rb") as f:
+        s = make_reader(f).get_summary()
+    assert s is not None
+    assert s.statistics.chunk_count >= int(result.track.duration_s)
+    for ci in s.chunk_indexes:
+        assert ci.compression == "zstd"
+        assert ci.message_end_time - ci.message_start_time < 1_000_000_000
+
+
+def test_every_message_is_valid_against_its_schema(run_dir) -> None:  # type: ignore[no-untyped-def]
+    _, out = run_dir
+    summary, msgs, _, _ = _read_all(out / "run.mcap")
+    schemas = {sid: json.loads(s.data) for sid, s in summary.schemas.items()}
+    for _, ch, m in msgs:
+        problems = errors(json.loads(m.data), schemas[ch.schema_id])
+        assert not problems, (ch.topic, problems[:3])
+
+
+def test_plan_and_summary_messages_match_the_files(run_dir) -> None:  # type: ignore[no-untyped-def]
+    _, out = run_dir
+    log = read_log(out / "run.mcap")
+    assert log.messages["/plan"][0][1] == json.loads((out / "plan.json").read_text())
+    assert log.messages["/summary"][0][1] == json.loads((out / "summary.json").read_text())
+
+
+def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    _, out = run_dir
+    data = (out / "run.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    with cut.open("rb") as f:
+        with pytest.raises(Exception):  # noqa: B017 - the seeking reader cannot
+            make_reader(f).get_summary()
+    recovered = 0
+    with cut.open("rb") as f:
+        try:
+            for _ in NonSeekingReader(f).iter_messages(log_time_order=False):
+                recovered += 1
+        except Exception:  # noqa: BLE001 - EndOfFile at the cut
+            pass
+    assert recovered > 0
+
+
+def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    data = (out / "run.mcap").read_bytes()
+    cut = tmp_path / "half.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    full = review_log(out / "run.mcap")
+    half = review_log(cut)
+    assert half.truncated and not full.truncated
+    assert 0 < half.messages_recovered < full.messages_recovered
+    assert half.logged_summary is None
+    assert half.scenario is not None and half.plan is not None
+    # what was recovered is a prefix of the flight, measured the same way
+    t_end = half.trace.t_s[-1]
+    assert 0 < t_end < result.track.t_s[-1]
+    done = [o for o in full.trace.outages if o.end_s < t_end]
+    assert [round(o.duration_s, 6) for o in half.trace.outages[: len(done)]] == [
+        round(o.duration_s, 6) for o in done
+    ]
+
+
+def test_review_agrees_with_summary_json(run_dir) -> None:  # type: ignore[no-untyped-def]
+    _, out = run_dir
+    saved = json.loads((out / "summary.json").read_text())
+    r = review_log(out / "run.mcap")
+    assert r.logged_summary == saved
+    assert not r.disagreements
+    re = r.summary
+    assert re["verdict"] == saved["verdict"]
+    assert len(re["outages"]) == len(saved["outages"])
+    for a, b in zip(re["outages"], saved["outages"], strict=True):
+        assert a["start_s"] == pytest.approx(b["start_s"], abs=1e-3)
+        assert a["duration_s"] == pytest.approx(b["duration_s"], abs=1e-3)
+        assert a["length_m"] == pytest.approx(b["length_m"], abs=0.05)
+    assert re["flown_length_m"] == pytest.approx(saved["flown_length_m"], abs=1e-6)
+    assert re["handovers"] == saved["handovers"]
+
+
+@pytest.mark.parametrize(
+    ("content", "expect"),
+    [
+        (None, "no such file"),
+        (b"", "not an MCAP file"),
+        (b"hello, not a log at all", "not an MCAP file"),
+        (b"\x89MCAP0\r\n", "cut before its first record"),
+        ("empty-mcap", "not a Tether run log"),
+    ],
+)
+def test_bad_or_missing_log_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes | str | None, expect: str
+) -> None:
+    path = tmp_path / "bad.mcap"
+    if content == "empty-mcap":  # a valid MCAP file with no Tether channels
+        with path.open("wb") as f:
+            w = Writer(f)
+            w.start()
+            w.finish()
+    elif content is not None:
+        path.write_bytes(content)
+    for cmd in ("review", "replay"):
+        assert main([cmd, str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and str(path) in err and expect in err, err

@@ -1,0 +1,80 @@
+"""The .rrd recordings read back with rerun's RrdReader: entity paths, rows, timelines."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rerun.chunk import RrdReader
+
+from scenarios.cli import main
+
+TIMED = (
+    "/world/uav",
+    "/map/uav",
+    "/snr/best",
+    "/snr/min",
+    "/outage/current_s",
+    "/outage/limit_s",
+)
+STATIC = (
+    "/world/area",
+    "/world/stations",
+    "/world/coverage",
+    "/world/plan",
+    "/world/track",
+    "/map/stations",
+    "/map/plan",
+    "/map/track",
+    "/map/coverage",
+)
+
+
+def _rows(path: Path) -> tuple[set[str], dict[str, int], set[str], RrdReader]:
+    reader = RrdReader(path)
+    store = reader.store()
+    paths = set(store.schema().entity_paths())
+    timed: dict[str, int] = {}
+    timelines: set[str] = set()
+    for chunk in store.stream():
+        if not chunk.is_static:
+            timed[chunk.entity_path] = timed.get(chunk.entity_path, 0) + chunk.num_rows
+            timelines |= set(chunk.timeline_names)
+    return paths, timed, timelines, reader
+
+
+def test_recording_layout(run_dir) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    paths, timed, timelines, reader = _rows(out / "run.rrd")
+    n = result.track.n
+    for p in STATIC + TIMED:
+        assert p in paths, p
+    for name in ("west", "middle", "GBS3"):
+        assert f"/snr/{name}" in paths
+        assert timed[f"/snr/{name}"] == n
+    for p in TIMED:
+        assert timed[p] == n, p
+    # only simulation time: no wall-clock log_time, no log_tick
+    assert timelines == {"sim_time"}
+    assert reader.blueprints  # a default blueprint is stored with the recording
+
+
+def test_replay_rebuilds_the_recording_from_the_log(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    rrd = tmp_path / "replay.rrd"
+    assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd)]) == 0
+    a_paths, a_rows, a_tl, _ = _rows(out / "run.rrd")
+    b_paths, b_rows, b_tl, _ = _rows(rrd)
+    assert a_paths == b_paths
+    assert b_tl == {"sim_time"}
+    for p in TIMED:
+        assert b_rows[p] == a_rows[p] == result.track.n
+
+
+def test_replay_of_a_cut_log(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    result, out = run_dir
+    data = (out / "run.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    assert main(["replay", str(cut)]) == 0
+    _, rows, _, _ = _rows(tmp_path / "cut.replay.rrd")
+    assert 0 < rows["/world/uav"] < result.track.n
