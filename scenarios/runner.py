@@ -106,7 +106,9 @@ def rng_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
     return np.random.default_rng(fly_seq), np.random.default_rng(link_seq)
 
 
-def ideal_flight(plan: Plan, scenario: Scenario, rng: np.random.Generator | None = None) -> FlownTrack:
+def ideal_flight(
+    plan: Plan, scenario: Scenario, rng: np.random.Generator | None = None
+) -> FlownTrack:
     """The perfect flyer: along ``plan.waypoints_m`` at ``V`` and ``H``, sampled at
     ``[flight] output_hz`` plus one sample on every waypoint (so the chords are the plan)."""
     del rng  # a perfect flyer draws nothing
@@ -169,12 +171,15 @@ def _jsbsim_flyer(flight_options: Any) -> Flyer:
         )
 
     def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
-        return fly(p, s, flight_options, rng)  # type: ignore[no-any-return]
+        track: FlownTrack = fly(p, s, flight_options, rng)
+        return track
 
     return flyer
 
 
-def run(scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | None = None) -> RunResult:
+def run(
+    scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | None = None
+) -> RunResult:
     """Plan, fly, measure, judge and (with ``options.out_dir``) log one run.
 
     ``flyer`` replaces the flight (tests); by default the airframe decides: ``ideal`` is
@@ -185,7 +190,9 @@ def run(scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | No
         scenario = scenario.with_changes("uav", airframe=options.airframe)
     airframe = scenario.uav.airframe
     if flyer is None:
-        flyer = ideal_flight if airframe == IDEAL_AIRFRAME else _jsbsim_flyer(options.flight_options)
+        flyer = (
+            ideal_flight if airframe == IDEAL_AIRFRAME else _jsbsim_flyer(options.flight_options)
+        )
     fly_rng, link_rng = rng_streams(scenario.seed)
 
     t0 = time.perf_counter()
@@ -201,7 +208,10 @@ def run(scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | No
         track = flyer(p, scenario, fly_rng)
         t_fly = time.perf_counter() - t0
         if track.n == 0:
-            raise InputError(f"{scenario.source}: the flight produced no samples ({track.status}: {track.reason})")
+            raise InputError(
+                f"{scenario.source}: the flight produced no samples "
+                f"({track.status}: {track.reason})"
+            )
         t0 = time.perf_counter()
         trace = evaluate(track, scenario, link_rng)
         verdict = judge_run(p, track, trace)
@@ -234,7 +244,9 @@ def run(scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | No
             arrays = track_arrays(scenario, track)
             if options.write_mcap:
                 t0 = time.perf_counter()
-                files["mcap"] = write_run_log(out / LOG_FILE, scenario, p, track, arrays, trace, summ)
+                files["mcap"] = write_run_log(
+                    out / LOG_FILE, scenario, p, track, arrays, trace, summ
+                )
                 t_mcap = time.perf_counter() - t0
             if options.write_rrd:
                 t0 = time.perf_counter()
@@ -255,11 +267,17 @@ def run(scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | No
 
 def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackArrays:
     """The sinks' view of a track, with geodetic coordinates filled in if the flyer left NaNs."""
-    lat, lon, alt = track_geodetic(scenario.area, track.pos_enu_m, track.lat_deg, track.lon_deg, track.alt_m)
-    return TrackArrays(track.t_s, track.pos_enu_m, lat, lon, alt, track.vel_enu_mps, track.attitude_rad)
+    lat, lon, alt = track_geodetic(
+        scenario.area, track.pos_enu_m, track.lat_deg, track.lon_deg, track.alt_m
+    )
+    return TrackArrays(
+        track.t_s, track.pos_enu_m, lat, lon, alt, track.vel_enu_mps, track.attitude_rad
+    )
 
 
-def run_metadata(scenario: Scenario, p: Plan, track: FlownTrack, trace: LinkTrace) -> dict[str, str]:
+def run_metadata(
+    scenario: Scenario, p: Plan, track: FlownTrack, trace: LinkTrace
+) -> dict[str, str]:
     """The log's ``tether.run`` metadata record (strings only, per MCAP)."""
     from importlib.metadata import PackageNotFoundError, version
 
@@ -306,7 +324,12 @@ def write_run_log(
 
 
 def write_run_recording(
-    path: Path, scenario: Scenario, p: Plan, arrays: TrackArrays, trace: LinkTrace, summ: dict[str, Any]
+    path: Path,
+    scenario: Scenario,
+    p: Plan,
+    arrays: TrackArrays,
+    trace: LinkTrace,
+    summ: dict[str, Any],
 ) -> Path:
     from telemetry.rerun_log import write_recording
 
@@ -317,7 +340,9 @@ def write_run_recording(
         arrays,
         trace,
         max_disconnect_s=p.max_disconnect_s,
-        recording_id=recording_id(scenario.name, p.method, str(summ.get("airframe", "")), scenario.seed),
+        recording_id=recording_id(
+            scenario.name, p.method, str(summ.get("airframe", "")), scenario.seed
+        ),
         summary=summ,
     )
     return path

@@ -18,7 +18,7 @@ from planning._kernels import COVER_TOL_M
 
 
 @njit(cache=True)
-def _append(lo, hi, m, a, b):  # type: ignore[no-untyped-def]
+def _append(lo, hi, m, a, b):
     """Append ``[a, b]`` to the merged list ``lo[:m], hi[:m]`` (inputs sorted by ``a``)."""
     if m > 0 and a <= hi[m - 1]:
         if b > hi[m - 1]:
@@ -30,7 +30,7 @@ def _append(lo, hi, m, a, b):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _sort_pairs(a, b, n):  # type: ignore[no-untyped-def]
+def _sort_pairs(a, b, n):
     for i in range(1, n):
         x = a[i]
         y = b[i]
@@ -44,7 +44,7 @@ def _sort_pairs(a, b, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def sphere_cover(pos, centres, radius):  # type: ignore[no-untyped-def]
+def sphere_cover(pos, centres, radius):
     """Covered intervals of the polyline through ``pos`` ``(N, 3)`` by balls.
 
     ``centres`` ``(K, 3)`` and ``radius`` ``(K,)`` (metres; ``radius <= 0`` = no coverage).
@@ -115,7 +115,7 @@ def sphere_cover(pos, centres, radius):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def margin_cover(margin):  # type: ignore[no-untyped-def]
+def margin_cover(margin):
     """Covered intervals where some station's margin, interpolated linearly along each chord,
     is ``>= 0``. ``margin`` ``(N, K)``: SNR minus the threshold at the samples (dB)."""
     n = margin.shape[0]
@@ -157,7 +157,7 @@ def margin_cover(margin):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def ar1_along(step_m, decorrelation_m, white):  # type: ignore[no-untyped-def]
+def ar1_along(step_m, decorrelation_m, white):
     """Unit-variance Gauss-Markov process along a track (Gudmundson's model).
 
     ``step_m`` ``(N,)`` distance moved since the previous sample (``step_m[0]`` ignored);
@@ -178,7 +178,7 @@ def ar1_along(step_m, decorrelation_m, white):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def std_normal_cdf(z):  # type: ignore[no-untyped-def]
+def std_normal_cdf(z):
     """Elementwise standard normal CDF of a 2-D array."""
     out = np.empty_like(z)
     for i in range(z.shape[0]):

@@ -84,15 +84,24 @@ class LinkSample:
 class LinkModel(Protocol):
     """What :func:`telemetry.link.evaluate` needs from a link model."""
 
-    name: str
-    min_snr_db: float
+    @property
+    def name(self) -> str:
+        """The ``[link] model`` value it implements."""
+        ...
+
+    @property
+    def min_snr_db(self) -> float:
+        """Connection threshold ``S_min`` (dB)."""
+        ...
 
     def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
         """SNR to every station at positions ``pos_enu_m`` ``(N, 3)`` (ENU m, up above
         ground), in track order (correlated models use the order)."""
         ...
 
-    def cover(self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]) -> NDArray[np.float64]:
+    def cover(
+        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         """Merged connected intervals ``(M, 2)`` in the track parameter ``u`` (see
         :mod:`telemetry._kernels`), given the samples' SNR from :meth:`sample`."""
         ...
@@ -118,7 +127,9 @@ def sector_gain_db(
     bearing_deg = np.degrees(np.arctan2(d[..., 0], d[..., 1]))
     az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
     phi = (bearing_deg - az[None, :] + 180.0) % 360.0 - 180.0
-    a_v = np.minimum(12.0 * ((elev_deg + downtilt_deg) / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_SIDE_LOBE_DB)
+    a_v = np.minimum(
+        12.0 * ((elev_deg + downtilt_deg) / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_SIDE_LOBE_DB
+    )
     a_h = np.minimum(12.0 * (phi / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_FRONT_BACK_DB)
     return SECTOR_PEAK_DBI - np.minimum(a_v + a_h, SECTOR_FRONT_BACK_DB)
 
@@ -147,12 +158,18 @@ class FreeSpace:
         _, d3 = _distances(pos_enu_m, self.stations)
         snr = self.ref_snr_db - 20.0 * np.log10(d3)
         if self.sector:
-            snr = snr + sector_gain_db(pos_enu_m, self.stations, self.downtilt_deg) - SECTOR_PEAK_DBI
+            snr = (
+                snr + sector_gain_db(pos_enu_m, self.stations, self.downtilt_deg) - SECTOR_PEAK_DBI
+            )
         return LinkSample(snr, np.ones(snr.shape, dtype=np.bool_))
 
-    def cover(self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]) -> NDArray[np.float64]:
+    def cover(
+        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         if self.sector:
-            return _kernels.intervals(_kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db)))
+            return _kernels.intervals(
+                _kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db))
+            )
         reach = max_range_m(self.ref_snr_db, self.min_snr_db)
         radius = np.full(len(self.stations), reach)
         return _kernels.intervals(
@@ -165,7 +182,9 @@ class FreeSpace:
 Environment = Literal["rma", "uma"]
 
 
-def los_probability(env: Environment, d2d_m: NDArray[np.float64], h_m: NDArray[np.float64]) -> NDArray[np.float64]:
+def los_probability(
+    env: Environment, d2d_m: NDArray[np.float64], h_m: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """TR 36.777 aerial LoS probability (any matching shapes); heights are clamped into the
     model's range (RMa-AV 10-300 m, UMa-AV 22.5-300 m)."""
     lo_h, flat_h, a_p, b_p, p_floor, a_d, b_d = (
@@ -205,7 +224,9 @@ def path_loss_db(
     return np.where(los, pl_los, pl_nlos)
 
 
-def shadow_sigma_db(env: Environment, los: NDArray[np.bool_] | bool, h_m: NDArray[np.float64]) -> NDArray[np.float64]:
+def shadow_sigma_db(
+    env: Environment, los: NDArray[np.bool_] | bool, h_m: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """TR 36.777 aerial shadow-fading standard deviation (dB)."""
     lo_h = 10.0 if env == "rma" else 22.5
     h = np.clip(h_m, lo_h, 300.0)
@@ -236,8 +257,12 @@ class Aerial3gpp:
         if n > 1:
             step[1:] = np.linalg.norm(np.diff(pos_enu_m, axis=0), axis=1)
         # both draws are made whether or not shadowing is on, so toggling it keeps LoS states
-        z_los = _kernels.ar1_along(step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k)))
-        z_sf = _kernels.ar1_along(step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k)))
+        z_los = _kernels.ar1_along(
+            step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k))
+        )
+        z_sf = _kernels.ar1_along(
+            step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k))
+        )
         los = _kernels.std_normal_cdf(z_los) < los_probability(self.env, d2, h)
         pl = path_loss_db(self.env, los, d3, h, self.link.carrier_ghz)
         if self.link.shadowing:
@@ -247,13 +272,20 @@ class Aerial3gpp:
             if self.link.antenna == "sector"
             else 0.0
         )
-        snr = self.link.tx_power_dbm + gain - pl - noise_dbm(
-            self.link.bandwidth_mhz, self.link.noise_figure_db
+        snr = (
+            self.link.tx_power_dbm
+            + gain
+            - pl
+            - noise_dbm(self.link.bandwidth_mhz, self.link.noise_figure_db)
         )
         return LinkSample(np.asarray(snr, dtype=np.float64).reshape(n, k), los)
 
-    def cover(self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]) -> NDArray[np.float64]:
-        return _kernels.intervals(_kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db)))
+    def cover(
+        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        return _kernels.intervals(
+            _kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db))
+        )
 
 
 def model_for(scenario: Scenario) -> LinkModel:

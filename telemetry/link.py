@@ -166,7 +166,11 @@ def _build(
     handovers: list[Handover] = []
     if k > 1 and n > 1:
         # chords fully inside one covered interval, whose best station changes
-        chord_cov = connected[:-1] & (cover[np.maximum(j[:-1], 0), 1] >= idx[:-1] + 1.0) if len(cover) else np.zeros(n - 1, bool)
+        chord_cov = (
+            connected[:-1] & (cover[np.maximum(j[:-1], 0), 1] >= idx[:-1] + 1.0)
+            if len(cover)
+            else np.zeros(n - 1, bool)
+        )
         for i in np.flatnonzero(chord_cov & (best[:-1] != best[1:])):
             old, new = int(best[i]), int(best[i + 1])
             d0 = snr[i, new] - snr[i, old]

@@ -72,7 +72,9 @@ def write_log(
             sid = writer.register_schema(
                 name=schema["title"], encoding="jsonschema", data=_json(schema)
             )
-            meta = {"stations": json.dumps(list(station_names))} if topic.startswith("/link/") else {}
+            meta = (
+                {"stations": json.dumps(list(station_names))} if topic.startswith("/link/") else {}
+            )
             channels[topic] = writer.register_channel(
                 topic=topic, message_encoding="json", schema_id=sid, metadata=meta
             )

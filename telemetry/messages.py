@@ -68,8 +68,13 @@ def _pose(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, Any]:
     return {"position": _vec(x, y, z), "orientation": dict(IDENTITY)}
 
 
-def _line(points: NDArray[np.float64], color: Any, loop: bool = False, thickness: float = 4.0,
-          colors: list[dict[str, float]] | None = None) -> dict[str, Any]:
+def _line(
+    points: NDArray[np.float64],
+    color: Any,
+    loop: bool = False,
+    thickness: float = 4.0,
+    colors: list[dict[str, float]] | None = None,
+) -> dict[str, Any]:
     return {
         "type": 1 if loop else 0,
         "pose": _pose(),
@@ -96,32 +101,39 @@ def _entity(t_ns: int, ident: str, **prims: list[dict[str, Any]]) -> dict[str, A
     return ent
 
 
-def static_scene(t_ns: int, scenario: Scenario, waypoints_m: NDArray[np.float64],
-                 names: tuple[str, ...]) -> Message:
+def static_scene(
+    t_ns: int, scenario: Scenario, waypoints_m: NDArray[np.float64], names: tuple[str, ...]
+) -> Message:
     """Stations, their coverage circles at the flight altitude, the area and the plan."""
     h = scenario.uav.altitude_m
     disks = coverage_disks(scenario)
     cylinders, texts, circles = [], [], []
     for st, name, (cx, cy, r) in zip(scenario.stations, names, disks, strict=True):
         height = max(st.height_m, 1.0)
-        cylinders.append({
-            "pose": _pose(st.x_m, st.y_m, height / 2.0),
-            "size": _vec(30.0, 30.0, height),
-            "bottom_scale": 1.0,
-            "top_scale": 0.4,
-            "color": _color(GREY),
-        })
-        texts.append({
-            "pose": _pose(st.x_m, st.y_m, height + 25.0),
-            "billboard": True,
-            "font_size": 14.0,
-            "scale_invariant": True,
-            "color": _color((1.0, 1.0, 1.0, 1.0)),
-            "text": name,
-        })
+        cylinders.append(
+            {
+                "pose": _pose(st.x_m, st.y_m, height / 2.0),
+                "size": _vec(30.0, 30.0, height),
+                "bottom_scale": 1.0,
+                "top_scale": 0.4,
+                "color": _color(GREY),
+            }
+        )
+        texts.append(
+            {
+                "pose": _pose(st.x_m, st.y_m, height + 25.0),
+                "billboard": True,
+                "font_size": 14.0,
+                "scale_invariant": True,
+                "color": _color((1.0, 1.0, 1.0, 1.0)),
+                "text": name,
+            }
+        )
         if r > 0:
             xy = circle_xy(float(cx), float(cy), float(r))
-            circles.append(_line(np.column_stack([xy, np.full(len(xy), h)]), COVER, loop=True, thickness=2.0))
+            circles.append(
+                _line(np.column_stack([xy, np.full(len(xy), h)]), COVER, loop=True, thickness=2.0)
+            )
     w, hh = scenario.area.width_m, scenario.area.height_m
     area = np.array([[0, 0, 0], [w, 0, 0], [w, hh, 0], [0, hh, 0]], dtype=np.float64)
     entities = [
@@ -135,7 +147,9 @@ def static_scene(t_ns: int, scenario: Scenario, waypoints_m: NDArray[np.float64]
     return {"deletions": [], "entities": entities}
 
 
-def flown_scene(t_ns: int, index: int, pos: NDArray[np.float64], connected: NDArray[np.bool_]) -> Message:
+def flown_scene(
+    t_ns: int, index: int, pos: NDArray[np.float64], connected: NDArray[np.bool_]
+) -> Message:
     """One piece of the flown path (entity ``flown/<index>``), coloured by link state."""
     colors = [_color(GREEN if c else RED) for c in connected]
     return {
@@ -176,50 +190,75 @@ def run_messages(
         p = track.pos_enu_m[i]
         v = track.vel_enu_mps[i]
         st = stamp(t_ns)
-        yield t_ns, "/uav/fix", {
-            "timestamp": st,
-            "frame_id": "uav",
-            "latitude": float(track.lat_deg[i]),
-            "longitude": float(track.lon_deg[i]),
-            "altitude": float(track.alt_m[i]),
-            "position_covariance": cov0,
-            "position_covariance_type": 0,
-            "heading": float(track.attitude_rad[i, 2]),
-            "velocity": _vec(*v),
-        }
-        q = quat[i]
-        yield t_ns, "/uav/pose", {
-            "timestamp": st,
-            "frame_id": FRAME,
-            "pose": {
-                "position": _vec(*p),
-                "orientation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])},
+        yield (
+            t_ns,
+            "/uav/fix",
+            {
+                "timestamp": st,
+                "frame_id": "uav",
+                "latitude": float(track.lat_deg[i]),
+                "longitude": float(track.lon_deg[i]),
+                "altitude": float(track.alt_m[i]),
+                "position_covariance": cov0,
+                "position_covariance_type": 0,
+                "heading": float(track.attitude_rad[i, 2]),
+                "velocity": _vec(*v),
             },
-        }
+        )
+        q = quat[i]
+        yield (
+            t_ns,
+            "/uav/pose",
+            {
+                "timestamp": st,
+                "frame_id": FRAME,
+                "pose": {
+                    "position": _vec(*p),
+                    "orientation": {
+                        "x": float(q[0]),
+                        "y": float(q[1]),
+                        "z": float(q[2]),
+                        "w": float(q[3]),
+                    },
+                },
+            },
+        )
         best = float(trace.best_snr_db[i])
-        yield t_ns, "/link/snr", {
-            "timestamp": st,
-            "snr_db": [float(x) for x in trace.snr_db[i]],
-            "best_snr_db": best if np.isfinite(best) else None,
-            "best_station": int(trace.best_station[i]),
-            "min_snr_db": trace.min_snr_db,
-        }
+        yield (
+            t_ns,
+            "/link/snr",
+            {
+                "timestamp": st,
+                "snr_db": [float(x) for x in trace.snr_db[i]],
+                "best_snr_db": best if np.isfinite(best) else None,
+                "best_station": int(trace.best_station[i]),
+                "min_snr_db": trace.min_snr_db,
+            },
+        )
         conn = bool(trace.connected[i])
         serving = int(trace.best_station[i]) if conn else -1
-        yield t_ns, "/link/state", {
-            "timestamp": st,
-            "connected": conn,
-            "serving_station": serving,
-            "serving_name": names[serving] if serving >= 0 else "",
-            "outage_s": float(trace.outage_s[i]),
-            "s_m": float(trace.s_m[i]),
-        }
+        yield (
+            t_ns,
+            "/link/state",
+            {
+                "timestamp": st,
+                "connected": conn,
+                "serving_station": serving,
+                "serving_name": names[serving] if serving >= 0 else "",
+                "outage_s": float(trace.outage_s[i]),
+                "s_m": float(trace.s_m[i]),
+            },
+        )
         # the flown path grows in the 3-D scene one simulated second at a time
         sec = int(t[i])
         if sec != second or i == n - 1:
             end = i + 1
-            yield t_ns, "/scene", flown_scene(
-                t_ns, piece, track.pos_enu_m[piece_start:end], trace.connected[piece_start:end]
+            yield (
+                t_ns,
+                "/scene",
+                flown_scene(
+                    t_ns, piece, track.pos_enu_m[piece_start:end], trace.connected[piece_start:end]
+                ),
             )
             piece += 1
             piece_start = i
@@ -231,18 +270,24 @@ def run_messages(
         yield (ns(float(t[-1])) if n else t0), "/summary", dict(summary)
 
 
-def _outage(t_ns: int, trace: LinkTrace, i: int, limit: float) -> Iterator[tuple[int, str, Message]]:
+def _outage(
+    t_ns: int, trace: LinkTrace, i: int, limit: float
+) -> Iterator[tuple[int, str, Message]]:
     o = trace.outages[i]
-    yield t_ns, "/link/outage", {
-        "timestamp": stamp(t_ns),
-        "start": stamp(ns(o.start_s)),
-        "end": stamp(ns(o.end_s)),
-        "start_s": o.start_s,
-        "end_s": o.end_s,
-        "duration_s": o.duration_s,
-        "start_m": o.start_m,
-        "length_m": o.length_m,
-        "at_start": o.at_start,
-        "at_finish": o.at_finish,
-        "over_limit": o.duration_s > limit + TIME_TOL_S,
-    }
+    yield (
+        t_ns,
+        "/link/outage",
+        {
+            "timestamp": stamp(t_ns),
+            "start": stamp(ns(o.start_s)),
+            "end": stamp(ns(o.end_s)),
+            "start_s": o.start_s,
+            "end_s": o.end_s,
+            "duration_s": o.duration_s,
+            "start_m": o.start_m,
+            "length_m": o.length_m,
+            "at_start": o.at_start,
+            "at_finish": o.at_finish,
+            "over_limit": o.duration_s > limit + TIME_TOL_S,
+        },
+    )

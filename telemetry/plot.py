@@ -37,13 +37,18 @@ def save_review_plot(review: Review, path: str | Path) -> None:
     for j, o in enumerate(trace.outages):
         over = o.duration_s > limit
         ax_snr.axvspan(
-            o.start_s, max(o.end_s, o.start_s + 1e-3),
-            color="tab:red" if over else "tab:orange", alpha=0.25 if over else 0.15, lw=0,
+            o.start_s,
+            max(o.end_s, o.start_s + 1e-3),
+            color="tab:red" if over else "tab:orange",
+            alpha=0.25 if over else 0.15,
+            lw=0,
             label=("outage over tau_max" if over else "outage") if j == 0 else None,
         )
     finite = trace.best_snr_db[np.isfinite(trace.best_snr_db)]
     if len(finite):
-        lo = min(float(np.min(trace.snr_db)) if trace.snr_db.size else trace.min_snr_db, trace.min_snr_db)
+        lo = min(
+            float(np.min(trace.snr_db)) if trace.snr_db.size else trace.min_snr_db, trace.min_snr_db
+        )
         ax_snr.set_ylim(max(lo, trace.min_snr_db - 40.0) - 2.0, float(np.max(finite)) + 5.0)
     ax_snr.set_xlabel("simulation time (s)")
     ax_snr.set_ylabel("SNR (dB)")
@@ -63,7 +68,9 @@ def save_review_plot(review: Review, path: str | Path) -> None:
             ax_map.plot(st.x_m, st.y_m, "k^", ms=7)
         ax_map.plot(
             [0, sc.area.width_m, sc.area.width_m, 0, 0],
-            [0, 0, sc.area.height_m, sc.area.height_m, 0], color="0.5", lw=0.8,
+            [0, 0, sc.area.height_m, sc.area.height_m, 0],
+            color="0.5",
+            lw=0.8,
         )
     if review.plan is not None and review.plan.get("waypoints_m"):
         wp = np.asarray(review.plan["waypoints_m"], dtype=np.float64)

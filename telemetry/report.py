@@ -28,8 +28,11 @@ def planned_vs_flown(summary: Mapping[str, Any]) -> str:
             _s(summary.get("planned_longest_outage_s")),
             _s(summary.get("flown_longest_outage_s")),
         ),
-        ("outages", str(planned_n) if summary.get("planned_length_m") is not None else "-",
-         str(len(summary.get("outages", [])))),
+        (
+            "outages",
+            str(planned_n) if summary.get("planned_length_m") is not None else "-",
+            str(len(summary.get("outages", []))),
+        ),
         ("time over limit", "-", _s(summary.get("time_over_limit_s"))),
         ("handovers", "-", str(summary.get("handovers", 0))),
     ]

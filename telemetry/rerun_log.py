@@ -35,8 +35,16 @@ _BLUE = (51, 115, 242, 255)
 _GREY = (140, 140, 140, 255)
 _CYAN = (51, 191, 242, 200)
 _PALETTE = [
-    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
 ]
 
 
@@ -103,11 +111,19 @@ def write_recording(
         rec.disconnect()
 
 
-def _static(rec: rr.RecordingStream, scenario: Scenario, wp: NDArray[np.float64], trace: LinkTrace) -> None:
+def _static(
+    rec: rr.RecordingStream, scenario: Scenario, wp: NDArray[np.float64], trace: LinkTrace
+) -> None:
     h = scenario.uav.altitude_m
     area = scenario.area
     corners = np.array(
-        [[0, 0, 0], [area.width_m, 0, 0], [area.width_m, area.height_m, 0], [0, area.height_m, 0], [0, 0, 0]],
+        [
+            [0, 0, 0],
+            [area.width_m, 0, 0],
+            [area.width_m, area.height_m, 0],
+            [0, area.height_m, 0],
+            [0, 0, 0],
+        ],
         dtype=np.float64,
     )
     rec.log("world/area", rr.LineStrips3D([corners], colors=[_GREY]), static=True)
@@ -115,7 +131,9 @@ def _static(rec: rr.RecordingStream, scenario: Scenario, wp: NDArray[np.float64]
     if scenario.stations:
         st = np.array([(s.x_m, s.y_m, s.height_m) for s in scenario.stations], dtype=np.float64)
         colors = [_PALETTE[i % len(_PALETTE)] for i in range(len(st))]
-        rec.log("world/stations", rr.Points3D(st, radii=15.0, labels=names, colors=colors), static=True)
+        rec.log(
+            "world/stations", rr.Points3D(st, radii=15.0, labels=names, colors=colors), static=True
+        )
         masts = [np.array([[x, y, 0.0], [x, y, z]]) for x, y, z in st]
         rec.log("world/stations/masts", rr.LineStrips3D(masts, colors=[_GREY]), static=True)
         disks = coverage_disks(scenario)
@@ -131,16 +149,38 @@ def _static(rec: rr.RecordingStream, scenario: Scenario, wp: NDArray[np.float64]
             for c in closed:
                 lat, lon, _ = geodetic(area, c)
                 geo_circles.append(np.column_stack([lat, lon]))
-            rec.log("map/coverage", rr.GeoLineStrings(lat_lon=geo_circles, colors=[_CYAN]), static=True)
+            rec.log(
+                "map/coverage", rr.GeoLineStrings(lat_lon=geo_circles, colors=[_CYAN]), static=True
+            )
         lat, lon, _ = geodetic(area, st)
-        rec.log("map/stations", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]), radii=rr.Radius.ui_points(8.0), colors=colors), static=True)
+        rec.log(
+            "map/stations",
+            rr.GeoPoints(
+                lat_lon=np.column_stack([lat, lon]), radii=rr.Radius.ui_points(8.0), colors=colors
+            ),
+            static=True,
+        )
         for i, name in enumerate(names):
-            rec.log(f"snr/{_entity_name(name)}", rr.SeriesLines(colors=[colors[i]], names=name), static=True)
+            rec.log(
+                f"snr/{_entity_name(name)}",
+                rr.SeriesLines(colors=[colors[i]], names=name),
+                static=True,
+            )
     if len(wp):
-        rec.log("world/plan", rr.LineStrips3D([np.column_stack([wp, np.full(len(wp), h)])], colors=[_BLUE]), static=True)
+        rec.log(
+            "world/plan",
+            rr.LineStrips3D([np.column_stack([wp, np.full(len(wp), h)])], colors=[_BLUE]),
+            static=True,
+        )
         lat, lon, _ = geodetic(area, np.column_stack([wp, np.zeros(len(wp))]))
-        rec.log("map/plan", rr.GeoLineStrings(lat_lon=[np.column_stack([lat, lon])], colors=[_BLUE]), static=True)
-    rec.log("snr/best", rr.SeriesLines(colors=[(20, 20, 20)], names="best", widths=2.5), static=True)
+        rec.log(
+            "map/plan",
+            rr.GeoLineStrings(lat_lon=[np.column_stack([lat, lon])], colors=[_BLUE]),
+            static=True,
+        )
+    rec.log(
+        "snr/best", rr.SeriesLines(colors=[(20, 20, 20)], names="best", widths=2.5), static=True
+    )
     rec.log("snr/min", rr.SeriesLines(colors=[_RED], names="S_min", widths=1.5), static=True)
     rec.log("outage/current_s", rr.SeriesLines(colors=[_RED], names="current outage"), static=True)
     rec.log("outage/limit_s", rr.SeriesLines(colors=[(20, 20, 20)], names="tau_max"), static=True)
@@ -162,7 +202,9 @@ def _track(
     times = [rr.TimeColumn(TIMELINE, duration=t)]
     pos = np.asarray(track.pos_enu_m, dtype=np.float64)
     latlon = np.column_stack([track.lat_deg, track.lon_deg])
-    state_colors = np.where(trace.connected[:, None], np.array(_GREEN), np.array(_RED)).astype(np.uint8)
+    state_colors = np.where(trace.connected[:, None], np.array(_GREEN), np.array(_RED)).astype(
+        np.uint8
+    )
 
     strips, strip_colors, geo, geo_colors = [], [], [], []
     for a, b, conn in _runs(trace.connected):
@@ -176,19 +218,35 @@ def _track(
     rec.send_columns(
         "world/uav",
         indexes=times,
-        columns=rr.Points3D.columns(positions=pos, colors=state_colors, radii=np.full(len(t), 12.0, dtype=np.float32)),
+        columns=rr.Points3D.columns(
+            positions=pos, colors=state_colors, radii=np.full(len(t), 12.0, dtype=np.float32)
+        ),
     )
-    rec.send_columns("map/uav", indexes=times, columns=rr.GeoPoints.columns(positions=latlon, colors=state_colors))
+    rec.send_columns(
+        "map/uav",
+        indexes=times,
+        columns=rr.GeoPoints.columns(positions=latlon, colors=state_colors),
+    )
     for i, name in enumerate(trace.station_names):
         rec.send_columns(
-            f"snr/{_entity_name(name)}", indexes=times, columns=rr.Scalars.columns(scalars=trace.snr_db[:, i])
+            f"snr/{_entity_name(name)}",
+            indexes=times,
+            columns=rr.Scalars.columns(scalars=trace.snr_db[:, i]),
         )
     best = np.where(np.isfinite(trace.best_snr_db), trace.best_snr_db, np.nan)
     rec.send_columns("snr/best", indexes=times, columns=rr.Scalars.columns(scalars=best))
-    rec.send_columns("snr/min", indexes=times, columns=rr.Scalars.columns(scalars=np.full(len(t), trace.min_snr_db)))
-    rec.send_columns("outage/current_s", indexes=times, columns=rr.Scalars.columns(scalars=trace.outage_s))
     rec.send_columns(
-        "outage/limit_s", indexes=times, columns=rr.Scalars.columns(scalars=np.full(len(t), max_disconnect_s))
+        "snr/min",
+        indexes=times,
+        columns=rr.Scalars.columns(scalars=np.full(len(t), trace.min_snr_db)),
+    )
+    rec.send_columns(
+        "outage/current_s", indexes=times, columns=rr.Scalars.columns(scalars=trace.outage_s)
+    )
+    rec.send_columns(
+        "outage/limit_s",
+        indexes=times,
+        columns=rr.Scalars.columns(scalars=np.full(len(t), max_disconnect_s)),
     )
 
     ev_t: list[float] = []
@@ -199,12 +257,14 @@ def _track(
         ev_t += [o.start_s, o.end_s]
         ev_text += [
             f"outage begins at {o.start_m:.0f} m",
-            f"outage ends: {o.duration_s:.2f} s, {o.length_m:.0f} m" + (" (over the limit)" if over else ""),
+            f"outage ends: {o.duration_s:.2f} s, {o.length_m:.0f} m"
+            + (" (over the limit)" if over else ""),
         ]
         ev_level += ["WARN", "ERROR" if over else "INFO"]
     for ho in trace.handovers:
         ev_t.append(ho.t_s)
-        ev_text.append(f"handover {trace.station_names[ho.from_station]} -> {trace.station_names[ho.to_station]}")
+        names = trace.station_names
+        ev_text.append(f"handover {names[ho.from_station]} -> {names[ho.to_station]}")
         ev_level.append("INFO")
     if ev_t:
         order = np.argsort(ev_t, kind="stable")

@@ -139,7 +139,11 @@ def review_content(content: LogContent) -> Review:
     )
     planned_outages = (
         [
-            {"start_m": o["start_m"], "length_m": o["length_m"], "duration_s": o["length_m"] / speed}
+            {
+                "start_m": o["start_m"],
+                "length_m": o["length_m"],
+                "duration_s": o["length_m"] / speed,
+            }
             for o in plan.get("outages", [])
         ]
         if plan

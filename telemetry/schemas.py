@@ -35,9 +35,14 @@ def _array(items: Schema, n: int | None = None) -> Schema:
 
 TIME = _obj(
     "time",
-    {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}},
+    {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
+    },
 )
-DURATION = _obj("duration", {"sec": INTEGER, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}})
+DURATION = _obj(
+    "duration", {"sec": INTEGER, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}
+)
 VECTOR3 = _obj("foxglove.Vector3", {"x": NUMBER, "y": NUMBER, "z": NUMBER})
 POINT3 = _obj("foxglove.Point3", {"x": NUMBER, "y": NUMBER, "z": NUMBER})
 QUATERNION = _obj("foxglove.Quaternion", {"x": NUMBER, "y": NUMBER, "z": NUMBER, "w": NUMBER})
@@ -58,8 +63,15 @@ LOCATION_FIX = _obj(
         "heading": NUMBER,
         "velocity": VECTOR3,
     },
-    ["timestamp", "frame_id", "latitude", "longitude", "altitude", "position_covariance",
-     "position_covariance_type"],
+    [
+        "timestamp",
+        "frame_id",
+        "latitude",
+        "longitude",
+        "altitude",
+        "position_covariance",
+        "position_covariance_type",
+    ],
 )
 
 POSE_IN_FRAME = _obj("foxglove.PoseInFrame", {"timestamp": TIME, "frame_id": STRING, "pose": POSE})
@@ -115,7 +127,9 @@ SCENE_ENTITY = _obj(
 SCENE_UPDATE = _obj(
     "foxglove.SceneUpdate",
     {
-        "deletions": _array(_obj("foxglove.SceneEntityDeletion", {"timestamp": TIME, "type": INTEGER, "id": STRING})),
+        "deletions": _array(
+            _obj("foxglove.SceneEntityDeletion", {"timestamp": TIME, "type": INTEGER, "id": STRING})
+        ),
         "entities": _array(SCENE_ENTITY),
     },
 )
@@ -209,11 +223,17 @@ SUMMARY = _obj(
         "flown_longest_outage_s": NUMBER,
         "flown_longest_outage_m": NUMBER,
         "time_over_limit_s": NUMBER,
-        "planned_outages": _array(_obj(None, {"start_m": NUMBER, "length_m": NUMBER, "duration_s": NUMBER})),
+        "planned_outages": _array(
+            _obj(None, {"start_m": NUMBER, "length_m": NUMBER, "duration_s": NUMBER})
+        ),
         "outages": _array(_OUTAGE_ROW),
         "handovers": {"type": "integer", "minimum": 0},
-        "handover_events": _array(_obj(None, {"t_s": NUMBER, "s_m": NUMBER, "from": STRING, "to": STRING})),
-        "short_reconnects": _array(_obj(None, {"start_s": NUMBER, "duration_s": NUMBER, "start_m": NUMBER})),
+        "handover_events": _array(
+            _obj(None, {"t_s": NUMBER, "s_m": NUMBER, "from": STRING, "to": STRING})
+        ),
+        "short_reconnects": _array(
+            _obj(None, {"start_s": NUMBER, "duration_s": NUMBER, "start_m": NUMBER})
+        ),
         "verdict": {"type": "string", "enum": ["pass", "fail"]},
         "reason": STRING,
     },

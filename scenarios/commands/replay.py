@@ -12,7 +12,11 @@ HELP = "build a rerun recording (.rrd) from a run's MCAP log alone"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", metavar="LOG.mcap", help="a log written by tether run")
-    p.add_argument("--rrd", metavar="FILE", help="output recording [default: LOG with the suffix .replay.rrd, beside it]")
+    p.add_argument(
+        "--rrd",
+        metavar="FILE",
+        help="output recording [default: LOG with the suffix .replay.rrd, beside it]",
+    )
     p.add_argument("--spawn", action="store_true", help="open the recording in the rerun viewer")
 
 

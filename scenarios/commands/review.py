@@ -16,21 +16,31 @@ EXIT_FAIL = 4
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", metavar="LOG.mcap", help="a log written by tether run")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png",
-                   help="save SNR against time (threshold, outages shaded) beside the map")
-    p.epilog = f"exit status: 0 pass, {EXIT_FAIL} the recomputed verdict fails, 2 bad or missing log"
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="save SNR against time (threshold, outages shaded) beside the map",
+    )
+    p.epilog = (
+        f"exit status: 0 pass, {EXIT_FAIL} the recomputed verdict fails, 2 bad or missing log"
+    )
 
 
 def human(r: Review) -> str:
     s = r.summary
     if r.truncated:
-        state = f"TRUNCATED ({r.problem or 'no footer'}); covers t = {s['duration_s']:.1f} s of flight"
+        state = (
+            f"TRUNCATED ({r.problem or 'no footer'}); covers t = {s['duration_s']:.1f} s of flight"
+        )
     else:
         state = "complete"
     rows = [
         ("log", r.path),
         ("messages recovered", f"{r.messages_recovered} ({state})"),
-        ("scenario", f"{s['scenario']}" + ("" if r.scenario is not None else " (scenario text missing)")),
+        (
+            "scenario",
+            f"{s['scenario']}" + ("" if r.scenario is not None else " (scenario text missing)"),
+        ),
         ("method", str(s["method"])),
         ("airframe", str(s["airframe"])),
         ("link model", str(s["link_model"])),

@@ -19,7 +19,8 @@ from scenarios.commands._common import (
 from scenarios.commands.plan import add_plan_options
 from scenarios.errors import InputError
 from scenarios.model import LinkModel
-from scenarios.runner import IDEAL_AIRFRAME, RunOptions, RunResult, run as run_job
+from scenarios.runner import IDEAL_AIRFRAME, RunOptions, RunResult
+from scenarios.runner import run as run_job
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 
 HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, summary.json"
@@ -48,13 +49,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         flight.add_flight_options(p)
     if not any("--airframe" in a.option_strings for a in p._actions):
         p.add_argument(
-            "--airframe", metavar="NAME",
+            "--airframe",
+            metavar="NAME",
             help=f"airframe to fly (tether airframes), or '{IDEAL_AIRFRAME}' for a perfect "
             "flyer [default: the scenario's]",
         )
-    p.add_argument("--link-model", choices=LINK_MODELS, metavar="MODEL",
-                   help="link model along the flown track, overriding the scenario "
-                   f"({', '.join(LINK_MODELS)}); planning always uses free-space disks")
+    p.add_argument(
+        "--link-model",
+        choices=LINK_MODELS,
+        metavar="MODEL",
+        help="link model along the flown track, overriding the scenario "
+        f"({', '.join(LINK_MODELS)}); planning always uses free-space disks",
+    )
     p.add_argument("--seed", type=int, metavar="N", help="random seed, overriding the scenario")
     p.add_argument("--out", metavar="DIR", help="output folder [default: out/<scenario name>]")
     p.add_argument("--no-rrd", action="store_true", help="skip the rerun recording")
@@ -104,10 +110,20 @@ def human(r: RunResult) -> str:
         ("method", r.plan.method),
         ("airframe", r.airframe),
         ("link model", str(s.get("link_model"))),
-        ("outage limit", f"{r.plan.max_disconnect_s:g} s"
-         + (f", min reconnect {r.plan.min_reconnect_s:g} s" if r.plan.min_reconnect_s > 0 else "")),
-        ("flight", f"{s['flight_status']}, {s['duration_s']:.1f} s"
-         + (f" ({s['flight_reason']})" if s.get("flight_reason") else "")),
+        (
+            "outage limit",
+            f"{r.plan.max_disconnect_s:g} s"
+            + (
+                f", min reconnect {r.plan.min_reconnect_s:g} s"
+                if r.plan.min_reconnect_s > 0
+                else ""
+            ),
+        ),
+        (
+            "flight",
+            f"{s['flight_status']}, {s['duration_s']:.1f} s"
+            + (f" ({s['flight_reason']})" if s.get("flight_reason") else ""),
+        ),
     ]
     parts = [table(rows), "", planned_vs_flown(s)]
     if s.get("outages"):

@@ -65,7 +65,7 @@ def polyline_track(
 
 
 @pytest.fixture(scope="session")
-def run_dir(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario):  # type: ignore[no-untyped-def]
+def run_dir(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario):
     """One ideal run of the test scenario, logged: ``(result, folder)``."""
     from scenarios.runner import RunOptions, run
 

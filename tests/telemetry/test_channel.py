@@ -33,7 +33,10 @@ def test_free_space_snr_is_closed_form(scenario: Scenario) -> None:
     st = scenario.stations[0]
     pos = np.array([[st.x_m + 300.0, st.y_m - 400.0, H], [st.x_m, st.y_m, H]])
     snr = m.sample(pos, np.random.default_rng(0)).snr_db
-    d = [math.dist((st.x_m + 300.0, st.y_m - 400.0, H), (st.x_m, st.y_m, st.height_m)), H - st.height_m]
+    d = [
+        math.dist((st.x_m + 300.0, st.y_m - 400.0, H), (st.x_m, st.y_m, st.height_m)),
+        H - st.height_m,
+    ]
     for i in range(2):
         assert snr[i, 0] == pytest.approx(80.0 - 20.0 * math.log10(d[i]), abs=1e-9)
 
@@ -77,7 +80,9 @@ def test_rma_av_values() -> None:
     nlos = max(los, -12 + (35 - 5.3 * math.log10(H)) * math.log10(d3) + fs)
     assert path_loss_db("rma", True, np.array([d3]), np.array([H]), 2.0)[0] == pytest.approx(los)
     assert path_loss_db("rma", False, np.array([d3]), np.array([H]), 2.0)[0] == pytest.approx(nlos)
-    assert shadow_sigma_db("rma", True, np.array([H]))[0] == pytest.approx(4.2 * math.exp(-0.0046 * H))
+    assert shadow_sigma_db("rma", True, np.array([H]))[0] == pytest.approx(
+        4.2 * math.exp(-0.0046 * H)
+    )
 
 
 def test_noise_floor_defaults() -> None:
@@ -106,7 +111,9 @@ def test_sector_pattern() -> None:
     # 45 deg elevation + 10 deg downtilt = 55 deg off the beam: 12 (55/65)^2 dB down
     assert sector_gain_db(above, st, 10.0)[0, 0] == pytest.approx(8.0 - 12.0 * (55 / 65) ** 2)
     # 30 deg off in azimuth at the horizon with no tilt
-    off = np.array([[1000.0 * math.cos(math.radians(30)), 1000.0 * math.sin(math.radians(30)), 0.0]])
+    off = np.array(
+        [[1000.0 * math.cos(math.radians(30)), 1000.0 * math.sin(math.radians(30)), 0.0]]
+    )
     assert sector_gain_db(off, st, 0.0)[0, 0] == pytest.approx(8.0 - 12.0 * (30 / 65) ** 2)
 
 
@@ -143,4 +150,6 @@ def test_uma_los_fraction_matches_probability() -> None:
     a = np.linspace(0, 60 * np.pi, 100_000)
     pos = np.column_stack([1000 * np.cos(a), 1000 * np.sin(a), np.full(len(a), H)])
     los = m.sample(pos, np.random.default_rng(3)).los[:, 0]
-    assert los.mean() == pytest.approx(los_probability("uma", np.array([1000.0]), np.array([H]))[0], abs=0.03)
+    assert los.mean() == pytest.approx(
+        los_probability("uma", np.array([1000.0]), np.array([H]))[0], abs=0.03
+    )

@@ -18,9 +18,21 @@ from scenarios.runner import RunOptions, ideal_flight, run
 from .conftest import SCENARIO_TOML
 
 SUMMARY_KEYS = {
-    "scenario", "method", "airframe", "feasible", "planned_length_m", "flown_length_m",
-    "flight_status", "duration_s", "max_disconnect_s", "planned_longest_outage_s",
-    "flown_longest_outage_s", "outages", "handovers", "verdict", "reason",
+    "scenario",
+    "method",
+    "airframe",
+    "feasible",
+    "planned_length_m",
+    "flown_length_m",
+    "flight_status",
+    "duration_s",
+    "max_disconnect_s",
+    "planned_longest_outage_s",
+    "flown_longest_outage_s",
+    "outages",
+    "handovers",
+    "verdict",
+    "reason",
 }
 
 
@@ -31,14 +43,21 @@ def scenario_file(tmp_path: Path) -> Path:
     return p
 
 
-def test_run_writes_the_four_files(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_writes_the_four_files(
+    scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "out"
     assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "verdict: PASS" in text and "planned" in text and "flown" in text
-    assert sorted(p.name for p in out.iterdir()) == ["plan.json", "run.mcap", "run.rrd", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "plan.json",
+        "run.mcap",
+        "run.rrd",
+        "summary.json",
+    ]
     s = json.loads((out / "summary.json").read_text())
-    assert SUMMARY_KEYS <= set(s)
+    assert set(s) >= SUMMARY_KEYS
     assert s["verdict"] == "pass" and s["airframe"] == "ideal" and s["flight_status"] == "completed"
     assert s["flown_longest_outage_s"] == pytest.approx(s["planned_longest_outage_s"], abs=1e-4)
     plan = json.loads((out / "plan.json").read_text())
@@ -48,7 +67,9 @@ def test_run_writes_the_four_files(scenario_file: Path, tmp_path: Path, capsys: 
     r = json.loads(capsys.readouterr().out)
     assert r["complete"] and r["agrees_with_logged_summary"] is True
     assert r["recomputed"]["verdict"] == s["verdict"]
-    assert r["recomputed"]["flown_longest_outage_s"] == pytest.approx(s["flown_longest_outage_s"], abs=1e-3)
+    assert r["recomputed"]["flown_longest_outage_s"] == pytest.approx(
+        s["flown_longest_outage_s"], abs=1e-3
+    )
 
     png = tmp_path / "review.png"
     assert main(["review", str(out / "run.mcap"), "--plot", str(png)]) == 0
@@ -57,9 +78,25 @@ def test_run_writes_the_four_files(scenario_file: Path, tmp_path: Path, capsys: 
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_run_json_equals_summary_file(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_json_equals_summary_file(
+    scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "o"
-    assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out), "--json", "--no-rrd"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(scenario_file),
+                "--airframe",
+                "ideal",
+                "--out",
+                str(out),
+                "--json",
+                "--no-rrd",
+            ]
+        )
+        == 0
+    )
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads((out / "summary.json").read_text())
     assert not (out / "run.rrd").exists()
@@ -67,7 +104,18 @@ def test_run_json_equals_summary_file(scenario_file: Path, tmp_path: Path, capsy
 
 def test_infeasible_plan_exits_3_and_flies_nothing(scenario_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "o"
-    rc = main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out), "--max-disconnect-s", "0"])
+    rc = main(
+        [
+            "run",
+            str(scenario_file),
+            "--airframe",
+            "ideal",
+            "--out",
+            str(out),
+            "--max-disconnect-s",
+            "0",
+        ]
+    )
     assert rc == 3
     s = json.loads((out / "summary.json").read_text())
     assert s["verdict"] == "fail" and s["flight_status"] == "not-flown" and not s["feasible"]
@@ -75,11 +123,23 @@ def test_infeasible_plan_exits_3_and_flies_nothing(scenario_file: Path, tmp_path
 
 
 def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
-    weak = SCENARIO_TOML.replace('min_snr_db = 26.02', 'min_snr_db = 26.02\ntx_power_dbm = -20.0')
+    weak = SCENARIO_TOML.replace("min_snr_db = 26.02", "min_snr_db = 26.02\ntx_power_dbm = -20.0")
     path = tmp_path / "weak.toml"
     path.write_text(weak)
     out = tmp_path / "o"
-    rc = main(["run", str(path), "--airframe", "ideal", "--out", str(out), "--link-model", "3gpp-uma-av", "--no-rrd"])
+    rc = main(
+        [
+            "run",
+            str(path),
+            "--airframe",
+            "ideal",
+            "--out",
+            str(out),
+            "--link-model",
+            "3gpp-uma-av",
+            "--no-rrd",
+        ]
+    )
     assert rc == 4
     s = json.loads((out / "summary.json").read_text())
     assert s["verdict"] == "fail" and s["link_model"] == "3gpp-uma-av"
@@ -87,12 +147,28 @@ def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
     assert main(["review", str(out / "run.mcap")]) == 4
 
 
-def test_3gpp_link_is_seeded(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_3gpp_link_is_seeded(
+    scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     outs = []
     for i, seed in enumerate((1, 1, 2)):
         out = tmp_path / f"o{i}"
-        main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out), "--no-rrd",
-              "--link-model", "3gpp-uma-av", "--seed", str(seed), "--json"])
+        main(
+            [
+                "run",
+                str(scenario_file),
+                "--airframe",
+                "ideal",
+                "--out",
+                str(out),
+                "--no-rrd",
+                "--link-model",
+                "3gpp-uma-av",
+                "--seed",
+                str(seed),
+                "--json",
+            ]
+        )
         outs.append(json.loads(capsys.readouterr().out))
     assert outs[0] == outs[1]
     assert outs[0]["seed"] == 1 and outs[2]["seed"] == 2
@@ -105,7 +181,9 @@ def test_bundled_map2_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert json.loads((out / "summary.json").read_text())["scenario"] == "paper-map2"
 
 
-def test_bad_options_are_one_line_exit_2(scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_options_are_one_line_exit_2(
+    scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["run", str(tmp_path / "missing.toml"), "--airframe", "ideal"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing.toml" in err
@@ -113,11 +191,13 @@ def test_bad_options_are_one_line_exit_2(scenario_file: Path, tmp_path: Path, ca
     assert "--seed" in capsys.readouterr().err
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(blocker / "sub")]) == 2
+    assert (
+        main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(blocker / "sub")]) == 2
+    )
     assert "--out" in capsys.readouterr().err
 
 
-def _shifted(dy: float):  # type: ignore[no-untyped-def]
+def _shifted(dy: float):
     def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
         t = ideal_flight(p, s, rng)
         pos = t.pos_enu_m.copy()

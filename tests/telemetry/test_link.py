@@ -45,7 +45,9 @@ def test_straight_ideal_track_equals_checker(scenario: Scenario) -> None:
     track = ideal_track(wp, V, H, 20.0)
     trace = evaluate(track, scenario, _rng())
     check = check_path(wp, coverage_disks(scenario))
-    assert [round(o.length_m, 2) for o in trace.outages] == [round(o.length_m, 2) for o in check.outages]
+    assert [round(o.length_m, 2) for o in trace.outages] == [
+        round(o.length_m, 2) for o in check.outages
+    ]
     assert trace.longest_outage_m == pytest.approx(check.longest_outage_m, abs=CM)
 
 
@@ -64,9 +66,7 @@ def test_start_and_finish_outside_coverage(scenario: Scenario) -> None:
 
 @settings(max_examples=25, deadline=None)
 @given(
-    st.lists(
-        st.tuples(st.floats(0, 3000), st.floats(0, 1500)), min_size=2, max_size=6, unique=True
-    )
+    st.lists(st.tuples(st.floats(0, 3000), st.floats(0, 1500)), min_size=2, max_size=6, unique=True)
 )
 def test_random_polylines_equal_checker(scenario: Scenario, pts: list[tuple[float, float]]) -> None:
     wp = np.array(pts, dtype=np.float64)
@@ -79,7 +79,10 @@ def test_random_polylines_equal_checker(scenario: Scenario, pts: list[tuple[floa
 def test_runs_tile_the_flight_and_samples_agree(scenario: Scenario) -> None:
     wp = np.array([[100, 750], [1400, 300], [2900, 750.0]])
     trace = evaluate(polyline_track(wp, V, H), scenario, _rng())
-    pieces = sorted([(o.start_s, o.end_s) for o in trace.outages] + [(s.start_s, s.end_s) for s in trace.stretches])
+    pieces = sorted(
+        [(o.start_s, o.end_s) for o in trace.outages]
+        + [(s.start_s, s.end_s) for s in trace.stretches]
+    )
     assert pieces[0][0] == trace.t_s[0] and pieces[-1][1] == pytest.approx(trace.t_s[-1])
     for (_, b), (a, _) in zip(pieces, pieces[1:], strict=False):
         assert a == pytest.approx(b, abs=1e-9)
@@ -98,14 +101,17 @@ def test_runs_tile_the_flight_and_samples_agree(scenario: Scenario) -> None:
 def test_handover_between_overlapping_stations() -> None:
     from dataclasses import replace
 
-    from .conftest import SCENARIO_TOML
     from scenarios.model import load_text
+
+    from .conftest import SCENARIO_TOML
 
     base = load_text(SCENARIO_TOML, "test")
     s = replace(
         base,
-        stations=(Station(x_m=1000.0, y_m=750.0, height_m=12.5, name="a"),
-                  Station(x_m=1600.0, y_m=750.0, height_m=12.5, name="b")),
+        stations=(
+            Station(x_m=1000.0, y_m=750.0, height_m=12.5, name="a"),
+            Station(x_m=1600.0, y_m=750.0, height_m=12.5, name="b"),
+        ),
     )
     wp = np.array([[800.0, 750.0], [1800.0, 750.0]])
     trace = evaluate(polyline_track(wp, V, H), s, _rng())
@@ -122,7 +128,9 @@ def test_interpolated_crossings_agree_with_exact_ones(scenario: Scenario) -> Non
     wp = np.array([[100, 750], [700, 1200], [1400, 300], [2900, 750.0]])
     track = polyline_track(wp, V, H)
     exact = evaluate(track, scenario, _rng())
-    approx = measure_samples(track.t_s, track.pos_enu_m, exact.snr_db, exact.min_snr_db, exact.station_names)
+    approx = measure_samples(
+        track.t_s, track.pos_enu_m, exact.snr_db, exact.min_snr_db, exact.station_names
+    )
     assert len(approx.outages) == len(exact.outages)
     for a, b in zip(approx.outages, exact.outages, strict=True):
         assert a.start_s == pytest.approx(b.start_s, abs=1e-3)
@@ -132,7 +140,9 @@ def test_interpolated_crossings_agree_with_exact_ones(scenario: Scenario) -> Non
 def test_one_sample_and_no_stations(scenario: Scenario) -> None:
     from dataclasses import replace
 
-    one = evaluate(polyline_track(np.array([[500.0, 800.0], [500.0, 900.0]]), V, H, 1.0), scenario, _rng())
+    one = evaluate(
+        polyline_track(np.array([[500.0, 800.0], [500.0, 900.0]]), V, H, 1.0), scenario, _rng()
+    )
     assert one.n >= 2
     none = replace(scenario, stations=())
     trace = evaluate(polyline_track(np.array([[0.0, 0.0], [500.0, 0.0]]), V, H), none, _rng())

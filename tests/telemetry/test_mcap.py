@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import Writer
 
@@ -24,7 +25,7 @@ FOXGLOVE = {
 PER_SAMPLE = ("/uav/fix", "/uav/pose", "/link/snr", "/link/state")
 
 
-def _read_all(path: Path):  # type: ignore[no-untyped-def]
+def _read_all(path: Path):
     with path.open("rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
@@ -34,7 +35,7 @@ def _read_all(path: Path):  # type: ignore[no-untyped-def]
     return summary, msgs, attachments, metadata
 
 
-def test_channels_schemas_and_counts(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_channels_schemas_and_counts(run_dir) -> None:
     result, out = run_dir
     summary, msgs, attachments, metadata = _read_all(out / "run.mcap")
     assert summary is not None and summary.statistics is not None
@@ -64,7 +65,7 @@ def test_channels_schemas_and_counts(run_dir) -> None:  # type: ignore[no-untype
     assert run_meta["flight_status"] == "completed" and run_meta["airframe"] == "ideal"
 
 
-def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:
     result, out = run_dir
     _, msgs, _, _ = _read_all(out / "run.mcap")
     times = [m.log_time for _, _, m in msgs]
@@ -79,18 +80,18 @@ def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:  # type: ignore[n
     assert fix_times == [round(t * 1e9) for t in result.track.t_s]
 
 
-def test_chunks_close_every_simulated_second(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_chunks_close_every_simulated_second(run_dir) -> None:
     result, out = run_dir
     with (out / "run.mcap").open("rb") as f:
         s = make_reader(f).get_summary()
-    assert s is not None
+    assert s is not None and s.statistics is not None
     assert s.statistics.chunk_count >= int(result.track.duration_s)
     for ci in s.chunk_indexes:
         assert ci.compression == "zstd"
         assert ci.message_end_time - ci.message_start_time < 1_000_000_000
 
 
-def test_every_message_is_valid_against_its_schema(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_every_message_is_valid_against_its_schema(run_dir) -> None:
     _, out = run_dir
     summary, msgs, _, _ = _read_all(out / "run.mcap")
     schemas = {sid: json.loads(s.data) for sid, s in summary.schemas.items()}
@@ -99,21 +100,20 @@ def test_every_message_is_valid_against_its_schema(run_dir) -> None:  # type: ig
         assert not problems, (ch.topic, problems[:3])
 
 
-def test_plan_and_summary_messages_match_the_files(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_plan_and_summary_messages_match_the_files(run_dir) -> None:
     _, out = run_dir
     log = read_log(out / "run.mcap")
     assert log.messages["/plan"][0][1] == json.loads((out / "plan.json").read_text())
     assert log.messages["/summary"][0][1] == json.loads((out / "summary.json").read_text())
 
 
-def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) -> None:
     _, out = run_dir
     data = (out / "run.mcap").read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) // 2])
-    with cut.open("rb") as f:
-        with pytest.raises(Exception):  # noqa: B017 - the seeking reader cannot
-            make_reader(f).get_summary()
+    with cut.open("rb") as f, pytest.raises(McapError):  # the seeking reader cannot
+        make_reader(f).get_summary()
     recovered = 0
     with cut.open("rb") as f:
         try:
@@ -124,7 +124,7 @@ def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) 
     assert recovered > 0
 
 
-def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:
     result, out = run_dir
     data = (out / "run.mcap").read_bytes()
     cut = tmp_path / "half.mcap"
@@ -144,7 +144,7 @@ def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:  # type: ign
     ]
 
 
-def test_review_agrees_with_summary_json(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_review_agrees_with_summary_json(run_dir) -> None:
     _, out = run_dir
     saved = json.loads((out / "summary.json").read_text())
     r = review_log(out / "run.mcap")
@@ -180,7 +180,7 @@ def test_bad_or_missing_log_is_one_line_exit_2(
             w = Writer(f)
             w.start()
             w.finish()
-    elif content is not None:
+    elif isinstance(content, bytes):
         path.write_bytes(content)
     for cmd in ("review", "replay"):
         assert main([cmd, str(path)]) == 2

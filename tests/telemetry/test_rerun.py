@@ -42,7 +42,7 @@ def _rows(path: Path) -> tuple[set[str], dict[str, int], set[str], RrdReader]:
     return paths, timed, timelines, reader
 
 
-def test_recording_layout(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_recording_layout(run_dir) -> None:
     result, out = run_dir
     paths, timed, timelines, reader = _rows(out / "run.rrd")
     n = result.track.n
@@ -55,10 +55,16 @@ def test_recording_layout(run_dir) -> None:  # type: ignore[no-untyped-def]
         assert timed[p] == n, p
     # only simulation time: no wall-clock log_time, no log_tick
     assert timelines == {"sim_time"}
-    assert reader.blueprints  # a default blueprint is stored with the recording
+    assert len(reader.blueprints()) == 1  # the default blueprint is stored with the recording
+    (rec,) = reader.recordings()
+    assert rec.application_id == "tether"
+    assert (
+        rec.recording_id
+        == f"tether:{result.scenario.name}:paper-dp:ideal:seed{result.scenario.seed}"
+    )
 
 
-def test_replay_rebuilds_the_recording_from_the_log(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_replay_rebuilds_the_recording_from_the_log(run_dir, tmp_path: Path) -> None:
     result, out = run_dir
     rrd = tmp_path / "replay.rrd"
     assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd)]) == 0
@@ -70,7 +76,7 @@ def test_replay_rebuilds_the_recording_from_the_log(run_dir, tmp_path: Path) -> 
         assert b_rows[p] == a_rows[p] == result.track.n
 
 
-def test_replay_of_a_cut_log(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_replay_of_a_cut_log(run_dir, tmp_path: Path) -> None:
     result, out = run_dir
     data = (out / "run.mcap").read_bytes()
     cut = tmp_path / "cut.mcap"

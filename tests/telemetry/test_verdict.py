@@ -17,11 +17,11 @@ V, H = 50.0, 90.0
 WP = np.array([[300.0, 800.0], [1500.0, 600.0]])
 
 
-def _trace(scenario: Scenario, wp: np.ndarray = WP):  # type: ignore[no-untyped-def]
+def _trace(scenario: Scenario, wp: np.ndarray = WP):
     return evaluate(polyline_track(wp, V, H), scenario, np.random.default_rng(0))
 
 
-def _judge(trace, tau_max: float, tau_min: float = 0.0, status: str = "completed"):  # type: ignore[no-untyped-def]
+def _judge(trace, tau_max: float, tau_min: float = 0.0, status: str = "completed"):
     return judge(
         trace,
         max_disconnect_s=tau_max,
@@ -68,8 +68,13 @@ def test_flight_status_and_infeasible_plan_fail(scenario: Scenario) -> None:
     v = _judge(trace, 60.0, status="crashed")
     assert not v.passed and "crashed" in v.reason
     v2 = judge(
-        trace, max_disconnect_s=60.0, min_reconnect_s=0.0, planned_feasible=False,
-        planned_length_m=None, planned_longest_outage_s=None, flight_status="completed",
+        trace,
+        max_disconnect_s=60.0,
+        min_reconnect_s=0.0,
+        planned_feasible=False,
+        planned_length_m=None,
+        planned_longest_outage_s=None,
+        flight_status="completed",
     )
     assert not v2.passed and "infeasible" in v2.reason
 
@@ -81,11 +86,25 @@ def test_judge_run_and_summary_keys(scenario: Scenario) -> None:
     v = judge_run(p, track, trace)
     assert v.planned_longest_outage_s == pytest.approx(v.flown_longest_outage_s, abs=1e-6)
     assert v.planned_length_m == pytest.approx(v.flown_length_m, abs=1e-6)
-    s = summary(v, trace, scenario=scenario.name, method=p.method, airframe="ideal", seed=scenario.seed)
+    s = summary(
+        v, trace, scenario=scenario.name, method=p.method, airframe="ideal", seed=scenario.seed
+    )
     for key in (
-        "scenario", "method", "airframe", "feasible", "planned_length_m", "flown_length_m",
-        "flight_status", "duration_s", "max_disconnect_s", "planned_longest_outage_s",
-        "flown_longest_outage_s", "outages", "handovers", "verdict", "reason",
+        "scenario",
+        "method",
+        "airframe",
+        "feasible",
+        "planned_length_m",
+        "flown_length_m",
+        "flight_status",
+        "duration_s",
+        "max_disconnect_s",
+        "planned_longest_outage_s",
+        "flown_longest_outage_s",
+        "outages",
+        "handovers",
+        "verdict",
+        "reason",
     ):
         assert key in s
     assert s["verdict"] == "pass"
