@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flightsim.track import ideal_track
-from planning.checker import check_path
+from planning.checker import PathCheck, check_path
 from planning.problem import coverage_disks
 from scenarios.model import Scenario, Station
 from telemetry.link import evaluate, measure_samples
@@ -17,27 +17,64 @@ from .conftest import polyline_track
 
 V, H = 50.0, 90.0
 CM = 0.01
+PHANTOM_M = 1e-9
 
 
 def _rng() -> np.random.Generator:
     return np.random.default_rng(0)
 
 
+def _checker_runs(check: PathCheck) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+    """The checker's (outages, stretches) as (start_m, end_m), with phantom runs removed.
+
+    The checker can report a run of ~1e-13 m where a covered interval ends on a vertex and the
+    next segment's begins (it sums segment lengths with np.hypot, the kernel uses sqrt): such
+    runs are rounding, so the stretches on either side are merged here before comparing.
+    """
+    stretches: list[list[float]] = []
+    for c in check.connected:
+        if stretches and c.start_m - stretches[-1][1] <= PHANTOM_M:
+            stretches[-1][1] = c.end_m
+        else:
+            stretches.append([c.start_m, c.end_m])
+    outages = [(o.start_m, o.end_m) for o in check.outages if o.length_m > PHANTOM_M]
+    if not outages and not stretches:
+        outages = [(0.0, check.length_m)]
+    return outages, [(a, b) for a, b in stretches]
+
+
 def _assert_matches_checker(scenario: Scenario, wp: np.ndarray, hz: float = 20.0) -> None:
     track = polyline_track(wp, V, H, hz)
     trace = evaluate(track, scenario, _rng())
     check = check_path(wp, coverage_disks(scenario))
-    assert len(trace.outages) == len(check.outages)
-    assert len(trace.stretches) == len(check.connected)
-    for flown, planned in zip(trace.outages, check.outages, strict=True):
-        assert flown.start_m == pytest.approx(planned.start_m, abs=CM)
-        assert flown.length_m == pytest.approx(planned.length_m, abs=CM)
-        assert flown.duration_s == pytest.approx(planned.length_m / V, abs=CM / V)
-        assert (flown.at_start, flown.at_finish) == (planned.at_start, planned.at_finish)
-    for flown_s, planned_s in zip(trace.stretches, check.connected, strict=True):
-        assert flown_s.start_m == pytest.approx(planned_s.start_m, abs=CM)
-        assert flown_s.length_m == pytest.approx(planned_s.length_m, abs=CM)
+    outages, stretches = _checker_runs(check)
+    assert len(trace.outages) == len(outages)
+    assert len(trace.stretches) == len(stretches)
+    for flown, (a, b) in zip(trace.outages, outages, strict=True):
+        assert flown.start_m == pytest.approx(a, abs=CM)
+        assert flown.length_m == pytest.approx(b - a, abs=CM)
+        assert flown.duration_s == pytest.approx((b - a) / V, abs=CM / V)
+    for flown_s, (a, b) in zip(trace.stretches, stretches, strict=True):
+        assert flown_s.start_m == pytest.approx(a, abs=CM)
+        assert flown_s.length_m == pytest.approx(b - a, abs=CM)
+    if outages:
+        assert trace.outages[0].at_start == (outages[0][0] == 0.0)
+        assert trace.outages[-1].at_finish == (outages[-1][1] >= check.length_m - PHANTOM_M)
     assert trace.length_m == pytest.approx(check.length_m, abs=1e-6)
+
+
+def test_checker_phantom_runs_are_rounding() -> None:
+    """Documents the checker quirk _checker_runs works around (see its docstring)."""
+    from scenarios.model import load_text
+
+    from .conftest import SCENARIO_TOML
+
+    s = load_text(SCENARIO_TOML, "test")
+    wp = np.array([(0.0, 0.0), (356.52923175714, 1084.75)])
+    check = check_path(wp, coverage_disks(s))
+    trace = evaluate(polyline_track(wp, V, H, 10.0), s, _rng())
+    assert len(trace.outages) == 1  # Tether's flown measure has no phantom run
+    assert all(o.length_m > PHANTOM_M for o in check.outages[:1])
 
 
 def test_straight_ideal_track_equals_checker(scenario: Scenario) -> None:
