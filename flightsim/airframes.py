@@ -56,6 +56,12 @@ class Airframe:
         How the backend starts the engine(s) before trimming.
     mass_kg : float
         Take-off mass, for information (the JSBSim model is authoritative).
+    jsbsim_trim : bool
+        Fixed-wing: trim with JSBSim before release. JSBSim's trim fails for the c310 at
+        many speeds (and a failure costs seconds), so that one is released untrimmed and
+        its controllers settle it within a few seconds.
+    release_throttle : float
+        Throttle at an untrimmed release (0..1).
     """
 
     name: str
@@ -70,6 +76,8 @@ class Airframe:
     model_dir: Path | None = None
     engine_start: EngineStart = "set-running"
     mass_kg: float = 0.0
+    jsbsim_trim: bool = True
+    release_throttle: float = 0.75
 
     def turn_radius_m(self, speed_mps: float) -> float:
         """Radius of the tightest coordinated level turn at ``speed_mps`` (m).
@@ -115,12 +123,14 @@ AIRFRAMES: dict[str, Airframe] = {
             kind="fixed-wing",
             model="c310",
             description="Cessna 310 (JSBSim c310): twin piston engines, 2,100 kg",
-            min_speed_mps=42.0,
+            min_speed_mps=48.0,
             max_speed_mps=85.0,
             bank_limit_rad=math.radians(30.0),
             stall_alpha_rad=math.radians(15.0),
             engine_start="magnetos",
             mass_kg=2100.0,
+            jsbsim_trim=False,
+            release_throttle=0.7,
         ),
         Airframe(
             name="quad",

@@ -16,7 +16,7 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import jsbsim
 
@@ -129,9 +129,19 @@ class JsbsimAircraft:
         _quiet()
         self.airframe = airframe
         self.dt_s = 1.0 / sim_hz
-        root = os.path.dirname(jsbsim.__file__)
         self._outdir = tempfile.TemporaryDirectory(prefix="tether-jsbsim-")
-        fdm = jsbsim.FGFDMExec(root)
+        self._fdm = self._load()
+        self._run = self._fdm.run
+        pm = self._fdm.get_property_manager()
+        n = 1
+        while pm.hasNode(f"fcs/throttle-cmd-norm[{n}]"):
+            n += 1
+        #: one throttle property per engine (a bare name addresses engine 0 only)
+        self._throttles = tuple(f"fcs/throttle-cmd-norm[{i}]" for i in range(n))
+
+    def _load(self) -> Any:
+        airframe = self.airframe
+        fdm = jsbsim.FGFDMExec(os.path.dirname(jsbsim.__file__))
         fdm.set_output_path(self._outdir.name)  # c172x writes a CSV on load
         if airframe.model_dir is not None:
             fdm.set_aircraft_path(str(Path(airframe.model_dir)))
@@ -142,18 +152,14 @@ class JsbsimAircraft:
                 f"airframe {airframe.name}: JSBSim cannot load model: {exc}"
             ) from None
         if not ok:
-            raise BackendError(
-                f"airframe {airframe.name}: JSBSim cannot load model {airframe.model!r}"
-            )
+            raise BackendError(f"airframe {airframe.name}: JSBSim cannot load {airframe.model!r}")
         fdm.set_dt(self.dt_s)
-        self._fdm = fdm
         inputs = _FIXED_WING_INPUTS if airframe.kind == "fixed-wing" else _MULTIROTOR_INPUTS
         pm = fdm.get_property_manager()
         missing = [p for p in (*inputs, *_ENVIRONMENT) if not pm.hasNode(p)]
         if missing:
             raise BackendError(f"airframe {airframe.name}: model lacks properties {missing}")
-        self._run = fdm.run
-        self._gust_ends_s = -1.0
+        return fdm
 
     def close(self) -> None:
         """Release the temporary output folder."""
@@ -174,10 +180,53 @@ class JsbsimAircraft:
         """Release the aircraft airborne, wings level, at ``airspeed_mps`` on ``heading_rad``.
 
         Starts the engines and, for a fixed-wing, trims for straight and level flight.
-        ``seed`` seeds JSBSim's own random generators (turbulence). Returns the trim values
+        ``seed`` seeds JSBSim's own random generators (turbulence). When JSBSim's trim fails
+        the aircraft is released untrimmed (``trimmed`` = 0 in the result). Returns the trim
+        values
         (``throttle``, ``elevator``: normalised commands the controllers start from; the
         elevator trim lives in the model's pitch-trim, so the returned elevator is 0).
         """
+        wind = (self._fdm["atmosphere/wind-east-fps"], self._fdm["atmosphere/wind-north-fps"])
+        self._set_ic(lat_deg, lon_deg, ground_alt_m, h_agl_m, airspeed_mps, heading_rad, seed)
+        fdm = self._fdm
+        trim: dict[str, float] = {"throttle": 0.0, "elevator": 0.0, "trimmed": 0.0}
+        if self.airframe.kind == "fixed-wing":
+            self._start_engines()
+            try:
+                if not self.airframe.jsbsim_trim:
+                    raise jsbsim.TrimFailureError("not trimmed with JSBSim")
+                fdm["simulation/do_simple_trim"] = 1
+                trim["trimmed"] = 1.0
+            except jsbsim.TrimFailureError:
+                # JSBSim's trim is brittle (the c310 trims at 50 and 60 m/s, not at 55) and
+                # a failed one leaves the model in a state run_ic does not undo: reload,
+                # release untrimmed at a middling throttle, and let the controllers'
+                # integrators find the trim in the first seconds
+                self._fdm = fdm = self._load()
+                self._run = fdm.run
+                fdm["atmosphere/wind-east-fps"], fdm["atmosphere/wind-north-fps"] = wind
+                self._set_ic(
+                    lat_deg, lon_deg, ground_alt_m, h_agl_m, airspeed_mps, heading_rad, seed
+                )
+                self._start_engines()
+                for name in self._throttles:
+                    fdm[name] = self.airframe.release_throttle
+            trim["throttle"] = float(fdm["fcs/throttle-cmd-norm"])
+            trim["elevator"] = float(fdm["fcs/elevator-cmd-norm"])
+        else:
+            fdm["tether/mr/thrust-cmd-lbs"] = float(fdm["inertia/weight-lbs"])
+        return trim
+
+    def _set_ic(
+        self,
+        lat_deg: float,
+        lon_deg: float,
+        ground_alt_m: float,
+        h_agl_m: float,
+        airspeed_mps: float,
+        heading_rad: float,
+        seed: int,
+    ) -> None:
         fdm = self._fdm
         fdm["simulation/randomseed"] = float(seed % 2_000_000_000)
         fdm["atmosphere/randomseed"] = float(seed % 2_000_000_000)
@@ -190,21 +239,6 @@ class JsbsimAircraft:
         fdm["ic/gamma-deg"] = 0.0
         if not fdm.run_ic():
             raise BackendError(f"airframe {self.airframe.name}: JSBSim rejected the initial state")
-        trim: dict[str, float] = {"throttle": 0.0, "elevator": 0.0}
-        if self.airframe.kind == "fixed-wing":
-            self._start_engines()
-            try:
-                fdm["simulation/do_simple_trim"] = 1
-            except jsbsim.TrimFailureError:
-                raise BackendError(
-                    f"airframe {self.airframe.name}: cannot trim for level flight at "
-                    f"{airspeed_mps:g} m/s"
-                ) from None
-            trim["throttle"] = float(fdm["fcs/throttle-cmd-norm"])
-            trim["elevator"] = float(fdm["fcs/elevator-cmd-norm"])
-        else:
-            fdm["tether/mr/thrust-cmd-lbs"] = float(fdm["inertia/weight-lbs"])
-        return trim
 
     def _start_engines(self) -> None:
         fdm = self._fdm
@@ -212,16 +246,18 @@ class JsbsimAircraft:
         for prop in ("ap/attitude_hold", "ap/altitude_hold", "ap/heading_hold"):
             if pm.hasNode(prop):
                 fdm[prop] = 0
+        if pm.hasNode("gear/gear-cmd-norm"):  # retractable gear: up (the c310's)
+            fdm["gear/gear-cmd-norm"] = 0.0
+            fdm["gear/gear-pos-norm"] = 0.0
         if self.airframe.engine_start == "set-running":
             fdm["propulsion/set-running"] = -1
         elif self.airframe.engine_start == "magnetos":
             fdm["propulsion/magneto_cmd"] = 3
             fdm["propulsion/starter_cmd"] = 1
-            n = int(fdm["propulsion/num-engines"]) if pm.hasNode("propulsion/num-engines") else 1
-            for i in range(max(n, 1)):
-                name = f"fcs/mixture-cmd-norm[{i}]"
-                if pm.hasNode(name):
-                    fdm[name] = 1.0
+            i = 0
+            while pm.hasNode(f"fcs/mixture-cmd-norm[{i}]"):
+                fdm[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
+                i += 1
 
     @property
     def mass_kg(self) -> float:
@@ -269,7 +305,8 @@ class JsbsimAircraft:
         fdm["fcs/aileron-cmd-norm"] = aileron
         fdm["fcs/elevator-cmd-norm"] = elevator
         fdm["fcs/rudder-cmd-norm"] = rudder
-        fdm["fcs/throttle-cmd-norm"] = throttle
+        for name in self._throttles:
+            fdm[name] = throttle
 
     def set_attitude_command(
         self, roll_rad: float, pitch_rad: float, yaw_rate_rps: float, thrust_n: float

@@ -1,0 +1,186 @@
+"""``tether fly``: plan the scenario, fly the plan with a JSBSim airframe, write the track."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scenarios.commands._common import (
+    add_scenario_argument,
+    finite_float,
+    load_scenario,
+    table,
+    with_mission_overrides,
+)
+from scenarios.commands.plan import add_plan_options
+from scenarios.errors import InputError
+from scenarios.model import Scenario
+
+HELP = "plan the scenario and fly the plan with a simulated airframe (JSBSim)"
+
+EXIT_INFEASIBLE = 3
+EXIT_FLIGHT_FAILED = 4
+
+_TURBULENCE = ("none", "light", "moderate", "severe")
+
+
+def _wind(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        e, n = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--wind-mps: expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
+        ) from None
+    if not (math.isfinite(e) and math.isfinite(n)):
+        raise argparse.ArgumentTypeError(f"--wind-mps: must be finite, got {text!r}")
+    return e, n
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed: not an integer: {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"--seed: must be >= 0, got {v}")
+    return v
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_scenario_argument(p)
+    add_plan_options(p)
+    p.add_argument(
+        "--airframe", metavar="NAME", help="airframe (tether airframes) [default: the scenario's]"
+    )
+    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
+    p.add_argument("--turbulence", choices=_TURBULENCE, help="Dryden turbulence level")
+    p.add_argument(
+        "--gnss-sigma-m",
+        type=finite_float("--gnss-sigma-m"),
+        metavar="S",
+        help="horizontal GNSS noise, 1 sigma (m)",
+    )
+    p.add_argument("--seed", type=_seed, metavar="N", help="random seed [default: the scenario's]")
+    p.add_argument("--out", metavar="DIR", help="write DIR/track.npz")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario with the command line's overrides applied (each validated)."""
+    sc = with_mission_overrides(load_scenario(args.scenario), args)
+    if args.wind_mps is not None:
+        sc = sc.with_changes("flight", wind_mps=args.wind_mps)
+    if args.turbulence is not None:
+        sc = sc.with_changes("flight", turbulence=args.turbulence)
+    if args.gnss_sigma_m is not None:
+        if args.gnss_sigma_m < 0:
+            raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
+        sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
+    if args.seed is not None:
+        import dataclasses
+
+        sc = dataclasses.replace(sc, seed=args.seed)
+    return sc
+
+
+class _Progress:
+    """A tqdm bar on stderr that appears only once a flight has run for a second."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.bar: Any = None
+        self.enabled = enabled
+
+    def __call__(self, t_s: float, limit_s: float) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=round(limit_s),
+                unit="sim s",
+                delay=1.0,
+                file=sys.stderr,
+                leave=False,
+                desc="flying",
+            )
+        self.bar.update(max(0, round(t_s) - self.bar.n))
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def summary(track: Any, wall_s: float) -> list[tuple[str, str]]:
+    """Rows of the printed report (the track's figures)."""
+    from flightsim.stats import track_stats
+
+    s = track_stats(track)
+    rows = [
+        ("airframe", track.airframe),
+        ("status", track.status + (f" ({track.reason})" if track.reason else "")),
+        ("flown length", f"{s.length_m:.1f} m"),
+        ("duration", f"{s.duration_s:.1f} s"),
+        (
+            "ground speed",
+            f"mean {s.ground_speed_mean_mps:.2f}, min {s.ground_speed_min_mps:.2f}, "
+            f"max {s.ground_speed_max_mps:.2f} m/s",
+        ),
+        (
+            "airspeed",
+            f"mean {s.airspeed_mean_mps:.2f}, min {s.airspeed_min_mps:.2f}, "
+            f"max {s.airspeed_max_mps:.2f} m/s",
+        ),
+        (
+            "altitude",
+            f"mean {s.altitude_mean_m:.1f}, min {s.altitude_min_m:.1f}, "
+            f"max {s.altitude_max_m:.1f} m",
+        ),
+        ("cross-track error", f"mean {s.cross_track_mean_m:.2f}, max {s.cross_track_max_m:.2f} m"),
+        ("off the plan (max)", f"{s.plan_distance_max_m:.1f} m (corners cut by the turn radius)"),
+        ("nav error (RMS)", f"{s.nav_error_rms_m:.2f} m horizontal"),
+        (
+            "wall time",
+            f"{wall_s:.2f} s ({s.duration_s / wall_s:.0f}x real time)" if wall_s > 0 else "-",
+        ),
+    ]
+    return rows
+
+
+def run(args: argparse.Namespace) -> int:
+    from flightsim import FlyOptions, fly, save_track
+    from planning import PlanOptions, plan
+
+    sc = scenario_from_args(args)
+    options = FlyOptions(airframe=args.airframe)
+    p = plan(sc, args.method, PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range))
+    if not p.feasible or len(p.waypoints_m) < 2:
+        print(f"infeasible: {p.reason or 'no feasible path'}; nothing to fly", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    progress = _Progress(not args.no_progress)
+    t0 = time.perf_counter()
+    try:
+        track = fly(p, sc, options, np.random.default_rng(sc.seed), progress=progress)
+    finally:
+        progress.close()
+    wall = time.perf_counter() - t0
+    rows = [
+        ("scenario", sc.name),
+        ("plan", f"{p.method}, {p.length_m or 0.0:.1f} m, {len(p.waypoints_m)} waypoints"),
+    ]
+    rows += summary(track, wall)
+    if args.out:
+        try:
+            path = save_track(track, Path(args.out) / "track.npz")
+        except OSError as exc:
+            raise InputError(f"--out: cannot write {args.out!r}: {exc.strerror or exc}") from None
+        rows.append(("track", str(path)))
+    print(table(rows))
+    return 0 if track.status == "completed" else EXIT_FLIGHT_FAILED
