@@ -25,8 +25,8 @@ def _clip(x: float, lo: float, hi: float) -> float:
 class FixedWingGains:
     """Gains of :class:`FixedWingAutopilot` (normalised surface per rad, per rad/s, ...)."""
 
-    roll_p: float = 1.6  # aileron per rad of bank error
-    roll_d: float = 0.25  # aileron per rad/s of roll rate
+    roll_p: float = 3.0  # aileron per rad of bank error
+    roll_d: float = 0.3  # aileron per rad/s of roll rate
     roll_i: float = 0.5  # aileron per rad s of accumulated bank error
     yaw_damper: float = 0.4  # rudder per rad/s of yaw rate beyond the turn's
     alt_p: float = 0.25  # climb rate (m/s) per m of altitude error

@@ -39,8 +39,9 @@ class PathGeometry:
     turn_rad : tuple of float
         Turn angle at the end of each leg (rad, in ``[0, pi]``; 0 for the last leg).
     index : tuple of int
-        For each leg, the index of its first point in the caller's waypoint array (so a
-        leg can be reported in the plan's numbering).
+        For each leg, the number of the caller's leg it is (the leg from waypoint ``j`` to
+        ``j + 1``; when repeated points were dropped, the longest of the merged ones), so
+        that a leg can be reported in the plan's numbering.
     """
 
     points: tuple[tuple[float, float], ...]
@@ -78,9 +79,12 @@ class PathGeometry:
                 turn.append(math.acos(max(-1.0, min(1.0, c))))
             else:
                 turn.append(0.0)
-        return PathGeometry(
-            tuple(keep_pts), tuple(unit), tuple(length), tuple(turn), tuple(keep[:-1])
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        # the plan's leg for each kept leg: the longest plan leg inside its span
+        index = tuple(
+            int(a + np.argmax(seg[a:b])) for a, b in zip(keep[:-1], keep[1:], strict=True)
         )
+        return PathGeometry(tuple(keep_pts), tuple(unit), tuple(length), tuple(turn), index)
 
     @property
     def n_legs(self) -> int:

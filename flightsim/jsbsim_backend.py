@@ -186,7 +186,6 @@ class JsbsimAircraft:
         (``throttle``, ``elevator``: normalised commands the controllers start from; the
         elevator trim lives in the model's pitch-trim, so the returned elevator is 0).
         """
-        wind = (self._fdm["atmosphere/wind-east-fps"], self._fdm["atmosphere/wind-north-fps"])
         self._set_ic(lat_deg, lon_deg, ground_alt_m, h_agl_m, airspeed_mps, heading_rad, seed)
         fdm = self._fdm
         trim: dict[str, float] = {"throttle": 0.0, "elevator": 0.0, "trimmed": 0.0}
@@ -204,7 +203,6 @@ class JsbsimAircraft:
                 # integrators find the trim in the first seconds
                 self._fdm = fdm = self._load()
                 self._run = fdm.run
-                fdm["atmosphere/wind-east-fps"], fdm["atmosphere/wind-north-fps"] = wind
                 self._set_ic(
                     lat_deg, lon_deg, ground_alt_m, h_agl_m, airspeed_mps, heading_rad, seed
                 )
@@ -264,7 +262,13 @@ class JsbsimAircraft:
         return float(self._fdm["inertia/mass-slugs"]) * 14.593902937206364
 
     def set_wind(self, east_mps: float, north_mps: float) -> None:
-        """Steady horizontal wind the air mass moves with (m/s, towards east / north)."""
+        """Steady horizontal wind the air mass moves with (m/s, towards east / north).
+
+        Call it after :meth:`initialize`: ``run_ic`` resets the wind to JSBSim's initial-
+        condition wind, whose ``ic/vw-*`` handling in 1.3.3 double-counts the wind in the
+        airspeed (measured), so the aircraft is trimmed in still air and meets the wind at
+        release.
+        """
         self._fdm["atmosphere/wind-east-fps"] = east_mps / FT
         self._fdm["atmosphere/wind-north-fps"] = north_mps / FT
 

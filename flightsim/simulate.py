@@ -233,7 +233,6 @@ class _Flight:
         e0, n0 = geo.points[0]
         lat0, lon0, _ = geodesy.enu_to_geodetic(sc.area, e0, n0, 0.0)
         heading0 = geo.heading_rad(0)
-        ac.set_wind(*sc.flight.wind_mps)
         trim = ac.initialize(
             float(lat0),
             float(lon0),
@@ -243,6 +242,9 @@ class _Flight:
             heading0,
             self.jsb_seed,
         )
+        # the air mass starts moving at release (see JsbsimAircraft.set_wind): the first
+        # seconds see the along-heading wind as an airspeed step, which the speed loop removes
+        ac.set_wind(*sc.flight.wind_mps)
         ac.set_turbulence(sc.flight.turbulence)
         st = ac.state()
         we, wn = sc.flight.wind_mps

@@ -1,0 +1,235 @@
+"""Flights with JSBSim against physical expectations (short flights, a few seconds each)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flightsim import geodesy
+from flightsim.airframes import AIRFRAMES, G_MPS2
+from flightsim.track import FlownTrack
+from scenarios.errors import InputError
+from tests.flightsim.conftest import distance_to_polyline, flight, scenario
+
+FIXED_WING = [name for name, a in AIRFRAMES.items() if a.kind == "fixed-wing"]
+STRAIGHT = [[500.0, 500.0], [3500.0, 500.0]]
+BEND = [[500.0, 500.0], [3500.0, 500.0], [3500.0, 3500.0]]  # a 90-degree left turn
+SETTLED_S = 20.0
+
+
+@pytest.fixture(scope="module", params=FIXED_WING)
+def straight(request: pytest.FixtureRequest) -> FlownTrack:
+    return flight(STRAIGHT, scenario(uav={"airframe": request.param}))
+
+
+@pytest.fixture(scope="module")
+def bend() -> FlownTrack:
+    return flight(BEND)
+
+
+def test_straight_leg_holds_altitude_speed_and_line(straight: FlownTrack) -> None:
+    assert straight.status == "completed", straight.reason
+    s = straight.t_s > SETTLED_S
+    assert s.sum() > 20 * 20
+    h = straight.pos_enu_m[s, 2]
+    assert np.abs(h - 90.0).max() <= 5.0
+    assert np.abs(straight.airspeed_mps[s] - 50.0).max() <= 1.0
+    assert np.abs(straight.cross_track_m[s]).max() < 5.0
+    # it flew the whole leg and stopped at the finish
+    assert np.hypot(*(straight.pos_enu_m[-1, :2] - STRAIGHT[-1])) <= 35.0
+    assert straight.length_m == pytest.approx(3000.0, abs=40.0)
+
+
+def test_track_record_is_consistent(straight: FlownTrack) -> None:
+    n = straight.n
+    assert straight.t_s[0] == 0.0
+    np.testing.assert_allclose(np.diff(straight.t_s)[:-1], 1 / 20.0, atol=1e-9)  # 20 Hz
+    assert straight.output_hz == 20.0 and straight.leg.dtype == np.int64
+    # ENU and geodetic describe the same points (through the geodesy seam)
+    sc = scenario()
+    e, nn, _ = geodesy.geodetic_to_enu(sc.area, straight.lat_deg, straight.lon_deg, straight.alt_m)
+    np.testing.assert_allclose(e, straight.pos_enu_m[:, 0], atol=1e-6)
+    np.testing.assert_allclose(nn, straight.pos_enu_m[:, 1], atol=1e-6)
+    # up is the height above the ground: the ellipsoidal altitude minus the ground's
+    np.testing.assert_allclose(
+        straight.alt_m - sc.area.origin_alt_m, straight.pos_enu_m[:, 2], atol=0.05
+    )
+    np.testing.assert_allclose(straight.pos_enu_m[0, :2], STRAIGHT[0], atol=0.5)
+    # air velocity + wind = ground velocity; airspeed = |air velocity|
+    np.testing.assert_allclose(
+        straight.air_vel_enu_mps + straight.wind_enu_mps, straight.vel_enu_mps, atol=1e-9
+    )
+    np.testing.assert_allclose(
+        np.linalg.norm(straight.air_vel_enu_mps, axis=1), straight.airspeed_mps, rtol=0.02
+    )
+    # the velocity integrates to the displacement
+    disp = np.trapezoid(straight.vel_enu_mps[:, :2], straight.t_s, axis=0)
+    np.testing.assert_allclose(
+        disp, straight.pos_enu_m[-1, :2] - straight.pos_enu_m[0, :2], atol=2.0
+    )
+    assert len(straight.gnss_t_s) == pytest.approx(straight.duration_s * 5, abs=2)
+    assert n == len(straight.nav_pos_enu_m)
+
+
+def test_filtered_estimate_beats_the_raw_fixes(straight: FlownTrack) -> None:
+    t = straight.gnss_t_s
+    truth = np.column_stack([np.interp(t, straight.t_s, straight.pos_enu_m[:, k]) for k in (0, 1)])
+    est = np.column_stack(
+        [np.interp(t, straight.t_s, straight.nav_pos_enu_m[:, k]) for k in (0, 1)]
+    )
+    rms_fix = float(np.sqrt(((straight.gnss_enu_m[:, :2] - truth) ** 2).sum(axis=1).mean()))
+    rms_est = float(np.sqrt(((est - truth) ** 2).sum(axis=1).mean()))
+    # the receiver's noise is what the scenario says: sigma_h = 1.5 m per axis
+    assert rms_fix == pytest.approx(1.5 * math.sqrt(2), rel=0.2)
+    assert rms_est < 0.6 * rms_fix
+
+
+def test_bend_overshoots_no_more_than_the_turn_radius_predicts(bend: FlownTrack) -> None:
+    assert bend.status == "completed", bend.reason
+    af = AIRFRAMES["c172x"]
+    r_min = af.turn_radius_m(50.0)  # tightest turn, at the bank limit: 441 m
+    r_plan = 50.0**2 / (G_MPS2 * math.tan(0.8 * af.bank_limit_rad))  # what guidance flies
+    d = distance_to_polyline(bend.pos_enu_m[:, :2], BEND)
+    # a fillet of radius R cuts the corner by R (sqrt 2 - 1); no aircraft limited to r_min
+    # can cut less without overshooting, and guidance plans r_plan
+    cut = math.sqrt(2.0) - 1.0
+    assert cut * r_min * 0.9 <= d.max() <= cut * r_plan * 1.1 + 10.0
+    # outside the new leg (east of x = 3500, the outside of a left turn) by little
+    on_new = bend.leg == 1
+    assert (bend.pos_enu_m[on_new, 0] - 3500.0).max() <= 0.05 * r_min
+    # never banked beyond the airframe's limit
+    assert np.abs(bend.attitude_rad[:, 0]).max() <= af.bank_limit_rad + math.radians(3.0)
+    # and back on the line within a turn's length after the corner
+    late = bend.pos_enu_m[:, 1] > 500.0 + 2 * r_plan
+    assert np.abs(bend.cross_track_m[late]).max() < 5.0
+
+
+@pytest.mark.parametrize(
+    ("wind", "ground_speed"),
+    [((8.0, 0.0), 58.0), ((-8.0, 0.0), 42.0), ((0.0, 8.0), math.sqrt(50**2 - 8**2))],
+    ids=["tailwind", "headwind", "crosswind"],
+)
+def test_wind_changes_ground_speed_as_expected(
+    wind: tuple[float, float], ground_speed: float
+) -> None:
+    # the air mass starts moving at release: the speed loop needs a few tens of seconds to
+    # take out an 8 m/s airspeed step, so judge the second half of a 4 km leg
+    tr = flight([[500.0, 500.0], [4500.0, 500.0]], scenario(flight={"wind_mps": wind}))
+    assert tr.status == "completed", tr.reason
+    s = tr.pos_enu_m[:, 0] > 2500.0
+    gs = np.hypot(tr.vel_enu_mps[s, 0], tr.vel_enu_mps[s, 1])
+    assert gs.mean() == pytest.approx(ground_speed, abs=0.7)
+    assert np.abs(tr.airspeed_mps[s] - 50.0).max() <= 1.0  # the speed loop flies airspeed
+    assert np.abs(tr.cross_track_m[s]).max() < 5.0
+    np.testing.assert_allclose(tr.wind_enu_mps[s, :2].mean(axis=0), wind, atol=0.01)
+    if wind[1]:  # a wind towards the north: head right of the track (south) by asin(w / V)
+        track = np.arctan2(tr.vel_enu_mps[s, 0], tr.vel_enu_mps[s, 1])
+        crab = np.angle(np.exp(1j * (tr.attitude_rad[s, 2] - track)))
+        assert np.degrees(crab.mean()) == pytest.approx(np.degrees(math.asin(8 / 50)), abs=1.5)
+
+
+def test_turbulence_shakes_but_does_not_stop_the_flight() -> None:
+    calm = flight([[500.0, 500.0], [2500.0, 500.0]])
+    rough = flight([[500.0, 500.0], [2500.0, 500.0]], scenario(flight={"turbulence": "moderate"}))
+    assert rough.status == "completed", rough.reason
+    s = rough.t_s > 5.0
+    assert np.linalg.norm(rough.wind_enu_mps[s], axis=1).std() > 0.3
+    assert np.abs(calm.wind_enu_mps).max() < 1e-9
+    assert rough.airspeed_mps[s].std() > 3 * calm.airspeed_mps[calm.t_s > 5.0].std()
+    assert np.abs(rough.pos_enu_m[s, 2] - 90.0).max() < 25.0
+
+
+def test_gusts_arrive_with_their_magnitude() -> None:
+    sc = scenario(flight={"gust_mps": 8.0, "gust_interval_s": 8.0})
+    tr = flight([[500.0, 500.0], [3000.0, 500.0]], sc)
+    assert tr.status == "completed", tr.reason
+    w = np.hypot(tr.wind_enu_mps[:, 0], tr.wind_enu_mps[:, 1])
+    assert w.max() == pytest.approx(8.0, abs=0.3)  # a 1-cosine gust peaks at its magnitude
+    assert (w > 1.0).mean() < 0.9  # and it ends
+
+
+def test_gnss_dropouts_leave_gaps_and_the_filter_coasts() -> None:
+    sc = scenario(gnss={"dropout_rate_per_min": 6.0, "dropout_duration_s": 4.0})
+    tr = flight([[500.0, 500.0], [3000.0, 500.0]], sc)
+    assert tr.status == "completed", tr.reason
+    gaps = np.diff(tr.gnss_t_s)
+    assert gaps.max() >= 3.9
+    assert np.abs(tr.cross_track_m[tr.t_s > SETTLED_S]).max() < 10.0
+
+
+def test_gnss_bias_moves_the_flown_line() -> None:
+    """Guidance flies the estimate: a 6 m north bias in the fixes puts the truth 6 m south."""
+    sc = scenario(gnss={"bias_m": (0.0, 6.0, 0.0)})
+    tr = flight([[500.0, 500.0], [3500.0, 500.0]], sc)
+    s = tr.t_s > 40.0
+    assert tr.cross_track_m[s].mean() == pytest.approx(6.0, abs=2.0)  # south = right of east
+    nav_xt = tr.nav_pos_enu_m[s, 1] - 500.0
+    assert np.abs(nav_xt.mean()) < 2.0
+
+
+# --------------------------------------------------------------------------- multirotor
+
+SQUARE = [[500.0, 500.0], [900.0, 500.0], [900.0, 900.0], [500.0, 900.0], [500.0, 520.0]]
+
+
+@pytest.fixture(scope="module")
+def square() -> FlownTrack:
+    return flight(SQUARE, scenario(uav={"airframe": "quad", "speed_mps": 15.0}))
+
+
+def test_multirotor_tracks_a_square(square: FlownTrack) -> None:
+    assert square.status == "completed", square.reason
+    assert square.airframe == "quad"
+    d = distance_to_polyline(square.pos_enu_m[:, :2], SQUARE)
+    assert d.max() < 5.0
+    assert np.abs(square.pos_enu_m[:, 2] - 90.0).max() < 3.0
+    assert np.hypot(*(square.pos_enu_m[-1, :2] - SQUARE[-1])) < 4.0
+
+
+def test_multirotor_slows_for_corners_and_cruises_at_v(square: FlownTrack) -> None:
+    gs = np.hypot(square.vel_enu_mps[:, 0], square.vel_enu_mps[:, 1])
+    assert gs.max() <= 15.0 + 0.6
+    for corner in SQUARE[1:4]:
+        near = np.hypot(*(square.pos_enu_m[:, :2] - corner).T) < 5.0
+        assert near.any() and gs[near].min() < 5.0
+    mid = np.hypot(*(square.pos_enu_m[:, :2] - [900.0, 700.0]).T) < 20.0
+    assert gs[mid].min() > 14.0
+
+
+def test_multirotor_refuses_a_speed_above_its_top_speed() -> None:
+    with pytest.raises(InputError, match="top speed"):
+        flight(SQUARE, scenario(uav={"airframe": "quad", "speed_mps": 30.0}))
+
+
+def test_fixed_wing_refuses_a_speed_outside_its_envelope() -> None:
+    with pytest.raises(InputError, match="minimum speed"):
+        flight(STRAIGHT, scenario(uav={"speed_mps": 15.0}))
+
+
+def test_unknown_airframe_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="unknown airframe"):
+        flight(STRAIGHT, airframe="glider")
+
+
+# --------------------------------------------------------------------------- determinism
+
+
+def _arrays(tr: FlownTrack) -> dict[str, np.ndarray]:
+    return {k: v for k, v in vars(tr).items() if isinstance(v, np.ndarray)}
+
+
+def test_same_seed_same_track_sample_for_sample() -> None:
+    sc = scenario(
+        flight={"turbulence": "light", "gust_mps": 4.0, "gust_interval_s": 10.0},
+        gnss={"dropout_rate_per_min": 3.0, "dropout_duration_s": 2.0},
+    )
+    wp = [[500.0, 500.0], [1500.0, 500.0], [1500.0, 1500.0]]
+    a, b, c = flight(wp, sc, seed=5), flight(wp, sc, seed=5), flight(wp, sc, seed=6)
+    for name, arr in _arrays(a).items():
+        np.testing.assert_array_equal(arr, _arrays(b)[name], err_msg=name)
+    assert a.status == b.status and a.reason == b.reason
+    n = min(a.n, c.n)
+    assert not np.array_equal(a.pos_enu_m[:n], c.pos_enu_m[:n])
+    assert not np.array_equal(a.wind_enu_mps[:n], c.wind_enu_mps[:n])  # turbulence seeded too
