@@ -4,9 +4,9 @@
 along (``Plan -> FlownTrack -> LinkTrace -> Verdict``); the sinks (``plan.json``,
 ``summary.json``, the MCAP log and the rerun recording) consume the finished results.
 
-Randomness: one :class:`numpy.random.SeedSequence` from the scenario's ``seed`` is split into
-independent streams for the flight (wind, turbulence, GNSS) and for the link (LoS states,
-shadow fading), so changing the link model never changes the flight.
+Randomness: the scenario's ``seed`` gives independent streams for the flight (wind,
+turbulence, GNSS; the same stream ``tether fly`` uses) and for the link (LoS states, shadow
+fading), so changing the link model never changes the flight.
 
 Airframes: the scenario's ``[uav] airframe`` (or ``RunOptions.airframe``) is flown by
 ``flightsim.fly``; the airframe name ``ideal`` is the perfect flyer, which moves exactly along
@@ -17,7 +17,6 @@ equal the planner's checker.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import json
 import time
 from collections.abc import Callable
@@ -101,9 +100,12 @@ class RunResult:
 
 
 def rng_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """``(flight_rng, link_rng)``: independent generators from one seed."""
-    fly_seq, link_seq = np.random.SeedSequence(seed).spawn(2)
-    return np.random.default_rng(fly_seq), np.random.default_rng(link_seq)
+    """``(flight_rng, link_rng)``: independent generators from one seed.
+
+    The flight's is ``default_rng(seed)``, as ``tether fly`` uses, so both commands fly the
+    same track; the link's is a child of ``SeedSequence(seed)`` (independent of it)."""
+    (link_seq,) = np.random.SeedSequence(seed).spawn(1)
+    return np.random.default_rng(seed), np.random.default_rng(link_seq)
 
 
 def ideal_flight(
@@ -159,16 +161,14 @@ def polyline_flight(
 
 
 def _jsbsim_flyer(flight_options: Any) -> Flyer:
+    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it."""
     try:
-        flightsim = importlib.import_module("flightsim")
-    except ImportError as exc:  # pragma: no cover - the package is part of Tether
-        raise InputError(f"--airframe: flight simulation unavailable: {exc}") from None
-    fly = getattr(flightsim, "fly", None)
-    if fly is None:
+        from flightsim.simulate import fly
+    except (ImportError, AttributeError) as exc:
         raise InputError(
-            "--airframe: the JSBSim flight simulation (flightsim.fly) is not available in this "
-            f"build; use --airframe {IDEAL_AIRFRAME} for the perfect flyer"
-        )
+            f"--airframe: the JSBSim flight simulation cannot be loaded ({exc}); "
+            f"use --airframe {IDEAL_AIRFRAME} for the perfect flyer"
+        ) from None
 
     def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
         track: FlownTrack = fly(p, s, flight_options, rng)
@@ -315,7 +315,9 @@ def write_run_log(
 
     write_log(
         path,
-        run_messages(scenario, p.to_json(), arrays, trace, summ),
+        run_messages(
+            scenario, p.to_json(), arrays, trace, summ, fix_every=fix_every(scenario, track)
+        ),
         scenario_text=scenario.text,
         metadata=run_metadata(scenario, p, track, trace),
         station_names=trace.station_names,
@@ -346,6 +348,12 @@ def write_run_recording(
         summary=summ,
     )
     return path
+
+
+def fix_every(scenario: Scenario, track: FlownTrack) -> int:
+    """Samples between two ``/uav/fix`` messages: the track's rate over the GNSS rate
+    (``[gnss] rate_hz``), at least 1."""
+    return max(1, round(track.output_hz / scenario.gnss.rate_hz))
 
 
 def recording_id(scenario: str, method: str, airframe: str, seed: int) -> str:

@@ -13,6 +13,7 @@ a truncated one: it keeps every message before the cut and says how many it reco
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,14 +41,15 @@ def _json(obj: Any) -> bytes:
 
 def write_log(
     path: str | Path,
-    messages: Iterable[tuple[int, str, Mapping[str, Any]]],
+    messages: Iterable[tuple[int, str, Mapping[str, Any] | str]],
     *,
     scenario_text: str,
     metadata: Mapping[str, str],
     station_names: tuple[str, ...],
     flush_every_ns: int = 1_000_000_000,
 ) -> int:
-    """Write ``messages`` (``(log_time_ns, topic, message)``, in time order) to ``path``.
+    """Write ``messages`` (``(log_time_ns, topic, message)``, in time order) to ``path``;
+    a message is a JSON-ready mapping or its JSON text.
 
     Chunks are closed whenever the log time enters a new ``flush_every_ns`` window. Returns
     the number of messages written. Raises ``ValueError`` on a message out of time order or
@@ -94,7 +96,7 @@ def write_log(
                 channel_id=channels[topic],
                 log_time=t_ns,
                 publish_time=t_ns,
-                data=_json(msg),
+                data=msg.encode() if isinstance(msg, str) else _json(msg),
                 sequence=seq[topic],
             )
             seq[topic] += 1
@@ -183,7 +185,7 @@ def read_log(path: str | Path) -> LogContent:
                     metadata[rec.name] = dict(rec.metadata)
                 elif isinstance(rec, Footer):
                     footer = True
-        except (McapError, EOFError, ValueError, OSError) as exc:
+        except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
             # a cut mid-record or mid-chunk: keep what came before
             problem = f"{type(exc).__name__}: {exc}".strip().rstrip(":")
         except Exception as exc:  # zstd raises its own error type on a cut chunk

@@ -7,6 +7,7 @@ south-west corner on the ground); geodetic fixes are WGS84.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -19,7 +20,13 @@ from scenarios.model import Scenario
 from telemetry.geo import circle_xy, quaternion_enu
 from telemetry.records import TIME_TOL_S, LinkTrace
 
-Message = dict[str, Any]
+#: A message: a JSON-ready dict, or its JSON text already encoded.
+Message = dict[str, Any] | str
+
+#: Decimal places of the per-sample channels: latitude/longitude 9 (0.1 mm), metres and m/s
+#: 3, radians and quaternions 6, SNR (dB) and outage seconds 4 (an SNR step of 1e-4 dB moves a
+#: free-space crossing by under a centimetre at the coverage edge).
+PRECISION = {"deg": 9, "m": 3, "mps": 3, "rad": 6, "quat": 6, "db": 4, "s": 4}
 FRAME = "enu"
 #: Colours (r, g, b, a) in the 3-D scene.
 GREEN = (0.10, 0.75, 0.25, 1.0)
@@ -164,8 +171,18 @@ def run_messages(
     track: TrackArrays,
     trace: LinkTrace,
     summary: Mapping[str, Any] | None,
+    fix_every: int = 1,
 ) -> Iterator[tuple[int, str, Message]]:
-    """Every message of a run's log, ordered by log time (ties: the order listed here)."""
+    """Every message of a run's log, ordered by log time (ties: the order listed here).
+
+    Per sample: ``/uav/pose`` (true pose, ENU), ``/link/snr`` and ``/link/state``;
+    ``/uav/fix`` (the true position, geodetic, for Foxglove's Map panel) on every
+    ``fix_every``-th sample and the last (a GNSS-like rate). Per simulated second: a piece
+    of the flown path on ``/scene``. At each outage's end: ``/link/outage``. First ``/plan``
+    and the static ``/scene``; last ``/summary`` (when given).
+    """
+    if fix_every < 1:
+        raise ValueError(f"fix_every must be >= 1, got {fix_every}")
     names = trace.station_names
     t = track.t_s
     n = len(t)
@@ -178,77 +195,25 @@ def run_messages(
     outage_ends = sorted(((ns(o.end_s), i) for i, o in enumerate(trace.outages)))
     next_out = 0
     limit = float(plan_json.get("max_disconnect_s", np.inf))
-    cov0 = [0.0] * 9
     piece_start = 0
     piece = 0
     second = int(t[0]) if n else 0
+    # Per-sample messages are the bulk of a log: they are formatted from plain lists with
+    # f-strings (several times faster than json.dumps of nested dicts; the schema tests parse
+    # every one), at fixed precision: see PRECISION. A sample holding a non-finite value
+    # falls back to the dict form, which writes null for it.
+    cols = _columns(track, trace, quat)
+    name_json = [json.dumps(nm) for nm in names]
     for i in range(n):
         t_ns = ns(float(t[i]))
         while next_out < len(outage_ends) and outage_ends[next_out][0] < t_ns:
             yield from _outage(outage_ends[next_out][0], trace, outage_ends[next_out][1], limit)
             next_out += 1
-        p = track.pos_enu_m[i]
-        v = track.vel_enu_mps[i]
-        st = stamp(t_ns)
-        yield (
-            t_ns,
-            "/uav/fix",
-            {
-                "timestamp": st,
-                "frame_id": "uav",
-                "latitude": float(track.lat_deg[i]),
-                "longitude": float(track.lon_deg[i]),
-                "altitude": float(track.alt_m[i]),
-                "position_covariance": cov0,
-                "position_covariance_type": 0,
-                "heading": float(track.attitude_rad[i, 2]),
-                "velocity": _vec(*v),
-            },
-        )
-        q = quat[i]
-        yield (
-            t_ns,
-            "/uav/pose",
-            {
-                "timestamp": st,
-                "frame_id": FRAME,
-                "pose": {
-                    "position": _vec(*p),
-                    "orientation": {
-                        "x": float(q[0]),
-                        "y": float(q[1]),
-                        "z": float(q[2]),
-                        "w": float(q[3]),
-                    },
-                },
-            },
-        )
-        best = float(trace.best_snr_db[i])
-        yield (
-            t_ns,
-            "/link/snr",
-            {
-                "timestamp": st,
-                "snr_db": [float(x) for x in trace.snr_db[i]],
-                "best_snr_db": best if np.isfinite(best) else None,
-                "best_station": int(trace.best_station[i]),
-                "min_snr_db": trace.min_snr_db,
-            },
-        )
-        conn = bool(trace.connected[i])
-        serving = int(trace.best_station[i]) if conn else -1
-        yield (
-            t_ns,
-            "/link/state",
-            {
-                "timestamp": st,
-                "connected": conn,
-                "serving_station": serving,
-                "serving_name": names[serving] if serving >= 0 else "",
-                "outage_s": float(trace.outage_s[i]),
-                "s_m": float(trace.s_m[i]),
-            },
-        )
+        fix = i % fix_every == 0 or i == n - 1
+        if cols.finite[i]:
+            yield from _fast_sample(t_ns, i, cols, name_json, trace.min_snr_db, fix)
+        else:
+            yield from _dict_sample(t_ns, i, track, trace, quat, fix)
         # the flown path grows in the 3-D scene one simulated second at a time
         sec = int(t[i])
         if sec != second or i == n - 1:
@@ -268,6 +233,188 @@ def run_messages(
         next_out += 1
     if summary is not None:
         yield (ns(float(t[-1])) if n else t0), "/summary", dict(summary)
+
+
+@dataclass(frozen=True)
+class _Columns:
+    """The per-sample arrays as Python lists (one ``tolist`` each, not one call per value)."""
+
+    pos: list[list[float]]
+    vel: list[list[float]]
+    quat: list[list[float]]
+    lat: list[float]
+    lon: list[float]
+    alt: list[float]
+    heading: list[float]
+    snr: list[list[float]]
+    best: list[float]
+    best_station: list[int]
+    connected: list[bool]
+    outage_s: list[float]
+    s_m: list[float]
+    finite: list[bool]
+
+
+def _columns(track: TrackArrays, trace: LinkTrace, quat: NDArray[np.float64]) -> _Columns:
+    numeric = [
+        track.pos_enu_m,
+        track.vel_enu_mps,
+        quat,
+        track.lat_deg[:, None],
+        track.lon_deg[:, None],
+        track.alt_m[:, None],
+        track.attitude_rad[:, 2:3],
+        trace.snr_db,
+        trace.best_snr_db[:, None],
+        trace.outage_s[:, None],
+        trace.s_m[:, None],
+    ]
+    finite = np.ones(len(track.t_s), dtype=np.bool_)
+    for a in numeric:
+        if a.shape[1]:
+            finite &= np.all(np.isfinite(a), axis=1)
+    return _Columns(
+        pos=track.pos_enu_m.tolist(),
+        vel=track.vel_enu_mps.tolist(),
+        quat=quat.tolist(),
+        lat=track.lat_deg.tolist(),
+        lon=track.lon_deg.tolist(),
+        alt=track.alt_m.tolist(),
+        heading=track.attitude_rad[:, 2].tolist(),
+        snr=trace.snr_db.tolist(),
+        best=trace.best_snr_db.tolist(),
+        best_station=trace.best_station.tolist(),
+        connected=trace.connected.tolist(),
+        outage_s=trace.outage_s.tolist(),
+        s_m=trace.s_m.tolist(),
+        finite=finite.tolist(),
+    )
+
+
+_COV0 = "[" + ",".join(["0.0"] * 9) + "]"
+
+
+def _fast_sample(
+    t_ns: int, i: int, c: _Columns, name_json: list[str], min_snr_db: float, fix: bool = True
+) -> Iterator[tuple[int, str, Message]]:
+    st = f'{{"sec":{t_ns // 1_000_000_000},"nsec":{t_ns % 1_000_000_000}}}'
+    x, y, z = c.pos[i]
+    if fix:
+        ve, vn, vu = c.vel[i]
+        yield (
+            t_ns,
+            "/uav/fix",
+            f'{{"timestamp":{st},"frame_id":"uav","latitude":{c.lat[i]:.9f},'
+            f'"longitude":{c.lon[i]:.9f},"altitude":{c.alt[i]:.3f},'
+            f'"position_covariance":{_COV0},"position_covariance_type":0,'
+            f'"heading":{c.heading[i]:.6f},"velocity":{{"x":{ve:.3f},"y":{vn:.3f},"z":{vu:.3f}}}}}',
+        )
+    qx, qy, qz, qw = c.quat[i]
+    yield (
+        t_ns,
+        "/uav/pose",
+        f'{{"timestamp":{st},"frame_id":"{FRAME}","pose":{{"position":'
+        f'{{"x":{x:.3f},"y":{y:.3f},"z":{z:.3f}}},"orientation":'
+        f'{{"x":{qx:.6f},"y":{qy:.6f},"z":{qz:.6f},"w":{qw:.6f}}}}}}}',
+    )
+    snr = ",".join([f"{v:.4f}" for v in c.snr[i]])
+    best = f"{c.best[i]:.4f}" if c.best_station[i] >= 0 else "null"
+    yield (
+        t_ns,
+        "/link/snr",
+        f'{{"timestamp":{st},"snr_db":[{snr}],"best_snr_db":{best},'
+        f'"best_station":{c.best_station[i]},"min_snr_db":{min_snr_db!r}}}',
+    )
+    conn = c.connected[i]
+    serving = c.best_station[i] if conn else -1
+    yield (
+        t_ns,
+        "/link/state",
+        f'{{"timestamp":{st},"connected":{"true" if conn else "false"},'
+        f'"serving_station":{serving},'
+        f'"serving_name":{name_json[serving] if serving >= 0 else chr(34) * 2},'
+        f'"outage_s":{c.outage_s[i]:.4f},"s_m":{c.s_m[i]:.3f}}}',
+    )
+
+
+def _dict_sample(
+    t_ns: int,
+    i: int,
+    track: TrackArrays,
+    trace: LinkTrace,
+    quat: NDArray[np.float64],
+    fix: bool = True,
+) -> Iterator[tuple[int, str, Message]]:
+    """The same four messages as :func:`_fast_sample`, as dicts, rounded alike (non-finite
+    values become null)."""
+    st = stamp(t_ns)
+
+    def num(v: float, digits: int) -> float | None:
+        return round(float(v), digits) if np.isfinite(v) else None
+
+    def vec(v: NDArray[np.float64], digits: int) -> dict[str, float | None]:
+        return {"x": num(v[0], digits), "y": num(v[1], digits), "z": num(v[2], digits)}
+
+    if fix:
+        yield (
+            t_ns,
+            "/uav/fix",
+            {
+                "timestamp": st,
+                "frame_id": "uav",
+                "latitude": num(track.lat_deg[i], 9),
+                "longitude": num(track.lon_deg[i], 9),
+                "altitude": num(track.alt_m[i], 3),
+                "position_covariance": [0.0] * 9,
+                "position_covariance_type": 0,
+                "heading": num(track.attitude_rad[i, 2], 6),
+                "velocity": vec(track.vel_enu_mps[i], 3),
+            },
+        )
+    q = quat[i]
+    yield (
+        t_ns,
+        "/uav/pose",
+        {
+            "timestamp": st,
+            "frame_id": FRAME,
+            "pose": {
+                "position": vec(track.pos_enu_m[i], 3),
+                "orientation": {
+                    "x": num(q[0], 6),
+                    "y": num(q[1], 6),
+                    "z": num(q[2], 6),
+                    "w": num(q[3], 6),
+                },
+            },
+        },
+    )
+    best = int(trace.best_station[i])
+    yield (
+        t_ns,
+        "/link/snr",
+        {
+            "timestamp": st,
+            "snr_db": [num(x, 4) for x in trace.snr_db[i]],
+            "best_snr_db": num(trace.best_snr_db[i], 4) if best >= 0 else None,
+            "best_station": best,
+            "min_snr_db": trace.min_snr_db,
+        },
+    )
+    conn = bool(trace.connected[i])
+    serving = best if conn else -1
+    yield (
+        t_ns,
+        "/link/state",
+        {
+            "timestamp": st,
+            "connected": conn,
+            "serving_station": serving,
+            "serving_name": trace.station_names[serving] if serving >= 0 else "",
+            "outage_s": num(trace.outage_s[i], 4),
+            "s_m": num(trace.s_m[i], 3),
+        },
+    )
 
 
 def _outage(

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
+import math
 from pathlib import Path
-from typing import Any
+from typing import get_args
 
 from planning import PlanOptions
 from scenarios.commands._common import (
     add_scenario_argument,
+    finite_float,
     load_scenario,
     print_json,
     table,
@@ -18,7 +19,7 @@ from scenarios.commands._common import (
 )
 from scenarios.commands.plan import add_plan_options
 from scenarios.errors import InputError
-from scenarios.model import LinkModel
+from scenarios.model import LinkModel, Scenario, Turbulence
 from scenarios.runner import IDEAL_AIRFRAME, RunOptions, RunResult
 from scenarios.runner import run as run_job
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
@@ -27,33 +28,39 @@ HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, sum
 
 EXIT_INFEASIBLE = 3
 EXIT_FAIL = 4
-LINK_MODELS: tuple[LinkModel, ...] = ("free-space", "3gpp-rma-av", "3gpp-uma-av")
+LINK_MODELS: tuple[LinkModel, ...] = get_args(LinkModel)
+TURBULENCE: tuple[Turbulence, ...] = get_args(Turbulence)
 
 
-def _flight_cli() -> Any:
-    """The flight command's option helpers, when the flight simulation provides them."""
+def _wind(text: str) -> tuple[float, float]:
     try:
-        mod = importlib.import_module("scenarios.commands.fly")
-    except ImportError:
-        return None
-    if hasattr(mod, "add_flight_options") and hasattr(mod, "flight_options_from_args"):
-        return mod
-    return None
+        e, n = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--wind-mps: expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
+        ) from None
+    if not (math.isfinite(e) and math.isfinite(n)):
+        raise argparse.ArgumentTypeError(f"--wind-mps: must be finite, got {text!r}")
+    return e, n
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_scenario_argument(p, optional=True)
     add_plan_options(p)
-    flight = _flight_cli()
-    if flight is not None:
-        flight.add_flight_options(p)
-    if not any("--airframe" in a.option_strings for a in p._actions):
-        p.add_argument(
-            "--airframe",
-            metavar="NAME",
-            help=f"airframe to fly (tether airframes), or '{IDEAL_AIRFRAME}' for a perfect "
-            "flyer [default: the scenario's]",
-        )
+    p.add_argument(
+        "--airframe",
+        metavar="NAME",
+        help=f"airframe to fly (tether airframes), or '{IDEAL_AIRFRAME}' for a perfect flyer "
+        "along the plan [default: the scenario's]",
+    )
+    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
+    p.add_argument("--turbulence", choices=TURBULENCE, help="turbulence level")
+    p.add_argument(
+        "--gnss-sigma-m",
+        type=finite_float("--gnss-sigma-m"),
+        metavar="S",
+        help="horizontal GNSS noise, 1 sigma (m)",
+    )
     p.add_argument(
         "--link-model",
         choices=LINK_MODELS,
@@ -67,31 +74,42 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     p.epilog = (
         f"exit status: 0 pass, {EXIT_INFEASIBLE} the plan is infeasible (nothing flown), "
-        f"{EXIT_FAIL} the flight broke the outage rules, 2 bad input"
+        f"{EXIT_FAIL} the flight broke the outage rules or did not complete, 2 bad input"
     )
 
 
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario with the command line's overrides applied (each validated)."""
+    sc = with_mission_overrides(load_scenario(args.scenario), args)
+    if args.link_model is not None:
+        sc = sc.with_changes("link", model=args.link_model)
+    if args.wind_mps is not None:
+        sc = sc.with_changes("flight", wind_mps=args.wind_mps)
+    if args.turbulence is not None:
+        sc = sc.with_changes("flight", turbulence=args.turbulence)
+    if args.gnss_sigma_m is not None:
+        if args.gnss_sigma_m < 0:
+            raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
+        sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
+    if args.seed is not None:
+        if args.seed < 0:
+            raise InputError(f"--seed: must be >= 0, got {args.seed}")
+        sc = dataclasses.replace(sc, seed=args.seed)
+    return sc
+
+
 def options_from_args(args: argparse.Namespace, out_dir: Path) -> RunOptions:
-    flight = _flight_cli()
-    flight_options = flight.flight_options_from_args(args) if flight is not None else None
     return RunOptions(
         method=args.method,
         plan_options=PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range),
-        airframe=getattr(args, "airframe", None),
+        airframe=args.airframe,
         out_dir=out_dir,
         write_rrd=not args.no_rrd,
-        flight_options=flight_options,
     )
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = with_mission_overrides(load_scenario(args.scenario), args)
-    if args.link_model is not None:
-        scenario = scenario.with_changes("link", model=args.link_model)
-    if args.seed is not None:
-        if args.seed < 0:
-            raise InputError(f"--seed: must be >= 0, got {args.seed}")
-        scenario = dataclasses.replace(scenario, seed=args.seed)
+    scenario = scenario_from_args(args)
     out = Path(args.out) if args.out else Path("out") / scenario.name
     result = run_job(scenario, options_from_args(args, out))
     if args.json:

@@ -5,12 +5,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import Writer
 
 from scenarios.cli import main
+from scenarios.errors import InputError
 from telemetry.mcap_log import read_log
 from telemetry.review import review_log
 from telemetry.schemas import CHANNELS
@@ -22,7 +24,14 @@ FOXGLOVE = {
     "/uav/pose": "foxglove.PoseInFrame",
     "/scene": "foxglove.SceneUpdate",
 }
-PER_SAMPLE = ("/uav/fix", "/uav/pose", "/link/snr", "/link/state")
+PER_SAMPLE = ("/uav/pose", "/link/snr", "/link/state")
+
+
+def _fix_indices(result) -> list[int]:  # type: ignore[no-untyped-def]
+    step = round(result.scenario.flight.output_hz / result.scenario.gnss.rate_hz)
+    assert step == 4
+    n = result.track.n
+    return sorted(set(range(0, n, step)) | {n - 1})
 
 
 def _read_all(path: Path):
@@ -52,6 +61,8 @@ def test_channels_schemas_and_counts(run_dir) -> None:
     n = result.track.n
     for topic in PER_SAMPLE:
         assert counts[topics[topic].id] == n
+    # /uav/fix at the GNSS rate: every 4th sample at 20 Hz and 5 Hz, and the last one
+    assert counts[topics["/uav/fix"].id] == len(_fix_indices(result))
     assert counts[topics["/plan"].id] == 1
     assert counts[topics["/summary"].id] == 1
     assert counts[topics["/link/outage"].id] == len(result.trace.outages)
@@ -77,7 +88,9 @@ def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:
         if "timestamp" in data and ch.topic != "/link/outage":
             assert data["timestamp"]["sec"] * 10**9 + data["timestamp"]["nsec"] == m.log_time
     fix_times = [m.log_time for _, ch, m in msgs if ch.topic == "/uav/fix"]
-    assert fix_times == [round(t * 1e9) for t in result.track.t_s]
+    assert fix_times == [round(result.track.t_s[i] * 1e9) for i in _fix_indices(result)]
+    pose_times = [m.log_time for _, ch, m in msgs if ch.topic == "/uav/pose"]
+    assert pose_times == [round(t * 1e9) for t in result.track.t_s]
 
 
 def test_chunks_close_every_simulated_second(run_dir) -> None:
@@ -186,3 +199,63 @@ def test_bad_or_missing_log_is_one_line_exit_2(
         assert main([cmd, str(path)]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and str(path) in err and expect in err, err
+
+
+def test_fast_and_dict_encodings_agree(run_dir) -> None:  # type: ignore[no-untyped-def]
+    from scenarios.runner import track_arrays
+    from telemetry.geo import quaternion_enu
+    from telemetry.messages import _columns, _dict_sample, _fast_sample
+
+    result, _ = run_dir
+    arrays = track_arrays(result.scenario, result.track)
+    quat = quaternion_enu(arrays.attitude_rad)
+    cols = _columns(arrays, result.trace, quat)
+    names = [json.dumps(n) for n in result.trace.station_names]
+    for i in (0, result.track.n // 2, result.track.n - 1):
+        fast = list(_fast_sample(1234, i, cols, names, result.trace.min_snr_db))
+        slow = list(_dict_sample(1234, i, arrays, result.trace, quat))
+        assert [(t, topic) for t, topic, _ in fast] == [(t, topic) for t, topic, _ in slow]
+        for (_, _, a), (_, _, b) in zip(fast, slow, strict=True):
+            assert isinstance(a, str)
+            assert json.loads(a) == b
+
+
+def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    import dataclasses
+
+    from scenarios.runner import RunOptions, run
+
+    bare = dataclasses.replace(scenario, stations=())
+    result = run(
+        bare.with_mission(max_disconnect_s=1000.0),
+        RunOptions(airframe="ideal", out_dir=tmp_path, write_rrd=False),
+    )
+    assert result.summary["outages"] and result.summary["verdict"] == "pass"
+    summary, msgs, _, _ = _read_all(tmp_path / "run.mcap")
+    schemas = {sid: json.loads(s.data) for sid, s in summary.schemas.items()}
+    for _, ch, m in msgs:
+        data = json.loads(m.data)
+        assert not errors(data, schemas[ch.schema_id]), ch.topic
+        if ch.topic == "/link/snr":
+            assert data["snr_db"] == [] and data["best_snr_db"] is None
+
+
+def test_a_log_cut_anywhere_still_reads(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """Cuts inside the header, a record header, a chunk, the summary: never a crash."""
+    _, out = run_dir
+    data = (out / "run.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    last = 0
+    for frac in np.linspace(0.02, 0.999, 23):
+        cut.write_bytes(data[: int(len(data) * frac)])
+        log = read_log(cut)
+        assert log.truncated
+        assert log.message_count >= last  # a longer prefix never recovers fewer messages
+        last = log.message_count
+    for k in (9, 20):  # not even a header record: one clear error
+        cut.write_bytes(data[:k])
+        with pytest.raises(InputError, match="cut before its first record"):
+            read_log(cut)
+    for k in (60, 200):  # a header, no messages yet
+        cut.write_bytes(data[:k])
+        assert read_log(cut).message_count == 0
