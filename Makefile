@@ -20,8 +20,9 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install -q -e '.[test]'
 	@touch $@ $(STAMP)
 
+# tether run exits 4 when the flown track breaks the outage limit: a finding, not a failure
 demo: $(STAMP)
-	$(BIN)/tether plan paper/map2
+	$(BIN)/tether run paper/map2 --out out/demo || [ $$? -eq 4 ]
 
 test: $(TEST_STAMP)
 	$(BIN)/python -m pytest

@@ -12,6 +12,7 @@ a truncated one: it keeps every message before the cut and says how many it reco
 
 from __future__ import annotations
 
+import functools
 import json
 import struct
 from collections.abc import Iterable, Mapping
@@ -37,6 +38,11 @@ RUN_METADATA = "tether.run"
 
 def _json(obj: Any) -> bytes:
     return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
+
+
+@functools.cache
+def _schema_bytes(topic: str) -> bytes:
+    return _json(CHANNELS[topic])
 
 
 def write_log(
@@ -72,7 +78,7 @@ def write_log(
         channels: dict[str, int] = {}
         for topic, schema in CHANNELS.items():
             sid = writer.register_schema(
-                name=schema["title"], encoding="jsonschema", data=_json(schema)
+                name=schema["title"], encoding="jsonschema", data=_schema_bytes(topic)
             )
             meta = (
                 {"stations": json.dumps(list(station_names))} if topic.startswith("/link/") else {}

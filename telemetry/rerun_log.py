@@ -106,9 +106,8 @@ def write_recording(
                 rr.TextLog(f"verdict {summary.get('verdict')}: {summary.get('reason')}"),
                 static=True,
             )
-        rec.flush()
     finally:
-        rec.disconnect()
+        rec.disconnect()  # flushes and closes the file
 
 
 def _static(
@@ -145,10 +144,8 @@ def _static(
         if circles:
             closed = [np.vstack([c, c[:1]]) for c in circles]
             rec.log("world/coverage", rr.LineStrips3D(closed, colors=[_CYAN]), static=True)
-            geo_circles = []
-            for c in closed:
-                lat, lon, _ = geodetic(area, c)
-                geo_circles.append(np.column_stack([lat, lon]))
+            lat, lon, _ = geodetic(area, np.vstack(closed))
+            geo_circles = np.split(np.column_stack([lat, lon]), len(closed))
             rec.log(
                 "map/coverage", rr.GeoLineStrings(lat_lon=geo_circles, colors=[_CYAN]), static=True
             )
