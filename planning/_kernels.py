@@ -14,6 +14,8 @@ from numba import njit
 #: A point within this distance outside a disk still counts as covered. It absorbs rounding
 #: (a bend placed on a circle lands a few nanometres off it) and nothing else.
 COVER_TOL_M = 1e-7
+#: Covered intervals closer than this are merged (rounding where two disks touch).
+MERGE_TOL_M = 1e-9
 
 
 @njit(cache=True)
@@ -70,7 +72,7 @@ def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):
         hi[j + 1] = z
     m = 0
     for i in range(n):
-        if m > 0 and lo[i] <= hi[m - 1]:
+        if m > 0 and lo[i] <= hi[m - 1] + MERGE_TOL_M:
             if hi[i] > hi[m - 1]:
                 hi[m - 1] = hi[i]
         else:

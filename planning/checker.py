@@ -12,17 +12,20 @@ ends a run mathematically, but no real flight would keep a link through it, so i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planning._kernels import COVER_TOL_M, buffers, segment_cover
+from planning._kernels import COVER_TOL_M, MERGE_TOL_M, buffers, segment_cover
 
 #: A connected stretch shorter than this (metres) is reported as a grazing contact.
 GRAZE_M = 0.05
 #: Slack (metres) when comparing a run with a limit: absorbs rounding, nothing more.
 LENGTH_TOL_M = 1e-6
+#: Covered intervals closer than :data:`MERGE_TOL_M` (1 nm) are one: a vertex on a circle must
+#: not open a rounding-sized outage between the segments that meet there.
 
 
 @dataclass(frozen=True)
@@ -125,11 +128,12 @@ def covered_intervals(
     s = 0.0
     for i in range(len(pts) - 1):
         (ax, ay), (bx, by) = pts[i], pts[i + 1]
-        seg = float(np.hypot(bx - ax, by - ay))
+        # the kernel's own formula: a covered interval that reaches B ends at exactly ``seg``
+        seg = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
         n = segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi)
         for k in range(n):
             a, b = s + lo[k], s + hi[k]
-            if merged and a <= merged[-1][1]:
+            if merged and a <= merged[-1][1] + MERGE_TOL_M:
                 merged[-1][1] = max(merged[-1][1], b)
             else:
                 merged.append([a, b])
@@ -157,9 +161,10 @@ def check_path(
         a, b = float(a), float(b)
         if a > pos:
             outages.append(OutageRun(pos, a - pos, at_start=pos == 0.0, at_finish=False))
-        connected.append(Stretch(a, b - a, after_outage=bool(outages), at_finish=b >= total))
+        at_finish = b >= total - MERGE_TOL_M
+        connected.append(Stretch(a, b - a, after_outage=bool(outages), at_finish=at_finish))
         pos = b
-    if pos < total or not len(cov):
+    if pos < total - MERGE_TOL_M or not len(cov):
         outages.append(OutageRun(pos, total - pos, at_start=pos == 0.0, at_finish=True))
     inside = True
     if area_m is not None:

@@ -157,3 +157,19 @@ def test_checker_agrees_with_dense_sampling(pts: list, disks: list) -> None:
     # runs and stretches tile the path
     total = exact_cov + sum(o.length_m for o in c.outages)
     assert total == pytest.approx(c.length_m, abs=1e-9)
+
+
+def test_no_rounding_sized_runs_at_vertices_on_circles() -> None:
+    # vertices placed on the circle by trigonometry land a few ulps on either side of it
+    disks = np.array([[0.0, 0.0, 494.0]])
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a = rng.uniform(0, 2 * np.pi, 3)
+        on = np.column_stack([494.0 * np.cos(a), 494.0 * np.sin(a)])
+        c = check_path(on, disks)  # chords of one disk: covered all along
+        assert c.outages == () and len(c.connected) == 1
+        assert c.connected[0].at_finish
+    # a single chord ending on the circle: no phantom run at the finish
+    end = [494.0 * np.cos(0.3), 494.0 * np.sin(0.3)]
+    c = check_path([[0.0, 0.0], end], disks)
+    assert c.outages == ()
