@@ -48,6 +48,9 @@ class Airframe:
     stall_alpha_rad : float
         Fixed-wing angle of attack (rad) above which the flight counts as stalled;
         ``inf`` for a multirotor.
+    stall_speed_mps : float
+        Fixed-wing 1-g stall speed, clean (m/s): below it the wing cannot hold level flight,
+        and a flight that stays below it for a second counts as stalled; 0 for a multirotor.
     max_accel_mps2 : float
         Multirotor: horizontal acceleration the path-speed planner uses (m/s^2).
     model_dir : Path or None
@@ -72,6 +75,7 @@ class Airframe:
     max_speed_mps: float
     bank_limit_rad: float
     stall_alpha_rad: float = math.inf
+    stall_speed_mps: float = 0.0
     max_accel_mps2: float = 3.0
     model_dir: Path | None = None
     engine_start: EngineStart = "set-running"
@@ -116,6 +120,7 @@ AIRFRAMES: dict[str, Airframe] = {
             max_speed_mps=58.0,
             bank_limit_rad=math.radians(30.0),
             stall_alpha_rad=math.radians(16.0),
+            stall_speed_mps=24.7,  # 48 KCAS, flaps up
             mass_kg=1043.0,
         ),
         Airframe(
@@ -127,6 +132,7 @@ AIRFRAMES: dict[str, Airframe] = {
             max_speed_mps=85.0,
             bank_limit_rad=math.radians(30.0),
             stall_alpha_rad=math.radians(15.0),
+            stall_speed_mps=41.0,  # 80 KCAS, gear and flaps up
             engine_start="magnetos",
             mass_kg=2100.0,
             jsbsim_trim=False,

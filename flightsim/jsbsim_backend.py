@@ -323,11 +323,9 @@ class JsbsimAircraft:
         fdm["tether/mr/yaw-rate-cmd-rps"] = yaw_rate_rps
         fdm["tether/mr/thrust-cmd-lbs"] = thrust_n / LBF
 
-    def poke(self, name: str, value: float) -> None:
-        """Write a raw JSBSim property (fault injection in tests). The name must exist."""
-        if not self._fdm.get_property_manager().hasNode(name):
-            raise KeyError(name)
-        self._fdm[name] = value
+    def inject_nan(self) -> None:
+        """Fault injection: write a NaN into the wind, which spreads through the state."""
+        self._fdm["atmosphere/wind-north-fps"] = math.nan
 
     # ------------------------------------------------------------------ stepping
 

@@ -52,6 +52,7 @@ _TURN_BANK_FRACTION = 0.8
 _ROLL_IN_S = 0.8
 # multirotor: brake for corners at this fraction of the airframe's acceleration budget
 _BRAKE_FRACTION = 0.7
+_DIVE_ELEVATOR = 0.4
 _ARC_EXIT_RAD = math.radians(10.0)
 _XTRACK_I_GAIN = 0.02
 _XTRACK_I_MAX = 0.1
@@ -62,7 +63,7 @@ _XTRACK_I_ZONE_M = 30.0
 class Fault:
     """A planted failure (for tests and demonstrations).
 
-    ``dive``: elevator full down and full throttle from ``at_s``; ``engine-out``: throttle
+    ``dive``: elevator held 40% nose-down and full throttle from ``at_s``; ``engine-out``: throttle
     cut from ``at_s``; ``nan``: a NaN written into JSBSim's wind at ``at_s``.
     """
 
@@ -405,8 +406,8 @@ class _Flight:
                     )
                     ail, elev, rud, thr = cmd
                     if fault_armed and fault is not None and t >= fault.at_s:
-                        if fault.kind == "dive":
-                            elev, thr = 1.0, 1.0
+                        if fault.kind == "dive":  # a runaway nose-down trim, full power
+                            elev, thr = _DIVE_ELEVATOR, 1.0
                         elif fault.kind == "engine-out":
                             thr = 0.0
                     ac.set_surfaces(ail, elev, rud, thr)
@@ -437,7 +438,7 @@ class _Flight:
                     )
                     ac.set_attitude_command(*cmd)
                 if fault_armed and fault is not None and t >= fault.at_s and fault.kind == "nan":
-                    ac.poke("atmosphere/wind-north-fps", math.nan)
+                    ac.inject_nan()
                     fault_armed = False
                 if self.progress is not None and ticks % 300 == 0:
                     self.progress(t, self.time_limit_s)
@@ -478,13 +479,21 @@ class _Flight:
                 stall_s,
             )
         if af.kind == "fixed-wing":
-            stall_s = stall_s + self.dt_g if st.alpha_rad > af.stall_alpha_rad else 0.0
+            # stall_s counts up while the angle of attack is past the stall angle (1 per s)
+            # or the airspeed below the 1-g stall speed (0.5 per s)
+            if st.alpha_rad > af.stall_alpha_rad:
+                stall_s += self.dt_g
+            elif st.airspeed_mps < af.stall_speed_mps:
+                stall_s += 0.5 * self.dt_g
+            else:
+                stall_s = 0.0
             if stall_s >= 0.5:
                 return (
                     "stalled",
-                    f"angle of attack {math.degrees(st.alpha_rad):.1f} deg above the stall angle "
-                    f"{math.degrees(af.stall_alpha_rad):.0f} deg for 0.5 s at t = {t:.2f} s "
-                    f"(airspeed {st.airspeed_mps:.1f} m/s)",
+                    f"stalled at t = {t:.2f} s: angle of attack "
+                    f"{math.degrees(st.alpha_rad):.1f} deg "
+                    f"(stall {math.degrees(af.stall_alpha_rad):.0f}), airspeed "
+                    f"{st.airspeed_mps:.1f} m/s (1-g stall speed {af.stall_speed_mps:g} m/s)",
                     stall_s,
                 )
             if abs(st.roll_rad) > math.radians(100) or abs(st.pitch_rad) > math.radians(70):

@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(rows)
         return 0
-    head = f"{'name':<7} {'kind':<11} {'speed range':>14} {'limit':>11} {f'turn r @ {v:g} m/s':>18}  description"
+    turn = f"turn r @ {v:g} m/s"
+    head = f"{'name':<7} {'kind':<11} {'speed range':>14} {'limit':>11} {turn:>18}  description"
     print(head)
     for r in rows:
         lim = ("bank " if r["kind"] == "fixed-wing" else "tilt ") + f"{r['limit_deg']:.0f} deg"
