@@ -137,12 +137,14 @@ def human(r: RunResult) -> str:
                 else ""
             ),
         ),
-        (
-            "flight",
-            f"{s['flight_status']}, {s['duration_s']:.1f} s"
-            + (f" ({s['flight_reason']})" if s.get("flight_reason") else ""),
-        ),
     ]
+    if r.flown:
+        reason = f" ({s['flight_reason']})" if s.get("flight_reason") else ""
+        rows.append(("flight", f"{s['flight_status']}, {s['duration_s']:.1f} s{reason}"))
+    if not r.flown:
+        parts = [table(rows), "", f"nothing flown: {r.plan.reason or 'the plan has no path'}"]
+        parts += [f"wrote {p}" for p in r.files.values()]
+        return "\n".join(parts)
     parts = [table(rows), "", planned_vs_flown(s)]
     if s.get("outages"):
         parts += ["", "flown outages:", outage_rows(s)]

@@ -214,3 +214,20 @@ def test_a_flight_off_the_plan_is_measured_where_it_flew(scenario: Scenario) -> 
     assert off.summary["airframe"] == "shifted"
     assert off.summary["flown_longest_outage_s"] > on.summary["flown_longest_outage_s"] + 1.0
     assert off.summary["planned_longest_outage_s"] == on.summary["planned_longest_outage_s"]
+
+
+def test_the_3gpp_sector_example_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "uma"
+    rc = main(
+        ["run", "examples/map2-uma-sectors", "--airframe", "ideal", "--out", str(out), "--no-rrd"]
+    )
+    assert rc in (0, 4)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["link_model"] == "3gpp-uma-av" and s["flight_status"] == "completed"
+    # the harsher channel: more and longer outages than the plan's free-space disks promise
+    assert len(s["outages"]) >= len(s["planned_outages"])
+    assert s["flown_longest_outage_s"] > s["planned_longest_outage_s"]
+    capsys.readouterr()
+    assert main(["review", str(out / "run.mcap"), "--json"]) == rc
+    r = json.loads(capsys.readouterr().out)
+    assert r["agrees_with_logged_summary"] is True, r["disagreements"]
