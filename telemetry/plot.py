@@ -22,6 +22,7 @@ def save_review_plot(review: Review, path: str | Path) -> None:
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle
 
     trace, track = review.trace, review.track
@@ -29,12 +30,18 @@ def save_review_plot(review: Review, path: str | Path) -> None:
         1, 2, figsize=(14, 6), gridspec_kw={"width_ratios": [3, 2]}, constrained_layout=True
     )
     t = trace.t_s
+    # stations that served at some point get a coloured, labelled line; the rest stay grey
+    served = set(np.unique(trace.best_station[trace.connected]).tolist())
     for i, name in enumerate(trace.station_names):
-        ax_snr.plot(t, trace.snr_db[:, i], lw=0.8, alpha=0.7, label=name)
+        if i in served:
+            ax_snr.plot(t, trace.snr_db[:, i], lw=0.9, alpha=0.85, label=name)
+        else:
+            ax_snr.plot(t, trace.snr_db[:, i], lw=0.5, color="0.75", alpha=0.6)
     ax_snr.plot(t, trace.best_snr_db, color="k", lw=1.6, label="best")
     ax_snr.axhline(trace.min_snr_db, color="tab:red", ls="--", lw=1.2, label="S_min")
     limit = review.verdict.max_disconnect_s
-    for j, o in enumerate(trace.outages):
+    labelled: set[bool] = set()
+    for o in trace.outages:
         over = o.duration_s > limit
         ax_snr.axvspan(
             o.start_s,
@@ -42,14 +49,12 @@ def save_review_plot(review: Review, path: str | Path) -> None:
             color="tab:red" if over else "tab:orange",
             alpha=0.25 if over else 0.15,
             lw=0,
-            label=("outage over tau_max" if over else "outage") if j == 0 else None,
+            label=None if over in labelled else ("outage over tau_max" if over else "outage"),
         )
+        labelled.add(over)
     finite = trace.best_snr_db[np.isfinite(trace.best_snr_db)]
     if len(finite):
-        lo = min(
-            float(np.min(trace.snr_db)) if trace.snr_db.size else trace.min_snr_db, trace.min_snr_db
-        )
-        ax_snr.set_ylim(max(lo, trace.min_snr_db - 40.0) - 2.0, float(np.max(finite)) + 5.0)
+        ax_snr.set_ylim(trace.min_snr_db - 25.0, max(float(np.max(finite)), trace.min_snr_db) + 5.0)
     ax_snr.set_xlabel("simulation time (s)")
     ax_snr.set_ylabel("SNR (dB)")
     ax_snr.set_title(
@@ -61,8 +66,10 @@ def save_review_plot(review: Review, path: str | Path) -> None:
 
     sc = review.scenario
     if sc is not None:
+        drawn: set[tuple[float, float, float]] = set()
         for (x, y, r), st in zip(coverage_disks(sc), sc.stations, strict=True):
-            if r > 0:
+            if r > 0 and (x, y, r) not in drawn:  # co-sited sectors share one disk
+                drawn.add((x, y, r))
                 ax_map.add_patch(Circle((x, y), r, color="tab:cyan", alpha=0.15, lw=0))
                 ax_map.add_patch(Circle((x, y), r, fill=False, color="tab:cyan", lw=0.8))
             ax_map.plot(st.x_m, st.y_m, "k^", ms=7)
@@ -72,14 +79,23 @@ def save_review_plot(review: Review, path: str | Path) -> None:
             color="0.5",
             lw=0.8,
         )
-    if review.plan is not None and review.plan.get("waypoints_m"):
-        wp = np.asarray(review.plan["waypoints_m"], dtype=np.float64)
-        ax_map.plot(wp[:, 0], wp[:, 1], color="tab:blue", lw=1.5, label="plan")
     xy = track.pos_enu_m[:, :2]
     conn = trace.connected
-    ax_map.plot(xy[:, 0], xy[:, 1], color="0.6", lw=0.6)
-    ax_map.scatter(xy[conn, 0], xy[conn, 1], s=2, color="tab:green", label="flown, connected")
-    ax_map.scatter(xy[~conn, 0], xy[~conn, 1], s=3, color="tab:red", label="flown, outage")
+    segs = np.stack([xy[:-1], xy[1:]], axis=1)
+    seg_conn = conn[:-1] & conn[1:]
+    ax_map.add_collection(
+        LineCollection(
+            segs,
+            colors=np.where(seg_conn[:, None], [[0.1, 0.6, 0.2, 1]], [[0.85, 0.1, 0.1, 1]]),
+            linewidths=2.5,
+            zorder=3,
+        )
+    )
+    ax_map.plot([], [], color="tab:green", lw=2.5, label="flown, connected")
+    ax_map.plot([], [], color="tab:red", lw=2.5, label="flown, outage")
+    if review.plan is not None and review.plan.get("waypoints_m"):
+        wp = np.asarray(review.plan["waypoints_m"], dtype=np.float64)
+        ax_map.plot(wp[:, 0], wp[:, 1], color="tab:blue", lw=1.0, ls="--", zorder=4, label="plan")
     ax_map.set_aspect("equal")
     ax_map.set_xlabel("east (m)")
     ax_map.set_ylabel("north (m)")
