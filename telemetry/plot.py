@@ -85,7 +85,7 @@ def save_review_plot(review: Review, path: str | Path) -> None:
     seg_conn = conn[:-1] & conn[1:]
     ax_map.add_collection(
         LineCollection(
-            segs,
+            list(segs),
             colors=np.where(seg_conn[:, None], [[0.1, 0.6, 0.2, 1]], [[0.85, 0.1, 0.1, 1]]),
             linewidths=2.5,
             zorder=3,
