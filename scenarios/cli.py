@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from scenarios.errors import TetherError
 
 #: Subcommands, in the order ``tether --help`` lists them.
-COMMANDS = ["run", "plan", "fly", "review", "replay", "scenario", "airframes"]
+COMMANDS = ["run", "plan", "fly", "review", "replay", "sweep", "scenario", "airframes"]
 
 
 def _available() -> list[str]:
