@@ -144,6 +144,18 @@ def _static(
         if circles:
             closed = [np.vstack([c, c[:1]]) for c in circles]
             rec.log("world/coverage", rr.LineStrips3D(closed, colors=[_CYAN]), static=True)
+            covered = disks[disks[:, 2] > 0]
+            rec.log(
+                "world/coverage/disks",
+                rr.Cylinders3D(
+                    lengths=np.full(len(covered), 1.0),
+                    radii=covered[:, 2],
+                    centers=np.column_stack([covered[:, :2], np.full(len(covered), h)]),
+                    colors=[(51, 191, 242, 40)],
+                    fill_mode="solid",
+                ),
+                static=True,
+            )
             lat, lon, _ = geodetic(area, np.vstack(closed))
             geo_circles = np.split(np.column_stack([lat, lon]), len(closed))
             rec.log(

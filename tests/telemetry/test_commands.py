@@ -231,3 +231,31 @@ def test_the_3gpp_sector_example_runs(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main(["review", str(out / "run.mcap"), "--json"]) == rc
     r = json.loads(capsys.readouterr().out)
     assert r["agrees_with_logged_summary"] is True, r["disagreements"]
+
+
+def test_a_jsbsim_flight_is_measured_and_reviewed(scenario: Scenario, tmp_path: Path) -> None:
+    from telemetry.review import review_log
+
+    r = run(scenario, RunOptions(airframe="c172x", out_dir=tmp_path, write_rrd=False))
+    assert r.airframe == "c172x" and r.summary["flight_status"] == "completed"
+    assert r.track is not None and r.trace is not None
+    assert r.trace.n == r.track.n
+    # a real airframe does not fly the plan exactly
+    assert r.summary["flown_length_m"] != pytest.approx(r.summary["planned_length_m"], abs=1e-3)
+    review = review_log(tmp_path / "run.mcap")
+    assert not review.disagreements and review.metadata["airframe"] == "c172x"
+
+
+def test_a_crash_fails_the_verdict_and_the_log_says_so(scenario: Scenario, tmp_path: Path) -> None:
+    from flightsim import Fault, FlyOptions
+    from telemetry.review import review_log
+
+    opts = FlyOptions(fault=Fault("dive", at_s=10.0))
+    r = run(
+        scenario,
+        RunOptions(airframe="c172x", out_dir=tmp_path, write_rrd=False, flight_options=opts),
+    )
+    assert r.summary["flight_status"] == "crashed"
+    assert r.summary["verdict"] == "fail" and "crashed" in r.summary["reason"]
+    review = review_log(tmp_path / "run.mcap")
+    assert review.summary["verdict"] == "fail" and review.summary["flight_status"] == "crashed"
