@@ -12,8 +12,10 @@ Public API
 :mod:`telemetry.channel`
     The link models behind :class:`~telemetry.channel.LinkModel`: ``free-space``,
     ``3gpp-rma-av``, ``3gpp-uma-av`` (TR 36.777), optional 3GPP sector antennas.
-:func:`telemetry.verdict.judge` / :func:`~telemetry.verdict.judge_run`, :func:`~telemetry.verdict.summary`
-    The verdict (``tau_max``, ``tau_min``, planned beside flown) and the ``summary.json`` object.
+:func:`telemetry.verdict.judge`, :func:`~telemetry.verdict.judge_run`
+    The verdict: ``tau_max``, ``tau_min``, planned beside flown.
+:func:`telemetry.verdict.summary`
+    The ``summary.json`` object.
 :func:`telemetry.mcap_log.write_log` / :func:`~telemetry.mcap_log.read_log`
     The MCAP seam (the only module importing ``mcap``); the reader survives truncation.
 :func:`telemetry.rerun_log.write_recording`
