@@ -27,21 +27,20 @@ Public API
 
 The log (one per run, opens in Foxglove; times are simulation nanoseconds)
 --------------------------------------------------------------------------
-=============== ======================== ==========================================
-topic           schema                   content
-=============== ======================== ==========================================
-``/plan``       ``tether.Plan``          the plan as ``tether plan --json`` prints it
-``/scene``      ``foxglove.SceneUpdate`` stations, coverage circles at ``H``, area,
-                                         plan; then the flown path, one piece per
-                                         simulated second, green/red by link state
-``/uav/fix``    ``foxglove.LocationFix`` true position, WGS84, at ``[gnss] rate_hz``
-``/uav/pose``   ``foxglove.PoseInFrame`` true pose in frame ``enu``, every sample
-``/link/snr``   ``tether.LinkSnr``       SNR to every station (channel metadata
-                                         ``stations`` names them), best, ``S_min``
-``/link/state`` ``tether.LinkState``     connected, serving station, current outage
-``/link/outage`` ``tether.LinkOutage``   one per outage run, at its end
-``/summary``    ``tether.Summary``       the verdict (``summary.json``)
-=============== ======================== ==========================================
+================ ======================== =========================================================
+topic            schema                   content
+================ ======================== =========================================================
+``/plan``        ``tether.Plan``          the plan as ``tether plan --json`` prints it
+``/scene``       ``foxglove.SceneUpdate`` stations, coverage circles at ``H``, area, plan; then the
+                                          flown path, one piece per simulated second, by link state
+``/uav/fix``     ``foxglove.LocationFix`` true position, WGS84, at ``[gnss] rate_hz``
+``/uav/pose``    ``foxglove.PoseInFrame`` true pose in frame ``enu``, every sample
+``/link/snr``    ``tether.LinkSnr``       SNR to every station (channel metadata ``stations``
+                                          names them), the best, ``S_min``
+``/link/state``  ``tether.LinkState``     connected, serving station, current outage (s)
+``/link/outage`` ``tether.LinkOutage``    one per outage run, at its end
+``/summary``     ``tether.Summary``       the verdict (``summary.json``)
+================ ======================== =========================================================
 
 Attachment ``scenario.toml`` (the scenario file's text) and metadata ``tether.run`` (method,
 airframe, flight status, link model, seed, limits) come first, so a cut log keeps them.
