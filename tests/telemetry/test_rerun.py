@@ -84,3 +84,30 @@ def test_replay_of_a_cut_log(run_dir, tmp_path: Path) -> None:
     assert main(["replay", str(cut)]) == 0
     _, rows, _, _ = _rows(tmp_path / "cut.replay.rrd")
     assert 0 < rows["/world/uav"] < result.track.n
+
+
+def _content(path: Path) -> dict[tuple[str, bool], list[object]]:
+    """Every chunk's data without its row ids: what the recording says, not how it is keyed."""
+    out: dict[tuple[str, bool], list[object]] = {}
+    for chunk in RrdReader(path).store().stream():
+        rb = chunk.to_record_batch()
+        cols = {
+            n: (rb.column(n).cast("int64") if n == "sim_time" else rb.column(n)).to_pylist()
+            for n in rb.schema.names
+            if "RowId" not in n
+        }
+        out.setdefault((chunk.entity_path, chunk.is_static), []).append(cols)
+    return out
+
+
+def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from scenarios.runner import track_arrays, write_run_recording
+
+    result, out = run_dir
+    arrays = track_arrays(result.scenario, result.track)
+    again = tmp_path / "again.rrd"
+    write_run_recording(again, result.scenario, result.plan, arrays, result.trace, result.summary)
+    a, b = _content(out / "run.rrd"), _content(again)
+    assert a.keys() == b.keys()
+    for key in a:
+        assert sorted(map(repr, a[key])) == sorted(map(repr, b[key])), key
