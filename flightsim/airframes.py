@@ -65,6 +65,10 @@ class Airframe:
         its controllers settle it within a few seconds.
     release_throttle : float
         Throttle at an untrimmed release (0..1).
+    guidance_hz : float
+        Default rate of navigation, guidance and the Python control loops (Hz). The
+        multirotor's attitude loops run inside JSBSim at its integration rate, so its
+        Python outer loops need less.
     """
 
     name: str
@@ -82,6 +86,7 @@ class Airframe:
     mass_kg: float = 0.0
     jsbsim_trim: bool = True
     release_throttle: float = 0.75
+    guidance_hz: float = 20.0
 
     def turn_radius_m(self, speed_mps: float) -> float:
         """Radius of the tightest coordinated level turn at ``speed_mps`` (m).
@@ -150,6 +155,7 @@ AIRFRAMES: dict[str, Airframe] = {
             model_dir=MODELS_DIR,
             engine_start="none",
             mass_kg=18.0,
+            guidance_hz=10.0,
         ),
     )
 }

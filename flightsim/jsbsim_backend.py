@@ -14,9 +14,8 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import jsbsim
 
@@ -73,8 +72,7 @@ class BackendError(TetherError):
     """JSBSim could not load or initialise a model (a broken install or model file)."""
 
 
-@dataclass(frozen=True)
-class State:
+class State(NamedTuple):
     """A snapshot of the aircraft, SI units.
 
     ``east_m``, ``north_m``: horizontal offset from the release point (m, JSBSim's local
@@ -338,29 +336,26 @@ class JsbsimAircraft:
     def state(self) -> State:
         """The current state, SI."""
         f = self._fdm
-        vn = f["velocities/v-north-fps"] * FT
-        ve = f["velocities/v-east-fps"] * FT
-        vd = f["velocities/v-down-fps"] * FT
-        return State(
-            t_s=f["simulation/sim-time-sec"],
-            east_m=f["position/from-start-neu-e-ft"] * FT,
-            north_m=f["position/from-start-neu-n-ft"] * FT,
-            h_agl_m=f["position/h-agl-ft"] * FT,
-            lat_deg=f["position/lat-geod-deg"],
-            lon_deg=f["position/long-gc-deg"],
-            alt_m=f["position/geod-alt-ft"] * FT,
-            v_east_mps=ve,
-            v_north_mps=vn,
-            v_up_mps=-vd,
-            w_east_mps=f["atmosphere/total-wind-east-fps"] * FT,
-            w_north_mps=f["atmosphere/total-wind-north-fps"] * FT,
-            w_up_mps=-f["atmosphere/total-wind-down-fps"] * FT,
-            airspeed_mps=f["velocities/vt-fps"] * FT,
-            roll_rad=f["attitude/phi-rad"],
-            pitch_rad=f["attitude/theta-rad"],
-            heading_rad=f["attitude/psi-rad"],
-            p_rps=f["velocities/p-rad_sec"],
-            q_rps=f["velocities/q-rad_sec"],
-            r_rps=f["velocities/r-rad_sec"],
-            alpha_rad=f["aero/alpha-rad"],
+        return State(  # positional: a NamedTuple builds fastest so (this runs at 30 Hz)
+            f["simulation/sim-time-sec"],
+            f["position/from-start-neu-e-ft"] * FT,
+            f["position/from-start-neu-n-ft"] * FT,
+            f["position/h-agl-ft"] * FT,
+            f["position/lat-geod-deg"],
+            f["position/long-gc-deg"],
+            f["position/geod-alt-ft"] * FT,
+            f["velocities/v-east-fps"] * FT,
+            f["velocities/v-north-fps"] * FT,
+            -f["velocities/v-down-fps"] * FT,
+            f["atmosphere/total-wind-east-fps"] * FT,
+            f["atmosphere/total-wind-north-fps"] * FT,
+            -f["atmosphere/total-wind-down-fps"] * FT,
+            f["velocities/vt-fps"] * FT,
+            f["attitude/phi-rad"],
+            f["attitude/theta-rad"],
+            f["attitude/psi-rad"],
+            f["velocities/p-rad_sec"],
+            f["velocities/q-rad_sec"],
+            f["velocities/r-rad_sec"],
+            f["aero/alpha-rad"],
         )

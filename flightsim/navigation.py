@@ -93,14 +93,36 @@ def _dropout_schedule(
 
 
 class Accelerometer:
-    """ENU acceleration as an IMU would report it: truth + constant bias + white noise."""
+    """ENU acceleration as an IMU would report it: truth + constant bias + white noise.
+
+    The noise is drawn from ``rng`` in blocks (one draw per call would cost more than the
+    filter), so a flight consumes the stream in the same order every time.
+    """
+
+    _BLOCK = 1024
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
         self.bias = rng.standard_normal(3) * IMU_BIAS_SIGMA_MPS2
+        self._noise = np.zeros((0, 3))
+        self._i = 0
+        self._u = np.zeros((3, 1))
 
-    def measure(self, truth_mps2: NDArray[np.float64]) -> NDArray[np.float64]:
-        return truth_mps2 + self.bias + self._rng.standard_normal(3) * IMU_NOISE_MPS2
+    def measure(self, ae_mps2: float, an_mps2: float, au_mps2: float) -> NDArray[np.float64]:
+        """The measurement of the true ENU acceleration, shape ``(3, 1)``.
+
+        The returned array is reused by the next call (it goes straight into the filter).
+        """
+        if self._i >= len(self._noise):
+            self._noise = self._rng.standard_normal((self._BLOCK, 3)) * IMU_NOISE_MPS2 + self.bias
+            self._i = 0
+        ne, nn, nu = self._noise[self._i].tolist()
+        self._i += 1
+        u = self._u
+        u[0, 0] = ae_mps2 + ne
+        u[1, 0] = an_mps2 + nn
+        u[2, 0] = au_mps2 + nu
+        return u
 
 
 class NavFilter:
@@ -147,7 +169,7 @@ class NavFilter:
         self._kf = kf
 
     def predict(self, accel_enu_mps2: NDArray[np.float64]) -> None:
-        """Propagate one step with the measured acceleration ``(3,)``."""
+        """Propagate one step with the measured acceleration, ``(3, 1)`` (or ``(3,)``)."""
         self._kf.predict(u=accel_enu_mps2.reshape(3, 1))
 
     def update(self, fix_enu_m: NDArray[np.float64]) -> None:

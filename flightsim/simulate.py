@@ -82,8 +82,9 @@ class FlyOptions:
     sim_hz : float
         Target JSBSim integration rate (Hz); the rate used is the nearest multiple of the
         output rate.
-    guidance_hz : float
-        Rate of navigation, guidance and control (Hz).
+    guidance_hz : float or None
+        Rate of navigation, guidance and control (Hz); default the airframe's (20 Hz for a
+        fixed-wing, 10 Hz for the multirotor, whose attitude loops run inside JSBSim).
     check_envelope : bool
         Refuse a ``V`` outside the airframe's speed range (:class:`InputError`). Turn off to
         watch what happens (a stall, for instance).
@@ -103,7 +104,7 @@ class FlyOptions:
 
     airframe: str | None = None
     sim_hz: float = 120.0
-    guidance_hz: float = 30.0
+    guidance_hz: float | None = None
     check_envelope: bool = True
     l1_period_s: float = 15.0
     l1_damping: float = 0.75
@@ -115,6 +116,8 @@ class FlyOptions:
     def __post_init__(self) -> None:
         for name in ("sim_hz", "guidance_hz", "l1_period_s", "l1_damping", "corner_tolerance_m"):
             v = getattr(self, name)
+            if v is None:
+                continue
             if not (math.isfinite(v) and v > 0):
                 raise InputError(f"FlyOptions.{name}: must be a positive number, got {v!r}")
         if self.acceptance_m is not None and not self.acceptance_m > 0:
@@ -206,7 +209,8 @@ class _Flight:
         fl = scenario.flight
         self.k_out = max(1, round(options.sim_hz / fl.output_hz))
         self.sim_hz = fl.output_hz * self.k_out
-        self.m_guid = max(1, round(self.sim_hz / options.guidance_hz))
+        guidance_hz = options.guidance_hz or airframe.guidance_hz
+        self.m_guid = max(1, round(self.sim_hz / guidance_hz))
         self.dt = 1.0 / self.sim_hz
         self.dt_g = self.m_guid * self.dt
         limit = options.time_limit_s if options.time_limit_s else fl.time_limit_s
@@ -296,7 +300,8 @@ class _Flight:
         reason = ""
         stall_s = 0.0
         gust_i = 0
-        prev_v = np.array(vx0)
+        pve, pvn, pvu = vx0
+        inv_dt = 1.0 / self.dt_g
         cmd = (0.0, 0.0, 0.0, 0.0)
         last_fix: list[tuple[float, float, float, float]] = []
         area_w, area_h = sc.area.width_m, sc.area.height_m
@@ -318,10 +323,15 @@ class _Flight:
                     rows.append(self._row(st, nav.x, geo.index[leg], e0, n0))
                     break
                 # ---- navigation
-                v = np.array([st.v_east_mps, st.v_north_mps, st.v_up_mps])
                 if ticks > 1:
-                    nav.predict(self.imu.measure((v - prev_v) / self.dt_g))
-                prev_v = v
+                    nav.predict(
+                        self.imu.measure(
+                            (st.v_east_mps - pve) * inv_dt,
+                            (st.v_north_mps - pvn) * inv_dt,
+                            (st.v_up_mps - pvu) * inv_dt,
+                        )
+                    )
+                pve, pvn, pvu = st.v_east_mps, st.v_north_mps, st.v_up_mps
                 if self.gnss.due(t):
                     truth = (e0 + st.east_m, n0 + st.north_m, st.h_agl_m)
                     z = self.gnss.fix(t, truth)
@@ -458,18 +468,12 @@ class _Flight:
         self, st: State, t: float, stall_s: float, area_w: float, area_h: float
     ) -> tuple[FlightStatus | None, str, float]:
         af = self.af
-        vals = (
-            st.east_m,
-            st.north_m,
-            st.h_agl_m,
-            st.v_east_mps,
-            st.v_north_mps,
-            st.v_up_mps,
-            st.roll_rad,
-            st.pitch_rad,
-            st.airspeed_mps,
-        )
-        if not all(math.isfinite(v) for v in vals):
+        # NaN and infinities propagate through a sum: one test for all of them
+        total = (
+            st.east_m + st.north_m + st.h_agl_m + st.v_east_mps + st.v_north_mps + st.v_up_mps
+            + st.roll_rad + st.pitch_rad + st.airspeed_mps
+        )  # fmt: skip
+        if not math.isfinite(total):
             return "diverged", f"the simulation state became NaN/infinite at t = {t:.2f} s", stall_s
         crash_h = 1.5 if af.kind == "fixed-wing" else 0.3
         if st.h_agl_m < crash_h:

@@ -39,12 +39,7 @@ def scenario(**sections: dict[str, Any]) -> Scenario:
     """The base scenario with per-table overrides, e.g. ``scenario(uav={"speed_mps": 20})``."""
     sc = load_text(BASE_TOML, "flightsim-test")
     for section, changes in sections.items():
-        if section == "seed":
-            import dataclasses
-
-            sc = dataclasses.replace(sc, seed=int(changes))  # type: ignore[arg-type]
-        else:
-            sc = sc.with_changes(section, **changes)
+        sc = sc.with_changes(section, **changes)
     return sc
 
 

@@ -11,7 +11,7 @@ import pytest
 
 import flightsim
 from flightsim.airframes import AIRFRAMES, G_MPS2
-from flightsim.jsbsim_backend import JsbsimAircraft
+from flightsim.jsbsim_backend import JsbsimAircraft, Turbulence
 
 SRC = Path(flightsim.__file__).parent
 
@@ -81,10 +81,11 @@ def test_quad_model_has_its_stated_mass_thrust_and_drag() -> None:
 
 def test_turbulence_levels_grow() -> None:
     spreads = []
-    for level in ("light", "moderate", "severe"):
+    levels: tuple[Turbulence, ...] = ("light", "moderate", "severe")
+    for level in levels:
         ac = _released("c172x")
         try:
-            ac.set_turbulence(level)  # type: ignore[arg-type]
+            ac.set_turbulence(level)
             w = []
             for _ in range(600):
                 ac.step(2)
