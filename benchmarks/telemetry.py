@@ -27,10 +27,13 @@ import argparse  # noqa: E402
 import statistics  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from flightsim.track import FlownTrack  # noqa: E402
 from planning import plan  # noqa: E402
 from scenarios import library  # noqa: E402
 from scenarios.model import Scenario  # noqa: E402
@@ -42,6 +45,7 @@ from scenarios.runner import (  # noqa: E402
     write_run_recording,
 )
 from telemetry.link import evaluate  # noqa: E402
+from telemetry.records import LinkTrace  # noqa: E402
 from telemetry.verdict import judge_run, planned_outages, summary  # noqa: E402
 
 TARGET_PCT = 25.0
@@ -55,13 +59,13 @@ CASES: list[tuple[str, str, float, str]] = [
 ]
 
 
-def _median_s(fn: object, repeat: int) -> float:
+def _median_s(fn: Callable[[], object], repeat: int) -> float:
     """Median CPU time of ``fn()`` (s): process time, so that other work on a shared machine
     does not inflate one stage more than another (rerun's writer threads are included)."""
     times = []
     for _ in range(repeat):
         t0 = time.process_time()
-        fn()  # type: ignore[operator]
+        fn()
         times.append(time.process_time() - t0)
     return statistics.median(times)
 
@@ -87,18 +91,18 @@ def bench_case(sc: Scenario, airframe: str, repeat: int, folder: Path) -> dict[s
         raise SystemExit(f"{sc.name}: no plan to fly ({p.reason})")
     if sc.uav.airframe == "ideal":
 
-        def fly_once():  # type: ignore[no-untyped-def]
+        def fly_once() -> FlownTrack:
             return ideal_flight(p, sc)
     else:
         from flightsim.simulate import fly
 
-        def fly_once():  # type: ignore[no-untyped-def]
+        def fly_once() -> FlownTrack:
             return fly(p, sc, None, rng_streams(sc.seed)[0])
 
     track = fly_once()
     fly_s = _median_s(fly_once, repeat)
 
-    def measure():  # type: ignore[no-untyped-def]
+    def measure() -> tuple[LinkTrace, dict[str, Any]]:
         trace = evaluate(track, sc, rng_streams(sc.seed)[1])
         verdict = judge_run(p, track, trace)
         return trace, summary(
