@@ -1,0 +1,91 @@
+"""``flyable``: rounded corners, margins honoured, the rounded path is the one checked."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planning import exact, flyable
+from planning.checker import check_path
+from planning.flyable import FlyableOptions, round_corners
+from planning.problem import problem_from
+from scenarios import library
+from scenarios.errors import InputError
+
+
+def test_right_angle_becomes_a_quarter_circle() -> None:
+    pts = np.array([[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0]])
+    out, tight = round_corners(pts, 200.0, arc_step_deg=1.0)
+    assert tight == 0
+    assert out[0].tolist() == [0.0, 0.0] and out[-1].tolist() == [1000.0, 1000.0]
+    # the arc runs from (800, 0) to (1000, 200) around (800, 200)
+    arc = out[1:-1]
+    assert arc[0] == pytest.approx([800.0, 0.0]) and arc[-1] == pytest.approx([1000.0, 200.0])
+    assert np.hypot(arc[:, 0] - 800.0, arc[:, 1] - 200.0) == pytest.approx(200.0)
+    # length: two straight 800 m legs and a quarter circle (chords shorten it a hair)
+    length = check_path(out, np.zeros((0, 3))).length_m
+    assert length == pytest.approx(1600.0 + math.pi * 200.0 / 2, rel=1e-4)
+
+
+def test_short_legs_tighten_the_arc_and_say_so() -> None:
+    pts = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [200.0, 100.0]])
+    out, tight = round_corners(pts, 441.0)
+    assert tight == 2
+    assert out[0].tolist() == [0.0, 0.0] and out[-1].tolist() == [200.0, 100.0]
+
+
+coord = st.floats(0.0, 3000.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(coord, coord), min_size=2, max_size=7), st.floats(0.0, 600.0))
+def test_rounding_never_lengthens_and_stays_near_the_corners(pts: list, radius: float) -> None:
+    p = np.array(pts)
+    keep = np.concatenate([[True], np.hypot(*np.diff(p, axis=0).T) > 1.0])
+    p = p[keep]
+    out, _ = round_corners(p, radius)
+    assert out[0].tolist() == p[0].tolist() and out[-1].tolist() == p[-1].tolist()
+    none = np.zeros((0, 3))
+    assert check_path(out, none).length_m <= check_path(p, none).length_m + 1e-6
+    # rounded points lie inside the bounding box of the original path (convex combination)
+    assert (out.min(axis=0) >= p.min(axis=0) - 1e-6).all()
+    assert (out.max(axis=0) <= p.max(axis=0) + 1e-6).all()
+
+
+@pytest.mark.parametrize(
+    ("name", "tau"), [("paper/map2", 12.0), ("paper/map2", 7.0), ("paper/map1", 10.0)]
+)
+def test_rounded_plan_keeps_the_margins(name: str, tau: float) -> None:
+    s = library.load(name).with_mission(max_disconnect_s=tau)
+    pr = problem_from(s)
+    opts = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, min_contact_s=2.0)
+    pts, stats, reason = flyable.solve(pr, opts, lambda p: exact.solve(p))
+    assert pts is not None and reason == ""
+    # checked independently here: disks 15 m smaller, the real limit, 2 s reconnections
+    shrunk = pr.disks_m.copy()
+    shrunk[:, 2] -= 15.0
+    c = check_path(pts, shrunk, (pr.width_m, pr.height_m))
+    assert c.feasible(pr.max_disconnect_m, 2.0 * pr.speed_mps)
+    assert not c.grazing_m
+    # the path is already rounded: rounding it again changes nothing but chords
+    again, _ = round_corners(pts, 441.0)
+    assert check_path(again, pr.disks_m).length_m == pytest.approx(c.length_m, rel=1e-3)
+
+
+def test_no_path_with_margins_is_reported() -> None:
+    s = library.load("paper/map2").with_mission(max_disconnect_s=2.0)
+    pts, _, reason = flyable.solve(
+        problem_from(s), FlyableOptions(turn_radius_m=441.0), lambda p: exact.solve(p)
+    )
+    assert pts is None and "margins" in reason
+
+
+def test_options_are_validated() -> None:
+    with pytest.raises(InputError, match="--margin-m"):
+        FlyableOptions(margin_m=-1.0).validate()
+    with pytest.raises(InputError, match="--turn-radius-m"):
+        FlyableOptions(turn_radius_m=math.inf).validate()
