@@ -63,7 +63,6 @@ def write_log(
     """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    count = 0
     with p.open("wb") as f:
         writer = Writer(f, compression=CompressionType.ZSTD)
         writer.start(profile=PROFILE, library=LIBRARY)
@@ -87,27 +86,24 @@ def write_log(
                 topic=topic, message_encoding="json", schema_id=sid, metadata=meta
             )
         seq: dict[str, int] = dict.fromkeys(channels, 0)
+        add = writer.add_message
         last = -1
         window = -1
         for t_ns, topic, msg in messages:
             if t_ns < last:
                 raise ValueError(f"message on {topic} at {t_ns} ns is before {last} ns")
-            if topic not in channels:
+            cid = channels.get(topic)
+            if cid is None:
                 raise ValueError(f"unknown topic {topic!r}")
-            w = t_ns // flush_every_ns
-            if w != window and window >= 0:
-                writer.flush()  # close the chunk: at most one window is lost in a crash
-            window = w
-            writer.add_message(
-                channel_id=channels[topic],
-                log_time=t_ns,
-                publish_time=t_ns,
-                data=msg.encode() if isinstance(msg, str) else _json(msg),
-                sequence=seq[topic],
-            )
-            seq[topic] += 1
+            if t_ns >= (window + 1) * flush_every_ns:
+                if window >= 0:
+                    writer.flush()  # close the chunk: at most one window is lost in a crash
+                window = t_ns // flush_every_ns
+            n = seq[topic]
+            seq[topic] = n + 1
+            add(cid, t_ns, msg.encode() if isinstance(msg, str) else _json(msg), t_ns, n)
             last = t_ns
-            count += 1
+        count = sum(seq.values())
         writer.finish()
     return count
 

@@ -157,12 +157,17 @@ def static_scene(
 def flown_scene(
     t_ns: int, index: int, pos: NDArray[np.float64], connected: NDArray[np.bool_]
 ) -> Message:
-    """One piece of the flown path (entity ``flown/<index>``), coloured by link state."""
-    colors = [_color(GREEN if c else RED) for c in connected]
-    return {
-        "deletions": [],
-        "entities": [_entity(t_ns, f"flown/{index:05d}", lines=[_line(pos, GREEN, colors=colors)])],
-    }
+    """One piece of the flown path (entity ``flown/<index>``): one solid line per run of equal
+    link state, green where connected and red in outage (points rounded to the centimetre)."""
+    p = np.round(np.asarray(pos, dtype=np.float64), 2)
+    c = np.asarray(connected, dtype=np.bool_)
+    lines = []
+    edges = np.flatnonzero(c[1:] != c[:-1]) + 1
+    for a, b in zip(np.concatenate([[0], edges]), np.concatenate([edges, [len(c)]]), strict=True):
+        # each run ends on the next run's first point, so the pieces join
+        seg = p[a : min(b + 1, len(p))]
+        lines.append(_line(seg, GREEN if c[a] else RED))
+    return {"deletions": [], "entities": [_entity(t_ns, f"flown/{index:05d}", lines=lines)]}
 
 
 def run_messages(
