@@ -151,10 +151,14 @@ def _build(
     else:
         j = np.full(n, -1)
         connected = np.zeros(n, dtype=np.bool_)
+    # each disconnected sample lies in the outage that starts last before it
     outage_s = np.zeros(n)
-    for (a, b, _, _), o in zip(out_u, outages, strict=True):
-        m = (idx >= a) & (idx <= b) & ~connected
-        outage_s[m] = t[m] - o.start_s
+    if out_u:
+        starts_u = np.array([a for a, _, _, _ in out_u])
+        starts_t = np.array([o.start_s for o in outages])
+        off = ~connected
+        which = np.searchsorted(starts_u, idx[off], side="right") - 1
+        outage_s[off] = t[off] - starts_t[np.maximum(which, 0)]
 
     if k:
         best = np.argmax(snr, axis=1).astype(np.int64)

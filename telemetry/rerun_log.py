@@ -115,6 +115,7 @@ def _static(
 ) -> None:
     h = scenario.uav.altitude_m
     area = scenario.area
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)  # x east, y north, z up
     corners = np.array(
         [
             [0, 0, 0],
