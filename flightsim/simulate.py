@@ -20,21 +20,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flightsim import geodesy
-from flightsim.airframes import DEFAULT_AIRFRAME, G_MPS2, Airframe, get_airframe
-from flightsim.control import FixedWingAutopilot, MultirotorController
-from flightsim.guidance import (
-    Fillet,
-    PathGeometry,
-    anticipation_m,
-    circle_lateral_accel,
-    corner_speeds_mps,
-    fillet,
-    l1_lateral_accel,
-    l1_length_m,
-    leg_frame,
-)
+from flightsim.airframes import DEFAULT_AIRFRAME, Airframe, get_airframe
+from flightsim.guidance import PathGeometry
 from flightsim.jsbsim_backend import JsbsimAircraft, State
 from flightsim.navigation import Accelerometer, GnssReceiver, NavFilter
+from flightsim.pilots import FixedWingPilot, MultirotorPilot, Nav, Sensed
 from flightsim.track import FlightStatus, FlownTrack
 from planning.records import Plan
 from scenarios.errors import InputError
@@ -45,18 +35,12 @@ FaultKind = Literal["dive", "engine-out", "nan"]
 #: How far outside the area rectangle a flight may stray before it is ended (m).
 LEAVE_AREA_MARGIN_M = 1000.0
 
-# fixed-wing turns: fly a fillet circle for bends above this angle, until lined up with the
-# new leg within this angle; the L1 cross-track integrator (ArduPilot's NAVL1_XTRACK_I)
-_ARC_MIN_TURN_RAD = math.radians(15.0)
-_TURN_BANK_FRACTION = 0.8
-_ROLL_IN_S = 0.8
-# multirotor: brake for corners at this fraction of the airframe's acceleration budget
-_BRAKE_FRACTION = 0.7
+#: a planted dive holds the elevator this far nose-down (normalised) at full throttle
 _DIVE_ELEVATOR = 0.4
-_ARC_EXIT_RAD = math.radians(10.0)
-_XTRACK_I_GAIN = 0.02
-_XTRACK_I_MAX = 0.1
-_XTRACK_I_ZONE_M = 30.0
+# the 1-cosine gust's profile (s): rise, hold, decay
+_GUST_RISE_S = 2.0
+_GUST_STEADY_S = 2.0
+_GUST_DECAY_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -237,14 +221,13 @@ class _Flight:
         sc, geo, af = self.sc, self.geo, self.af
         e0, n0 = geo.points[0]
         lat0, lon0, _ = geodesy.enu_to_geodetic(sc.area, e0, n0, 0.0)
-        heading0 = geo.heading_rad(0)
         trim = ac.initialize(
             float(lat0),
             float(lon0),
             sc.area.origin_alt_m,
             self.alt,
             self.speed,
-            heading0,
+            geo.heading_rad(0),
             self.jsb_seed,
         )
         # the air mass starts moving at release (see JsbsimAircraft.set_wind): the first
@@ -252,65 +235,44 @@ class _Flight:
         ac.set_wind(*sc.flight.wind_mps)
         ac.set_turbulence(sc.flight.turbulence)
         st = ac.state()
-        we, wn = sc.flight.wind_mps
-        vx0 = (st.v_east_mps, st.v_north_mps, st.v_up_mps)
-        x0 = np.array([e0, n0, self.alt, *vx0])
-        nav = NavFilter(self.dt_g, sc.gnss, x0)
+        pve, pvn, pvu = st.v_east_mps, st.v_north_mps, st.v_up_mps
+        nav = NavFilter(self.dt_g, sc.gnss, np.array([e0, n0, self.alt, pve, pvn, pvu]))
+        pilot: FixedWingPilot | MultirotorPilot
         if af.kind == "fixed-wing":
-            fw: FixedWingAutopilot | None = FixedWingAutopilot(
-                af, self.alt, self.speed, trim["throttle"], st.pitch_rad, self.dt_g
+            pilot = FixedWingPilot(
+                af,
+                geo,
+                self.speed,
+                self.alt,
+                self.dt_g,
+                sc.flight.wind_mps,
+                trim["throttle"],
+                st.pitch_rad,
+                self.accept,
+                self.opt.l1_period_s,
+                self.opt.l1_damping,
             )
-            mr: MultirotorController | None = None
-            # plan the turns for 80% of the bank limit (margin for the roll loop and
-            # gusts) at the highest ground speed the wind allows, and start them earlier by
-            # the distance flown while rolling in
-            gs = self.speed + math.hypot(we, wn)
-            radius = gs * gs / (G_MPS2 * math.tan(_TURN_BANK_FRACTION * af.bank_limit_rad))
-            antic = tuple(
-                anticipation_m(geo.turn_rad[i], radius, geo.length_m[i + 1])
-                if i + 1 < geo.n_legs
-                else 0.0
-                for i in range(geo.n_legs)
-            )
-            lead = tuple(
-                _ROLL_IN_S * gs if geo.turn_rad[i] > _ARC_MIN_TURN_RAD else 0.0
-                for i in range(geo.n_legs)
-            )
-            corner: tuple[float, ...] = ()
-            decel = 0.0
         else:
-            fw = None
-            mr = MultirotorController(af, ac.mass_kg, self.alt, self.dt_g)
-            antic = (0.0,) * geo.n_legs
-            lead = antic
-            decel = _BRAKE_FRACTION * af.max_accel_mps2
-            corner = corner_speeds_mps(
-                geo, self.speed, af.max_accel_mps2, decel, self.opt.corner_tolerance_m
+            pilot = MultirotorPilot(
+                af,
+                geo,
+                self.speed,
+                self.alt,
+                self.dt_g,
+                ac.mass_kg,
+                self.accept,
+                self.opt.corner_tolerance_m,
             )
-        v_along_cmd = self.speed
         fault = self.opt.fault
-        fault_armed = fault is not None
-
         rows: list[tuple[float, ...]] = []
-        leg = 0
-        arc: Fillet | None = None
-        xt_i = 0.0  # L1 cross-track integrator (rad)
-        ret_leg: tuple[float, float, float, float, float] | None = None  # go-around leg
+        fixes: list[tuple[float, float, float, float]] = []
         status: FlightStatus | None = None
         reason = ""
         stall_s = 0.0
         gust_i = 0
-        pve, pvn, pvu = vx0
         inv_dt = 1.0 / self.dt_g
-        cmd = (0.0, 0.0, 0.0, 0.0)
-        last_fix: list[tuple[float, float, float, float]] = []
-        area_w, area_h = sc.area.width_m, sc.area.height_m
-        fe, fn = geo.points[-1]
-        kmax = geo.n_legs - 1
-        i = 0
-        next_g = 0
-        next_o = 0
-        ticks = 0
+        i = next_g = next_o = ticks = 0
+        t = 0.0
         while True:
             st = ac.state()
             t = i * self.dt
@@ -318,11 +280,11 @@ class _Flight:
                 next_g += self.m_guid
                 ticks += 1
                 # ---- failure checks, on the truth
-                status, reason, stall_s = self._check(st, t, stall_s, area_w, area_h)
+                status, reason, stall_s = self._check(st, t, stall_s)
                 if status is not None:
-                    rows.append(self._row(st, nav.x, geo.index[leg], e0, n0))
+                    rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
                     break
-                # ---- navigation
+                # ---- navigation: accelerometer every interval, GNSS when a fix is due
                 if ticks > 1:
                     nav.predict(
                         self.imu.measure(
@@ -333,141 +295,56 @@ class _Flight:
                     )
                 pve, pvn, pvu = st.v_east_mps, st.v_north_mps, st.v_up_mps
                 if self.gnss.due(t):
-                    truth = (e0 + st.east_m, n0 + st.north_m, st.h_agl_m)
-                    z = self.gnss.fix(t, truth)
+                    z = self.gnss.fix(t, (e0 + st.east_m, n0 + st.north_m, st.h_agl_m))
                     if z is not None:
                         nav.update(z)
-                        last_fix.append((t, float(z[0]), float(z[1]), float(z[2])))
-                x = nav.x
-                pe, pn, pu, ve, vn, vu = x[:6].tolist()
-                # ---- leg sequencing on the estimate
-                along, cross = leg_frame(geo, leg, pe, pn)
-                ux, uy = geo.unit[leg]
-                if arc is not None:  # leave the turn once lined up with the new leg
-                    nu2 = math.atan2(ve * uy - vn * ux, ve * ux + vn * uy)
-                    if abs(nu2) < _ARC_EXIT_RAD or along >= geo.length_m[leg]:
-                        arc = None
-                if arc is None:
-                    while leg < kmax and along >= geo.length_m[leg] - antic[leg] - lead[leg]:
-                        f = fillet(geo, leg, antic[leg]) if fw is not None else None
-                        leg += 1
-                        along, cross = leg_frame(geo, leg, pe, pn)
-                        if f is not None and geo.turn_rad[leg - 1] > _ARC_MIN_TURN_RAD:
-                            arc = f
-                            break
-                    ux, uy = geo.unit[leg]
-                if leg == kmax:
-                    dist = math.hypot(pe - fe, pn - fn)
-                    if dist <= self.accept:
-                        status, reason = "completed", ""
-                        rows.append(self._row(st, x, geo.index[leg], e0, n0))
-                        break
-                    if af.kind == "fixed-wing":
-                        if ret_leg is None and along >= geo.length_m[leg]:
-                            ret_leg = _leg_to(pe, pn, fe, fn)  # missed: come round again
-                        elif ret_leg is not None:
-                            ra = (pe - ret_leg[0]) * ret_leg[2] + (pn - ret_leg[1]) * ret_leg[3]
-                            if ra >= ret_leg[4]:
-                                ret_leg = _leg_to(pe, pn, fe, fn)
-                        if ret_leg is not None:
-                            ux, uy = ret_leg[2], ret_leg[3]
-                            dx, dy = pe - ret_leg[0], pn - ret_leg[1]
-                            cross = dx * uy - dy * ux
+                        fixes.append((t, float(z[0]), float(z[1]), float(z[2])))
                 # ---- disturbances that start now
                 while gust_i < len(self.gusts) and self.gusts[gust_i][0] <= t:
                     _, ge, gn = self.gusts[gust_i]
-                    ac.start_gust(ge, gn, 2.0, 2.0, 2.0)
+                    ac.start_gust(ge, gn, _GUST_RISE_S, _GUST_STEADY_S, _GUST_DECAY_S)
                     gust_i += 1
-                # ---- guidance and control
-                if fw is not None:
-                    if arc is not None:
-                        a_lat = circle_lateral_accel(arc, pe, pn, ve, vn)
-                    else:
-                        if abs(cross) < _XTRACK_I_ZONE_M:
-                            l1 = l1_length_m(
-                                math.hypot(ve, vn), self.opt.l1_period_s, self.opt.l1_damping
-                            )
-                            xt_i += (
-                                _XTRACK_I_GAIN
-                                * math.asin(max(-0.7, min(0.7, cross / l1)))
-                                * self.dt_g
-                            )
-                            xt_i = max(-_XTRACK_I_MAX, min(_XTRACK_I_MAX, xt_i))
-                        a_lat = l1_lateral_accel(
-                            cross,
-                            ux,
-                            uy,
-                            ve,
-                            vn,
-                            self.opt.l1_period_s,
-                            self.opt.l1_damping,
-                            bias_rad=xt_i,
-                        )
-                    cmd = fw.update(
-                        a_lat,
-                        pu,
-                        vu,
-                        st.airspeed_mps,
-                        st.roll_rad,
-                        st.pitch_rad,
-                        st.p_rps,
-                        st.q_rps,
-                        st.r_rps,
-                    )
+                # ---- guidance and control, on the estimate
+                sensed = Sensed(
+                    st.airspeed_mps, st.roll_rad, st.pitch_rad, st.heading_rad,
+                    st.p_rps, st.q_rps, st.r_rps,
+                )  # fmt: skip
+                cmd = pilot.update(sensed, Nav(*nav.x[:6].tolist()))
+                if cmd is None:
+                    status, reason = "completed", ""
+                    rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
+                    break
+                active = fault is not None and t >= fault.at_s
+                if pilot.kind == "fixed-wing":
                     ail, elev, rud, thr = cmd
-                    if fault_armed and fault is not None and t >= fault.at_s:
-                        if fault.kind == "dive":  # a runaway nose-down trim, full power
-                            elev, thr = _DIVE_ELEVATOR, 1.0
-                        elif fault.kind == "engine-out":
-                            thr = 0.0
+                    if active and fault is not None and fault.kind == "dive":
+                        elev, thr = _DIVE_ELEVATOR, 1.0  # a runaway nose-down trim
+                    elif active and fault is not None and fault.kind == "engine-out":
+                        thr = 0.0
                     ac.set_surfaces(ail, elev, rud, thr)
                 else:
-                    assert mr is not None
-                    remaining = max(geo.length_m[leg] - along, 0.0)
-                    v_brake = math.sqrt(corner[leg] ** 2 + 2.0 * decel * remaining)
-                    # speed up no faster than the braking rate, so that the cross-track
-                    # loop keeps its share of the tilt after a corner
-                    v_along = min(self.speed, v_brake, v_along_cmd + decel * self.dt_g)
-                    a_ff = -decel if v_brake < self.speed else 0.0
-                    v_along_cmd = v_along
-                    g = mr.g
-                    v_cross = max(-g.max_cross_mps, min(g.max_cross_mps, -g.cross_p * cross))
-                    vce = v_along * ux + v_cross * uy
-                    vcn = v_along * uy - v_cross * ux
-                    cmd = mr.update(
-                        vce,
-                        vcn,
-                        pu,
-                        ve,
-                        vn,
-                        vu,
-                        math.atan2(ux, uy),
-                        st.heading_rad,
-                        a_ff * ux,
-                        a_ff * uy,
-                    )
                     ac.set_attitude_command(*cmd)
-                if fault_armed and fault is not None and t >= fault.at_s and fault.kind == "nan":
+                if active and fault is not None and fault.kind == "nan":
                     ac.inject_nan()
-                    fault_armed = False
+                    fault = None
                 if self.progress is not None and ticks % 300 == 0:
                     self.progress(t, self.time_limit_s)
             if i == next_o:
                 next_o += self.k_out
-                rows.append(self._row(st, nav.x, geo.index[leg], e0, n0))
+                rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
             nxt = min(next_g, next_o)
             ac.step(nxt - i)
             i = nxt
         if self.progress is not None:
             self.progress(self.time_limit_s if status == "completed" else t, self.time_limit_s)
-        return self._track(rows, status, reason, last_fix, we, wn)
+        return self._track(rows, status, reason, fixes)
 
     # ------------------------------------------------------------------ helpers
 
-    def _check(
-        self, st: State, t: float, stall_s: float, area_w: float, area_h: float
-    ) -> tuple[FlightStatus | None, str, float]:
+    def _check(self, st: State, t: float, stall_s: float) -> tuple[FlightStatus | None, str, float]:
+        """The failure status at this instant, if any (on the truth), and the stall timer."""
         af = self.af
+        area_w, area_h = self.sc.area.width_m, self.sc.area.height_m
         # NaN and infinities propagate through a sum: one test for all of them
         total = (
             st.east_m + st.north_m + st.h_agl_m + st.v_east_mps + st.v_north_mps + st.v_up_mps
@@ -541,8 +418,6 @@ class _Flight:
         status: FlightStatus | None,
         reason: str,
         fixes: list[tuple[float, float, float, float]],
-        we: float,
-        wn: float,
     ) -> FlownTrack:
         a = np.asarray(rows, dtype=np.float64).reshape(-1, 21)
         t = a[:, 0] - a[0, 0] if len(a) else a[:, 0]
@@ -583,14 +458,6 @@ class _Flight:
             speed_mps=self.speed,
             altitude_m=self.alt,
         )
-
-
-def _leg_to(pe: float, pn: float, fe: float, fn: float) -> tuple[float, float, float, float, float]:
-    """A go-around leg from the current position to the finish: ``(ax, ay, ux, uy, len)``."""
-    d = math.hypot(fe - pe, fn - pn)
-    if d < 1e-6:
-        return pe, pn, 1.0, 0.0, 0.0
-    return pe, pn, (fe - pe) / d, (fn - pn) / d, d
 
 
 def _gust_schedule(

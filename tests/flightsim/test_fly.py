@@ -233,3 +233,16 @@ def test_same_seed_same_track_sample_for_sample() -> None:
     n = min(a.n, c.n)
     assert not np.array_equal(a.pos_enu_m[:n], c.pos_enu_m[:n])
     assert not np.array_equal(a.wind_enu_mps[:n], c.wind_enu_mps[:n])  # turbulence seeded too
+
+
+def test_a_missed_finish_is_flown_again() -> None:
+    # a 60 m final leg after a 90-degree bend: no fixed-wing lines up in that space
+    wp = [[500.0, 500.0], [3500.0, 500.0], [3500.0, 560.0]]
+    tr = flight(wp)
+    assert tr.status == "completed", tr.reason
+    end = tr.pos_enu_m[-1, :2]
+    assert np.hypot(*(end - wp[-1])) <= 35.0
+    r = AIRFRAMES["c172x"].turn_radius_m(50.0)
+    assert tr.duration_s > (3000.0 + 4 * r) / 50.0  # it went round: out and back again
+    assert (tr.leg[tr.t_s > 80.0] == 1).all()  # reported on the plan's last leg meanwhile
+    assert np.abs(tr.pos_enu_m[:, 2] - 90.0).max() <= 5.0

@@ -1,0 +1,308 @@
+"""Pilots: leg sequencing, guidance and control for one kind of airframe.
+
+A pilot turns the navigation estimate (and the measured attitude and air data) into the
+airframe's inputs once per guidance interval. Both kinds share one small interface:
+
+- ``update(st, nav) -> Command | None``: the inputs for this interval, or ``None`` once the
+  finish is reached (within the acceptance radius, on the estimate);
+- ``plan_leg``: the plan's number of the leg being flown (for the track).
+
+:class:`FixedWingPilot` follows each leg with L1 guidance, flies a fillet circle of the
+planned turn radius at every bend (turn anticipation), and goes round again if it misses
+the finish. :class:`MultirotorPilot` flies a velocity command along the leg, with a speed
+plan that brakes for each corner and stops at the finish, and a cross-track correction.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from flightsim.airframes import G_MPS2, Airframe
+from flightsim.control import FixedWingAutopilot, MultirotorController
+from flightsim.guidance import (
+    Fillet,
+    PathGeometry,
+    anticipation_m,
+    circle_lateral_accel,
+    corner_speeds_mps,
+    fillet,
+    l1_lateral_accel,
+    l1_length_m,
+    leg_frame,
+)
+
+
+class Sensed(NamedTuple):
+    """What a pilot measures directly (SI): attitude, body rates, airspeed."""
+
+    airspeed_mps: float
+    roll_rad: float
+    pitch_rad: float
+    heading_rad: float
+    p_rps: float
+    q_rps: float
+    r_rps: float
+
+
+class Nav(NamedTuple):
+    """The navigation estimate: ENU position (m) and velocity (m/s)."""
+
+    e_m: float
+    n_m: float
+    u_m: float
+    ve_mps: float
+    vn_mps: float
+    vu_mps: float
+
+
+Command = tuple[float, float, float, float]
+
+# fixed-wing turns: plan them for this fraction of the bank limit (margin for the roll loop
+# and gusts), start them earlier by the distance flown while rolling in, fly a fillet for
+# bends above _ARC_MIN_TURN_RAD and leave it once lined up with the new leg within
+# _ARC_EXIT_RAD; the L1 cross-track integrator (ArduPilot's NAVL1_XTRACK_I)
+_TURN_BANK_FRACTION = 0.8
+_ROLL_IN_S = 0.8
+_ARC_MIN_TURN_RAD = math.radians(15.0)
+_ARC_EXIT_RAD = math.radians(10.0)
+_XTRACK_I_GAIN = 0.02
+_XTRACK_I_MAX = 0.1
+_XTRACK_I_ZONE_M = 30.0
+#: a missed finish is approached again from this many turn radii back along the final leg
+_GO_AROUND_RADII = 3.0
+# multirotor: brake for corners at this fraction of the airframe's acceleration budget;
+# on the last leg, close on the finish at this gain (1/s)
+_BRAKE_FRACTION = 0.7
+_FINISH_GAIN = 0.8
+
+
+class FixedWingPilot:
+    """L1 + fillet guidance over a :class:`FixedWingAutopilot`.
+
+    Parameters
+    ----------
+    airframe : Airframe
+    geo : PathGeometry
+        The plan's legs.
+    speed_mps, altitude_m : float
+        ``V`` (airspeed) and ``H``.
+    dt_s : float
+        Guidance interval (s).
+    wind_mps : tuple of float
+        Steady wind (east, north): the turns are planned for the highest ground speed.
+    trim_throttle, trim_pitch_rad : float
+        Where the loops start.
+    acceptance_m : float
+        Finish radius (m).
+    l1_period_s, l1_damping : float
+        L1 guidance tuning.
+    """
+
+    kind = "fixed-wing"
+
+    def __init__(
+        self,
+        airframe: Airframe,
+        geo: PathGeometry,
+        speed_mps: float,
+        altitude_m: float,
+        dt_s: float,
+        wind_mps: tuple[float, float],
+        trim_throttle: float,
+        trim_pitch_rad: float,
+        acceptance_m: float,
+        l1_period_s: float,
+        l1_damping: float,
+    ) -> None:
+        self.ap = FixedWingAutopilot(
+            airframe, altitude_m, speed_mps, trim_throttle, trim_pitch_rad, dt_s
+        )
+        self.dt = dt_s
+        self.accept = acceptance_m
+        self.period = l1_period_s
+        self.damping = l1_damping
+        gs = speed_mps + math.hypot(*wind_mps)
+        #: the turn radius guidance plans its fillets for (m)
+        self.radius_m = gs * gs / (G_MPS2 * math.tan(_TURN_BANK_FRACTION * airframe.bank_limit_rad))
+        self._lead_m = _ROLL_IN_S * gs
+        self.plan_geo = geo
+        self._set_path(geo, going_around=False)
+        self._xt_i = 0.0
+
+    def _set_path(self, geo: PathGeometry, going_around: bool) -> None:
+        self.geo = geo
+        self.leg = 0
+        self.arc: Fillet | None = None
+        self.going_around = going_around
+        antic = [
+            anticipation_m(geo.turn_rad[i], self.radius_m, geo.length_m[i + 1])
+            if i + 1 < geo.n_legs
+            else 0.0
+            for i in range(geo.n_legs)
+        ]
+        if going_around:  # the reversal at the far point: turn within a radius of it
+            antic[0] = min(antic[0], self.radius_m)
+        self._antic = tuple(antic)
+        self._lead = tuple(
+            self._lead_m if geo.turn_rad[i] > _ARC_MIN_TURN_RAD else 0.0 for i in range(geo.n_legs)
+        )
+
+    @property
+    def plan_leg(self) -> int:
+        """The plan's leg number being flown (the last one while going round again)."""
+        if self.going_around:
+            return self.plan_geo.index[-1]
+        return self.geo.index[self.leg]
+
+    def update(self, st: Sensed, nav: Nav) -> Command | None:
+        geo = self.geo
+        pe, pn, ve, vn = nav.e_m, nav.n_m, nav.ve_mps, nav.vn_mps
+        along, cross = leg_frame(geo, self.leg, pe, pn)
+        ux, uy = geo.unit[self.leg]
+        if self.arc is not None:  # leave the turn once lined up with the new leg
+            nu2 = math.atan2(ve * uy - vn * ux, ve * ux + vn * uy)
+            if abs(nu2) < _ARC_EXIT_RAD or along >= geo.length_m[self.leg]:
+                self.arc = None
+        if self.arc is None:
+            last = geo.n_legs - 1
+            while self.leg < last and along >= (
+                geo.length_m[self.leg] - self._antic[self.leg] - self._lead[self.leg]
+            ):
+                f = fillet(geo, self.leg, self._antic[self.leg])
+                self.leg += 1
+                along, cross = leg_frame(geo, self.leg, pe, pn)
+                if f is not None and geo.turn_rad[self.leg - 1] > _ARC_MIN_TURN_RAD:
+                    self.arc = f
+                    break
+            ux, uy = geo.unit[self.leg]
+        if self.leg == geo.n_legs - 1:
+            fe, fn = geo.points[-1]
+            if math.hypot(pe - fe, pn - fn) <= self.accept:
+                return None
+            if along >= geo.length_m[self.leg]:  # missed the finish: come round again
+                self._go_around(pe, pn)
+                along, cross = leg_frame(self.geo, 0, pe, pn)
+                ux, uy = self.geo.unit[0]
+        if self.arc is not None:
+            a_lat = circle_lateral_accel(self.arc, pe, pn, ve, vn)
+        else:
+            if abs(cross) < _XTRACK_I_ZONE_M:
+                l1 = l1_length_m(math.hypot(ve, vn), self.period, self.damping)
+                nu1 = math.asin(max(-0.7, min(0.7, cross / l1)))
+                self._xt_i += _XTRACK_I_GAIN * nu1 * self.dt
+                self._xt_i = max(-_XTRACK_I_MAX, min(_XTRACK_I_MAX, self._xt_i))
+            a_lat = l1_lateral_accel(
+                cross, ux, uy, ve, vn, self.period, self.damping, bias_rad=self._xt_i
+            )
+        return self.ap.update(
+            a_lat,
+            nav.u_m,
+            nav.vu_mps,
+            st.airspeed_mps,
+            st.roll_rad,
+            st.pitch_rad,
+            st.p_rps,
+            st.q_rps,
+            st.r_rps,
+        )
+
+    def _go_around(self, pe: float, pn: float) -> None:
+        """Re-fly the final leg from far enough back to line up: from here to a point
+        ``3 R`` behind the finish on the final's extension, then along it to the finish."""
+        geo = self.plan_geo
+        fe, fn = geo.points[-1]
+        ux, uy = geo.unit[-1]
+        back = _GO_AROUND_RADII * self.radius_m
+        pts = np.array([[pe, pn], [fe - back * ux, fn - back * uy], [fe, fn]])
+        self._set_path(PathGeometry.from_waypoints(pts), going_around=True)
+
+
+class MultirotorPilot:
+    """Speed-planned path following over a :class:`MultirotorController`.
+
+    Parameters
+    ----------
+    airframe : Airframe
+    geo : PathGeometry
+    speed_mps, altitude_m : float
+        Cruise ``V`` (ground speed along the legs) and ``H``.
+    dt_s : float
+        Guidance interval (s).
+    mass_kg : float
+        Vehicle mass (from the model).
+    acceptance_m : float
+        Finish radius (m).
+    corner_tolerance_m : float
+        Overshoot the corner speeds are planned for (m).
+    """
+
+    kind = "multirotor"
+
+    def __init__(
+        self,
+        airframe: Airframe,
+        geo: PathGeometry,
+        speed_mps: float,
+        altitude_m: float,
+        dt_s: float,
+        mass_kg: float,
+        acceptance_m: float,
+        corner_tolerance_m: float,
+    ) -> None:
+        self.ctl = MultirotorController(airframe, mass_kg, altitude_m, dt_s)
+        self.geo = geo
+        self.leg = 0
+        self.dt = dt_s
+        self.speed = speed_mps
+        self.accept = acceptance_m
+        self.decel = _BRAKE_FRACTION * airframe.max_accel_mps2
+        self.corner = corner_speeds_mps(
+            geo, speed_mps, airframe.max_accel_mps2, self.decel, corner_tolerance_m
+        )
+        self._v_along = speed_mps
+
+    @property
+    def plan_leg(self) -> int:
+        return self.geo.index[self.leg]
+
+    def update(self, st: Sensed, nav: Nav) -> Command | None:
+        geo = self.geo
+        pe, pn = nav.e_m, nav.n_m
+        along, cross = leg_frame(geo, self.leg, pe, pn)
+        last = geo.n_legs - 1
+        while self.leg < last and along >= geo.length_m[self.leg]:
+            self.leg += 1
+            along, cross = leg_frame(geo, self.leg, pe, pn)
+        ux, uy = geo.unit[self.leg]
+        remaining = geo.length_m[self.leg] - along
+        if self.leg == last:
+            fe, fn = geo.points[-1]
+            if math.hypot(pe - fe, pn - fn) <= self.accept:
+                return None
+        v_brake = math.sqrt(self.corner[self.leg] ** 2 + 2.0 * self.decel * max(remaining, 0.0))
+        # speed up no faster than the braking rate, so that the cross-track loop keeps its
+        # share of the tilt after a corner
+        v_along = min(self.speed, v_brake, self._v_along + self.decel * self.dt)
+        a_ff = -self.decel if v_brake < self.speed else 0.0
+        if self.leg == last:  # close on the finish from either side (it may overshoot)
+            v_along = max(-v_brake, min(v_along, _FINISH_GAIN * remaining))
+            if v_along < v_brake:
+                a_ff = 0.0
+        self._v_along = v_along
+        g = self.ctl.g
+        v_cross = max(-g.max_cross_mps, min(g.max_cross_mps, -g.cross_p * cross))
+        return self.ctl.update(
+            v_along * ux + v_cross * uy,
+            v_along * uy - v_cross * ux,
+            nav.u_m,
+            nav.ve_mps,
+            nav.vn_mps,
+            nav.vu_mps,
+            math.atan2(ux, uy),
+            st.heading_rad,
+            a_ff * ux,
+            a_ff * uy,
+        )
