@@ -36,7 +36,7 @@ def _fix_indices(result) -> list[int]:  # type: ignore[no-untyped-def]
 
 def _read_all(path: Path):
     with path.open("rb") as f:
-        reader = make_reader(f)
+        reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
         msgs = list(reader.iter_messages(log_time_order=False))
         attachments = list(reader.iter_attachments())
