@@ -182,8 +182,27 @@ def run(
 ) -> RunResult:
     """Plan, fly, measure, judge and (with ``options.out_dir``) log one run.
 
-    ``flyer`` replaces the flight (tests); by default the airframe decides: ``ideal`` is
-    :func:`ideal_flight`, anything else ``flightsim.fly``.
+    Parameters
+    ----------
+    scenario : Scenario
+        The mission; its ``seed`` seeds the flight and the link (see :func:`rng_streams`).
+    options : RunOptions, optional
+        Method, airframe override, output folder, sinks.
+    flyer : callable, optional
+        ``(plan, scenario, rng) -> FlownTrack`` replacing the flight (tests); by default the
+        airframe decides: ``ideal`` is :func:`ideal_flight`, anything else ``flightsim.fly``.
+
+    Returns
+    -------
+    RunResult
+        The plan, track, link trace, verdict, ``summary.json`` object, files written and
+        per-stage wall times. When the plan has no path nothing is flown (``track`` is None)
+        and only ``plan.json`` and ``summary.json`` are written.
+
+    Raises
+    ------
+    TetherError
+        Bad input (unknown airframe, unwritable ``out_dir``, a planner refusing the request).
     """
     options = options or RunOptions()
     if options.airframe is not None:

@@ -73,10 +73,25 @@ def measure_samples(
     names: Sequence[str],
     model: str = "logged",
 ) -> LinkTrace:
-    """A :class:`LinkTrace` from sampled SNR alone: crossings by linear interpolation of each
-    station's margin ``snr_db - min_snr_db`` along the chords.
+    """A :class:`LinkTrace` from sampled SNR alone (no link model).
 
-    ``t_s`` ``(N,)`` increasing, ``pos_enu_m`` ``(N, 3)``, ``snr_db`` ``(N, K)``.
+    Crossings are located by interpolating each station's margin ``snr_db - min_snr_db``
+    linearly along the chords; the UAV is connected where any interpolated margin is >= 0.
+
+    Parameters
+    ----------
+    t_s : ndarray, shape (N,)
+        Sample times (s), increasing.
+    pos_enu_m : ndarray, shape (N, 3)
+        Positions (ENU m); only the horizontal arclength is used.
+    snr_db : ndarray, shape (N, K)
+        SNR to each station (dB).
+    min_snr_db : float
+        Connection threshold ``S_min`` (dB).
+    names : sequence of str, length K
+        Station names.
+    model : str
+        Recorded as :attr:`LinkTrace.model`.
     """
     pos = _check_positions(pos_enu_m)
     snr = np.asarray(snr_db, dtype=np.float64).reshape(len(pos), len(names))

@@ -54,12 +54,33 @@ def write_log(
     station_names: tuple[str, ...],
     flush_every_ns: int = 1_000_000_000,
 ) -> int:
-    """Write ``messages`` (``(log_time_ns, topic, message)``, in time order) to ``path``;
-    a message is a JSON-ready mapping or its JSON text.
+    """Write one run's log to ``path`` (created or replaced).
 
-    Chunks are closed whenever the log time enters a new ``flush_every_ns`` window. Returns
-    the number of messages written. Raises ``ValueError`` on a message out of time order or
-    an unknown topic (programming errors).
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mcap`` file; missing folders are created.
+    messages : iterable of (int, str, mapping or str)
+        ``(log_time_ns, topic, message)`` in time order; topics from
+        :data:`telemetry.schemas.CHANNELS`; a message is a JSON-ready mapping or its JSON text.
+    scenario_text : str
+        The scenario file's TOML, stored as the attachment ``scenario.toml``.
+    metadata : mapping of str to str
+        The ``tether.run`` metadata record.
+    station_names : tuple of str
+        Stored as channel metadata ``stations`` (JSON list) on the ``/link/*`` channels.
+    flush_every_ns : int
+        Chunks are closed whenever the log time enters a new window of this length (ns).
+
+    Returns
+    -------
+    int
+        Messages written.
+
+    Raises
+    ------
+    ValueError
+        A message out of time order or on an unknown topic (a programming error).
     """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -138,8 +159,14 @@ class LogContent:
 def read_log(path: str | Path) -> LogContent:
     """Read ``path`` forward to its end or to where it was cut.
 
-    Raises :class:`~scenarios.errors.InputError` (one line naming the file) when the file is
-    missing, unreadable or not an MCAP file at all.
+    One pass with ``mcap``'s stream reader (CRCs checked): everything before a cut is kept,
+    and :attr:`LogContent.truncated` / :attr:`LogContent.problem` say that and how it ended.
+
+    Raises
+    ------
+    InputError
+        One line naming the file: it is missing, unreadable, not an MCAP file, or cut before
+        its first record.
     """
     p = Path(path)
     try:

@@ -89,7 +89,27 @@ def write_recording(
     recording_id: str,
     summary: Mapping[str, Any] | None = None,
 ) -> None:
-    """Save the run as ``path`` (a ``.rrd`` file); see the module docstring for its layout."""
+    """Save the run as ``path`` (a ``.rrd`` file); see the module docstring for its layout.
+
+    Parameters
+    ----------
+    path : str or Path
+        The recording; missing folders are created.
+    scenario : Scenario
+        Area, stations and altitude for the static scene.
+    waypoints_m : ndarray, shape (P, 2)
+        The planned path (ENU m); may be empty.
+    track : TrackArrays
+        The flown track, ``N`` samples, geodetic coordinates filled in.
+    trace : LinkTrace
+        The link along it (``N`` samples).
+    max_disconnect_s : float
+        ``tau_max`` (s), drawn beside the current outage length.
+    recording_id : str
+        Stored as the recording's id (pass one that depends on the run alone).
+    summary : mapping, optional
+        ``summary.json``; its verdict goes into the text log.
+    """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)

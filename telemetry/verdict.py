@@ -26,11 +26,26 @@ def judge(
     flight_reason: str = "",
     plan_reason: str = "",
 ) -> Verdict:
-    """Judge the flown ``trace`` against ``tau_max``/``tau_min`` (s).
+    """Judge the flown ``trace`` against the mission's rules.
 
     A verdict fails for each of: an infeasible plan, a flight that did not complete, a flown
     outage longer than ``max_disconnect_s`` (+ :data:`~telemetry.records.TIME_TOL_S`), a
     connected stretch after an outage (not the last) shorter than ``min_reconnect_s``.
+
+    Parameters
+    ----------
+    trace : LinkTrace
+        The link along the flown track.
+    max_disconnect_s, min_reconnect_s : float
+        ``tau_max`` and ``tau_min`` (s).
+    planned_feasible : bool
+        The checker's verdict on the plan.
+    planned_length_m, planned_longest_outage_s : float or None
+        The plan's figures (m, s); ``None`` when there was no planned path.
+    flight_status, flight_reason : str
+        How the flight ended (``"completed"`` or a failure, see ``flightsim.track``).
+    plan_reason : str
+        Why the plan is infeasible, quoted in the verdict.
     """
     reasons: list[str] = []
     if not planned_feasible:
