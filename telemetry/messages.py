@@ -159,7 +159,7 @@ def flown_scene(
 ) -> Message:
     """One piece of the flown path (entity ``flown/<index>``): one solid line per run of equal
     link state, green where connected and red in outage (points rounded to the centimetre)."""
-    p = np.round(np.asarray(pos, dtype=np.float64), 2)
+    p = np.asarray(np.round(pos, 2), dtype=np.float64)
     c = np.asarray(connected, dtype=np.bool_)
     lines = []
     edges = np.flatnonzero(c[1:] != c[:-1]) + 1

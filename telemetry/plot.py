@@ -1,4 +1,4 @@
-"""The review plot: the only module that imports ``matplotlib`` (Agg backend, no display).
+"""The review plot: the only module that imports ``matplotlib`` (no pyplot, no display).
 
 Left: SNR against time (every station, the best, the ``S_min`` threshold) with outage spans
 shaded. Right: the map with coverage disks, stations, the plan and the flown track coloured
@@ -18,17 +18,14 @@ from telemetry.review import Review
 
 def save_review_plot(review: Review, path: str | Path) -> None:
     """Write the review figure to ``path`` (format from its suffix, e.g. ``.png``)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    # a bare Figure (no pyplot): no global backend state is touched, nothing is displayed
     from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
     from matplotlib.patches import Circle
 
     trace, track = review.trace, review.track
-    fig, (ax_snr, ax_map) = plt.subplots(
-        1, 2, figsize=(14, 6), gridspec_kw={"width_ratios": [3, 2]}, constrained_layout=True
-    )
+    fig = Figure(figsize=(14, 6), layout="constrained")
+    ax_snr, ax_map = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
     t = trace.t_s
     # stations that served at some point get a coloured, labelled line; the rest stay grey
     served = set(np.unique(trace.best_station[trace.connected]).tolist())
@@ -105,5 +102,3 @@ def save_review_plot(review: Review, path: str | Path) -> None:
         fig.savefig(path, dpi=110)
     except (OSError, ValueError) as exc:
         raise InputError(f"--plot: cannot write {path}: {exc}") from None
-    finally:
-        plt.close(fig)
