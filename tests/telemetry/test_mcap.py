@@ -27,7 +27,7 @@ FOXGLOVE = {
 PER_SAMPLE = ("/uav/pose", "/link/snr", "/link/state")
 
 
-def _fix_indices(result) -> list[int]:  # type: ignore[no-untyped-def]
+def _fix_indices(result) -> list[int]:
     step = round(result.scenario.flight.output_hz / result.scenario.gnss.rate_hz)
     assert step == 4
     n = result.track.n
@@ -201,7 +201,7 @@ def test_bad_or_missing_log_is_one_line_exit_2(
         assert err.count("\n") == 1 and str(path) in err and expect in err, err
 
 
-def test_fast_and_dict_encodings_agree(run_dir) -> None:  # type: ignore[no-untyped-def]
+def test_fast_and_dict_encodings_agree(run_dir) -> None:
     from scenarios.runner import track_arrays
     from telemetry.geo import quaternion_enu
     from telemetry.messages import _columns, _dict_sample, _fast_sample
@@ -220,7 +220,7 @@ def test_fast_and_dict_encodings_agree(run_dir) -> None:  # type: ignore[no-unty
             assert json.loads(a) == b
 
 
-def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:
     import dataclasses
 
     from scenarios.runner import RunOptions, run
@@ -240,7 +240,7 @@ def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:  # t
             assert data["snr_db"] == [] and data["best_snr_db"] is None
 
 
-def test_a_log_cut_anywhere_still_reads(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_a_log_cut_anywhere_still_reads(run_dir, tmp_path: Path) -> None:
     """Cuts inside the header, a record header, a chunk, the summary: never a crash."""
     _, out = run_dir
     data = (out / "run.mcap").read_bytes()

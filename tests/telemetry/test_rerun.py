@@ -100,7 +100,7 @@ def _content(path: Path) -> dict[tuple[str, bool], list[object]]:
     return out
 
 
-def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> None:
     from scenarios.runner import track_arrays, write_run_recording
 
     result, out = run_dir
