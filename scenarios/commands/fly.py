@@ -155,10 +155,21 @@ def summary(track: Any, wall_s: float) -> list[tuple[str, str]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from flightsim.airframes import get_airframe
+
+    sc = scenario_from_args(args)
+    # refuse what cannot fly before planning and loading JSBSim
+    if args.airframe is not None:
+        airframe = get_airframe(args.airframe, "--airframe")
+    else:
+        airframe = get_airframe(sc.uav.airframe, "uav.airframe")
+    airframe.check_speed(sc.uav.speed_mps)
+    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
+        raise InputError(f"--out: {args.out!r} exists and is not a directory")
+
     from flightsim import FlyOptions, fly, save_track
     from planning import PlanOptions, plan
 
-    sc = scenario_from_args(args)
     options = FlyOptions(airframe=args.airframe)
     p = plan(sc, args.method, PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range))
     if not p.feasible or len(p.waypoints_m) < 2:
