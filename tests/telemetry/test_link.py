@@ -198,3 +198,38 @@ def test_3gpp_trace_is_consistent(scenario: Scenario, model: str) -> None:
     assert np.array_equal(trace.connected, margin >= 0)
     again = evaluate(polyline_track(wp, V, H), s, np.random.default_rng(4))
     assert [o.start_s for o in again.outages] == [o.start_s for o in trace.outages]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 30).flatmap(
+        lambda n: st.lists(
+            st.lists(st.floats(-20, 20, allow_nan=False), min_size=3, max_size=3),
+            min_size=n,
+            max_size=n,
+        )
+    )
+)
+def test_margin_cover_is_where_some_interpolated_margin_is_non_negative(
+    rows: list[list[float]],
+) -> None:
+    from telemetry._kernels import intervals, margin_cover
+
+    m = np.array(rows, dtype=np.float64)
+    cov = intervals(margin_cover(m))
+    n = len(m)
+    assert np.all(cov[:, 0] <= cov[:, 1])
+    assert np.all(cov[1:, 0] > cov[:-1, 1])  # sorted, disjoint, merged
+    assert np.all((cov >= 0) & (cov <= max(n - 1, 0)))
+
+    def covered(u: float) -> bool:
+        return bool(np.any((cov[:, 0] <= u + 1e-9) & (u - 1e-9 <= cov[:, 1])))
+
+    for u in np.linspace(0, n - 1, 7 * n):
+        i = min(int(u), max(n - 2, 0))
+        f = u - i
+        interp = m[i] + f * (m[min(i + 1, n - 1)] - m[i]) if n > 1 else m[0]
+        if np.max(interp) > 1e-6:
+            assert covered(u), (u, interp)
+        elif np.max(interp) < -1e-6:
+            assert not covered(u), (u, interp)
