@@ -6,6 +6,13 @@ Public API: :func:`fly` with :class:`FlyOptions` (and :class:`Fault` to plant fa
 the airframe registry :data:`AIRFRAMES` / :func:`get_airframe`, the :class:`FlownTrack`
 record and :func:`save_track` / :func:`load_track` for ``.npz`` files.
 
+Modules, one concern each: ``airframes`` (the registry), ``jsbsim_backend`` (the JSBSim
+seam), ``guidance`` (path geometry, L1, fillets, corner speeds: pure functions),
+``control`` (autopilot loops), ``pilots`` (guidance + control per airframe kind),
+``navigation`` (GNSS receiver, accelerometer, Kalman filter), ``simulate`` (the flight
+loop and failure checks), ``track`` / ``trackio`` / ``stats`` (the record, its file, its
+summary), ``geodesy`` (ENU <-> WGS84 via pymap3d), ``models/`` (project-owned JSBSim models).
+
 The names are loaded on first use, so ``import flightsim.track`` stays light (it does not
 load JSBSim).
 """

@@ -1,12 +1,17 @@
 """``fly``: a JSBSim airframe flies a plan's polyline at the scenario's V and H.
 
-The loop: JSBSim integrates at ``sim_hz`` (about 120 Hz); every ``1 / guidance_hz`` s the
-navigation filter takes the accelerometer and any GNSS fix that is due, guidance picks the
-active leg and computes its command on the *estimate*, the controller sets the inputs, and
-the flight is checked for failures on the *truth*. Every ``1 / output_hz`` s the truth and
+The loop: JSBSim integrates at ``sim_hz`` (about 120 Hz); every ``1 / guidance_hz`` s (20 Hz
+for a fixed-wing, 10 Hz for the multirotor's outer loops) the flight is checked for failures
+on the *truth*, the navigation filter takes the accelerometer and any GNSS fix that is due,
+and the pilot (:mod:`flightsim.pilots`) picks the active leg and computes the inputs on the
+*estimate*. Every ``1 / output_hz`` s the truth and
 the estimate are recorded. All randomness (GNSS noise and dropouts, accelerometer errors,
 gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
 gives the same track, sample for sample.
+
+``V`` is the airspeed a fixed-wing holds and the ground speed along the legs a multirotor
+flies. Release: airborne at ``H``, wings level on the first leg's heading at ``V``, trimmed
+in still air; the steady wind starts at release (see ``JsbsimAircraft.set_wind``).
 """
 
 from __future__ import annotations
