@@ -54,6 +54,11 @@ def _seed(text: str) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.epilog = (
+        "exit status: 0 the flight completed; 2 bad input; 3 no feasible plan; "
+        f"{EXIT_FLIGHT_FAILED} the flight failed (crashed, stalled, diverged, left the area "
+        "or timed out; the track so far is still written)"
+    )
     add_scenario_argument(p)
     add_plan_options(p)
     p.add_argument(
