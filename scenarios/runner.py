@@ -160,15 +160,22 @@ def polyline_flight(
     )
 
 
-def _jsbsim_flyer(flight_options: Any) -> Flyer:
-    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it."""
+def _jsbsim_flyer(flight_options: Any, airframe: str | None) -> Flyer:
+    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it.
+
+    An ``airframe`` override goes into the flight options too, so a bad name is reported
+    against ``--airframe`` (the scenario carries it as well, for the logs)."""
     try:
-        from flightsim.simulate import fly
+        from flightsim.simulate import FlyOptions, fly
     except (ImportError, AttributeError) as exc:
         raise InputError(
             f"--airframe: the JSBSim flight simulation cannot be loaded ({exc}); "
             f"use --airframe {IDEAL_AIRFRAME} for the perfect flyer"
         ) from None
+    if airframe is not None:
+        base = flight_options if flight_options is not None else FlyOptions()
+        if getattr(base, "airframe", None) is None:
+            flight_options = dataclasses.replace(base, airframe=airframe)
 
     def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
         track: FlownTrack = fly(p, s, flight_options, rng)
@@ -210,7 +217,9 @@ def run(
     airframe = scenario.uav.airframe
     if flyer is None:
         flyer = (
-            ideal_flight if airframe == IDEAL_AIRFRAME else _jsbsim_flyer(options.flight_options)
+            ideal_flight
+            if airframe == IDEAL_AIRFRAME
+            else _jsbsim_flyer(options.flight_options, options.airframe)
         )
     fly_rng, link_rng = rng_streams(scenario.seed)
 
