@@ -220,6 +220,16 @@ class FixedWingPilot:
         self._set_path(PathGeometry.from_waypoints(pts), going_around=True)
 
 
+def multirotor_release_speed_mps(
+    airframe: Airframe, geo: PathGeometry, speed_mps: float, corner_tolerance_m: float
+) -> float:
+    """The speed a multirotor starts with: ``V`` unless its speed plan needs it slower at
+    the start (a sharp bend close to the start)."""
+    decel = _BRAKE_FRACTION * airframe.max_accel_mps2
+    corner = corner_speeds_mps(geo, speed_mps, airframe.max_accel_mps2, decel, corner_tolerance_m)
+    return min(speed_mps, math.sqrt(corner[0] ** 2 + 2.0 * decel * geo.length_m[0]))
+
+
 class MultirotorPilot:
     """Speed-planned path following over a :class:`MultirotorController`.
 
@@ -262,7 +272,7 @@ class MultirotorPilot:
         self.corner = corner_speeds_mps(
             geo, speed_mps, airframe.max_accel_mps2, self.decel, corner_tolerance_m
         )
-        self._v_along = speed_mps
+        self._v_along = multirotor_release_speed_mps(airframe, geo, speed_mps, corner_tolerance_m)
 
     @property
     def plan_leg(self) -> int:

@@ -10,7 +10,8 @@ gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so th
 gives the same track, sample for sample.
 
 ``V`` is the airspeed a fixed-wing holds and the ground speed along the legs a multirotor
-flies. Release: airborne at ``H``, wings level on the first leg's heading at ``V``, trimmed
+flies. Release: airborne at ``H``, wings level on the first leg's heading at ``V`` (a
+multirotor slower if its speed plan needs it: a sharp bend just after the start), trimmed
 in still air; the steady wind starts at release (see ``JsbsimAircraft.set_wind``).
 """
 
@@ -29,7 +30,13 @@ from flightsim.airframes import DEFAULT_AIRFRAME, Airframe, get_airframe
 from flightsim.guidance import PathGeometry
 from flightsim.jsbsim_backend import JsbsimAircraft, State
 from flightsim.navigation import Accelerometer, GnssReceiver, NavFilter
-from flightsim.pilots import FixedWingPilot, MultirotorPilot, Nav, Sensed
+from flightsim.pilots import (
+    FixedWingPilot,
+    MultirotorPilot,
+    Nav,
+    Sensed,
+    multirotor_release_speed_mps,
+)
 from flightsim.track import FlightStatus, FlownTrack
 from planning.records import Plan
 from scenarios.errors import InputError
@@ -226,12 +233,17 @@ class _Flight:
         sc, geo, af = self.sc, self.geo, self.af
         e0, n0 = geo.points[0]
         lat0, lon0, _ = geodesy.enu_to_geodetic(sc.area, e0, n0, 0.0)
+        release_mps = self.speed
+        if af.kind == "multirotor":
+            release_mps = multirotor_release_speed_mps(
+                af, geo, self.speed, self.opt.corner_tolerance_m
+            )
         trim = ac.initialize(
             float(lat0),
             float(lon0),
             sc.area.origin_alt_m,
             self.alt,
-            self.speed,
+            release_mps,
             geo.heading_rad(0),
             self.jsb_seed,
         )

@@ -246,3 +246,17 @@ def test_a_missed_finish_is_flown_again() -> None:
     assert tr.duration_s > (3000.0 + 4 * r) / 50.0  # it went round: out and back again
     assert (tr.leg[tr.t_s > 80.0] == 1).all()  # reported on the plan's last leg meanwhile
     assert np.abs(tr.pos_enu_m[:, 2] - 90.0).max() <= 5.0
+
+
+def test_multirotor_flies_a_planned_path_within_5_m() -> None:
+    """Map 1's plan at 20 m/s: many short legs, a 63-degree bend 10 m after the start (the
+    quad is released slower for it) and a 162-degree one near the finish."""
+    from planning import plan
+    from scenarios import library
+
+    sc = library.load("paper/map1").with_changes("uav", airframe="quad", speed_mps=20.0)
+    p = plan(sc)
+    tr = flight(p.waypoints_m, sc)
+    assert tr.status == "completed", tr.reason
+    assert distance_to_polyline(tr.pos_enu_m[:, :2], p.waypoints_m).max() < 5.0
+    assert np.hypot(*tr.vel_enu_mps[:, :2].T).max() <= 20.0 + 0.6
