@@ -176,10 +176,18 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['rrd_bytes_per_min'] / 1e3:8.1f}kB"
         )
     print()
+    verdict = "met" if worst <= TARGET_PCT else f"NOT met (worst {worst:.1f}%)"
+    if args.airframe == "ideal":
+        verdict = "not applicable (the ideal flyer costs next to nothing)"
     print(
         "CPU seconds; overhead = (measure + mcap + rrd) / fly, each the least of "
-        f"{args.repeat} warm runs; target <= {TARGET_PCT:g}%: "
-        + ("met" if worst <= TARGET_PCT else f"NOT met (worst {worst:.1f}%)")
+        f"{args.repeat} warm runs; target <= {TARGET_PCT:g}%: {verdict}"
+    )
+    longest = max(rows, key=lambda row: row[1]["samples"])[1]
+    per = {k: 1e6 * longest[k] / longest["samples"] for k in ("fly_s", "mcap_s", "rrd_s")}
+    print(
+        f"per sample (longest case): fly {per['fly_s']:.0f} us, MCAP {per['mcap_s']:.0f} us, "
+        f"rrd {per['rrd_s']:.0f} us"
     )
     print(
         "one-time costs per process (not in the overhead): "
