@@ -145,6 +145,12 @@ class Station:
     height_m: float = _field(check=non_negative)
     name: str = _field("")
     azimuth_deg: float = _field(0.0, doc="boresight of a sector antenna, clockwise from north")
+    tx_power_dbm: float | None = _field(
+        None, doc="3GPP link models: this station's transmit power; unset = [link] tx_power_dbm"
+    )
+    downtilt_deg: float | None = _field(
+        None, in_range(-90.0, 90.0), doc="sector antenna downtilt; unset = [link] downtilt_deg"
+    )
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,9 @@ station is connected). :func:`model_for` picks the scenario's ``[link] model``:
     ``SF = sigma(state) * z_sf``. All draws come from the ``rng`` passed in. Crossings are
     located by interpolating each station's SNR margin linearly between samples.
 
+Per station, ``tx_power_dbm`` and ``downtilt_deg`` override the ``[link]`` values (the power
+only matters to the 3GPP models: free space takes its budget from ``ref_snr_db``).
+
 Antennas: ``omni`` (0 dBi for the 3GPP models; unit gain for free space) or ``sector``: the
 3GPP element pattern (TR 38.901 Table 7.3-1: 65 deg 3 dB beamwidths, 30 dB side-lobe and
 front-to-back limits, 8 dBi peak) pointed at the station's ``azimuth_deg`` and tilted down by
@@ -119,16 +122,21 @@ def sector_gain_db(
 ) -> NDArray[np.float64]:
     """3GPP sector element gain ``(N, K)`` (dBi, peak :data:`SECTOR_PEAK_DBI`) towards each
     sample, for antennas pointed at each station's ``azimuth_deg`` (clockwise from north) and
-    tilted ``downtilt_deg`` below the horizon."""
+    tilted below the horizon by the station's ``downtilt_deg``, or ``downtilt_deg`` where the
+    station leaves it unset."""
     st = station_positions(stations)
     d = pos_enu_m[:, None, :] - st[None, :, :]
     horiz = np.hypot(d[..., 0], d[..., 1])
     elev_deg = np.degrees(np.arctan2(d[..., 2], horiz))
     bearing_deg = np.degrees(np.arctan2(d[..., 0], d[..., 1]))
     az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
+    tilt = np.array(
+        [downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations],
+        dtype=np.float64,
+    )
     phi = (bearing_deg - az[None, :] + 180.0) % 360.0 - 180.0
     a_v = np.minimum(
-        12.0 * ((elev_deg + downtilt_deg) / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_SIDE_LOBE_DB
+        12.0 * ((elev_deg + tilt[None, :]) / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_SIDE_LOBE_DB
     )
     a_h = np.minimum(12.0 * (phi / SECTOR_BEAMWIDTH_DEG) ** 2, SECTOR_FRONT_BACK_DB)
     return SECTOR_PEAK_DBI - np.minimum(a_v + a_h, SECTOR_FRONT_BACK_DB)
@@ -272,8 +280,15 @@ class Aerial3gpp:
             if self.link.antenna == "sector"
             else 0.0
         )
+        power = np.array(
+            [
+                self.link.tx_power_dbm if st.tx_power_dbm is None else st.tx_power_dbm
+                for st in self.stations
+            ],
+            dtype=np.float64,
+        )
         snr = (
-            self.link.tx_power_dbm
+            power[None, :]
             + gain
             - pl
             - noise_dbm(self.link.bandwidth_mhz, self.link.noise_figure_db)

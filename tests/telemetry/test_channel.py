@@ -153,3 +153,25 @@ def test_uma_los_fraction_matches_probability() -> None:
     assert los.mean() == pytest.approx(
         los_probability("uma", np.array([1000.0]), np.array([H]))[0], abs=0.03
     )
+
+
+def test_per_station_power_and_tilt_override_the_link(scenario: Scenario) -> None:
+    import dataclasses
+
+    s = scenario.with_changes("link", model="3gpp-rma-av", shadowing=False, antenna="sector")
+    loud = dataclasses.replace(s.stations[1], tx_power_dbm=s.link.tx_power_dbm + 10.0)
+    tilted = dataclasses.replace(s.stations[2], downtilt_deg=-20.0)
+    s2 = dataclasses.replace(s, stations=(s.stations[0], loud, tilted))
+    pos = np.array([[1500.0 + 400.0, 600.0, H], [2500.0 + 400.0, 750.0, H]])
+    a = model_for(s).sample(pos, np.random.default_rng(0)).snr_db
+    b = model_for(s2).sample(pos, np.random.default_rng(0)).snr_db
+    assert b[:, 0] == pytest.approx(a[:, 0])  # untouched station
+    assert b[:, 1] == pytest.approx(a[:, 1] + 10.0)  # 10 dB more power
+    # an uptilt of 20 deg points the beam at the UAV (about 11 deg up): more gain
+    assert b[1, 2] > a[1, 2]
+    st2 = (s2.stations[2],)
+    g = sector_gain_db(pos[1:], st2, s.link.downtilt_deg)[0, 0]
+    elev = math.degrees(math.atan2(H - st2[0].height_m, 400.0))
+    # 90 deg off the north-pointing boresight, ~11 deg up against a beam tilted 20 deg up
+    want = 8.0 - min(12.0 * ((elev - 20.0) / 65.0) ** 2 + 12.0 * (90.0 / 65.0) ** 2, 30.0)
+    assert g == pytest.approx(want, abs=1e-9)
