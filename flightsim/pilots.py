@@ -79,6 +79,13 @@ _BRAKE_FRACTION = 0.7
 _FINISH_GAIN = 0.8
 
 
+def planned_turn_radius_m(airframe: Airframe, ground_speed_mps: float) -> float:
+    """The radius a fixed-wing's fillets are planned for (m): the turn at
+    ``_TURN_BANK_FRACTION`` of the bank limit, leaving margin for the roll loop and gusts."""
+    tan_bank = math.tan(_TURN_BANK_FRACTION * airframe.bank_limit_rad)
+    return ground_speed_mps * ground_speed_mps / (G_MPS2 * tan_bank)
+
+
 class FixedWingPilot:
     """L1 + fillet guidance over a :class:`FixedWingAutopilot`.
 
@@ -126,7 +133,7 @@ class FixedWingPilot:
         self.damping = l1_damping
         gs = speed_mps + math.hypot(*wind_mps)
         #: the turn radius guidance plans its fillets for (m)
-        self.radius_m = gs * gs / (G_MPS2 * math.tan(_TURN_BANK_FRACTION * airframe.bank_limit_rad))
+        self.radius_m = planned_turn_radius_m(airframe, gs)
         self._lead_m = _ROLL_IN_S * gs
         self.plan_geo = geo
         self._set_path(geo, going_around=False)

@@ -24,6 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from flightsim.airframes import AIRFRAMES
+    from flightsim.pilots import planned_turn_radius_m
     from scenarios.errors import InputError
 
     if args.scenario is not None:
@@ -35,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for a in AIRFRAMES.values():
         flies = a.min_speed_mps <= v <= a.max_speed_mps
+        planned = planned_turn_radius_m(a, v) if a.kind == "fixed-wing" else 0.0
         rows.append(
             {
                 "name": a.name,
@@ -46,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
                 "speed_mps": v,
                 "flies_at_speed": flies,
                 "turn_radius_m": a.turn_radius_m(v) if flies else None,
+                "planned_turn_radius_m": planned if flies else None,
                 "description": a.description,
             }
         )
@@ -53,15 +56,26 @@ def run(args: argparse.Namespace) -> int:
         print_json(rows)
         return 0
     turn = f"turn r @ {v:g} m/s"
-    head = f"{'name':<7} {'kind':<11} {'speed range':>14} {'limit':>11} {turn:>18}  description"
+    head = (
+        f"{'name':<7} {'kind':<11} {'speed range':>14} {'limit':>11} {turn:>17} "
+        f"{'flown r':>8}  description"
+    )
     print(head)
     for r in rows:
         lim = ("bank " if r["kind"] == "fixed-wing" else "tilt ") + f"{r['limit_deg']:.0f} deg"
-        rad = f"{r['turn_radius_m']:.0f} m" if r["turn_radius_m"] is not None else "cannot fly V"
+        if r["turn_radius_m"] is None:
+            rad, flown = "cannot fly V", "-"
+        else:
+            rad = f"{r['turn_radius_m']:.0f} m"
+            flown = f"{r['planned_turn_radius_m']:.0f} m" if r["kind"] == "fixed-wing" else "0 m"
         rng = f"{r['min_speed_mps']:g}-{r['max_speed_mps']:g} m/s"
-        print(f"{r['name']:<7} {r['kind']:<11} {rng:>14} {lim:>11} {rad:>18}  {r['description']}")
+        print(
+            f"{r['name']:<7} {r['kind']:<11} {rng:>14} {lim:>11} {rad:>17} {flown:>8}  "
+            f"{r['description']}"
+        )
     print(
-        "(fixed-wing: V^2 / (g tan bank); multirotor: V^2 / a, its corner acceleration budget;"
-        " it slows to take corners)"
+        "turn r: the tightest level turn, V^2 / (g tan bank) for a fixed-wing, V^2 / a (its "
+        "corner acceleration budget) for a multirotor.\nflown r: the radius guidance plans "
+        "its corners for (80% of the bank limit); a multirotor slows and turns on the spot."
     )
     return 0

@@ -9,6 +9,7 @@ import pytest
 
 from flightsim import geodesy
 from flightsim.airframes import AIRFRAMES, G_MPS2
+from flightsim.pilots import planned_turn_radius_m
 from flightsim.track import FlownTrack
 from scenarios.errors import InputError
 from tests.flightsim.conftest import distance_to_polyline, flight, scenario
@@ -90,7 +91,8 @@ def test_bend_overshoots_no_more_than_the_turn_radius_predicts(bend: FlownTrack)
     assert bend.status == "completed", bend.reason
     af = AIRFRAMES["c172x"]
     r_min = af.turn_radius_m(50.0)  # tightest turn, at the bank limit: 441 m
-    r_plan = 50.0**2 / (G_MPS2 * math.tan(0.8 * af.bank_limit_rad))  # what guidance flies
+    r_plan = planned_turn_radius_m(af, 50.0)  # what guidance flies: 573 m
+    assert r_plan == pytest.approx(50.0**2 / (G_MPS2 * math.tan(0.8 * af.bank_limit_rad)))
     d = distance_to_polyline(bend.pos_enu_m[:, :2], BEND)
     # a fillet of radius R cuts the corner by R (sqrt 2 - 1); no aircraft limited to r_min
     # can cut less without overshooting, and guidance plans r_plan
