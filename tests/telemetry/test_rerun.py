@@ -111,3 +111,14 @@ def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> 
     assert a.keys() == b.keys()
     for key in a:
         assert sorted(map(repr, a[key])) == sorted(map(repr, b[key])), key
+
+
+def test_replay_spawn_opens_the_viewer_on_the_file(run_dir, tmp_path: Path, monkeypatch) -> None:
+    import subprocess
+
+    calls: list[list[str]] = []
+    monkeypatch.setattr(subprocess, "Popen", lambda args, **kw: calls.append(list(args)))
+    _, out = run_dir
+    rrd = tmp_path / "spawned.rrd"
+    assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd), "--spawn"]) == 0
+    assert len(calls) == 1 and calls[0][-1] == str(rrd) and calls[0][0].endswith("rerun")
