@@ -174,15 +174,20 @@ class JsbsimAircraft:
         airspeed_mps: float,
         heading_rad: float,
         seed: int,
+        wind_mps: tuple[float, float] = (0.0, 0.0),
     ) -> dict[str, float]:
-        """Release the aircraft airborne, wings level, at ``airspeed_mps`` on ``heading_rad``.
+        """Release the aircraft airborne, wings level, at ``airspeed_mps`` on ``heading_rad``
+        through the air mass, which moves with the steady ``wind_mps`` (east, north).
 
-        Starts the engines and, for a fixed-wing, trims for straight and level flight.
+        Starts the engines and, for a fixed-wing, trims for straight and level flight in
+        still air; then, with a wind, re-releases it with the same attitude and controls at
+        the ground velocity ``air velocity + wind`` and sets the wind, so that it meets the
+        air at the trimmed airspeed and angle of attack. (JSBSim 1.3.3's own ``ic/vw-*``
+        initial-condition wind double-counts the wind in the airspeed, measured.)
         ``seed`` seeds JSBSim's own random generators (turbulence). When JSBSim's trim fails
         the aircraft is released untrimmed (``trimmed`` = 0 in the result). Returns the trim
-        values
-        (``throttle``, ``elevator``: normalised commands the controllers start from; the
-        elevator trim lives in the model's pitch-trim, so the returned elevator is 0).
+        values (``throttle``, ``elevator``: normalised commands the controllers start from;
+        the elevator trim lives in the model's pitch-trim, so the returned elevator is 0).
         """
         self._set_ic(lat_deg, lon_deg, ground_alt_m, h_agl_m, airspeed_mps, heading_rad, seed)
         fdm = self._fdm
@@ -211,6 +216,17 @@ class JsbsimAircraft:
             trim["elevator"] = float(fdm["fcs/elevator-cmd-norm"])
         else:
             fdm["tether/mr/thrust-cmd-lbs"] = float(fdm["inertia/weight-lbs"])
+        we, wn = wind_mps
+        if we or wn:
+            fdm["ic/vn-fps"] = (airspeed_mps * math.cos(heading_rad) + wn) / FT
+            fdm["ic/ve-fps"] = (airspeed_mps * math.sin(heading_rad) + we) / FT
+            fdm["ic/vd-fps"] = 0.0
+            fdm["ic/theta-rad"] = float(fdm["attitude/theta-rad"])
+            fdm["ic/phi-rad"] = 0.0
+            fdm["ic/psi-true-deg"] = math.degrees(heading_rad)
+            if not fdm.run_ic():
+                raise BackendError(f"airframe {self.airframe.name}: JSBSim rejected the state")
+        self.set_wind(we, wn)
         return trim
 
     def _set_ic(
@@ -262,10 +278,8 @@ class JsbsimAircraft:
     def set_wind(self, east_mps: float, north_mps: float) -> None:
         """Steady horizontal wind the air mass moves with (m/s, towards east / north).
 
-        Call it after :meth:`initialize`: ``run_ic`` resets the wind to JSBSim's initial-
-        condition wind, whose ``ic/vw-*`` handling in 1.3.3 double-counts the wind in the
-        airspeed (measured), so the aircraft is trimmed in still air and meets the wind at
-        release.
+        A change of wind in flight (the release wind belongs in :meth:`initialize`, whose
+        ``run_ic`` would reset this one).
         """
         self._fdm["atmosphere/wind-east-fps"] = east_mps / FT
         self._fdm["atmosphere/wind-north-fps"] = north_mps / FT

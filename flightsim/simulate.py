@@ -11,8 +11,8 @@ gives the same track, sample for sample.
 
 ``V`` is the airspeed a fixed-wing holds and the ground speed along the legs a multirotor
 flies. Release: airborne at ``H``, wings level on the first leg's heading at ``V`` (a
-multirotor slower if its speed plan needs it: a sharp bend just after the start), trimmed
-in still air; the steady wind starts at release (see ``JsbsimAircraft.set_wind``).
+multirotor slower if its speed plan needs it: a sharp bend just after the start), moving
+with the air mass (trimmed, then released at air velocity + wind).
 """
 
 from __future__ import annotations
@@ -246,10 +246,8 @@ class _Flight:
             release_mps,
             geo.heading_rad(0),
             self.jsb_seed,
+            sc.flight.wind_mps,
         )
-        # the air mass starts moving at release (see JsbsimAircraft.set_wind): the first
-        # seconds see the along-heading wind as an airspeed step, which the speed loop removes
-        ac.set_wind(*sc.flight.wind_mps)
         ac.set_turbulence(sc.flight.turbulence)
         st = ac.state()
         pve, pvn, pvu = st.v_east_mps, st.v_north_mps, st.v_up_mps

@@ -96,3 +96,20 @@ def test_turbulence_levels_grow() -> None:
             ac.close()
     assert spreads[0] > 0.1
     assert spreads[0] < spreads[1] < spreads[2]
+
+
+@pytest.mark.parametrize("name", ["c172x", "c310", "quad"])
+def test_release_into_a_wind_keeps_the_airspeed(name: str) -> None:
+    ac = JsbsimAircraft(AIRFRAMES[name], 120.0)
+    speed = 50.0 if name != "quad" else 15.0
+    try:
+        ac.initialize(35.78, -78.64, 0.0, 90.0, speed, math.radians(30.0), 1, (6.0, -4.0))
+        ac.step(12)  # 0.1 s
+        st = ac.state()
+        assert st.airspeed_mps == pytest.approx(speed, abs=0.3)
+        ve = speed * math.sin(math.radians(30.0)) + 6.0
+        vn = speed * math.cos(math.radians(30.0)) - 4.0
+        assert (st.v_east_mps, st.v_north_mps) == pytest.approx((ve, vn), abs=0.3)
+        assert st.heading_rad == pytest.approx(math.radians(30.0), abs=0.01)
+    finally:
+        ac.close()

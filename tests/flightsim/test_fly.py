@@ -116,11 +116,11 @@ def test_bend_overshoots_no_more_than_the_turn_radius_predicts(bend: FlownTrack)
 def test_wind_changes_ground_speed_as_expected(
     wind: tuple[float, float], ground_speed: float
 ) -> None:
-    # the air mass starts moving at release: the speed loop needs a few tens of seconds to
-    # take out an 8 m/s airspeed step, so judge the second half of a 4 km leg
-    tr = flight([[500.0, 500.0], [4500.0, 500.0]], scenario(flight={"wind_mps": wind}))
+    tr = flight([[500.0, 500.0], [2500.0, 500.0]], scenario(flight={"wind_mps": wind}))
     assert tr.status == "completed", tr.reason
-    s = tr.pos_enu_m[:, 0] > 2500.0
+    # released into the moving air mass at V: no airspeed step at release
+    assert tr.airspeed_mps[1] == pytest.approx(50.0, abs=0.2)
+    s = tr.t_s > SETTLED_S
     gs = np.hypot(tr.vel_enu_mps[s, 0], tr.vel_enu_mps[s, 1])
     assert gs.mean() == pytest.approx(ground_speed, abs=0.7)
     assert np.abs(tr.airspeed_mps[s] - 50.0).max() <= 1.0  # the speed loop flies airspeed
