@@ -165,6 +165,8 @@ class FixedWingPilot:
         return self.geo.index[self.leg]
 
     def update(self, st: Sensed, nav: Nav) -> Command | None:
+        """``(aileron, elevator, rudder, throttle)`` for this interval (normalised), or
+        ``None`` once the estimate is within the acceptance radius of the finish."""
         geo = self.geo
         pe, pn, ve, vn = nav.e_m, nav.n_m, nav.ve_mps, nav.vn_mps
         along, cross = leg_frame(geo, self.leg, pe, pn)
@@ -286,6 +288,8 @@ class MultirotorPilot:
         return self.geo.index[self.leg]
 
     def update(self, st: Sensed, nav: Nav) -> Command | None:
+        """``(roll_rad, pitch_rad, yaw_rate_rps, thrust_n)`` for the model's attitude loops,
+        or ``None`` once the estimate is within the acceptance radius of the finish."""
         geo = self.geo
         pe, pn = nav.e_m, nav.n_m
         along, cross = leg_frame(geo, self.leg, pe, pn)

@@ -111,31 +111,29 @@ def ideal_track(
 ) -> FlownTrack:
     """A perfect flight along ``waypoints_m`` ``(N, 2)`` at ``speed_mps`` and ``altitude_m``.
 
-    Samples every ``1 / output_hz`` seconds plus one at the finish. ``geodetic`` optionally
+    Samples every ``1 / output_hz`` seconds, plus one on every waypoint and one at the finish,
+    so the sample-to-sample chords are exactly the plan's legs. ``geodetic`` optionally
     supplies ``(lat, lon, alt)`` arrays for the samples; otherwise they are NaN.
     """
     pts = np.asarray(waypoints_m, dtype=np.float64)
-    seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    total = float(cum[-1])
-    duration = total / speed_mps
-    t = np.arange(0.0, duration, 1.0 / output_hz)
-    t = np.append(t, duration) if (len(t) == 0 or t[-1] < duration) else t
-    s = np.minimum(t * speed_mps, total)
-    leg = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, max(len(pts) - 2, 0))
     if len(pts) > 1:
-        frac = np.where(seg[leg] > 0, (s - cum[leg]) / np.where(seg[leg] > 0, seg[leg], 1), 0.0)
-        xy = pts[leg] + (pts[leg + 1] - pts[leg]) * frac[:, None]
-        d = pts[leg + 1] - pts[leg]
-        heading = np.arctan2(d[:, 0], d[:, 1])  # clockwise from north
-        u = d / np.where(seg[leg] > 0, seg[leg], 1)[:, None]
-    else:
-        xy = np.repeat(pts[:1], len(t), axis=0)
-        heading = np.zeros(len(t))
-        u = np.zeros((len(t), 2))
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        pts = np.vstack([pts[0], pts[1:][seg > 0]])  # repeated points have no leg
+    if len(pts) < 2:
+        pts = np.vstack([pts[:1], pts[:1]])
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    t_wp = np.concatenate([[0.0], np.cumsum(seg)]) / speed_mps
+    t = np.union1d(np.arange(0.0, t_wp[-1], 1.0 / output_hz), t_wp)
+    t = t[np.concatenate([[True], np.diff(t) > 1e-9])]
+    xy = np.column_stack([np.interp(t, t_wp, pts[:, 0]), np.interp(t, t_wp, pts[:, 1])])
+    leg = np.clip(np.searchsorted(t_wp, t, side="right") - 1, 0, len(pts) - 2)
+    d = pts[leg + 1] - pts[leg]
+    norm = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.where(norm > 0, norm, 1.0)[:, None]
     n = len(t)
     pos = np.column_stack([xy, np.full(n, altitude_m)])
     vel = np.column_stack([u * speed_mps, np.zeros(n)])
+    heading = np.arctan2(d[:, 0], d[:, 1])  # clockwise from north
     lat, lon, alt = geodetic if geodetic is not None else (np.full(n, np.nan),) * 3
     return FlownTrack(
         t_s=t,
@@ -154,5 +152,5 @@ def ideal_track(
         reason="",
         airframe="ideal",
         output_hz=output_hz,
-        waypoints_m=pts,
+        waypoints_m=np.asarray(waypoints_m, dtype=np.float64),
     )
