@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from flightsim.track import FlownTrack, ideal_track
 from planning import PlanOptions, plan
@@ -114,49 +113,8 @@ def ideal_flight(
     """The perfect flyer: along ``plan.waypoints_m`` at ``V`` and ``H``, sampled at
     ``[flight] output_hz`` plus one sample on every waypoint (so the chords are the plan)."""
     del rng  # a perfect flyer draws nothing
-    return polyline_flight(
+    return ideal_track(
         plan.waypoints_m, scenario.uav.speed_mps, scenario.uav.altitude_m, scenario.flight.output_hz
-    )
-
-
-def polyline_flight(
-    waypoints_m: NDArray[np.float64], speed_mps: float, altitude_m: float, output_hz: float = 20.0
-) -> FlownTrack:
-    """:func:`flightsim.track.ideal_track` with a sample added on every waypoint.
-
-    ``waypoints_m`` ``(P, 2)``, P >= 2, consecutive points distinct."""
-    pts = np.asarray(waypoints_m, dtype=np.float64)
-    base = ideal_track(pts, speed_mps, altitude_m, output_hz)
-    if len(pts) < 3:
-        return base
-    seg = np.hypot(*np.diff(pts, axis=0).T)
-    t_wp = np.concatenate([[0.0], np.cumsum(seg)]) / speed_mps
-    t = np.union1d(base.t_s, t_wp)
-    t = t[np.concatenate([[True], np.diff(t) > 1e-9])]
-    xy = np.column_stack([np.interp(t, t_wp, pts[:, 0]), np.interp(t, t_wp, pts[:, 1])])
-    leg = np.clip(np.searchsorted(t_wp, t, side="right") - 1, 0, len(pts) - 2)
-    n = len(t)
-    pos = np.column_stack([xy, np.full(n, altitude_m)])
-    d = pts[leg + 1] - pts[leg]
-    norm = np.hypot(d[:, 0], d[:, 1])
-    u = d / np.where(norm > 0, norm, 1.0)[:, None]
-    vel = np.column_stack([u * speed_mps, np.zeros(n)])
-    heading = np.arctan2(d[:, 0], d[:, 1])
-    nan = np.full(n, np.nan)
-    return dataclasses.replace(
-        base,
-        t_s=t,
-        pos_enu_m=pos,
-        lat_deg=nan,
-        lon_deg=nan.copy(),
-        alt_m=nan.copy(),
-        vel_enu_mps=vel,
-        air_vel_enu_mps=vel.copy(),
-        airspeed_mps=np.full(n, speed_mps),
-        attitude_rad=np.column_stack([np.zeros(n), np.zeros(n), heading]),
-        nav_pos_enu_m=pos.copy(),
-        leg=leg.astype(np.int64),
-        cross_track_m=np.zeros(n),
     )
 
 

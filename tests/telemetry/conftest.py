@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from flightsim.track import FlownTrack
+from flightsim.track import FlownTrack, ideal_track
 from scenarios.model import Scenario, load_text
-from scenarios.runner import polyline_flight
 
 SCENARIO_TOML = """
 name = "telemetry-test"
@@ -61,7 +60,7 @@ def polyline_track(
     waypoints_m: NDArray[np.float64], speed_mps: float, altitude_m: float, hz: float = 20.0
 ) -> FlownTrack:
     """An exactly flown polyline (a sample on every waypoint)."""
-    return polyline_flight(waypoints_m, speed_mps, altitude_m, hz)
+    return ideal_track(waypoints_m, speed_mps, altitude_m, hz)
 
 
 @pytest.fixture(scope="session")
