@@ -49,6 +49,8 @@ LEAVE_AREA_MARGIN_M = 1000.0
 
 #: a planted dive holds the elevator this far nose-down (normalised) at full throttle
 _DIVE_ELEVATOR = 0.4
+#: ... and a multirotor's pitch command sticks at this nose-down angle (rad)
+_MR_DIVE_PITCH_RAD = math.radians(65.0)  # beyond what 2:1 thrust can hold level
 # the 1-cosine gust's profile (s): rise, hold, decay
 _GUST_RISE_S = 2.0
 _GUST_STEADY_S = 2.0
@@ -59,8 +61,10 @@ _GUST_DECAY_S = 2.0
 class Fault:
     """A planted failure (for tests and demonstrations).
 
-    ``dive``: elevator held 40% nose-down and full throttle from ``at_s``; ``engine-out``: throttle
-    cut from ``at_s``; ``nan``: a NaN written into JSBSim's wind at ``at_s``.
+    Fixed-wing: ``dive`` holds the elevator 40% nose-down at full throttle from ``at_s``,
+    ``engine-out`` cuts the throttle. Multirotor: ``dive`` sticks the pitch command at 65
+    degrees nose-down, ``engine-out`` cuts the thrust. Both: ``nan`` writes a NaN into
+    JSBSim's wind at ``at_s``.
     """
 
     kind: FaultKind
@@ -338,7 +342,12 @@ class _Flight:
                         thr = 0.0
                     ac.set_surfaces(ail, elev, rud, thr)
                 else:
-                    ac.set_attitude_command(*cmd)
+                    roll, pitch, yaw_rate, thrust = cmd
+                    if active and fault is not None and fault.kind == "dive":
+                        pitch = -_MR_DIVE_PITCH_RAD  # stuck nose-down: lift lost to the tilt
+                    elif active and fault is not None and fault.kind == "engine-out":
+                        thrust = 0.0  # power lost
+                    ac.set_attitude_command(roll, pitch, yaw_rate, thrust)
                 if active and fault is not None and fault.kind == "nan":
                     ac.inject_nan()
                     fault = None
@@ -367,7 +376,7 @@ class _Flight:
         )  # fmt: skip
         if not math.isfinite(total):
             return "diverged", f"the simulation state became NaN/infinite at t = {t:.2f} s", stall_s
-        crash_h = 1.5 if af.kind == "fixed-wing" else 0.3
+        crash_h = 1.5 if af.kind == "fixed-wing" else 1.0  # metres: about where gear touches
         if st.h_agl_m < crash_h:
             return (
                 "crashed",

@@ -68,3 +68,11 @@ def test_multirotor_nan_diverges() -> None:
     sc = scenario(uav={"airframe": "quad", "speed_mps": 10.0})
     tr = flight(LEG, sc, time_limit_s=8.0, fault=Fault("nan", at_s=1.0))
     _ended_early(tr, "diverged")
+
+
+@pytest.mark.parametrize("kind", ["engine-out", "dive"])
+def test_multirotor_power_loss_or_dive_crashes(kind: str) -> None:
+    sc = scenario(uav={"airframe": "quad", "speed_mps": 10.0})
+    tr = flight(LEG, sc, fault=Fault(kind, at_s=2.0))  # type: ignore[arg-type]
+    _ended_early(tr, "crashed")
+    assert tr.pos_enu_m[-1, 2] < 1.5
