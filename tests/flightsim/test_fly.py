@@ -94,10 +94,13 @@ def test_bend_overshoots_no_more_than_the_turn_radius_predicts(bend: FlownTrack)
     r_plan = planned_turn_radius_m(af, 50.0)  # what guidance flies: 573 m
     assert r_plan == pytest.approx(50.0**2 / (G_MPS2 * math.tan(0.8 * af.bank_limit_rad)))
     d = distance_to_polyline(bend.pos_enu_m[:, :2], BEND)
-    # a fillet of radius R cuts the corner by R (sqrt 2 - 1); no aircraft limited to r_min
-    # can cut less without overshooting, and guidance plans r_plan
-    cut = math.sqrt(2.0) - 1.0
-    assert cut * r_min * 0.9 <= d.max() <= cut * r_plan * 1.1 + 10.0
+    # a fillet of radius R tangent to both legs of a 90-degree bend strays R (1 - 1/sqrt 2)
+    # from them at its middle (and passes R (sqrt 2 - 1) inside the corner point); no
+    # aircraft limited to r_min can stray less without overshooting, and guidance plans r_plan
+    cut = 1.0 - 1.0 / math.sqrt(2.0)
+    assert cut * r_min * 0.9 <= d.max() <= cut * r_plan * 1.1
+    corner = np.hypot(*(bend.pos_enu_m[:, :2] - BEND[1]).T).min()
+    assert corner == pytest.approx((math.sqrt(2.0) - 1.0) * r_plan, rel=0.1)
     # outside the new leg (east of x = 3500, the outside of a left turn) by little
     on_new = bend.leg == 1
     assert (bend.pos_enu_m[on_new, 0] - 3500.0).max() <= 0.05 * r_min
