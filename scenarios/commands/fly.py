@@ -172,7 +172,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a directory")
 
-    from flightsim import FlyOptions, fly, save_track
+    from flightsim.simulate import FlyOptions, fly
+    from flightsim.trackio import save_track
     from planning import PlanOptions, plan
 
     options = FlyOptions(airframe=args.airframe)
