@@ -36,10 +36,10 @@ def _wind(text: str) -> tuple[float, float]:
         e, n = (float(p) for p in parts)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"--wind-mps: expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
+            f"expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
         ) from None
     if not (math.isfinite(e) and math.isfinite(n)):
-        raise argparse.ArgumentTypeError(f"--wind-mps: must be finite, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
     return e, n
 
 
@@ -47,9 +47,9 @@ def _seed(text: str) -> int:
     try:
         v = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--seed: not an integer: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
     if v < 0:
-        raise argparse.ArgumentTypeError(f"--seed: must be >= 0, got {v}")
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
     return v
 
 
