@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -10,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planning import paper_dp
+from planning import bottleneck, exact, grid_exact, paper_dp
 from planning.checker import check_path
 from planning.problem import Problem, problem_from
 from planning.records import Plan
@@ -24,6 +25,10 @@ class PlanOptions:
 
     cell_m: float | None = None
     neighbor_range: int = 3
+    #: ``exact``: samples per coverage circle in its graph (``None``: its default).
+    samples_per_circle: int | None = None
+    #: ``exact``: slide the bends to the continuous optimum (off: the graph path).
+    polish: bool = True
 
 
 @dataclass(frozen=True)
@@ -46,10 +51,43 @@ def _paper_dp(problem: Problem, options: PlanOptions) -> PlannerResult:
     return PlannerResult(pts, stats, reason)
 
 
+def _grid_exact(problem: Problem, options: PlanOptions) -> PlannerResult:
+    cell = options.cell_m if options.cell_m is not None else problem.speed_mps * 1.0
+    pts, stats, reason = grid_exact.solve(problem, cell, options.neighbor_range)
+    return PlannerResult(pts, stats, reason)
+
+
+def _exact(problem: Problem, options: PlanOptions) -> PlannerResult:
+    if options.samples_per_circle is not None and options.samples_per_circle < 4:
+        raise InputError(
+            f"--samples-per-circle: must be >= 4, got {options.samples_per_circle!r}"
+        )
+    pts, stats, reason = exact.solve(problem, options.samples_per_circle, options.polish)
+    return PlannerResult(pts, stats, reason)
+
+
 PLANNERS: dict[str, PlannerFn] = {
+    "exact": _exact,
+    "grid-exact": _grid_exact,
     "paper-dp": _paper_dp,
 }
-DEFAULT_METHOD = "paper-dp"
+DEFAULT_METHOD = "exact"
+
+
+def min_feasible_disconnect_s(problem: Problem) -> float:
+    """The smallest ``tau_max`` (s) for which the mission has a path (``inf`` if none).
+
+    Without ``tau_min``: the bottleneck path value, exact (:mod:`planning.bottleneck`). With
+    ``tau_min``: the smallest limit at which ``exact``'s graph has a path, found by bisection
+    from that lower bound (to 0.1% or 0.01 s).
+    """
+    if problem.min_reconnect_m > 0.0:
+        return exact.min_feasible_disconnect_m(problem) / problem.speed_mps
+    return bottleneck.solve(problem).value_m / problem.speed_mps
+
+
+def _or_none(v: float) -> float | None:
+    return v if np.isfinite(v) else None
 
 
 def plan(scenario: Scenario, method: str = DEFAULT_METHOD, options: PlanOptions | None = None) -> Plan:
@@ -61,7 +99,9 @@ def plan(scenario: Scenario, method: str = DEFAULT_METHOD, options: PlanOptions 
     t0 = time.perf_counter()
     result = PLANNERS[method](problem, options)
     elapsed = time.perf_counter() - t0
-    return _finish(scenario, problem, method, result, elapsed)
+    plan_ = _finish(scenario, problem, method, result, elapsed)
+    limit = _or_none(min_feasible_disconnect_s(problem))
+    return dataclasses.replace(plan_, min_feasible_disconnect_s=limit)
 
 
 def _finish(

@@ -34,12 +34,12 @@ AP_MAX_ITER = 20_000
 
 
 @njit(cache=True)
-def _in_box(x, y, w, h):  # type: ignore[no-untyped-def]
+def _in_box(x, y, w, h):
     return 0.0 <= x <= w and 0.0 <= y <= h
 
 
 @njit(cache=True)
-def project_clipped(x, y, cx, cy, r, w, h):  # type: ignore[no-untyped-def]
+def project_clipped(x, y, cx, cy, r, w, h):
     """Nearest point to ``(x, y)`` of the disk ``(cx, cy, r)`` clipped to ``[0, w] x [0, h]``
     (assumed non-empty). Exact: the candidates are the point itself, its projection on the
     disk, and its projections on the four edge chords ``edge ∩ disk``."""
@@ -96,7 +96,7 @@ def project_clipped(x, y, cx, cy, r, w, h):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def clipped_distance(ax, ay, ar, bx, by, br, w, h):  # type: ignore[no-untyped-def]
+def clipped_distance(ax, ay, ar, bx, by, br, w, h):
     """Distance between two clipped disks and a pair of nearest points
     ``(dist, px, py, qx, qy)``; ``p`` in the first set, ``q`` in the second."""
     dx = bx - ax
@@ -128,7 +128,7 @@ def clipped_distance(ax, ay, ar, bx, by, br, w, h):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True)
-def _weights(cx, cy, r, sx, sy, fx, fy, w, h):  # type: ignore[no-untyped-def]
+def _weights(cx, cy, r, sx, sy, fx, fy, w, h):
     k = cx.shape[0]
     n = k + 2
     wt = np.full((n, n), np.inf)
@@ -168,7 +168,7 @@ def _weights(cx, cy, r, sx, sy, fx, fy, w, h):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _minimax(wt, s, f):  # type: ignore[no-untyped-def]
+def _minimax(wt, s, f):
     n = wt.shape[0]
     best = np.full(n, np.inf)
     prev = np.full(n, -1, dtype=np.int64)

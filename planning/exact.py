@@ -30,6 +30,7 @@ stretch of any length can be made of chords inside a disk.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning import bottleneck
+from planning._polyline import harmonise_lengths
 from planning._search_kernels import graph_search
 from planning.checker import check_path
 from planning.problem import Problem
@@ -49,6 +51,8 @@ POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m).
 POLISH_TOL_M = 1e-7
 POLISH_MAX_ROUNDS = 400
+#: Epsilon-dominance (m) of the stage-1 labels under tau_min (the polish is exact).
+TAU_MIN_LABEL_EPS_M = 0.5
 #: Area test slack (m), as in the checker.
 AREA_TOL_M = 1e-7
 
@@ -71,8 +75,9 @@ class _Nodes:
     cb: list[int]
     tb: list[float]
 
-    def add(self, x: float, y: float, ca: int = -1, ta: float = 0.0, cb: int = -1,
-            tb: float = 0.0) -> None:
+    def add(
+        self, x: float, y: float, ca: int = -1, ta: float = 0.0, cb: int = -1, tb: float = 0.0
+    ) -> None:
         self.x.append(float(x))
         self.y.append(float(y))
         self.ca.append(ca)
@@ -118,7 +123,7 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _N
                         nodes.add(x, ey, int(k), math.atan2(ey - cy[k], x - cx[k]))
     # circle-circle intersections
     for a_i, a in enumerate(idx):
-        for b in idx[a_i + 1:]:
+        for b in idx[a_i + 1 :]:
             dx, dy = cx[b] - cx[a], cy[b] - cy[a]
             dc = math.hypot(dx, dy)
             if dc == 0.0 or dc >= r[a] + r[b] or dc <= abs(r[a] - r[b]):
@@ -129,13 +134,19 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _N
             for sg in (-1.0, 1.0):
                 x, y = mx - sg * half * dy / dc, my + sg * half * dx / dc
                 if _inside(x, y, w, h):
-                    nodes.add(x, y, int(a), math.atan2(y - cy[a], x - cx[a]),
-                              int(b), math.atan2(y - cy[b], x - cx[b]))
+                    nodes.add(
+                        x,
+                        y,
+                        int(a),
+                        math.atan2(y - cy[a], x - cx[a]),
+                        int(b),
+                        math.atan2(y - cy[b], x - cx[b]),
+                    )
     # nearest points of clipped disks within d_max (the bottleneck path's own points)
     kk = len(r)
     wt, pts = bn.weights_m, bn.points_m
     for a_i, a in enumerate(idx):
-        for b in list(idx[a_i + 1:]) + [kk, kk + 1]:
+        for b in list(idx[a_i + 1 :]) + [kk, kk + 1]:
             if not wt[a, b] <= d_max:
                 continue
             if wt[a, b] == 0.0 and b < kk:
@@ -157,31 +168,113 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _N
 
 
 def _search(
-    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64],
-    layer: NDArray[np.int64], skip: int, finish: int,
-) -> tuple[NDArray[np.int64], float, int, int]:
-    path, length, labels, edges = graph_search(
-        x, y, layer, skip, 0, finish, problem.cx, problem.cy, problem.r,
-        problem.max_disconnect_m, problem.min_reconnect_m, MAX_LABELS,
+    problem: Problem,
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    layer: NDArray[np.int64],
+    skip: int,
+    finish: int,
+    eps: float = 0.0,
+) -> tuple[NDArray[np.int64], NDArray[np.float64], float, int, int]:
+    path, pads, length, labels, edges = graph_search(
+        x,
+        y,
+        layer,
+        skip,
+        0,
+        finish,
+        problem.cx,
+        problem.cy,
+        problem.r,
+        problem.max_disconnect_m,
+        problem.min_reconnect_m,
+        True,
+        eps,
+        MAX_LABELS,
     )
-    return path, float(length), int(labels), int(edges)
+    return path, pads, float(length), int(labels), int(edges)
+
+
+def detour(problem: Problem, x: float, y: float, pad_m: float) -> list[tuple[float, float]]:
+    """Waypoints of an out-and-back detour of total length ``pad_m`` (m) from the covered
+    point ``(x, y)`` inside the disk that covers it most deeply (and inside the area), ending
+    back at ``(x, y)``; the point itself is not included at the start."""
+    if pad_m <= 0.0:
+        return []
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    depth = r - np.hypot(x - cx, y - cy)
+    k = int(np.argmax(depth))
+    w, h = problem.width_m, problem.height_m
+    best: tuple[float, float, float] | None = None
+    # try the direction to the centre first, then a fan of others
+    base = math.atan2(cy[k] - y, cx[k] - x) if depth[k] < r[k] else 0.0
+    for j in range(16):
+        ang = base + (math.pi / 8.0) * ((j + 1) // 2) * (1 if j % 2 else -1)
+        ux, uy = math.cos(ang), math.sin(ang)
+        # inside the disk: |p + t u - c| <= r
+        px, py = x - cx[k], y - cy[k]
+        b = px * ux + py * uy
+        disc = b * b - (px * px + py * py - r[k] ** 2)
+        if disc <= 0.0:
+            continue
+        t = -b + math.sqrt(disc)
+        for lim, comp, pos in ((w, ux, x), (h, uy, y)):
+            if comp > 0:
+                t = min(t, (lim - pos) / comp)
+            elif comp < 0:
+                t = min(t, -pos / comp)
+        t *= 0.9
+        if best is None or t > best[0]:
+            best = (t, ux, uy)
+        if t >= pad_m / 2.0:
+            break
+    if best is None or best[0] <= 0.0:
+        return []
+    t, ux, uy = best
+    trips = max(1, math.ceil(pad_m / (2.0 * t)))
+    leg = pad_m / (2.0 * trips)
+    far = (x + leg * ux, y + leg * uy)
+    out: list[tuple[float, float]] = []
+    for _ in range(trips):
+        out += [far, (x, y)]
+    return out
+
+
+def with_detours(
+    problem: Problem, pts: NDArray[np.float64], pads: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Insert the padding detours after each waypoint that has one."""
+    out: list[tuple[float, float]] = []
+    for (x, y), pad in zip(pts, pads, strict=True):
+        out.append((float(x), float(y)))
+        out += detour(problem, float(x), float(y), float(pad))
+    return np.array(out, dtype=np.float64)
 
 
 def _polish(
     problem: Problem, nodes: _Nodes, path: list[int], window0: float
-) -> tuple[NDArray[np.float64], int]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """Stage 2: slide the bends along their circles. Returns waypoints and rounds used."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
     # one record per bend: [x, y, ca, ta, cb, tb, window_a, window_b]
     bends = [
-        [nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i],
-         window0, window0]
+        [
+            nodes.x[i],
+            nodes.y[i],
+            nodes.ca[i],
+            nodes.ta[i],
+            nodes.cb[i],
+            nodes.tb[i],
+            window0,
+            window0,
+        ]
         for i in path
     ]
     m = POLISH_SIDE
     rounds = 0
     best_len = math.inf
+    pads = np.zeros(len(bends))
     for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
         xs: list[float] = []
         ys: list[float] = []
@@ -211,7 +304,7 @@ def _polish(
                         ls.append(li)
                         src.append((li, slot, k))
         finish = len(xs) - 1
-        p, length, _, _ = _search(
+        p, pads, length, _, _ = _search(
             problem, np.array(xs), np.array(ys), np.array(ls, dtype=np.int64), 2, finish
         )
         if len(p) == 0:  # cannot happen: the current path is in the corridor
@@ -224,8 +317,7 @@ def _polish(
                 c = int(b[2 + 2 * slot])
                 win = b[6 + slot]
                 t = b[3 + 2 * slot] + win * k / m
-                b = [xs[int(q)], ys[int(q)], c, t, -1, 0.0,
-                     win if abs(k) == m else win * 0.5, 0.0]
+                b = [xs[int(q)], ys[int(q)], c, t, -1, 0.0, win if abs(k) == m else win * 0.5, 0.0]
             else:
                 b[6] *= 0.5
                 b[7] *= 0.5
@@ -241,11 +333,14 @@ def _polish(
                     widest = max(widest, b[6 + slot] * r[c])
         if widest < POLISH_TOL_M and not improved:
             break
-    return np.array([[b[0], b[1]] for b in bends], dtype=np.float64), rounds
+    return np.array([[b[0], b[1]] for b in bends], dtype=np.float64), pads, rounds
 
 
 def solve(
-    problem: Problem, samples_per_circle: int | None = None, polish: bool = True
+    problem: Problem,
+    samples_per_circle: int | None = None,
+    polish: bool = True,
+    label_eps_m: float | None = None,
 ) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
     """The continuous shortest feasible path.
 
@@ -258,6 +353,10 @@ def solve(
         :func:`default_samples`).
     polish
         Run stage 2 (sliding the bends); without it the result is the stage-1 graph path.
+    label_eps_m
+        Epsilon-dominance (m) of the stage-1 labels under ``tau_min`` (default
+        :data:`TAU_MIN_LABEL_EPS_M`; 0 for the exact graph optimum). Unused without
+        ``tau_min``, where one label per node is exact.
 
     Returns
     -------
@@ -268,31 +367,36 @@ def solve(
     """
     bn = bottleneck.solve(problem)
     use = bottleneck.usable_disks(problem)
-    samples = samples_per_circle if samples_per_circle is not None else default_samples(
-        int(use.sum())
+    samples = (
+        samples_per_circle if samples_per_circle is not None else default_samples(int(use.sum()))
     )
     stats: dict[str, Any] = {"samples_per_circle": int(samples), "bottleneck_m": bn.value_m}
     d_max = problem.max_disconnect_m
     if bn.value_m > d_max:
-        return None, stats, (
-            f"no path exists: some outage must last {bn.value_m:.1f} m "
-            f"> limit {d_max:.1f} m"
+        return (
+            None,
+            stats,
+            (f"no path exists: some outage must last {bn.value_m:.1f} m > limit {d_max:.1f} m"),
         )
+    label_eps = 0.0
+    if problem.min_reconnect_m > 0.0:
+        label_eps = TAU_MIN_LABEL_EPS_M if label_eps_m is None else label_eps_m
     nodes = build_nodes(problem, samples, bn)
     x, y = np.array(nodes.x), np.array(nodes.y)
     layer = np.full(len(x), -1, dtype=np.int64)
-    path, length, labels, edges = _search(problem, x, y, layer, 0, 1)
+    path, pads, length, labels, edges = _search(problem, x, y, layer, 0, 1, label_eps)
     stats.update(graph_nodes=len(x), graph_edges=edges, labels=labels)
     if len(path) == 0:
         if labels >= MAX_LABELS:
             return None, stats, f"exact: gave up after {MAX_LABELS} labels"
         return None, stats, "exact: no feasible path in the graph"
     stats["graph_length_m"] = length
-    coarse = np.column_stack([x[path], y[path]])
+    coarse = harmonise_lengths(with_detours(problem, np.column_stack([x[path], y[path]]), pads))
     if not polish:
         stats["polish_rounds"] = 0
         return coarse, stats, ""
-    pts, rounds = _polish(problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples)
+    pts, pads, rounds = _polish(problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples)
+    pts = harmonise_lengths(with_detours(problem, pts, pads))
     stats["polish_rounds"] = rounds
     area = (problem.width_m, problem.height_m)
     chk = check_path(pts, problem.disks_m, area)
@@ -300,3 +404,37 @@ def solve(
         stats["polish_fallback"] = True
         return coarse, stats, ""
     return pts, stats, ""
+
+
+def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = 32) -> float:
+    """Smallest ``d_max`` (m) for which the stage-1 graph has a feasible path, honouring
+    ``tau_min``: bisection from the bottleneck value (a lower bound) to 0.1% or 0.01 s of
+    flight. Without ``tau_min`` use :func:`planning.bottleneck.solve`, which is exact.
+    ``inf`` when no limit up to four times the area's perimeter gives a path."""
+    bn = bottleneck.solve(problem)
+
+    def feasible(d_max_m: float) -> bool:
+        p = dataclasses.replace(problem, max_disconnect_m=d_max_m)
+        nodes = build_nodes(p, samples_per_circle, bn)
+        x, y = np.array(nodes.x), np.array(nodes.y)
+        path, *_ = _search(p, x, y, np.full(len(x), -1, dtype=np.int64), 0, 1, TAU_MIN_LABEL_EPS_M)
+        return len(path) > 0
+
+    lo = bn.value_m
+    if feasible(lo):
+        return lo
+    cap = 8.0 * (problem.width_m + problem.height_m)
+    hi = max(2.0 * lo, problem.speed_mps)
+    while not feasible(hi):
+        lo = hi
+        hi *= 2.0
+        if hi > cap:
+            return math.inf
+    tol = max(1e-3 * lo, 0.01 * problem.speed_mps) * 0.5
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if feasible(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi

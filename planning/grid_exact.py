@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning._kernels import buffers
+from planning._polyline import harmonise_lengths
 from planning._search_kernels import grid_search, point_covered, step_state
 from planning.grid import build_grid
 from planning.problem import Problem
@@ -78,8 +79,24 @@ def solve(
     if m_r <= 0.0:
         c = 0.0
     nodes, d, labels = grid_search(
-        grid.nx, grid.cell_m, grid.offsets, grid.step_m, grid.profile, grid.start,
-        grid.finish, fx, fy, cov, c, run, cx, cy, r, d_max, m_r, MAX_LABELS,
+        grid.nx,
+        grid.cell_m,
+        grid.offsets,
+        grid.step_m,
+        grid.profile,
+        grid.start,
+        grid.finish,
+        fx,
+        fy,
+        cov,
+        c,
+        run,
+        cx,
+        cy,
+        r,
+        d_max,
+        m_r,
+        MAX_LABELS,
     )
     stats["labels"] = int(labels)
     if len(nodes) == 0:
@@ -92,4 +109,4 @@ def solve(
         pts.insert(0, (sx, sy))
     if pts[-1] != (fx, fy):
         pts.append((fx, fy))
-    return np.array(pts, dtype=np.float64), stats, ""
+    return harmonise_lengths(np.array(pts, dtype=np.float64)), stats, ""

@@ -12,8 +12,9 @@ from scenarios.model import Scenario, from_mapping
 PAPER_LINK = {"ref_snr_db": 80.0, "min_snr_db": 26.02}
 
 
-def ref_snr_for_radius(radius_m: float, altitude_m: float = 90.0, height_m: float = 12.5,
-                       min_snr_db: float = 26.02) -> float:
+def ref_snr_for_radius(
+    radius_m: float, altitude_m: float = 90.0, height_m: float = 12.5, min_snr_db: float = 26.02
+) -> float:
     """The ``ref_snr_db`` that gives a coverage radius of ``radius_m``."""
     return float(min_snr_db + 10.0 * np.log10(radius_m**2 + (altitude_m - height_m) ** 2))
 
@@ -56,17 +57,39 @@ def map2_like(tau_max_s: float = 2.0, tau_min_s: float = 0.0) -> Scenario:
     xs = (1200.0, 2260.0, 3320.0)
     ys = (500.0, 1560.0, 2620.0)
     st = [(x - (150.0 if j == 1 else 0.0), y) for j, y in enumerate(ys) for x in xs]
-    return scenario(st, (2300.0, 2300.0), (3750.0, 2750.0), tau_max_s=tau_max_s,
-                    tau_min_s=tau_min_s, name="map2-like")
+    return scenario(
+        st,
+        (2300.0, 2300.0),
+        (3750.0, 2750.0),
+        tau_max_s=tau_max_s,
+        tau_min_s=tau_min_s,
+        name="map2-like",
+    )
 
 
-def random_scenario(rng: np.random.Generator, k: int, *, width: float = 3000.0,
-                    height: float = 2500.0, radius: tuple[float, float] = (250.0, 600.0),
-                    tau_max_s: float = 4.0, tau_min_s: float = 0.0) -> Scenario:
+def random_scenario(
+    rng: np.random.Generator,
+    k: int,
+    *,
+    width: float = 3000.0,
+    height: float = 2500.0,
+    radius: tuple[float, float] = (250.0, 600.0),
+    tau_max_s: float = 4.0,
+    tau_min_s: float = 0.0,
+) -> Scenario:
     """``k`` stations with random positions and radii, random endpoints (seeded by ``rng``)."""
     st = [(float(rng.uniform(0, width)), float(rng.uniform(0, height))) for _ in range(k)]
     rad = float(rng.uniform(*radius))
     start = (float(rng.uniform(0, width)), float(rng.uniform(0, height)))
     finish = (float(rng.uniform(0, width)), float(rng.uniform(0, height)))
-    return scenario(st, start, finish, width=width, height=height, tau_max_s=tau_max_s,
-                    tau_min_s=tau_min_s, radius_m=rad, name="random")
+    return scenario(
+        st,
+        start,
+        finish,
+        width=width,
+        height=height,
+        tau_max_s=tau_max_s,
+        tau_min_s=tau_min_s,
+        radius_m=rad,
+        name="random",
+    )
