@@ -54,6 +54,18 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="grid neighbour range n_r in cells [default: 3]",
     )
+    p.add_argument(
+        "--samples-per-circle",
+        type=int,
+        metavar="M",
+        help="exact: samples on each coverage circle in its graph "
+        "[default: about 2000 nodes in all, 16-96 per circle]",
+    )
+    p.add_argument(
+        "--no-polish",
+        action="store_true",
+        help="exact: return the graph path without sliding its bends",
+    )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -64,7 +76,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def plan_from_args(args: argparse.Namespace) -> tuple[object, Plan]:
     scenario = with_mission_overrides(load_scenario(args.scenario), args)
-    options = PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range)
+    options = PlanOptions(
+        cell_m=args.cell_m,
+        neighbor_range=args.neighbor_range,
+        samples_per_circle=getattr(args, "samples_per_circle", None),
+        polish=not getattr(args, "no_polish", False),
+    )
     return scenario, plan(scenario, args.method, options)
 
 
