@@ -15,12 +15,13 @@ plan that brakes for each corner and stops at the finish, and a cross-track corr
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import NamedTuple
 
 import numpy as np
 
-from flightsim.airframes import G_MPS2, Airframe
+from flightsim.airframes import G_MPS2, Airframe, get_airframe
 from flightsim.control import FixedWingAutopilot, MultirotorController
 from flightsim.guidance import (
     Fillet,
@@ -33,6 +34,7 @@ from flightsim.guidance import (
     l1_length_m,
     leg_frame,
 )
+from planning.api import PlanOptions
 
 
 class Sensed(NamedTuple):
@@ -84,6 +86,26 @@ def planned_turn_radius_m(airframe: Airframe, ground_speed_mps: float) -> float:
     ``_TURN_BANK_FRACTION`` of the bank limit, leaving margin for the roll loop and gusts."""
     tan_bank = math.tan(_TURN_BANK_FRACTION * airframe.bank_limit_rad)
     return ground_speed_mps * ground_speed_mps / (G_MPS2 * tan_bank)
+
+
+def corner_radius_m(airframe: Airframe, ground_speed_mps: float) -> float:
+    """The radius the ``flyable`` planner rounds bends with: the fillet a fixed-wing's
+    guidance flies (:func:`planned_turn_radius_m`); 0 for a multirotor, which slows and turns
+    on the spot."""
+    if airframe.kind == "fixed-wing":
+        return planned_turn_radius_m(airframe, ground_speed_mps)
+    return 0.0
+
+
+def with_corner_radius(options: PlanOptions, airframe: str, speed_mps: float) -> PlanOptions:
+    """``options`` with the flyable planner's turn radius filled from ``airframe`` (a registry
+    name, or ``"ideal"`` for the perfect flyer: 0) unless the caller already set one."""
+    if options.flyable.turn_radius_m is not None:
+        return options
+    radius = 0.0 if airframe == "ideal" else corner_radius_m(get_airframe(airframe), speed_mps)
+    return dataclasses.replace(
+        options, flyable=dataclasses.replace(options.flyable, turn_radius_m=radius)
+    )
 
 
 class FixedWingPilot:

@@ -5,14 +5,15 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planning import bottleneck, exact, grid_exact, paper_dp
+from planning import bottleneck, exact, flyable, grid_exact, paper_dp
 from planning.checker import check_path
+from planning.flyable import FlyableOptions
 from planning.problem import Problem, problem_from
 from planning.records import Plan
 from scenarios.errors import InputError, PlanningError
@@ -29,6 +30,8 @@ class PlanOptions:
     samples_per_circle: int | None = None
     #: ``exact``: slide the bends to the continuous optimum (off: the graph path).
     polish: bool = True
+    #: ``flyable``: margins and the turn radius (callers fill the radius from the airframe).
+    flyable: FlyableOptions = field(default_factory=FlyableOptions)
 
 
 @dataclass(frozen=True)
@@ -59,15 +62,23 @@ def _grid_exact(problem: Problem, options: PlanOptions) -> PlannerResult:
 
 def _exact(problem: Problem, options: PlanOptions) -> PlannerResult:
     if options.samples_per_circle is not None and options.samples_per_circle < 4:
-        raise InputError(
-            f"--samples-per-circle: must be >= 4, got {options.samples_per_circle!r}"
-        )
+        raise InputError(f"--samples-per-circle: must be >= 4, got {options.samples_per_circle!r}")
     pts, stats, reason = exact.solve(problem, options.samples_per_circle, options.polish)
+    return PlannerResult(pts, stats, reason)
+
+
+def _flyable(problem: Problem, options: PlanOptions) -> PlannerResult:
+    def base(p: Problem) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
+        r = _exact(p, options)
+        return r.waypoints_m, r.stats, r.reason
+
+    pts, stats, reason = flyable.solve(problem, options.flyable, base)
     return PlannerResult(pts, stats, reason)
 
 
 PLANNERS: dict[str, PlannerFn] = {
     "exact": _exact,
+    "flyable": _flyable,
     "grid-exact": _grid_exact,
     "paper-dp": _paper_dp,
 }
@@ -90,7 +101,9 @@ def _or_none(v: float) -> float | None:
     return v if np.isfinite(v) else None
 
 
-def plan(scenario: Scenario, method: str = DEFAULT_METHOD, options: PlanOptions | None = None) -> Plan:
+def plan(
+    scenario: Scenario, method: str = DEFAULT_METHOD, options: PlanOptions | None = None
+) -> Plan:
     """Plan ``scenario`` with ``method`` and re-verify the path with the checker."""
     if method not in PLANNERS:
         raise InputError(f"--method: unknown method {method!r} (choose from {', '.join(PLANNERS)})")

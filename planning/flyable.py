@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from planning.checker import check_path
 from planning.problem import Problem
-from scenarios.errors import InputError
+from scenarios.errors import InputError, PlanningError
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,10 @@ class FlyableOptions:
 
     Parameters
     ----------
-    turn_radius_m : float
-        Radius the aircraft turns on at ``V`` (0: corners are flown sharp, as a multirotor can).
+    turn_radius_m : float or None
+        Radius the aircraft turns its corners on at ``V`` (0: flown sharp, as a multirotor
+        can). ``None`` until the caller fills it from the airframe
+        (:func:`flightsim.airframes.with_turn_radius`); planning with ``None`` is an error.
     margin_m : float
         Lateral margin: the rounded path must keep its outages within the limit on disks
         shrunk by this much (cross-track error, GNSS noise).
@@ -56,7 +58,7 @@ class FlyableOptions:
         Largest angle one chord of a rounded bend spans.
     """
 
-    turn_radius_m: float = 0.0
+    turn_radius_m: float | None = None
     margin_m: float = 15.0
     min_contact_s: float = 2.0
     slack_s: float = 1.0
@@ -64,6 +66,10 @@ class FlyableOptions:
     arc_step_deg: float = 5.0
 
     def validate(self) -> None:
+        if self.turn_radius_m is None:
+            raise PlanningError(
+                "flyable: the turn radius is not set (give --turn-radius-m or an airframe)"
+            )
         for name in ("turn_radius_m", "margin_m", "min_contact_s", "slack_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -144,6 +150,7 @@ def solve(
 ) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
     """Rounded waypoints that pass the margins, the stats, and a reason when none did."""
     options.validate()
+    radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps
     d_max = problem.max_disconnect_m
     reconnect = max(problem.min_reconnect_m, options.min_contact_s * v)
@@ -171,7 +178,7 @@ def solve(
         }
         if pts is None:
             return None, stats, f"flyable: no path with {shrink:g} m margins ({reason})"
-        rounded, tight = round_corners(pts, options.turn_radius_m, options.arc_step_deg)
+        rounded, tight = round_corners(pts, radius, options.arc_step_deg)
         stats["tight_bends"] = tight
         best = rounded
         c = check_path(rounded, check_disks, area)

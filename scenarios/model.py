@@ -330,7 +330,10 @@ def _coerce(value: Any, tp: Any, source: str, key: str) -> Any:
             raise ScenarioError(
                 source, key, f"must be an array of {len(parts)} numbers, got {value!r}"
             )
-        return tuple(_coerce(v, a, source, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, parts, strict=True)))
+        return tuple(
+            _coerce(v, a, source, f"{key}[{i}]")
+            for i, (v, a) in enumerate(zip(value, parts, strict=True))
+        )
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ScenarioError(source, key, f"must be a number, got {_tname(value)} {value!r}")

@@ -182,7 +182,12 @@ def run(
     fly_rng, link_rng = rng_streams(scenario.seed)
 
     t0 = time.perf_counter()
-    p = plan(scenario, options.method, options.plan_options)
+    plan_options = options.plan_options
+    if options.method == "flyable":
+        from flightsim.pilots import with_corner_radius
+
+        plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps)
+    p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 
     track: FlownTrack | None = None

@@ -18,7 +18,7 @@ from scenarios.commands._common import (
     table,
     with_mission_overrides,
 )
-from scenarios.commands.plan import add_plan_options
+from scenarios.commands.plan import add_plan_options, plan_options_from_args
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 
@@ -172,12 +172,14 @@ def run(args: argparse.Namespace) -> int:
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a directory")
 
+    from flightsim.pilots import with_corner_radius
     from flightsim.simulate import FlyOptions, fly
     from flightsim.trackio import save_track
-    from planning import PlanOptions, plan
+    from planning import plan
 
     options = FlyOptions(airframe=args.airframe)
-    p = plan(sc, args.method, PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range))
+    plan_options = with_corner_radius(plan_options_from_args(args), airframe.name, sc.uav.speed_mps)
+    p = plan(sc, args.method, plan_options)
     if not p.feasible or len(p.waypoints_m) < 2:
         print(f"infeasible: {p.reason or 'no feasible path'}; nothing to fly", file=sys.stderr)
         return EXIT_INFEASIBLE

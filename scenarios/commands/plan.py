@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+from flightsim.pilots import with_corner_radius
 from planning import PLANNERS, PlanOptions, plan
 from planning.api import DEFAULT_METHOD
+from planning.flyable import FlyableOptions
 from planning.records import Plan
 from scenarios.commands._common import (
     add_scenario_argument,
@@ -15,6 +17,7 @@ from scenarios.commands._common import (
     table,
     with_mission_overrides,
 )
+from scenarios.model import Scenario
 
 HELP = "plan the shortest path that keeps every outage within the limit"
 
@@ -66,6 +69,43 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="exact: return the graph path without sliding its bends",
     )
+    d = FlyableOptions()
+    p.add_argument(
+        "--turn-radius-m",
+        type=finite_float("--turn-radius-m"),
+        metavar="R",
+        help="flyable: corner radius (m) [default: what the airframe's guidance flies at V]",
+    )
+    p.add_argument(
+        "--margin-m",
+        type=finite_float("--margin-m"),
+        default=d.margin_m,
+        metavar="M",
+        help=f"flyable: lateral margin inside every disk (m) [default: {d.margin_m:g}]",
+    )
+    p.add_argument(
+        "--min-contact-s",
+        type=finite_float("--min-contact-s"),
+        default=d.min_contact_s,
+        metavar="T",
+        help=f"flyable: least time in coverage between outages (s) [default: {d.min_contact_s:g}]",
+    )
+
+
+def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
+    """The :class:`PlanOptions` of the options :func:`add_plan_options` added (the flyable
+    turn radius stays unset unless given: the airframe fills it, see ``with_corner_radius``)."""
+    return PlanOptions(
+        cell_m=args.cell_m,
+        neighbor_range=args.neighbor_range,
+        samples_per_circle=args.samples_per_circle,
+        polish=not args.no_polish,
+        flyable=FlyableOptions(
+            turn_radius_m=args.turn_radius_m,
+            margin_m=args.margin_m,
+            min_contact_s=args.min_contact_s,
+        ),
+    )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -74,13 +114,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def plan_from_args(args: argparse.Namespace) -> tuple[object, Plan]:
+def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
     scenario = with_mission_overrides(load_scenario(args.scenario), args)
-    options = PlanOptions(
-        cell_m=args.cell_m,
-        neighbor_range=args.neighbor_range,
-        samples_per_circle=getattr(args, "samples_per_circle", None),
-        polish=not getattr(args, "no_polish", False),
+    options = with_corner_radius(
+        plan_options_from_args(args), scenario.uav.airframe, scenario.uav.speed_mps
     )
     return scenario, plan(scenario, args.method, options)
 

@@ -8,7 +8,6 @@ import math
 from pathlib import Path
 from typing import get_args
 
-from planning import PlanOptions
 from scenarios.commands._common import (
     add_scenario_argument,
     finite_float,
@@ -17,7 +16,7 @@ from scenarios.commands._common import (
     table,
     with_mission_overrides,
 )
-from scenarios.commands.plan import add_plan_options
+from scenarios.commands.plan import add_plan_options, plan_options_from_args
 from scenarios.errors import InputError
 from scenarios.model import LinkModel, Scenario, Turbulence
 from scenarios.runner import IDEAL_AIRFRAME, RunOptions, RunResult
@@ -101,7 +100,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 def options_from_args(args: argparse.Namespace, out_dir: Path) -> RunOptions:
     return RunOptions(
         method=args.method,
-        plan_options=PlanOptions(cell_m=args.cell_m, neighbor_range=args.neighbor_range),
+        plan_options=plan_options_from_args(args),
         airframe=args.airframe,
         out_dir=out_dir,
         write_rrd=not args.no_rrd,

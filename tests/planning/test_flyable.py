@@ -86,6 +86,6 @@ def test_no_path_with_margins_is_reported() -> None:
 
 def test_options_are_validated() -> None:
     with pytest.raises(InputError, match="--margin-m"):
-        FlyableOptions(margin_m=-1.0).validate()
+        FlyableOptions(turn_radius_m=100.0, margin_m=-1.0).validate()
     with pytest.raises(InputError, match="--turn-radius-m"):
         FlyableOptions(turn_radius_m=math.inf).validate()
