@@ -22,7 +22,10 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 
 # tether run exits 4 when the flown track breaks the outage limit: a finding, not a failure
 demo: $(STAMP)
-	$(BIN)/tether run paper/map2 --out out/demo || [ $$? -eq 4 ]
+	@echo '== the optimum (exact), flown by the c172x =='
+	$(BIN)/tether run paper/map2 --out out/demo/exact || [ $$? -eq 4 ]
+	@echo '== the flyable plan, flown by the c172x =='
+	$(BIN)/tether run paper/map2 --method flyable --out out/demo/flyable
 
 test: $(TEST_STAMP)
 	$(BIN)/python -m pytest
