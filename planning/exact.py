@@ -46,6 +46,8 @@ from planning.problem import Problem
 
 #: Label budget of one search (a search that makes more gives up and says so).
 MAX_LABELS = 20_000_000
+#: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
+TIGHT_SAMPLES = 24
 #: Bend samples on each side of the current position in a polish round.
 POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m).
@@ -142,6 +144,29 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _N
                         int(b),
                         math.atan2(y - cy[b], x - cx[b]),
                     )
+    # dense samples where outage chords are tight: on each circle, the arc whose points lie
+    # within d_max of another disk (or of an uncovered start/finish) when that arc is short
+    base = 2.0 * math.pi / samples
+    targets = [(cx[b], cy[b], r[b]) for b in idx] + [
+        (px, py, 0.0) for px, py in (problem.start_m, problem.finish_m)
+    ]
+    for k in idx:
+        for tx, ty, tr in targets:
+            dc = math.hypot(tx - cx[k], ty - cy[k])
+            if dc <= r[k] + tr or dc - r[k] - tr > d_max:
+                continue
+            cos_half = (r[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * r[k] * dc)
+            if cos_half <= -1.0:
+                continue
+            half = math.acos(min(cos_half, 1.0))
+            if 2.0 * half / TIGHT_SAMPLES >= base:
+                continue
+            mid = math.atan2(ty - cy[k], tx - cx[k])
+            for q in range(TIGHT_SAMPLES + 1):
+                t = mid - half + 2.0 * half * q / TIGHT_SAMPLES
+                x, y = cx[k] + r[k] * math.cos(t), cy[k] + r[k] * math.sin(t)
+                if _inside(x, y, w, h):
+                    nodes.add(x, y, int(k), t)
     # nearest points of clipped disks within d_max (the bottleneck path's own points)
     kk = len(r)
     wt, pts = bn.weights_m, bn.points_m
@@ -280,37 +305,44 @@ def _polish(
         ys: list[float] = []
         ls: list[int] = []
         src: list[tuple[int, int, int]] = []  # (bend, circle slot 0/1/-1, k)
+        nb = len(bends)
         for li, b in enumerate(bends):
-            xs.append(b[0])
-            ys.append(b[1])
-            ls.append(li)
-            src.append((li, -1, 0))
-            if li == 0 or li == len(bends) - 1:
-                continue
-            for slot in (0, 1):
-                c = int(b[2 + 2 * slot])
-                if c < 0:
+            # every interior bend twice (entry and exit copies), so a touch can open into a
+            # chord; the corridor may skip either copy, or both (dropping the bend)
+            ends = li == 0 or li == nb - 1
+            copies = (0,) if li == 0 else (2 * nb - 3,) if li == nb - 1 else (2 * li - 1, 2 * li)
+            for lay in copies:
+                xs.append(b[0])
+                ys.append(b[1])
+                ls.append(lay)
+                src.append((li, -1, 0))
+                if ends:
                     continue
-                t0 = b[3 + 2 * slot]
-                win = b[6 + slot]
-                for k in range(-m, m + 1):
-                    if k == 0:
+                for slot in (0, 1):
+                    c = int(b[2 + 2 * slot])
+                    if c < 0:
                         continue
-                    t = t0 + win * k / m
-                    px, py = cx[c] + r[c] * math.cos(t), cy[c] + r[c] * math.sin(t)
-                    if _inside(px, py, w, h):
-                        xs.append(px)
-                        ys.append(py)
-                        ls.append(li)
-                        src.append((li, slot, k))
+                    t0 = b[3 + 2 * slot]
+                    win = b[6 + slot]
+                    for k in range(-m, m + 1):
+                        if k == 0:
+                            continue
+                        t = t0 + win * k / m
+                        px, py = cx[c] + r[c] * math.cos(t), cy[c] + r[c] * math.sin(t)
+                        if _inside(px, py, w, h):
+                            xs.append(px)
+                            ys.append(py)
+                            ls.append(lay)
+                            src.append((li, slot, k))
         finish = len(xs) - 1
-        p, pads, length, _, _ = _search(
-            problem, np.array(xs), np.array(ys), np.array(ls, dtype=np.int64), 2, finish
+        p, pads_p, length, _, _ = _search(
+            problem, np.array(xs), np.array(ys), np.array(ls, dtype=np.int64), 3, finish
         )
         if len(p) == 0:  # cannot happen: the current path is in the corridor
             break
-        new = []
-        for q in p:
+        new: list[list[float]] = []
+        new_pads: list[float] = []
+        for q, pad in zip(p, pads_p, strict=True):
             li, slot, k = src[int(q)]
             b = list(bends[li])
             if slot >= 0:
@@ -321,7 +353,12 @@ def _polish(
             else:
                 b[6] *= 0.5
                 b[7] *= 0.5
+            if new and new[-1][0] == b[0] and new[-1][1] == b[1]:
+                new_pads[-1] += float(pad)  # both copies at one point: one bend
+                continue
             new.append(b)
+            new_pads.append(float(pad))
+        pads = np.array(new_pads)
         bends = new
         improved = length < best_len - 1e-9
         best_len = min(best_len, length)
