@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -33,6 +34,16 @@ class PlanOptions:
     #: ``flyable``: margins and the turn radius (callers fill the radius from the airframe).
     flyable: FlyableOptions = field(default_factory=FlyableOptions)
 
+    def validate(self) -> None:
+        """Reject bad values whichever method will use them (the message names the option)."""
+        if self.cell_m is not None and not (math.isfinite(self.cell_m) and self.cell_m > 0):
+            raise InputError(f"--cell-m: must be a positive number of metres, got {self.cell_m!r}")
+        if self.neighbor_range < 1:
+            raise InputError(f"--neighbor-range: must be >= 1 cell, got {self.neighbor_range!r}")
+        if self.samples_per_circle is not None and self.samples_per_circle < 4:
+            raise InputError(f"--samples-per-circle: must be >= 4, got {self.samples_per_circle!r}")
+        self.flyable.validate(require_radius=False)
+
 
 @dataclass(frozen=True)
 class PlannerResult:
@@ -61,8 +72,6 @@ def _grid_exact(problem: Problem, options: PlanOptions) -> PlannerResult:
 
 
 def _exact(problem: Problem, options: PlanOptions) -> PlannerResult:
-    if options.samples_per_circle is not None and options.samples_per_circle < 4:
-        raise InputError(f"--samples-per-circle: must be >= 4, got {options.samples_per_circle!r}")
     pts, stats, reason = exact.solve(problem, options.samples_per_circle, options.polish)
     return PlannerResult(pts, stats, reason)
 
@@ -108,6 +117,7 @@ def plan(
     if method not in PLANNERS:
         raise InputError(f"--method: unknown method {method!r} (choose from {', '.join(PLANNERS)})")
     options = options or PlanOptions()
+    options.validate()
     problem = problem_from(scenario)
     t0 = time.perf_counter()
     result = PLANNERS[method](problem, options)

@@ -65,13 +65,16 @@ class FlyableOptions:
     max_rounds: int = 6
     arc_step_deg: float = 5.0
 
-    def validate(self) -> None:
-        if self.turn_radius_m is None:
+    def validate(self, require_radius: bool = True) -> None:
+        """Raise on a bad value; ``require_radius``: the turn radius must be set too."""
+        if self.turn_radius_m is None and require_radius:
             raise PlanningError(
                 "flyable: the turn radius is not set (give --turn-radius-m or an airframe)"
             )
         for name in ("turn_radius_m", "margin_m", "min_contact_s", "slack_s"):
             v = getattr(self, name)
+            if v is None:
+                continue
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(f"--{name.replace('_', '-')}: must be finite and >= 0, got {v!r}")
         if self.max_rounds < 1:

@@ -60,7 +60,7 @@ def test_recording_layout(run_dir) -> None:
     assert rec.application_id == "tether"
     assert (
         rec.recording_id
-        == f"tether:{result.scenario.name}:paper-dp:ideal:seed{result.scenario.seed}"
+        == f"tether:{result.scenario.name}:{result.plan.method}:ideal:seed{result.scenario.seed}"
     )
 
 
