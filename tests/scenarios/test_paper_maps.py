@@ -166,3 +166,49 @@ def test_map2_flat_from_7_to_10_units(map2: Scenario) -> None:
     lengths = [dp_length(map2, t) for t in (7, 8, 9, 10)]
     assert max(lengths) - min(lengths) < 1e-6 * lengths[0]
     assert dp_length(map2, 2) > 4 * lengths[0]
+
+
+# ------------------------------------------------- the same facts on the continuous optimum
+
+
+def exact_length(s: Scenario, tau_units: float) -> float:
+    p = plan(s.with_mission(max_disconnect_s=tau_units * UNIT_S), "exact")
+    assert p.feasible and p.length_m is not None, p.reason
+    return p.length_m
+
+
+def test_smallest_feasible_limits(map1: Scenario, map2: Scenario) -> None:
+    p1 = plan(map1, "exact")
+    assert p1.min_feasible_disconnect_s == pytest.approx(0.0, abs=1e-6)
+    p2 = plan(map2, "exact")
+    assert p2.min_feasible_disconnect_s is not None
+    assert 1.0 < p2.min_feasible_disconnect_s <= 2.0  # infeasible at 1 unit, feasible at 2
+    assert p2.min_feasible_disconnect_s * map2.uav.speed_mps == pytest.approx(
+        min(gaps(map2).values()), abs=0.5
+    )
+
+
+def test_exact_map1_flat_from_7_to_10_and_straight_when_unconstrained(map1: Scenario) -> None:
+    lengths = [exact_length(map1, t) for t in (7, 8, 9, 10)]
+    assert max(lengths) - min(lengths) < 1e-3 * lengths[0]
+    assert lengths[0] / straight(map1) - 1 == pytest.approx(0.008, abs=0.002)
+    assert exact_length(map1, 40) == pytest.approx(straight(map1), rel=1e-6)
+
+
+def test_exact_map2_twelve_units_crosses_the_neighbour_briefly(map2: Scenario) -> None:
+    p = plan(map2, "exact")  # 12 units
+    assert p.feasible and p.check is not None
+    assert p.check.length_m == pytest.approx(straight(map2), rel=1e-4)
+    middle = [c for c in p.check.connected if c.after_outage and not c.at_finish]
+    assert len(middle) == 1
+    stretch = middle[0]
+    assert covering(map2, point_at(p.waypoints_m, stretch.start_m + stretch.length_m / 2)) == [
+        "gbs-8"
+    ]
+    assert stretch.length_m < 1.5 * map2.uav.speed_mps  # about one time unit
+
+
+def test_exact_map2_flat_from_7_to_10_units(map2: Scenario) -> None:
+    lengths = [exact_length(map2, t) for t in (7, 8, 9, 10)]
+    assert max(lengths) - min(lengths) < 0.005 * lengths[0]
+    assert exact_length(map2, 2) > map2.area.width_m + map2.area.height_m
