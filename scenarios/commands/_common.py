@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
-from typing import Any
+from typing import Any, get_args
 
 from scenarios import library
 from scenarios.errors import InputError
-from scenarios.model import Scenario
+from scenarios.model import Scenario, Turbulence
 
 
 def add_scenario_argument(p: argparse.ArgumentParser, optional: bool = False) -> None:
@@ -67,3 +68,54 @@ def table(rows: list[tuple[str, str]]) -> str:
     """Two-column key/value table."""
     width = max((len(k) for k, _ in rows), default=0)
     return "\n".join(f"  {k.ljust(width)}  {v}" for k, v in rows)
+
+
+def _wind(text: str) -> tuple[float, float]:
+    try:
+        e, n = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
+        ) from None
+    if not (math.isfinite(e) and math.isfinite(n)):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return e, n
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    return v
+
+
+def add_flight_options(p: argparse.ArgumentParser) -> None:
+    """Disturbance and seed options shared by ``fly`` and ``run``."""
+    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
+    p.add_argument("--turbulence", choices=get_args(Turbulence), help="JSBSim turbulence level")
+    p.add_argument(
+        "--gnss-sigma-m",
+        type=finite_float("--gnss-sigma-m"),
+        metavar="S",
+        help="horizontal GNSS noise, 1 sigma (m)",
+    )
+    p.add_argument("--seed", type=_seed, metavar="N", help="random seed [default: the scenario's]")
+
+
+def with_flight_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """Apply the mission and :func:`add_flight_options` overrides (each validated)."""
+    sc = with_mission_overrides(scenario, args)
+    if args.wind_mps is not None:
+        sc = sc.with_changes("flight", wind_mps=args.wind_mps)
+    if args.turbulence is not None:
+        sc = sc.with_changes("flight", turbulence=args.turbulence)
+    if args.gnss_sigma_m is not None:
+        if args.gnss_sigma_m < 0:
+            raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
+        sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
+    if args.seed is not None:
+        sc = dataclasses.replace(sc, seed=args.seed)
+    return sc

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
@@ -12,11 +11,11 @@ from typing import Any
 import numpy as np
 
 from scenarios.commands._common import (
+    add_flight_options,
     add_scenario_argument,
-    finite_float,
     load_scenario,
     table,
-    with_mission_overrides,
+    with_flight_overrides,
 )
 from scenarios.commands.plan import add_plan_options, plan_options_from_args
 from scenarios.errors import InputError
@@ -26,31 +25,6 @@ HELP = "plan the scenario and fly the plan with a simulated airframe (JSBSim)"
 
 EXIT_INFEASIBLE = 3
 EXIT_FLIGHT_FAILED = 4
-
-_TURBULENCE = ("none", "light", "moderate", "severe")
-
-
-def _wind(text: str) -> tuple[float, float]:
-    parts = text.split(",")
-    try:
-        e, n = (float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
-        ) from None
-    if not (math.isfinite(e) and math.isfinite(n)):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-    return e, n
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -64,35 +38,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--airframe", metavar="NAME", help="airframe (tether airframes) [default: the scenario's]"
     )
-    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
-    p.add_argument("--turbulence", choices=_TURBULENCE, help="Dryden turbulence level")
-    p.add_argument(
-        "--gnss-sigma-m",
-        type=finite_float("--gnss-sigma-m"),
-        metavar="S",
-        help="horizontal GNSS noise, 1 sigma (m)",
-    )
-    p.add_argument("--seed", type=_seed, metavar="N", help="random seed [default: the scenario's]")
+    add_flight_options(p)
     p.add_argument("--out", metavar="DIR", help="write DIR/track.npz")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The scenario with the command line's overrides applied (each validated)."""
-    sc = with_mission_overrides(load_scenario(args.scenario), args)
-    if args.wind_mps is not None:
-        sc = sc.with_changes("flight", wind_mps=args.wind_mps)
-    if args.turbulence is not None:
-        sc = sc.with_changes("flight", turbulence=args.turbulence)
-    if args.gnss_sigma_m is not None:
-        if args.gnss_sigma_m < 0:
-            raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
-        sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
-    if args.seed is not None:
-        import dataclasses
-
-        sc = dataclasses.replace(sc, seed=args.seed)
-    return sc
+    return with_flight_overrides(load_scenario(args.scenario), args)
 
 
 class _Progress:

@@ -3,22 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
 from pathlib import Path
 from typing import get_args
 
 from scenarios.commands._common import (
+    add_flight_options,
     add_scenario_argument,
-    finite_float,
     load_scenario,
     print_json,
     table,
-    with_mission_overrides,
+    with_flight_overrides,
 )
 from scenarios.commands.plan import add_plan_options, plan_options_from_args
-from scenarios.errors import InputError
-from scenarios.model import LinkModel, Scenario, Turbulence
+from scenarios.model import LinkModel, Scenario
 from scenarios.runner import IDEAL_AIRFRAME, RunOptions, RunResult
 from scenarios.runner import run as run_job
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
@@ -28,19 +25,6 @@ HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, sum
 EXIT_INFEASIBLE = 3
 EXIT_FAIL = 4
 LINK_MODELS: tuple[LinkModel, ...] = get_args(LinkModel)
-TURBULENCE: tuple[Turbulence, ...] = get_args(Turbulence)
-
-
-def _wind(text: str) -> tuple[float, float]:
-    try:
-        e, n = (float(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--wind-mps: expected EAST,NORTH in m/s (e.g. 3,-1.5), got {text!r}"
-        ) from None
-    if not (math.isfinite(e) and math.isfinite(n)):
-        raise argparse.ArgumentTypeError(f"--wind-mps: must be finite, got {text!r}")
-    return e, n
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,14 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"airframe to fly (tether airframes), or '{IDEAL_AIRFRAME}' for a perfect flyer "
         "along the plan [default: the scenario's]",
     )
-    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
-    p.add_argument("--turbulence", choices=TURBULENCE, help="turbulence level")
-    p.add_argument(
-        "--gnss-sigma-m",
-        type=finite_float("--gnss-sigma-m"),
-        metavar="S",
-        help="horizontal GNSS noise, 1 sigma (m)",
-    )
+    add_flight_options(p)
     p.add_argument(
         "--link-model",
         choices=LINK_MODELS,
@@ -67,7 +44,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="link model along the flown track, overriding the scenario "
         f"({', '.join(LINK_MODELS)}); planning always uses free-space disks",
     )
-    p.add_argument("--seed", type=int, metavar="N", help="random seed, overriding the scenario")
     p.add_argument("--out", metavar="DIR", help="output folder [default: out/<scenario name>]")
     p.add_argument("--no-rrd", action="store_true", help="skip the rerun recording")
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
@@ -79,21 +55,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The scenario with the command line's overrides applied (each validated)."""
-    sc = with_mission_overrides(load_scenario(args.scenario), args)
+    sc = with_flight_overrides(load_scenario(args.scenario), args)
     if args.link_model is not None:
         sc = sc.with_changes("link", model=args.link_model)
-    if args.wind_mps is not None:
-        sc = sc.with_changes("flight", wind_mps=args.wind_mps)
-    if args.turbulence is not None:
-        sc = sc.with_changes("flight", turbulence=args.turbulence)
-    if args.gnss_sigma_m is not None:
-        if args.gnss_sigma_m < 0:
-            raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
-        sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
-    if args.seed is not None:
-        if args.seed < 0:
-            raise InputError(f"--seed: must be >= 0, got {args.seed}")
-        sc = dataclasses.replace(sc, seed=args.seed)
     return sc
 
 
