@@ -5,8 +5,9 @@ Usage: ``.venv/bin/python benchmarks/flight.py [--repeat N]``
 For each case the plan is made once (not timed); then ``fly`` is timed end to end (model
 load, trim, guidance, navigation filter, recording, geodesy) and, in the same run, the same
 model is stepped bare (``JsbsimAircraft.step``, the Python loop over ``FGFDMExec.run`` with
-no guidance) for the same number of integration steps. The best of ``--repeat`` runs is
-reported after a warm-up flight (imports and first-call costs are not flight time).
+no guidance) for the same number of integration steps, alternating the two so that machine
+noise hits both alike. The median of ``--repeat`` runs is reported after a warm-up flight
+(imports and first-call costs are not flight time).
 
 Cases: Map 2 as bundled (tau_max = 12 s, c172x at 50 m/s); Map 2 at tau_max = 2 s (the long
 zigzag, c172x); Map 2 with the quad at 20 m/s and tau_max = 30 s (the same 600 m outage limit
@@ -17,7 +18,7 @@ bare stepping (the ``cost`` column: fly wall time / bare wall time).
 from __future__ import annotations
 
 import argparse
-import math
+import statistics
 import sys
 import time
 from dataclasses import dataclass
@@ -89,7 +90,7 @@ def time_bare(sc: Scenario, steps: int, sim_hz: float) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3, help="runs per case; the best is kept")
+    ap.add_argument("--repeat", type=int, default=5, help="runs per case; the median is kept")
     args = ap.parse_args(argv)
     sim_hz = FlyOptions().sim_hz
     rates = ", ".join(f"{a.name} {a.guidance_hz:g} Hz" for a in AIRFRAMES.values())
@@ -103,18 +104,20 @@ def main(argv: list[str] | None = None) -> int:
         if warm:
             time_fly(p, case.scenario)
             warm = False
-        fly_s = math.inf
-        bare_s = math.inf
+        fly_runs: list[float] = []
+        bare_runs: list[float] = []
         for _ in range(max(1, args.repeat)):
             wall, sim, _, status = time_fly(p, case.scenario)
-            fly_s = min(fly_s, wall)
+            fly_runs.append(wall)
             steps = round(sim * sim_hz)
-            bare_s = min(bare_s, time_bare(case.scenario, steps, sim_hz))
+            bare_runs.append(time_bare(case.scenario, steps, sim_hz))
+        fly_s = statistics.median(fly_runs)
+        bare_s = statistics.median(bare_runs)
         rows.append((case.label, p.length_m or 0.0, sim, status, fly_s, bare_s))
 
     print(
         f"flight simulation speed (one core, JSBSim at {sim_hz:g} Hz, guidance at {rates}; "
-        f"best of {args.repeat})"
+        f"median of {args.repeat})"
     )
     head = (
         f"{'case':<20} {'plan m':>8} {'sim s':>7} {'status':>10} {'fly s':>7} "

@@ -2,7 +2,7 @@
 
 For each case: plan, fly (JSBSim, or the ideal flyer with ``--airframe ideal``), then time
 the flight, the link measurement (``telemetry.link.evaluate`` + verdict), the MCAP log and the
-rerun recording, each the least CPU time of ``--repeat`` runs after a warm-up (numba
+rerun recording, each the median CPU time of ``--repeat`` runs after a warm-up (numba
 compilation and the first imports of mcap/rerun are one-time costs, reported separately).
 Every stage is single-threaded CPU work, so CPU time is the flight's wall time on an idle
 machine and is not skewed by other work on a shared one. Prints a table: overhead as % of
@@ -24,6 +24,7 @@ sys.path[:] = [os.path.dirname(_HERE)] + [
 ]
 
 import argparse  # noqa: E402
+import statistics  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -58,16 +59,16 @@ CASES: list[tuple[str, str, float, str]] = [
 ]
 
 
-def _best_s(fn: Callable[[], object], repeat: int) -> float:
-    """Least CPU time of ``fn()`` over ``repeat`` runs (s): process time, so that other work
+def _median_s(fn: Callable[[], object], repeat: int) -> float:
+    """Median CPU time of ``fn()`` over ``repeat`` runs (s): process time, so that other work
     on a shared machine does not inflate one stage more than another (rerun's writer threads
-    are included), and the least, the usual estimate of a cost under noise."""
+    are included)."""
     times = []
     for _ in range(repeat):
         t0 = time.process_time()
         fn()
         times.append(time.process_time() - t0)
-    return min(times)
+    return statistics.median(times)
 
 
 def cold_costs() -> dict[str, float]:
@@ -100,7 +101,7 @@ def bench_case(sc: Scenario, airframe: str, repeat: int, folder: Path) -> dict[s
             return fly(p, sc, None, rng_streams(sc.seed)[0])
 
     track = fly_once()
-    fly_s = _best_s(fly_once, repeat)
+    fly_s = _median_s(fly_once, repeat)
 
     def measure() -> tuple[LinkTrace, dict[str, Any]]:
         trace = evaluate(track, sc, rng_streams(sc.seed)[1])
@@ -116,7 +117,7 @@ def bench_case(sc: Scenario, airframe: str, repeat: int, folder: Path) -> dict[s
         )
 
     trace, summ = measure()
-    measure_s = _best_s(measure, repeat)
+    measure_s = _median_s(measure, repeat)
     arrays = track_arrays(sc, track)
     log = folder / f"{sc.name}.mcap"
     rrd = folder / f"{sc.name}.rrd"
@@ -129,8 +130,8 @@ def bench_case(sc: Scenario, airframe: str, repeat: int, folder: Path) -> dict[s
 
     mcap_once()
     rrd_once()
-    mcap_s = _best_s(mcap_once, repeat)
-    rrd_s = _best_s(rrd_once, repeat)
+    mcap_s = _median_s(mcap_once, repeat)
+    rrd_s = _median_s(rrd_once, repeat)
     minutes = max(track.duration_s, 1e-9) / 60.0
     return {
         "sim_s": track.duration_s,
@@ -180,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.airframe == "ideal":
         verdict = "not applicable (the ideal flyer costs next to nothing)"
     print(
-        "CPU seconds; overhead = (measure + mcap + rrd) / fly, each the least of "
+        "CPU seconds; overhead = (measure + mcap + rrd) / fly, each the median of "
         f"{args.repeat} warm runs; target <= {TARGET_PCT:g}%: {verdict}"
     )
     longest = max(rows, key=lambda row: row[1]["samples"])[1]
