@@ -317,13 +317,15 @@ def _relax(
 
 @njit(cache=True)
 def graph_search(
-    px, py, layer, max_skip, start, finish, cx, cy, r, d_max, m_r, pad_ok, eps, max_labels
+    px, py, layer, max_skip, start, finish, cx, cy, r, d_max, m_r, pad_ok, eps, max_labels, h_in
 ):
     """Shortest feasible polyline from ``start`` to ``finish`` through points ``(px, py)``.
 
     Every pair of points is a candidate edge (``layer[u] < 0``), or only pairs with
-    ``1 <= layer[v] - layer[u] <= max_skip`` (a corridor). A* with the straight-line distance
-    to the finish. Labels are Pareto-optimal ``(D, c, run)`` per point.
+    ``1 <= layer[v] - layer[u] <= max_skip`` (a corridor). A* with the heuristic ``h_in``
+    (shape ``(N,)``, a consistent lower bound on the distance to the finish, ``inf`` where the
+    finish cannot be reached) or, when ``h_in`` has another length, the straight-line
+    distance. Labels are Pareto-optimal ``(D, c, run)`` per point.
 
     * ``m_r = 0``: intermediate points are covered, so one label per point survives and the
       search is Dijkstra's; edges are evaluated lazily, once, from the settled end.
@@ -346,7 +348,10 @@ def graph_search(
     h = np.empty(n)
     cov = np.zeros(n, dtype=np.bool_)
     for v in range(n):
-        h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
+        if h_in.shape[0] == n:
+            h[v] = h_in[v]
+        else:
+            h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
         cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
     cap = 4 * n + 16
     l_node = np.empty(cap, dtype=np.int64)
@@ -455,7 +460,7 @@ def graph_search(
                 ok, ncov, nc, nrun, npad = apply_profile(
                     e_p[q], l_cov[li], l_c[li], l_run[li], d_max, m_r, pad_ok
                 )
-                if not ok:
+                if not ok or h[v] == np.inf:
                     continue
                 nd += npad
                 nl, hn = _relax(
@@ -556,6 +561,47 @@ def graph_search(
         if nl >= max_labels:
             return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
     return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
+
+
+@njit(cache=True)
+def all_distances(px, py, source, cx, cy, r, d_max):
+    """Shortest feasible distance (m) from ``source`` to every point, without ``tau_min``
+    (Dijkstra over the complete graph, edges evaluated lazily; ``inf`` where unreachable).
+    Segments are feasible in both directions alike, so this is also the distance *to*
+    ``source``: a consistent A* heuristic for searches with ``tau_min``, which only adds
+    constraints and padding."""
+    n = px.shape[0]
+    lo = np.empty(max(cx.shape[0], 1))
+    hi = np.empty(max(cx.shape[0], 1))
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    dist[source] = 0.0
+    cov_src = point_covered(px[source], py[source], cx, cy, r, lo, hi)
+    for _ in range(n):
+        u = -1
+        best = np.inf
+        for v in range(n):
+            if not done[v] and dist[v] < best:
+                best = dist[v]
+                u = v
+        if u < 0:
+            break
+        done[u] = True
+        cu = True if u != source else cov_src
+        for v in range(n):
+            if done[v]:
+                continue
+            dd = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
+            if best + dd >= dist[v]:
+                continue
+            if dd > d_max:
+                ok, _, _, _, _ = step_state(
+                    px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, cu, 0.0, 0.0, d_max, 0.0
+                )
+                if not ok:
+                    continue
+            dist[v] = best + dd
+    return dist
 
 
 # ---------------------------------------------------------------------------------------------

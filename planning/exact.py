@@ -40,12 +40,15 @@ from numpy.typing import NDArray
 
 from planning import bottleneck
 from planning._polyline import harmonise_lengths
-from planning._search_kernels import graph_search
+from planning._search_kernels import all_distances, graph_search
 from planning.checker import check_path
 from planning.problem import Problem
 
 #: Label budget of one search (a search that makes more gives up and says so).
 MAX_LABELS = 20_000_000
+#: Under tau_min, a search that makes more labels than this is retried with a coarser
+#: epsilon-dominance (recorded as ``label_eps_m`` in the stats).
+TAU_MIN_LABEL_BUDGET = 50_000
 #: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
 TIGHT_SAMPLES = 24
 #: Bend samples on each side of the current position in a polish round.
@@ -53,16 +56,22 @@ POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m).
 POLISH_TOL_M = 1e-7
 POLISH_MAX_ROUNDS = 400
+#: ... or when this many rounds in a row shortened the path by less than 1e-7 m.
+POLISH_STALE_ROUNDS = 25
+#: Default samples per circle under tau_min (and in its smallest-limit bisection).
+TAU_MIN_SAMPLES = 32
 #: Epsilon-dominance (m) of the stage-1 labels under tau_min (the polish is exact).
 TAU_MIN_LABEL_EPS_M = 0.5
 #: Area test slack (m), as in the checker.
 AREA_TOL_M = 1e-7
 
 
-def default_samples(n_disks: int) -> int:
+def default_samples(n_disks: int, tau_min: bool = False) -> int:
     """Samples per circle when the caller does not choose: about 2000 graph nodes in all,
-    between 16 and 96 per circle."""
-    return int(min(96, max(16, 2000 // max(n_disks, 1))))
+    between 16 and 96 per circle (at most :data:`TAU_MIN_SAMPLES` under ``tau_min``, where
+    each node holds many labels)."""
+    m = int(min(96, max(16, 2000 // max(n_disks, 1))))
+    return min(m, TAU_MIN_SAMPLES) if tau_min else m
 
 
 @dataclass
@@ -200,6 +209,8 @@ def _search(
     skip: int,
     finish: int,
     eps: float = 0.0,
+    heuristic: NDArray[np.float64] | None = None,
+    max_labels: int = MAX_LABELS,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], float, int, int]:
     path, pads, length, labels, edges = graph_search(
         x,
@@ -215,9 +226,21 @@ def _search(
         problem.min_reconnect_m,
         True,
         eps,
-        MAX_LABELS,
+        max_labels,
+        np.zeros(0) if heuristic is None else heuristic,
     )
     return path, pads, float(length), int(labels), int(edges)
+
+
+def _distances_to_finish(
+    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Shortest distances (m) to the finish (node 1) without ``tau_min``: the A* heuristic
+    of the searches with ``tau_min``."""
+    d: NDArray[np.float64] = all_distances(
+        x, y, 1, problem.cx, problem.cy, problem.r, problem.max_disconnect_m
+    )
+    return d
 
 
 def detour(problem: Problem, x: float, y: float, pad_m: float) -> list[tuple[float, float]]:
@@ -300,6 +323,8 @@ def _polish(
     rounds = 0
     best_len = math.inf
     pads = np.zeros(len(bends))
+    widest = window0 * float(np.max(r)) if len(r) else 0.0
+    stale = 0
     for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
         xs: list[float] = []
         ys: list[float] = []
@@ -335,10 +360,21 @@ def _polish(
                             ls.append(lay)
                             src.append((li, slot, k))
         finish = len(xs) - 1
+        # under tau_min the corridor's labels are pruned within a tenth of the widest window
+        # (exact in the limit: the windows shrink to micrometres)
+        eps = 0.1 * widest if problem.min_reconnect_m > 0.0 else 0.0
         p, pads_p, length, _, _ = _search(
-            problem, np.array(xs), np.array(ys), np.array(ls, dtype=np.int64), 3, finish
+            problem,
+            np.array(xs),
+            np.array(ys),
+            np.array(ls, dtype=np.int64),
+            3,
+            finish,
+            eps,
+            None,
+            TAU_MIN_LABEL_BUDGET,
         )
-        if len(p) == 0:  # cannot happen: the current path is in the corridor
+        if len(p) == 0:  # the current path is in the corridor: only a spent label budget
             break
         new: list[list[float]] = []
         new_pads: list[float] = []
@@ -360,7 +396,8 @@ def _polish(
             new_pads.append(float(pad))
         pads = np.array(new_pads)
         bends = new
-        improved = length < best_len - 1e-9
+        improved = length < best_len - 1e-7
+        stale = 0 if improved else stale + 1
         best_len = min(best_len, length)
         widest = 0.0
         for b in bends[1:-1]:
@@ -368,7 +405,7 @@ def _polish(
                 c = int(b[2 + 2 * slot])
                 if c >= 0:
                     widest = max(widest, b[6 + slot] * r[c])
-        if widest < POLISH_TOL_M and not improved:
+        if (widest < POLISH_TOL_M and not improved) or stale >= POLISH_STALE_ROUNDS:
             break
     return np.array([[b[0], b[1]] for b in bends], dtype=np.float64), pads, rounds
 
@@ -405,7 +442,9 @@ def solve(
     bn = bottleneck.solve(problem)
     use = bottleneck.usable_disks(problem)
     samples = (
-        samples_per_circle if samples_per_circle is not None else default_samples(int(use.sum()))
+        samples_per_circle
+        if samples_per_circle is not None
+        else default_samples(int(use.sum()), problem.min_reconnect_m > 0.0)
     )
     stats: dict[str, Any] = {"samples_per_circle": int(samples), "bottleneck_m": bn.value_m}
     d_max = problem.max_disconnect_m
@@ -421,8 +460,22 @@ def solve(
     nodes = build_nodes(problem, samples, bn)
     x, y = np.array(nodes.x), np.array(nodes.y)
     layer = np.full(len(x), -1, dtype=np.int64)
-    path, pads, length, labels, edges = _search(problem, x, y, layer, 0, 1, label_eps)
-    stats.update(graph_nodes=len(x), graph_edges=edges, labels=labels)
+    heuristic = None
+    if problem.min_reconnect_m > 0.0:
+        heuristic = _distances_to_finish(problem, x, y)
+    # under tau_min, coarsen the epsilon-dominance when a search exhausts its label budget:
+    # with padding, a coarser epsilon never loses feasibility, only optimality on the graph
+    eps_steps = [label_eps]
+    if problem.min_reconnect_m > 0.0 and label_eps_m is None:
+        eps_steps += [0.02 * problem.min_reconnect_m, 0.1 * problem.min_reconnect_m]
+    for eps in eps_steps:
+        budget = MAX_LABELS if eps == eps_steps[-1] else TAU_MIN_LABEL_BUDGET
+        path, pads, length, labels, edges = _search(
+            problem, x, y, layer, 0, 1, eps, heuristic, budget
+        )
+        stats.update(graph_nodes=len(x), graph_edges=edges, labels=labels, label_eps_m=eps)
+        if len(path) or labels < budget:
+            break
     if len(path) == 0:
         if labels >= MAX_LABELS:
             return None, stats, f"exact: gave up after {MAX_LABELS} labels"
@@ -443,7 +496,7 @@ def solve(
     return pts, stats, ""
 
 
-def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = 32) -> float:
+def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = TAU_MIN_SAMPLES) -> float:
     """Smallest ``d_max`` (m) for which the stage-1 graph has a feasible path, honouring
     ``tau_min``: bisection from the bottleneck value (a lower bound) to 0.1% or 0.01 s of
     flight. Without ``tau_min`` use :func:`planning.bottleneck.solve`, which is exact.
@@ -454,7 +507,14 @@ def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = 32) ->
         p = dataclasses.replace(problem, max_disconnect_m=d_max_m)
         nodes = build_nodes(p, samples_per_circle, bn)
         x, y = np.array(nodes.x), np.array(nodes.y)
-        path, *_ = _search(p, x, y, np.full(len(x), -1, dtype=np.int64), 0, 1, TAU_MIN_LABEL_EPS_M)
+        layer = np.full(len(x), -1, dtype=np.int64)
+        heuristic = _distances_to_finish(p, x, y)
+        if not np.isfinite(heuristic[0]):
+            return False
+        # padding repairs any shortfall of connected length, so a coarse epsilon-dominance
+        # keeps feasibility exact and the search cheap
+        eps = max(TAU_MIN_LABEL_EPS_M, 0.05 * p.min_reconnect_m)
+        path, *_ = _search(p, x, y, layer, 0, 1, eps, heuristic)
         return len(path) > 0
 
     lo = bn.value_m

@@ -1,0 +1,219 @@
+"""Planner benchmark: one table, every variant side by side, warm numba.
+
+Each row runs in a fresh process: the kernels are loaded and warmed on a tiny problem, the
+resident set is read, the row's planner runs once untimed (warm-up) and then ``--repeat``
+times timed; the row reports the median wall time and the peak resident memory above that
+baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is used).
+
+    .venv/bin/python benchmarks/planning.py            # the full table
+    .venv/bin/python benchmarks/planning.py --quick    # fewer rows and repeats
+
+Targets (issue 3): ``exact`` on Map 2 under 0.2 s and at least 10x faster than ``paper-dp``
+with ``n_r = 6`` while shorter; ``exact`` with 50 stations over 10 km x 10 km under 3 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import resource
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+@dataclass(frozen=True)
+class Row:
+    label: str
+    scenario: str  # bundled name, or "random:K" (K stations over 10 km x 10 km)
+    method: str
+    tau_max_s: float | None = None
+    tau_min_s: float | None = None
+    cell_m: float | None = None
+    neighbor_range: int = 3
+    samples: int | None = None
+    polish: bool = True
+
+
+def _scenario(row: Row) -> Any:
+    from scenarios import library
+
+    if row.scenario.startswith("random:"):
+        return _random_scenario(int(row.scenario.split(":")[1]))
+    sc = library.load(row.scenario)
+    changes = {}
+    if row.tau_max_s is not None:
+        changes["max_disconnect_s"] = row.tau_max_s
+    if row.tau_min_s is not None:
+        changes["min_reconnect_s"] = row.tau_min_s
+    return sc.with_mission(**changes) if changes else sc
+
+
+def _random_scenario(k: int) -> Any:
+    """K stations (r = 494 m) uniformly over 10 km x 10 km, corner to corner, tau_max at 1.3x
+    the smallest feasible limit (seeded: the same map every run)."""
+    import numpy as np
+
+    from planning import bottleneck
+    from planning.problem import problem_from
+    from scenarios.model import from_mapping
+
+    rng = np.random.default_rng(1000 + k)
+    data = {
+        "name": f"random-{k}",
+        "area": {"width_m": 10_000.0, "height_m": 10_000.0},
+        "link": {"ref_snr_db": 80.0, "min_snr_db": 26.02},
+        "uav": {"altitude_m": 90.0, "speed_mps": 50.0},
+        "mission": {
+            "start_m": [500.0, 500.0],
+            "finish_m": [9500.0, 9500.0],
+            "max_disconnect_s": 1000.0,
+        },
+        "stations": [
+            {"x_m": float(x), "y_m": float(y), "height_m": 12.5}
+            for x, y in rng.uniform(0.0, 10_000.0, size=(k, 2))
+        ],
+    }
+    sc = from_mapping(data, "<bench>")
+    limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
+    return sc.with_mission(max_disconnect_s=1.3 * limit)
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def _measure(row: Row, repeat: int, out: Any) -> None:
+    from planning import plan
+    from planning.api import PlanOptions
+
+    # load and warm every kernel on a tiny problem, then take the baseline
+    tiny = _random_scenario(3)
+    for m in ("exact", "grid-exact", "paper-dp"):
+        plan(tiny, m, PlanOptions(cell_m=500.0))
+    base = _rss_mb()
+    sc = _scenario(row)
+    opts = PlanOptions(
+        cell_m=row.cell_m,
+        neighbor_range=row.neighbor_range,
+        samples_per_circle=row.samples,
+        polish=row.polish,
+    )
+    p = plan(sc, row.method, opts)  # warm-up, untimed
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        p = plan(sc, row.method, opts)
+        times.append(time.perf_counter() - t0)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    out.put(
+        {
+            "median_s": statistics.median(times),
+            "plan_s": p.plan_time_s,
+            "length_m": p.length_m,
+            "feasible": p.feasible,
+            "min_limit_s": p.min_feasible_disconnect_s,
+            "peak_mb": max(peak - base, 0.0),
+            "tau_s": sc.mission.max_disconnect_s,
+            "stats": dict(p.stats),
+        }
+    )
+
+
+def run_row(row: Row, repeat: int) -> dict[str, Any]:
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    proc = ctx.Process(target=_measure, args=(row, repeat, q))
+    proc.start()
+    res = q.get()
+    proc.join()
+    return dict(res)
+
+
+def rows(quick: bool) -> list[Row]:
+    out: list[Row] = []
+    for name, tau in (("paper/map1", None), ("paper/map2", None), ("paper/map2", 2.0)):
+        t = "" if tau is None else f" tau={tau:g}"
+        for n_r in (3, 6):
+            out.append(
+                Row(f"{name}{t} paper-dp n_r={n_r}", name, "paper-dp", tau, neighbor_range=n_r)
+            )
+            out.append(
+                Row(f"{name}{t} grid-exact n_r={n_r}", name, "grid-exact", tau, neighbor_range=n_r)
+            )
+        out.append(Row(f"{name}{t} exact", name, "exact", tau))
+        out.append(Row(f"{name}{t} exact no polish", name, "exact", tau, polish=False))
+        if not quick:
+            out.append(Row(f"{name}{t} exact M=256", name, "exact", tau, samples=256))
+    out.append(Row("paper/map2 tau=3 tau_min=5 exact", "paper/map2", "exact", 3.0, 5.0))
+    out.append(Row("paper/map2 tau=3 tau_min=5 grid-exact", "paper/map2", "grid-exact", 3.0, 5.0))
+    for k in (5, 10, 20, 50) if quick else (5, 10, 20, 50, 100):
+        out.append(Row(f"10x10 km, {k} stations, exact", f"random:{k}", "exact"))
+    for cell in (100.0, 50.0) if quick else (100.0, 50.0, 25.0, 12.5):
+        out.append(
+            Row(
+                f"paper/map2 grid-exact cell={cell:g} m n_r=3",
+                "paper/map2",
+                "grid-exact",
+                cell_m=cell,
+            )
+        )
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer rows and repeats")
+    ap.add_argument("--repeat", type=int, default=None, help="timed runs per row [5; quick 3]")
+    args = ap.parse_args(argv)
+    repeat = args.repeat or (3 if args.quick else 5)
+    results: dict[str, dict[str, Any]] = {}
+    head = f"{'row':<44} {'tau_s':>6} {'median_s':>9} {'length_m':>10} {'feasible':>8} "
+    head += f"{'min_lim_s':>9} {'peak_MB':>8}  notes"
+    print(head)
+    print("-" * len(head))
+    for row in rows(args.quick):
+        r = run_row(row, repeat)
+        results[row.label] = r
+        length = "-" if r["length_m"] is None else f"{r['length_m']:.1f}"
+        st = r["stats"]
+        notes = " ".join(
+            f"{k}={st[k]}" for k in ("labels", "graph_nodes", "grid_nodes", "sweeps") if k in st
+        )
+        lim = "-" if r["min_limit_s"] is None else f"{r['min_limit_s']:.3f}"
+        print(
+            f"{row.label:<44} {r['tau_s']:>6g} {r['median_s']:>9.4f} {length:>10} "
+            f"{str(r['feasible']):>8} {lim:>9} {r['peak_mb']:>8.1f}  {notes}",
+            flush=True,
+        )
+    print()
+    for tau in ("", " tau=2"):
+        ex = results.get(f"paper/map2{tau} exact")
+        dp = results.get(f"paper/map2{tau} paper-dp n_r=6")
+        if ex and dp:
+            speed = dp["median_s"] / ex["median_s"]
+            shorter = dp["length_m"] is None or (
+                ex["length_m"] is not None and ex["length_m"] < dp["length_m"]
+            )
+            print(
+                f"Map 2{tau}: exact {ex['median_s']:.4f} s (target < 0.2 s), "
+                f"{speed:.1f}x faster than paper-dp n_r=6 (target >= 10x), shorter: {shorter}"
+            )
+    big = results.get("10x10 km, 50 stations, exact")
+    if big:
+        print(f"50 stations over 10 x 10 km: exact {big['median_s']:.3f} s (target < 3 s)")
+    dp3 = results.get("paper/map2 paper-dp n_r=3")
+    if dp3:
+        print(f"Map 2: paper-dp n_r=3 {dp3['median_s']:.4f} s (issue-2 target < 0.5 s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
