@@ -133,7 +133,7 @@ def test_json_contract() -> None:
     assert max(o["length_m"] for o in out["outages"]) <= 200.0 + 1e-6
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 100_000), k=st.integers(1, 6), slack=st.floats(1.0, 3.0))
 def test_random_scenarios_feasible_and_monotone_in_the_limit(
     seed: int, k: int, slack: float

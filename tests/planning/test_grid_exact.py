@@ -103,7 +103,7 @@ def test_never_longer_than_paper_dp_on_map2(n_r: int, tau: float) -> None:
         assert ge.length_m <= dp.length_m + 1e-6
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 100_000), k=st.integers(1, 6), slack=st.floats(1.0, 2.5))
 def test_never_longer_than_paper_dp_on_random_scenarios(seed: int, k: int, slack: float) -> None:
     sc = random_scenario(np.random.default_rng(seed), k, width=2000.0, height=1500.0)

@@ -91,7 +91,7 @@ def test_profile_transition_matches_the_direct_one() -> None:
             assert (ncov, nc, nrun) == pytest.approx((ncov2, nc2, nrun2), abs=1e-9)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 100_000), k=st.integers(2, 6), tau_min=st.floats(0.5, 8.0))
 def test_random_scenarios_with_tau_min(seed: int, k: int, tau_min: float) -> None:
     sc = random_scenario(np.random.default_rng(seed), k)
