@@ -8,24 +8,33 @@ intersections included). Every bend is covered, so the outage counter resets at 
 The planner works in three stages:
 
 1. **Graph.** Nodes are ``L_S``, ``L_F``, ``M`` samples on every circle (inside the area),
-   every circle-circle and circle-edge intersection in the area, and the nearest points of
-   every pair of clipped disks (and of ``L_S``/``L_F`` to every disk) that lie within
-   ``d_max`` of each other; the last are what the bottleneck path uses
-   (:mod:`planning.bottleneck`), so the graph has a feasible path whenever one exists. An
-   edge is any straight segment whose outage runs all fit ``d_max`` (evaluated lazily with
-   the checker's own coverage kernel). A* over this graph gives an upper bound on the optimum
-   that converges from above as ``M`` grows.
+   every circle-circle and circle-edge intersection in the area, the nearest points of every
+   pair of clipped disks (and of ``L_S``/``L_F`` to every disk) that lie within ``d_max`` of
+   each other (the bottleneck path's own points, :mod:`planning.bottleneck`, so the graph
+   has a feasible path whenever one exists), and :data:`TIGHT_SAMPLES` extra samples on each
+   short arc whose points lie within ``d_max`` of a neighbour (where outage chords are tight
+   and a coarse sampling would pick the wrong route). An edge is any straight segment whose
+   outage runs all fit ``d_max``, evaluated lazily with the checker's own coverage kernel.
+   A* over this graph gives an upper bound on the optimum that converges from above as
+   ``M`` grows.
 2. **Polish.** Each bend slides along its circle: a corridor graph with ``2 m + 1`` samples
-   per bend in a window around the current position (both circles for an intersection
-   point), edges between consecutive bends or skipping one, searched exactly; the window
-   shrinks around the best position until it is below a micrometre. Each round's path is
-   feasible and no longer than the last.
+   per bend in a window around its current position (on both circles for an intersection
+   point), every bend twice (so a touch can open into a chord), edges between consecutive
+   layers or skipping up to two (so bends can vanish), searched exactly; each window halves
+   unless its bend moved to the window's edge, until all are below a micrometre. Each round's
+   path is feasible and no longer than the last. The polish finds the local optimum of the
+   route the graph chose; that the route is the right one is what the convergence tests show.
 3. **Verify.** The result is checked with :func:`planning.checker.check_path`; if the polish
    ever produced something the checker refuses, the graph path is returned instead.
 
-With ``tau_min`` the same graphs are searched with labels that also carry the connected
-length since the last outage (Pareto-optimal per node). Bends stay on circles: a connected
-stretch of any length can be made of chords inside a disk.
+With ``tau_min`` the labels also carry the connected length ``c`` since the last outage
+(Pareto-optimal per node). Bends stay on circles, and a connected stretch that would end too
+short may be *padded*: an out-and-back detour inside the disk at a node (any stretch length
+can be realised inside a disk, so the optimum is unchanged and the search needs far fewer
+labels). The search uses the distances to the finish without ``tau_min`` as its A*
+heuristic, epsilon-dominance (:data:`TAU_MIN_LABEL_EPS_M`, coarsened when a label budget is
+spent) and fewer samples (:data:`TAU_MIN_SAMPLES`). Accuracy under ``tau_min`` is verified
+by tests only on the paper maps and small random cases.
 """
 
 from __future__ import annotations
