@@ -60,6 +60,9 @@ MAX_LABELS = 20_000_000
 TAU_MIN_LABEL_BUDGET = 50_000
 #: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
 TIGHT_SAMPLES = 24
+#: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
+TUBE_REFINE = 8
+TUBE_M = 60.0
 #: Bend samples on each side of the current position in a polish round.
 POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m).
@@ -77,9 +80,9 @@ AREA_TOL_M = 1e-7
 
 def default_samples(n_disks: int, tau_min: bool = False) -> int:
     """Samples per circle when the caller does not choose: about 2000 graph nodes in all,
-    between 16 and 96 per circle (at most :data:`TAU_MIN_SAMPLES` under ``tau_min``, where
+    between 16 and 64 per circle (at most :data:`TAU_MIN_SAMPLES` under ``tau_min``, where
     each node holds many labels)."""
-    m = int(min(96, max(16, 2000 // max(n_disks, 1))))
+    m = int(min(64, max(16, 2000 // max(n_disks, 1))))
     return min(m, TAU_MIN_SAMPLES) if tau_min else m
 
 
@@ -419,6 +422,39 @@ def _polish(
     return np.array([[b[0], b[1]] for b in bends], dtype=np.float64), pads, rounds
 
 
+def _tube_pass(
+    problem: Problem, nodes: _Nodes, pts: NDArray[np.float64], samples: int
+) -> tuple[NDArray[np.float64] | None, float]:
+    """Search the stage-1 nodes plus samples ``TUBE_REFINE`` times denser on every circle
+    within :data:`TUBE_M` of the path ``pts``, then polish the result."""
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    w, h = problem.width_m, problem.height_m
+    fine = samples * TUBE_REFINE
+    t = 2.0 * math.pi * np.arange(fine) / fine
+    tube = _Nodes(
+        list(nodes.x), list(nodes.y), list(nodes.ca), list(nodes.ta), list(nodes.cb), list(nodes.tb)
+    )
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    for k in np.flatnonzero(bottleneck.usable_disks(problem)):
+        px = cx[k] + r[k] * np.cos(t)
+        py = cy[k] + r[k] * np.sin(t)
+        q = np.column_stack([px, py])
+        u = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
+        near = a[None] + u[..., None] * ab[None]
+        dist = np.min(np.hypot(*(q[:, None, :] - near).transpose(2, 0, 1)), axis=1)
+        for i in np.flatnonzero(dist <= TUBE_M):
+            if _inside(px[i], py[i], w, h):
+                tube.add(px[i], py[i], int(k), float(t[i]))
+    x, y = np.array(tube.x), np.array(tube.y)
+    path, _, _, _, _ = _search(problem, x, y, np.full(len(x), -1, dtype=np.int64), 0, 1)
+    if len(path) == 0:
+        return None, math.inf
+    out, _, _ = _polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
+    return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T)))
+
+
 def solve(
     problem: Problem,
     samples_per_circle: int | None = None,
@@ -495,8 +531,15 @@ def solve(
         stats["polish_rounds"] = 0
         return coarse, stats, ""
     pts, pads, rounds = _polish(problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples)
-    pts = harmonise_lengths(with_detours(problem, pts, pads))
     stats["polish_rounds"] = rounds
+    if problem.min_reconnect_m <= 0.0:
+        # stage 2b: a dense graph in a tube around the polished path, on every circle (lets
+        # the route gain a bend on a circle it did not touch), polished again; kept if shorter
+        pts2, length2 = _tube_pass(problem, nodes, pts, samples)
+        if pts2 is not None and length2 < float(np.sum(np.hypot(*np.diff(pts, axis=0).T))):
+            pts, pads = pts2, np.zeros(len(pts2))
+            stats["tube_pass"] = True
+    pts = harmonise_lengths(with_detours(problem, pts, pads))
     area = (problem.width_m, problem.height_m)
     chk = check_path(pts, problem.disks_m, area)
     if chk.violations(d_max, problem.min_reconnect_m) or chk.length_m > length + 1e-6:
