@@ -60,6 +60,8 @@ MAX_LABELS = 20_000_000
 TAU_MIN_LABEL_BUDGET = 50_000
 #: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
 TIGHT_SAMPLES = 24
+#: ... fewer per arc when there are many arcs (at least 6 each).
+TIGHT_BUDGET = 2000
 #: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
 TUBE_REFINE = 8
 TUBE_M = 60.0
@@ -171,6 +173,7 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _N
     targets = [(cx[b], cy[b], r[b]) for b in idx] + [
         (px, py, 0.0) for px, py in (problem.start_m, problem.finish_m)
     ]
+    arcs: list[tuple[int, float, float]] = []
     for k in idx:
         for tx, ty, tr in targets:
             dc = math.hypot(tx - cx[k], ty - cy[k])
@@ -179,15 +182,17 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> _N
             cos_half = (r[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * r[k] * dc)
             if cos_half <= -1.0:
                 continue
-            half = math.acos(min(cos_half, 1.0))
-            if 2.0 * half / TIGHT_SAMPLES >= base:
-                continue
-            mid = math.atan2(ty - cy[k], tx - cx[k])
-            for q in range(TIGHT_SAMPLES + 1):
-                t = mid - half + 2.0 * half * q / TIGHT_SAMPLES
-                x, y = cx[k] + r[k] * math.cos(t), cy[k] + r[k] * math.sin(t)
-                if _inside(x, y, w, h):
-                    nodes.add(x, y, int(k), t)
+            arcs.append((int(k), math.atan2(ty - cy[k], tx - cx[k]), math.acos(min(cos_half, 1.0))))
+    # at most about TIGHT_BUDGET such samples in all
+    per_arc = min(TIGHT_SAMPLES, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
+    for ka, mid, half in arcs:
+        if 2.0 * half / per_arc >= base:
+            continue
+        for q in range(per_arc + 1):
+            t = mid - half + 2.0 * half * q / per_arc
+            x, y = cx[ka] + r[ka] * math.cos(t), cy[ka] + r[ka] * math.sin(t)
+            if _inside(x, y, w, h):
+                nodes.add(x, y, ka, t)
     # nearest points of clipped disks within d_max (the bottleneck path's own points)
     kk = len(r)
     wt, pts = bn.weights_m, bn.points_m
@@ -425,26 +430,33 @@ def _polish(
 def _tube_pass(
     problem: Problem, nodes: _Nodes, pts: NDArray[np.float64], samples: int
 ) -> tuple[NDArray[np.float64] | None, float]:
-    """Search the stage-1 nodes plus samples ``TUBE_REFINE`` times denser on every circle
-    within :data:`TUBE_M` of the path ``pts``, then polish the result."""
+    """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus samples
+    :data:`TUBE_REFINE` times denser on every circle there, then polish the result. Returns
+    the waypoints and their length (m), or ``(None, inf)``."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
     fine = samples * TUBE_REFINE
     t = 2.0 * math.pi * np.arange(fine) / fine
-    tube = _Nodes(
-        list(nodes.x), list(nodes.y), list(nodes.ca), list(nodes.ta), list(nodes.cb), list(nodes.tb)
-    )
     a, b = pts[:-1], pts[1:]
     ab = b - a
     ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+
+    def near_path(q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        u = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
+        foot = a[None] + u[..., None] * ab[None]
+        dist = np.min(np.hypot(*(q[:, None, :] - foot).transpose(2, 0, 1)), axis=1)
+        return np.asarray(dist <= TUBE_M)
+
+    # the stage-1 nodes in the tube (start and finish always), then the dense samples
+    keep = near_path(np.column_stack([nodes.x, nodes.y]))
+    keep[:2] = True
+    tube = _Nodes([], [], [], [], [], [])
+    for i in np.flatnonzero(keep):
+        tube.add(nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i])
     for k in np.flatnonzero(bottleneck.usable_disks(problem)):
         px = cx[k] + r[k] * np.cos(t)
         py = cy[k] + r[k] * np.sin(t)
-        q = np.column_stack([px, py])
-        u = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
-        near = a[None] + u[..., None] * ab[None]
-        dist = np.min(np.hypot(*(q[:, None, :] - near).transpose(2, 0, 1)), axis=1)
-        for i in np.flatnonzero(dist <= TUBE_M):
+        for i in np.flatnonzero(near_path(np.column_stack([px, py]))):
             if _inside(px[i], py[i], w, h):
                 tube.add(px[i], py[i], int(k), float(t[i]))
     x, y = np.array(tube.x), np.array(tube.y)
