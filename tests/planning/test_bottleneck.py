@@ -89,3 +89,27 @@ def test_infeasible_exactly_below_the_smallest_feasible_limit(seed: int, k: int)
     assert above.feasible, above.reason
     assert above.longest_outage_m is not None
     assert above.longest_outage_m <= limit_m * (1 + 1e-6) + 1e-4
+
+
+def test_cli_names_the_smallest_limit_when_infeasible(capsys: pytest.CaptureFixture[str]) -> None:
+    from scenarios.cli import main
+
+    assert main(["plan", "paper/map2", "--max-disconnect-s", "1"]) == 3
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if ln.startswith("infeasible:")]
+    assert len(lines) == 1 and "smallest feasible limit is 1.502 s" in lines[0]
+
+
+@pytest.mark.parametrize("method", ["exact", "grid-exact", "paper-dp"])
+def test_cli_json_carries_the_smallest_limit(
+    method: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    from scenarios.cli import main
+
+    assert main(["plan", "paper/map2", "--method", method, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == method
+    assert out["min_feasible_disconnect_s"] == pytest.approx(1.5018, abs=1e-3)
+    assert all({"start_m", "length_m"} <= set(o) for o in out["outages"])
