@@ -544,9 +544,10 @@ def solve(
         return coarse, stats, ""
     pts, pads, rounds = _polish(problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples)
     stats["polish_rounds"] = rounds
-    if problem.min_reconnect_m <= 0.0:
-        # stage 2b: a dense graph in a tube around the polished path, on every circle (lets
-        # the route gain a bend on a circle it did not touch), polished again; kept if shorter
+    if problem.min_reconnect_m <= 0.0 and len(pts) > 2:
+        # stage 2b: a dense graph in a tube around the polished path, on every circle
+        # (lets the route gain a bend on a circle it did not touch), polished again; kept
+        # if shorter. A feasible straight line is already optimal.
         pts2, length2 = _tube_pass(problem, nodes, pts, samples)
         if pts2 is not None and length2 < float(np.sum(np.hypot(*np.diff(pts, axis=0).T))):
             pts, pads = pts2, np.zeros(len(pts2))

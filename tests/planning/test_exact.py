@@ -148,3 +148,18 @@ def test_random_scenarios_feasible_and_monotone_in_the_limit(
         assert p.length_m is not None
         assert p.length_m <= previous * (1 + 1e-3)  # within the method's accuracy
         previous = p.length_m
+
+
+@pytest.mark.parametrize("method", ["exact", "grid-exact"])
+def test_start_equal_to_finish(method: str) -> None:
+    sc = scenario(
+        [(500, 500)],
+        (100, 100),
+        (100, 100),
+        width=1000.0,
+        height=1000.0,
+        tau_max_s=0.0,
+        radius_m=300.0,
+    )
+    p = plan(sc, method)
+    assert p.feasible and p.length_m == 0.0
