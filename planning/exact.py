@@ -24,6 +24,10 @@ The planner works in three stages:
    unless its bend moved to the window's edge, until all are below a micrometre. Each round's
    path is feasible and no longer than the last. The polish finds the local optimum of the
    route the graph chose; that the route is the right one is what the convergence tests show.
+   **2b.** Without ``tau_min``, a second graph search over the stage-1 nodes within
+   :data:`TUBE_M` of the polished path plus samples :data:`TUBE_REFINE` times denser on
+   every circle there, polished again and kept if shorter: it lets the route gain a bend on
+   a circle it did not touch (Map 1 at small ``tau_max`` needs it to converge).
 3. **Verify.** The result is checked with :func:`planning.checker.check_path`; if the polish
    ever produced something the checker refuses, the graph path is returned instead.
 
