@@ -52,7 +52,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning import bottleneck
-from planning._polyline import harmonise_lengths
 from planning._search_kernels import all_distances, graph_search
 from planning.checker import check_path
 from planning.problem import Problem
@@ -542,7 +541,7 @@ def solve(
             return None, stats, f"exact: gave up after {MAX_LABELS} labels"
         return None, stats, "exact: no feasible path in the graph"
     stats["graph_length_m"] = length
-    coarse = harmonise_lengths(with_detours(problem, np.column_stack([x[path], y[path]]), pads))
+    coarse = with_detours(problem, np.column_stack([x[path], y[path]]), pads)
     if not polish:
         stats["polish_rounds"] = 0
         return coarse, stats, ""
@@ -556,7 +555,7 @@ def solve(
         if pts2 is not None and length2 < float(np.sum(np.hypot(*np.diff(pts, axis=0).T))):
             pts, pads = pts2, np.zeros(len(pts2))
             stats["tube_pass"] = True
-    pts = harmonise_lengths(with_detours(problem, pts, pads))
+    pts = with_detours(problem, pts, pads)
     area = (problem.width_m, problem.height_m)
     chk = check_path(pts, problem.disks_m, area)
     if chk.violations(d_max, problem.min_reconnect_m) or chk.length_m > length + 1e-6:

@@ -26,7 +26,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning._kernels import buffers
-from planning._polyline import harmonise_lengths
 from planning._search_kernels import grid_search, point_covered, step_state
 from planning.grid import build_grid
 from planning.problem import Problem
@@ -109,4 +108,4 @@ def solve(
         pts.insert(0, (sx, sy))
     if pts[-1] != (fx, fy):
         pts.append((fx, fy))
-    return harmonise_lengths(np.array(pts, dtype=np.float64)), stats, ""
+    return np.array(pts, dtype=np.float64), stats, ""

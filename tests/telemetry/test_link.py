@@ -25,22 +25,10 @@ def _rng() -> np.random.Generator:
 
 
 def _checker_runs(check: PathCheck) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
-    """The checker's (outages, stretches) as (start_m, end_m), with phantom runs removed.
-
-    The checker can report a run of ~1e-13 m where a covered interval ends on a vertex and the
-    next segment's begins (it sums segment lengths with np.hypot, the kernel uses sqrt): such
-    runs are rounding, so the stretches on either side are merged here before comparing.
-    """
-    stretches: list[list[float]] = []
-    for c in check.connected:
-        if stretches and c.start_m - stretches[-1][1] <= PHANTOM_M:
-            stretches[-1][1] = c.end_m
-        else:
-            stretches.append([c.start_m, c.end_m])
-    outages = [(o.start_m, o.end_m) for o in check.outages if o.length_m > PHANTOM_M]
-    if not outages and not stretches:
-        outages = [(0.0, check.length_m)]
-    return outages, [(a, b) for a, b in stretches]
+    """The checker's (outages, stretches) as (start_m, end_m)."""
+    outages = [(o.start_m, o.end_m) for o in check.outages]
+    stretches = [(c.start_m, c.end_m) for c in check.connected]
+    return outages, stretches
 
 
 def _assert_matches_checker(scenario: Scenario, wp: np.ndarray, hz: float = 20.0) -> None:
@@ -63,8 +51,9 @@ def _assert_matches_checker(scenario: Scenario, wp: np.ndarray, hz: float = 20.0
     assert trace.length_m == pytest.approx(check.length_m, abs=1e-6)
 
 
-def test_checker_phantom_runs_are_rounding() -> None:
-    """Documents the checker quirk _checker_runs works around (see its docstring)."""
+def test_no_rounding_sized_runs_where_a_chord_ends_on_a_circle() -> None:
+    """A segment whose length rounds differently in hypot and sqrt once showed a ~1e-13 m
+    outage in the checker at its end; checker and flown measure now agree there."""
     from scenarios.model import load_text
 
     from .conftest import SCENARIO_TOML
@@ -73,8 +62,8 @@ def test_checker_phantom_runs_are_rounding() -> None:
     wp = np.array([(0.0, 0.0), (356.52923175714, 1084.75)])
     check = check_path(wp, coverage_disks(s))
     trace = evaluate(polyline_track(wp, V, H, 10.0), s, _rng())
-    assert len(trace.outages) == 1  # Tether's flown measure has no phantom run
-    assert all(o.length_m > PHANTOM_M for o in check.outages[:1])
+    assert len(trace.outages) == len(check.outages) == 1
+    assert all(o.length_m > PHANTOM_M for o in check.outages)
 
 
 def test_straight_ideal_track_equals_checker(scenario: Scenario) -> None:
