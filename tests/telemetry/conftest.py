@@ -9,6 +9,25 @@ from numpy.typing import NDArray
 from flightsim.track import FlownTrack, ideal_track
 from scenarios.model import Scenario, load_text
 
+#: The keys the issue requires of summary.json.
+SUMMARY_KEYS = {
+    "scenario",
+    "method",
+    "airframe",
+    "feasible",
+    "planned_length_m",
+    "flown_length_m",
+    "flight_status",
+    "duration_s",
+    "max_disconnect_s",
+    "planned_longest_outage_s",
+    "flown_longest_outage_s",
+    "outages",
+    "handovers",
+    "verdict",
+    "reason",
+}
+
 SCENARIO_TOML = """
 name = "telemetry-test"
 description = "three stations on a 3 km x 1.5 km strip; gaps between them"

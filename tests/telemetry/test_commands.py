@@ -15,25 +15,7 @@ from scenarios.cli import main
 from scenarios.model import Scenario
 from scenarios.runner import RunOptions, ideal_flight, run
 
-from .conftest import SCENARIO_TOML
-
-SUMMARY_KEYS = {
-    "scenario",
-    "method",
-    "airframe",
-    "feasible",
-    "planned_length_m",
-    "flown_length_m",
-    "flight_status",
-    "duration_s",
-    "max_disconnect_s",
-    "planned_longest_outage_s",
-    "flown_longest_outage_s",
-    "outages",
-    "handovers",
-    "verdict",
-    "reason",
-}
+from .conftest import SCENARIO_TOML, SUMMARY_KEYS
 
 
 @pytest.fixture()

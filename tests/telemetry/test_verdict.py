@@ -10,7 +10,7 @@ from scenarios.model import Scenario
 from telemetry.link import evaluate
 from telemetry.verdict import judge, judge_run, summary
 
-from .conftest import polyline_track
+from .conftest import SUMMARY_KEYS, polyline_track
 
 V, H = 50.0, 90.0
 # through the west station's disk, a gap, then the middle one's: one outage of ~ 230 m
@@ -89,23 +89,6 @@ def test_judge_run_and_summary_keys(scenario: Scenario) -> None:
     s = summary(
         v, trace, scenario=scenario.name, method=p.method, airframe="ideal", seed=scenario.seed
     )
-    for key in (
-        "scenario",
-        "method",
-        "airframe",
-        "feasible",
-        "planned_length_m",
-        "flown_length_m",
-        "flight_status",
-        "duration_s",
-        "max_disconnect_s",
-        "planned_longest_outage_s",
-        "flown_longest_outage_s",
-        "outages",
-        "handovers",
-        "verdict",
-        "reason",
-    ):
-        assert key in s
+    assert set(s) >= SUMMARY_KEYS
     assert s["verdict"] == "pass"
     assert all({"start_s", "duration_s", "length_m"} <= set(o) for o in s["outages"])
