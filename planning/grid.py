@@ -42,9 +42,14 @@ class Grid:
         return (k % self.nx) * self.cell_m, (k // self.nx) * self.cell_m
 
     def nearest(self, p: tuple[float, float]) -> int:
-        i = min(max(round(p[0] / self.cell_m), 0), self.nx - 1)
-        j = min(max(round(p[1] / self.cell_m), 0), self.ny - 1)
-        return int(j * self.nx + i)
+        return _nearest(p, self.cell_m, self.nx, self.ny)
+
+
+def _nearest(p: tuple[float, float], cell_m: float, nx: int, ny: int) -> int:
+    """Index of the grid node nearest to ``p``."""
+    i = min(max(round(p[0] / cell_m), 0), nx - 1)
+    j = min(max(round(p[1] / cell_m), 0), ny - 1)
+    return int(j * nx + i)
 
 
 def stencil(n_r: int) -> NDArray[np.int64]:
@@ -71,17 +76,9 @@ def build_grid(problem: Problem, cell_m: float, n_r: int) -> Grid:
     offsets = stencil(n_r)
     step = np.hypot(offsets[:, 0], offsets[:, 1]) * cell_m
     profile = _profiles(nx, ny, cell_m, offsets, problem.cx, problem.cy, problem.r)
-    g = Grid(cell_m, nx, ny, offsets, step, profile, 0, 0)
-    return Grid(
-        cell_m,
-        nx,
-        ny,
-        offsets,
-        step,
-        profile,
-        g.nearest(problem.start_m),
-        g.nearest(problem.finish_m),
-    )
+    start = _nearest(problem.start_m, cell_m, nx, ny)
+    finish = _nearest(problem.finish_m, cell_m, nx, ny)
+    return Grid(cell_m, nx, ny, offsets, step, profile, start, finish)
 
 
 @njit(cache=True)

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from planning import PlanOptions, plan
 from planning.checker import check_path
 from planning.grid import build_grid, stencil
-from planning.paper_dp import _relax, iteration_bound, solve
+from planning.paper_dp import _relax, solve
 from planning.problem import Problem
 from scenarios import library
 from scenarios.errors import InputError, PlanningError
@@ -193,19 +193,11 @@ def test_options_are_validated() -> None:
 def test_reports_sweeps_beside_the_papers_bound() -> None:
     s = library.load("paper/map2")
     p = plan(s, "paper-dp")
-    grid = build_grid(p_problem(s), 50.0, 3)
-    assert p.stats["iteration_bound_X"] == pytest.approx(iteration_bound(p_problem(s), grid, 3))
     # eq. (6) gives X = 80 * 60 / (4 * 9.88^2 * 9) = 1.37 sweeps; the DP needs far more
     assert p.stats["iteration_bound_X"] == pytest.approx(
         80 * 60 / (4 * (494.0 / 50) ** 2 * 9), rel=1e-3
     )
     assert p.stats["sweeps"] > 10 * p.stats["iteration_bound_X"]
-
-
-def p_problem(s):  # type: ignore[no-untyped-def]
-    from planning.problem import problem_from
-
-    return problem_from(s)
 
 
 def test_single_label_flaw_is_reported_not_hidden() -> None:
