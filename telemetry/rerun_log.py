@@ -13,14 +13,19 @@ off, so the recording's content depends on the run alone (its chunk ids still di
 
 from __future__ import annotations
 
+import functools
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
+import rerun_bindings
 from numpy.typing import NDArray
+from rerun.chunk import Chunk, RrdReader
 
 from planning.problem import coverage_disks
 from scenarios.model import Scenario
@@ -114,29 +119,143 @@ def write_recording(
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)
-    rec.save(p, default_blueprint=blueprint())
+    _save_with_blueprint(rec, p)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     try:
-        _static(rec, scenario, np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2), trace)
+        static = _Columns()
+        _static(static, scenario, np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2), trace)
+        timed = []
         if trace.n:
-            _track(rec, scenario, track, trace, max_disconnect_s)
+            timed = _track(static, track, trace, max_disconnect_s)
         if summary is not None:
-            rec.log(
+            static.add(
                 "events/summary",
-                rr.TextLog(f"verdict {summary.get('verdict')}: {summary.get('reason')}"),
-                static=True,
+                rr.TextLog,
+                "text",
+                f"verdict {summary.get('verdict')}: {summary.get('reason')}",
             )
+        for columns in (static, *timed):
+            columns.send(rec)
     finally:
         rec.disconnect()  # flushes and closes the file
 
 
-def _static(
-    rec: rr.RecordingStream, scenario: Scenario, wp: NDArray[np.float64], trace: LinkTrace
-) -> None:
+@functools.cache
+def _descriptor(archetype: type, component: str) -> tuple[str, dict[bytes, bytes], Any]:
+    """``(component name, Arrow field metadata, batch class)`` of ``archetype``'s
+    ``component``, as rerun describes it (``rr.Points3D.descriptor_positions()``)."""
+    d = getattr(archetype, f"descriptor_{component}")()
+    metadata = {
+        b"rerun:kind": b"data",
+        b"rerun:archetype": d.archetype.encode(),
+        b"rerun:component": d.component.encode(),
+        b"rerun:component_type": d.component_type.encode(),
+    }
+    batch = getattr(rr.components, d.component_type.rsplit(".", 1)[1] + "Batch")
+    return d.component, metadata, batch
+
+
+class _Columns:
+    """Component columns of one Arrow record batch, sent as one chunk an entity: static (one
+    row) or on the ``sim_time`` timeline (a row a time).
+
+    rerun's archetype API (``rec.log(path, rr.Points3D(...))``) costs about 0.25 ms of Python a
+    call, most of a short run's recording; here each column is encoded by rerun's own
+    component batch class and described by the archetype's descriptor, so the chunks are the
+    ones that API writes (``tests/telemetry/rerun_reference.py`` writes them that way and
+    ``test_rerun`` compares), sent with one ``send_chunks`` a batch.
+    """
+
+    def __init__(self, times_s: NDArray[np.float64] | None = None) -> None:
+        self._fields: list[pa.Field] = []
+        self._arrays: list[pa.Array] = []
+        self._rows = 1
+        if times_s is not None:
+            index = rr.TimeColumn(TIMELINE, duration=np.asarray(times_s, dtype=np.float64)).times
+            self._rows = len(index)
+            self._fields.append(
+                pa.field(
+                    TIMELINE,
+                    index.type,
+                    metadata={b"rerun:kind": b"index", b"rerun:index_name": TIMELINE.encode()},
+                )
+            )
+            self._arrays.append(index)
+        self._timed = times_s is not None
+
+    def add(
+        self, entity: str, archetype: type, component: str, values: Any, width: int = 1
+    ) -> None:
+        """Add ``archetype``'s ``component`` of ``entity``: all of ``values`` in the one row of a
+        static batch, ``width`` instances a row of a timed one."""
+        name, metadata, batch = _descriptor(archetype, component)
+        flat = batch(values).as_arrow_array()
+        if self._timed:
+            offsets = np.arange(self._rows + 1, dtype=np.int32) * width
+            if offsets[-1] != len(flat):
+                raise ValueError(f"{entity} {name}: {len(flat)} values for {self._rows} rows")
+        else:
+            offsets = np.array([0, len(flat)], dtype=np.int32)
+        rows = pa.ListArray.from_arrays(pa.array(offsets), flat)
+        path = "/" + entity.strip("/")
+        self._fields.append(
+            pa.field(
+                f"{path}:{name}",
+                rows.type,
+                metadata={b"rerun:entity_path": path.encode()} | metadata,
+            )
+        )
+        self._arrays.append(rows)
+
+    def send(self, rec: rr.RecordingStream) -> None:
+        if len(self._arrays) == int(self._timed):
+            return  # nothing but the index
+        batch = pa.RecordBatch.from_arrays(self._arrays, schema=pa.schema(self._fields))
+        rec.send_chunks(Chunk.from_record_batch(batch, index=TIMELINE if self._timed else None))
+
+
+@functools.cache
+def _blueprint_chunks() -> tuple[Chunk, ...]:
+    """The default blueprint as chunks, made once a process: :func:`blueprint` saved as a
+    ``.rbl`` and read back."""
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "blueprint.rbl"
+        blueprint().save(APPLICATION_ID, f)
+        reader = RrdReader(f)
+        (store,) = reader.blueprints()
+        return tuple(reader.stream(store=store))
+
+
+def _save_with_blueprint(rec: rr.RecordingStream, path: Path) -> None:
+    """``rec.save(path, default_blueprint=blueprint())``, from the chunks of
+    :func:`_blueprint_chunks`: building a blueprint through the blueprint API costs about
+    2 ms a recording. rerun (pinned to 0.41 in ``pyproject.toml``) has no public call that
+    takes a ready blueprint stream, so this uses the three internals its own ``save`` uses;
+    ``test_rerun`` checks the stored blueprint against one made by ``rec.save``."""
+    stream = rr.RecordingStream._from_native(
+        rerun_bindings.new_blueprint(
+            application_id=APPLICATION_ID,
+            make_default=False,
+            make_thread_default=False,
+            default_enabled=True,
+        )
+    )
+    stream.send_chunks(_blueprint_chunks())
+    rerun_bindings.save(
+        path=str(path),
+        default_blueprint=stream.memory_recording().storage,
+        recording=rec.to_native(),
+        write_footer=True,
+    )
+
+
+def _static(out: _Columns, scenario: Scenario, wp: NDArray[np.float64], trace: LinkTrace) -> None:
     h = scenario.uav.altitude_m
     area = scenario.area
-    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)  # x east, y north, z up
+    out.add(
+        "world", rr.ViewCoordinates, "xyz", rr.ViewCoordinates.RIGHT_HAND_Z_UP
+    )  # x east, y north, z up
     corners = np.array(
         [
             [0, 0, 0],
@@ -147,126 +266,116 @@ def _static(
         ],
         dtype=np.float64,
     )
-    rec.log("world/area", rr.LineStrips3D([corners], colors=[_GREY]), static=True)
+    out.add("world/area", rr.LineStrips3D, "strips", [corners])
+    out.add("world/area", rr.LineStrips3D, "colors", [_GREY])
     names = list(trace.station_names)
+    # every geodetic point of the static scene in one conversion: coverage, stations, plan
+    geo_parts: list[NDArray[np.float64]] = []
+    closed: list[NDArray[np.float64]] = []
+    colors: list[tuple[int, int, int]] = []
     if scenario.stations:
         st = np.array([(s.x_m, s.y_m, s.height_m) for s in scenario.stations], dtype=np.float64)
         colors = [_PALETTE[i % len(_PALETTE)] for i in range(len(st))]
-        rec.log(
-            "world/stations", rr.Points3D(st, radii=15.0, labels=names, colors=colors), static=True
-        )
+        out.add("world/stations", rr.Points3D, "positions", st)
+        out.add("world/stations", rr.Points3D, "radii", 15.0)
+        out.add("world/stations", rr.Points3D, "colors", colors)
+        out.add("world/stations", rr.Points3D, "labels", names)
         masts = [np.array([[x, y, 0.0], [x, y, z]]) for x, y, z in st]
-        rec.log("world/stations/masts", rr.LineStrips3D(masts, colors=[_GREY]), static=True)
+        out.add("world/stations/masts", rr.LineStrips3D, "strips", masts)
+        out.add("world/stations/masts", rr.LineStrips3D, "colors", [_GREY])
         disks = coverage_disks(scenario)
-        circles = [
+        closed = [
             np.column_stack([c := circle_xy(float(x), float(y), float(r)), np.full(len(c), h)])
             for x, y, r in disks
             if r > 0
         ]
-        if circles:
-            closed = [np.vstack([c, c[:1]]) for c in circles]
-            rec.log("world/coverage", rr.LineStrips3D(closed, colors=[_CYAN]), static=True)
+        closed = [np.vstack([c, c[:1]]) for c in closed]
+        if closed:
+            out.add("world/coverage", rr.LineStrips3D, "strips", closed)
+            out.add("world/coverage", rr.LineStrips3D, "colors", [_CYAN])
             covered = disks[disks[:, 2] > 0]
-            rec.log(
-                "world/coverage/disks",
-                rr.Cylinders3D(
-                    lengths=np.full(len(covered), 1.0),
-                    radii=covered[:, 2],
-                    centers=np.column_stack([covered[:, :2], np.full(len(covered), h)]),
-                    colors=[(51, 191, 242, 40)],
-                    fill_mode="solid",
-                ),
-                static=True,
+            entity = "world/coverage/disks"
+            out.add(entity, rr.Cylinders3D, "lengths", np.full(len(covered), 1.0))
+            out.add(entity, rr.Cylinders3D, "radii", covered[:, 2])
+            out.add(
+                entity,
+                rr.Cylinders3D,
+                "centers",
+                np.column_stack([covered[:, :2], np.full(len(covered), h)]),
             )
-            lat, lon, _ = geodetic(area, np.vstack(closed))
-            geo_circles = np.split(np.column_stack([lat, lon]), len(closed))
-            rec.log(
-                "map/coverage", rr.GeoLineStrings(lat_lon=geo_circles, colors=[_CYAN]), static=True
-            )
-        lat, lon, _ = geodetic(area, st)
-        rec.log(
-            "map/stations",
-            rr.GeoPoints(
-                lat_lon=np.column_stack([lat, lon]), radii=rr.Radius.ui_points(8.0), colors=colors
-            ),
-            static=True,
-        )
-        rec.log("snr/stations", rr.SeriesLines(colors=colors, names=names), static=True)
+            out.add(entity, rr.Cylinders3D, "colors", [(51, 191, 242, 40)])
+            out.add(entity, rr.Cylinders3D, "fill_mode", "solid")
+        geo_parts += [*closed, st]
     if len(wp):
-        rec.log(
-            "world/plan",
-            rr.LineStrips3D([np.column_stack([wp, np.full(len(wp), h)])], colors=[_BLUE]),
-            static=True,
-        )
-        lat, lon, _ = geodetic(area, np.column_stack([wp, np.zeros(len(wp))]))
-        rec.log(
-            "map/plan",
-            rr.GeoLineStrings(lat_lon=[np.column_stack([lat, lon])], colors=[_BLUE]),
-            static=True,
-        )
-    rec.log(
-        "snr/best", rr.SeriesLines(colors=[(20, 20, 20)], names="best", widths=2.5), static=True
-    )
-    rec.log("snr/min", rr.SeriesLines(colors=[_RED], names="S_min", widths=1.5), static=True)
-    rec.log("outage/current_s", rr.SeriesLines(colors=[_RED], names="current outage"), static=True)
-    rec.log("outage/limit_s", rr.SeriesLines(colors=[(20, 20, 20)], names="tau_max"), static=True)
+        plan3 = np.column_stack([wp, np.full(len(wp), h)])
+        geo_parts.append(np.column_stack([wp, np.zeros(len(wp))]))
+    if geo_parts:
+        lat, lon, _ = geodetic(area, np.vstack(geo_parts))
+        latlon = np.split(np.column_stack([lat, lon]), np.cumsum([len(g) for g in geo_parts])[:-1])
+    if scenario.stations:
+        if closed:
+            out.add("map/coverage", rr.GeoLineStrings, "line_strings", latlon[: len(closed)])
+            out.add("map/coverage", rr.GeoLineStrings, "colors", [_CYAN])
+        out.add("map/stations", rr.GeoPoints, "positions", latlon[len(closed)])
+        out.add("map/stations", rr.GeoPoints, "radii", rr.Radius.ui_points(8.0))
+        out.add("map/stations", rr.GeoPoints, "colors", colors)
+        out.add("snr/stations", rr.SeriesLines, "colors", colors)
+        out.add("snr/stations", rr.SeriesLines, "names", names)
+    if len(wp):
+        out.add("world/plan", rr.LineStrips3D, "strips", [plan3])
+        out.add("world/plan", rr.LineStrips3D, "colors", [_BLUE])
+        out.add("map/plan", rr.GeoLineStrings, "line_strings", [latlon[-1]])
+        out.add("map/plan", rr.GeoLineStrings, "colors", [_BLUE])
+    for entity, color, name, width in (
+        ("snr/best", (20, 20, 20), "best", 2.5),
+        ("snr/min", _RED, "S_min", 1.5),
+        ("outage/current_s", _RED, "current outage", None),
+        ("outage/limit_s", (20, 20, 20), "tau_max", None),
+    ):
+        out.add(entity, rr.SeriesLines, "colors", [color])
+        out.add(entity, rr.SeriesLines, "names", name)
+        if width is not None:
+            out.add(entity, rr.SeriesLines, "widths", width)
 
 
 def _track(
-    rec: rr.RecordingStream,
-    scenario: Scenario,
+    static: _Columns,
     track: TrackArrays,
     trace: LinkTrace,
     max_disconnect_s: float,
-) -> None:
+) -> list[_Columns]:
+    """The flown track (static strips) into ``static``; the time series as batches to send."""
     t = np.asarray(trace.t_s, dtype=np.float64)
-    times = [rr.TimeColumn(TIMELINE, duration=t)]
     pos = np.asarray(track.pos_enu_m, dtype=np.float64)
     latlon = np.column_stack([track.lat_deg, track.lon_deg])
     state_colors = np.where(trace.connected[:, None], np.array(_GREEN), np.array(_RED)).astype(
         np.uint8
     )
 
-    strips, strip_colors, geo, geo_colors = [], [], [], []
+    strips, geo, strip_colors = [], [], []
     for a, b, conn in _runs(trace.connected):
         strips.append(pos[a : b + 1])
         geo.append(latlon[a : b + 1])
         strip_colors.append(_GREEN if conn else _RED)
-        geo_colors.append(_GREEN if conn else _RED)
-    rec.log("world/track", rr.LineStrips3D(strips, colors=strip_colors), static=True)
-    rec.log("map/track", rr.GeoLineStrings(lat_lon=geo, colors=geo_colors), static=True)
+    static.add("world/track", rr.LineStrips3D, "strips", strips)
+    static.add("world/track", rr.LineStrips3D, "colors", strip_colors)
+    static.add("map/track", rr.GeoLineStrings, "line_strings", geo)
+    static.add("map/track", rr.GeoLineStrings, "colors", strip_colors)
 
-    rec.send_columns(
-        "world/uav",
-        indexes=times,
-        columns=rr.Points3D.columns(
-            positions=pos, colors=state_colors, radii=np.full(len(t), 12.0, dtype=np.float32)
-        ),
-    )
-    rec.send_columns(
-        "map/uav",
-        indexes=times,
-        columns=rr.GeoPoints.columns(positions=latlon, colors=state_colors),
-    )
-    if trace.snr_db.shape[1]:  # one series a station, in one entity: one call, not one each
-        rec.send_columns(
-            "snr/stations", indexes=times, columns=rr.Scalars.columns(scalars=trace.snr_db)
-        )
+    timed = _Columns(t)
+    timed.add("world/uav", rr.Points3D, "positions", pos)
+    timed.add("world/uav", rr.Points3D, "colors", state_colors)
+    timed.add("world/uav", rr.Points3D, "radii", np.full(len(t), 12.0, dtype=np.float32))
+    timed.add("map/uav", rr.GeoPoints, "positions", latlon)
+    timed.add("map/uav", rr.GeoPoints, "colors", state_colors)
+    k = trace.snr_db.shape[1]
+    if k:  # one series a station, in one entity
+        timed.add("snr/stations", rr.Scalars, "scalars", trace.snr_db.reshape(-1), width=k)
     best = np.where(np.isfinite(trace.best_snr_db), trace.best_snr_db, np.nan)
-    rec.send_columns("snr/best", indexes=times, columns=rr.Scalars.columns(scalars=best))
-    rec.send_columns(
-        "snr/min",
-        indexes=times,
-        columns=rr.Scalars.columns(scalars=np.full(len(t), trace.min_snr_db)),
-    )
-    rec.send_columns(
-        "outage/current_s", indexes=times, columns=rr.Scalars.columns(scalars=trace.outage_s)
-    )
-    rec.send_columns(
-        "outage/limit_s",
-        indexes=times,
-        columns=rr.Scalars.columns(scalars=np.full(len(t), max_disconnect_s)),
-    )
+    timed.add("snr/best", rr.Scalars, "scalars", best)
+    timed.add("snr/min", rr.Scalars, "scalars", np.full(len(t), trace.min_snr_db))
+    timed.add("outage/current_s", rr.Scalars, "scalars", trace.outage_s)
+    timed.add("outage/limit_s", rr.Scalars, "scalars", np.full(len(t), max_disconnect_s))
 
     ev_t: list[float] = []
     ev_text: list[str] = []
@@ -285,15 +394,13 @@ def _track(
         names = trace.station_names
         ev_text.append(f"handover {names[ho.from_station]} -> {names[ho.to_station]}")
         ev_level.append("INFO")
-    if ev_t:
-        order = np.argsort(ev_t, kind="stable")
-        rec.send_columns(
-            "events/link",
-            indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(ev_t)[order])],
-            columns=rr.TextLog.columns(
-                text=[ev_text[i] for i in order], level=[ev_level[i] for i in order]
-            ),
-        )
+    if not ev_t:
+        return [timed]
+    order = np.argsort(ev_t, kind="stable")
+    events = _Columns(np.asarray(ev_t)[order])
+    events.add("events/link", rr.TextLog, "text", [ev_text[i] for i in order])
+    events.add("events/link", rr.TextLog, "level", [ev_level[i] for i in order])
+    return [timed, events]
 
 
 def open_viewer(path: str | Path) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from rerun.chunk import RrdReader
 
 from scenarios.cli import main
@@ -140,3 +141,86 @@ def test_replay_spawn_opens_the_viewer_on_the_file(run_dir, tmp_path: Path, monk
     rrd = tmp_path / "spawned.rrd"
     assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd), "--spawn"]) == 0
     assert len(calls) == 1 and calls[0][-1] == str(rrd) and calls[0][0].endswith("rerun")
+
+
+def _chunks(path: Path, blueprint: bool = False) -> dict[tuple[str, bool], list[str]]:
+    """Every chunk of the recording (or of its one blueprint, with view ids blanked), keyed
+    by entity and static-ness: each column's name, Arrow type, metadata and values, without
+    row and chunk ids (and the wall-clock ``log_time`` the blueprint API stamps)."""
+    import re
+
+    import pyarrow as pa
+
+    reader = RrdReader(path)
+    (store,) = reader.blueprints() if blueprint else reader.recordings()
+    out: dict[tuple[str, bool], list[str]] = {}
+    for chunk in reader.stream(store=store):
+        rb = chunk.to_record_batch()
+
+        def values(name: str) -> list[object]:
+            col = rb.column(name)
+            if blueprint and "uint8 not null>[16]" in str(col.type):
+                return ["<id>"]  # container and view ids: 16 random bytes each
+            return (col.cast("int64") if pa.types.is_temporal(col.type) else col).to_pylist()
+
+        cols = [
+            (f.name, str(f.type), sorted((f.metadata or {}).items()), values(f.name))
+            for f in rb.schema
+            if "RowId" not in f.name and f.name != "log_time"  # log_time: blueprints only
+        ]
+        text = repr(sorted(cols, key=lambda c: c[0]))
+        path_ = chunk.entity_path
+        if blueprint:
+            uuid = r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}"
+            text, path_ = re.sub(uuid, "<id>", text), re.sub(uuid, "<id>", path_)
+        out.setdefault((path_, chunk.is_static), []).append(text)
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def _map2_3gpp_run(tmp_path: Path):
+    from scenarios import library
+    from scenarios.runner import RunOptions, run
+
+    sc = library.load("paper/map2").with_changes("link", model="3gpp-uma-av")
+    return run(sc, RunOptions(airframe="ideal", out_dir=tmp_path / "map2"))
+
+
+def test_recording_matches_the_archetype_api(run_dir, tmp_path: Path) -> None:
+    """The record batches write exactly the chunks rerun's archetype API writes: the same
+    entities, component descriptors, Arrow types and values (static and timed, events and a
+    3GPP run with handovers too)."""
+    from scenarios.runner import track_arrays
+    from telemetry.rerun_log import write_recording
+    from tests.telemetry.rerun_reference import write_reference
+
+    for result in (run_dir[0], _map2_3gpp_run(tmp_path)):
+        args = (
+            result.scenario,
+            np.asarray(result.plan.waypoints_m, dtype=np.float64).reshape(-1, 2),
+            track_arrays(result.scenario, result.track),
+            result.trace,
+        )
+        kw = {"max_disconnect_s": result.plan.max_disconnect_s, "summary": result.summary}
+        fast, ref = tmp_path / "fast.rrd", tmp_path / "ref.rrd"
+        write_recording(fast, *args, recording_id="x", **kw)
+        write_reference(ref, *args, **kw)
+        a, b = _chunks(fast), _chunks(ref)
+        assert a.keys() == b.keys()
+        assert ("/events/link", False) in a
+        for key in b:
+            assert a[key] == b[key], key
+
+
+def test_stored_blueprint_is_the_one_rerun_saves(run_dir, tmp_path: Path) -> None:
+    import rerun as rr
+
+    from telemetry.rerun_log import APPLICATION_ID, blueprint
+
+    _, out = run_dir
+    ref = tmp_path / "ref.rrd"
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id="ref", send_properties=False)
+    rec.save(ref, default_blueprint=blueprint())
+    rec.disconnect()
+    ours, theirs = _chunks(out / "run.rrd", blueprint=True), _chunks(ref, blueprint=True)
+    assert sum(map(len, ours.values())) > 10  # views and containers
+    assert ours == theirs
