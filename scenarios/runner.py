@@ -17,6 +17,7 @@ equal the planner's checker.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import time
 from collections.abc import Callable
@@ -266,16 +267,21 @@ def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackArrays:
     )
 
 
+@functools.cache
+def tether_version() -> str:
+    """The installed package's version (read once: it parses the package metadata)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tether")
+    except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
+        return "unknown"
+
+
 def run_metadata(
     scenario: Scenario, p: Plan, track: FlownTrack, trace: LinkTrace
 ) -> dict[str, str]:
     """The log's ``tether.run`` metadata record (strings only, per MCAP)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        ver = version("tether")
-    except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
-        ver = "unknown"
     return {
         "scenario": scenario.name,
         "source": scenario.source,
@@ -289,7 +295,7 @@ def run_metadata(
         "min_reconnect_s": repr(p.min_reconnect_s),
         "speed_mps": repr(p.speed_mps),
         "output_hz": repr(track.output_hz),
-        "tether_version": ver,
+        "tether_version": tether_version(),
     }
 
 

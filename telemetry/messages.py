@@ -7,6 +7,7 @@ south-west corner on the ground); geodetic fixes are WGS84.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import json
 from collections.abc import Iterator, Mapping
@@ -203,20 +204,39 @@ def flown_scene(
     link state, green where connected and red in outage (points to the centimetre; samples
     with a non-finite position are left out). Formatted from templates: a piece per simulated
     second is most of ``/scene``."""
-    piece, line = _flown_templates()
-    p = np.asarray(pos, dtype=np.float64).reshape(-1, 3)
-    c = np.asarray(connected, dtype=np.bool_)
-    keep = np.all(np.isfinite(p), axis=1)
-    p, c = p[keep], c[keep]
-    lines = []
-    edges = np.flatnonzero(c[1:] != c[:-1]) + 1
-    for a, b in zip(np.concatenate([[0], edges]), np.concatenate([edges, [len(c)]]), strict=True):
-        # each run ends on the next run's first point, so the pieces join
-        seg = p[a : min(b + 1, len(p))]
-        points = b",".join(map(_POINT.__mod__, zip(*seg.T.tolist(), strict=True)))
-        lines.append(line[bool(c[a])] % points)
-    sec, nsec = divmod(t_ns, 1_000_000_000)
-    return piece % (sec, nsec, index, b",".join(lines))
+    return _FlownPath(pos, connected).piece(t_ns, index, 0, len(connected))
+
+
+class _FlownPath:
+    """The whole flown path's point texts and link-state runs, formatted once, so that each
+    second's piece is a few joins (a piece at a time cost ~70 us of numpy calls)."""
+
+    def __init__(self, pos: NDArray[np.float64], connected: NDArray[np.bool_]) -> None:
+        p = np.asarray(pos, dtype=np.float64).reshape(-1, 3)
+        c = np.asarray(connected, dtype=np.bool_)
+        keep = np.all(np.isfinite(p), axis=1)
+        p, c = p[keep], c[keep]
+        self._sample = np.flatnonzero(keep).tolist()  # sample index of each kept point
+        self._points = list(map(_POINT.__mod__, zip(*p.T.tolist(), strict=True)))
+        self._connected = c.tolist()
+        self._run_starts = (np.flatnonzero(c[1:] != c[:-1]) + 1).tolist()
+
+    def piece(self, t_ns: int, index: int, start: int, stop: int) -> bytes:
+        """The ``/scene`` text of samples ``start:stop`` as piece ``index`` at ``t_ns``."""
+        template, line = _flown_templates()
+        a = bisect.bisect_left(self._sample, start)
+        b = bisect.bisect_left(self._sample, stop)
+        lines = []
+        if b > a:
+            i = bisect.bisect_right(self._run_starts, a)
+            j = bisect.bisect_left(self._run_starts, b)
+            bounds = [a, *self._run_starts[i:j], b]
+            for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+                # each run ends on the next run's first point, so the pieces join
+                points = b",".join(self._points[lo : min(hi + 1, b)])
+                lines.append(line[self._connected[lo]] % points)
+        sec, nsec = divmod(t_ns, 1_000_000_000)
+        return template % (sec, nsec, index, b",".join(lines))
 
 
 def run_messages(
@@ -251,7 +271,9 @@ def run_messages(
     limit = float(plan_json.get("max_disconnect_s", np.inf))
     piece_start = 0
     piece = 0
-    second = int(t[0]) if n else 0
+    seconds = t.astype(np.int64).tolist()  # whole seconds: the piece a sample falls in
+    second = seconds[0] if n else 0
+    flown = _FlownPath(track.pos_enu_m, trace.connected)
     # Per-sample messages are the bulk of a log: they are formatted column-wise up front, one
     # bytes %-template a message (several times faster than json.dumps of nested dicts; the
     # schema tests parse every one), at fixed precision: see PRECISION. A sample holding a
@@ -274,16 +296,9 @@ def run_messages(
         else:
             yield from _dict_sample(t_ns, i, track, trace, quat, fix is not None)
         # the flown path grows in the 3-D scene one simulated second at a time
-        sec = int(t[i])
+        sec = seconds[i]
         if sec != second or i == n - 1:
-            end = i + 1
-            yield (
-                t_ns,
-                "/scene",
-                flown_scene(
-                    t_ns, piece, track.pos_enu_m[piece_start:end], trace.connected[piece_start:end]
-                ),
-            )
+            yield t_ns, "/scene", flown.piece(t_ns, piece, piece_start, i + 1)
             piece += 1
             piece_start = i
             second = sec

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import Writer
@@ -293,6 +295,31 @@ def test_flown_scene_text_matches_its_dict_form() -> None:
     assert [len(x) for x in got_pts] == [len(x) for x in want_pts] == [4, 3, 4, 2, 2]
     for a, b in zip(got_pts, want_pts, strict=True):
         assert np.allclose(a, b, atol=0.006)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n=st.integers(1, 30),
+    seed=st.integers(0, 2**32 - 1),
+    nan_rate=st.sampled_from([0.0, 0.2, 1.0]),
+    data=st.data(),
+)
+def test_flown_path_pieces_are_the_pieces_of_the_slices(
+    n: int, seed: int, nan_rate: float, data: st.DataObject
+) -> None:
+    """A piece cut from the whole path's texts (what the log writes each second) is the piece
+    made from that slice of samples alone."""
+    from telemetry.messages import _FlownPath, flown_scene
+
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-500.0, 500.0, (n, 3))
+    pos[rng.random(n) < nan_rate] = np.nan
+    conn = rng.random(n) < 0.5
+    start = data.draw(st.integers(0, n - 1))
+    stop = data.draw(st.integers(start + 1, n))
+    got = _FlownPath(pos, conn).piece(5_000_000_001, 3, start, stop)
+    assert got == flown_scene(5_000_000_001, 3, pos[start:stop], conn[start:stop])
+    json.loads(got)
 
 
 def test_writing_logs_leaves_no_channels_behind(tmp_path: Path) -> None:
