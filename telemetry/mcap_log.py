@@ -116,21 +116,22 @@ def write_log(
             )
             for topic, schema in CHANNELS.items()
         }
-        sinks = {topic: ch.base for topic, ch in channels.items()}
+        log = {topic: ch.base.log for topic, ch in channels.items()}
         count = 0
         last = -1
-        window = -1
+        window_end = -1  # the log time at which the open chunk is closed
         for t_ns, topic, msg in messages:
             if t_ns < last:
                 raise ValueError(f"message on {topic} at {t_ns} ns is before {last} ns")
-            ch = sinks.get(topic)
-            if ch is None:
-                raise ValueError(f"unknown topic {topic!r}")
-            if t_ns >= (window + 1) * flush_every_ns:
-                if window >= 0:
+            if t_ns >= window_end:
+                if window_end >= 0:
                     writer.flush()  # close the chunk: at most one window is lost in a crash
-                window = t_ns // flush_every_ns
-            ch.log(msg if isinstance(msg, bytes) else to_json(msg), t_ns, None)
+                window_end = (t_ns // flush_every_ns + 1) * flush_every_ns
+            try:
+                send = log[topic]
+            except KeyError:
+                raise ValueError(f"unknown topic {topic!r}") from None
+            send(msg if msg.__class__ is bytes else to_json(msg), t_ns, None)
             count += 1
             last = t_ns
     finally:

@@ -278,21 +278,23 @@ def run_messages(
     # bytes %-template a message (several times faster than json.dumps of nested dicts; the
     # schema tests parse every one), at fixed precision: see PRECISION. A sample holding a
     # non-finite value falls back to the dict form, which writes null for it.
-    t_ns_all = [ns(v) for v in t.tolist()]
+    t_ns_all = np.maximum(np.round(t * 1e9), 0).astype(np.int64).tolist()  # ns() of each
     fix_rows = [i for i in range(n) if i % fix_every == 0 or i == n - 1]
     texts = _sample_texts(track, trace, quat, t_ns_all, fix_rows)
-    for i in range(n):
-        t_ns = t_ns_all[i]
-        while next_out < len(outage_ends) and outage_ends[next_out][0] < t_ns:
-            yield from _outage(outage_ends[next_out][0], trace, outage_ends[next_out][1], limit)
+    fix_at, finite, pose, snr, state = texts.fix, texts.finite, texts.pose, texts.snr, texts.state
+    next_end = outage_ends[0][0] if outage_ends else None
+    for i, t_ns in enumerate(t_ns_all):
+        while next_end is not None and next_end < t_ns:
+            yield from _outage(next_end, trace, outage_ends[next_out][1], limit)
             next_out += 1
-        fix = texts.fix.get(i)
-        if texts.finite[i]:
+            next_end = outage_ends[next_out][0] if next_out < len(outage_ends) else None
+        fix = fix_at.get(i)
+        if finite[i]:
             if fix is not None:
                 yield t_ns, "/uav/fix", fix
-            yield t_ns, "/uav/pose", texts.pose[i]
-            yield t_ns, "/link/snr", texts.snr[i]
-            yield t_ns, "/link/state", texts.state[i]
+            yield t_ns, "/uav/pose", pose[i]
+            yield t_ns, "/link/snr", snr[i]
+            yield t_ns, "/link/state", state[i]
         else:
             yield from _dict_sample(t_ns, i, track, trace, quat, fix is not None)
         # the flown path grows in the 3-D scene one simulated second at a time

@@ -157,14 +157,14 @@ def _chunks(path: Path, blueprint: bool = False) -> dict[tuple[str, bool], list[
     for chunk in reader.stream(store=store):
         rb = chunk.to_record_batch()
 
-        def values(name: str) -> list[object]:
+        def values(rb: pa.RecordBatch, name: str) -> list[object]:
             col = rb.column(name)
             if blueprint and "uint8 not null>[16]" in str(col.type):
                 return ["<id>"]  # container and view ids: 16 random bytes each
             return (col.cast("int64") if pa.types.is_temporal(col.type) else col).to_pylist()
 
         cols = [
-            (f.name, str(f.type), sorted((f.metadata or {}).items()), values(f.name))
+            (f.name, str(f.type), sorted((f.metadata or {}).items()), values(rb, f.name))
             for f in rb.schema
             if "RowId" not in f.name and f.name != "log_time"  # log_time: blueprints only
         ]
