@@ -1,4 +1,4 @@
-"""The rerun seam: the only module that imports ``rerun``.
+"""The rerun seam.
 
 :func:`write_recording` saves one run as a ``.rrd`` file with a default blueprint: a 3-D view
 (``world/``: area, stations, coverage circles at the flight altitude, planned path, flown
@@ -6,9 +6,11 @@ track coloured by link state, the UAV over time), a map view (``map/``: the same
 latitude/longitude), time series of each station's SNR (``snr/stations``, one series a
 station, named after it), the best SNR and the ``S_min`` line
 (``snr/``), the current outage length against ``tau_max`` (``outage/``) and a text log of
-outages and handovers (``events``). Time-varying data goes in with ``send_columns`` on the
-single timeline ``sim_time`` (simulation seconds); the log-time and log-tick timelines are
-off, so the recording's content depends on the run alone (its chunk ids still differ).
+outages and handovers (``events``). Everything goes in as Arrow record batches (see
+:class:`_Columns`): one static batch, and the time-varying data as columns on the single
+timeline ``sim_time`` (simulation seconds); the log-time and log-tick timelines are off, so
+the recording's content depends on the run alone (its chunk ids still differ). The only
+module that imports ``rerun`` (and ``pyarrow``, for those batches).
 """
 
 from __future__ import annotations
