@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from rerun.chunk import Chunk, RrdReader
 
 from planning.problem import coverage_disks
-from scenarios.model import Scenario
+from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic
 from telemetry.messages import TrackArrays
 from telemetry.records import LinkTrace
@@ -252,23 +252,18 @@ def _save_with_blueprint(rec: rr.RecordingStream, path: Path) -> None:
     )
 
 
+def area_outline(area: Area) -> NDArray[np.float64]:
+    """The area's border at the ground, closed: ``(5, 3)`` ENU m."""
+    w, h = area.width_m, area.height_m
+    return np.array([[0, 0, 0], [w, 0, 0], [w, h, 0], [0, h, 0], [0, 0, 0]], dtype=np.float64)
+
+
 def _static(out: _Columns, scenario: Scenario, wp: NDArray[np.float64], trace: LinkTrace) -> None:
     h = scenario.uav.altitude_m
     area = scenario.area
-    out.add(
-        "world", rr.ViewCoordinates, "xyz", rr.ViewCoordinates.RIGHT_HAND_Z_UP
-    )  # x east, y north, z up
-    corners = np.array(
-        [
-            [0, 0, 0],
-            [area.width_m, 0, 0],
-            [area.width_m, area.height_m, 0],
-            [0, area.height_m, 0],
-            [0, 0, 0],
-        ],
-        dtype=np.float64,
-    )
-    out.add("world/area", rr.LineStrips3D, "strips", [corners])
+    # x east, y north, z up
+    out.add("world", rr.ViewCoordinates, "xyz", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
+    out.add("world/area", rr.LineStrips3D, "strips", [area_outline(area)])
     out.add("world/area", rr.LineStrips3D, "colors", [_GREY])
     names = list(trace.station_names)
     # every geodetic point of the static scene in one conversion: coverage, stations, plan
@@ -379,6 +374,20 @@ def _track(
     timed.add("outage/current_s", rr.Scalars, "scalars", trace.outage_s)
     timed.add("outage/limit_s", rr.Scalars, "scalars", np.full(len(t), max_disconnect_s))
 
+    ev_t, ev_text, ev_level = link_events(trace, max_disconnect_s)
+    if not len(ev_t):
+        return [timed]
+    events = _Columns(ev_t)
+    events.add("events/link", rr.TextLog, "text", ev_text)
+    events.add("events/link", rr.TextLog, "level", ev_level)
+    return [timed, events]
+
+
+def link_events(
+    trace: LinkTrace, max_disconnect_s: float
+) -> tuple[NDArray[np.float64], list[str], list[str]]:
+    """The text log's entries in time order: ``(t_s, text, level)``, an outage's start and
+    end (``ERROR`` when it is over ``max_disconnect_s``) and every handover."""
     ev_t: list[float] = []
     ev_text: list[str] = []
     ev_level: list[str] = []
@@ -396,13 +405,12 @@ def _track(
         names = trace.station_names
         ev_text.append(f"handover {names[ho.from_station]} -> {names[ho.to_station]}")
         ev_level.append("INFO")
-    if not ev_t:
-        return [timed]
     order = np.argsort(ev_t, kind="stable")
-    events = _Columns(np.asarray(ev_t)[order])
-    events.add("events/link", rr.TextLog, "text", [ev_text[i] for i in order])
-    events.add("events/link", rr.TextLog, "level", [ev_level[i] for i in order])
-    return [timed, events]
+    return (
+        np.asarray(ev_t, dtype=np.float64)[order],
+        [ev_text[i] for i in order],
+        [ev_level[i] for i in order],
+    )
 
 
 def open_viewer(path: str | Path) -> None:

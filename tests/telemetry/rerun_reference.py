@@ -28,6 +28,8 @@ from telemetry.rerun_log import (
     APPLICATION_ID,
     TIMELINE,
     _runs,
+    area_outline,
+    link_events,
 )
 
 
@@ -65,17 +67,7 @@ def _static(
     h = scenario.uav.altitude_m
     area = scenario.area
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)  # x east, y north, z up
-    corners = np.array(
-        [
-            [0, 0, 0],
-            [area.width_m, 0, 0],
-            [area.width_m, area.height_m, 0],
-            [0, area.height_m, 0],
-            [0, 0, 0],
-        ],
-        dtype=np.float64,
-    )
-    rec.log("world/area", rr.LineStrips3D([corners], colors=[_GREY]), static=True)
+    rec.log("world/area", rr.LineStrips3D([area_outline(area)], colors=[_GREY]), static=True)
     names = list(trace.station_names)
     if scenario.stations:
         st = np.array([(s.x_m, s.y_m, s.height_m) for s in scenario.stations], dtype=np.float64)
@@ -196,29 +188,10 @@ def _track(
         columns=rr.Scalars.columns(scalars=np.full(len(t), max_disconnect_s)),
     )
 
-    ev_t: list[float] = []
-    ev_text: list[str] = []
-    ev_level: list[str] = []
-    for o in trace.outages:
-        over = o.duration_s > max_disconnect_s
-        ev_t += [o.start_s, o.end_s]
-        ev_text += [
-            f"outage begins at {o.start_m:.0f} m",
-            f"outage ends: {o.duration_s:.2f} s, {o.length_m:.0f} m"
-            + (" (over the limit)" if over else ""),
-        ]
-        ev_level += ["WARN", "ERROR" if over else "INFO"]
-    for ho in trace.handovers:
-        ev_t.append(ho.t_s)
-        names = trace.station_names
-        ev_text.append(f"handover {names[ho.from_station]} -> {names[ho.to_station]}")
-        ev_level.append("INFO")
-    if ev_t:
-        order = np.argsort(ev_t, kind="stable")
+    ev_t, ev_text, ev_level = link_events(trace, max_disconnect_s)
+    if len(ev_t):
         rec.send_columns(
             "events/link",
-            indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(ev_t)[order])],
-            columns=rr.TextLog.columns(
-                text=[ev_text[i] for i in order], level=[ev_level[i] for i in order]
-            ),
+            indexes=[rr.TimeColumn(TIMELINE, duration=ev_t)],
+            columns=rr.TextLog.columns(text=ev_text, level=ev_level),
         )
