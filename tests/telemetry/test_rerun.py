@@ -185,18 +185,32 @@ def _map2_3gpp_run(tmp_path: Path):
     return run(sc, RunOptions(airframe="ideal", out_dir=tmp_path / "map2"))
 
 
-def test_recording_matches_the_archetype_api(run_dir, tmp_path: Path) -> None:
+def _no_coverage_run(tmp_path: Path, scenario):
+    """The test scenario with every station too weak to cover anything at altitude: no
+    coverage circles, one outage over the whole flight."""
+    from scenarios.model import load_text
+    from scenarios.runner import RunOptions, run
+
+    text = scenario.text.replace("ref_snr_db = 80.0", "ref_snr_db = 10.0")
+    text = text.replace("max_disconnect_s = 12.0", "max_disconnect_s = 1000.0")
+    assert text != scenario.text
+    return run(load_text(text, "test:no-coverage"), RunOptions(airframe="ideal", out_dir=tmp_path))
+
+
+def test_recording_matches_the_archetype_api(run_dir, scenario, tmp_path: Path) -> None:
     """The record batches write exactly the chunks rerun's archetype API writes: the same
-    entities, component descriptors, Arrow types and values (static and timed, events and a
-    3GPP run with handovers too)."""
+    entities, component descriptors, Arrow types and values (static and timed, events, a
+    3GPP run with handovers, a run without coverage and a recording without a plan)."""
     from scenarios.runner import track_arrays
     from telemetry.rerun_log import write_recording
     from tests.telemetry.rerun_reference import write_reference
 
-    for result in (run_dir[0], _map2_3gpp_run(tmp_path)):
+    runs = (run_dir[0], _map2_3gpp_run(tmp_path), _no_coverage_run(tmp_path / "nc", scenario))
+    for result, keep_plan in [(r, True) for r in runs] + [(runs[0], False)]:
+        waypoints = np.asarray(result.plan.waypoints_m, dtype=np.float64).reshape(-1, 2)
         args = (
             result.scenario,
-            np.asarray(result.plan.waypoints_m, dtype=np.float64).reshape(-1, 2),
+            waypoints if keep_plan else waypoints[:0],
             track_arrays(result.scenario, result.track),
             result.trace,
         )
@@ -207,6 +221,8 @@ def test_recording_matches_the_archetype_api(run_dir, tmp_path: Path) -> None:
         a, b = _chunks(fast), _chunks(ref)
         assert a.keys() == b.keys()
         assert ("/events/link", False) in a
+        assert (("/world/plan", True) in a) == keep_plan
+        assert (("/world/coverage", True) in a) == (result is not runs[2])
         for key in b:
             assert a[key] == b[key], key
 
