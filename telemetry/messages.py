@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from planning.problem import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, quaternion_enu
-from telemetry.records import TIME_TOL_S, LinkTrace
+from telemetry.records import LinkTrace
 
 #: A message: a JSON-ready dict, or its JSON text already encoded (UTF-8).
 Message = dict[str, Any] | bytes
@@ -524,13 +524,6 @@ def _outage(
             "timestamp": stamp(t_ns),
             "start": stamp(ns(o.start_s)),
             "end": stamp(ns(o.end_s)),
-            "start_s": o.start_s,
-            "end_s": o.end_s,
-            "duration_s": o.duration_s,
-            "start_m": o.start_m,
-            "length_m": o.length_m,
-            "at_start": o.at_start,
-            "at_finish": o.at_finish,
-            "over_limit": o.duration_s > limit + TIME_TOL_S,
+            **o.to_json(limit),
         },
     )

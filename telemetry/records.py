@@ -46,6 +46,20 @@ class FlownOutage:
     def length_m(self) -> float:
         return self.end_m - self.start_m
 
+    def to_json(self, max_disconnect_s: float) -> dict[str, float | bool]:
+        """The outage as ``summary.json`` and ``/link/outage`` give it; ``over_limit``:
+        longer than ``max_disconnect_s`` (beyond :data:`TIME_TOL_S`)."""
+        return {
+            "start_s": self.start_s,
+            "end_s": self.end_s,
+            "duration_s": self.duration_s,
+            "start_m": self.start_m,
+            "length_m": self.length_m,
+            "at_start": self.at_start,
+            "at_finish": self.at_finish,
+            "over_limit": self.duration_s > max_disconnect_s + TIME_TOL_S,
+        }
+
 
 @dataclass(frozen=True)
 class FlownStretch:

@@ -131,19 +131,7 @@ def summary(
         "flown_longest_outage_m": verdict.flown_longest_outage_m,
         "time_over_limit_s": verdict.time_over_limit_s,
         "planned_outages": planned_outages or [],
-        "outages": [
-            {
-                "start_s": o.start_s,
-                "end_s": o.end_s,
-                "duration_s": o.duration_s,
-                "start_m": o.start_m,
-                "length_m": o.length_m,
-                "at_start": o.at_start,
-                "at_finish": o.at_finish,
-                "over_limit": o.duration_s > limit + TIME_TOL_S,
-            }
-            for o in trace.outages
-        ],
+        "outages": [o.to_json(limit) for o in trace.outages],
         "handovers": len(trace.handovers),
         "handover_events": [
             {
