@@ -44,6 +44,14 @@ def _sort_pairs(a, b, n):
 
 
 @njit(cache=True)
+def _interval_buffers(n, k):
+    """The cover kernels' arrays for ``n`` samples and ``k`` stations: interval ends
+    ``(lo, hi)`` (room for every chord-station pair) and one chord's scratch ``(a, b)``."""
+    cap = max(2 * (n * k + 1), 2)
+    return np.empty(cap), np.empty(cap), np.empty(max(k, 1)), np.empty(max(k, 1))
+
+
+@njit(cache=True)
 def sphere_cover(pos, centres, radius):
     """Covered intervals of the polyline through ``pos`` ``(N, 3)`` by balls.
 
@@ -54,12 +62,8 @@ def sphere_cover(pos, centres, radius):
     """
     n = pos.shape[0]
     k = centres.shape[0]
-    cap = max(2 * (n * k + 1), 2)
-    lo = np.empty(cap)
-    hi = np.empty(cap)
+    lo, hi, a, b = _interval_buffers(n, k)
     m = 0
-    a = np.empty(max(k, 1))
-    b = np.empty(max(k, 1))
     if n == 1:
         for j in range(k):
             if radius[j] <= 0.0:
@@ -120,12 +124,8 @@ def margin_cover(margin):
     is ``>= 0``. ``margin`` ``(N, K)``: SNR minus the threshold at the samples (dB)."""
     n = margin.shape[0]
     k = margin.shape[1]
-    cap = max(2 * (n * k + 1), 2)
-    lo = np.empty(cap)
-    hi = np.empty(cap)
+    lo, hi, a, b = _interval_buffers(n, k)
     m = 0
-    a = np.empty(max(k, 1))
-    b = np.empty(max(k, 1))
     if n == 1:
         for j in range(k):
             if margin[0, j] >= 0.0:
