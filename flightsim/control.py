@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 from flightsim.airframes import G_MPS2, Airframe
+from flightsim.guidance import wrap_pi
 
 
 def _clip(x: float, lo: float, hi: float) -> float:
@@ -73,7 +74,6 @@ class FixedWingAutopilot:
         self.dt = dt_s
         self._pitch_i = trim_pitch_rad
         self._thr_i = trim_throttle
-        self.bank_cmd_rad = 0.0
         self._roll_i = 0.0
 
     def update(
@@ -92,7 +92,6 @@ class FixedWingAutopilot:
         g = self.g
         dt = self.dt
         bank = _clip(math.atan2(lateral_accel_mps2, G_MPS2), -self.bank_limit, self.bank_limit)
-        self.bank_cmd_rad = bank
         e_roll = bank - roll_rad
         self._roll_i = _clip(self._roll_i + g.roll_i * e_roll * dt, -0.2, 0.2)
         aileron = _clip(g.roll_p * e_roll + self._roll_i - g.roll_d * p_rps, -1.0, 1.0)
@@ -124,7 +123,6 @@ class MultirotorGains:
 
     cross_p: float = 0.8  # lateral velocity (m/s) per m of cross-track error
     max_cross_mps: float = 5.0
-    along_p: float = 0.5  # along-track speed correction (m/s) per m behind the plan
     vel_p: float = 1.6  # acceleration (m/s^2) per m/s of velocity error
     vel_i: float = 0.3  # acceleration per m of accumulated velocity error
     alt_p: float = 0.8  # climb rate (m/s) per m of altitude error
@@ -208,6 +206,9 @@ class MultirotorController:
         pitch = -math.atan2(a_fwd, lift)
         roll = math.atan2(a_right * math.cos(pitch), lift)
         thrust = self.mass_kg * lift / max(math.cos(roll) * math.cos(pitch), 0.3)
-        err_psi = (heading_cmd_rad - heading_rad + math.pi) % (2 * math.pi) - math.pi
-        yaw_rate = _clip(g.yaw_p * err_psi, -g.max_yaw_rate_rps, g.max_yaw_rate_rps)
+        yaw_rate = _clip(
+            g.yaw_p * wrap_pi(heading_cmd_rad - heading_rad),
+            -g.max_yaw_rate_rps,
+            g.max_yaw_rate_rps,
+        )
         return roll, pitch, yaw_rate, thrust

@@ -169,13 +169,12 @@ def l1_length_m(speed_mps: float, period_s: float, damping: float, min_l1_m: flo
 @dataclass(frozen=True)
 class Fillet:
     """The turning circle at a bend: centre (m), radius (m), ``direction`` +1 for a right
-    (clockwise) turn and -1 for a left one, and the leg it turns onto."""
+    (clockwise) turn and -1 for a left one."""
 
     center_e_m: float
     center_n_m: float
     radius_m: float
     direction: float
-    to_leg: int
 
 
 def fillet(geo: PathGeometry, leg: int, anticipation: float) -> Fillet | None:
@@ -192,7 +191,7 @@ def fillet(geo: PathGeometry, leg: int, anticipation: float) -> Fillet | None:
     left = u1x * u2y - u1y * u2x > 0.0
     nx, ny = (-u1y, u1x) if left else (u1y, -u1x)  # normal towards the turn's centre
     tx, ty = bx - anticipation * u1x, by - anticipation * u1y
-    return Fillet(tx + radius * nx, ty + radius * ny, radius, -1.0 if left else 1.0, leg + 1)
+    return Fillet(tx + radius * nx, ty + radius * ny, radius, -1.0 if left else 1.0)
 
 
 def circle_lateral_accel(

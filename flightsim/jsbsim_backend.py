@@ -24,7 +24,6 @@ from scenarios.errors import TetherError
 
 FT = 0.3048  # m per ft
 LBF = 4.4482216152605  # N per lbf
-LBFFT = LBF * FT  # N m per lbf ft
 
 Turbulence = Literal["none", "light", "moderate", "severe"]
 

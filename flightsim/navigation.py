@@ -10,8 +10,6 @@ take their randomness from a ``numpy.random.Generator`` handed in by the caller.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
@@ -180,9 +178,3 @@ class NavFilter:
     def x(self) -> NDArray[np.float64]:
         """State estimate ``(9,)``."""
         return self._kf.x[:, 0]
-
-    @property
-    def position_sigma_m(self) -> float:
-        """RMS horizontal position standard deviation (m)."""
-        p = self._kf.P
-        return math.sqrt(0.5 * (p[0, 0] + p[1, 1]))

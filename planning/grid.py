@@ -41,9 +41,6 @@ class Grid:
     def xy(self, k: int) -> tuple[float, float]:
         return (k % self.nx) * self.cell_m, (k // self.nx) * self.cell_m
 
-    def nearest(self, p: tuple[float, float]) -> int:
-        return _nearest(p, self.cell_m, self.nx, self.ny)
-
 
 def _nearest(p: tuple[float, float], cell_m: float, nx: int, ny: int) -> int:
     """Index of the grid node nearest to ``p``."""
