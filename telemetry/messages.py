@@ -25,10 +25,10 @@ from telemetry.records import LinkTrace
 #: A message: a JSON-ready dict, or its JSON text already encoded (UTF-8).
 Message = dict[str, Any] | bytes
 
-#: Decimal places of the per-sample channels: latitude/longitude 9 (0.1 mm), metres and m/s
-#: 3, radians and quaternions 6, SNR (dB) and outage seconds 4 (an SNR step of 1e-4 dB moves a
-#: free-space crossing by under a centimetre at the coverage edge).
-PRECISION = {"deg": 9, "m": 3, "mps": 3, "rad": 6, "quat": 6, "db": 4, "s": 4}
+# Precision of the per-sample channels (the templates below and _dict_sample): decimal
+# places 9 for latitude/longitude (0.1 mm), 3 for metres and m/s, 6 for radians and
+# quaternions, 4 for SNR (dB) and outage seconds (an SNR step of 1e-4 dB moves a free-space
+# crossing by under a centimetre at the coverage edge).
 FRAME = "enu"
 #: Colours (r, g, b, a) in the 3-D scene.
 GREEN = (0.10, 0.75, 0.25, 1.0)
@@ -276,7 +276,7 @@ def run_messages(
     flown = _FlownPath(track.pos_enu_m, trace.connected)
     # Per-sample messages are the bulk of a log: they are formatted column-wise up front, one
     # bytes %-template a message (several times faster than json.dumps of nested dicts; the
-    # schema tests parse every one), at fixed precision: see PRECISION. A sample holding a
+    # schema tests parse every one), at the fixed precision noted at the top. A sample holding a
     # non-finite value falls back to the dict form, which writes null for it.
     t_ns_all = np.maximum(np.round(t * 1e9), 0).astype(np.int64).tolist()  # ns() of each
     fix_rows = [i for i in range(n) if i % fix_every == 0 or i == n - 1]

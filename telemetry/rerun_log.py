@@ -32,16 +32,24 @@ from rerun.chunk import Chunk, RrdReader
 from planning.problem import coverage_disks
 from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic
-from telemetry.messages import TrackArrays
+from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, TrackArrays
 from telemetry.records import LinkTrace
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
-_GREEN = (26, 191, 64, 255)
-_RED = (230, 38, 38, 255)
-_BLUE = (51, 115, 242, 255)
-_GREY = (140, 140, 140, 255)
-_CYAN = (51, 191, 242, 200)
+
+
+def _rgba8(color: tuple[float, ...]) -> tuple[int, ...]:
+    """A colour of :mod:`telemetry.messages` (0..1 floats) as rerun's 0..255."""
+    return tuple(round(255 * c) for c in color)
+
+
+# the log's colours (telemetry.messages), so that Foxglove and rerun draw alike
+_GREEN = _rgba8(GREEN)
+_RED = _rgba8(RED)
+_BLUE = _rgba8(BLUE)
+_GREY = _rgba8(GREY)
+_CYAN = (*_rgba8(COVER)[:3], 200)  # the circles a little more transparent than the log's
 _PALETTE = [
     (31, 119, 180),
     (255, 127, 14),
