@@ -34,7 +34,7 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+from typing import Any, NamedTuple  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -98,7 +98,16 @@ def cold_costs() -> dict[str, float]:
     return out
 
 
-def bench_case(sc: Scenario, repeat: int, folder: Path) -> dict[str, float]:
+class Flown(NamedTuple):
+    """One case's run, kept for the writer comparison."""
+
+    scenario: Scenario
+    plan: Any
+    track: FlownTrack
+    trace: LinkTrace
+
+
+def bench_case(sc: Scenario, repeat: int, folder: Path) -> tuple[dict[str, float], Flown]:
     p = plan(sc)
     if len(p.waypoints_m) < 2:
         raise SystemExit(f"{sc.name}: no plan to fly ({p.reason})")
@@ -136,7 +145,7 @@ def bench_case(sc: Scenario, repeat: int, folder: Path) -> dict[str, float]:
     rrd_once()
     t = _rounds({"fly": fly_once, "measure": measure, "mcap": mcap_once, "rrd": rrd_once}, repeat)
     minutes = max(track.duration_s, 1e-9) / 60.0
-    return {
+    figures = {
         "sim_s": track.duration_s,
         "samples": float(track.n),
         "fly_s": t["fly"],
@@ -151,10 +160,11 @@ def bench_case(sc: Scenario, repeat: int, folder: Path) -> dict[str, float]:
         "rrd_bytes_per_min": rrd.stat().st_size / minutes,
         "outages": float(len(trace.outages)),
     }
+    return figures, Flown(sc, p, track, trace)
 
 
-def compare_writers(sc: Scenario, repeat: int, folder: Path) -> dict[str, float]:
-    """The same run's messages (prebuilt) written by ``write_log`` (the Foxglove SDK's Rust
+def compare_writers(run: Flown, repeat: int, folder: Path) -> dict[str, float]:
+    """One case's messages (prebuilt) written by ``write_log`` (the Foxglove SDK's Rust
     writer) and by the ``mcap`` package's pure-Python ``Writer`` (what the log used before),
     alternating runs; us per message, medians."""
     from mcap.writer import CompressionType, Writer
@@ -163,9 +173,7 @@ def compare_writers(sc: Scenario, repeat: int, folder: Path) -> dict[str, float]
     from telemetry.mcap_log import write_log
     from telemetry.messages import run_messages, to_json
 
-    p = plan(sc)
-    track = fly_track(p, sc)
-    trace = evaluate(track, sc, rng_streams(sc.seed)[1])
+    sc, p, track, trace = run
     arrays = track_arrays(sc, track)
     msgs = [
         (t, topic, m if isinstance(m, bytes) else to_json(m))
@@ -240,6 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     cold = cold_costs()
     rows = []
+    runs: list[Flown] = []
     with tempfile.TemporaryDirectory() as tmp:
         try:
             for label, name, tau, model in CASES:
@@ -250,12 +259,10 @@ def main(argv: list[str] | None = None) -> int:
                 sc = sc.with_mission(max_disconnect_s=tau).with_changes("link", model=model)
                 if args.airframe:
                     sc = sc.with_changes("uav", airframe=args.airframe)
-                rows.append((label, bench_case(sc, args.repeat, Path(tmp))))
-            writers = compare_writers(
-                library.load(CASES[1][1]).with_mission(max_disconnect_s=CASES[1][2]),
-                args.repeat,
-                Path(tmp),
-            )
+                figures, flown = bench_case(sc, args.repeat, Path(tmp))
+                rows.append((label, figures))
+                runs.append(flown)
+            writers = compare_writers(runs[1], args.repeat, Path(tmp))
         except TetherError as exc:
             print(f"benchmarks/telemetry.py: {exc}", file=sys.stderr)
             return exc.exit_code
