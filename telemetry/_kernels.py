@@ -2,8 +2,12 @@
 
 A track of ``N`` samples is parametrised by ``u`` in ``[0, N - 1]``: sample ``i`` is at
 ``u = i`` and the chord from sample ``i`` to ``i + 1`` is ``u in [i, i + 1]``, position and
-time varying linearly along it. Both kernels return the merged covered intervals in ``u``
-(zero-length intervals are kept: a tangent touch ends an outage, as in the planner's checker).
+time varying linearly along it. Both cover kernels return the merged covered intervals in
+``u`` (zero-length intervals are kept: a tangent touch ends an outage, as in the planner's
+checker). A track measured in blocks (:class:`telemetry.link.LinkMeter`) passes each block
+with the sample before it and ``first``, that sample's index on the whole track, so the
+block's intervals come out in the whole track's ``u`` (the same floats as one call on all of
+it); the sequential kernels take their state from the block before.
 """
 
 from __future__ import annotations
@@ -52,13 +56,14 @@ def _interval_buffers(n, k):
 
 
 @njit(cache=True)
-def sphere_cover(pos, centres, radius):
+def sphere_cover(pos, centres, radius, first=0):
     """Covered intervals of the polyline through ``pos`` ``(N, 3)`` by balls.
 
     ``centres`` ``(K, 3)`` and ``radius`` ``(K,)`` (metres; ``radius <= 0`` = no coverage).
     A point is covered when its 3-D distance to some centre is at most ``radius +``
     :data:`planning._kernels.COVER_TOL_M`. Each chord is solved exactly (a quadratic per
-    ball). Returns ``(lo, hi, m)``: the first ``m`` entries are the merged intervals in ``u``.
+    ball). Returns ``(lo, hi, m)``: the first ``m`` entries are the merged intervals in ``u``
+    (sample ``i`` of ``pos`` at ``u = first + i``).
     """
     n = pos.shape[0]
     k = centres.shape[0]
@@ -73,8 +78,8 @@ def sphere_cover(pos, centres, radius):
             dy = pos[0, 1] - centres[j, 1]
             dz = pos[0, 2] - centres[j, 2]
             if dx * dx + dy * dy + dz * dz <= rr * rr:
-                lo[0] = 0.0
-                hi[0] = 0.0
+                lo[0] = float(first)
+                hi[0] = float(first)
                 return lo, hi, 1
         return lo, hi, 0
     for i in range(n - 1):
@@ -114,14 +119,15 @@ def sphere_cover(pos, centres, radius):
             c += 1
         _sort_pairs(a, b, c)
         for q in range(c):
-            m = _append(lo, hi, m, i + a[q], i + b[q])
+            m = _append(lo, hi, m, (first + i) + a[q], (first + i) + b[q])
     return lo, hi, m
 
 
 @njit(cache=True)
-def margin_cover(margin):
+def margin_cover(margin, first=0):
     """Covered intervals where some station's margin, interpolated linearly along each chord,
-    is ``>= 0``. ``margin`` ``(N, K)``: SNR minus the threshold at the samples (dB)."""
+    is ``>= 0``. ``margin`` ``(N, K)``: SNR minus the threshold at the samples (dB); sample
+    ``i`` at ``u = first + i``."""
     n = margin.shape[0]
     k = margin.shape[1]
     lo, hi, a, b = _interval_buffers(n, k)
@@ -129,8 +135,8 @@ def margin_cover(margin):
     if n == 1:
         for j in range(k):
             if margin[0, j] >= 0.0:
-                lo[0] = 0.0
-                hi[0] = 0.0
+                lo[0] = float(first)
+                hi[0] = float(first)
                 return lo, hi, 1
         return lo, hi, 0
     for i in range(n - 1):
@@ -152,23 +158,33 @@ def margin_cover(margin):
                 c += 1
         _sort_pairs(a, b, c)
         for q in range(c):
-            m = _append(lo, hi, m, i + a[q], i + b[q])
+            m = _append(lo, hi, m, (first + i) + a[q], (first + i) + b[q])
     return lo, hi, m
 
 
 @njit(cache=True)
-def ar1_along(step_m, decorrelation_m, white):
+def ar1_along(step_m, decorrelation_m, white, before):
     """Unit-variance Gauss-Markov process along a track (Gudmundson's model).
 
-    ``step_m`` ``(N,)`` distance moved since the previous sample (``step_m[0]`` ignored);
-    ``white`` ``(N, K)`` independent standard normals. Returns ``(N, K)`` with correlation
+    ``step_m`` ``(N,)`` distance moved since the previous sample; ``white`` ``(N, K)``
+    independent standard normals; ``before`` ``(1, K)`` the process at the sample before the
+    first (a block's predecessor), or ``(0, K)`` at the track's start (then ``step_m[0]`` is
+    ignored and the process starts at ``white[0]``). Returns ``(N, K)`` with correlation
     ``exp(-|d| / decorrelation_m)`` between points ``d`` metres apart along the track.
     """
     n = white.shape[0]
     k = white.shape[1]
     out = np.empty((n, k))
-    for j in range(k):
-        out[0, j] = white[0, j]
+    if n == 0:
+        return out
+    if before.shape[0] == 0:
+        for j in range(k):
+            out[0, j] = white[0, j]
+    else:
+        rho = math.exp(-step_m[0] / decorrelation_m)
+        s = math.sqrt(max(0.0, 1.0 - rho * rho))
+        for j in range(k):
+            out[0, j] = rho * before[0, j] + s * white[0, j]
     for i in range(1, n):
         rho = math.exp(-step_m[i] / decorrelation_m)
         s = math.sqrt(max(0.0, 1.0 - rho * rho))
@@ -194,7 +210,9 @@ def intervals(result: tuple[NDArray[np.float64], NDArray[np.float64], int]) -> N
 
 
 @njit(cache=True)
-def serving_cells(t, snr, best, chord_covered, connected, min_snr_db, hysteresis_db, ttt_s):
+def serving_cells(
+    t, snr, best, chord_covered, connected, min_snr_db, hysteresis_db, ttt_s, first, state, entry
+):
     """The serving station at every sample under an A3-style handover rule.
 
     ``t`` ``(N,)`` sample times; ``snr`` ``(N, K)`` dB; ``best`` ``(N,)`` the strongest
@@ -208,19 +226,24 @@ def serving_cells(t, snr, best, chord_covered, connected, min_snr_db, hysteresis
     margin crosses zero (unless the A3 rule handed over earlier). With ``hysteresis_db =
     ttt_s = 0`` the serving station is the strongest one, handing over where two SNRs cross.
 
-    Returns ``(serving, ev_t, ev_from, ev_to, m)``: ``serving`` ``(N,)`` (-1 out of coverage)
-    and the first ``m`` handover events (time, from, to).
+    Blocks: rows ``first:`` are measured, a row before them (``first = 1``) is the sample
+    before the block; ``state[0]`` is the serving station there (-1 for none) and ``entry``
+    ``(K,)`` the times the A3 condition began (``inf``: not begun), both carried from block to
+    block and updated in place. A whole track is ``first = 0``, ``state = [-1]``, ``entry``
+    all ``inf``.
+
+    Returns ``(serving, ev_t, ev_from, ev_to, m)``: ``serving`` ``(N - first,)`` (-1 out of
+    coverage) and the first ``m`` handover events (time, from, to).
     """
     n = snr.shape[0]
     k = snr.shape[1]
-    serving = np.full(n, -1, dtype=np.int64)
-    entry = np.full(k, np.inf)
+    serving = np.full(n - first, -1, dtype=np.int64)
     ev_t = np.empty(n)
     ev_from = np.empty(n, dtype=np.int64)
     ev_to = np.empty(n, dtype=np.int64)
     m = 0
-    s = -1
-    for i in range(n):
+    s = state[0]
+    for i in range(first, n):
         if not connected[i] or k == 0:
             s = -1
             continue
@@ -228,7 +251,7 @@ def serving_cells(t, snr, best, chord_covered, connected, min_snr_db, hysteresis
         if not held:
             s = best[i]  # (re)connection: not a handover
             entry[:] = np.inf
-            serving[i] = s
+            serving[i - first] = s
             continue
         chosen = -1
         at = 0.0
@@ -262,5 +285,6 @@ def serving_cells(t, snr, best, chord_covered, connected, min_snr_db, hysteresis
             m += 1
             s = chosen
             entry[:] = np.inf
-        serving[i] = s
+        serving[i - first] = s
+    state[0] = s
     return serving, ev_t, ev_from, ev_to, m

@@ -1,8 +1,9 @@
 """Link models: SNR from every station to every sample of a flown track.
 
-A model is a small object with :meth:`LinkModel.sample` (SNR and line-of-sight state at the
-samples) and :meth:`LinkModel.cover` (where along the track, between samples too, some
-station is connected). :func:`model_for` picks the scenario's ``[link] model``:
+A model is a small object with :meth:`LinkModel.sampler` (SNR and line-of-sight state at the
+samples of one track, fed to it in blocks) and :meth:`LinkModel.cover` (where along the
+track, between samples too, some station is connected). :func:`model_for` picks the
+scenario's ``[link] model``:
 
 ``free-space``
     The paper's model: ``snr_db = ref_snr_db - 20 log10(d_3D)``, unit gains. Connected means
@@ -20,8 +21,10 @@ station is connected). :func:`model_for` picks the scenario's ``[link] model``:
     The LoS state and the shadow fading are spatially correlated along the track: each station
     has two unit Gauss-Markov processes in distance flown (decorrelation
     ``shadow_decorrelation_m``); LoS holds where ``Phi(z_los) < P_LoS``, and
-    ``SF = sigma(state) * z_sf``. All draws come from the ``rng`` passed in. Crossings are
-    located by interpolating each station's SNR margin linearly between samples.
+    ``SF = sigma(state) * z_sf``. All draws come from the ``rng`` passed in, through two
+    children of it (one for the LoS processes, one for the shadowing), a sample's row at a
+    time, so a track fed in blocks of any sizes draws the same numbers as fed whole. Crossings
+    are located by interpolating each station's SNR margin linearly between samples.
 
 Per station, ``tx_power_dbm`` and ``downtilt_deg`` override the ``[link]`` values (the power
 only matters to the 3GPP models: free space takes its budget from ``ref_snr_db``).
@@ -55,6 +58,7 @@ spot twice draws new values.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -97,17 +101,23 @@ class LinkModel(Protocol):
         """Connection threshold ``S_min`` (dB)."""
         ...
 
-    def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
-        """SNR to every station at positions ``pos_enu_m`` ``(N, 3)`` (ENU m, up above
-        ground), in track order (correlated models use the order)."""
+    def sampler(self, rng: np.random.Generator) -> Sampler:
+        """A sampler for one track: called with its positions ``(N_b, 3)`` (ENU m, up above
+        ground) block after block, in track order (correlated models carry their state from
+        block to block), it gives their SNR to every station."""
         ...
 
     def cover(
-        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]
+        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64], first: int = 0
     ) -> NDArray[np.float64]:
         """Merged connected intervals ``(M, 2)`` in the track parameter ``u`` (see
-        :mod:`telemetry._kernels`), given the samples' SNR from :meth:`sample`."""
+        :mod:`telemetry._kernels`) along the samples ``pos_enu_m`` with their SNR, the first of
+        them being sample ``first`` of the track."""
         ...
+
+
+#: One track's sampler (see :meth:`LinkModel.sampler`).
+Sampler = Callable[[NDArray[np.float64]], LinkSample]
 
 
 def station_positions(stations: tuple[Station, ...]) -> NDArray[np.float64]:
@@ -151,6 +161,16 @@ def _distances(
     return d2, np.sqrt(d2 * d2 + d[..., 2] ** 2)
 
 
+def margin_intervals(
+    snr_db: NDArray[np.float64], min_snr_db: float, first: int = 0
+) -> NDArray[np.float64]:
+    """Connected intervals in ``u`` where some station's SNR, interpolated linearly between
+    samples, is at least ``min_snr_db`` (the samples from track index ``first``)."""
+    return _kernels.intervals(
+        _kernels.margin_cover(np.ascontiguousarray(snr_db - min_snr_db), first)
+    )
+
+
 @dataclass(frozen=True)
 class FreeSpace:
     """The paper's free-space line-of-sight link (see the module docstring)."""
@@ -163,6 +183,13 @@ class FreeSpace:
     name: str = "free-space"
 
     def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
+        """The SNR at ``pos_enu_m`` (free space draws nothing)."""
+        return self._sample(pos_enu_m)
+
+    def sampler(self, rng: np.random.Generator) -> Sampler:
+        return self._sample
+
+    def _sample(self, pos_enu_m: NDArray[np.float64]) -> LinkSample:
         _, d3 = _distances(pos_enu_m, self.stations)
         snr = self.ref_snr_db - 20.0 * np.log10(d3)
         if self.sector:
@@ -172,17 +199,15 @@ class FreeSpace:
         return LinkSample(snr, np.ones(snr.shape, dtype=np.bool_))
 
     def cover(
-        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]
+        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64], first: int = 0
     ) -> NDArray[np.float64]:
         if self.sector:
-            return _kernels.intervals(
-                _kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db))
-            )
+            return margin_intervals(snr_db, self.min_snr_db, first)
         reach = max_range_m(self.ref_snr_db, self.min_snr_db)
         radius = np.full(len(self.stations), reach)
         return _kernels.intervals(
             _kernels.sphere_cover(
-                np.ascontiguousarray(pos_enu_m), station_positions(self.stations), radius
+                np.ascontiguousarray(pos_enu_m), station_positions(self.stations), radius, first
             )
         )
 
@@ -258,19 +283,21 @@ class Aerial3gpp:
     min_snr_db: float
 
     def sample(self, pos_enu_m: NDArray[np.float64], rng: np.random.Generator) -> LinkSample:
+        """The SNR along the whole track ``pos_enu_m``, drawn from ``rng``."""
+        return self.sampler(rng)(pos_enu_m)
+
+    def sampler(self, rng: np.random.Generator) -> Sampler:
+        los_rng, sf_rng = rng.spawn(2)
+        none = np.zeros((0, len(self.stations)))
+        return _Aerial3gppSampler(self, los_rng, sf_rng, np.zeros((0, 3)), none, none)
+
+    def snr_db(
+        self, pos_enu_m: NDArray[np.float64], z_los: NDArray[np.float64], z_sf: NDArray[np.float64]
+    ) -> LinkSample:
+        """The SNR at ``pos_enu_m`` given the unit LoS and shadowing processes there."""
         n, k = len(pos_enu_m), len(self.stations)
         d2, d3 = _distances(pos_enu_m, self.stations)
         h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
-        step = np.zeros(n)
-        if n > 1:
-            step[1:] = np.linalg.norm(np.diff(pos_enu_m, axis=0), axis=1)
-        # both draws are made whether or not shadowing is on, so toggling it keeps LoS states
-        z_los = _kernels.ar1_along(
-            step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k))
-        )
-        z_sf = _kernels.ar1_along(
-            step, self.link.shadow_decorrelation_m, rng.standard_normal((n, k))
-        )
         los = _kernels.std_normal_cdf(z_los) < los_probability(self.env, d2, h)
         pl = path_loss_db(self.env, los, d3, h, self.link.carrier_ghz)
         if self.link.shadowing:
@@ -296,11 +323,34 @@ class Aerial3gpp:
         return LinkSample(np.asarray(snr, dtype=np.float64).reshape(n, k), los)
 
     def cover(
-        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64]
+        self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64], first: int = 0
     ) -> NDArray[np.float64]:
-        return _kernels.intervals(
-            _kernels.margin_cover(np.ascontiguousarray(snr_db - self.min_snr_db))
-        )
+        return margin_intervals(snr_db, self.min_snr_db, first)
+
+
+@dataclass
+class _Aerial3gppSampler:
+    """One track's draws: the two Gauss-Markov processes carried from block to block."""
+
+    model: Aerial3gpp
+    los_rng: np.random.Generator
+    sf_rng: np.random.Generator
+    last_pos: NDArray[np.float64]  # the block before's last sample: (1, 3), or (0, 3) at first
+    last_los: NDArray[np.float64]  # ... and the two processes there, (1 or 0, K)
+    last_sf: NDArray[np.float64]
+
+    def __call__(self, pos_enu_m: NDArray[np.float64]) -> LinkSample:
+        n, k = len(pos_enu_m), len(self.model.stations)
+        step = np.linalg.norm(np.diff(np.concatenate([self.last_pos, pos_enu_m]), axis=0), axis=1)
+        if not len(self.last_pos):
+            step = np.concatenate([[0.0], step])
+        dec = self.model.link.shadow_decorrelation_m
+        # both draws are made whether or not shadowing is on, so toggling it keeps LoS states
+        z_los = _kernels.ar1_along(step, dec, self.los_rng.standard_normal((n, k)), self.last_los)
+        z_sf = _kernels.ar1_along(step, dec, self.sf_rng.standard_normal((n, k)), self.last_sf)
+        if n:
+            self.last_pos, self.last_los, self.last_sf = pos_enu_m[-1:], z_los[-1:], z_sf[-1:]
+        return self.model.snr_db(pos_enu_m, z_los, z_sf)
 
 
 def model_for(scenario: Scenario) -> LinkModel:

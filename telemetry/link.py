@@ -9,13 +9,20 @@ rule (``[link] handover_hysteresis_db`` held for ``handover_ttt_s``; see
 :func:`telemetry._kernels.serving_cells`): with both 0 the serving station is the strongest
 and hands over where two SNRs cross on the chord.
 
+:class:`LinkMeter` measures a track that arrives in blocks (a flight in progress, see
+:mod:`telemetry.stream`): every sample but the newest is final as soon as the next one is in
+(a sample's state needs the chord after it), and the whole trace comes out the same, bit for
+bit, however the track was cut into blocks; :func:`evaluate` is one block.
+
 :func:`measure_samples` does the same from logged SNR samples alone (no model): ``tether
 review`` uses it to recompute a log's outages independently of what the run concluded.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,7 +30,7 @@ from numpy.typing import NDArray
 from flightsim.track import FlownTrack
 from scenarios.model import HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S, Scenario
 from telemetry import _kernels
-from telemetry.channel import LinkModel, model_for
+from telemetry.channel import LinkModel, LinkSample, Sampler, margin_intervals, model_for
 from telemetry.records import FlownOutage, FlownStretch, Handover, LinkTrace
 
 
@@ -51,21 +58,9 @@ def evaluate(
     model
         Overrides :func:`telemetry.channel.model_for(scenario) <telemetry.channel.model_for>`.
     """
-    model = model if model is not None else model_for(scenario)
-    pos = _check_positions(track.pos_enu_m)
-    sample = model.sample(pos, rng)
-    cover = model.cover(pos, sample.snr_db)
-    return _build(
-        model.name,
-        station_names(scenario),
-        model.min_snr_db,
-        np.asarray(track.t_s, dtype=np.float64),
-        pos,
-        sample.snr_db,
-        sample.los,
-        cover,
-        (scenario.link.handover_hysteresis_db, scenario.link.handover_ttt_s),
-    )
+    meter = LinkMeter.for_scenario(scenario, rng, model)
+    meter.add(track.t_s, track.pos_enu_m)
+    return meter.finish()[1]
 
 
 def measure_samples(
@@ -101,10 +96,17 @@ def measure_samples(
     """
     pos = _check_positions(pos_enu_m)
     snr = np.asarray(snr_db, dtype=np.float64).reshape(len(pos), len(names))
-    cover = _kernels.intervals(_kernels.margin_cover(np.ascontiguousarray(snr - min_snr_db)))
-    los = np.ones(snr.shape, dtype=np.bool_)
-    t = np.asarray(t_s, dtype=np.float64)
-    return _build(model, tuple(names), min_snr_db, t, pos, snr, los, cover, handover)
+    logged = LinkSample(snr, np.ones(snr.shape, dtype=np.bool_))
+
+    def sampler(p: NDArray[np.float64]) -> LinkSample:
+        return logged  # the one block: the whole log
+
+    def cover(p: NDArray[np.float64], snr: NDArray[np.float64], first: int) -> NDArray[np.float64]:
+        return margin_intervals(snr, min_snr_db, first)
+
+    meter = LinkMeter(model, tuple(names), min_snr_db, sampler, cover, handover)
+    meter.add(t_s, pos)
+    return meter.finish()[1]
 
 
 def _check_positions(pos: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -116,107 +118,319 @@ def _check_positions(pos: NDArray[np.float64]) -> NDArray[np.float64]:
     return p
 
 
+@dataclass(frozen=True)
+class LinkRows:
+    """Final rows ``start:start + n`` of a :class:`LinkTrace` in the making (the same arrays,
+    for those samples), with the outages and handovers that became known with them:
+    ``outages`` that ended by the last of these samples' chords, ``handovers`` in them."""
+
+    start: int
+    t_s: NDArray[np.float64]
+    s_m: NDArray[np.float64]
+    snr_db: NDArray[np.float64]
+    best_station: NDArray[np.int64]
+    best_snr_db: NDArray[np.float64]
+    serving_station: NDArray[np.int64]
+    connected: NDArray[np.bool_]
+    outage_s: NDArray[np.float64]
+    outages: tuple[FlownOutage, ...]
+    handovers: tuple[Handover, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.t_s)
+
+
+#: ``(positions, snr, first) -> intervals``, as :meth:`telemetry.channel.LinkModel.cover`
+Cover = Callable[[NDArray[np.float64], NDArray[np.float64], int], NDArray[np.float64]]
+
+
+class _Buffer:
+    """A growing 1-D float array (amortised doubling)."""
+
+    def __init__(self) -> None:
+        self.data = np.empty(1024)
+        self.n = 0
+
+    def extend(self, values: NDArray[np.float64]) -> None:
+        m = self.n + len(values)
+        if m > len(self.data):
+            grown = np.empty(max(m, 2 * len(self.data)))
+            grown[: self.n] = self.data[: self.n]
+            self.data = grown
+        self.data[self.n : m] = values
+        self.n = m
+
+    def view(self) -> NDArray[np.float64]:
+        return self.data[: self.n]
+
+
+class LinkMeter:
+    """The link along one track fed in blocks, in time order.
+
+    :meth:`add` takes the next samples and returns the rows that became final (all the samples
+    so far but the newest); :meth:`finish` returns the newest one's row and the whole
+    :class:`LinkTrace`. The trace is the same however the track is cut into blocks (tests cut
+    it at random): the model's sampler carries its state from block to block, each block's
+    cover is solved from the sample before it in the whole track's ``u``, and the handover
+    kernel carries its state too.
+    """
+
+    def __init__(
+        self,
+        model: str,
+        names: tuple[str, ...],
+        min_snr_db: float,
+        sampler: Sampler,
+        cover: Cover,
+        handover: tuple[float, float],
+    ) -> None:
+        self.model = model
+        self.names = names
+        self.min_snr_db = float(min_snr_db)
+        self._sampler = sampler
+        self._cover = cover
+        self._handover = (float(handover[0]), float(handover[1]))
+        k = len(names)
+        self._t = _Buffer()
+        self._s = _Buffer()
+        self._pos: list[NDArray[np.float64]] = []
+        self._snr: list[NDArray[np.float64]] = []
+        self._los: list[NDArray[np.bool_]] = []
+        self._rows: list[LinkRows] = []
+        self._last_pos = np.zeros((0, 3))
+        self._last_snr = np.zeros((0, k))
+        self._n = 0  # samples fed
+        self._done = 0  # rows final
+        self._lo: list[float] = []  # merged covered intervals in u
+        self._hi: list[float] = []
+        self._outages: list[FlownOutage] = []
+        self._stretches: list[FlownStretch] = []
+        self._after_outage = False  # the open interval came after an outage
+        self._outages_out = 0  # outages handed out with rows
+        self._outage_start_t: dict[int, float] = {}  # by the interval before it (-1: none)
+        self._serving = np.array([-1], dtype=np.int64)
+        self._entry = np.full(k, np.inf)
+        self._prev: tuple[bool, int, float] | None = None  # last final row: connected, j, hi
+        self._handovers: list[Handover] = []
+        self._finished = False
+
+    @classmethod
+    def for_scenario(
+        cls, scenario: Scenario, rng: np.random.Generator, model: LinkModel | None = None
+    ) -> LinkMeter:
+        """A meter with the scenario's link model (or ``model``) drawing from ``rng``."""
+        m = model if model is not None else model_for(scenario)
+        return cls(
+            m.name,
+            station_names(scenario),
+            m.min_snr_db,
+            m.sampler(rng),
+            m.cover,
+            (scenario.link.handover_hysteresis_db, scenario.link.handover_ttt_s),
+        )
+
+    @property
+    def n(self) -> int:
+        """Samples fed so far."""
+        return self._n
+
+    def add(self, t_s: NDArray[np.float64], pos_enu_m: NDArray[np.float64]) -> LinkRows:
+        """Feed the next samples (times increasing past the last ones); the rows now final."""
+        if self._finished:
+            raise RuntimeError("LinkMeter: add after finish")
+        pos = _check_positions(pos_enu_m)
+        t = np.asarray(t_s, dtype=np.float64)
+        if t.shape != (len(pos),):
+            raise ValueError(f"t_s: shape {t.shape}, expected ({len(pos)},)")
+        sample = self._sampler(pos)
+        k = len(self.names)
+        snr = np.asarray(sample.snr_db, dtype=np.float64).reshape(len(pos), k)
+        window = np.concatenate([self._last_pos, pos])
+        d = np.diff(window[:, :2], axis=0)
+        steps = np.hypot(d[:, 0], d[:, 1])
+        if self._n:
+            s = np.cumsum(np.concatenate([[self._s.data[self._n - 1]], steps]))[1:]
+        else:
+            s = np.cumsum(np.concatenate([[0.0], steps]))
+        first = self._n - len(self._last_pos)  # track index of window[0]
+        self._t.extend(t)
+        self._s.extend(s)
+        self._pos.append(pos)
+        self._snr.append(snr)
+        self._los.append(np.asarray(sample.los, dtype=np.bool_).reshape(len(pos), k))
+        self._n += len(pos)
+        if len(window) >= 2:
+            snr_window = np.concatenate([self._last_snr, snr])
+            for a, b in self._cover(window, snr_window, first):
+                self._merge(float(a), float(b))
+        self._last_pos, self._last_snr = pos[-1:], snr[-1:]
+        return self._final_rows(self._n - 1)
+
+    def finish(self) -> tuple[LinkRows, LinkTrace]:
+        """The newest sample's row (the last final one) and the whole trace."""
+        if self._finished:
+            raise RuntimeError("LinkMeter: finish twice")
+        if self._n == 0:
+            raise ValueError("positions must have shape (N, 3) with N >= 1, got (0, 3)")
+        if self._n == 1:
+            for a, b in self._cover(self._last_pos, self._last_snr, 0):
+                self._merge(float(a), float(b))
+        last = self._final_rows(self._n)
+        self._finished = True
+        total = float(self._n - 1)
+        t, s = self._t.view(), self._s.view()
+        if self._lo:  # the open interval is the last stretch
+            a, b = self._lo[-1], self._hi[-1]
+            self._stretches.append(
+                FlownStretch(_at(a, t), _at(b, t), _at(a, s), _at(b, s), self._after_outage,
+                             b >= total)
+            )  # fmt: skip
+        pos_u = self._hi[-1] if self._lo else 0.0
+        if pos_u < total or not self._lo:
+            self._outages.append(
+                FlownOutage(_at(pos_u, t), _at(total, t), _at(pos_u, s), _at(total, s),
+                            pos_u == 0.0, True)
+            )  # fmt: skip
+            last = dataclasses.replace(last, outages=(*last.outages, self._outages[-1]))
+        rows = self._rows
+        k = len(self.names)
+        trace = LinkTrace(
+            model=self.model,
+            station_names=self.names,
+            min_snr_db=self.min_snr_db,
+            t_s=t.copy(),
+            s_m=s.copy(),
+            snr_db=np.concatenate(self._snr, axis=0).reshape(self._n, k),
+            los=np.concatenate(self._los, axis=0).reshape(self._n, k),
+            best_station=np.concatenate([r.best_station for r in rows]),
+            best_snr_db=np.concatenate([r.best_snr_db for r in rows]),
+            serving_station=np.concatenate([r.serving_station for r in rows]),
+            connected=np.concatenate([r.connected for r in rows]),
+            outage_s=np.concatenate([r.outage_s for r in rows]),
+            outages=tuple(self._outages),
+            stretches=tuple(self._stretches),
+            handovers=tuple(self._handovers),
+        )
+        return last, trace
+
+    # ------------------------------------------------------------------ internals
+
+    def _merge(self, a: float, b: float) -> None:
+        """Add the covered interval ``[a, b]`` (in order of ``a``), as the kernels merge."""
+        if self._lo and a <= self._hi[-1]:
+            if b > self._hi[-1]:
+                self._hi[-1] = b
+            return
+        t, s = self._t.view(), self._s.view()
+        if self._lo:  # the open interval closes: a stretch, not the last
+            lo, hi = self._lo[-1], self._hi[-1]
+            self._stretches.append(
+                FlownStretch(_at(lo, t), _at(hi, t), _at(lo, s), _at(hi, s), self._after_outage,
+                             False)
+            )  # fmt: skip
+        pos_u = self._hi[-1] if self._lo else 0.0
+        if a > pos_u:
+            self._outages.append(
+                FlownOutage(_at(pos_u, t), _at(a, t), _at(pos_u, s), _at(a, s), pos_u == 0.0,
+                            False)
+            )  # fmt: skip
+        self._after_outage = bool(self._outages)
+        self._lo.append(a)
+        self._hi.append(b)
+
+    def _start_t(self, j: int) -> float:
+        """When the outage after interval ``j`` began (``j = -1``: the one at the start)."""
+        start = self._outage_start_t.get(j)
+        if start is None:
+            start = _at(self._hi[j], self._t.view()) if j >= 0 else float(self._t.data[0])
+            self._outage_start_t[j] = start
+        return start
+
+    def _final_rows(self, stop: int) -> LinkRows:
+        """Rows ``done:stop`` (their chords are all in), appended to the trace's rows."""
+        i0, i1 = self._done, stop
+        n_out, n_ho = self._outages_out, len(self._handovers)
+        k = len(self.names)
+        t_all = self._t.view()
+        lo = np.asarray(self._lo, dtype=np.float64)
+        hi = np.asarray(self._hi, dtype=np.float64)
+        # the window: the last final row (context of the handover kernel), then the new rows
+        w0 = i0 - 1 if i0 > 0 else i0
+        idx = np.arange(w0, i1, dtype=np.float64)
+        if len(lo):
+            j = np.searchsorted(lo, idx, side="right") - 1
+            connected = (j >= 0) & (hi[np.maximum(j, 0)] >= idx)
+            chord_cov = connected[:-1] & (hi[np.maximum(j[:-1], 0)] >= idx[:-1] + 1.0)
+        else:
+            j = np.full(len(idx), -1)
+            connected = np.zeros(len(idx), dtype=np.bool_)
+            chord_cov = np.zeros(max(len(idx) - 1, 0), dtype=np.bool_)
+        first = i0 - w0
+        t = t_all[w0:i1]
+        snr = self._snr_rows(w0, i1)
+        if k:
+            best = np.argmax(snr, axis=1).astype(np.int64)
+            best_snr = snr[np.arange(len(snr)), best]
+        else:
+            best = np.full(len(snr), -1, dtype=np.int64)
+            best_snr = np.full(len(snr), -np.inf)
+        outage_s = np.zeros(i1 - i0)
+        new_conn, new_j = connected[first:], j[first:]
+        off = ~new_conn
+        if off.any():
+            starts = np.array([self._start_t(int(q)) for q in new_j[off].tolist()])
+            outage_s[off] = t[first:][off] - starts
+        hysteresis_db, ttt_s = self._handover
+        serving, ev_t, ev_from, ev_to, m = _kernels.serving_cells(
+            t, snr, best, chord_cov, connected, self.min_snr_db, hysteresis_db, ttt_s,
+            first, self._serving, self._entry,
+        )  # fmt: skip
+        if m:
+            s_w = self._s.view()[w0:i1]
+            self._handovers += [
+                Handover(float(te), float(np.interp(te, t, s_w)), int(a), int(b))
+                for te, a, b in zip(ev_t[:m], ev_from[:m], ev_to[:m], strict=True)
+            ]
+        rows = LinkRows(
+            start=i0,
+            t_s=t[first:],
+            s_m=self._s.view()[i0:i1],
+            snr_db=snr[first:],
+            best_station=best[first:],
+            best_snr_db=best_snr[first:],
+            serving_station=serving,
+            connected=new_conn,
+            outage_s=outage_s,
+            outages=tuple(self._outages[n_out:]),
+            handovers=tuple(self._handovers[n_ho:]),
+        )
+        self._outages_out = len(self._outages)
+        self._rows.append(rows)
+        self._done = i1
+        return rows
+
+    def _snr_rows(self, a: int, b: int) -> NDArray[np.float64]:
+        """SNR rows ``a:b`` (from the newest blocks)."""
+        k = len(self.names)
+        out: list[NDArray[np.float64]] = []
+        end = self._n
+        for block in reversed(self._snr):
+            start = end - len(block)
+            if end <= a:
+                break
+            if start < b:
+                out.append(block[max(a - start, 0) : b - start])
+            end = start
+        out.reverse()
+        return np.concatenate(out, axis=0) if out else np.zeros((0, k))
+
+
 def _at(u: float, values: NDArray[np.float64]) -> float:
-    """``values`` interpolated linearly at track parameter ``u``."""
-    n = len(values)
-    if n == 1:
-        return float(values[0])
-    i = min(int(np.floor(u)), n - 2)
+    """``values`` interpolated linearly at track parameter ``u`` (exactly ``values[i]`` at
+    ``u = i``)."""
+    i = int(u)
+    if i >= len(values) - 1:
+        return float(values[-1])
     f = u - i
     return float(values[i] + f * (values[i + 1] - values[i]))
-
-
-def _build(
-    model: str,
-    names: tuple[str, ...],
-    min_snr_db: float,
-    t: NDArray[np.float64],
-    pos: NDArray[np.float64],
-    snr: NDArray[np.float64],
-    los: NDArray[np.bool_],
-    cover: NDArray[np.float64],
-    handover: tuple[float, float],
-) -> LinkTrace:
-    n, k = snr.shape
-    if t.shape != (n,):
-        raise ValueError(f"t_s: shape {t.shape}, expected ({n},)")
-    s = np.zeros(n)
-    if n > 1:
-        d = np.diff(pos[:, :2], axis=0)
-        s[1:] = np.cumsum(np.hypot(d[:, 0], d[:, 1]))
-    total = float(n - 1)
-
-    # runs and stretches in u, as in planning.checker.check_path
-    out_u: list[tuple[float, float, bool, bool]] = []
-    str_u: list[tuple[float, float, bool, bool]] = []
-    pos_u = 0.0
-    for a, b in cover:
-        if a > pos_u:
-            out_u.append((pos_u, float(a), pos_u == 0.0, False))
-        str_u.append((float(a), float(b), bool(out_u), bool(b >= total)))
-        pos_u = float(b)
-    if pos_u < total or not len(cover):
-        out_u.append((pos_u, total, pos_u == 0.0, True))
-    outages = tuple(
-        FlownOutage(_at(a, t), _at(b, t), _at(a, s), _at(b, s), st, fin) for a, b, st, fin in out_u
-    )
-    stretches = tuple(
-        FlownStretch(_at(a, t), _at(b, t), _at(a, s), _at(b, s), after, fin)
-        for a, b, after, fin in str_u
-    )
-
-    idx = np.arange(n, dtype=np.float64)
-    if len(cover):
-        j = np.searchsorted(cover[:, 0], idx, side="right") - 1
-        connected = (j >= 0) & (cover[np.maximum(j, 0), 1] >= idx)
-    else:
-        j = np.full(n, -1)
-        connected = np.zeros(n, dtype=np.bool_)
-    # each disconnected sample lies in the outage that starts last before it
-    outage_s = np.zeros(n)
-    if out_u:
-        starts_u = np.array([a for a, _, _, _ in out_u])
-        starts_t = np.array([o.start_s for o in outages])
-        off = ~connected
-        which = np.searchsorted(starts_u, idx[off], side="right") - 1
-        outage_s[off] = t[off] - starts_t[np.maximum(which, 0)]
-
-    if k:
-        best = np.argmax(snr, axis=1).astype(np.int64)
-        best_snr = snr[np.arange(n), best]
-    else:
-        best = np.full(n, -1, dtype=np.int64)
-        best_snr = np.full(n, -np.inf)
-
-    # chords fully inside one covered interval: the link held from sample to sample
-    chord_cov = (
-        connected[:-1] & (cover[np.maximum(j[:-1], 0), 1] >= idx[:-1] + 1.0)
-        if len(cover)
-        else np.zeros(max(n - 1, 0), dtype=np.bool_)
-    )
-    hysteresis_db, ttt_s = handover
-    serving, ev_t, ev_from, ev_to, m = _kernels.serving_cells(
-        t, snr, best, chord_cov, connected, float(min_snr_db), float(hysteresis_db), float(ttt_s)
-    )
-    handovers = tuple(
-        Handover(float(te), float(np.interp(te, t, s)), int(a), int(b))
-        for te, a, b in zip(ev_t[:m], ev_from[:m], ev_to[:m], strict=True)
-    )
-
-    return LinkTrace(
-        model=model,
-        station_names=names,
-        min_snr_db=float(min_snr_db),
-        t_s=t,
-        s_m=s,
-        snr_db=snr,
-        los=np.asarray(los, dtype=np.bool_).reshape(n, k),
-        best_station=best,
-        best_snr_db=best_snr,
-        serving_station=serving,
-        connected=connected,
-        outage_s=outage_s,
-        outages=outages,
-        stretches=stretches,
-        handovers=handovers,
-    )

@@ -135,7 +135,9 @@ def test_3gpp_draws_are_seeded(scenario: Scenario, model: str) -> None:
 def test_shadowing_is_correlated_along_the_track() -> None:
     rng = np.random.default_rng(11)
     step = np.full(200_000, 2.5)
-    z = channel._kernels.ar1_along(step, 50.0, rng.standard_normal((200_000, 1)))[:, 0]
+    z = channel._kernels.ar1_along(step, 50.0, rng.standard_normal((200_000, 1)), np.zeros((0, 1)))[
+        :, 0
+    ]
     assert np.std(z) == pytest.approx(1.0, abs=0.02)
     for lag in (4, 20, 40):  # 10 m, 50 m, 100 m
         r = np.corrcoef(z[:-lag], z[lag:])[0, 1]

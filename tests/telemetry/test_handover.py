@@ -116,9 +116,11 @@ def _traces(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _run(t, snr, connected, hysteresis_db, ttt_s):
     chords = connected[:-1] & connected[1:]
     best = np.argmax(snr, axis=1).astype(np.int64)
+    k = snr.shape[1]
     serving, ev_t, ev_from, ev_to, m = serving_cells(
-        t, snr, best, chords, connected, 0.0, hysteresis_db, ttt_s
-    )
+        t, snr, best, chords, connected, 0.0, hysteresis_db, ttt_s,
+        0, np.array([-1]), np.full(k, np.inf),
+    )  # fmt: skip
     return serving, ev_t[:m], ev_from[:m], ev_to[:m], chords
 
 

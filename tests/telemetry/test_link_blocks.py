@@ -1,0 +1,131 @@
+"""A track measured in blocks (as a flight streams it) gives the trace of the whole track."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from scenarios.model import Scenario
+from telemetry.link import LinkMeter, LinkRows, evaluate
+from telemetry.records import LinkTrace
+
+from .conftest import polyline_track
+
+V, H = 50.0, 90.0
+#: link models and settings with outages, overlapping coverage (handovers) or both
+MODELS = [
+    ("free-space", {}),
+    ("free-space", {"min_snr_db": 18.0}),
+    ("free-space", {"min_snr_db": 18.0, "antenna": "sector", "downtilt_deg": 5.0}),
+    ("3gpp-uma-av", {"min_snr_db": 50.0}),
+    ("3gpp-rma-av", {"min_snr_db": 50.0}),
+]
+
+
+def _same(a: LinkTrace, b: LinkTrace) -> None:
+    for f in dataclasses.fields(LinkTrace):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and x.shape == y.shape, f.name
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f.name
+        else:
+            assert x == y, f.name
+
+
+def _track(seed: int, jitter_m: float):  # type: ignore[no-untyped-def]
+    wp = np.array([[100.0, 750.0], [900.0, 1100.0], [1600.0, 400.0], [2900.0, 750.0]])
+    track = polyline_track(wp, V, H, 10.0)
+    noise = np.random.default_rng(seed).normal(0.0, jitter_m, track.pos_enu_m.shape)
+    return dataclasses.replace(track, pos_enu_m=track.pos_enu_m + noise)
+
+
+RULES = [(0.0, 0.0), (3.0, 0.64), (1.0, 0.0)]
+
+
+def _fed(sc: Scenario, track, seed: int, sizes: list[int]):  # type: ignore[no-untyped-def]
+    """``(rows handed out, trace)`` of ``track`` fed in blocks of ``sizes``, cyclically."""
+    meter = LinkMeter.for_scenario(sc, np.random.default_rng(seed))
+    bounds = [0]
+    while bounds[-1] < track.n:
+        bounds.append(min(bounds[-1] + sizes[len(bounds) % len(sizes)], track.n))
+    rows: list[LinkRows] = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        rows.append(meter.add(track.t_s[a:b], track.pos_enu_m[a:b]))
+        assert meter.n == b
+        assert rows[-1].start + rows[-1].n == b - 1  # every sample but the newest is final
+    last, trace = meter.finish()
+    return [*rows, last], trace
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("model", range(len(MODELS)))
+def test_single_samples_and_odd_blocks_give_the_whole_tracks_trace(
+    scenario: Scenario, model: int, rule: tuple[float, float]
+) -> None:
+    name, extra = MODELS[model]
+    sc = scenario.with_changes(
+        "link", model=name, handover_hysteresis_db=rule[0], handover_ttt_s=rule[1], **extra
+    )
+    track = _track(1, 3.0)
+    whole = evaluate(track, sc, np.random.default_rng(1))
+    for sizes in ([1], [7], [3, 50]):
+        _same(_fed(sc, track, 1, sizes)[1], whole)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    model=st.sampled_from(range(len(MODELS))),
+    seed=st.integers(0, 2**16),
+    jitter=st.sampled_from([0.0, 3.0, 40.0]),
+    rule=st.sampled_from(RULES),
+    sizes=st.lists(st.integers(1, 60), min_size=1, max_size=6),
+)
+def test_blocks_give_the_whole_tracks_trace(
+    scenario: Scenario,
+    model: int,
+    seed: int,
+    jitter: float,
+    rule: tuple[float, float],
+    sizes: list[int],
+) -> None:
+    """Blocks of the sizes drawn, over and over, until the track is fed."""
+    name, extra = MODELS[model]
+    sc = scenario.with_changes(
+        "link", model=name, handover_hysteresis_db=rule[0], handover_ttt_s=rule[1], **extra
+    )
+    track = _track(seed, jitter)
+    whole = evaluate(track, sc, np.random.default_rng(seed))
+
+    rows, blocked = _fed(sc, track, seed, sizes)
+    _same(blocked, whole)
+
+    # the rows handed out on the way are the trace's rows, and its outages and handovers
+    # come out as they become known, each once
+    assert [r.start for r in rows] == list(np.cumsum([0] + [r.n for r in rows[:-1]]))
+    for f in ("t_s", "s_m", "snr_db", "best_station", "best_snr_db", "serving_station"):
+        assert np.array_equal(np.concatenate([getattr(r, f) for r in rows]), getattr(whole, f))
+    for f in ("connected", "outage_s"):
+        assert np.array_equal(np.concatenate([getattr(r, f) for r in rows]), getattr(whole, f))
+    assert tuple(o for r in rows for o in r.outages) == whole.outages
+    assert tuple(h for r in rows for h in r.handovers) == whole.handovers
+    for r in rows[:-1]:  # an outage is handed out as soon as the newest sample is past its end
+        newest = whole.t_s[r.start + r.n]
+        assert all(o.end_s <= newest for o in r.outages)
+
+
+def test_a_meter_refuses_use_after_finish(scenario: Scenario) -> None:
+    meter = LinkMeter.for_scenario(scenario, np.random.default_rng(0))
+    track = _track(0, 0.0)
+    meter.add(track.t_s, track.pos_enu_m)
+    meter.finish()
+    for call in (lambda: meter.add(track.t_s, track.pos_enu_m), meter.finish):
+        try:
+            call()
+        except RuntimeError as exc:
+            assert "after finish" in str(exc) or "twice" in str(exc)
+        else:
+            raise AssertionError("a finished meter accepted more")
