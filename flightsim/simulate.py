@@ -37,12 +37,18 @@ from flightsim.pilots import (
     Sensed,
     multirotor_release_speed_mps,
 )
-from flightsim.track import FlightStatus, FlownTrack
+from flightsim.track import FlightStatus, FlownTrack, TrackBlock
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 
 FaultKind = Literal["dive", "engine-out", "nan"]
+
+#: The flight's samples are handed on (``on_samples``) and converted to the track's arrays in
+#: blocks of this many simulated seconds: fewer, larger blocks cost the flight less (each is
+#: a geodetic conversion, and a message to a telemetry worker), smaller ones leave less to do
+#: when the flight ends.
+BLOCK_S = 3.0
 
 #: How far outside the area rectangle a flight may stray before it is ended (m).
 LEAVE_AREA_MARGIN_M = 1000.0
@@ -125,6 +131,8 @@ class FlyOptions:
 
 
 ProgressFn = Callable[[float, float], None]
+#: ``on_samples(block)``: a simulated second's samples, during the flight
+SamplesFn = Callable[[TrackBlock], None]
 
 
 def resolve_airframe(scenario: Scenario, options: FlyOptions) -> Airframe:
@@ -140,6 +148,7 @@ def fly(
     options: FlyOptions | None = None,
     rng: np.random.Generator | None = None,
     progress: ProgressFn | None = None,
+    on_samples: SamplesFn | None = None,
 ) -> FlownTrack:
     """Fly ``plan`` in ``scenario`` and return the track.
 
@@ -155,6 +164,10 @@ def fly(
         The one source of randomness; default ``numpy.random.default_rng(scenario.seed)``.
     progress : callable, optional
         Called now and then with ``(sim_time_s, time_limit_s)``.
+    on_samples : callable, optional
+        Called during the flight with every :data:`BLOCK_S` simulated seconds' samples, a
+        :class:`~flightsim.track.TrackBlock` (rows equal to the returned track's); the
+        samples after the last call are the returned track's from ``block.start + block.n``.
 
     Returns
     -------
@@ -182,7 +195,7 @@ def fly(
         geo = PathGeometry.from_waypoints(plan.waypoints_m)
     except ValueError as exc:
         raise InputError(f"plan: {exc}") from None
-    return _Flight(plan, scenario, options, rng, airframe, geo, progress).run()
+    return _Flight(plan, scenario, options, rng, airframe, geo, progress, on_samples).run()
 
 
 class _Flight:
@@ -197,8 +210,12 @@ class _Flight:
         airframe: Airframe,
         geo: PathGeometry,
         progress: ProgressFn | None,
+        on_samples: SamplesFn | None = None,
     ) -> None:
         self.plan = plan
+        self.on_samples = on_samples
+        self.blocks: list[TrackBlock] = []  # rows converted so far, BLOCK_S a block
+        self.converted = 0
         self.sc = scenario
         self.opt = options
         self.af = airframe
@@ -222,6 +239,7 @@ class _Flight:
         self.imu = Accelerometer(imu_rng)
         self.gusts = _gust_schedule(fl.gust_mps, fl.gust_interval_s, gust_rng, self.time_limit_s)
         self.accept = options.acceptance_m or (30.0 if airframe.kind == "fixed-wing" else 3.0)
+        self.block_rows = max(1, round(BLOCK_S * fl.output_hz))
         self.jsb_seed = jsb_seed
 
     # ------------------------------------------------------------------ run
@@ -356,6 +374,8 @@ class _Flight:
             if i == next_o:
                 next_o += self.k_out
                 rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
+                if len(rows) - self.converted >= self.block_rows:
+                    self._convert(rows)
             nxt = min(next_g, next_o)
             ac.step(nxt - i)
             i = nxt
@@ -436,6 +456,28 @@ class _Flight:
             e0 + st.east_m, n0 + st.north_m,
         )  # fmt: skip
 
+    def _convert(self, rows: list[tuple[float, ...]]) -> None:
+        """The rows not converted yet as a block (handed to ``on_samples``). The returned
+        track is made of these blocks, so what was handed on is what it holds, bit for bit."""
+        start = self.converted
+        a = np.asarray(rows[start:], dtype=np.float64).reshape(-1, 21)
+        lat, lon, alt, h = a[:, 1].copy(), a[:, 2].copy(), a[:, 3].copy(), a[:, 4]
+        e, n, _ = geodesy.geodetic_to_enu(self.sc.area, lat, lon, alt)
+        block = TrackBlock(
+            start,
+            a[:, 0] - rows[0][0],
+            np.column_stack([e, n, h]),
+            lat,
+            lon,
+            alt,
+            a[:, 5:8].copy(),
+            a[:, 12:15].copy(),
+        )
+        self.blocks.append(block)
+        self.converted = start + len(a)
+        if self.on_samples is not None:
+            self.on_samples(block)
+
     def _track(
         self,
         rows: list[tuple[float, ...]],
@@ -443,12 +485,27 @@ class _Flight:
         reason: str,
         fixes: list[tuple[float, float, float, float]],
     ) -> FlownTrack:
+        if self.converted < len(rows):  # the last rows: the caller takes them from the track
+            on_samples, self.on_samples = self.on_samples, None
+            self._convert(rows)
+            self.on_samples = on_samples
         a = np.asarray(rows, dtype=np.float64).reshape(-1, 21)
-        t = a[:, 0] - a[0, 0] if len(a) else a[:, 0]
-        lat, lon, alt, h = a[:, 1], a[:, 2], a[:, 3], a[:, 4]
-        e, n, _ = geodesy.geodetic_to_enu(self.sc.area, lat, lon, alt)
-        pos = np.column_stack([e, n, h])
-        vel = a[:, 5:8]
+        blocks = self.blocks
+
+        def cat(name: str, cols: int = 0) -> NDArray[np.float64]:
+            parts = [getattr(b, name) for b in blocks]
+            if parts:
+                return np.concatenate(parts)
+            return np.zeros((0, cols) if cols else 0)
+
+        t, pos, lat, lon, alt = (
+            cat("t_s"),
+            cat("pos_enu_m", 3),
+            cat("lat_deg"),
+            cat("lon_deg"),
+            cat("alt_m"),
+        )
+        vel = cat("vel_enu_mps", 3)
         wind = a[:, 8:11]
         leg = a[:, 18].astype(np.int64)
         pts = np.asarray(self.plan.waypoints_m, dtype=np.float64)
@@ -461,13 +518,13 @@ class _Flight:
         return FlownTrack(
             t_s=t,
             pos_enu_m=pos,
-            lat_deg=lat.copy(),
-            lon_deg=lon.copy(),
-            alt_m=alt.copy(),
-            vel_enu_mps=vel.copy(),
+            lat_deg=lat,
+            lon_deg=lon,
+            alt_m=alt,
+            vel_enu_mps=vel,
             air_vel_enu_mps=vel - wind,
             airspeed_mps=a[:, 11].copy(),
-            attitude_rad=a[:, 12:15].copy(),
+            attitude_rad=cat("attitude_rad", 3),
             nav_pos_enu_m=a[:, 15:18].copy(),
             leg=leg,
             cross_track_m=cross,

@@ -89,6 +89,20 @@ class FlownTrack:
     def n(self) -> int:
         return len(self.t_s)
 
+    def block(self, start: int, stop: int | None = None) -> TrackBlock:
+        """Samples ``start:stop`` as a :class:`TrackBlock` (views)."""
+        sl = slice(start, stop)
+        return TrackBlock(
+            start,
+            self.t_s[sl],
+            self.pos_enu_m[sl],
+            self.lat_deg[sl],
+            self.lon_deg[sl],
+            self.alt_m[sl],
+            self.vel_enu_mps[sl],
+            self.attitude_rad[sl],
+        )
+
     @property
     def duration_s(self) -> float:
         return float(self.t_s[-1] - self.t_s[0]) if self.n else 0.0
@@ -100,6 +114,26 @@ class FlownTrack:
             return 0.0
         d = np.diff(self.pos_enu_m[:, :2], axis=0)
         return float(np.hypot(d[:, 0], d[:, 1]).sum())
+
+
+@dataclass(frozen=True)
+class TrackBlock:
+    """Samples ``start:start + n`` of a flight, handed on while it flies (see
+    ``flightsim.fly``'s ``on_samples``): the :class:`FlownTrack` arrays of the same names for
+    those rows, equal to the finished track's."""
+
+    start: int
+    t_s: NDArray[np.float64]
+    pos_enu_m: NDArray[np.float64]
+    lat_deg: NDArray[np.float64]
+    lon_deg: NDArray[np.float64]
+    alt_m: NDArray[np.float64]
+    vel_enu_mps: NDArray[np.float64]
+    attitude_rad: NDArray[np.float64]
+
+    @property
+    def n(self) -> int:
+        return len(self.t_s)
 
 
 def ideal_track(

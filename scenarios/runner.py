@@ -2,11 +2,15 @@
 
 :func:`run` is what ``tether run`` calls; tests call it directly. Stages hand frozen records
 along (``Plan -> FlownTrack -> LinkTrace -> Verdict``); the sinks (``plan.json``,
-``summary.json``, the MCAP log and the rerun recording) consume the finished results.
+``summary.json``, the MCAP log and the rerun recording) consume them.
 
 Randomness: the scenario's ``seed`` gives independent streams for the flight (wind,
 turbulence, GNSS; the same stream ``tether fly`` uses) and for the link (LoS states, shadow
 fading), so changing the link model never changes the flight.
+
+Telemetry: :class:`telemetry.stream.RunTelemetry` measures the link and writes both logs,
+after the flight or, with a core to spare, in a second process while a JSBSim flight flies
+(``RunOptions.telemetry``; ``scenarios.telemetry_worker``), with the same results.
 
 Airframes: the scenario's ``[uav] airframe`` (or ``RunOptions.airframe``) is flown by
 ``flightsim.fly``; the airframe name ``ideal`` is the perfect flyer, which moves exactly along
@@ -16,28 +20,32 @@ equal the planner's checker.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-import functools
 import json
+import os
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
-from flightsim.track import FlownTrack, ideal_track
+from flightsim.track import FlownTrack, TrackBlock, ideal_track
 from planning import PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.geo import track_geodetic
-from telemetry.link import evaluate
-from telemetry.messages import TrackArrays, run_messages
+from telemetry.messages import TrackArrays
 from telemetry.records import LinkTrace, Verdict
-from telemetry.verdict import judge_run, planned_outages, summary
+from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
+
+#: where a run's telemetry runs (see :class:`RunOptions`)
+TelemetryMode = Literal["inline", "worker", "auto"]
 
 IDEAL_AIRFRAME = "ideal"
 PLAN_FILE = "plan.json"
@@ -53,7 +61,10 @@ Flyer = Callable[[Plan, Scenario, np.random.Generator], FlownTrack]
 class RunOptions:
     """How to run. ``airframe`` overrides the scenario's (``"ideal"`` = the perfect flyer);
     ``out_dir`` ``None`` writes nothing; ``flight_options`` goes to ``flightsim.fly``
-    unchanged (``None``: its defaults)."""
+    unchanged (``None``: its defaults). ``telemetry``: where the link is measured and the
+    logs written: ``inline`` after the flight, ``worker`` in a second process while a JSBSim
+    flight flies (``scenarios.telemetry_worker``), ``auto`` the worker where there is a core
+    to spare. The results are the same either way."""
 
     method: str = DEFAULT_METHOD
     plan_options: PlanOptions = field(default_factory=PlanOptions)
@@ -62,11 +73,15 @@ class RunOptions:
     write_mcap: bool = True
     write_rrd: bool = True
     flight_options: Any = None
+    telemetry: TelemetryMode = "inline"
 
 
 @dataclass(frozen=True)
 class Timings:
-    """Wall-clock seconds per stage."""
+    """Wall-clock seconds per stage. ``measure_s``, ``mcap_s``, ``rrd_s``: time spent
+    measuring and writing each log (in the worker, beside the flight, when ``streamed``);
+    ``wait_s``: from the flight's end until the logs were closed, what the run waited for
+    them."""
 
     plan_s: float = 0.0
     fly_s: float = 0.0
@@ -74,10 +89,8 @@ class Timings:
     mcap_s: float = 0.0
     rrd_s: float = 0.0
     files_s: float = 0.0
-
-    @property
-    def logging_s(self) -> float:
-        return self.mcap_s + self.rrd_s + self.files_s
+    wait_s: float = 0.0
+    streamed: bool = False
 
 
 @dataclass(frozen=True)
@@ -119,28 +132,46 @@ def ideal_flight(
     )
 
 
-def _jsbsim_flyer(flight_options: Any, airframe: str | None) -> Flyer:
-    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it.
+def _jsbsim_flyer(
+    flight_options: Any,
+    airframe: str | None,
+    on_samples: Callable[[TrackBlock], None] | None = None,
+) -> Flyer:
+    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it;
+    ``on_samples`` goes to ``fly``.
 
     An ``airframe`` override goes into the flight options too, so a bad name is reported
     against ``--airframe`` (the scenario carries it as well, for the logs)."""
+    from flightsim.simulate import fly
+
+    options = _flight_options(flight_options, airframe)
+
+    def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
+        track: FlownTrack = fly(p, s, options, rng, on_samples=on_samples)
+        return track
+
+    return flyer
+
+
+def _flight_options(flight_options: Any, airframe: str | None) -> Any:
     try:
-        from flightsim.simulate import FlyOptions, fly
+        from flightsim.simulate import FlyOptions
     except (ImportError, AttributeError) as exc:
         raise InputError(
             f"--airframe: the JSBSim flight simulation cannot be loaded ({exc}); "
             f"use --airframe {IDEAL_AIRFRAME} for the perfect flyer"
         ) from None
-    if airframe is not None:
-        base = flight_options if flight_options is not None else FlyOptions()
-        if getattr(base, "airframe", None) is None:
-            flight_options = dataclasses.replace(base, airframe=airframe)
+    base = flight_options if flight_options is not None else FlyOptions()
+    if airframe is not None and getattr(base, "airframe", None) is None:
+        base = dataclasses.replace(base, airframe=airframe)
+    return base
 
-    def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
-        track: FlownTrack = fly(p, s, flight_options, rng)
-        return track
 
-    return flyer
+def _airframe_flown(flight_options: Any, airframe: str | None, scenario: Scenario) -> str:
+    """The name of the airframe ``flightsim.fly`` will fly (checked: one line if unknown)."""
+    from flightsim.simulate import resolve_airframe
+
+    return str(resolve_airframe(scenario, _flight_options(flight_options, airframe)).name)
 
 
 def run(
@@ -153,7 +184,7 @@ def run(
     scenario : Scenario
         The mission; its ``seed`` seeds the flight and the link (see :func:`rng_streams`).
     options : RunOptions, optional
-        Method, airframe override, output folder, sinks.
+        Method, airframe override, output folder, sinks, where the telemetry runs.
     flyer : callable, optional
         ``(plan, scenario, rng) -> FlownTrack`` replacing the flight (tests); by default the
         airframe decides: ``ideal`` is :func:`ideal_flight`, anything else ``flightsim.fly``.
@@ -174,13 +205,16 @@ def run(
     if options.airframe is not None:
         scenario = scenario.with_changes("uav", airframe=options.airframe)
     airframe = scenario.uav.airframe
-    if flyer is None:
-        flyer = (
-            ideal_flight
-            if airframe == IDEAL_AIRFRAME
-            else _jsbsim_flyer(options.flight_options, options.airframe)
-        )
     fly_rng, link_rng = rng_streams(scenario.seed)
+    out = Path(options.out_dir) if options.out_dir is not None else None
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+        logs = [(LOG_FILE, options.write_mcap), (RRD_FILE, options.write_rrd)]
+        for name in [PLAN_FILE, SUMMARY_FILE] + [n for n, on in logs if on]:
+            _check_writable(out / name)  # before planning and flying, not after
 
     t0 = time.perf_counter()
     plan_options = options.plan_options
@@ -191,70 +225,148 @@ def run(
     p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 
-    track: FlownTrack | None = None
-    trace: LinkTrace | None = None
-    verdict: Verdict | None = None
-    t_fly = t_measure = 0.0
-    if len(p.waypoints_m) >= 2:
-        t0 = time.perf_counter()
+    files: dict[str, Path] = {}
+    t0 = time.perf_counter()
+    if out is not None:
+        files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
+    t_files = time.perf_counter() - t0
+    if len(p.waypoints_m) < 2:
+        summ = _not_flown_summary(scenario, p, airframe)
+        if out is not None:
+            files["summary"] = _write_json(out / SUMMARY_FILE, summ)
+        return RunResult(
+            scenario, p, airframe, None, None, None, summ, files, Timings(t_plan, files_s=t_files)
+        )
+
+    worker = None
+    if flyer is None and airframe != IDEAL_AIRFRAME and _streams(options):
+        from scenarios import telemetry_worker
+
+        worker = telemetry_worker.shared()
+    stream = _Stream(worker)
+    if flyer is None:
+        if airframe == IDEAL_AIRFRAME:
+            flyer = ideal_flight
+        else:
+            airframe = _airframe_flown(options.flight_options, options.airframe, scenario)
+            on_samples = stream.add if worker is not None else None
+            flyer = _jsbsim_flyer(options.flight_options, options.airframe, on_samples)
+    setup = TelemetrySetup(
+        scenario,
+        p,
+        airframe,
+        link_rng,
+        out / LOG_FILE if out is not None and options.write_mcap else None,
+        out / RRD_FILE if out is not None and options.write_rrd else None,
+    )
+
+    t0 = time.perf_counter()
+    stream.begin(setup)
+    try:
         track = flyer(p, scenario, fly_rng)
-        t_fly = time.perf_counter() - t0
         if track.n == 0:
             raise InputError(
                 f"{scenario.source}: the flight produced no samples "
                 f"({track.status}: {track.reason})"
             )
-        t0 = time.perf_counter()
-        trace = evaluate(track, scenario, link_rng)
-        verdict = judge_run(p, track, trace)
-        t_measure = time.perf_counter() - t0
-        summ = summary(
-            verdict,
-            trace,
-            scenario=scenario.name,
-            method=p.method,
-            airframe=track.airframe or airframe,
-            seed=scenario.seed,
-            planned_outages=planned_outages(p),
-        )
-    else:
-        summ = _not_flown_summary(scenario, p, airframe)
-
-    files: dict[str, Path] = {}
-    t_mcap = t_rrd = t_files = 0.0
-    if options.out_dir is not None:
-        out = Path(options.out_dir)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
-        t0 = time.perf_counter()
-        files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
-        files["summary"] = _write_json(out / SUMMARY_FILE, summ)
-        t_files = time.perf_counter() - t0
-        if track is not None and trace is not None:
-            arrays = track_arrays(scenario, track)
-            if options.write_mcap:
-                t0 = time.perf_counter()
-                files["mcap"] = write_run_log(
-                    out / LOG_FILE, scenario, p, track, arrays, trace, summ
-                )
-                t_mcap = time.perf_counter() - t0
-            if options.write_rrd:
-                t0 = time.perf_counter()
-                files["rrd"] = write_run_recording(out / RRD_FILE, scenario, p, arrays, trace, summ)
-                t_rrd = time.perf_counter() - t0
+    except BaseException:
+        stream.abort()
+        raise
+    t_fly = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    end = FlightEnd(track.status, track.reason)
+    tel = stream.finish(track, end)
+    if tel is None:  # after the flight: the logs name the airframe the flyer says it flew
+        airframe = track.airframe or airframe
+        tel = measure_after(dataclasses.replace(setup, airframe=airframe), track, end)
+    t_wait = time.perf_counter() - t0
+    streamed = stream.used
+    files.update(tel.files)
+    t0 = time.perf_counter()
+    if out is not None:
+        files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary)
+    t_files += time.perf_counter() - t0
     return RunResult(
         scenario=scenario,
         plan=p,
-        airframe=track.airframe if track is not None else airframe,
+        airframe=airframe,
         track=track,
-        trace=trace,
-        verdict=verdict,
-        summary=summ,
-        files=files,
-        timings=Timings(t_plan, t_fly, t_measure, t_mcap, t_rrd, t_files),
+        trace=tel.trace,
+        verdict=tel.verdict,
+        summary=tel.summary,
+        files={k: files[k] for k in ("plan", "summary", "mcap", "rrd") if k in files},
+        timings=Timings(
+            t_plan, t_fly, tel.measure_s, tel.mcap_s, tel.rrd_s, t_files, t_wait, streamed
+        ),
     )
+
+
+def measure_after(setup: TelemetrySetup, track: FlownTrack, end: FlightEnd) -> TelemetryResult:
+    """The telemetry of a finished flight, in this process, in one block."""
+    sink = RunTelemetry(setup)
+    try:
+        sink.add(track.block(0))
+    except BaseException:
+        sink.abort()
+        raise
+    return sink.finish(end)
+
+
+class _Stream:
+    """A run's telemetry in the worker while it flies, if there is a worker.
+
+    A worker that fails for any reason but the user's input (it died, or a bug) is dropped:
+    :meth:`finish` then returns ``None`` and the run measures after the flight instead, with
+    the same results, and a warning says so."""
+
+    def __init__(self, worker: Any) -> None:
+        self._worker = worker
+        self.used = False
+        self._sent = 0  # samples handed on during the flight
+
+    def begin(self, setup: TelemetrySetup) -> None:
+        if self._worker is not None:
+            self._guard(self._worker.begin, setup)
+            self.used = self._worker is not None
+
+    def add(self, block: TrackBlock) -> None:
+        if self._worker is not None:
+            self._guard(self._worker.add, block)
+            self._sent = block.start + block.n
+
+    def abort(self) -> None:
+        if self._worker is not None:
+            with contextlib.suppress(Exception):
+                self._worker.abort()
+
+    def finish(self, track: FlownTrack, end: FlightEnd) -> TelemetryResult | None:
+        if self._worker is None:
+            return None
+        self._guard(self._worker.add, track.block(self._sent))
+        result: TelemetryResult | None = self._guard(self._worker.finish, end)
+        return result
+
+    def _guard(self, call: Callable[[Any], Any], arg: Any) -> Any:
+        from scenarios.telemetry_worker import WorkerError
+
+        if self._worker is None:
+            return None
+        try:
+            return call(arg)
+        except WorkerError as exc:
+            warnings.warn(f"{exc}; measuring after the flight instead", stacklevel=2)
+            self._worker = None
+            self.used = False
+            return None
+
+
+def _streams(options: RunOptions) -> bool:
+    """Whether this run's telemetry goes to the worker beside the flight."""
+    if options.telemetry == "inline":
+        return False
+    from scenarios import telemetry_worker
+
+    return options.telemetry == "worker" or telemetry_worker.can_stream()
 
 
 def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackArrays:
@@ -265,97 +377,6 @@ def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackArrays:
     return TrackArrays(
         track.t_s, track.pos_enu_m, lat, lon, alt, track.vel_enu_mps, track.attitude_rad
     )
-
-
-@functools.cache
-def tether_version() -> str:
-    """The installed package's version (read once: it parses the package metadata)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("tether")
-    except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
-        return "unknown"
-
-
-def run_metadata(
-    scenario: Scenario, p: Plan, track: FlownTrack, trace: LinkTrace
-) -> dict[str, str]:
-    """The log's ``tether.run`` metadata record (strings only, per MCAP)."""
-    return {
-        "scenario": scenario.name,
-        "source": scenario.source,
-        "method": p.method,
-        "airframe": track.airframe,
-        "flight_status": track.status,
-        "flight_reason": track.reason,
-        "link_model": trace.model,
-        "seed": str(scenario.seed),
-        "max_disconnect_s": repr(p.max_disconnect_s),
-        "min_reconnect_s": repr(p.min_reconnect_s),
-        "speed_mps": repr(p.speed_mps),
-        "output_hz": repr(track.output_hz),
-        "tether_version": tether_version(),
-    }
-
-
-def write_run_log(
-    path: Path,
-    scenario: Scenario,
-    p: Plan,
-    track: FlownTrack,
-    arrays: TrackArrays,
-    trace: LinkTrace,
-    summ: dict[str, Any],
-) -> Path:
-    from telemetry.mcap_log import write_log
-
-    write_log(
-        path,
-        run_messages(
-            scenario, p.to_json(), arrays, trace, summ, fix_every=fix_every(scenario, track)
-        ),
-        scenario_text=scenario.text,
-        metadata=run_metadata(scenario, p, track, trace),
-        station_names=trace.station_names,
-    )
-    return path
-
-
-def write_run_recording(
-    path: Path,
-    scenario: Scenario,
-    p: Plan,
-    arrays: TrackArrays,
-    trace: LinkTrace,
-    summ: dict[str, Any],
-) -> Path:
-    from telemetry.rerun_log import write_recording
-
-    write_recording(
-        path,
-        scenario,
-        p.waypoints_m,
-        arrays,
-        trace,
-        max_disconnect_s=p.max_disconnect_s,
-        recording_id=recording_id(
-            scenario.name, p.method, str(summ.get("airframe", "")), scenario.seed
-        ),
-        summary=summ,
-    )
-    return path
-
-
-def fix_every(scenario: Scenario, track: FlownTrack) -> int:
-    """Samples between two ``/uav/fix`` messages: the track's rate over the GNSS rate
-    (``[gnss] rate_hz``), at least 1."""
-    return max(1, round(track.output_hz / scenario.gnss.rate_hz))
-
-
-def recording_id(scenario: str, method: str, airframe: str, seed: int) -> str:
-    """A recording id that depends on the run alone."""
-    return f"tether:{scenario}:{method}:{airframe}:seed{seed}"
 
 
 def _not_flown_summary(scenario: Scenario, p: Plan, airframe: str) -> dict[str, Any]:
@@ -385,6 +406,15 @@ def _not_flown_summary(scenario: Scenario, p: Plan, airframe: str) -> dict[str, 
         "verdict": "fail",
         "reason": f"not flown: {p.reason or 'the plan is infeasible'}",
     }
+
+
+def _check_writable(path: Path) -> None:
+    """One line naming ``path`` if it cannot be written (a folder there, no permission);
+    creates nothing."""
+    if path.is_dir():
+        raise InputError(f"--out: cannot write {path}: a folder is in the way")
+    if not os.access(path if path.exists() else path.parent, os.W_OK):
+        raise InputError(f"--out: cannot write {path}: permission denied")
 
 
 def _write_json(path: Path, obj: Any) -> Path:

@@ -288,3 +288,19 @@ def serving_cells(
         serving[i - first] = s
     state[0] = s
     return serving, ev_t, ev_from, ev_to, m
+
+
+def warm_up() -> None:
+    """Load every kernel (from numba's cache, or compile it) with the argument types the link
+    measurement passes, so that the first measurement does not pay for it (a telemetry
+    worker calls this while the flight is still being planned)."""
+    pos = np.zeros((2, 3))
+    snr = np.zeros((2, 1))
+    intervals(sphere_cover(pos, np.ones((1, 3)), np.ones(1), 0))
+    intervals(margin_cover(snr, 0))
+    std_normal_cdf(ar1_along(np.zeros(2), 1.0, snr, np.zeros((0, 1))))
+    flags = np.ones(2, dtype=np.bool_)
+    serving_cells(
+        np.zeros(2), snr, np.zeros(2, dtype=np.int64), flags[:1], flags, 0.0, 0.0, 0.0,
+        0, np.full(1, -1, dtype=np.int64), np.full(1, np.inf),
+    )  # fmt: skip

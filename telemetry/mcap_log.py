@@ -6,7 +6,9 @@ larger part of the telemetry overhead): JSON channels with JSON schemas (Foxglov
 names for ``/uav/fix``, ``/uav/pose`` and ``/scene``), message times in simulation
 nanoseconds, zstd chunks closed at every simulated second (a crash loses at most that much),
 the scenario file's text as the attachment ``scenario.toml`` and the run's facts as the
-metadata record ``tether.run`` (both written first, so a truncated log still carries them).
+metadata record ``tether.run`` (both written first, so a truncated log still carries them);
+:class:`LogWriter` writes a log as a run's messages come in, and records known only at the
+end (``tether.flight``: how the flight ended) as it closes.
 A channel is declared in the file with its first message (the SDK's writer does that), so a
 run without outages has no ``/link/outage`` channel.
 
@@ -38,7 +40,8 @@ from telemetry.schemas import CHANNELS
 
 PROFILE = ""  # no ROS profile: plain JSON channels
 SCENARIO_ATTACHMENT = "scenario.toml"
-RUN_METADATA = "tether.run"
+RUN_METADATA = "tether.run"  # the run's facts, written first
+FLIGHT_METADATA = "tether.flight"  # how the flight ended, written last
 
 
 @functools.cache
@@ -55,89 +58,138 @@ def write_log(
     station_names: tuple[str, ...],
     flush_every_ns: int = 1_000_000_000,
 ) -> int:
-    """Write one run's log to ``path`` (created or replaced).
+    """Write one run's log to ``path`` (created or replaced) in one go; see :class:`LogWriter`
+    for the parameters. Returns the number of messages written."""
+    log = LogWriter(
+        path,
+        scenario_text=scenario_text,
+        metadata=metadata,
+        station_names=station_names,
+        flush_every_ns=flush_every_ns,
+    )
+    try:
+        log.write(messages)
+    finally:
+        count = log.close()
+    return count
+
+
+class LogWriter:
+    """One run's log, written as its messages come in.
 
     Parameters
     ----------
     path : str or Path
-        The ``.mcap`` file; missing folders are created.
-    messages : iterable of (int, str, mapping or bytes)
-        ``(log_time_ns, topic, message)`` in time order; topics from
-        :data:`telemetry.schemas.CHANNELS`; a message is a JSON-ready mapping or its JSON text
-        (UTF-8).
+        The ``.mcap`` file (created or replaced); missing folders are created.
     scenario_text : str
-        The scenario file's TOML, stored as the attachment ``scenario.toml``.
+        The scenario file's TOML, stored first as the attachment ``scenario.toml``.
     metadata : mapping of str to str
-        The ``tether.run`` metadata record.
+        The ``tether.run`` metadata record, written first.
     station_names : tuple of str
         Stored as channel metadata ``stations`` (JSON list) on the ``/link/*`` channels.
     flush_every_ns : int
         Chunks are closed whenever the log time enters a new window of this length (ns).
-
-    Returns
-    -------
-    int
-        Messages written.
-
-    Raises
-    ------
-    ValueError
-        A message out of time order or on an unknown topic (a programming error).
     """
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    ctx = foxglove.Context()  # private: nothing else sees these channels
-    options = MCAPWriteOptions(
-        compression=MCAPCompression.Zstd,
-        profile=PROFILE,
-        compression_threads=0,  # compress on the calling thread: no threads per run in sweeps
-    )
-    writer = foxglove.open_mcap(p, allow_overwrite=True, context=ctx, writer_options=options)
-    channels: dict[str, foxglove.Channel] = {}
-    try:
-        writer.attach(
-            log_time=0,
-            create_time=0,
-            name=SCENARIO_ATTACHMENT,
-            media_type="application/toml",
-            data=scenario_text.encode(),
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        scenario_text: str,
+        metadata: Mapping[str, str],
+        station_names: tuple[str, ...],
+        flush_every_ns: int = 1_000_000_000,
+    ) -> None:
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        # private: nothing else sees these channels; dropping it closes them, so it is kept
+        self._ctx = ctx = foxglove.Context()
+        options = MCAPWriteOptions(
+            compression=MCAPCompression.Zstd,
+            profile=PROFILE,
+            compression_threads=0,  # compress on the calling thread: no threads per run
         )
-        writer.write_metadata(RUN_METADATA, dict(metadata))
-        stations = {"stations": json.dumps(list(station_names))}
-        channels = {  # public Channel objects (see _forget); messages go to their .base
-            topic: foxglove.Channel(
-                topic,
-                schema=foxglove.Schema(
-                    name=schema["title"], encoding="jsonschema", data=_schema_bytes(topic)
-                ),
-                message_encoding="json",
-                context=ctx,
-                metadata=stations if topic.startswith("/link/") else {},
+        try:
+            self._writer = foxglove.open_mcap(
+                p, allow_overwrite=True, context=ctx, writer_options=options
             )
-            for topic, schema in CHANNELS.items()
-        }
-        log = {topic: ch.base.log for topic, ch in channels.items()}
-        count = 0
-        last = -1
-        window_end = -1  # the log time at which the open chunk is closed
-        for t_ns, topic, msg in messages:
-            if t_ns < last:
-                raise ValueError(f"message on {topic} at {t_ns} ns is before {last} ns")
-            if t_ns >= window_end:
-                if window_end >= 0:
-                    writer.flush()  # close the chunk: at most one window is lost in a crash
-                window_end = (t_ns // flush_every_ns + 1) * flush_every_ns
+        except (OSError, RuntimeError) as exc:
+            raise InputError(f"{p}: cannot write the MCAP log: {exc}") from None
+        self._channels: dict[str, foxglove.Channel] = {}
+        self._flush_every_ns = flush_every_ns
+        self.count = 0
+        self._last = -1
+        self._window_end = -1  # the log time at which the open chunk is closed
+        self._closed = False
+        try:
+            self._writer.attach(
+                log_time=0,
+                create_time=0,
+                name=SCENARIO_ATTACHMENT,
+                media_type="application/toml",
+                data=scenario_text.encode(),
+            )
+            self._writer.write_metadata(RUN_METADATA, dict(metadata))
+            stations = {"stations": json.dumps(list(station_names))}
+            self._channels = {  # public Channel objects (see _forget); messages go to .base
+                topic: foxglove.Channel(
+                    topic,
+                    schema=foxglove.Schema(
+                        name=schema["title"], encoding="jsonschema", data=_schema_bytes(topic)
+                    ),
+                    message_encoding="json",
+                    context=ctx,
+                    metadata=stations if topic.startswith("/link/") else {},
+                )
+                for topic, schema in CHANNELS.items()
+            }
+        except BaseException:
+            self.close()
+            raise
+        self._log = {topic: ch.base.log for topic, ch in self._channels.items()}
+
+    def write(self, messages: Iterable[tuple[int, str, Mapping[str, Any] | bytes]]) -> None:
+        """Write ``(log_time_ns, topic, message)`` in time order, after those written before;
+        topics from :data:`telemetry.schemas.CHANNELS`; a message is a JSON-ready mapping or
+        its JSON text (UTF-8).
+
+        Raises
+        ------
+        ValueError
+            A message out of time order or on an unknown topic (a programming error).
+        """
+        log, writer, every = self._log, self._writer, self._flush_every_ns
+        count, last, window_end = self.count, self._last, self._window_end
+        try:
+            for t_ns, topic, msg in messages:
+                if t_ns < last:
+                    raise ValueError(f"message on {topic} at {t_ns} ns is before {last} ns")
+                if t_ns >= window_end:
+                    if window_end >= 0:
+                        writer.flush()  # close the chunk: a crash loses at most one window
+                    window_end = (t_ns // every + 1) * every
+                try:
+                    send = log[topic]
+                except KeyError:
+                    raise ValueError(f"unknown topic {topic!r}") from None
+                send(msg if msg.__class__ is bytes else to_json(msg), t_ns, None)
+                count += 1
+                last = t_ns
+        finally:
+            self.count, self._last, self._window_end = count, last, window_end
+
+    def close(self, metadata: Mapping[str, Mapping[str, str]] | None = None) -> int:
+        """Write the metadata records ``metadata`` (name -> record; ones known only at the
+        end), finish the file and return the number of messages written."""
+        if not self._closed:
+            self._closed = True
             try:
-                send = log[topic]
-            except KeyError:
-                raise ValueError(f"unknown topic {topic!r}") from None
-            send(msg if msg.__class__ is bytes else to_json(msg), t_ns, None)
-            count += 1
-            last = t_ns
-    finally:
-        writer.close()
-        _forget(channels.values())
-    return count
+                for name, record in (metadata or {}).items():
+                    self._writer.write_metadata(name, dict(record))
+            finally:
+                self._writer.close()
+                _forget(self._channels.values())
+        return self.count
 
 
 def _forget(channels: Iterable[foxglove.Channel]) -> None:

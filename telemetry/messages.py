@@ -1,18 +1,21 @@
-"""The log's messages as plain JSON-ready dicts, built from a finished run (no I/O here).
+"""The log's messages as plain JSON-ready dicts or their JSON text (no I/O here).
 
-:func:`run_messages` yields ``(log_time_ns, topic, message)`` in time order; the MCAP sink
-only encodes and writes them. Positions are ENU metres in frame ``enu`` (origin: the area's
+:class:`RunMessages` yields ``(log_time_ns, topic, message)`` in time order as a run's samples
+come in (:func:`run_messages`: a finished run's, in one go); the MCAP sink only encodes and
+writes them. Positions are ENU metres in frame ``enu`` (origin: the area's
 south-west corner on the ground); geodetic fixes are WGS84.
 """
 
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import functools
 import json
-from collections.abc import Iterator, Mapping
+from collections import deque
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,7 +23,7 @@ from numpy.typing import NDArray
 from planning.problem import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, quaternion_enu
-from telemetry.records import LinkTrace
+from telemetry.records import FlownOutage, LinkTrace
 
 #: A message: a JSON-ready dict, or its JSON text already encoded (UTF-8).
 Message = dict[str, Any] | bytes
@@ -51,6 +54,12 @@ class TrackArrays:
     alt_m: NDArray[np.float64]
     vel_enu_mps: NDArray[np.float64]
     attitude_rad: NDArray[np.float64]
+
+    def rows(self, start: int, stop: int) -> TrackArrays:
+        """Samples ``start:stop`` (views)."""
+        return TrackArrays(
+            *(getattr(self, f.name)[start:stop] for f in dataclasses.fields(TrackArrays))
+        )
 
 
 def ns(t_s: float) -> int:
@@ -204,22 +213,37 @@ def flown_scene(
     link state, green where connected and red in outage (points to the centimetre; samples
     with a non-finite position are left out). Formatted from templates: a piece per simulated
     second is most of ``/scene``."""
-    return _FlownPath(pos, connected).piece(t_ns, index, 0, len(connected))
+    path = _FlownPath()
+    path.extend(pos, connected)
+    return path.piece(t_ns, index, 0, len(connected))
 
 
 class _FlownPath:
-    """The whole flown path's point texts and link-state runs, formatted once, so that each
-    second's piece is a few joins (a piece at a time cost ~70 us of numpy calls)."""
+    """The flown path's point texts and link-state runs, formatted as the samples come in, so
+    that each second's piece is a few joins (a piece at a time cost ~70 us of numpy calls)."""
 
-    def __init__(self, pos: NDArray[np.float64], connected: NDArray[np.bool_]) -> None:
+    def __init__(self) -> None:
+        self._n = 0  # samples seen
+        self._sample: list[int] = []  # sample index of each kept point
+        self._points: list[bytes] = []
+        self._connected: list[bool] = []
+        self._run_starts: list[int] = []  # kept points where the link state changes
+
+    def extend(self, pos: NDArray[np.float64], connected: NDArray[np.bool_]) -> None:
+        """Add the next samples."""
         p = np.asarray(pos, dtype=np.float64).reshape(-1, 3)
         c = np.asarray(connected, dtype=np.bool_)
         keep = np.all(np.isfinite(p), axis=1)
         p, c = p[keep], c[keep]
-        self._sample = np.flatnonzero(keep).tolist()  # sample index of each kept point
-        self._points = list(map(_POINT.__mod__, zip(*p.T.tolist(), strict=True)))
-        self._connected = c.tolist()
-        self._run_starts = (np.flatnonzero(c[1:] != c[:-1]) + 1).tolist()
+        base = len(self._points)
+        self._sample += (np.flatnonzero(keep) + self._n).tolist()
+        self._n += len(keep)
+        self._points += map(_POINT.__mod__, zip(*p.T.tolist(), strict=True))
+        state = c.tolist()
+        if self._connected and state and state[0] != self._connected[-1]:
+            self._run_starts.append(base)
+        self._run_starts += (np.flatnonzero(c[1:] != c[:-1]) + 1 + base).tolist()
+        self._connected += state
 
     def piece(self, t_ns: int, index: int, start: int, stop: int) -> bytes:
         """The ``/scene`` text of samples ``start:stop`` as piece ``index`` at ``t_ns``."""
@@ -239,6 +263,27 @@ class _FlownPath:
         return template % (sec, nsec, index, b",".join(lines))
 
 
+class SampleLink(Protocol):
+    """The per-sample link arrays the messages need, for some rows of a track: a
+    :class:`~telemetry.records.LinkTrace` (all of them) or a
+    :class:`~telemetry.link.LinkRows` (some)."""
+
+    @property
+    def snr_db(self) -> NDArray[np.float64]: ...
+    @property
+    def best_station(self) -> NDArray[np.int64]: ...
+    @property
+    def best_snr_db(self) -> NDArray[np.float64]: ...
+    @property
+    def serving_station(self) -> NDArray[np.int64]: ...
+    @property
+    def connected(self) -> NDArray[np.bool_]: ...
+    @property
+    def outage_s(self) -> NDArray[np.float64]: ...
+    @property
+    def s_m(self) -> NDArray[np.float64]: ...
+
+
 def run_messages(
     scenario: Scenario,
     plan_json: Mapping[str, Any],
@@ -247,68 +292,139 @@ def run_messages(
     summary: Mapping[str, Any] | None,
     fix_every: int = 1,
 ) -> Iterator[tuple[int, str, Message]]:
-    """Every message of a run's log, ordered by log time (ties: the order listed here).
+    """Every message of a finished run's log (see :class:`RunMessages`), in one go."""
+    stream = RunMessages(scenario, plan_json, trace.station_names, trace.min_snr_db, fix_every)
+    yield from stream.rows(track, trace, trace.outages, last=True)
+    yield from stream.end(summary)
+
+
+class RunMessages:
+    """The log's messages of a run, made as its samples come in, ordered by log time (ties:
+    the order listed here).
 
     Per sample: ``/uav/pose`` (true pose, ENU), ``/link/snr`` and ``/link/state``;
     ``/uav/fix`` (the true position, geodetic, for Foxglove's Map panel) on every
     ``fix_every``-th sample and the last (a GNSS-like rate). Per simulated second: a piece
     of the flown path on ``/scene``. At each outage's end: ``/link/outage``. First ``/plan``
     and the static ``/scene``; last ``/summary`` (when given).
-    """
-    if fix_every < 1:
-        raise ValueError(f"fix_every must be >= 1, got {fix_every}")
-    names = trace.station_names
-    t = track.t_s
-    n = len(t)
-    t0 = ns(float(t[0])) if n else 0
-    waypoints = np.asarray(plan_json.get("waypoints_m", []), dtype=np.float64).reshape(-1, 2)
-    yield t0, "/plan", dict(plan_json)
-    yield t0, "/scene", static_scene(t0, scenario, waypoints, names)
 
-    quat = quaternion_enu(track.attitude_rad)
-    outage_ends = sorted(((ns(o.end_s), i) for i, o in enumerate(trace.outages)))
-    next_out = 0
-    limit = float(plan_json.get("max_disconnect_s", np.inf))
-    piece_start = 0
-    piece = 0
-    seconds = t.astype(np.int64).tolist()  # whole seconds: the piece a sample falls in
-    second = seconds[0] if n else 0
-    flown = _FlownPath(track.pos_enu_m, trace.connected)
-    # Per-sample messages are the bulk of a log: they are formatted column-wise up front, one
-    # bytes %-template a message (several times faster than json.dumps of nested dicts; the
-    # schema tests parse every one), at the fixed precision noted at the top. A sample holding a
-    # non-finite value falls back to the dict form, which writes null for it.
-    t_ns_all = np.maximum(np.round(t * 1e9), 0).astype(np.int64).tolist()  # ns() of each
-    fix_rows = [i for i in range(n) if i % fix_every == 0 or i == n - 1]
-    texts = _sample_texts(track, trace, quat, t_ns_all, fix_rows)
-    fix_at, finite, pose, snr, state = texts.fix, texts.finite, texts.pose, texts.snr, texts.state
-    next_end = outage_ends[0][0] if outage_ends else None
-    for i, t_ns in enumerate(t_ns_all):
-        while next_end is not None and next_end < t_ns:
-            yield from _outage(next_end, trace, outage_ends[next_out][1], limit)
-            next_out += 1
-            next_end = outage_ends[next_out][0] if next_out < len(outage_ends) else None
-        fix = fix_at.get(i)
-        if finite[i]:
-            if fix is not None:
-                yield t_ns, "/uav/fix", fix
-            yield t_ns, "/uav/pose", pose[i]
-            yield t_ns, "/link/snr", snr[i]
-            yield t_ns, "/link/state", state[i]
-        else:
-            yield from _dict_sample(t_ns, i, track, trace, quat, fix is not None)
-        # the flown path grows in the 3-D scene one simulated second at a time
-        sec = seconds[i]
-        if sec != second or i == n - 1:
-            yield t_ns, "/scene", flown.piece(t_ns, piece, piece_start, i + 1)
-            piece += 1
-            piece_start = i
-            second = sec
-    while next_out < len(outage_ends):
-        yield from _outage(outage_ends[next_out][0], trace, outage_ends[next_out][1], limit)
-        next_out += 1
-    if summary is not None:
-        yield (ns(float(t[-1])) if n else t0), "/summary", dict(summary)
+    :meth:`rows` takes the next samples (their track and link rows, and the outages that
+    became known with them); :meth:`end` closes the run. Fed in any blocks, the messages are
+    the same, in the same order.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        plan_json: Mapping[str, Any],
+        names: tuple[str, ...],
+        min_snr_db: float,
+        fix_every: int = 1,
+    ) -> None:
+        if fix_every < 1:
+            raise ValueError(f"fix_every must be >= 1, got {fix_every}")
+        self._scenario = scenario
+        self._plan = plan_json
+        self._names = names
+        self._min_snr_db = float(min_snr_db)
+        self._fix_every = fix_every
+        self._limit = float(plan_json.get("max_disconnect_s", np.inf))
+        self._pending: deque[FlownOutage] = deque()  # known, not yet logged
+        self._flown = _FlownPath()
+        self._n = 0  # samples logged
+        self._piece = 0
+        self._piece_start = 0
+        self._second = 0
+        self._t0: int | None = None
+        self._last_ns = 0
+        self._ended = False
+
+    def rows(
+        self,
+        track: TrackArrays,
+        link: SampleLink,
+        outages: Sequence[FlownOutage] = (),
+        last: bool = False,
+    ) -> Iterator[tuple[int, str, Message]]:
+        """The messages of the next samples: ``track`` and ``link`` hold their rows (the same
+        number), ``outages`` the outages known now (ended by the newest sample fed to the
+        meter); ``last``: these rows end the track."""
+        if self._ended:
+            raise RuntimeError("RunMessages: rows after end")
+        self._pending.extend(outages)
+        t = track.t_s
+        m = len(t)
+        if self._t0 is None:
+            if not m:
+                return
+            self._t0 = ns(float(t[0]))
+            self._second = int(t[0])
+            waypoints = np.asarray(self._plan.get("waypoints_m", []), dtype=np.float64)
+            yield self._t0, "/plan", dict(self._plan)
+            yield (
+                self._t0,
+                "/scene",
+                static_scene(self._t0, self._scenario, waypoints.reshape(-1, 2), self._names),
+            )
+        if not m:
+            return
+        n0 = self._n
+        quat = quaternion_enu(track.attitude_rad)
+        self._flown.extend(track.pos_enu_m, link.connected)
+        pending, limit, flown = self._pending, self._limit, self._flown
+        seconds = t.astype(np.int64).tolist()  # whole seconds: the piece a sample falls in
+        # Per-sample messages are the bulk of a log: they are formatted column-wise up front,
+        # one bytes %-template a message (several times faster than json.dumps of nested
+        # dicts; the schema tests parse every one), at the fixed precision noted at the top. A
+        # sample holding a non-finite value falls back to the dict form, which writes null
+        # for it.
+        t_ns_all = np.maximum(np.round(t * 1e9), 0).astype(np.int64).tolist()  # ns() of each
+        every = self._fix_every
+        fix_rows = [r for r in range(m) if (n0 + r) % every == 0 or (last and r == m - 1)]
+        texts = _sample_texts(track, link, self._names, self._min_snr_db, quat, t_ns_all, fix_rows)
+        fix_at, finite, pose, snr, state = (
+            texts.fix,
+            texts.finite,
+            texts.pose,
+            texts.snr,
+            texts.state,
+        )
+        next_end = ns(pending[0].end_s) if pending else None
+        second, piece, piece_start = self._second, self._piece, self._piece_start
+        for r, t_ns in enumerate(t_ns_all):
+            while next_end is not None and next_end < t_ns:
+                yield _outage(next_end, pending.popleft(), limit)
+                next_end = ns(pending[0].end_s) if pending else None
+            fix = fix_at.get(r)
+            if finite[r]:
+                if fix is not None:
+                    yield t_ns, "/uav/fix", fix
+                yield t_ns, "/uav/pose", pose[r]
+                yield t_ns, "/link/snr", snr[r]
+                yield t_ns, "/link/state", state[r]
+            else:
+                yield from _dict_sample(
+                    t_ns, r, track, link, self._names, self._min_snr_db, quat, fix is not None
+                )
+            # the flown path grows in the 3-D scene one simulated second at a time
+            sec = seconds[r]
+            if sec != second or (last and r == m - 1):
+                yield t_ns, "/scene", flown.piece(t_ns, piece, piece_start, n0 + r + 1)
+                piece += 1
+                piece_start = n0 + r
+                second = sec
+        self._second, self._piece, self._piece_start = second, piece, piece_start
+        self._n = n0 + m
+        self._last_ns = t_ns_all[-1]
+
+    def end(self, summary: Mapping[str, Any] | None) -> Iterator[tuple[int, str, Message]]:
+        """The outages still to log, then ``/summary`` (when given) at the last sample."""
+        self._ended = True
+        while self._pending:
+            o = self._pending.popleft()
+            yield _outage(ns(o.end_s), o, self._limit)
+        if summary is not None:
+            yield self._last_ns, "/summary", dict(summary)
 
 
 @dataclass(frozen=True)
@@ -346,7 +462,9 @@ _STATE = (
 
 def _sample_texts(
     track: TrackArrays,
-    trace: LinkTrace,
+    trace: SampleLink,
+    station_names: tuple[str, ...],
+    min_snr_db: float,
     quat: NDArray[np.float64],
     t_ns: list[int],
     fix_rows: list[int],
@@ -384,7 +502,7 @@ def _sample_texts(
         + b'"snr_db":['
         + b",".join([b"%.4f"] * trace.snr_db.shape[1])
         + b'],"best_snr_db":%b,"best_station":%d,"min_snr_db":'
-        + repr(float(trace.min_snr_db)).encode()
+        + repr(float(min_snr_db)).encode()
         + b"}"
     )
     station = trace.best_station.tolist()
@@ -399,7 +517,7 @@ def _sample_texts(
         )
     )
 
-    names = [json.dumps(nm).encode() for nm in trace.station_names]
+    names = [json.dumps(nm).encode() for nm in station_names]
     connected = trace.connected.tolist()
     serving = trace.serving_station.tolist()
     state = list(
@@ -437,7 +555,9 @@ def _dict_sample(
     t_ns: int,
     i: int,
     track: TrackArrays,
-    trace: LinkTrace,
+    trace: SampleLink,
+    station_names: tuple[str, ...],
+    min_snr_db: float,
     quat: NDArray[np.float64],
     fix: bool = True,
 ) -> Iterator[tuple[int, str, Message]]:
@@ -494,7 +614,7 @@ def _dict_sample(
             "snr_db": [num(x, 4) for x in trace.snr_db[i]],
             "best_snr_db": num(trace.best_snr_db[i], 4) if best >= 0 else None,
             "best_station": best,
-            "min_snr_db": trace.min_snr_db,
+            "min_snr_db": min_snr_db,
         },
     )
     conn = bool(trace.connected[i])
@@ -506,18 +626,15 @@ def _dict_sample(
             "timestamp": st,
             "connected": conn,
             "serving_station": serving,
-            "serving_name": trace.station_names[serving] if serving >= 0 else "",
+            "serving_name": station_names[serving] if serving >= 0 else "",
             "outage_s": num(trace.outage_s[i], 4),
             "s_m": num(trace.s_m[i], 3),
         },
     )
 
 
-def _outage(
-    t_ns: int, trace: LinkTrace, i: int, limit: float
-) -> Iterator[tuple[int, str, Message]]:
-    o = trace.outages[i]
-    yield (
+def _outage(t_ns: int, o: FlownOutage, limit: float) -> tuple[int, str, Message]:
+    return (
         t_ns,
         "/link/outage",
         {

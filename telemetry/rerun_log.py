@@ -30,9 +30,10 @@ from numpy.typing import NDArray
 from rerun.chunk import Chunk, RrdReader
 
 from planning.problem import coverage_disks
+from scenarios.errors import InputError
 from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic
-from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, TrackArrays
+from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink, TrackArrays
 from telemetry.records import LinkTrace
 
 TIMELINE = "sim_time"
@@ -105,7 +106,30 @@ def write_recording(
     recording_id: str,
     summary: Mapping[str, Any] | None = None,
 ) -> None:
-    """Save the run as ``path`` (a ``.rrd`` file); see the module docstring for its layout.
+    """Save a finished run as ``path`` (a ``.rrd`` file) in one go; see :class:`RecordingWriter`
+    for the parameters (``track`` and ``trace``: the whole run, ``N`` samples)."""
+    rec = RecordingWriter(
+        path,
+        scenario,
+        waypoints_m,
+        trace.station_names,
+        trace.min_snr_db,
+        max_disconnect_s=max_disconnect_s,
+        recording_id=recording_id,
+    )
+    try:
+        if trace.n:
+            rec.rows(track, trace)
+    finally:
+        rec.close(trace, summary)
+
+
+class RecordingWriter:
+    """One run's recording, sent as its samples come in (see the module docstring).
+
+    The static scene goes out first; the time series every ``send_every_s`` simulated seconds
+    (a batch each); the flown track's strips (coloured by the link state of the whole run) and
+    the text log of outages and handovers at :meth:`close`.
 
     Parameters
     ----------
@@ -115,40 +139,111 @@ def write_recording(
         Area, stations and altitude for the static scene.
     waypoints_m : ndarray, shape (P, 2)
         The planned path (ENU m); may be empty.
-    track : TrackArrays
-        The flown track, ``N`` samples, geodetic coordinates filled in.
-    trace : LinkTrace
-        The link along it (``N`` samples).
+    names : tuple of str
+        The stations' names; ``min_snr_db`` the ``S_min`` line (dB).
     max_disconnect_s : float
         ``tau_max`` (s), drawn beside the current outage length.
     recording_id : str
         Stored as the recording's id (pass one that depends on the run alone).
-    summary : mapping, optional
-        ``summary.json``; its verdict goes into the text log.
     """
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)
-    _save_with_blueprint(rec, p)
-    rec.set_log_time_enabled(False)
-    rec.set_log_tick_enabled(False)
-    try:
-        static = _Columns()
-        _static(static, scenario, np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2), trace)
-        timed = []
-        if trace.n:
-            timed = _track(static, track, trace, max_disconnect_s)
-        if summary is not None:
-            static.add(
-                "events/summary",
-                rr.TextLog,
-                "text",
-                f"verdict {summary.get('verdict')}: {summary.get('reason')}",
-            )
-        for columns in (static, *timed):
-            columns.send(rec)
-    finally:
-        rec.disconnect()  # flushes and closes the file
+
+    def __init__(
+        self,
+        path: str | Path,
+        scenario: Scenario,
+        waypoints_m: NDArray[np.float64],
+        names: tuple[str, ...],
+        min_snr_db: float,
+        *,
+        max_disconnect_s: float,
+        recording_id: str,
+        send_every_s: float = 2.5,
+    ) -> None:
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        self._waypoints = np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2)
+        self._names = names
+        self._min_snr_db = float(min_snr_db)
+        self._limit = float(max_disconnect_s)
+        self._every = send_every_s
+        self._pending: list[tuple[TrackArrays, SampleLink]] = []
+        self._points: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []  # sent so far
+        self._rec = rr.RecordingStream(
+            APPLICATION_ID, recording_id=recording_id, send_properties=False
+        )
+        self._closed = False
+        try:
+            _save_with_blueprint(self._rec, p)
+        except (OSError, RuntimeError) as exc:
+            raise InputError(f"{p}: cannot write the rerun recording: {exc}") from None
+        self._rec.set_log_time_enabled(False)
+        self._rec.set_log_tick_enabled(False)
+        scene = _Columns()
+        _static(scene, scenario, self._waypoints, names)
+        scene.send(self._rec)
+
+    def rows(self, track: TrackArrays, link: SampleLink) -> None:
+        """The next samples' track and link rows (the same number)."""
+        if len(track.t_s):
+            self._pending.append((track, link))
+            if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
+                self._send_series()
+
+    def close(self, trace: LinkTrace | None, summary: Mapping[str, Any] | None = None) -> None:
+        """Send the rest: the series still held, the static scene with the flown track of
+        ``trace`` (the whole run's; ``None`` for none) and the text log; close the file."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._send_series()
+            static = _Columns()
+            batches = [static]
+            if trace is not None and trace.n:
+                pos = np.concatenate([p for p, _ in self._points]).reshape(-1, 3)
+                latlon = np.concatenate([g for _, g in self._points]).reshape(-1, 2)
+                batches += _track_strips(static, pos, latlon, trace, self._limit)
+            if summary is not None:
+                static.add(
+                    "events/summary",
+                    rr.TextLog,
+                    "text",
+                    f"verdict {summary.get('verdict')}: {summary.get('reason')}",
+                )
+            for columns in batches:
+                columns.send(self._rec)
+        finally:
+            self._rec.disconnect()  # flushes and closes the file
+
+    def _send_series(self) -> None:
+        if not self._pending:
+            return
+        tracks = [t for t, _ in self._pending]
+        links = [lk for _, lk in self._pending]
+        self._pending = []
+        pos = np.concatenate([t.pos_enu_m for t in tracks])
+        latlon = np.column_stack(
+            [
+                np.concatenate([t.lat_deg for t in tracks]),
+                np.concatenate([t.lon_deg for t in tracks]),
+            ]
+        )
+        self._points.append((pos, latlon))
+
+        def cat(name: str) -> NDArray[Any]:
+            return np.concatenate([getattr(lk, name) for lk in links])
+
+        _series(
+            np.concatenate([t.t_s for t in tracks]),
+            pos,
+            latlon,
+            cat("connected"),
+            cat("snr_db").reshape(len(pos), len(self._names)),
+            cat("best_snr_db"),
+            cat("outage_s"),
+            self._min_snr_db,
+            self._limit,
+        ).send(self._rec)
 
 
 @functools.cache
@@ -266,14 +361,16 @@ def area_outline(area: Area) -> NDArray[np.float64]:
     return np.array([[0, 0, 0], [w, 0, 0], [w, h, 0], [0, h, 0], [0, 0, 0]], dtype=np.float64)
 
 
-def _static(out: _Columns, scenario: Scenario, wp: NDArray[np.float64], trace: LinkTrace) -> None:
+def _static(
+    out: _Columns, scenario: Scenario, wp: NDArray[np.float64], names_: tuple[str, ...]
+) -> None:
     h = scenario.uav.altitude_m
     area = scenario.area
     # x east, y north, z up
     out.add("world", rr.ViewCoordinates, "xyz", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
     out.add("world/area", rr.LineStrips3D, "strips", [area_outline(area)])
     out.add("world/area", rr.LineStrips3D, "colors", [_GREY])
-    names = list(trace.station_names)
+    names = list(names_)
     # every geodetic point of the static scene in one conversion: coverage, stations, plan
     geo_parts: list[NDArray[np.float64]] = []
     closed: list[NDArray[np.float64]] = []
@@ -343,20 +440,44 @@ def _static(out: _Columns, scenario: Scenario, wp: NDArray[np.float64], trace: L
             out.add(entity, rr.SeriesLines, "widths", width)
 
 
-def _track(
+def _series(
+    t: NDArray[np.float64],
+    pos: NDArray[np.float64],
+    latlon: NDArray[np.float64],
+    connected: NDArray[np.bool_],
+    snr_db: NDArray[np.float64],
+    best_snr_db: NDArray[np.float64],
+    outage_s: NDArray[np.float64],
+    min_snr_db: float,
+    max_disconnect_s: float,
+) -> _Columns:
+    """The time series of some samples, as one batch."""
+    state_colors = np.where(connected[:, None], np.array(_GREEN), np.array(_RED)).astype(np.uint8)
+    timed = _Columns(t)
+    timed.add("world/uav", rr.Points3D, "positions", pos)
+    timed.add("world/uav", rr.Points3D, "colors", state_colors)
+    timed.add("world/uav", rr.Points3D, "radii", np.full(len(t), 12.0, dtype=np.float32))
+    timed.add("map/uav", rr.GeoPoints, "positions", latlon)
+    timed.add("map/uav", rr.GeoPoints, "colors", state_colors)
+    k = snr_db.shape[1]
+    if k:  # one series a station, in one entity
+        timed.add("snr/stations", rr.Scalars, "scalars", snr_db.reshape(-1), width=k)
+    best = np.where(np.isfinite(best_snr_db), best_snr_db, np.nan)
+    timed.add("snr/best", rr.Scalars, "scalars", best)
+    timed.add("snr/min", rr.Scalars, "scalars", np.full(len(t), min_snr_db))
+    timed.add("outage/current_s", rr.Scalars, "scalars", outage_s)
+    timed.add("outage/limit_s", rr.Scalars, "scalars", np.full(len(t), max_disconnect_s))
+    return timed
+
+
+def _track_strips(
     static: _Columns,
-    track: TrackArrays,
+    pos: NDArray[np.float64],
+    latlon: NDArray[np.float64],
     trace: LinkTrace,
     max_disconnect_s: float,
 ) -> list[_Columns]:
-    """The flown track (static strips) into ``static``; the time series as batches to send."""
-    t = np.asarray(trace.t_s, dtype=np.float64)
-    pos = np.asarray(track.pos_enu_m, dtype=np.float64)
-    latlon = np.column_stack([track.lat_deg, track.lon_deg])
-    state_colors = np.where(trace.connected[:, None], np.array(_GREEN), np.array(_RED)).astype(
-        np.uint8
-    )
-
+    """The flown track (strips by link state) into ``static``; the text log as a batch."""
     strips, geo, strip_colors = [], [], []
     for a, b, conn in _runs(trace.connected):
         strips.append(pos[a : b + 1])
@@ -367,28 +488,13 @@ def _track(
     static.add("map/track", rr.GeoLineStrings, "line_strings", geo)
     static.add("map/track", rr.GeoLineStrings, "colors", strip_colors)
 
-    timed = _Columns(t)
-    timed.add("world/uav", rr.Points3D, "positions", pos)
-    timed.add("world/uav", rr.Points3D, "colors", state_colors)
-    timed.add("world/uav", rr.Points3D, "radii", np.full(len(t), 12.0, dtype=np.float32))
-    timed.add("map/uav", rr.GeoPoints, "positions", latlon)
-    timed.add("map/uav", rr.GeoPoints, "colors", state_colors)
-    k = trace.snr_db.shape[1]
-    if k:  # one series a station, in one entity
-        timed.add("snr/stations", rr.Scalars, "scalars", trace.snr_db.reshape(-1), width=k)
-    best = np.where(np.isfinite(trace.best_snr_db), trace.best_snr_db, np.nan)
-    timed.add("snr/best", rr.Scalars, "scalars", best)
-    timed.add("snr/min", rr.Scalars, "scalars", np.full(len(t), trace.min_snr_db))
-    timed.add("outage/current_s", rr.Scalars, "scalars", trace.outage_s)
-    timed.add("outage/limit_s", rr.Scalars, "scalars", np.full(len(t), max_disconnect_s))
-
     ev_t, ev_text, ev_level = link_events(trace, max_disconnect_s)
     if not len(ev_t):
-        return [timed]
+        return []
     events = _Columns(ev_t)
     events.add("events/link", rr.TextLog, "text", ev_text)
     events.add("events/link", rr.TextLog, "level", ev_level)
-    return [timed, events]
+    return [events]
 
 
 def link_events(

@@ -19,7 +19,7 @@ import numpy as np
 from scenarios.errors import InputError, TetherError
 from scenarios.model import HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S, Scenario, load_text
 from telemetry.link import measure_samples
-from telemetry.mcap_log import RUN_METADATA, LogContent, read_log
+from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_log
 from telemetry.messages import TrackArrays
 from telemetry.records import LinkTrace, Verdict
 from telemetry.verdict import judge, summary
@@ -88,7 +88,8 @@ def review_content(content: LogContent) -> Review:
         raise InputError(f"{p}: no /link/snr and /uav/pose samples: not a Tether run log{how}")
     scenario = _scenario(content)
     plan = content.messages["/plan"][0][1] if content.messages.get("/plan") else None
-    meta = content.metadata.get(RUN_METADATA, {})
+    # the run's facts, then how its flight ended (written last: absent from a log cut short)
+    meta = content.metadata.get(RUN_METADATA, {}) | content.metadata.get(FLIGHT_METADATA, {})
 
     snr_t = np.array([t for t, _ in snr_msgs], dtype=np.int64)
     pose_t = np.array([t for t, _ in pose_msgs], dtype=np.int64)

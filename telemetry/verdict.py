@@ -86,6 +86,11 @@ def judge(
 
 def judge_run(plan: Plan, track: FlownTrack, trace: LinkTrace) -> Verdict:
     """:func:`judge` with the figures taken from the plan and the flight."""
+    return judge_plan(plan, track.status, track.reason, trace)
+
+
+def judge_plan(plan: Plan, flight_status: str, flight_reason: str, trace: LinkTrace) -> Verdict:
+    """:func:`judge` with the figures taken from the plan, the flight ended as stated."""
     planned_out = None if plan.longest_outage_m is None else plan.longest_outage_m / plan.speed_mps
     return judge(
         trace,
@@ -94,8 +99,8 @@ def judge_run(plan: Plan, track: FlownTrack, trace: LinkTrace) -> Verdict:
         planned_feasible=plan.feasible,
         planned_length_m=plan.length_m,
         planned_longest_outage_s=planned_out,
-        flight_status=track.status,
-        flight_reason=track.reason,
+        flight_status=flight_status,
+        flight_reason=flight_reason,
         plan_reason=plan.reason,
     )
 

@@ -47,6 +47,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", help="output folder [default: out/<scenario name>]")
     p.add_argument("--no-rrd", action="store_true", help="skip the rerun recording")
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
+    p.add_argument(
+        "--telemetry",
+        choices=("auto", "worker", "inline"),
+        default="auto",
+        help="measure and log in a second process while the flight flies (worker), after it "
+        "(inline), or the worker where there is a core to spare (auto) [default: auto]",
+    )
     p.epilog = (
         f"exit status: 0 pass, {EXIT_INFEASIBLE} the plan is infeasible (nothing flown), "
         f"{EXIT_FAIL} the flight broke the outage rules or did not complete, 2 bad input"
@@ -68,10 +75,15 @@ def options_from_args(args: argparse.Namespace, out_dir: Path) -> RunOptions:
         airframe=args.airframe,
         out_dir=out_dir,
         write_rrd=not args.no_rrd,
+        telemetry=args.telemetry,
     )
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.telemetry != "inline" and args.airframe != IDEAL_AIRFRAME:
+        from scenarios import telemetry_worker
+
+        telemetry_worker.prestart()  # its imports overlap loading and planning
     scenario = scenario_from_args(args)
     out = Path(args.out) if args.out else Path("out") / scenario.name
     result = run_job(scenario, options_from_args(args, out))
@@ -116,8 +128,9 @@ def human(r: RunResult) -> str:
         folder = next(iter(r.files.values())).parent
         parts.append(f"wrote {folder}/: " + ", ".join(p.name for p in r.files.values()))
     t = r.timings
+    work = f"measure {t.measure_s:.3f} s, log {t.mcap_s + t.rrd_s:.2f} s"
     parts.append(
-        f"time: plan {t.plan_s:.2f} s, fly {t.fly_s:.2f} s, measure {t.measure_s:.3f} s, "
-        f"log {t.logging_s:.2f} s"
+        f"time: plan {t.plan_s:.2f} s, fly {t.fly_s:.2f} s, then {t.wait_s:.2f} s to finish "
+        + (f"the logs ({work} beside the flight)" if t.streamed else f"({work})")
     )
     return "\n".join(parts)

@@ -10,9 +10,10 @@ import pytest
 from flightsim import geodesy
 from flightsim.airframes import AIRFRAMES, G_MPS2
 from flightsim.pilots import planned_turn_radius_m
+from flightsim.simulate import FlyOptions, fly
 from flightsim.track import FlownTrack
 from scenarios.errors import InputError
-from tests.flightsim.conftest import distance_to_polyline, flight, scenario
+from tests.flightsim.conftest import distance_to_polyline, flight, plan, scenario
 
 FIXED_WING = [name for name, a in AIRFRAMES.items() if a.kind == "fixed-wing"]
 STRAIGHT = [[500.0, 500.0], [3500.0, 500.0]]
@@ -238,6 +239,30 @@ def test_same_seed_same_track_sample_for_sample() -> None:
     n = min(a.n, c.n)
     assert not np.array_equal(a.pos_enu_m[:n], c.pos_enu_m[:n])
     assert not np.array_equal(a.wind_enu_mps[:n], c.wind_enu_mps[:n])  # turbulence seeded too
+
+
+def test_samples_handed_on_during_the_flight_are_the_tracks() -> None:
+    """``on_samples`` gets every BLOCK_S seconds' rows while flying, in order, equal to the
+    returned track's; the flight is the same with it or without it."""
+    from flightsim.simulate import BLOCK_S
+    from flightsim.track import TrackBlock
+
+    sc = scenario(flight={"turbulence": "light"})
+    wp = [[500.0, 500.0], [1500.0, 500.0], [1500.0, 1200.0]]
+    p = plan(wp, sc.uav.speed_mps)
+    blocks: list[TrackBlock] = []
+    track = fly(p, sc, FlyOptions(), np.random.default_rng(3), on_samples=blocks.append)
+    bare = fly(p, sc, FlyOptions(), np.random.default_rng(3))
+    for name, arr in _arrays(bare).items():
+        np.testing.assert_array_equal(arr, _arrays(track)[name], err_msg=name)
+    per = round(BLOCK_S * sc.flight.output_hz)
+    assert len(blocks) == (track.n - 1) // per >= 5
+    assert [b.start for b in blocks] == [i * per for i in range(len(blocks))]
+    assert all(b.n == per for b in blocks)
+    for b in blocks:
+        whole = track.block(b.start, b.start + b.n)
+        for f in ("t_s", "pos_enu_m", "lat_deg", "lon_deg", "alt_m", "vel_enu_mps", "attitude_rad"):
+            np.testing.assert_array_equal(getattr(b, f), getattr(whole, f), err_msg=f)
 
 
 def test_a_missed_finish_is_flown_again() -> None:

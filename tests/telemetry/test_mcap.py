@@ -74,8 +74,12 @@ def test_channels_schemas_and_counts(run_dir) -> None:
     # attachment and metadata: a self-contained log
     assert [a.name for a in attachments] == ["scenario.toml"]
     assert attachments[0].data.decode() == result.scenario.text
-    run_meta = {m.name: m.metadata for m in metadata}["tether.run"]
-    assert run_meta["flight_status"] == "completed" and run_meta["airframe"] == "ideal"
+    records = {m.name: m.metadata for m in metadata}
+    assert records["tether.run"]["airframe"] == "ideal"
+    assert records["tether.run"]["link_model"] == "free-space"
+    # how the flight ended is known last, and written last
+    assert records["tether.flight"] == {"flight_status": "completed", "flight_reason": ""}
+    assert [m.name for m in metadata] == ["tether.run", "tether.flight"]
 
 
 def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:
@@ -214,12 +218,14 @@ def test_fast_and_dict_encodings_agree(run_dir) -> None:
     n = result.track.n
     t_ns = [1234 + 50_000_000 * i for i in range(n)]
     rows = [0, n // 2, n - 1]
-    texts = _sample_texts(arrays, result.trace, quat, t_ns, fix_rows=rows[::2])
+    trace = result.trace
+    names, smin = trace.station_names, trace.min_snr_db
+    texts = _sample_texts(arrays, trace, names, smin, quat, t_ns, fix_rows=rows[::2])
     assert all(texts.finite) and sorted(texts.fix) == [0, n - 1]
     for i in rows:
         fast = [texts.fix[i]] if i in texts.fix else []
         fast += [texts.pose[i], texts.snr[i], texts.state[i]]
-        slow = list(_dict_sample(t_ns[i], i, arrays, result.trace, quat, fix=i in texts.fix))
+        slow = list(_dict_sample(t_ns[i], i, arrays, trace, names, smin, quat, fix=i in texts.fix))
         assert [topic for _, topic, _ in slow][-3:] == ["/uav/pose", "/link/snr", "/link/state"]
         assert len(fast) == len(slow)
         for a, (_, _, b) in zip(fast, slow, strict=True):
@@ -307,8 +313,8 @@ def test_flown_scene_text_matches_its_dict_form() -> None:
 def test_flown_path_pieces_are_the_pieces_of_the_slices(
     n: int, seed: int, nan_rate: float, data: st.DataObject
 ) -> None:
-    """A piece cut from the whole path's texts (what the log writes each second) is the piece
-    made from that slice of samples alone."""
+    """A piece cut from the whole path's texts (what the log writes each second), the path
+    fed in two blocks, is the piece made from that slice of samples alone."""
     from telemetry.messages import _FlownPath, flown_scene
 
     rng = np.random.default_rng(seed)
@@ -317,7 +323,11 @@ def test_flown_path_pieces_are_the_pieces_of_the_slices(
     conn = rng.random(n) < 0.5
     start = data.draw(st.integers(0, n - 1))
     stop = data.draw(st.integers(start + 1, n))
-    got = _FlownPath(pos, conn).piece(5_000_000_001, 3, start, stop)
+    cut = data.draw(st.integers(0, n))
+    path = _FlownPath()
+    path.extend(pos[:cut], conn[:cut])
+    path.extend(pos[cut:], conn[cut:])
+    got = path.piece(5_000_000_001, 3, start, stop)
     assert got == flown_scene(5_000_000_001, 3, pos[start:stop], conn[start:stop])
     json.loads(got)
 

@@ -120,13 +120,11 @@ def _content(path: Path) -> dict[tuple[str, bool], list[object]]:
 
 
 def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> None:
-    from scenarios.runner import track_arrays, write_run_recording
+    from scenarios.runner import RunOptions, run
 
     result, out = run_dir
-    arrays = track_arrays(result.scenario, result.track)
-    again = tmp_path / "again.rrd"
-    write_run_recording(again, result.scenario, result.plan, arrays, result.trace, result.summary)
-    a, b = _content(out / "run.rrd"), _content(again)
+    run(result.scenario, RunOptions(airframe="ideal", out_dir=tmp_path, write_mcap=False))
+    a, b = _content(out / "run.rrd"), _content(tmp_path / "run.rrd")
     assert a.keys() == b.keys()
     for key in a:
         assert sorted(map(repr, a[key])) == sorted(map(repr, b[key])), key

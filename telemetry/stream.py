@@ -1,0 +1,237 @@
+"""A run's telemetry as its flight comes in: the link measured and both logs written a block
+at a time.
+
+:class:`RunTelemetry` takes the flown track in :class:`~flightsim.track.TrackBlock` s (what
+``flightsim.fly`` hands to ``on_samples`` every simulated second, or a finished track in one
+block) and passes each block along ``LinkMeter -> RunMessages -> LogWriter`` and
+``RecordingWriter``; :meth:`RunTelemetry.finish` judges the run and closes both logs. However
+the track is cut into blocks, the trace, the summary and the logs' messages are the same
+(tests compare). ``scenarios.telemetry_worker`` runs one in a second process, beside the
+flight, so that a run's logs are done soon after its flight.
+
+The MCAP log's ``tether.run`` metadata record is written first, so it holds what is known
+before the flight ends; how the flight ended goes into the record ``tether.flight``, written
+last (a log cut short has none: its flight's end is unknown).
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flightsim.track import TrackBlock
+from planning.records import Plan
+from scenarios.model import Scenario
+from telemetry.geo import track_geodetic
+from telemetry.link import LinkMeter, LinkRows
+from telemetry.messages import RunMessages, TrackArrays
+from telemetry.records import LinkTrace, Verdict
+from telemetry.verdict import judge_plan, planned_outages, summary
+
+
+@dataclass(frozen=True)
+class TelemetrySetup:
+    """What a run's telemetry needs before the first sample (picklable: it goes to a worker).
+
+    ``airframe``: the name the logs give the flyer; ``link_rng``: the link's random stream
+    (see ``scenarios.runner.rng_streams``); ``mcap_path``/``rrd_path``: the files to write
+    (``None``: that log is not written)."""
+
+    scenario: Scenario
+    plan: Plan
+    airframe: str
+    link_rng: np.random.Generator
+    mcap_path: Path | None = None
+    rrd_path: Path | None = None
+
+
+@dataclass(frozen=True)
+class FlightEnd:
+    """How the flight ended (``flightsim.track.FlightStatus`` and its reason)."""
+
+    status: str
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class TelemetryResult:
+    """The measured run: the link trace, the verdict, ``summary.json``'s object, the files
+    written and the seconds spent measuring and writing each log (busy time)."""
+
+    trace: LinkTrace
+    verdict: Verdict
+    summary: dict[str, Any]
+    files: dict[str, Path] = field(default_factory=dict)
+    measure_s: float = 0.0
+    mcap_s: float = 0.0
+    rrd_s: float = 0.0
+
+
+@functools.cache
+def tether_version() -> str:
+    """The installed package's version (read once: it parses the package metadata)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tether")
+    except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
+        return "unknown"
+
+
+def run_metadata(scenario: Scenario, plan: Plan, airframe: str) -> dict[str, str]:
+    """The log's ``tether.run`` metadata record (strings only, per MCAP)."""
+    return {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "method": plan.method,
+        "airframe": airframe,
+        "link_model": scenario.link.model,
+        "seed": str(scenario.seed),
+        "max_disconnect_s": repr(plan.max_disconnect_s),
+        "min_reconnect_s": repr(plan.min_reconnect_s),
+        "speed_mps": repr(plan.speed_mps),
+        "output_hz": repr(scenario.flight.output_hz),
+        "tether_version": tether_version(),
+    }
+
+
+def fix_every(scenario: Scenario) -> int:
+    """Samples between two ``/uav/fix`` messages: the track's rate (``[flight] output_hz``)
+    over the GNSS rate (``[gnss] rate_hz``), at least 1."""
+    return max(1, round(scenario.flight.output_hz / scenario.gnss.rate_hz))
+
+
+def recording_id(scenario: str, method: str, airframe: str, seed: int) -> str:
+    """A recording id that depends on the run alone."""
+    return f"tether:{scenario}:{method}:{airframe}:seed{seed}"
+
+
+class RunTelemetry:
+    """One run's telemetry, fed its track block after block (see the module docstring)."""
+
+    def __init__(self, setup: TelemetrySetup) -> None:
+        sc, p = setup.scenario, setup.plan
+        self._setup = setup
+        self._meter = LinkMeter.for_scenario(sc, setup.link_rng)
+        names, smin = self._meter.names, self._meter.min_snr_db
+        self._held: TrackArrays | None = None  # samples whose link rows are not final yet
+        self._measure_s = self._mcap_s = self._rrd_s = 0.0
+        self._log = self._messages = self._rrd = None
+        t0 = time.perf_counter()
+        if setup.mcap_path is not None:
+            from telemetry.mcap_log import LogWriter
+
+            self._messages = RunMessages(sc, p.to_json(), names, smin, fix_every(sc))
+            self._log = LogWriter(
+                setup.mcap_path,
+                scenario_text=sc.text,
+                metadata=run_metadata(sc, p, setup.airframe),
+                station_names=names,
+            )
+        t1 = time.perf_counter()
+        if setup.rrd_path is not None:
+            from telemetry.rerun_log import RecordingWriter
+
+            try:
+                self._rrd = RecordingWriter(
+                    setup.rrd_path,
+                    sc,
+                    p.waypoints_m,
+                    names,
+                    smin,
+                    max_disconnect_s=p.max_disconnect_s,
+                    recording_id=recording_id(sc.name, p.method, setup.airframe, sc.seed),
+                )
+            except BaseException:
+                self.abort()
+                raise
+        self._mcap_s += t1 - t0
+        self._rrd_s += time.perf_counter() - t1
+
+    def add(self, block: TrackBlock) -> None:
+        """The next samples of the flight (``block.start`` = samples fed so far)."""
+        if block.start != self._meter.n:
+            raise ValueError(f"block starts at sample {block.start}, expected {self._meter.n}")
+        if not block.n:
+            return
+        t0 = time.perf_counter()
+        lat, lon, alt = track_geodetic(
+            self._setup.scenario.area, block.pos_enu_m, block.lat_deg, block.lon_deg, block.alt_m
+        )
+        arrays = TrackArrays(
+            block.t_s, block.pos_enu_m, lat, lon, alt, block.vel_enu_mps, block.attitude_rad
+        )
+        held = arrays if self._held is None else _concat(self._held, arrays)
+        rows = self._meter.add(block.t_s, block.pos_enu_m)
+        self._measure_s += time.perf_counter() - t0
+        self._held = held.rows(rows.n, len(held.t_s))
+        self._write(held.rows(0, rows.n), rows)
+
+    def finish(self, end: FlightEnd) -> TelemetryResult:
+        """Judge the run (the flight ended as ``end`` says) and close the logs."""
+        sc, p = self._setup.scenario, self._setup.plan
+        t0 = time.perf_counter()
+        last, trace = self._meter.finish()
+        verdict = judge_plan(p, end.status, end.reason, trace)
+        summ = summary(
+            verdict,
+            trace,
+            scenario=sc.name,
+            method=p.method,
+            airframe=self._setup.airframe,
+            seed=sc.seed,
+            planned_outages=planned_outages(p),
+        )
+        self._measure_s += time.perf_counter() - t0
+        assert self._held is not None  # the meter had samples
+        self._write(self._held, last, final=True)
+        files: dict[str, Path] = {}
+        t0 = time.perf_counter()
+        if self._log is not None and self._messages is not None:
+            from telemetry.mcap_log import FLIGHT_METADATA
+
+            self._log.write(self._messages.end(summ))
+            flight = {"flight_status": end.status, "flight_reason": end.reason}
+            self._log.close({FLIGHT_METADATA: flight})
+            files["mcap"] = Path(self._setup.mcap_path or "")
+        t1 = time.perf_counter()
+        if self._rrd is not None:
+            self._rrd.close(trace, summ)
+            files["rrd"] = Path(self._setup.rrd_path or "")
+        self._mcap_s += t1 - t0
+        self._rrd_s += time.perf_counter() - t1
+        return TelemetryResult(
+            trace, verdict, summ, files, self._measure_s, self._mcap_s, self._rrd_s
+        )
+
+    def abort(self) -> None:
+        """Close the logs as they are (the run failed before its end)."""
+        if self._log is not None:
+            self._log.close()
+        if self._rrd is not None:
+            self._rrd.close(None)
+
+    def _write(self, track: TrackArrays, rows: LinkRows, final: bool = False) -> None:
+        t0 = time.perf_counter()
+        if self._log is not None and self._messages is not None:
+            self._log.write(self._messages.rows(track, rows, rows.outages, last=final))
+        t1 = time.perf_counter()
+        if self._rrd is not None:
+            self._rrd.rows(track, rows)
+        self._mcap_s += t1 - t0
+        self._rrd_s += time.perf_counter() - t1
+
+
+def _concat(a: TrackArrays, b: TrackArrays) -> TrackArrays:
+    return TrackArrays(
+        *(
+            np.concatenate([getattr(a, f), getattr(b, f)])
+            for f in ("t_s", "pos_enu_m", "lat_deg", "lon_deg", "alt_m", "vel_enu_mps",
+                      "attitude_rad")
+        )
+    )  # fmt: skip

@@ -1,0 +1,161 @@
+"""Telemetry as the flight streams it: in blocks, and in the worker process, the run's results
+and logs are the ones made after the flight in one go."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from planning import plan
+from scenarios.cli import main
+from scenarios.model import Scenario
+from scenarios.runner import RunOptions, ideal_flight, rng_streams, run
+from telemetry.mcap_log import read_log
+from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
+
+from .conftest import SCENARIO_TOML
+from .test_link_blocks import _same
+
+
+def _rows(path: Path) -> dict[tuple[str, bool], list[str]]:
+    """Every row of the recording by entity and static-ness, whatever chunk holds it: each
+    row's columns (no row ids), sorted."""
+    out: dict[tuple[str, bool], list[str]] = {}
+    for chunk in RrdReader(path).store().stream():
+        rb = chunk.to_record_batch()
+        names = [n for n in rb.schema.names if "RowId" not in n]
+        cols = {
+            n: (rb.column(n).cast("int64") if n == "sim_time" else rb.column(n)).to_pylist()
+            for n in names
+        }
+        rows = out.setdefault((chunk.entity_path, chunk.is_static), [])
+        rows += [repr({n: cols[n][i] for n in names}) for i in range(rb.num_rows)]
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def _messages(path: Path) -> dict[str, list[tuple[int, object]]]:
+    log = read_log(path)
+    assert not log.truncated
+    msgs = dict(log.messages)
+    msgs["/plan"] = [(t, {**m, "plan_time_s": 0.0}) for t, m in msgs["/plan"]]  # wall time
+    return msgs
+
+
+def _telemetry(sc: Scenario, out: Path, sizes: list[int]):  # type: ignore[no-untyped-def]
+    p = plan(sc)
+    track = ideal_flight(p, sc)
+    setup = TelemetrySetup(
+        sc, p, "ideal", rng_streams(sc.seed)[1], out / "run.mcap", out / "run.rrd"
+    )
+    tel = RunTelemetry(setup)
+    a = 0
+    while a < track.n:
+        b = min(a + sizes[a % len(sizes)], track.n)
+        tel.add(track.block(a, b))
+        a = b
+    return tel.finish(FlightEnd(track.status, track.reason))
+
+
+@pytest.mark.parametrize("model", ["free-space", "3gpp-uma-av"])
+def test_a_run_fed_in_blocks_gives_the_run_fed_whole(
+    scenario: Scenario, tmp_path: Path, model: str
+) -> None:
+    # a weak 3GPP link: outages and flicker (planning keeps its free-space disks)
+    sc = scenario.with_changes("link", model=model, tx_power_dbm=10.0)
+    whole = _telemetry(sc, tmp_path / "whole", [10**9])
+    cut = _telemetry(sc, tmp_path / "cut", [1, 7, 61, 2])
+    assert whole.trace.outages and whole.trace.n > 500
+    assert cut.summary == whole.summary
+    _same(cut.trace, whole.trace)
+    assert _messages(tmp_path / "cut" / "run.mcap") == _messages(tmp_path / "whole" / "run.mcap")
+    assert _rows(tmp_path / "cut" / "run.rrd") == _rows(tmp_path / "whole" / "run.rrd")
+    # the series went out as the blocks came: several timed chunks, not one
+    chunks = [c for c in RrdReader(tmp_path / "cut" / "run.rrd").store().stream()]
+    timed = [c for c in chunks if c.entity_path == "/world/uav" and not c.is_static]
+    assert len(timed) > 3
+
+
+def test_the_worker_gives_the_inline_run(scenario: Scenario, tmp_path: Path) -> None:
+    """A JSBSim flight measured and logged in the worker while it flies: the same track,
+    trace, summary, log messages and recording as measured after it."""
+    sc = scenario.with_changes("uav", airframe="c172x")
+    runs = {
+        mode: run(sc, RunOptions(out_dir=tmp_path / mode, telemetry=mode))  # type: ignore[arg-type]
+        for mode in ("inline", "worker")
+    }
+    inline, worker = runs["inline"], runs["worker"]
+    assert worker.timings.streamed and not inline.timings.streamed
+    assert inline.track is not None and worker.track is not None
+    assert worker.track.n > 500
+    for f in dataclasses.fields(inline.track):
+        a, b = getattr(inline.track, f.name), getattr(worker.track, f.name)
+        assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, f.name
+    assert inline.trace is not None and worker.trace is not None
+    _same(worker.trace, inline.trace)
+    assert worker.summary == inline.summary
+    assert worker.files.keys() == inline.files.keys() == {"plan", "summary", "mcap", "rrd"}
+    assert _messages(worker.files["mcap"]) == _messages(inline.files["mcap"])
+    assert read_log(worker.files["mcap"]).metadata == read_log(inline.files["mcap"]).metadata
+    assert _rows(worker.files["rrd"]) == _rows(inline.files["rrd"])
+    assert json.loads(worker.files["summary"].read_text()) == worker.summary
+
+
+def test_a_log_that_cannot_be_written_is_one_line_before_the_flight(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    scenario_file = tmp_path / "s.toml"
+    scenario_file.write_text(SCENARIO_TOML)
+    out = tmp_path / "out"
+    (out / "run.rrd").mkdir(parents=True)
+    for mode in ("worker", "inline"):
+        code = main(["run", str(scenario_file), "--airframe", "c172x", "--out", str(out),
+                     "--telemetry", mode])  # fmt: skip
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1, err
+        assert f"cannot write {out / 'run.rrd'}" in err
+    assert not (out / "summary.json").exists()  # refused before anything was flown
+
+
+def test_a_dead_worker_is_reported(scenario: Scenario) -> None:
+    from scenarios.telemetry_worker import TelemetryWorker, WorkerError
+
+    w = TelemetryWorker()
+    try:
+        w._proc.kill()
+        w._proc.wait()
+        p = plan(scenario)
+        with pytest.raises(WorkerError, match="died"):
+            w.begin(TelemetrySetup(scenario, p, "ideal", rng_streams(0)[1]))
+            w.finish(FlightEnd("completed"))
+    finally:
+        w.close()
+
+
+def test_a_worker_lost_mid_flight_leaves_the_run_to_measure_after_it(
+    scenario: Scenario, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from scenarios import telemetry_worker
+
+    sc = scenario.with_changes("uav", airframe="c172x")
+    inline = run(sc, RunOptions(out_dir=tmp_path / "inline"))
+    calls = []
+
+    def dies(self, block) -> None:  # type: ignore[no-untyped-def]
+        calls.append(block.start)
+        self._proc.kill()
+        self._proc.wait()
+        raise telemetry_worker.WorkerError(self._death())
+
+    monkeypatch.setattr(telemetry_worker.TelemetryWorker, "add", dies)
+    with pytest.warns(UserWarning, match="died.*measuring after the flight instead"):
+        lost = run(sc, RunOptions(out_dir=tmp_path / "lost", telemetry="worker"))
+    assert calls == [0]  # the first block found it dead; the flight went on
+    assert not lost.timings.streamed
+    assert lost.summary == inline.summary
+    assert _messages(tmp_path / "lost" / "run.mcap") == _messages(tmp_path / "inline" / "run.mcap")
+    assert _rows(tmp_path / "lost" / "run.rrd") == _rows(tmp_path / "inline" / "run.rrd")
