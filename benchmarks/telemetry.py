@@ -1,14 +1,14 @@
-"""What measuring the link and logging cost beside the flight itself.
+"""What measuring the link and logging add to the flight's wall time.
 
-For each case: plan, fly (JSBSim, or the ideal flyer with ``--airframe ideal``), then time
-the flight, the link measurement (``telemetry.link.evaluate`` + verdict), the MCAP log and the
-rerun recording, ``--repeat`` rounds after a warm-up (numba compilation and the first imports
-are one-time costs, reported separately). Each round runs the four stages back to back, so
-load on a shared machine falls on all of them alike; each stage's figure is its median over
-the rounds. The target is on wall time (the issue's measure), so the verdict uses wall-clock
-medians; CPU time is printed beside it (rerun encodes and writes on threads of its own, so
-its CPU time exceeds its wall time). Prints a table: overhead as % of the flight (target <=
-25%) and MCAP bytes per simulated minute.
+For each case: plan, then ``--repeat`` rounds (after a warm-up: the worker's start, numba
+compilation and the first imports are one-time costs, reported separately), each running
+back to back: the bare flight (JSBSim, or the ideal flyer with ``--airframe ideal``), a
+``tether run`` with the telemetry after the flight (``inline``, as sweeps run it) and one with
+it in the worker process beside the flight (``worker``, as ``tether run`` runs it where there
+is a core to spare). Load on a shared machine falls on all three alike; each figure is a
+median over the rounds. The target is on wall time (the issue's measure): what a run adds to
+the bare flight, <= 25%. Prints a table with both modes, the worker's busy time beside the
+flight, and MCAP and rrd bytes per simulated minute.
 
     .venv/bin/python benchmarks/telemetry.py [--repeat 9] [--airframe quad --speed-mps 20]
 
@@ -44,15 +44,15 @@ from scenarios import library  # noqa: E402
 from scenarios.errors import TetherError  # noqa: E402
 from scenarios.model import Scenario  # noqa: E402
 from scenarios.runner import (  # noqa: E402
+    RunOptions,
+    RunResult,
     ideal_flight,
     rng_streams,
+    run,
     track_arrays,
-    write_run_log,
-    write_run_recording,
 )
-from telemetry.link import evaluate  # noqa: E402
+from scenarios.telemetry_worker import shutdown  # noqa: E402
 from telemetry.records import LinkTrace  # noqa: E402
-from telemetry.verdict import judge_run, planned_outages, summary  # noqa: E402
 
 TARGET_PCT = 25.0
 
@@ -108,57 +108,60 @@ class Flown(NamedTuple):
 
 
 def bench_case(sc: Scenario, repeat: int, folder: Path) -> tuple[dict[str, float], Flown]:
+    """Per round: the bare flight, a ``tether run`` with the telemetry after the flight
+    (``inline``) and one with it in the worker beside the flight (``worker``)."""
     p = plan(sc)
     if len(p.waypoints_m) < 2:
         raise SystemExit(f"{sc.name}: no plan to fly ({p.reason})")
+    method = p.method
+    runs: dict[str, list[RunResult]] = {"inline": [], "worker": []}
 
     def fly_once() -> FlownTrack:
         return fly_track(p, sc)
 
+    def run_once(mode: str) -> Callable[[], None]:
+        def go() -> None:
+            options = RunOptions(method=method, out_dir=folder / mode, telemetry=mode)  # type: ignore[arg-type]
+            runs[mode].append(run(sc, options))
+
+        return go
+
     track = fly_once()
+    for mode in runs:  # warm-up: the worker starts, the imports happen
+        run_once(mode)()
+        runs[mode].clear()
+    t = _rounds(
+        {"fly": fly_once, "inline": run_once("inline"), "worker": run_once("worker")}, repeat
+    )
+    inline, worker = runs["inline"], runs["worker"]
 
-    def measure() -> tuple[LinkTrace, dict[str, Any]]:
-        trace = evaluate(track, sc, rng_streams(sc.seed)[1])
-        verdict = judge_run(p, track, trace)
-        return trace, summary(
-            verdict,
-            trace,
-            scenario=sc.name,
-            method=p.method,
-            airframe=track.airframe,
-            seed=sc.seed,
-            planned_outages=planned_outages(p),
-        )
+    def med(rs: list[RunResult], key: str) -> float:
+        return statistics.median(getattr(r.timings, key) for r in rs)
 
-    trace, summ = measure()
-    arrays = track_arrays(sc, track)
-    log = folder / f"{sc.name}.mcap"
-    rrd = folder / f"{sc.name}.rrd"
-
-    def mcap_once() -> None:
-        write_run_log(log, sc, p, track, track_arrays(sc, track), trace, summ)
-
-    def rrd_once() -> None:
-        write_run_recording(rrd, sc, p, arrays, trace, summ)
-
-    mcap_once()
-    rrd_once()
-    t = _rounds({"fly": fly_once, "measure": measure, "mcap": mcap_once, "rrd": rrd_once}, repeat)
+    fly = t["fly"]
+    trace = inline[-1].trace
+    assert trace is not None
     minutes = max(track.duration_s, 1e-9) / 60.0
     figures = {
         "sim_s": track.duration_s,
         "samples": float(track.n),
-        "fly_s": t["fly"],
-        "measure_s": t["measure"],
-        "mcap_s": t["mcap"],
-        "rrd_s": t["rrd"],
-        "overhead_pct": 100.0 * (t["measure"] + t["mcap"] + t["rrd"]) / t["fly"],
-        "overhead_cpu_pct": 100.0
-        * (t["measure_cpu"] + t["mcap_cpu"] + t["rrd_cpu"])
-        / t["fly_cpu"],
-        "mcap_bytes_per_min": log.stat().st_size / minutes,
-        "rrd_bytes_per_min": rrd.stat().st_size / minutes,
+        "fly_s": fly,
+        "measure_s": med(inline, "measure_s"),
+        "mcap_s": med(inline, "mcap_s"),
+        "rrd_s": med(inline, "rrd_s"),
+        "inline_pct": 100.0 * med(inline, "wait_s") / fly,
+        "streamed_fly_s": med(worker, "fly_s"),
+        "streamed_wait_s": med(worker, "wait_s"),
+        "streamed_pct": 100.0
+        * (statistics.median(r.timings.fly_s + r.timings.wait_s for r in worker) - fly)
+        / fly,
+        "worker_busy_s": statistics.median(
+            r.timings.measure_s + r.timings.mcap_s + r.timings.rrd_s for r in worker
+        ),
+        "mcap_bytes_per_min": (folder / "inline" / "run.mcap").stat().st_size / minutes,
+        "rrd_bytes_per_min": (folder / "inline" / "run.rrd").stat().st_size / minutes,
         "outages": float(len(trace.outages)),
+        "same": float(inline[-1].summary == worker[-1].summary),
     }
     return figures, Flown(sc, p, track, trace)
 
@@ -169,17 +172,17 @@ def compare_writers(run: Flown, repeat: int, folder: Path) -> dict[str, float]:
     alternating runs; us per message, medians."""
     from mcap.writer import CompressionType, Writer
 
-    from scenarios.runner import fix_every, run_metadata
     from telemetry.mcap_log import write_log
     from telemetry.messages import run_messages, to_json
+    from telemetry.stream import fix_every, run_metadata
 
     sc, p, track, trace = run
     arrays = track_arrays(sc, track)
     msgs = [
         (t, topic, m if isinstance(m, bytes) else to_json(m))
-        for t, topic, m in run_messages(sc, p.to_json(), arrays, trace, None, fix_every(sc, track))
+        for t, topic, m in run_messages(sc, p.to_json(), arrays, trace, None, fix_every(sc))
     ]
-    meta = run_metadata(sc, p, track, trace)
+    meta = run_metadata(sc, p, track.airframe)
 
     def sdk() -> None:
         write_log(
@@ -266,32 +269,45 @@ def main(argv: list[str] | None = None) -> int:
         except TetherError as exc:
             print(f"benchmarks/telemetry.py: {exc}", file=sys.stderr)
             return exc.exit_code
+        finally:
+            shutdown()
     head = (
         f"{'case':<28} {'sim s':>6} {'samples':>7} {'fly':>7} {'measure':>8} {'mcap':>7} "
-        f"{'rrd':>7} {'overhead':>9} {'(CPU)':>7} {'MCAP/min':>10} {'rrd/min':>10}"
+        f"{'rrd':>7} {'inline':>7} {'worker':>7} {'+fly':>5} {'wait':>5} {'busy':>6} "
+        f"{'MCAP/min':>9} {'rrd/min':>9}"
     )
     if args.speed_mps:
         print(f"V = {args.speed_mps:g} m/s: each case's limit scaled to keep its outage distance")
     print(head)
     print("-" * len(head))
-    worst = 0.0
+    worst = worst_inline = 0.0
     for label, r in rows:
-        worst = max(worst, r["overhead_pct"])
+        worst = max(worst, r["streamed_pct"])
+        worst_inline = max(worst_inline, r["inline_pct"])
         print(
             f"{label:<28} {r['sim_s']:6.1f} {int(r['samples']):7d} {r['fly_s']:7.3f} "
             f"{r['measure_s']:8.4f} {r['mcap_s']:7.3f} {r['rrd_s']:7.3f} "
-            f"{r['overhead_pct']:8.1f}% {r['overhead_cpu_pct']:6.1f}% "
-            f"{r['mcap_bytes_per_min'] / 1e3:8.1f}kB "
-            f"{r['rrd_bytes_per_min'] / 1e3:8.1f}kB"
+            f"{r['inline_pct']:6.1f}% {r['streamed_pct']:6.1f}% "
+            f"{1e3 * (r['streamed_fly_s'] - r['fly_s']):5.1f} {1e3 * r['streamed_wait_s']:5.1f} "
+            f"{r['worker_busy_s']:6.3f} "
+            f"{r['mcap_bytes_per_min'] / 1e3:7.1f}kB "
+            f"{r['rrd_bytes_per_min'] / 1e3:7.1f}kB"
         )
+        if not r["same"]:
+            print(f"  {label}: the worker's summary differs from the inline run's")
     print()
     verdict = "met" if worst <= TARGET_PCT else f"NOT met (worst {worst:.1f}%)"
     if args.airframe == "ideal":
         verdict = "not applicable (the ideal flyer costs next to nothing)"
     print(
-        "wall seconds; overhead = (measure + mcap + rrd) / fly, each the median of "
-        f"{args.repeat} warm rounds (CPU: the same in process time); target <= {TARGET_PCT:g}% "
-        f"of wall time: {verdict}"
+        "wall seconds, medians of "
+        f"{args.repeat} warm rounds; fly: the bare flight; measure, mcap, rrd: their time after "
+        "the flight (inline);\ninline: what measuring and logging after the flight add to it; "
+        "worker: what the run adds to the bare flight\n(its flight, handing every 3 simulated "
+        "seconds to the worker: +fly, plus the wait for the logs after it: wait, both ms); "
+        "busy: the worker's time beside the flight.\n"
+        f"target <= {TARGET_PCT:g}% of the flight's wall time, as "
+        f"`tether run` runs (worker): {verdict} (inline, as sweeps run: worst {worst_inline:.1f}%)"
     )
     longest = max(rows, key=lambda row: row[1]["samples"])[1]
     per = {k: 1e6 * longest[k] / longest["samples"] for k in ("fly_s", "mcap_s", "rrd_s")}

@@ -6,7 +6,8 @@ speed; telemetry uses it as the reference where a flown track must reproduce the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
 from typing import Literal
 
 import numpy as np
@@ -118,9 +119,10 @@ class FlownTrack:
 
 @dataclass(frozen=True)
 class TrackBlock:
-    """Samples ``start:start + n`` of a flight, handed on while it flies (see
-    ``flightsim.fly``'s ``on_samples``): the :class:`FlownTrack` arrays of the same names for
-    those rows, equal to the finished track's."""
+    """Samples ``start:start + n`` of a flight: the :class:`FlownTrack` arrays of the same
+    names for those rows. What a flight hands on while it flies (``flightsim.fly``'s
+    ``on_samples``), and what telemetry's sinks take (``lat_deg``/``lon_deg``/``alt_m``
+    filled in where a flyer left NaN)."""
 
     start: int
     t_s: NDArray[np.float64]
@@ -134,6 +136,19 @@ class TrackBlock:
     @property
     def n(self) -> int:
         return len(self.t_s)
+
+    def rows(self, a: int, b: int) -> TrackBlock:
+        """Its rows ``a:b`` (views), samples ``start + a`` on."""
+        arrays = (getattr(self, f.name)[a:b] for f in fields(TrackBlock)[1:])
+        return TrackBlock(self.start + a, *arrays)
+
+    @staticmethod
+    def concat(blocks: Sequence[TrackBlock]) -> TrackBlock:
+        """Consecutive blocks as one."""
+        arrays = (
+            np.concatenate([getattr(b, f.name) for b in blocks]) for f in fields(TrackBlock)[1:]
+        )
+        return TrackBlock(blocks[0].start, *arrays)
 
 
 def ideal_track(

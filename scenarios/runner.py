@@ -40,7 +40,6 @@ from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.geo import track_geodetic
-from telemetry.messages import TrackArrays
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
 
@@ -369,14 +368,12 @@ def _streams(options: RunOptions) -> bool:
     return options.telemetry == "worker" or telemetry_worker.can_stream()
 
 
-def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackArrays:
+def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackBlock:
     """The sinks' view of a track, with geodetic coordinates filled in if the flyer left NaNs."""
     lat, lon, alt = track_geodetic(
         scenario.area, track.pos_enu_m, track.lat_deg, track.lon_deg, track.alt_m
     )
-    return TrackArrays(
-        track.t_s, track.pos_enu_m, lat, lon, alt, track.vel_enu_mps, track.attitude_rad
-    )
+    return dataclasses.replace(track.block(0), lat_deg=lat, lon_deg=lon, alt_m=alt)
 
 
 def _not_flown_summary(scenario: Scenario, p: Plan, airframe: str) -> dict[str, Any]:

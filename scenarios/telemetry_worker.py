@@ -179,7 +179,12 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
     while True:
         try:
             kind, payload = conn.recv()
-        except (EOFError, KeyboardInterrupt):
+        except (EOFError, OSError, KeyboardInterrupt):
+            # the run's process is gone mid-run (it crashed, or was stopped): close the logs
+            # as they are, with what was flown so far (no /summary, no tether.flight record)
+            if tel is not None:
+                with contextlib.suppress(Exception):
+                    tel.abort()
             return
         if kind == "stop":
             return

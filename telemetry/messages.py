@@ -9,7 +9,6 @@ south-west corner on the ground); geodetic fixes are WGS84.
 from __future__ import annotations
 
 import bisect
-import dataclasses
 import functools
 import json
 from collections import deque
@@ -20,6 +19,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from flightsim.track import TrackBlock
 from planning.problem import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, quaternion_enu
@@ -39,27 +39,6 @@ RED = (0.90, 0.15, 0.15, 1.0)
 BLUE = (0.20, 0.45, 0.95, 1.0)
 GREY = (0.55, 0.55, 0.55, 1.0)
 COVER = (0.20, 0.75, 0.95, 0.8)
-
-
-@dataclass(frozen=True)
-class TrackArrays:
-    """The flown track as the sinks need it (``N`` samples): ``t_s`` ``(N,)``,
-    ``pos_enu_m`` ``(N, 3)``, geodetic ``lat_deg``/``lon_deg``/``alt_m`` ``(N,)``,
-    ``vel_enu_mps`` ``(N, 3)``, ``attitude_rad`` ``(N, 3)`` (roll, pitch, heading)."""
-
-    t_s: NDArray[np.float64]
-    pos_enu_m: NDArray[np.float64]
-    lat_deg: NDArray[np.float64]
-    lon_deg: NDArray[np.float64]
-    alt_m: NDArray[np.float64]
-    vel_enu_mps: NDArray[np.float64]
-    attitude_rad: NDArray[np.float64]
-
-    def rows(self, start: int, stop: int) -> TrackArrays:
-        """Samples ``start:stop`` (views)."""
-        return TrackArrays(
-            *(getattr(self, f.name)[start:stop] for f in dataclasses.fields(TrackArrays))
-        )
 
 
 def ns(t_s: float) -> int:
@@ -287,7 +266,7 @@ class SampleLink(Protocol):
 def run_messages(
     scenario: Scenario,
     plan_json: Mapping[str, Any],
-    track: TrackArrays,
+    track: TrackBlock,
     trace: LinkTrace,
     summary: Mapping[str, Any] | None,
     fix_every: int = 1,
@@ -341,7 +320,7 @@ class RunMessages:
 
     def rows(
         self,
-        track: TrackArrays,
+        track: TrackBlock,
         link: SampleLink,
         outages: Sequence[FlownOutage] = (),
         last: bool = False,
@@ -461,7 +440,7 @@ _STATE = (
 
 
 def _sample_texts(
-    track: TrackArrays,
+    track: TrackBlock,
     trace: SampleLink,
     station_names: tuple[str, ...],
     min_snr_db: float,
@@ -554,7 +533,7 @@ def _sample_texts(
 def _dict_sample(
     t_ns: int,
     i: int,
-    track: TrackArrays,
+    track: TrackBlock,
     trace: SampleLink,
     station_names: tuple[str, ...],
     min_snr_db: float,

@@ -29,11 +29,12 @@ import rerun_bindings
 from numpy.typing import NDArray
 from rerun.chunk import Chunk, RrdReader
 
+from flightsim.track import TrackBlock
 from planning.problem import coverage_disks
 from scenarios.errors import InputError
 from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic
-from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink, TrackArrays
+from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink
 from telemetry.records import LinkTrace
 
 TIMELINE = "sim_time"
@@ -99,7 +100,7 @@ def write_recording(
     path: str | Path,
     scenario: Scenario,
     waypoints_m: NDArray[np.float64],
-    track: TrackArrays,
+    track: TrackBlock,
     trace: LinkTrace,
     *,
     max_disconnect_s: float,
@@ -166,7 +167,7 @@ class RecordingWriter:
         self._min_snr_db = float(min_snr_db)
         self._limit = float(max_disconnect_s)
         self._every = send_every_s
-        self._pending: list[tuple[TrackArrays, SampleLink]] = []
+        self._pending: list[tuple[TrackBlock, SampleLink]] = []
         self._points: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []  # sent so far
         self._rec = rr.RecordingStream(
             APPLICATION_ID, recording_id=recording_id, send_properties=False
@@ -182,7 +183,7 @@ class RecordingWriter:
         _static(scene, scenario, self._waypoints, names)
         scene.send(self._rec)
 
-    def rows(self, track: TrackArrays, link: SampleLink) -> None:
+    def rows(self, track: TrackBlock, link: SampleLink) -> None:
         """The next samples' track and link rows (the same number)."""
         if len(track.t_s):
             self._pending.append((track, link))

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from flightsim.track import TrackBlock
 from scenarios.errors import InputError, TetherError
 from scenarios.model import HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S, Scenario, load_text
 from telemetry.link import measure_samples
 from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_log
-from telemetry.messages import TrackArrays
 from telemetry.records import LinkTrace, Verdict
 from telemetry.verdict import judge, summary
 
@@ -43,7 +43,7 @@ class Review:
     scenario: Scenario | None
     plan: dict[str, Any] | None
     metadata: dict[str, str]
-    track: TrackArrays
+    track: TrackBlock
     trace: LinkTrace
     verdict: Verdict
     summary: dict[str, Any]
@@ -118,7 +118,7 @@ def review_content(content: LogContent) -> Review:
         from telemetry.geo import geodetic
 
         lat, lon, alt = geodetic(scenario.area, pos)
-    track = TrackArrays(t_s, pos, lat, lon, alt, np.zeros_like(pos), np.zeros_like(pos))
+    track = TrackBlock(0, t_s, pos, lat, lon, alt, np.zeros_like(pos), np.zeros_like(pos))
 
     model = meta.get("link_model", "logged")
     rule = (

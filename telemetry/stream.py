@@ -16,6 +16,7 @@ last (a log cut short has none: its flight's end is unknown).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from dataclasses import dataclass, field
@@ -29,7 +30,7 @@ from planning.records import Plan
 from scenarios.model import Scenario
 from telemetry.geo import track_geodetic
 from telemetry.link import LinkMeter, LinkRows
-from telemetry.messages import RunMessages, TrackArrays
+from telemetry.messages import RunMessages
 from telemetry.records import LinkTrace, Verdict
 from telemetry.verdict import judge_plan, planned_outages, summary
 
@@ -119,7 +120,7 @@ class RunTelemetry:
         self._setup = setup
         self._meter = LinkMeter.for_scenario(sc, setup.link_rng)
         names, smin = self._meter.names, self._meter.min_snr_db
-        self._held: TrackArrays | None = None  # samples whose link rows are not final yet
+        self._held: TrackBlock | None = None  # samples whose link rows are not final yet
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
         self._log = self._messages = self._rrd = None
         t0 = time.perf_counter()
@@ -163,13 +164,11 @@ class RunTelemetry:
         lat, lon, alt = track_geodetic(
             self._setup.scenario.area, block.pos_enu_m, block.lat_deg, block.lon_deg, block.alt_m
         )
-        arrays = TrackArrays(
-            block.t_s, block.pos_enu_m, lat, lon, alt, block.vel_enu_mps, block.attitude_rad
-        )
-        held = arrays if self._held is None else _concat(self._held, arrays)
+        arrays = dataclasses.replace(block, lat_deg=lat, lon_deg=lon, alt_m=alt)
+        held = arrays if self._held is None else TrackBlock.concat([self._held, arrays])
         rows = self._meter.add(block.t_s, block.pos_enu_m)
         self._measure_s += time.perf_counter() - t0
-        self._held = held.rows(rows.n, len(held.t_s))
+        self._held = held.rows(rows.n, held.n)
         self._write(held.rows(0, rows.n), rows)
 
     def finish(self, end: FlightEnd) -> TelemetryResult:
@@ -198,11 +197,13 @@ class RunTelemetry:
             self._log.write(self._messages.end(summ))
             flight = {"flight_status": end.status, "flight_reason": end.reason}
             self._log.close({FLIGHT_METADATA: flight})
-            files["mcap"] = Path(self._setup.mcap_path or "")
+            assert self._setup.mcap_path is not None  # the log exists because of it
+            files["mcap"] = Path(self._setup.mcap_path)
         t1 = time.perf_counter()
         if self._rrd is not None:
             self._rrd.close(trace, summ)
-            files["rrd"] = Path(self._setup.rrd_path or "")
+            assert self._setup.rrd_path is not None
+            files["rrd"] = Path(self._setup.rrd_path)
         self._mcap_s += t1 - t0
         self._rrd_s += time.perf_counter() - t1
         return TelemetryResult(
@@ -216,7 +217,7 @@ class RunTelemetry:
         if self._rrd is not None:
             self._rrd.close(None)
 
-    def _write(self, track: TrackArrays, rows: LinkRows, final: bool = False) -> None:
+    def _write(self, track: TrackBlock, rows: LinkRows, final: bool = False) -> None:
         t0 = time.perf_counter()
         if self._log is not None and self._messages is not None:
             self._log.write(self._messages.rows(track, rows, rows.outages, last=final))
@@ -225,13 +226,3 @@ class RunTelemetry:
             self._rrd.rows(track, rows)
         self._mcap_s += t1 - t0
         self._rrd_s += time.perf_counter() - t1
-
-
-def _concat(a: TrackArrays, b: TrackArrays) -> TrackArrays:
-    return TrackArrays(
-        *(
-            np.concatenate([getattr(a, f), getattr(b, f)])
-            for f in ("t_s", "pos_enu_m", "lat_deg", "lon_deg", "alt_m", "vel_enu_mps",
-                      "attitude_rad")
-        )
-    )  # fmt: skip

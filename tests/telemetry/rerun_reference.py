@@ -13,10 +13,10 @@ import numpy as np
 import rerun as rr
 from numpy.typing import NDArray
 
+from flightsim.track import TrackBlock
 from planning.problem import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, geodetic
-from telemetry.messages import TrackArrays
 from telemetry.records import LinkTrace
 from telemetry.rerun_log import (
     _BLUE,
@@ -37,7 +37,7 @@ def write_reference(
     path: Path,
     scenario: Scenario,
     waypoints_m: NDArray[np.float64],
-    track: TrackArrays,
+    track: TrackBlock,
     trace: LinkTrace,
     *,
     max_disconnect_s: float,
@@ -135,7 +135,7 @@ def _static(
 def _track(
     rec: rr.RecordingStream,
     scenario: Scenario,
-    track: TrackArrays,
+    track: TrackBlock,
     trace: LinkTrace,
     max_disconnect_s: float,
 ) -> None:

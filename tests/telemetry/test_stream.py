@@ -159,3 +159,28 @@ def test_a_worker_lost_mid_flight_leaves_the_run_to_measure_after_it(
     assert lost.summary == inline.summary
     assert _messages(tmp_path / "lost" / "run.mcap") == _messages(tmp_path / "inline" / "run.mcap")
     assert _rows(tmp_path / "lost" / "run.rrd") == _rows(tmp_path / "inline" / "run.rrd")
+
+
+def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
+    scenario: Scenario, tmp_path: Path
+) -> None:
+    """The run's process goes away mid-flight: the worker closes both logs with the samples it
+    had; the log reads whole, with no /summary and no flight end."""
+    from scenarios.telemetry_worker import TelemetryWorker
+
+    p = plan(scenario)
+    track = ideal_flight(p, scenario)
+    mcap, rrd = tmp_path / "run.mcap", tmp_path / "run.rrd"
+    w = TelemetryWorker()
+    w.begin(TelemetrySetup(scenario, p, "ideal", rng_streams(0)[1], mcap, rrd))
+    w.add(track.block(0, 200))
+    w.add(track.block(200, 400))
+    w._conn.close()  # as if this process had died
+    assert w._proc.wait(timeout=30) == 0
+    log = read_log(mcap)
+    assert not log.truncated and "tether.flight" not in log.metadata
+    assert "/summary" not in log.messages
+    poses = log.messages["/uav/pose"]
+    assert 390 <= len(poses) <= 399  # all but the newest sample, whose link was not final
+    assert [t for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
+    assert _rows(rrd)[("/world/uav", False)]
