@@ -102,14 +102,13 @@ class TelemetryWorker:
             self._recv()
 
     def close(self) -> None:
+        """Stop the process: a run in progress is aborted (its logs closed) first; between
+        runs it holds nothing, so it is not waited for (it may still be importing)."""
         if self.alive:
-            with contextlib.suppress(OSError):
-                self._conn.send(("stop", None))
-            try:
-                self._proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:  # pragma: no cover - it did not stop
-                self._proc.kill()
-                self._proc.wait()
+            with contextlib.suppress(WorkerError):
+                self.abort()
+            self._proc.kill()
+            self._proc.wait()
         self._conn.close()
 
     def _send(self, msg: tuple[str, Any]) -> None:
@@ -185,8 +184,6 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
             if tel is not None:
                 with contextlib.suppress(Exception):
                     tel.abort()
-            return
-        if kind == "stop":
             return
         try:
             if kind == "begin":
