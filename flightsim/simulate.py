@@ -131,7 +131,7 @@ class FlyOptions:
 
 
 ProgressFn = Callable[[float, float], None]
-#: ``on_samples(block)``: a simulated second's samples, during the flight
+#: ``on_samples(block)``: the next BLOCK_S seconds' samples, during the flight
 SamplesFn = Callable[[TrackBlock], None]
 
 

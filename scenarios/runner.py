@@ -29,7 +29,7 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -73,6 +73,13 @@ class RunOptions:
     write_rrd: bool = True
     flight_options: Any = None
     telemetry: TelemetryMode = "inline"
+
+    def __post_init__(self) -> None:
+        if self.telemetry not in get_args(TelemetryMode):
+            raise ValueError(
+                f"RunOptions.telemetry: {self.telemetry!r} is not one of "
+                f"{', '.join(get_args(TelemetryMode))}"
+            )
 
 
 @dataclass(frozen=True)
@@ -214,6 +221,8 @@ def run(
         logs = [(LOG_FILE, options.write_mcap), (RRD_FILE, options.write_rrd)]
         for name in [PLAN_FILE, SUMMARY_FILE] + [n for n, on in logs if on]:
             _check_writable(out / name)  # before planning and flying, not after
+        # an earlier run's verdict must not stand beside this run's plan if this one fails
+        (out / SUMMARY_FILE).unlink(missing_ok=True)
 
     t0 = time.perf_counter()
     plan_options = options.plan_options
@@ -305,10 +314,10 @@ def measure_after(setup: TelemetrySetup, track: FlownTrack, end: FlightEnd) -> T
     sink = RunTelemetry(setup)
     try:
         sink.add(track.block(0))
+        return sink.finish(end)
     except BaseException:
         sink.abort()
         raise
-    return sink.finish(end)
 
 
 class _Stream:
@@ -410,7 +419,10 @@ def _check_writable(path: Path) -> None:
     creates nothing."""
     if path.is_dir():
         raise InputError(f"--out: cannot write {path}: a folder is in the way")
-    if not os.access(path if path.exists() else path.parent, os.W_OK):
+    real = Path(os.path.realpath(path))  # through a link, to where the file would be
+    if not real.exists() and not real.parent.is_dir():
+        raise InputError(f"--out: cannot write {path}: {real.parent} is not a folder")
+    if not os.access(real if real.exists() else real.parent, os.W_OK):
         raise InputError(f"--out: cannot write {path}: permission denied")
 
 

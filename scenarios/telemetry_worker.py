@@ -32,6 +32,8 @@ from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, Telemetry
 
 #: The worker's niceness above the flight's process (its threads, rerun's among them, too).
 NICE = 10
+#: How long a run waits for the worker to close an aborted run's logs before killing it (s).
+ABORT_TIMEOUT_S = 10.0
 
 
 class WorkerError(RuntimeError):
@@ -48,11 +50,17 @@ def can_stream() -> bool:
 
 
 class TelemetryWorker:
-    """The process and its connection; :meth:`begin`, :meth:`add` ... :meth:`finish` per run.
+    """The process and its connection; :meth:`begin`, :meth:`add` ... :meth:`finish` (or
+    :meth:`abort`) per run.
 
     The process is ``python -m scenarios.telemetry_worker`` on one end of a socket pair (not
     a ``multiprocessing`` child: those re-run the parent's main script, which a script
-    without a main guard or a ``python -`` session cannot take)."""
+    without a main guard or a ``python -`` session cannot take), in a session of its own, so
+    a Ctrl-C at the terminal reaches only the run, which then aborts the worker's run. Every
+    message carries its run's number and the worker answers each ``finish`` and ``abort``
+    once, with that number; an answer to an earlier run (one given up on) is skipped. A
+    worker that fails to answer as it should is killed, and :func:`shared` starts another.
+    """
 
     def __init__(self) -> None:
         ours, theirs = socket.socketpair()
@@ -63,9 +71,11 @@ class TelemetryWorker:
                 pass_fds=(theirs.fileno(),),
                 stdin=subprocess.DEVNULL,
                 env=env,
+                start_new_session=True,
             )
         self._conn = multiprocessing.connection.Connection(ours.detach())
-        self._busy = False
+        self._runs = 0  # runs begun
+        self._run: int | None = None  # the run in progress
 
     @property
     def alive(self) -> bool:
@@ -73,20 +83,21 @@ class TelemetryWorker:
 
     def begin(self, setup: TelemetrySetup) -> None:
         """Start a run's telemetry (its logs are opened in the worker)."""
-        if self._busy:
+        if self._run is not None:
             raise RuntimeError("TelemetryWorker: a run is already in progress")
-        self._busy = True
-        self._send(("begin", setup))
+        self._runs += 1
+        self._run = self._runs
+        self._send(("begin", self._run, setup))
 
     def add(self, block: TrackBlock) -> None:
-        """The run's next samples (no reply: the flight goes on)."""
-        self._send(("add", block))
+        """The run's next samples (no answer: the flight goes on)."""
+        self._send(("add", self._run, block))
 
     def finish(self, end: FlightEnd) -> TelemetryResult:
         """End the run and wait for its result (raises what the worker raised)."""
-        self._send(("finish", end))
-        self._busy = False
-        kind, payload = self._recv()
+        run, self._run = self._run, None
+        self._send(("finish", run, end))
+        kind, payload = self._answer(run)
         if kind == "ok":
             result: TelemetryResult = payload
             return result
@@ -95,11 +106,11 @@ class TelemetryWorker:
         raise WorkerError(f"the telemetry worker failed:\n{payload}")
 
     def abort(self) -> None:
-        """Drop the run in progress (its logs are closed as they are)."""
-        if self._busy and self.alive:
-            self._busy = False
-            self._send(("abort", None))
-            self._recv()
+        """Drop the run in progress (the worker closes its logs as they are)."""
+        run, self._run = self._run, None
+        if run is not None and self.alive:
+            self._send(("abort", run, None))
+            self._answer(run, timeout_s=ABORT_TIMEOUT_S)
 
     def close(self) -> None:
         """Stop the process: a run in progress is aborted (its logs closed) first; between
@@ -107,22 +118,43 @@ class TelemetryWorker:
         if self.alive:
             with contextlib.suppress(WorkerError):
                 self.abort()
+        self._kill()
+
+    def _kill(self) -> None:
+        if self.alive:
             self._proc.kill()
-            self._proc.wait()
+        self._proc.wait()
         self._conn.close()
 
-    def _send(self, msg: tuple[str, Any]) -> None:
+    def _send(self, msg: tuple[str, int | None, Any]) -> None:
         try:
             self._conn.send(msg)
-        except (BrokenPipeError, ConnectionResetError, EOFError):
+        except (OSError, EOFError):
             raise WorkerError(self._death()) from None
 
-    def _recv(self) -> tuple[str, Any]:
+    def _answer(self, run: int | None, timeout_s: float | None = None) -> tuple[str, Any]:
+        """The worker's answer for ``run``; anything going wrong meanwhile (the worker dies,
+        does not answer in ``timeout_s``, or the wait is interrupted) kills the worker."""
+        waited = 0.0
         try:
-            reply: tuple[str, Any] = self._conn.recv()
-        except (EOFError, ConnectionResetError):
+            while True:
+                if not self._conn.poll(0.25):
+                    waited += 0.25
+                    if not self.alive:
+                        raise WorkerError(self._death())
+                    if timeout_s is not None and waited >= timeout_s:
+                        raise WorkerError(f"the telemetry worker did not answer in {timeout_s:g} s")
+                    continue
+                kind, answered, payload = self._conn.recv()
+                if answered == run:
+                    return kind, payload
+                # an answer to a run given up on earlier: not this one's
+        except (OSError, EOFError):
+            self._kill()
             raise WorkerError(self._death()) from None
-        return reply
+        except BaseException:
+            self._kill()
+            raise
 
     def _death(self) -> str:
         try:
@@ -162,7 +194,8 @@ def shutdown() -> None:
 
 
 def _serve(conn: multiprocessing.connection.Connection) -> None:
-    """The worker's loop: one :class:`RunTelemetry` at a time."""
+    """The worker's loop: one :class:`RunTelemetry` at a time, one answer to each ``finish``
+    and ``abort``."""
     # Lower priority than the flight: where the two share a core, the flight goes first (the
     # worker catches up while the run waits for it at the end, when nothing competes).
     with contextlib.suppress(OSError):
@@ -173,53 +206,72 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
 
     _kernels.warm_up()
 
+    run: int | None = None  # the run in progress
     tel: RunTelemetry | None = None
     failed: tuple[str, str] | None = None  # (kind, text): the run's first failure
     while True:
         try:
-            kind, payload = conn.recv()
-        except (EOFError, OSError, KeyboardInterrupt):
-            # the run's process is gone mid-run (it crashed, or was stopped): close the logs
+            kind, rid, payload = conn.recv()
+        except (EOFError, OSError):
+            # the run's process is gone mid-run (it crashed, or was killed): close the logs
             # as they are, with what was flown so far (no /summary, no tether.flight record)
-            if tel is not None:
-                with contextlib.suppress(Exception):
-                    tel.abort()
+            _abort(tel)
             return
-        try:
-            if kind == "begin":
-                tel, failed = None, None
+        if kind == "begin":
+            _abort(tel)
+            run, tel, failed = rid, None, None
+            try:
                 tel = RunTelemetry(payload)
-            elif kind == "add":
-                if failed is None and tel is not None:
+            except Exception as exc:  # noqa: BLE001 - the run is told at its finish
+                failed = _failure(exc)
+            continue
+        if rid != run:
+            continue  # a message of a run given up on
+        answer: tuple[str, Any] | None = None
+        if kind == "add":
+            if tel is not None:
+                try:
                     tel.add(payload)
-            elif kind == "finish":
-                if failed is None and tel is not None:
-                    result = tel.finish(payload)
+                except Exception as exc:  # noqa: BLE001 - the run is told at its finish
+                    failed = _failure(exc)
+                    _abort(tel)
                     tel = None
-                    conn.send(("ok", result))
-                    continue
-                conn.send(failed or ("error", "finish without begin"))
-                tel = None
-            elif kind == "abort":
-                if tel is not None:
-                    tel.abort()
-                tel, failed = None, None
-                conn.send(("ok", None))
-        except InputError as exc:
-            failed = failed or ("input", str(exc))
-        except OSError as exc:
-            where = f" {exc.filename}" if exc.filename else ""
-            failed = failed or ("input", f"--out: cannot write{where}: {exc.strerror or exc}")
-        except Exception:  # noqa: BLE001 - reported to the run, which raises it
-            failed = failed or ("error", traceback.format_exc())
-        if failed is not None and kind == "finish":
-            conn.send(failed)
-            tel = None
-        if failed is not None and tel is not None:
-            # already failing: the first failure is the one reported
-            with contextlib.suppress(Exception):
-                tel.abort()
-            tel = None
+        elif kind == "finish":
+            answer = failed or ("error", "finish without a run")
+            if tel is not None:
+                try:
+                    answer = ("ok", tel.finish(payload))
+                except Exception as exc:  # noqa: BLE001 - reported to the run
+                    answer = _failure(exc)
+                    _abort(tel)
+            run, tel, failed = None, None, None
+        elif kind == "abort":
+            _abort(tel)
+            run, tel, failed = None, None, None
+            answer = ("ok", None)
+        if answer is not None:
+            try:
+                conn.send((answer[0], rid, answer[1]))
+            except OSError:
+                return  # the run's process is gone
+
+
+def _abort(tel: RunTelemetry | None) -> None:
+    """Close a run's logs as they are; already failing, so quietly."""
+    if tel is not None:
+        with contextlib.suppress(Exception):
+            tel.abort()
+
+
+def _failure(exc: BaseException) -> tuple[str, str]:
+    """How a failure is told to the run: ``("input", one line)`` for the user's input (the
+    run raises it as an ``InputError``), ``("error", traceback)`` for anything else."""
+    if isinstance(exc, InputError):
+        return "input", str(exc)
+    if isinstance(exc, OSError):
+        where = f" {exc.filename}" if exc.filename else ""
+        return "input", f"--out: cannot write{where}: {exc.strerror or exc}"
+    return "error", "".join(traceback.format_exception(exc))
 
 
 if __name__ == "__main__":

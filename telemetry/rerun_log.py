@@ -348,12 +348,17 @@ def _save_with_blueprint(rec: rr.RecordingStream, path: Path) -> None:
         )
     )
     stream.send_chunks(_blueprint_chunks())
-    rerun_bindings.save(
-        path=str(path),
-        default_blueprint=stream.memory_recording().storage,
-        recording=rec.to_native(),
-        write_footer=True,
-    )
+    memory = stream.memory_recording()
+    try:
+        rerun_bindings.save(
+            path=str(path),
+            default_blueprint=memory.storage,
+            recording=rec.to_native(),
+            write_footer=True,
+        )
+    except BaseException:
+        memory.drain_as_bytes()  # left full, rerun warns on stderr as it is dropped
+        raise
 
 
 def area_outline(area: Area) -> NDArray[np.float64]:

@@ -2,7 +2,7 @@
 at a time.
 
 :class:`RunTelemetry` takes the flown track in :class:`~flightsim.track.TrackBlock` s (what
-``flightsim.fly`` hands to ``on_samples`` every simulated second, or a finished track in one
+``flightsim.fly`` hands to ``on_samples`` every few simulated seconds, or a finished track in one
 block) and passes each block along ``LinkMeter -> RunMessages -> LogWriter`` and
 ``RecordingWriter``; :meth:`RunTelemetry.finish` judges the run and closes both logs. However
 the track is cut into blocks, the trace, the summary and the logs' messages are the same
@@ -27,6 +27,7 @@ import numpy as np
 
 from flightsim.track import TrackBlock
 from planning.records import Plan
+from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.geo import track_geodetic
 from telemetry.link import LinkMeter, LinkRows
@@ -121,6 +122,7 @@ class RunTelemetry:
         self._meter = LinkMeter.for_scenario(sc, setup.link_rng)
         names, smin = self._meter.names, self._meter.min_snr_db
         self._held: TrackBlock | None = None  # samples whose link rows are not final yet
+        self._stopped = False  # a non-finite position came: the rest is not measured
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
         self._log = self._messages = self._rrd = None
         t0 = time.perf_counter()
@@ -155,9 +157,18 @@ class RunTelemetry:
         self._rrd_s += time.perf_counter() - t1
 
     def add(self, block: TrackBlock) -> None:
-        """The next samples of the flight (``block.start`` = samples fed so far)."""
+        """The next samples of the flight (``block.start`` = samples fed so far).
+
+        A flight whose state became NaN (``diverged``) is measured and logged up to its last
+        finite position; nothing after it is (its status says why it ended)."""
+        if self._stopped:
+            return
         if block.start != self._meter.n:
             raise ValueError(f"block starts at sample {block.start}, expected {self._meter.n}")
+        finite = np.all(np.isfinite(block.pos_enu_m), axis=1)
+        if not finite.all():
+            self._stopped = True
+            block = block.rows(0, int(np.argmin(finite)))
         if not block.n:
             return
         t0 = time.perf_counter()
@@ -174,6 +185,11 @@ class RunTelemetry:
     def finish(self, end: FlightEnd) -> TelemetryResult:
         """Judge the run (the flight ended as ``end`` says) and close the logs."""
         sc, p = self._setup.scenario, self._setup.plan
+        if self._meter.n == 0:
+            raise InputError(
+                f"{sc.source}: the flight has no sample with a finite position to measure "
+                f"({end.status}: {end.reason})"
+            )
         t0 = time.perf_counter()
         last, trace = self._meter.finish()
         verdict = judge_plan(p, end.status, end.reason, trace)
@@ -211,11 +227,25 @@ class RunTelemetry:
         )
 
     def abort(self) -> None:
-        """Close the logs as they are (the run failed before its end)."""
-        if self._log is not None:
-            self._log.close()
-        if self._rrd is not None:
-            self._rrd.close(None)
+        """Close the logs as they are (the run failed before its end): with what was flown,
+        or, if nothing was, not at all (the files opened are removed)."""
+        opened = [
+            Path(path)
+            for sink, path in (
+                (self._log, self._setup.mcap_path),
+                (self._rrd, self._setup.rrd_path),
+            )
+            if sink is not None and path is not None
+        ]
+        try:
+            if self._log is not None:
+                self._log.close()
+        finally:
+            if self._rrd is not None:
+                self._rrd.close(None)
+        if self._meter.n == 0:
+            for path in opened:
+                path.unlink(missing_ok=True)
 
     def _write(self, track: TrackBlock, rows: LinkRows, final: bool = False) -> None:
         t0 = time.perf_counter()

@@ -80,11 +80,11 @@ def options_from_args(args: argparse.Namespace, out_dir: Path) -> RunOptions:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.telemetry != "inline" and args.airframe != IDEAL_AIRFRAME:
+    scenario = scenario_from_args(args)
+    if args.telemetry != "inline" and (args.airframe or scenario.uav.airframe) != IDEAL_AIRFRAME:
         from scenarios import telemetry_worker
 
-        telemetry_worker.prestart()  # its imports overlap loading and planning
-    scenario = scenario_from_args(args)
+        telemetry_worker.prestart()  # its imports overlap planning
     out = Path(args.out) if args.out else Path("out") / scenario.name
     result = run_job(scenario, options_from_args(args, out))
     if args.json:

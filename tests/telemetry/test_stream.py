@@ -184,3 +184,80 @@ def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
     assert 390 <= len(poses) <= 399  # all but the newest sample, whose link was not final
     assert [t for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
     assert _rows(rrd)[("/world/uav", False)]
+
+
+def test_the_worker_stays_in_step_after_a_failed_run_and_a_run_given_up_on(
+    scenario: Scenario, tmp_path: Path
+) -> None:
+    """Each run gets its own answer: not a failed run's, not one abandoned mid-wait."""
+    from scenarios.errors import InputError
+    from scenarios.telemetry_worker import TelemetryWorker
+
+    p = plan(scenario)
+    track = ideal_flight(p, scenario)
+    end = FlightEnd(track.status, track.reason)
+
+    def setup(seed: int, rrd: Path | None = None) -> TelemetrySetup:
+        sc = dataclasses.replace(scenario, seed=seed)
+        return TelemetrySetup(sc, p, "ideal", rng_streams(seed)[1], None, rrd)
+
+    w = TelemetryWorker()
+    try:
+        (tmp_path / "dir.rrd").mkdir()
+        w.begin(setup(1, tmp_path / "dir.rrd"))  # its recording cannot be opened
+        w.add(track.block(0))
+        with pytest.raises(InputError, match="cannot write the rerun recording"):
+            w.finish(end)
+        w.begin(setup(2))
+        w.add(track.block(0))
+        w._send(("finish", w._run, end))  # its answer is never read: the wait was given up
+        w._run = None
+        w.begin(setup(3))
+        w.add(track.block(0))
+        assert w.finish(end).summary["seed"] == 3
+        w.begin(setup(4))
+        w.add(track.block(0))
+        assert w.finish(end).summary["seed"] == 4
+    finally:
+        w.close()
+
+
+@pytest.mark.parametrize("mode", ["inline", "worker"])
+def test_a_flight_that_diverges_is_judged_on_its_finite_part(
+    scenario: Scenario, tmp_path: Path, mode: str
+) -> None:
+    from flightsim.simulate import Fault, FlyOptions
+
+    sc = scenario.with_changes("uav", airframe="c172x")
+    options = RunOptions(
+        out_dir=tmp_path, telemetry=mode, flight_options=FlyOptions(fault=Fault("nan", 20.0))
+    )
+    result = run(sc, options)  # type: ignore[arg-type]
+    assert result.track is not None and result.trace is not None
+    assert not np.all(np.isfinite(result.track.pos_enu_m))  # the track keeps what happened
+    assert result.trace.n < result.track.n and result.trace.t_s[-1] < 20.5
+    s = result.summary
+    assert s["flight_status"] == "diverged" and s["verdict"] == "fail"
+    assert "diverged" in s["reason"]
+    log = read_log(tmp_path / "run.mcap")
+    assert log.metadata["tether.flight"]["flight_status"] == "diverged"
+    assert len(log.messages["/uav/pose"]) == result.trace.n
+
+
+def test_a_run_that_fails_before_flying_leaves_no_logs_and_no_old_verdict(
+    scenario: Scenario, tmp_path: Path
+) -> None:
+    from scenarios.errors import InputError
+
+    sc = scenario.with_changes("uav", airframe="c172x")
+    run(sc, RunOptions(out_dir=tmp_path, telemetry="worker"))
+    assert (tmp_path / "summary.json").exists() and (tmp_path / "run.mcap").exists()
+    too_fast = sc.with_changes("uav", airframe="quad", speed_mps=50.0)  # past its top speed
+    with pytest.raises(InputError, match="speed"):
+        run(too_fast, RunOptions(out_dir=tmp_path, telemetry="worker"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.json"]
+
+
+def test_an_unknown_telemetry_mode_is_refused() -> None:
+    with pytest.raises(ValueError, match="RunOptions.telemetry: 'Worker'"):
+        RunOptions(telemetry="Worker")  # type: ignore[arg-type]
