@@ -55,8 +55,10 @@ class TelemetryWorker:
 
     The process is ``python -m scenarios.telemetry_worker`` on one end of a socket pair (not
     a ``multiprocessing`` child: those re-run the parent's main script, which a script
-    without a main guard or a ``python -`` session cannot take), in a session of its own, so
-    a Ctrl-C at the terminal reaches only the run, which then aborts the worker's run. Every
+    without a main guard or a ``python -`` session cannot take), in a process group of its
+    own, so a Ctrl-C at the terminal reaches only the run, which then aborts the worker's run
+    (not a session of its own: with the kernel's autogroup scheduling that would make it an
+    equal of the flight, whatever its niceness). Every
     message carries its run's number and the worker answers each ``finish`` and ``abort``
     once, with that number; an answer to an earlier run (one given up on) is skipped. A
     worker that fails to answer as it should is killed, and :func:`shared` starts another.
@@ -71,7 +73,7 @@ class TelemetryWorker:
                 pass_fds=(theirs.fileno(),),
                 stdin=subprocess.DEVNULL,
                 env=env,
-                start_new_session=True,
+                process_group=0,  # not the terminal's: Ctrl-C goes to the run alone
             )
         self._conn = multiprocessing.connection.Connection(ours.detach())
         self._runs = 0  # runs begun

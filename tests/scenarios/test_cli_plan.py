@@ -84,3 +84,34 @@ def test_bad_options_exit_2_with_one_line(args: list[str], fragment: str) -> Non
     assert fragment in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert r.stdout == ""
+
+
+def test_ctrl_c_inside_a_kernel_is_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A KeyboardInterrupt raised while numba code runs comes out as a SystemError chained to
+    it; the command line says 'interrupted', as for any Ctrl-C. Other SystemErrors still show."""
+    import scenarios.commands.plan as cmd
+    from scenarios.cli import main
+
+    def interrupted(args):  # type: ignore[no-untyped-def]
+        try:  # as numba chains it: a callback interrupted inside a kernel
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as exc:
+                raise SystemError(
+                    "_numba_unpickle returned a result with an exception set"
+                ) from exc
+        except SystemError as exc:
+            raise SystemError("CPUDispatcher(...) returned a result with an exception set") from exc
+
+    monkeypatch.setattr(cmd, "run", interrupted)
+    assert main(["plan", "paper/map2"]) == 130
+    assert capsys.readouterr().err == "tether plan: interrupted\n"
+
+    def broken(args):  # type: ignore[no-untyped-def]
+        raise SystemError("something else")
+
+    monkeypatch.setattr(cmd, "run", broken)
+    with pytest.raises(SystemError, match="something else"):
+        main(["plan", "paper/map2"])
