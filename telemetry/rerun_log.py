@@ -1,14 +1,16 @@
 """The rerun seam.
 
-:func:`write_recording` saves one run as a ``.rrd`` file with a default blueprint: a 3-D view
+:class:`RecordingWriter` saves one run as a ``.rrd`` file as its samples come in
+(:func:`write_recording`: a finished run's, in one go) with a default blueprint: a 3-D view
 (``world/``: area, stations, coverage circles at the flight altitude, planned path, flown
 track coloured by link state, the UAV over time), a map view (``map/``: the same from
 latitude/longitude), time series of each station's SNR (``snr/stations``, one series a
 station, named after it), the best SNR and the ``S_min`` line
 (``snr/``), the current outage length against ``tau_max`` (``outage/``) and a text log of
 outages and handovers (``events``). Everything goes in as Arrow record batches (see
-:class:`_Columns`): one static batch, and the time-varying data as columns on the single
-timeline ``sim_time`` (simulation seconds); the log-time and log-tick timelines are off, so
+:class:`_Columns`): static ones (the scene first, the flown track's strips at the end), and the
+time-varying data as columns on the single timeline ``sim_time`` (simulation seconds), a batch
+every few simulated seconds; the log-time and log-tick timelines are off, so
 the recording's content depends on the run alone (its chunk ids still differ). The only
 module that imports ``rerun`` (and ``pyarrow``, for those batches).
 """
