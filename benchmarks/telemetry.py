@@ -49,9 +49,9 @@ from scenarios.runner import (  # noqa: E402
     ideal_flight,
     rng_streams,
     run,
-    track_arrays,
 )
 from scenarios.telemetry_worker import shutdown  # noqa: E402
+from telemetry.geo import with_geodetic  # noqa: E402
 from telemetry.records import LinkTrace  # noqa: E402
 
 TARGET_PCT = 25.0
@@ -177,7 +177,7 @@ def compare_writers(run: Flown, repeat: int, folder: Path) -> dict[str, float]:
     from telemetry.stream import fix_every, run_metadata
 
     sc, p, track, trace = run
-    arrays = track_arrays(sc, track)
+    arrays = with_geodetic(sc.area, track.block(0))
     msgs = [
         (t, topic, m if isinstance(m, bytes) else to_json(m))
         for t, topic, m in run_messages(sc, p.to_json(), arrays, trace, None, fix_every(sc))

@@ -215,7 +215,6 @@ class _Flight:
         self.plan = plan
         self.on_samples = on_samples
         self.blocks: list[TrackBlock] = []  # rows converted so far, BLOCK_S a block
-        self.converted = 0
         self.sc = scenario
         self.opt = options
         self.af = airframe
@@ -374,8 +373,10 @@ class _Flight:
             if i == next_o:
                 next_o += self.k_out
                 rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
-                if len(rows) - self.converted >= self.block_rows:
-                    self._convert(rows)
+                if len(rows) - self._converted() >= self.block_rows:
+                    block = self._convert(rows)
+                    if self.on_samples is not None:
+                        self.on_samples(block)
             nxt = min(next_g, next_o)
             ac.step(nxt - i)
             i = nxt
@@ -456,10 +457,15 @@ class _Flight:
             e0 + st.east_m, n0 + st.north_m,
         )  # fmt: skip
 
-    def _convert(self, rows: list[tuple[float, ...]]) -> None:
-        """The rows not converted yet as a block (handed to ``on_samples``). The returned
-        track is made of these blocks, so what was handed on is what it holds, bit for bit."""
-        start = self.converted
+    def _converted(self) -> int:
+        """Rows converted to blocks so far."""
+        return self.blocks[-1].start + self.blocks[-1].n if self.blocks else 0
+
+    def _convert(self, rows: list[tuple[float, ...]]) -> TrackBlock:
+        """The rows not converted yet as a block (what ``on_samples`` is handed). The
+        returned track is made of these blocks, so what was handed on is what it holds, bit
+        for bit."""
+        start = self._converted()
         a = np.asarray(rows[start:], dtype=np.float64).reshape(-1, 21)
         lat, lon, alt, h = a[:, 1].copy(), a[:, 2].copy(), a[:, 3].copy(), a[:, 4]
         e, n, _ = geodesy.geodetic_to_enu(self.sc.area, lat, lon, alt)
@@ -474,9 +480,7 @@ class _Flight:
             a[:, 12:15].copy(),
         )
         self.blocks.append(block)
-        self.converted = start + len(a)
-        if self.on_samples is not None:
-            self.on_samples(block)
+        return block
 
     def _track(
         self,
@@ -485,27 +489,11 @@ class _Flight:
         reason: str,
         fixes: list[tuple[float, float, float, float]],
     ) -> FlownTrack:
-        if self.converted < len(rows):  # the last rows: the caller takes them from the track
-            on_samples, self.on_samples = self.on_samples, None
+        if self._converted() < len(rows):  # the last rows: the caller takes them from the track
             self._convert(rows)
-            self.on_samples = on_samples
+        whole = TrackBlock.concat(self.blocks)  # a flight has a row at least: where it ended
+        t, pos, vel = whole.t_s, whole.pos_enu_m, whole.vel_enu_mps
         a = np.asarray(rows, dtype=np.float64).reshape(-1, 21)
-        blocks = self.blocks
-
-        def cat(name: str, cols: int = 0) -> NDArray[np.float64]:
-            parts = [getattr(b, name) for b in blocks]
-            if parts:
-                return np.concatenate(parts)
-            return np.zeros((0, cols) if cols else 0)
-
-        t, pos, lat, lon, alt = (
-            cat("t_s"),
-            cat("pos_enu_m", 3),
-            cat("lat_deg"),
-            cat("lon_deg"),
-            cat("alt_m"),
-        )
-        vel = cat("vel_enu_mps", 3)
         wind = a[:, 8:11]
         leg = a[:, 18].astype(np.int64)
         pts = np.asarray(self.plan.waypoints_m, dtype=np.float64)
@@ -518,13 +506,13 @@ class _Flight:
         return FlownTrack(
             t_s=t,
             pos_enu_m=pos,
-            lat_deg=lat,
-            lon_deg=lon,
-            alt_m=alt,
+            lat_deg=whole.lat_deg,
+            lon_deg=whole.lon_deg,
+            alt_m=whole.alt_m,
             vel_enu_mps=vel,
             air_vel_enu_mps=vel - wind,
             airspeed_mps=a[:, 11].copy(),
-            attitude_rad=cat("attitude_rad", 3),
+            attitude_rad=whole.attitude_rad,
             nav_pos_enu_m=a[:, 15:18].copy(),
             leg=leg,
             cross_track_m=cross,
@@ -534,7 +522,7 @@ class _Flight:
             output_hz=self.sc.flight.output_hz,
             waypoints_m=pts.copy(),
             wind_enu_mps=wind.copy(),
-            gnss_t_s=fx[:, 0] - (a[0, 0] if len(a) else 0.0),
+            gnss_t_s=fx[:, 0] - a[0, 0],
             gnss_enu_m=fx[:, 1:4].copy(),
             speed_mps=self.speed,
             altitude_m=self.alt,

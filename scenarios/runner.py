@@ -39,7 +39,6 @@ from planning.api import DEFAULT_METHOD
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
-from telemetry.geo import track_geodetic
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
 
@@ -139,45 +138,33 @@ def ideal_flight(
 
 
 def _jsbsim_flyer(
+    scenario: Scenario,
     flight_options: Any,
     airframe: str | None,
-    on_samples: Callable[[TrackBlock], None] | None = None,
-) -> Flyer:
-    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it;
-    ``on_samples`` goes to ``fly``.
+    on_samples: Callable[[TrackBlock], None] | None,
+) -> tuple[Flyer, str]:
+    """``flightsim.fly`` (JSBSim), imported on first use so the ideal flyer never loads it, and
+    the name of the airframe it will fly (checked: one line if unknown); ``on_samples`` goes
+    to ``fly``.
 
     An ``airframe`` override goes into the flight options too, so a bad name is reported
     against ``--airframe`` (the scenario carries it as well, for the logs)."""
-    from flightsim.simulate import fly
-
-    options = _flight_options(flight_options, airframe)
-
-    def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
-        track: FlownTrack = fly(p, s, options, rng, on_samples=on_samples)
-        return track
-
-    return flyer
-
-
-def _flight_options(flight_options: Any, airframe: str | None) -> Any:
     try:
-        from flightsim.simulate import FlyOptions
+        from flightsim.simulate import FlyOptions, fly, resolve_airframe
     except (ImportError, AttributeError) as exc:
         raise InputError(
             f"--airframe: the JSBSim flight simulation cannot be loaded ({exc}); "
             f"use --airframe {IDEAL_AIRFRAME} for the perfect flyer"
         ) from None
-    base = flight_options if flight_options is not None else FlyOptions()
-    if airframe is not None and getattr(base, "airframe", None) is None:
-        base = dataclasses.replace(base, airframe=airframe)
-    return base
+    options = flight_options if flight_options is not None else FlyOptions()
+    if airframe is not None and getattr(options, "airframe", None) is None:
+        options = dataclasses.replace(options, airframe=airframe)
 
+    def flyer(p: Plan, s: Scenario, rng: np.random.Generator) -> FlownTrack:
+        track: FlownTrack = fly(p, s, options, rng, on_samples=on_samples)
+        return track
 
-def _airframe_flown(flight_options: Any, airframe: str | None, scenario: Scenario) -> str:
-    """The name of the airframe ``flightsim.fly`` will fly (checked: one line if unknown)."""
-    from flightsim.simulate import resolve_airframe
-
-    return str(resolve_airframe(scenario, _flight_options(flight_options, airframe)).name)
+    return flyer, str(resolve_airframe(scenario, options).name)
 
 
 def run(
@@ -256,9 +243,10 @@ def run(
         if airframe == IDEAL_AIRFRAME:
             flyer = ideal_flight
         else:
-            airframe = _airframe_flown(options.flight_options, options.airframe, scenario)
             on_samples = stream.add if worker is not None else None
-            flyer = _jsbsim_flyer(options.flight_options, options.airframe, on_samples)
+            flyer, airframe = _jsbsim_flyer(
+                scenario, options.flight_options, options.airframe, on_samples
+            )
     setup = TelemetrySetup(
         scenario,
         p,
@@ -329,13 +317,16 @@ class _Stream:
 
     def __init__(self, worker: Any) -> None:
         self._worker = worker
-        self.used = False
         self._sent = 0  # samples handed on during the flight
+
+    @property
+    def used(self) -> bool:
+        """The worker has the run (still, after :meth:`finish`: it did it)."""
+        return self._worker is not None
 
     def begin(self, setup: TelemetrySetup) -> None:
         if self._worker is not None:
             self._guard(self._worker.begin, setup)
-            self.used = self._worker is not None
 
     def add(self, block: TrackBlock) -> None:
         if self._worker is not None:
@@ -364,7 +355,6 @@ class _Stream:
         except WorkerError as exc:
             warnings.warn(f"{exc}; measuring after the flight instead", stacklevel=2)
             self._worker = None
-            self.used = False
             return None
 
 
@@ -375,14 +365,6 @@ def _streams(options: RunOptions) -> bool:
     from scenarios import telemetry_worker
 
     return options.telemetry == "worker" or telemetry_worker.can_stream()
-
-
-def track_arrays(scenario: Scenario, track: FlownTrack) -> TrackBlock:
-    """The sinks' view of a track, with geodetic coordinates filled in if the flyer left NaNs."""
-    lat, lon, alt = track_geodetic(
-        scenario.area, track.pos_enu_m, track.lat_deg, track.lon_deg, track.alt_m
-    )
-    return dataclasses.replace(track.block(0), lat_deg=lat, lon_deg=lon, alt_m=alt)
 
 
 def _not_flown_summary(scenario: Scenario, p: Plan, airframe: str) -> dict[str, Any]:

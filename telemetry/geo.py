@@ -5,10 +5,13 @@ Geodetic conversions go through :mod:`flightsim.geodesy` (the pymap3d seam).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 
 from flightsim.geodesy import enu_to_geodetic
+from flightsim.track import TrackBlock
 from scenarios.model import Area
 
 Geodetic = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
@@ -37,6 +40,13 @@ def track_geodetic(
     if np.all(np.isfinite(lat_deg)) and np.all(np.isfinite(lon_deg)) and np.all(np.isfinite(alt_m)):
         return lat_deg, lon_deg, alt_m
     return geodetic(area, pos_enu_m)
+
+
+def with_geodetic(area: Area, block: TrackBlock) -> TrackBlock:
+    """``block`` with its geodetic arrays filled in (see :func:`track_geodetic`): what the
+    sinks take."""
+    lat, lon, alt = track_geodetic(area, block.pos_enu_m, block.lat_deg, block.lon_deg, block.alt_m)
+    return dataclasses.replace(block, lat_deg=lat, lon_deg=lon, alt_m=alt)
 
 
 def circle_xy(cx: float, cy: float, radius_m: float, n: int = 72) -> NDArray[np.float64]:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -146,22 +147,22 @@ Cover = Callable[[NDArray[np.float64], NDArray[np.float64], int], NDArray[np.flo
 
 
 class _Buffer:
-    """A growing 1-D float array (amortised doubling)."""
+    """A growing array of rows (amortised doubling): ``(N,)``, or ``(N, *row)``."""
 
-    def __init__(self) -> None:
-        self.data = np.empty(1024)
+    def __init__(self, *row: int, dtype: type = np.float64) -> None:
+        self.data: NDArray[Any] = np.empty((1024, *row), dtype=dtype)
         self.n = 0
 
-    def extend(self, values: NDArray[np.float64]) -> None:
+    def extend(self, values: NDArray[Any]) -> None:
         m = self.n + len(values)
         if m > len(self.data):
-            grown = np.empty(max(m, 2 * len(self.data)))
+            grown = np.empty((max(m, 2 * len(self.data)), *self.data.shape[1:]), self.data.dtype)
             grown[: self.n] = self.data[: self.n]
             self.data = grown
         self.data[self.n : m] = values
         self.n = m
 
-    def view(self) -> NDArray[np.float64]:
+    def view(self) -> NDArray[Any]:
         return self.data[: self.n]
 
 
@@ -194,12 +195,10 @@ class LinkMeter:
         k = len(names)
         self._t = _Buffer()
         self._s = _Buffer()
-        self._pos: list[NDArray[np.float64]] = []
-        self._snr: list[NDArray[np.float64]] = []
-        self._los: list[NDArray[np.bool_]] = []
+        self._snr = _Buffer(k)
+        self._los = _Buffer(k, dtype=np.bool_)
         self._rows: list[LinkRows] = []
-        self._last_pos = np.zeros((0, 3))
-        self._last_snr = np.zeros((0, k))
+        self._last_pos = np.zeros((0, 3))  # the sample before the next block's
         self._n = 0  # samples fed
         self._done = 0  # rows final
         self._lo: list[float] = []  # merged covered intervals in u
@@ -256,15 +255,13 @@ class LinkMeter:
         first = self._n - len(self._last_pos)  # track index of window[0]
         self._t.extend(t)
         self._s.extend(s)
-        self._pos.append(pos)
-        self._snr.append(snr)
-        self._los.append(np.asarray(sample.los, dtype=np.bool_).reshape(len(pos), k))
+        self._snr.extend(snr)
+        self._los.extend(np.asarray(sample.los, dtype=np.bool_).reshape(len(pos), k))
         self._n += len(pos)
         if len(window) >= 2:
-            snr_window = np.concatenate([self._last_snr, snr])
-            for a, b in self._cover(window, snr_window, first):
+            for a, b in self._cover(window, self._snr.view()[first:], first):
                 self._merge(float(a), float(b))
-        self._last_pos, self._last_snr = pos[-1:], snr[-1:]
+        self._last_pos = pos[-1:]
         return self._final_rows(self._n - 1)
 
     def finish(self) -> tuple[LinkRows, LinkTrace]:
@@ -274,7 +271,7 @@ class LinkMeter:
         if self._n == 0:
             raise ValueError("positions must have shape (N, 3) with N >= 1, got (0, 3)")
         if self._n == 1:
-            for a, b in self._cover(self._last_pos, self._last_snr, 0):
+            for a, b in self._cover(self._last_pos, self._snr.view(), 0):
                 self._merge(float(a), float(b))
         last = self._final_rows(self._n)
         self._finished = True
@@ -294,15 +291,14 @@ class LinkMeter:
             )  # fmt: skip
             last = dataclasses.replace(last, outages=(*last.outages, self._outages[-1]))
         rows = self._rows
-        k = len(self.names)
         trace = LinkTrace(
             model=self.model,
             station_names=self.names,
             min_snr_db=self.min_snr_db,
             t_s=t.copy(),
             s_m=s.copy(),
-            snr_db=np.concatenate(self._snr, axis=0).reshape(self._n, k),
-            los=np.concatenate(self._los, axis=0).reshape(self._n, k),
+            snr_db=self._snr.view().copy(),
+            los=self._los.view().copy(),
             best_station=np.concatenate([r.best_station for r in rows]),
             best_snr_db=np.concatenate([r.best_snr_db for r in rows]),
             serving_station=np.concatenate([r.serving_station for r in rows]),
@@ -368,7 +364,7 @@ class LinkMeter:
             chord_cov = np.zeros(max(len(idx) - 1, 0), dtype=np.bool_)
         first = i0 - w0
         t = t_all[w0:i1]
-        snr = self._snr_rows(w0, i1)
+        snr = self._snr.view()[w0:i1]
         if k:
             best = np.argmax(snr, axis=1).astype(np.int64)
             best_snr = snr[np.arange(len(snr)), best]
@@ -409,21 +405,6 @@ class LinkMeter:
         self._rows.append(rows)
         self._done = i1
         return rows
-
-    def _snr_rows(self, a: int, b: int) -> NDArray[np.float64]:
-        """SNR rows ``a:b`` (from the newest blocks)."""
-        k = len(self.names)
-        out: list[NDArray[np.float64]] = []
-        end = self._n
-        for block in reversed(self._snr):
-            start = end - len(block)
-            if end <= a:
-                break
-            if start < b:
-                out.append(block[max(a - start, 0) : b - start])
-            end = start
-        out.reverse()
-        return np.concatenate(out, axis=0) if out else np.zeros((0, k))
 
 
 def _at(u: float, values: NDArray[np.float64]) -> float:

@@ -243,9 +243,13 @@ class _FlownPath:
 
 
 class SampleLink(Protocol):
-    """The per-sample link arrays the messages need, for some rows of a track: a
-    :class:`~telemetry.records.LinkTrace` (all of them) or a
-    :class:`~telemetry.link.LinkRows` (some)."""
+    """The per-sample link arrays the messages need, for some rows of a track, and the outages
+    known with them: a :class:`~telemetry.records.LinkTrace` (all of them) or a
+    :class:`~telemetry.link.LinkRows` (some, and the outages that ended by the newest sample
+    fed to the meter)."""
+
+    @property
+    def outages(self) -> Sequence[FlownOutage]: ...
 
     @property
     def snr_db(self) -> NDArray[np.float64]: ...
@@ -273,7 +277,7 @@ def run_messages(
 ) -> Iterator[tuple[int, str, Message]]:
     """Every message of a finished run's log (see :class:`RunMessages`), in one go."""
     stream = RunMessages(scenario, plan_json, trace.station_names, trace.min_snr_db, fix_every)
-    yield from stream.rows(track, trace, trace.outages, last=True)
+    yield from stream.rows(track, trace, last=True)
     yield from stream.end(summary)
 
 
@@ -287,7 +291,7 @@ class RunMessages:
     of the flown path on ``/scene``. At each outage's end: ``/link/outage``. First ``/plan``
     and the static ``/scene``; last ``/summary`` (when given).
 
-    :meth:`rows` takes the next samples (their track and link rows, and the outages that
+    :meth:`rows` takes the next samples (their track and link rows, with the outages that
     became known with them); :meth:`end` closes the run. Fed in any blocks, the messages are
     the same, in the same order.
     """
@@ -322,15 +326,14 @@ class RunMessages:
         self,
         track: TrackBlock,
         link: SampleLink,
-        outages: Sequence[FlownOutage] = (),
         last: bool = False,
     ) -> Iterator[tuple[int, str, Message]]:
         """The messages of the next samples: ``track`` and ``link`` hold their rows (the same
-        number), ``outages`` the outages known now (ended by the newest sample fed to the
-        meter); ``last``: these rows end the track."""
+        number) and ``link.outages`` the outages known now; ``last``: these rows end the
+        track."""
         if self._ended:
             raise RuntimeError("RunMessages: rows after end")
-        self._pending.extend(outages)
+        self._pending.extend(link.outages)
         t = track.t_s
         m = len(t)
         if self._t0 is None:

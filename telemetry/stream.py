@@ -16,7 +16,6 @@ last (a log cut short has none: its flight's end is unknown).
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import time
 from dataclasses import dataclass, field
@@ -29,7 +28,7 @@ from flightsim.track import TrackBlock
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
-from telemetry.geo import track_geodetic
+from telemetry.geo import with_geodetic
 from telemetry.link import LinkMeter, LinkRows
 from telemetry.messages import RunMessages
 from telemetry.records import LinkTrace, Verdict
@@ -172,10 +171,7 @@ class RunTelemetry:
         if not block.n:
             return
         t0 = time.perf_counter()
-        lat, lon, alt = track_geodetic(
-            self._setup.scenario.area, block.pos_enu_m, block.lat_deg, block.lon_deg, block.alt_m
-        )
-        arrays = dataclasses.replace(block, lat_deg=lat, lon_deg=lon, alt_m=alt)
+        arrays = with_geodetic(self._setup.scenario.area, block)
         held = arrays if self._held is None else TrackBlock.concat([self._held, arrays])
         rows = self._meter.add(block.t_s, block.pos_enu_m)
         self._measure_s += time.perf_counter() - t0
@@ -250,7 +246,7 @@ class RunTelemetry:
     def _write(self, track: TrackBlock, rows: LinkRows, final: bool = False) -> None:
         t0 = time.perf_counter()
         if self._log is not None and self._messages is not None:
-            self._log.write(self._messages.rows(track, rows, rows.outages, last=final))
+            self._log.write(self._messages.rows(track, rows, last=final))
         t1 = time.perf_counter()
         if self._rrd is not None:
             self._rrd.rows(track, rows)

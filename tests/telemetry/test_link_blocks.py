@@ -106,9 +106,8 @@ def test_blocks_give_the_whole_tracks_trace(
     # the rows handed out on the way are the trace's rows, and its outages and handovers
     # come out as they become known, each once
     assert [r.start for r in rows] == list(np.cumsum([0] + [r.n for r in rows[:-1]]))
-    for f in ("t_s", "s_m", "snr_db", "best_station", "best_snr_db", "serving_station"):
-        assert np.array_equal(np.concatenate([getattr(r, f) for r in rows]), getattr(whole, f))
-    for f in ("connected", "outage_s"):
+    per_sample = ("t_s", "s_m", "snr_db", "best_station", "best_snr_db", "serving_station")
+    for f in (*per_sample, "connected", "outage_s"):
         assert np.array_equal(np.concatenate([getattr(r, f) for r in rows]), getattr(whole, f))
     assert tuple(o for r in rows for o in r.outages) == whole.outages
     assert tuple(h for r in rows for h in r.handovers) == whole.handovers
@@ -122,10 +121,7 @@ def test_a_meter_refuses_use_after_finish(scenario: Scenario) -> None:
     track = _track(0, 0.0)
     meter.add(track.t_s, track.pos_enu_m)
     meter.finish()
-    for call in (lambda: meter.add(track.t_s, track.pos_enu_m), meter.finish):
-        try:
-            call()
-        except RuntimeError as exc:
-            assert "after finish" in str(exc) or "twice" in str(exc)
-        else:
-            raise AssertionError("a finished meter accepted more")
+    with pytest.raises(RuntimeError, match="add after finish"):
+        meter.add(track.t_s, track.pos_enu_m)
+    with pytest.raises(RuntimeError, match="finish twice"):
+        meter.finish()

@@ -208,12 +208,11 @@ def test_bad_or_missing_log_is_one_line_exit_2(
 
 
 def test_fast_and_dict_encodings_agree(run_dir) -> None:
-    from scenarios.runner import track_arrays
-    from telemetry.geo import quaternion_enu
+    from telemetry.geo import quaternion_enu, with_geodetic
     from telemetry.messages import _dict_sample, _sample_texts
 
     result, _ = run_dir
-    arrays = track_arrays(result.scenario, result.track)
+    arrays = with_geodetic(result.scenario.area, result.track.block(0))
     quat = quaternion_enu(arrays.attitude_rad)
     n = result.track.n
     t_ns = [1234 + 50_000_000 * i for i in range(n)]

@@ -199,7 +199,7 @@ def test_recording_matches_the_archetype_api(run_dir, scenario, tmp_path: Path) 
     """The record batches write exactly the chunks rerun's archetype API writes: the same
     entities, component descriptors, Arrow types and values (static and timed, events, a
     3GPP run with handovers, a run without coverage and a recording without a plan)."""
-    from scenarios.runner import track_arrays
+    from telemetry.geo import with_geodetic
     from telemetry.rerun_log import write_recording
     from tests.telemetry.rerun_reference import write_reference
 
@@ -209,7 +209,7 @@ def test_recording_matches_the_archetype_api(run_dir, scenario, tmp_path: Path) 
         args = (
             result.scenario,
             waypoints if keep_plan else waypoints[:0],
-            track_arrays(result.scenario, result.track),
+            with_geodetic(result.scenario.area, result.track.block(0)),
             result.trace,
         )
         kw = {"max_disconnect_s": result.plan.max_disconnect_s, "summary": result.summary}
