@@ -43,16 +43,16 @@ from planning import plan  # noqa: E402
 from scenarios import library  # noqa: E402
 from scenarios.errors import TetherError  # noqa: E402
 from scenarios.model import Scenario  # noqa: E402
-from scenarios.runner import (  # noqa: E402
+from telemetry.geo import with_geodetic  # noqa: E402
+from telemetry.records import LinkTrace  # noqa: E402
+from tether.run import (  # noqa: E402
     RunOptions,
     RunResult,
     ideal_flight,
     rng_streams,
     run,
 )
-from scenarios.telemetry_worker import shutdown  # noqa: E402
-from telemetry.geo import with_geodetic  # noqa: E402
-from telemetry.records import LinkTrace  # noqa: E402
+from tether.worker import shutdown  # noqa: E402
 
 TARGET_PCT = 25.0
 

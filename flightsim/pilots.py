@@ -15,13 +15,12 @@ plan that brakes for each corner and stops at the finish, and a cross-track corr
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import NamedTuple
 
 import numpy as np
 
-from flightsim.airframes import G_MPS2, Airframe, get_airframe
+from flightsim.airframes import G_MPS2, Airframe
 from flightsim.control import FixedWingAutopilot, MultirotorController
 from flightsim.guidance import (
     Fillet,
@@ -34,7 +33,6 @@ from flightsim.guidance import (
     l1_length_m,
     leg_frame,
 )
-from planning.api import PlanOptions
 
 
 class Sensed(NamedTuple):
@@ -95,17 +93,6 @@ def corner_radius_m(airframe: Airframe, ground_speed_mps: float) -> float:
     if airframe.kind == "fixed-wing":
         return planned_turn_radius_m(airframe, ground_speed_mps)
     return 0.0
-
-
-def with_corner_radius(options: PlanOptions, airframe: str, speed_mps: float) -> PlanOptions:
-    """``options`` with the flyable planner's turn radius filled from ``airframe`` (a registry
-    name, or ``"ideal"`` for the perfect flyer: 0) unless the caller already set one."""
-    if options.flyable.turn_radius_m is not None:
-        return options
-    radius = 0.0 if airframe == "ideal" else corner_radius_m(get_airframe(airframe), speed_mps)
-    return dataclasses.replace(
-        options, flyable=dataclasses.replace(options.flyable, turn_radius_m=radius)
-    )
 
 
 class FixedWingPilot:

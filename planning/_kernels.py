@@ -11,11 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
-#: A point within this distance outside a disk still counts as covered. It absorbs rounding
-#: (a bend placed on a circle lands a few nanometres off it) and nothing else.
-COVER_TOL_M = 1e-7
-#: Covered intervals closer than this are merged (rounding where two disks touch).
-MERGE_TOL_M = 1e-9
+from scenarios.coverage import COVER_TOL_M, MERGE_TOL_M
 
 
 @njit(cache=True)

@@ -4,7 +4,7 @@ Every planner's output is re-verified here, and telemetry judges ideally flown t
 same code. Nothing is sampled: covered intervals come from solving each segment against each
 disk; runs are carried across vertices.
 
-Definitions (``shared/notes/problem.md``): an *outage run* is a maximal uncovered stretch of the
+Definitions (``docs/problem.md``): an *outage run* is a maximal uncovered stretch of the
 path; the runs at the start and at the finish count like any other. A *connected stretch* is a
 maximal covered one. A covered stretch shorter than :data:`GRAZE_M` is a *grazing contact*: it
 ends a run mathematically, but no real flight would keep a link through it, so it is reported.
@@ -18,10 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planning._kernels import COVER_TOL_M, MERGE_TOL_M, buffers, segment_cover
+from planning._kernels import buffers, segment_cover
+from scenarios.coverage import COVER_TOL_M, GRAZE_M, MERGE_TOL_M
 
-#: A connected stretch shorter than this (metres) is reported as a grazing contact.
-GRAZE_M = 0.05
 #: Slack (metres) when comparing a run with a limit: absorbs rounding, nothing more.
 LENGTH_TOL_M = 1e-6
 #: Covered intervals closer than :data:`MERGE_TOL_M` (1 nm) are one: a vertex on a circle must

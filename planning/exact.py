@@ -1,6 +1,6 @@
 """``exact``: the continuous shortest path under the outage limit (no grid).
 
-Why a finite graph is enough (``shared/notes/problem.md``, "Continuous optimum"): inside
+Why a finite graph is enough (``docs/problem.md``, "The continuous optimum"): inside
 coverage and inside an outage a bend can be straightened without lengthening any outage run,
 so an optimal path is a polyline whose bends lie on coverage circles (circle-circle
 intersections included). Every bend is covered, so the outage counter resets at every node.

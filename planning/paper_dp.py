@@ -8,7 +8,7 @@ path is read back through the predecessor array ``Pi``.
 Faithful, including its flaws, with two readings made explicit:
 
 * lines 18-19 test the outage bound alone (the printed ``AND C[i][j] = 1`` would forbid ever
-  entering an uncovered point; see ``shared/notes/problem.md``);
+  entering an uncovered point; see ``docs/problem.md``);
 * the "accurate uncovered distance" improvement is used in its exact form: each step's
   covered intervals are solved from the segment/disk geometry, the run entering the step is
   extended by its uncovered prefix, every gap inside the step must fit the limit, and the run

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.link import coverage_radius_m
+from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
 
 
@@ -40,20 +40,6 @@ class Problem:
     @property
     def r(self) -> NDArray[np.float64]:
         return np.ascontiguousarray(self.disks_m[:, 2])
-
-
-def coverage_disks(scenario: Scenario) -> NDArray[np.float64]:
-    """``(K, 3)`` array of ``(x_m, y_m, radius_m)`` at the scenario's altitude."""
-    link, uav = scenario.link, scenario.uav
-    rows = [
-        (
-            st.x_m,
-            st.y_m,
-            coverage_radius_m(link.ref_snr_db, link.min_snr_db, uav.altitude_m, st.height_m),
-        )
-        for st in scenario.stations
-    ]
-    return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
 def problem_from(scenario: Scenario) -> Problem:

@@ -1,6 +1,7 @@
-"""Scenario files (typed records read from TOML) and the plan -> fly -> measure -> log runner.
+"""The ground every stage stands on: scenario records, the strict TOML reader, the bundled
+scenario files, coverage (radius, disks, the shared radio tolerances) and the one error
+hierarchy.
 
-Layering (imports point one way): ``scenarios.model`` and ``scenarios.errors`` sit at the
-bottom and import nothing of Tether; ``planning`` builds on them; ``flightsim`` on planning's
-records; ``telemetry`` on both; ``scenarios.runner`` and ``scenarios.cli`` sit on top.
+It imports nothing else of Tether; ``planning``, ``flightsim``, ``telemetry`` and the
+application ``tether`` build on it, in that order (``make lint`` enforces it).
 """

@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from planning._kernels import COVER_TOL_M
+from scenarios.coverage import COVER_TOL_M
 
 
 @njit(cache=True)

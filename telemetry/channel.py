@@ -35,8 +35,8 @@ front-to-back limits, 8 dBi peak) pointed at the station's ``azimuth_deg`` and t
 ``downtilt_deg``. With free space the sector pattern is applied relative to its peak
 (``ref_snr_db`` already holds the gains) and crossings are then interpolated, not exact.
 
-Formulas (d in m, f_c in GHz, h = UAV height above ground in m; verified against the TR's
-tables, see ``../shared/notes/channel-models.md``):
+Formulas (d in m, f_c in GHz, h = UAV height above ground in m; verified against the
+tables of TR 36.777 Annex B, and across independent ports of it):
 
 - LoS probability: 1 if ``d_2D <= d1`` else ``d1/d_2D + exp(-d_2D/p1) (1 - d1/d_2D)``.
   RMa-AV: 1 for h > 40; for 10 < h <= 40 ``p1 = max(15021 log10 h - 16053, 1000)``,
@@ -65,7 +65,7 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.link import max_range_m
+from scenarios.coverage import max_range_m
 from scenarios.model import Link, Scenario, Station
 from telemetry import _kernels
 

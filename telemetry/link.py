@@ -35,6 +35,13 @@ from telemetry.channel import LinkModel, LinkSample, Sampler, margin_intervals, 
 from telemetry.records import FlownOutage, FlownStretch, Handover, LinkTrace
 
 
+def warm_up() -> None:
+    """Load the link measurement's kernels (from numba's cache, or compile them), so that the
+    first measurement does not pay for it (the telemetry worker calls this while the flight is
+    still being planned)."""
+    _kernels.warm_up()
+
+
 def station_names(scenario: Scenario) -> tuple[str, ...]:
     """Each station's name, ``GBS<i>`` (1-based) where the scenario leaves it empty."""
     return tuple(s.name or f"GBS{i + 1}" for i, s in enumerate(scenario.stations))

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flightsim.track import TrackBlock
-from planning.problem import coverage_disks
+from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, quaternion_enu
 from telemetry.records import FlownOutage, LinkTrace

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planning.problem import coverage_disks
+from scenarios.coverage import coverage_disks
 from scenarios.errors import InputError
 from telemetry.review import Review
 

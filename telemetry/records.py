@@ -13,7 +13,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.checker import GRAZE_M
+from scenarios.coverage import GRAZE_M
 
 #: Slack (seconds) when comparing a flown outage with ``tau_max`` or a stretch with
 #: ``tau_min``: absorbs floating-point rounding, nothing more (1 us = 50 um at 50 m/s).

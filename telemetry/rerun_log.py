@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from rerun.chunk import Chunk, RrdReader
 
 from flightsim.track import TrackBlock
-from planning.problem import coverage_disks
+from scenarios.coverage import coverage_disks
 from scenarios.errors import InputError
 from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic

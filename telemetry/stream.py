@@ -6,7 +6,7 @@ at a time.
 block) and passes each block along ``LinkMeter -> RunMessages -> LogWriter`` and
 ``RecordingWriter``; :meth:`RunTelemetry.finish` judges the run and closes both logs. However
 the track is cut into blocks, the trace, the summary and the logs' messages are the same
-(tests compare). ``scenarios.telemetry_worker`` runs one in a second process, beside the
+(tests compare). ``tether.worker`` runs one in a second process, beside the
 flight, so that a run's logs are done soon after its flight.
 
 The MCAP log's ``tether.run`` metadata record is written first, so it holds what is known
@@ -40,7 +40,7 @@ class TelemetrySetup:
     """What a run's telemetry needs before the first sample (picklable: it goes to a worker).
 
     ``airframe``: the name the logs give the flyer; ``link_rng``: the link's random stream
-    (see ``scenarios.runner.rng_streams``); ``mcap_path``/``rrd_path``: the files to write
+    (see ``tether.run.rng_streams``); ``mcap_path``/``rrd_path``: the files to write
     (``None``: that log is not written)."""
 
     scenario: Scenario

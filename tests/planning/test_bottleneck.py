@@ -92,7 +92,7 @@ def test_infeasible_exactly_below_the_smallest_feasible_limit(seed: int, k: int)
 
 
 def test_cli_names_the_smallest_limit_when_infeasible(capsys: pytest.CaptureFixture[str]) -> None:
-    from scenarios.cli import main
+    from tether.cli import main
 
     assert main(["plan", "paper/map2", "--max-disconnect-s", "1"]) == 3
     out = capsys.readouterr().out
@@ -106,7 +106,7 @@ def test_cli_json_carries_the_smallest_limit(
 ) -> None:
     import json
 
-    from scenarios.cli import main
+    from tether.cli import main
 
     assert main(["plan", "paper/map2", "--method", method, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

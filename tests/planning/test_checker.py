@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planning.checker import GRAZE_M, check_path
-from planning.link import coverage_radius_m, free_space_snr_db, max_range_m
+from planning.checker import check_path
+from scenarios.coverage import GRAZE_M, coverage_radius_m, free_space_snr_db, max_range_m
 
 UNIT = np.array([[0.0, 0.0, 1.0]])
 

@@ -168,7 +168,7 @@ def test_unknown_name_is_one_clear_error() -> None:
 
 def _tether(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "scenarios.cli", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=120
     )
 
 

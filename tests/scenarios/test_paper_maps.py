@@ -1,6 +1,6 @@
 """The reconstructed paper maps honour every fact the paper's text states about them.
 
-The facts are listed in ``shared/notes/problem.md`` and in the scenario files' headers. The
+The facts are listed in ``docs/problem.md`` and in the scenario files' headers. The
 paper's figures come from its own DP, so the facts about path shapes are checked on
 ``paper-dp`` with the paper's settings (n_r = 3, cell = one time unit = 50 m).
 """
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from planning import plan
-from planning.problem import coverage_disks
 from scenarios import library
+from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
 
 UNIT_S = 1.0  # one time unit is one second of flight

@@ -14,7 +14,7 @@ import rerun as rr
 from numpy.typing import NDArray
 
 from flightsim.track import TrackBlock
-from planning.problem import coverage_disks
+from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, geodetic
 from telemetry.records import LinkTrace

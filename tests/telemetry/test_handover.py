@@ -13,8 +13,7 @@ from hypothesis import strategies as st
 from scenarios.model import Scenario, Station, load_text
 from telemetry._kernels import serving_cells
 from telemetry.link import evaluate, measure_samples
-
-from .conftest import SCENARIO_TOML, polyline_track
+from tests.helpers import SCENARIO_TOML, polyline_track
 
 V, H = 50.0, 90.0
 #: two stations 600 m apart on the flight line y = 750 m, flown from x = 800 m to 1800 m

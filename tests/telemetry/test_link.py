@@ -9,11 +9,10 @@ from hypothesis import strategies as st
 
 from flightsim.track import ideal_track
 from planning.checker import PathCheck, check_path
-from planning.problem import coverage_disks
+from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
 from telemetry.link import evaluate, measure_samples
-
-from .conftest import polyline_track
+from tests.helpers import polyline_track
 
 V, H = 50.0, 90.0
 CM = 0.01
@@ -55,8 +54,7 @@ def test_no_rounding_sized_runs_where_a_chord_ends_on_a_circle() -> None:
     """A segment whose length rounds differently in hypot and sqrt once showed a ~1e-13 m
     outage in the checker at its end; checker and flown measure now agree there."""
     from scenarios.model import load_text
-
-    from .conftest import SCENARIO_TOML
+    from tests.helpers import SCENARIO_TOML
 
     s = load_text(SCENARIO_TOML, "test")
     wp = np.array([(0.0, 0.0), (356.52923175714, 1084.75)])

@@ -12,8 +12,7 @@ from hypothesis import strategies as st
 from scenarios.model import Scenario
 from telemetry.link import LinkMeter, LinkRows, evaluate
 from telemetry.records import LinkTrace
-
-from .conftest import polyline_track
+from tests.helpers import polyline_track
 
 V, H = 50.0, 90.0
 #: link models and settings with outages, overlapping coverage (handovers) or both

@@ -13,11 +13,11 @@ from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import Writer
 
-from scenarios.cli import main
 from scenarios.errors import InputError
 from telemetry.mcap_log import read_log
 from telemetry.review import review_log
 from telemetry.schemas import CHANNELS
+from tether.cli import main
 
 from .jsonschema_lite import errors
 
@@ -235,7 +235,7 @@ def test_fast_and_dict_encodings_agree(run_dir) -> None:
 def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:
     import dataclasses
 
-    from scenarios.runner import RunOptions, run
+    from tether.run import RunOptions, run
 
     bare = dataclasses.replace(scenario, stations=())
     result = run(

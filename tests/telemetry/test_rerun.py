@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from rerun.chunk import RrdReader
 
-from scenarios.cli import main
+from tether.cli import main
 
 TIMED = (
     "/world/uav",
@@ -120,7 +120,7 @@ def _content(path: Path) -> dict[tuple[str, bool], list[object]]:
 
 
 def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> None:
-    from scenarios.runner import RunOptions, run
+    from tether.run import RunOptions, run
 
     result, out = run_dir
     run(result.scenario, RunOptions(airframe="ideal", out_dir=tmp_path, write_mcap=False))
@@ -177,7 +177,7 @@ def _chunks(path: Path, blueprint: bool = False) -> dict[tuple[str, bool], list[
 
 def _map2_3gpp_run(tmp_path: Path):
     from scenarios import library
-    from scenarios.runner import RunOptions, run
+    from tether.run import RunOptions, run
 
     sc = library.load("paper/map2").with_changes("link", model="3gpp-uma-av")
     return run(sc, RunOptions(airframe="ideal", out_dir=tmp_path / "map2"))
@@ -187,7 +187,7 @@ def _no_coverage_run(tmp_path: Path, scenario):
     """The test scenario with every station too weak to cover anything at altitude: no
     coverage circles, one outage over the whole flight."""
     from scenarios.model import load_text
-    from scenarios.runner import RunOptions, run
+    from tether.run import RunOptions, run
 
     text = scenario.text.replace("ref_snr_db = 80.0", "ref_snr_db = 10.0")
     text = text.replace("max_disconnect_s = 12.0", "max_disconnect_s = 1000.0")

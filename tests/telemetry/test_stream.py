@@ -12,13 +12,13 @@ import pytest
 from rerun.chunk import RrdReader
 
 from planning import plan
-from scenarios.cli import main
 from scenarios.model import Scenario
-from scenarios.runner import RunOptions, ideal_flight, rng_streams, run
 from telemetry.mcap_log import read_log
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
+from tests.helpers import SCENARIO_TOML
+from tether.cli import main
+from tether.run import RunOptions, ideal_flight, rng_streams, run
 
-from .conftest import SCENARIO_TOML
 from .test_link_blocks import _same
 
 
@@ -122,7 +122,7 @@ def test_a_log_that_cannot_be_written_is_one_line_before_the_flight(
 
 
 def test_a_dead_worker_is_reported(scenario: Scenario) -> None:
-    from scenarios.telemetry_worker import TelemetryWorker, WorkerError
+    from tether.worker import TelemetryWorker, WorkerError
 
     w = TelemetryWorker()
     try:
@@ -139,7 +139,7 @@ def test_a_dead_worker_is_reported(scenario: Scenario) -> None:
 def test_a_worker_lost_mid_flight_leaves_the_run_to_measure_after_it(
     scenario: Scenario, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from scenarios import telemetry_worker
+    from tether import worker as telemetry_worker
 
     sc = scenario.with_changes("uav", airframe="c172x")
     inline = run(sc, RunOptions(out_dir=tmp_path / "inline"))
@@ -166,7 +166,7 @@ def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
 ) -> None:
     """The run's process goes away mid-flight: the worker closes both logs with the samples it
     had; the log reads whole, with no /summary and no flight end."""
-    from scenarios.telemetry_worker import TelemetryWorker
+    from tether.worker import TelemetryWorker
 
     p = plan(scenario)
     track = ideal_flight(p, scenario)
@@ -191,7 +191,7 @@ def test_the_worker_stays_in_step_after_a_failed_run_and_a_run_given_up_on(
 ) -> None:
     """Each run gets its own answer: not a failed run's, not one abandoned mid-wait."""
     from scenarios.errors import InputError
-    from scenarios.telemetry_worker import TelemetryWorker
+    from tether.worker import TelemetryWorker
 
     p = plan(scenario)
     track = ideal_flight(p, scenario)

@@ -9,8 +9,7 @@ from planning import plan
 from scenarios.model import Scenario
 from telemetry.link import evaluate
 from telemetry.verdict import judge, judge_run, summary
-
-from .conftest import SUMMARY_KEYS, polyline_track
+from tests.helpers import SUMMARY_KEYS, polyline_track
 
 V, H = 50.0, 90.0
 # through the west station's disk, a gap, then the middle one's: one outage of ~ 230 m

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from scenarios import library
-from scenarios.runner import RunOptions, run
-from scenarios.sweep import SweepJob, expand, run_job, run_sweep, summarise, write_rows
+from tether.run import RunOptions, run
+from tether.sweep import SweepJob, expand, run_job, run_sweep, summarise, write_rows
 
 
 def test_expand_is_the_cross_product_in_order(tmp_path: Path) -> None:
@@ -98,7 +98,7 @@ def test_cli_writes_csv_and_json(tmp_path: Path) -> None:
         [
             sys.executable,
             "-m",
-            "scenarios.cli",
+            "tether.cli",
             "sweep",
             "paper/map2",
             "--max-disconnect-s",

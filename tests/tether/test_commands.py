@@ -11,11 +11,10 @@ import pytest
 
 from flightsim.track import FlownTrack
 from planning.records import Plan
-from scenarios.cli import main
 from scenarios.model import Scenario
-from scenarios.runner import RunOptions, ideal_flight, run
-
-from .conftest import SCENARIO_TOML, SUMMARY_KEYS
+from tests.helpers import SCENARIO_TOML, SUMMARY_KEYS
+from tether.cli import main
+from tether.run import RunOptions, ideal_flight, run
 
 
 @pytest.fixture()

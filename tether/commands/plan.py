@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from flightsim.pilots import with_corner_radius
 from planning import PLANNERS, PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.flyable import FlyableOptions
 from planning.records import Plan
-from scenarios.commands._common import (
+from scenarios.model import Scenario
+from tether import exits
+from tether.commands._common import (
     add_scenario_argument,
     finite_float,
     load_scenario,
@@ -17,11 +18,9 @@ from scenarios.commands._common import (
     table,
     with_mission_overrides,
 )
-from scenarios.model import Scenario
+from tether.options import with_corner_radius
 
 HELP = "plan the shortest path that keeps every outage within the limit"
-
-EXIT_INFEASIBLE = 3
 
 
 def add_plan_options(p: argparse.ArgumentParser) -> None:
@@ -165,4 +164,4 @@ def run(args: argparse.Namespace) -> int:
         print_json(p.to_json())
     else:
         print(human(p))
-    return 0 if p.feasible else EXIT_INFEASIBLE
+    return 0 if p.feasible else exits.INFEASIBLE

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from scenarios.commands._common import finite_float, load_scenario, print_json
+from tether.commands._common import finite_float, load_scenario, print_json
 
 HELP = "list the airframes (speed range, turn radius at V)"
 

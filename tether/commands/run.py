@@ -6,7 +6,10 @@ import argparse
 from pathlib import Path
 from typing import get_args
 
-from scenarios.commands._common import (
+from scenarios.model import LinkModel, Scenario
+from telemetry.report import outage_rows, planned_vs_flown, verdict_line
+from tether import exits
+from tether.commands._common import (
     add_flight_options,
     add_scenario_argument,
     load_scenario,
@@ -14,16 +17,12 @@ from scenarios.commands._common import (
     table,
     with_flight_overrides,
 )
-from scenarios.commands.plan import add_plan_options, plan_options_from_args
-from scenarios.model import LinkModel, Scenario
-from scenarios.runner import IDEAL_AIRFRAME, RunOptions, RunResult
-from scenarios.runner import run as run_job
-from telemetry.report import outage_rows, planned_vs_flown, verdict_line
+from tether.commands.plan import add_plan_options, plan_options_from_args
+from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult
+from tether.run import run as run_job
 
 HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, summary.json"
 
-EXIT_INFEASIBLE = 3
-EXIT_FAIL = 4
 LINK_MODELS: tuple[LinkModel, ...] = get_args(LinkModel)
 
 
@@ -55,8 +54,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "(inline), or the worker where there is a core to spare (auto) [default: auto]",
     )
     p.epilog = (
-        f"exit status: 0 pass, {EXIT_INFEASIBLE} the plan is infeasible (nothing flown), "
-        f"{EXIT_FAIL} the flight broke the outage rules or did not complete, 2 bad input"
+        f"exit status: 0 pass, {exits.INFEASIBLE} the plan is infeasible (nothing flown), "
+        f"{exits.FAILED} the flight broke the outage rules or did not complete, 2 bad input"
     )
 
 
@@ -82,7 +81,7 @@ def options_from_args(args: argparse.Namespace, out_dir: Path) -> RunOptions:
 def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     if args.telemetry != "inline" and (args.airframe or scenario.uav.airframe) != IDEAL_AIRFRAME:
-        from scenarios import telemetry_worker
+        from tether import worker as telemetry_worker
 
         telemetry_worker.prestart()  # its imports overlap planning
     out = Path(args.out) if args.out else Path("out") / scenario.name
@@ -92,8 +91,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(human(result))
     if not result.flown:
-        return EXIT_INFEASIBLE
-    return 0 if result.summary["verdict"] == "pass" else EXIT_FAIL
+        return exits.INFEASIBLE
+    return 0 if result.summary["verdict"] == "pass" else exits.FAILED
 
 
 def human(r: RunResult) -> str:

@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from planning.coverage import covered_fraction
-from planning.problem import coverage_disks
 from scenarios import library
-from scenarios.commands._common import load_scenario, print_json, table
+from scenarios.coverage import coverage_disks, covered_fraction
+from tether.commands._common import load_scenario, print_json, table
 
 HELP = "list bundled scenarios or check a scenario file"
 

@@ -9,11 +9,12 @@ import sys
 import pytest
 
 from flightsim.airframes import get_airframe
-from flightsim.pilots import corner_radius_m, with_corner_radius
+from flightsim.pilots import corner_radius_m
 from planning import PlanOptions, plan
 from scenarios import library
 from scenarios.errors import PlanningError
-from scenarios.runner import RunOptions, run
+from tether.options import with_corner_radius
+from tether.run import RunOptions, run
 
 
 def test_corner_radius_comes_from_the_airframe() -> None:
@@ -57,7 +58,7 @@ def test_cli_flyable_plan() -> None:
         [
             sys.executable,
             "-m",
-            "scenarios.cli",
+            "tether.cli",
             "plan",
             "paper/map2",
             "--method",
@@ -79,7 +80,7 @@ def test_cli_flyable_plan() -> None:
         [
             sys.executable,
             "-m",
-            "scenarios.cli",
+            "tether.cli",
             "plan",
             "paper/map2",
             "--method",

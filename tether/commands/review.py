@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from scenarios.commands._common import print_json, table
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from telemetry.review import AGREE_TOL_S, Review, review_log
+from tether import exits
+from tether.commands._common import print_json, table
 
 HELP = "read a run's MCAP log (a truncated one too), recompute its outages, print planned vs flown"
-
-EXIT_FAIL = 4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -22,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="save SNR against time (threshold, outages shaded) beside the map",
     )
     p.epilog = (
-        f"exit status: 0 pass, {EXIT_FAIL} the recomputed verdict fails, 2 bad or missing log"
+        f"exit status: 0 pass, {exits.FAILED} the recomputed verdict fails, 2 bad or missing log"
     )
 
 
@@ -74,4 +73,4 @@ def run(args: argparse.Namespace) -> int:
         print(human(r))
         if args.plot:
             print(f"wrote {args.plot}")
-    return 0 if r.summary["verdict"] == "pass" else EXIT_FAIL
+    return 0 if r.summary["verdict"] == "pass" else exits.FAILED

@@ -15,7 +15,7 @@ from flightsim import AIRFRAMES, load_track
 
 def tether(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "scenarios.cli", *args], capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=300
     )
 
 

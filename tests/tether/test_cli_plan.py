@@ -9,8 +9,8 @@ import sys
 import pytest
 
 from planning.checker import check_path
-from planning.problem import coverage_disks
 from scenarios import library
+from scenarios.coverage import coverage_disks
 
 KEYS = {
     "scenario",
@@ -28,7 +28,7 @@ KEYS = {
 
 def tether(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "scenarios.cli", *args], capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=300
     )
 
 
@@ -91,8 +91,8 @@ def test_ctrl_c_inside_a_kernel_is_one_line(
 ) -> None:
     """A KeyboardInterrupt raised while numba code runs comes out as a SystemError chained to
     it; the command line says 'interrupted', as for any Ctrl-C. Other SystemErrors still show."""
-    import scenarios.commands.plan as cmd
-    from scenarios.cli import main
+    import tether.commands.plan as cmd
+    from tether.cli import main
 
     def interrupted(args):  # type: ignore[no-untyped-def]
         try:  # as numba chains it: a callback interrupted inside a kernel

@@ -1,6 +1,6 @@
 """``tether``: a thin command line over typed functions.
 
-Each subcommand lives in ``scenarios/commands/<name>.py`` and exposes ``HELP``,
+Each subcommand lives in ``tether/commands/<name>.py`` and exposes ``HELP``,
 ``add_arguments(parser)`` and ``run(args) -> int``. A :class:`TetherError` becomes one line on
 stderr and its exit code (2 for bad input); nothing else is caught, so a bug still shows.
 """
@@ -15,13 +15,14 @@ import typing
 from collections.abc import Sequence
 
 from scenarios.errors import TetherError
+from tether import exits
 
 #: Subcommands, in the order ``tether --help`` lists them.
 COMMANDS = ["run", "plan", "fly", "review", "replay", "sweep", "scenario", "airframes"]
 
 
 def _available() -> list[str]:
-    return [name for name in COMMANDS if importlib.util.find_spec(f"scenarios.commands.{name}")]
+    return [name for name in COMMANDS if importlib.util.find_spec(f"tether.commands.{name}")]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -38,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in _available():
-        mod = importlib.import_module(f"scenarios.commands.{name}")
+        mod = importlib.import_module(f"tether.commands.{name}")
         p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
@@ -61,13 +62,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     except KeyboardInterrupt:
         print(f"tether {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return exits.INTERRUPTED
     except SystemError as exc:
         # Ctrl-C inside a numba kernel surfaces as "returned a result with an exception set"
         if not _caused_by(exc, KeyboardInterrupt):
             raise
         print(f"tether {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return exits.INTERRUPTED
 
 
 def _caused_by(exc: BaseException, kind: type[BaseException]) -> bool:

@@ -10,9 +10,9 @@ from tqdm import tqdm
 
 from planning import PLANNERS
 from scenarios import library
-from scenarios.commands._common import print_json
 from scenarios.errors import InputError
-from scenarios.sweep import default_workers, expand, run_sweep, summarise, write_rows
+from tether.commands._common import print_json
+from tether.sweep import default_workers, expand, run_sweep, summarise, write_rows
 
 HELP = "run many missions (scenarios x limits x seeds) locally or on a Dask cluster"
 

@@ -10,7 +10,7 @@ fading), so changing the link model never changes the flight.
 
 Telemetry: :class:`telemetry.stream.RunTelemetry` measures the link and writes both logs,
 after the flight or, with a core to spare, in a second process while a JSBSim flight flies
-(``RunOptions.telemetry``; ``scenarios.telemetry_worker``), with the same results.
+(``RunOptions.telemetry``; ``tether.worker``), with the same results.
 
 Airframes: the scenario's ``[uav] airframe`` (or ``RunOptions.airframe``) is flown by
 ``flightsim.fly``; the airframe name ``ideal`` is the perfect flyer, which moves exactly along
@@ -61,7 +61,7 @@ class RunOptions:
     ``out_dir`` ``None`` writes nothing; ``flight_options`` goes to ``flightsim.fly``
     unchanged (``None``: its defaults). ``telemetry``: where the link is measured and the
     logs written: ``inline`` after the flight, ``worker`` in a second process while a JSBSim
-    flight flies (``scenarios.telemetry_worker``), ``auto`` the worker where there is a core
+    flight flies (``tether.worker``), ``auto`` the worker where there is a core
     to spare. The results are the same either way."""
 
     method: str = DEFAULT_METHOD
@@ -214,7 +214,7 @@ def run(
     t0 = time.perf_counter()
     plan_options = options.plan_options
     if options.method == "flyable":
-        from flightsim.pilots import with_corner_radius
+        from tether.options import with_corner_radius
 
         plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps)
     p = plan(scenario, options.method, plan_options)
@@ -235,7 +235,7 @@ def run(
 
     worker = None
     if flyer is None and airframe != IDEAL_AIRFRAME and _streams(options):
-        from scenarios import telemetry_worker
+        from tether import worker as telemetry_worker
 
         worker = telemetry_worker.shared()
     stream = _Stream(worker)
@@ -346,7 +346,7 @@ class _Stream:
         return result
 
     def _guard(self, call: Callable[[Any], Any], arg: Any) -> Any:
-        from scenarios.telemetry_worker import WorkerError
+        from tether.worker import WorkerError
 
         if self._worker is None:
             return None
@@ -362,7 +362,7 @@ def _streams(options: RunOptions) -> bool:
     """Whether this run's telemetry goes to the worker beside the flight."""
     if options.telemetry == "inline":
         return False
-    from scenarios import telemetry_worker
+    from tether import worker as telemetry_worker
 
     return options.telemetry == "worker" or telemetry_worker.can_stream()
 

@@ -1,7 +1,7 @@
 """Sweeps: many plan -> fly -> measure runs, on one machine or on a Dask cluster.
 
 A sweep is a list of :class:`SweepJob` (the cross product of scenarios, outage limits and
-seeds); each job is one :func:`scenarios.runner.run` and yields one :class:`SweepRow`. Jobs are
+seeds); each job is one :func:`tether.run.run` and yields one :class:`SweepRow`. Jobs are
 independent and carry only names and numbers, so they travel to worker processes or Dask
 workers as they are; each worker loads its scenario itself. JSBSim holds the GIL, so local
 parallelism uses processes, never threads.
@@ -89,7 +89,7 @@ def expand(
 def run_job(job: SweepJob) -> SweepRow:
     """Run one job (in whatever process it lands in). Bad input becomes a row with ``error``;
     anything else is a bug and propagates."""
-    from scenarios.runner import RunOptions, run  # heavy imports stay in the worker
+    from tether.run import RunOptions, run  # heavy imports stay in the worker
 
     t0 = time.perf_counter()
     try:

@@ -10,27 +10,25 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.commands._common import (
+from scenarios.errors import InputError
+from scenarios.model import Scenario
+from tether import exits
+from tether.commands._common import (
     add_flight_options,
     add_scenario_argument,
     load_scenario,
     table,
     with_flight_overrides,
 )
-from scenarios.commands.plan import add_plan_options, plan_options_from_args
-from scenarios.errors import InputError
-from scenarios.model import Scenario
+from tether.commands.plan import add_plan_options, plan_options_from_args
 
 HELP = "plan the scenario and fly the plan with a simulated airframe (JSBSim)"
-
-EXIT_INFEASIBLE = 3
-EXIT_FLIGHT_FAILED = 4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.epilog = (
         "exit status: 0 the flight completed; 2 bad input; 3 no feasible plan; "
-        f"{EXIT_FLIGHT_FAILED} the flight failed (crashed, stalled, diverged, left the area "
+        f"{exits.FAILED} the flight failed (crashed, stalled, diverged, left the area "
         "or timed out; the track so far is still written)"
     )
     add_scenario_argument(p)
@@ -125,17 +123,17 @@ def run(args: argparse.Namespace) -> int:
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a directory")
 
-    from flightsim.pilots import with_corner_radius
     from flightsim.simulate import FlyOptions, fly
     from flightsim.trackio import save_track
     from planning import plan
+    from tether.options import with_corner_radius
 
     options = FlyOptions(airframe=args.airframe)
     plan_options = with_corner_radius(plan_options_from_args(args), airframe.name, sc.uav.speed_mps)
     p = plan(sc, args.method, plan_options)
     if not p.feasible or len(p.waypoints_m) < 2:
         print(f"infeasible: {p.reason or 'no feasible path'}; nothing to fly", file=sys.stderr)
-        return EXIT_INFEASIBLE
+        return exits.INFEASIBLE
     progress = _Progress(not args.no_progress)
     t0 = time.perf_counter()
     try:
@@ -155,4 +153,4 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--out: cannot write {args.out!r}: {exc.strerror or exc}") from None
         rows.append(("track", str(path)))
     print(table(rows))
-    return 0 if track.status == "completed" else EXIT_FLIGHT_FAILED
+    return 0 if track.status == "completed" else exits.FAILED

@@ -1,13 +1,11 @@
-"""Shared fixtures: a small free-space scenario and exactly flown polyline tracks."""
+"""What several test packages share: a small free-space scenario and exactly flown tracks."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from numpy.typing import NDArray
 
 from flightsim.track import FlownTrack, ideal_track
-from scenarios.model import Scenario, load_text
 
 #: The keys the issue requires of summary.json.
 SUMMARY_KEYS = {
@@ -70,23 +68,8 @@ height_m = 12.5
 """
 
 
-@pytest.fixture(scope="session")
-def scenario() -> Scenario:
-    return load_text(SCENARIO_TOML, "test:telemetry")
-
-
 def polyline_track(
     waypoints_m: NDArray[np.float64], speed_mps: float, altitude_m: float, hz: float = 20.0
 ) -> FlownTrack:
     """An exactly flown polyline (a sample on every waypoint)."""
     return ideal_track(waypoints_m, speed_mps, altitude_m, hz)
-
-
-@pytest.fixture(scope="session")
-def run_dir(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario):
-    """One ideal run of the test scenario, logged: ``(result, folder)``."""
-    from scenarios.runner import RunOptions, run
-
-    out = tmp_path_factory.mktemp("run")
-    result = run(scenario, RunOptions(airframe="ideal", out_dir=out))
-    return result, out

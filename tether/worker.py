@@ -53,7 +53,7 @@ class TelemetryWorker:
     """The process and its connection; :meth:`begin`, :meth:`add` ... :meth:`finish` (or
     :meth:`abort`) per run.
 
-    The process is ``python -m scenarios.telemetry_worker`` on one end of a socket pair (not
+    The process is ``python -m tether.worker`` on one end of a socket pair (not
     a ``multiprocessing`` child: those re-run the parent's main script, which a script
     without a main guard or a ``python -`` session cannot take), in a process group of its
     own, so a Ctrl-C at the terminal reaches only the run, which then aborts the worker's run
@@ -69,7 +69,7 @@ class TelemetryWorker:
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p or os.curdir for p in sys.path))
         with theirs:
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "scenarios.telemetry_worker", str(theirs.fileno())],
+                [sys.executable, "-m", "tether.worker", str(theirs.fileno())],
                 pass_fds=(theirs.fileno(),),
                 stdin=subprocess.DEVNULL,
                 env=env,
@@ -204,9 +204,9 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
         os.nice(NICE)
     import telemetry.mcap_log  # noqa: F401 - the imports a run needs, before the first one
     import telemetry.rerun_log  # noqa: F401
-    from telemetry import _kernels
+    from telemetry.link import warm_up
 
-    _kernels.warm_up()
+    warm_up()
 
     run: int | None = None  # the run in progress
     tel: RunTelemetry | None = None

@@ -1,1 +1,0 @@
-"""One module per ``tether`` subcommand (see ``scenarios.cli``)."""
