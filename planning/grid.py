@@ -16,8 +16,11 @@ from numba import njit
 from numpy.typing import NDArray
 
 from planning._kernels import segment_profile
+from planning._steps import step_run
 from planning.problem import Problem
 from scenarios.errors import InputError
+
+__all__ = ["Grid", "build_grid", "stencil", "step_run"]
 
 
 @dataclass(frozen=True)
@@ -101,16 +104,3 @@ def _profiles(nx, ny, cell, offsets, cx, cy, r):
                 out[k, o, 2] = suf
                 out[k, o, 3] = 1.0 if anyc else 0.0
     return out
-
-
-@njit(cache=True)
-def step_run(i_in, step, pre, gap, suf, anyc, d_max):
-    """Outage run carried out of a step entered with ``i_in`` metres uncovered, or -1 when
-    the step would make some run exceed ``d_max`` (metres, with 1e-6 m slack)."""
-    tol = 1e-6
-    if anyc == 0.0:
-        out = i_in + step
-        return out if out <= d_max + tol else -1.0
-    if i_in + pre > d_max + tol or gap > d_max + tol or suf > d_max + tol:
-        return -1.0
-    return suf

@@ -7,12 +7,12 @@ run carried into the node), settled in order of ``D`` plus the straight-line dis
 finish node (label setting, A*). Hence
 
 * it never returns a longer path than ``paper-dp`` on the same grid (every walk paper-dp can
-  accept uses the same step rule, :func:`planning.grid.step_run`), and
+  accept uses the same step rule, :func:`planning._steps.step_run`), and
 * it finds a path whenever the grid has one.
 
 With ``tau_min`` (``min_reconnect_m > 0``) labels also carry the connected length since the
 last outage and steps are carried exactly along their segment
-(:func:`planning._search_kernels.step_state`).
+(:func:`planning._steps.step_state`).
 
 The start and finish points are attached to their nearest grid nodes, as in ``paper-dp``; the
 attachment segments are part of the checked path.
@@ -26,7 +26,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning._kernels import buffers
-from planning._search_kernels import grid_search, point_covered, step_state
+from planning._searches import grid_search
+from planning._steps import point_covered, step_state
 from planning.grid import build_grid
 from planning.problem import Problem
 

@@ -30,7 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planning.grid import Grid, build_grid, step_run
+from planning._steps import step_run
+from planning.grid import Grid, build_grid
 from planning.problem import Problem
 
 

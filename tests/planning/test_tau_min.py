@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from planning import bottleneck, plan
 from planning._kernels import buffers
-from planning._search_kernels import apply_profile, step_profile, step_state
+from planning._steps import apply_profile, step_profile, step_state
 from planning.api import PlanOptions
 from planning.checker import LENGTH_TOL_M, PathCheck
 from planning.problem import problem_from

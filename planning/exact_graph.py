@@ -1,0 +1,202 @@
+"""``exact``'s graph: its nodes on the coverage circles, and the searches over them.
+
+Why these nodes suffice, and how they are chosen, is in :mod:`planning.exact`'s docstring
+(stage 1). The searches are :func:`planning._searches.graph_search` (A*, labels Pareto-optimal
+per node) and its heuristic under ``tau_min``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planning import bottleneck
+from planning._searches import all_distances, graph_search
+from planning.problem import Problem
+
+#: Label budget of one search (a search that makes more gives up and says so).
+MAX_LABELS = 20_000_000
+#: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
+TIGHT_SAMPLES = 24
+#: ... fewer per arc when there are many arcs (at least 6 each).
+TIGHT_BUDGET = 2000
+#: Area test slack (m), as in the checker.
+AREA_TOL_M = 1e-7
+
+
+@dataclass
+class Nodes:
+    """Graph nodes: coordinates and where each lies (circle index and angle, twice for an
+    intersection point; -1 when the node cannot slide)."""
+
+    x: list[float]
+    y: list[float]
+    ca: list[int]
+    ta: list[float]
+    cb: list[int]
+    tb: list[float]
+
+    def add(
+        self, x: float, y: float, ca: int = -1, ta: float = 0.0, cb: int = -1, tb: float = 0.0
+    ) -> None:
+        self.x.append(float(x))
+        self.y.append(float(y))
+        self.ca.append(ca)
+        self.ta.append(float(ta))
+        self.cb.append(cb)
+        self.tb.append(float(tb))
+
+
+def inside(x: float, y: float, w: float, h: float) -> bool:
+    """Whether ``(x, y)`` lies in the area ``[0, w] x [0, h]`` (with :data:`AREA_TOL_M`)."""
+    return -AREA_TOL_M <= x <= w + AREA_TOL_M and -AREA_TOL_M <= y <= h + AREA_TOL_M
+
+
+def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> Nodes:
+    """Nodes of the stage-1 graph (index 0 the start, 1 the finish)."""
+    w, h = problem.width_m, problem.height_m
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    use = bottleneck.usable_disks(problem)
+    nodes = Nodes([], [], [], [], [], [])
+    nodes.add(*problem.start_m)
+    nodes.add(*problem.finish_m)
+    d_max = problem.max_disconnect_m
+    idx = np.flatnonzero(use)
+    for k in idx:
+        for q in range(samples):
+            t = 2.0 * math.pi * q / samples
+            x, y = cx[k] + r[k] * math.cos(t), cy[k] + r[k] * math.sin(t)
+            if inside(x, y, w, h):
+                nodes.add(x, y, int(k), t)
+        # circle-edge intersections
+        for ex in (0.0, w):
+            s2 = r[k] ** 2 - (ex - cx[k]) ** 2
+            if s2 >= 0:
+                for sg in (-1.0, 1.0):
+                    y = cy[k] + sg * math.sqrt(s2)
+                    if -AREA_TOL_M <= y <= h + AREA_TOL_M:
+                        nodes.add(ex, y, int(k), math.atan2(y - cy[k], ex - cx[k]))
+        for ey in (0.0, h):
+            s2 = r[k] ** 2 - (ey - cy[k]) ** 2
+            if s2 >= 0:
+                for sg in (-1.0, 1.0):
+                    x = cx[k] + sg * math.sqrt(s2)
+                    if -AREA_TOL_M <= x <= w + AREA_TOL_M:
+                        nodes.add(x, ey, int(k), math.atan2(ey - cy[k], x - cx[k]))
+    # circle-circle intersections
+    for a_i, a in enumerate(idx):
+        for b in idx[a_i + 1 :]:
+            dx, dy = cx[b] - cx[a], cy[b] - cy[a]
+            dc = math.hypot(dx, dy)
+            if dc == 0.0 or dc >= r[a] + r[b] or dc <= abs(r[a] - r[b]):
+                continue
+            along = (r[a] ** 2 - r[b] ** 2 + dc * dc) / (2.0 * dc)
+            half = math.sqrt(max(r[a] ** 2 - along * along, 0.0))
+            mx, my = cx[a] + along * dx / dc, cy[a] + along * dy / dc
+            for sg in (-1.0, 1.0):
+                x, y = mx - sg * half * dy / dc, my + sg * half * dx / dc
+                if inside(x, y, w, h):
+                    nodes.add(
+                        x,
+                        y,
+                        int(a),
+                        math.atan2(y - cy[a], x - cx[a]),
+                        int(b),
+                        math.atan2(y - cy[b], x - cx[b]),
+                    )
+    # dense samples where outage chords are tight: on each circle, the arc whose points lie
+    # within d_max of another disk (or of an uncovered start/finish) when that arc is short
+    base = 2.0 * math.pi / samples
+    targets = [(cx[b], cy[b], r[b]) for b in idx] + [
+        (px, py, 0.0) for px, py in (problem.start_m, problem.finish_m)
+    ]
+    arcs: list[tuple[int, float, float]] = []
+    for k in idx:
+        for tx, ty, tr in targets:
+            dc = math.hypot(tx - cx[k], ty - cy[k])
+            if dc <= r[k] + tr or dc - r[k] - tr > d_max:
+                continue
+            cos_half = (r[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * r[k] * dc)
+            if cos_half <= -1.0:
+                continue
+            arcs.append((int(k), math.atan2(ty - cy[k], tx - cx[k]), math.acos(min(cos_half, 1.0))))
+    # at most about TIGHT_BUDGET such samples in all
+    per_arc = min(TIGHT_SAMPLES, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
+    for ka, mid, half in arcs:
+        if 2.0 * half / per_arc >= base:
+            continue
+        for q in range(per_arc + 1):
+            t = mid - half + 2.0 * half * q / per_arc
+            x, y = cx[ka] + r[ka] * math.cos(t), cy[ka] + r[ka] * math.sin(t)
+            if inside(x, y, w, h):
+                nodes.add(x, y, ka, t)
+    # nearest points of clipped disks within d_max (the bottleneck path's own points)
+    kk = len(r)
+    wt, pts = bn.weights_m, bn.points_m
+    for a_i, a in enumerate(idx):
+        for b in list(idx[a_i + 1 :]) + [kk, kk + 1]:
+            if not wt[a, b] <= d_max:
+                continue
+            if wt[a, b] == 0.0 and b < kk:
+                # overlapping: only needed when their intersection points lie outside the area
+                px, py = pts[a, b]
+                nodes.add(px, py)
+                continue
+            for i, j in ((a, b), (b, a)):
+                if j >= kk and i >= kk:
+                    continue
+                if i >= kk:
+                    continue
+                px, py = pts[i, j]
+                if math.isclose(math.hypot(px - cx[i], py - cy[i]), r[i], abs_tol=1e-6):
+                    nodes.add(px, py, int(i), math.atan2(py - cy[i], px - cx[i]))
+                else:
+                    nodes.add(px, py)
+    return nodes
+
+
+def search(
+    problem: Problem,
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    layer: NDArray[np.int64],
+    skip: int,
+    finish: int,
+    eps: float = 0.0,
+    heuristic: NDArray[np.float64] | None = None,
+    max_labels: int = MAX_LABELS,
+) -> tuple[NDArray[np.int64], NDArray[np.float64], float, int, int]:
+    """Shortest feasible path from node 0 to ``finish`` over the points ``(x, y)`` (see
+    :func:`planning._searches.graph_search`): ``(path, pads, length_m, labels, edges)``."""
+    path, pads, length, labels, edges = graph_search(
+        x,
+        y,
+        layer,
+        skip,
+        0,
+        finish,
+        problem.cx,
+        problem.cy,
+        problem.r,
+        problem.max_disconnect_m,
+        problem.min_reconnect_m,
+        True,
+        eps,
+        max_labels,
+        np.zeros(0) if heuristic is None else heuristic,
+    )
+    return path, pads, float(length), int(labels), int(edges)
+
+
+def distances_to_finish(
+    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Shortest distances (m) to the finish (node 1) without ``tau_min``: the A* heuristic
+    of the searches with ``tau_min``."""
+    d: NDArray[np.float64] = all_distances(
+        x, y, 1, problem.cx, problem.cy, problem.r, problem.max_disconnect_m
+    )
+    return d

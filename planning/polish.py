@@ -1,0 +1,203 @@
+"""Stages 2 and 2b of ``exact`` (see :mod:`planning.exact`): slide the bends of a graph path
+along their circles, and search a denser graph in a tube around the result.
+
+A bend is a small record (:class:`Bend`): its point and the circles it may slide on, each
+with its angle and the window searched around it in the next round.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planning import bottleneck
+from planning.exact_graph import Nodes, inside, search
+from planning.problem import Problem
+
+#: Under tau_min, a search that makes more labels than this gives up (a polish round then
+#: stops; stage 1 retries with a coarser epsilon-dominance, ``label_eps_m`` in the stats).
+TAU_MIN_LABEL_BUDGET = 50_000
+#: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
+TUBE_REFINE = 8
+TUBE_M = 60.0
+#: Bend samples on each side of the current position in a polish round.
+POLISH_SIDE = 4
+#: Polish stops when every window is below this arc length (m).
+POLISH_TOL_M = 1e-7
+POLISH_MAX_ROUNDS = 400
+#: ... or when this many rounds in a row shortened the path by less than 1e-7 m.
+POLISH_STALE_ROUNDS = 25
+
+
+@dataclass(frozen=True)
+class Slide:
+    """Where a bend may slide: circle ``circle`` at angle ``angle_rad``, within
+    ``window_rad`` either side in the next polish round."""
+
+    circle: int
+    angle_rad: float
+    window_rad: float
+
+
+@dataclass(frozen=True)
+class Bend:
+    """A vertex of the path being polished and the circles it lies on (none for the start,
+    the finish and points that cannot slide; two for an intersection point)."""
+
+    x: float
+    y: float
+    slides: tuple[Slide, ...]
+
+    def halved(self) -> Bend:
+        """The same bend with every window halved."""
+        return Bend(
+            self.x,
+            self.y,
+            tuple(dataclasses.replace(s, window_rad=s.window_rad * 0.5) for s in self.slides),
+        )
+
+
+def polish(
+    problem: Problem, nodes: Nodes, path: list[int], window0: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """Stage 2: slide the bends along their circles. Returns waypoints and rounds used."""
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    w, h = problem.width_m, problem.height_m
+    bends = [
+        Bend(
+            nodes.x[i],
+            nodes.y[i],
+            tuple(
+                Slide(c, t, window0)
+                for c, t in ((nodes.ca[i], nodes.ta[i]), (nodes.cb[i], nodes.tb[i]))
+                if c >= 0
+            ),
+        )
+        for i in path
+    ]
+    m = POLISH_SIDE
+    rounds = 0
+    best_len = math.inf
+    pads = np.zeros(len(bends))
+    widest = window0 * float(np.max(r)) if len(r) else 0.0
+    stale = 0
+    for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
+        xs: list[float] = []
+        ys: list[float] = []
+        ls: list[int] = []
+        src: list[tuple[int, int, int]] = []  # (bend, slide index or -1, k)
+        nb = len(bends)
+        for li, b in enumerate(bends):
+            # every interior bend twice (entry and exit copies), so a touch can open into a
+            # chord; the corridor may skip either copy, or both (dropping the bend)
+            ends = li == 0 or li == nb - 1
+            copies = (0,) if li == 0 else (2 * nb - 3,) if li == nb - 1 else (2 * li - 1, 2 * li)
+            for lay in copies:
+                xs.append(b.x)
+                ys.append(b.y)
+                ls.append(lay)
+                src.append((li, -1, 0))
+                if ends:
+                    continue
+                for slot, sl in enumerate(b.slides):
+                    c = sl.circle
+                    for k in range(-m, m + 1):
+                        if k == 0:
+                            continue
+                        t = sl.angle_rad + sl.window_rad * k / m
+                        px, py = cx[c] + r[c] * math.cos(t), cy[c] + r[c] * math.sin(t)
+                        if inside(px, py, w, h):
+                            xs.append(px)
+                            ys.append(py)
+                            ls.append(lay)
+                            src.append((li, slot, k))
+        finish = len(xs) - 1
+        # under tau_min the corridor's labels are pruned within a tenth of the widest window
+        # (exact in the limit: the windows shrink to micrometres)
+        eps = 0.1 * widest if problem.min_reconnect_m > 0.0 else 0.0
+        p, pads_p, length, _, _ = search(
+            problem,
+            np.array(xs),
+            np.array(ys),
+            np.array(ls, dtype=np.int64),
+            3,
+            finish,
+            eps,
+            None,
+            TAU_MIN_LABEL_BUDGET,
+        )
+        if len(p) == 0:  # the current path is in the corridor: only a spent label budget
+            break
+        new: list[Bend] = []
+        new_pads: list[float] = []
+        for q, pad in zip(p, pads_p, strict=True):
+            li, slot, k = src[int(q)]
+            b = bends[li]
+            if slot >= 0:
+                sl = b.slides[slot]
+                t = sl.angle_rad + sl.window_rad * k / m
+                win = sl.window_rad if abs(k) == m else sl.window_rad * 0.5
+                b = Bend(xs[int(q)], ys[int(q)], (Slide(sl.circle, t, win),))
+            else:
+                b = b.halved()
+            if new and new[-1].x == b.x and new[-1].y == b.y:
+                new_pads[-1] += float(pad)  # both copies at one point: one bend
+                continue
+            new.append(b)
+            new_pads.append(float(pad))
+        pads = np.array(new_pads)
+        bends = new
+        improved = length < best_len - 1e-7
+        stale = 0 if improved else stale + 1
+        best_len = min(best_len, length)
+        widest = 0.0
+        for b in bends[1:-1]:
+            for sl in b.slides:
+                widest = max(widest, sl.window_rad * r[sl.circle])
+        if (widest < POLISH_TOL_M and not improved) or stale >= POLISH_STALE_ROUNDS:
+            break
+    return np.array([[b.x, b.y] for b in bends], dtype=np.float64), pads, rounds
+
+
+def tube_pass(
+    problem: Problem, nodes: Nodes, pts: NDArray[np.float64], samples: int
+) -> tuple[NDArray[np.float64] | None, float]:
+    """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus samples
+    :data:`TUBE_REFINE` times denser on every circle there, then polish the result. Returns
+    the waypoints and their length (m), or ``(None, inf)``."""
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    w, h = problem.width_m, problem.height_m
+    fine = samples * TUBE_REFINE
+    t = 2.0 * math.pi * np.arange(fine) / fine
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+
+    def near_path(q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        u = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
+        foot = a[None] + u[..., None] * ab[None]
+        dist = np.min(np.hypot(*(q[:, None, :] - foot).transpose(2, 0, 1)), axis=1)
+        return np.asarray(dist <= TUBE_M)
+
+    # the stage-1 nodes in the tube (start and finish always), then the dense samples
+    keep = near_path(np.column_stack([nodes.x, nodes.y]))
+    keep[:2] = True
+    tube = Nodes([], [], [], [], [], [])
+    for i in np.flatnonzero(keep):
+        tube.add(nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i])
+    for k in np.flatnonzero(bottleneck.usable_disks(problem)):
+        px = cx[k] + r[k] * np.cos(t)
+        py = cy[k] + r[k] * np.sin(t)
+        for i in np.flatnonzero(near_path(np.column_stack([px, py]))):
+            if inside(px[i], py[i], w, h):
+                tube.add(px[i], py[i], int(k), float(t[i]))
+    x, y = np.array(tube.x), np.array(tube.y)
+    path, _, _, _, _ = search(problem, x, y, np.full(len(x), -1, dtype=np.int64), 0, 1)
+    if len(path) == 0:
+        return None, math.inf
+    out, _, _ = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
+    return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T)))
