@@ -7,6 +7,15 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
 
     .venv/bin/python benchmarks/planning.py            # the full table
     .venv/bin/python benchmarks/planning.py --quick    # fewer rows and repeats
+    .venv/bin/python benchmarks/planning.py --regional # only the regional-scale commands
+
+Regional scale (issue 15): seeded maps with one station per 1.4 km x 1.4 km (coverage radius
+494 m) on a square of ``sqrt(K) x 1.4`` km, corner to corner, the limit at 1.3x the smallest
+feasible one; each row times the whole ``tether plan FILE --json`` command in a fresh process
+(imports and numba's cache loading included) and reads its peak resident memory. Targets: 1.5 s,
+4 s and 10 s for 100, 400 and 1000 stations, a log-log slope of time against stations of at
+most 1.3, and with ``tau_min`` within 3x of those times. The ``before`` columns are the figures
+of ``exact`` before issue 15, measured with this same command (constants below).
 
 Targets (issue 3): ``exact`` on Map 2 under 0.2 s and at least 10x faster than ``paper-dp``
 with ``n_r = 6`` while shorter; ``exact`` with 50 stations over 10 km x 10 km under 3 s.
@@ -15,11 +24,15 @@ with ``n_r = 6`` while shorter; ``exact`` with 50 stations over 10 km x 10 km un
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import multiprocessing as mp
 import os
 import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -83,6 +96,102 @@ def _random_scenario(k: int) -> Any:
     sc = from_mapping(data, "<bench>")
     limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
     return sc.with_mission(max_disconnect_s=1.3 * limit)
+
+
+#: Area per station at regional scale (m^2): one station per 1.4 km x 1.4 km.
+REGIONAL_M2_PER_STATION = 1400.0 * 1400.0
+REGIONAL_STATIONS = (100, 400, 1000)
+REGIONAL_TAU_MIN_S = 2.0
+#: ``exact`` before issue 15 on these maps, with this benchmark's command (median s, peak MB,
+#: length m); ``None`` where it was not measured.
+BEFORE: dict[tuple[int, float], tuple[float, float, float] | None] = {}
+
+
+def regional_mapping(k: int, tau_max_s: float = 1000.0, tau_min_s: float = 0.0) -> dict[str, Any]:
+    """``k`` stations uniformly over a square of ``k`` x 1.96 km^2 (seeded by ``k``), r = 494 m,
+    from 500 m inside the south-west corner to 500 m inside the north-east one."""
+    import numpy as np
+
+    side = math.sqrt(k * REGIONAL_M2_PER_STATION)
+    rng = np.random.default_rng(15_000 + k)
+    return {
+        "name": f"regional-{k}",
+        "description": f"{k} stations, one per 1.4 km x 1.4 km",
+        "seed": k,
+        "area": {"width_m": side, "height_m": side},
+        "link": {"ref_snr_db": 80.0, "min_snr_db": 26.02},
+        "uav": {"altitude_m": 90.0, "speed_mps": 50.0},
+        "mission": {
+            "start_m": [500.0, 500.0],
+            "finish_m": [side - 500.0, side - 500.0],
+            "max_disconnect_s": tau_max_s,
+            "min_reconnect_s": tau_min_s,
+        },
+        "stations": [
+            {"x_m": float(x), "y_m": float(y), "height_m": 12.5, "name": f"s{i}"}
+            for i, (x, y) in enumerate(rng.uniform(0.0, side, size=(k, 2)))
+        ],
+    }
+
+
+def regional_limit_s(k: int) -> float:
+    """1.3x the smallest feasible limit (s) of the regional map with ``k`` stations."""
+    from planning import bottleneck
+    from planning.problem import problem_from
+    from scenarios.model import from_mapping
+
+    sc = from_mapping(regional_mapping(k), "<bench>")
+    return 1.3 * bottleneck.solve(problem_from(sc)).value_m / sc.uav.speed_mps
+
+
+def _toml(data: dict[str, Any]) -> str:
+    """The few TOML shapes :func:`regional_mapping` uses (tables, arrays of tables)."""
+
+    def val(v: Any) -> str:
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        return repr(v)
+
+    lines = [f"{k} = {val(v)}" for k, v in data.items() if not isinstance(v, dict | list)]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines += [f"[{k}]"] + [f"{a} = {val(b)}" for a, b in v.items()]
+    for st in data["stations"]:
+        lines += ["[[stations]]"] + [f"{a} = {val(b)}" for a, b in st.items()]
+    return "\n".join(lines) + "\n"
+
+
+def run_command(args: list[str], repeat: int) -> dict[str, Any]:
+    """Median wall time and peak RSS of ``python -m tether ARGS`` (this checkout's code), the
+    JSON it printed, over ``repeat`` fresh processes after one untimed (cache-warming) run."""
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    cmd = [sys.executable, "-m", "tether", *args]
+    times, peaks = [], []
+    out = ""
+    with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
+        for i in range(repeat + 1):
+            fo.seek(0)
+            fo.truncate()
+            fe.seek(0)
+            fe.truncate()
+            t0 = time.perf_counter()
+            proc = subprocess.Popen(cmd, env=env, stdout=fo, stderr=fe)
+            _, status, usage = os.wait4(proc.pid, 0)
+            dt = time.perf_counter() - t0
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            if proc.returncode not in (0, 3):
+                fe.seek(0)
+                err = fe.read().decode()[-500:]
+                raise RuntimeError(f"{' '.join(args)}: exit {proc.returncode}: {err}")
+            fo.seek(0)
+            out = fo.read().decode()
+            if i:
+                times.append(dt)
+                peaks.append(usage.ru_maxrss / 1024.0)
+    return {"median_s": statistics.median(times), "peak_mb": max(peaks), "plan": json.loads(out)}
 
 
 def _rss_mb() -> float:
@@ -168,12 +277,72 @@ def rows(quick: bool) -> list[Row]:
     return out
 
 
+def regional(repeat: int, stations: tuple[int, ...], tau_mins: tuple[float, ...]) -> None:
+    """The regional-scale table: the whole ``tether plan --json`` command per map."""
+    head = f"{'stations':>8} {'tau_min_s':>9} {'tau_s':>7} {'median_s':>9} {'peak_MB':>8} "
+    head += f"{'length_m':>10} {'feasible':>8} {'before_s':>9} {'before_MB':>9} {'before_m':>10}"
+    print(head)
+    print("-" * len(head))
+    times: dict[float, list[tuple[int, float]]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for tau_min in tau_mins:
+            for k in stations:
+                tau = round(regional_limit_s(k), 3)
+                path = Path(tmp) / f"regional-{k}.toml"
+                path.write_text(_toml(regional_mapping(k, tau, tau_min)))
+                r = run_command(["plan", str(path), "--json"], repeat)
+                p = r["plan"]
+                b = BEFORE.get((k, tau_min))
+                before = "-" * 9 + " " + "-" * 9 + " " + "-" * 10
+                if b is not None:
+                    before = f"{b[0]:>9.2f} {b[1]:>9.1f} {b[2]:>10.1f}"
+                length = "-" if p["length_m"] is None else f"{p['length_m']:.1f}"
+                print(
+                    f"{k:>8} {tau_min:>9g} {tau:>7g} {r['median_s']:>9.2f} {r['peak_mb']:>8.1f} "
+                    f"{length:>10} {str(p['feasible']):>8} {before}",
+                    flush=True,
+                )
+                times.setdefault(tau_min, []).append((k, r["median_s"]))
+    for tau_min, pts in times.items():
+        if len(pts) >= 2:
+            print(
+                f"tau_min={tau_min:g} s: log-log slope of time against stations "
+                f"{_slope(pts):.2f} (target <= 1.3)"
+            )
+
+
+def _slope(pts: list[tuple[int, float]]) -> float:
+    """Least-squares slope of log(time) against log(stations)."""
+    xs = [math.log(k) for k, _ in pts]
+    ys = [math.log(t) for _, t in pts]
+    mx, my = statistics.fmean(xs), statistics.fmean(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / sum(
+        (x - mx) ** 2 for x in xs
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer rows and repeats")
     ap.add_argument("--repeat", type=int, default=None, help="timed runs per row [5; quick 3]")
+    ap.add_argument("--regional", action="store_true", help="only the regional-scale table")
+    ap.add_argument(
+        "--stations",
+        default=",".join(map(str, REGIONAL_STATIONS)),
+        help="regional maps' station counts [%(default)s]",
+    )
+    ap.add_argument(
+        "--tau-min-s",
+        default=f"0,{REGIONAL_TAU_MIN_S:g}",
+        help="regional rows' tau_min values (s) [%(default)s]",
+    )
     args = ap.parse_args(argv)
     repeat = args.repeat or (3 if args.quick else 5)
+    stations = tuple(int(k) for k in args.stations.split(","))
+    tau_mins = tuple(float(t) for t in args.tau_min_s.split(","))
+    if args.regional:
+        regional(args.repeat or 3, stations, tau_mins)
+        return 0
     results: dict[str, dict[str, Any]] = {}
     head = f"{'row':<44} {'tau_s':>6} {'median_s':>9} {'length_m':>10} {'feasible':>8} "
     head += f"{'min_lim_s':>9} {'peak_MB':>8}  notes"
@@ -212,6 +381,8 @@ def main(argv: list[str] | None = None) -> int:
     dp3 = results.get("paper/map2 paper-dp n_r=3")
     if dp3:
         print(f"Map 2: paper-dp n_r=3 {dp3['median_s']:.4f} s (issue-2 target < 0.5 s)")
+    print()
+    regional(args.repeat or (1 if args.quick else 3), stations, tau_mins)
     return 0
 
 
