@@ -104,3 +104,22 @@ def segment_profile(ax, ay, bx, by, cx, cy, r, lo, hi):
 def buffers(k: int) -> tuple[np.ndarray, np.ndarray]:
     """Scratch buffers for :func:`segment_cover` with ``k`` disks."""
     return np.empty(max(k, 1)), np.empty(max(k, 1))
+
+
+@njit(cache=True)
+def near_polyline(qx, qy, px, py, tol):
+    """Mask of the points ``(qx, qy)`` within ``tol`` metres (shape ``(Q,)``, one a point) of
+    the polyline ``(px, py)`` (shape ``(M,)``, at least two vertices)."""
+    out = np.zeros(qx.shape[0], dtype=np.bool_)
+    for i in range(qx.shape[0]):
+        for s in range(px.shape[0] - 1):
+            ax = px[s]
+            ay = py[s]
+            dx = px[s + 1] - ax
+            dy = py[s + 1] - ay
+            ab2 = max(dx * dx + dy * dy, 1e-300)
+            u = min(max(((qx[i] - ax) * dx + (qy[i] - ay) * dy) / ab2, 0.0), 1.0)
+            if math.hypot(qx[i] - (ax + u * dx), qy[i] - (ay + u * dy)) <= tol[i]:
+                out[i] = True
+                break
+    return out

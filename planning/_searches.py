@@ -17,22 +17,120 @@ import math
 import numpy as np
 from numba import njit
 
+from planning._disk_index import gather
 from planning._heap import heap_pop, heap_push, new_heap
 from planning._labels import add_label, any_shorter, new_labels, path_of, relax
 from planning._steps import apply_profile, point_covered, step_profile, step_run, step_state
 
 
 @njit(cache=True)
+def _near(index, ax, ay, bx, by):
+    """The disks near segment A->B (a superset of those it meets): ``(cx, cy, r)`` views."""
+    n = gather(index, ax, ay, bx, by)
+    return index[11][:n], index[12][:n], index[13][:n]
+
+
+@njit(cache=True)
+def _point_grid(px, py, cell):
+    """Points filed by cell of ``cell`` metres: ``(x0, y0, cell, nx, ny, start, items)``."""
+    n = px.shape[0]
+    x0 = px.min()
+    y0 = py.min()
+    nx = int((px.max() - x0) / cell) + 1
+    ny = int((py.max() - y0) / cell) + 1
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for v in range(n):
+        start[int((py[v] - y0) / cell) * nx + int((px[v] - x0) / cell) + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    items = np.empty(n, dtype=np.int64)
+    for v in range(n):
+        c = int((py[v] - y0) / cell) * nx + int((px[v] - x0) / cell)
+        items[fill[c]] = v
+        fill[c] += 1
+    return x0, y0, cell, nx, ny, start, items
+
+
+@njit(cache=True)
+def _candidates(u, px, py, layer, lstart, max_skip, radius, grid, out):
+    """The candidate ends of edges from ``u`` into ``out``; returns their number. A corridor
+    (``layer[u] >= 0``: the points of the next ``max_skip`` layers), the points within
+    ``radius`` (finite), or every point, in index order except for the radius."""
+    n = px.shape[0]
+    m = 0
+    if layer[u] >= 0:
+        lo_ = lstart[min(layer[u] + 1, lstart.shape[0] - 1)]
+        hi_ = lstart[min(layer[u] + max_skip + 1, lstart.shape[0] - 1)]
+        for v in range(lo_, hi_):
+            out[m] = v
+            m += 1
+        return m
+    if radius == np.inf:
+        for v in range(n):
+            out[m] = v
+            m += 1
+        return m
+    x0, y0, cell, nx, ny, start, items = grid
+    iu = int((px[u] - x0) / cell)
+    ju = int((py[u] - y0) / cell)
+    r2 = radius * radius
+    for j in range(max(ju - 1, 0), min(ju + 2, ny)):
+        for i in range(max(iu - 1, 0), min(iu + 2, nx)):
+            c = j * nx + i
+            for q in range(start[c], start[c + 1]):
+                v = items[q]
+                if (px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2 <= r2:
+                    out[m] = v
+                    m += 1
+    return m
+
+
+@njit(cache=True)
+def _layer_starts(layer):
+    """``lstart[L]``: the first index whose layer is at least ``L`` (layers sorted; empty
+    when there are no layers)."""
+    n = layer.shape[0]
+    if n == 0 or layer[0] < 0:
+        return np.zeros(1, dtype=np.int64)
+    top = layer[n - 1]
+    lstart = np.full(top + 2, n, dtype=np.int64)
+    for v in range(n - 1, -1, -1):
+        lstart[layer[v]] = v
+    for q in range(top, -1, -1):
+        lstart[q] = min(lstart[q], lstart[q + 1])
+    return lstart
+
+
+@njit(cache=True)
 def graph_search(
-    px, py, layer, max_skip, start, finish, cx, cy, r, d_max, m_r, pad_ok, eps, max_labels, h_in
+    px,
+    py,
+    layer,
+    max_skip,
+    start,
+    finish,
+    index,
+    radius,
+    d_max,
+    m_r,
+    pad_ok,
+    eps,
+    max_labels,
+    h_in,
+    bound,
 ):
     """Shortest feasible polyline from ``start`` to ``finish`` through points ``(px, py)``.
 
-    Every pair of points is a candidate edge (``layer[u] < 0``), or only pairs with
-    ``1 <= layer[v] - layer[u] <= max_skip`` (a corridor). A* with the heuristic ``h_in``
-    (shape ``(N,)``, a consistent lower bound on the distance to the finish, ``inf`` where the
-    finish cannot be reached) or, when ``h_in`` has another length, the straight-line
-    distance. Labels are Pareto-optimal ``(D, c, run)`` per point.
+    Candidate edges (:func:`_candidates`): every pair within ``radius`` metres of each other
+    (``inf``: every pair) when ``layer[u] < 0``, or only pairs with ``1 <= layer[v] - layer[u]
+    <= max_skip`` (a corridor; layers sorted by index). Coverage comes from the disks of the
+    spatial ``index`` (:mod:`planning._disk_index`) near each segment. A* with the heuristic
+    ``h_in`` (shape ``(N,)``, a consistent lower bound on the distance to the finish, ``inf``
+    where the finish cannot be reached) or, when ``h_in`` has another length, the
+    straight-line distance. Labels are Pareto-optimal ``(D, c, run)`` per point. Labels whose
+    length plus heuristic exceeds ``bound`` (m) are not kept: a path is returned only when
+    one is no longer than ``bound`` (``inf``: any).
 
     * ``m_r = 0``: intermediate points are covered, so one label per point survives and the
       search is Dijkstra's; edges are evaluated lazily, once, from the settled end.
@@ -48,8 +146,9 @@ def graph_search(
     the number of labels created and of edges evaluated.
     """
     n = px.shape[0]
-    lo = np.empty(max(cx.shape[0], 1))
-    hi = np.empty(max(cx.shape[0], 1))
+    kk = index[0].shape[0]
+    lo = np.empty(max(kk, 1))
+    hi = np.empty(max(kk, 1))
     fx = px[finish]
     fy = py[finish]
     h = np.empty(n)
@@ -59,7 +158,11 @@ def graph_search(
             h[v] = h_in[v]
         else:
             h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
+        cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
         cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+    lstart = _layer_starts(layer)
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    cand = np.empty(n, dtype=np.int64)
     lab = new_labels(4 * n + 16)
     head = np.full(n, -1, dtype=np.int64)
     settled = np.zeros(n, dtype=np.bool_)
@@ -69,8 +172,8 @@ def graph_search(
     # edge cache (m_r > 0)
     e_first = np.full(n, -1, dtype=np.int64)
     e_count = np.zeros(n, dtype=np.int64)
-    e_to = np.empty(16 if single else 8 * n + 16, dtype=np.int64)
-    e_p = np.empty((e_to.shape[0], 8))
+    e_to = np.empty(16, dtype=np.int64)
+    e_p = np.empty((16, 8))
     ne = 0
     prof = np.empty(8)
     lab, nl = add_label(lab, head, 0, start, -1, 0.0, cov[start], m_r, 0.0, 0.0)
@@ -92,10 +195,11 @@ def graph_search(
         ucov = lab[li].cov
         uc = lab[li].c
         urun = lab[li].run
+        nc_ = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
         if not single and e_first[u] < 0:
             # profile u's edges once
-            if ne + n >= e_to.shape[0]:
-                m = 2 * (ne + n)
+            if ne + nc_ >= e_to.shape[0]:
+                m = 2 * (ne + nc_)
                 et2 = np.empty(m, dtype=np.int64)
                 et2[:ne] = e_to[:ne]
                 e_to = et2
@@ -103,14 +207,12 @@ def graph_search(
                 ep2[:ne] = e_p[:ne]
                 e_p = ep2
             e_first[u] = ne
-            for v in range(n):
+            for q in range(nc_):
+                v = cand[q]
                 if v in (u, start):
                     continue
-                if layer[u] >= 0:
-                    dl = layer[v] - layer[u]
-                    if dl < 1 or dl > max_skip:
-                        continue
                 edges += 1
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
                 step_profile(px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, prof)
                 if prof[2] > d_max or prof[5] > d_max or prof[7] > d_max or prof[4] < m_r:
                     continue
@@ -126,27 +228,27 @@ def graph_search(
                 if not ok or h[v] == np.inf:
                     continue
                 nd += npad
+                if nd + h[v] > bound:
+                    continue
                 lab, nl, ins = relax(lab, head, nl, v, nd, ncov, nc, nrun, npad, li, slack, eps)
                 if ins:
                     hk, hv, hn = heap_push(hk, hv, hn, nd + h[v], nl - 1)
             if nl >= max_labels:
                 return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
             continue
-        for v in range(n):
+        for q in range(nc_):
+            v = cand[q]
             if v in (u, start) or settled[v]:
                 continue
-            if layer[u] >= 0:
-                dl = layer[v] - layer[u]
-                if dl < 1 or dl > max_skip:
-                    continue
             dist = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
             nd = du + dist
-            if any_shorter(lab, head, v, nd):
+            if nd + h[v] > bound or any_shorter(lab, head, v, nd):
                 continue
             edges += 1
             if dist <= d_max and (ucov or urun == 0.0) and (cov[v] or v == finish):
                 ok, ncov, nc, nrun = True, cov[v], 0.0, 0.0
             else:
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
                 ok, ncov, nc, nrun, _ = step_state(
                     px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, ucov, uc, urun, d_max, m_r
                 )
@@ -161,43 +263,50 @@ def graph_search(
 
 
 @njit(cache=True)
-def all_distances(px, py, source, cx, cy, r, d_max):
-    """Shortest feasible distance (m) from ``source`` to every point, without ``tau_min``
-    (Dijkstra over the complete graph, edges evaluated lazily; ``inf`` where unreachable).
-    Segments are feasible in both directions alike, so this is also the distance *to*
-    ``source``: a consistent A* heuristic for searches with ``tau_min``, which only adds
-    constraints and padding."""
+def all_distances(px, py, source, index, radius, d_max):
+    """Shortest feasible distance (m) from ``source`` to every point without ``tau_min``, over
+    the edges :func:`graph_search` considers with ``radius`` (Dijkstra, edges evaluated
+    lazily; ``inf`` where unreachable). Segments are feasible in both directions alike, so
+    this is also the distance *to* ``source``: a consistent A* heuristic for searches with
+    ``tau_min`` on the same edges, which only add constraints and padding."""
     n = px.shape[0]
-    lo = np.empty(max(cx.shape[0], 1))
-    hi = np.empty(max(cx.shape[0], 1))
+    kk = index[0].shape[0]
+    lo = np.empty(max(kk, 1))
+    hi = np.empty(max(kk, 1))
     dist = np.full(n, np.inf)
     done = np.zeros(n, dtype=np.bool_)
     dist[source] = 0.0
+    cx, cy, r = _near(index, px[source], py[source], px[source], py[source])
     cov_src = point_covered(px[source], py[source], cx, cy, r, lo, hi)
-    for _ in range(n):
-        u = -1
-        best = np.inf
-        for v in range(n):
-            if not done[v] and dist[v] < best:
-                best = dist[v]
-                u = v
-        if u < 0:
-            break
+    layer = np.full(n, -1, dtype=np.int64)
+    lstart = np.zeros(1, dtype=np.int64)
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    cand = np.empty(n, dtype=np.int64)
+    hk, hv = new_heap(n + 16)
+    hk, hv, hn = heap_push(hk, hv, 0, 0.0, source)
+    while hn > 0:
+        best, u, hn = heap_pop(hk, hv, hn)
+        if done[u]:
+            continue
         done[u] = True
         cu = True if u != source else cov_src
-        for v in range(n):
+        m = _candidates(u, px, py, layer, lstart, 0, radius, grid, cand)
+        for q in range(m):
+            v = cand[q]
             if done[v]:
                 continue
             dd = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
             if best + dd >= dist[v]:
                 continue
             if dd > d_max:
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
                 ok, _, _, _, _ = step_state(
                     px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, cu, 0.0, 0.0, d_max, 0.0
                 )
                 if not ok:
                     continue
             dist[v] = best + dd
+            hk, hv, hn = heap_push(hk, hv, hn, dist[v], v)
     return dist
 
 

@@ -55,7 +55,13 @@ from numpy.typing import NDArray
 
 from planning import bottleneck
 from planning.checker import check_path
-from planning.exact_graph import MAX_LABELS, build_nodes, distances_to_finish, search
+from planning.exact_graph import (
+    MAX_LABELS,
+    build_nodes,
+    distances_to_finish,
+    edge_radius_m,
+    search,
+)
 from planning.polish import TAU_MIN_LABEL_BUDGET, tube_pass
 from planning.polish import polish as polish_path
 from planning.problem import Problem
@@ -180,9 +186,10 @@ def solve(
     nodes = build_nodes(problem, samples, bn)
     x, y = np.array(nodes.x), np.array(nodes.y)
     layer = np.full(len(x), -1, dtype=np.int64)
+    radius = edge_radius_m(problem)
     heuristic = None
     if problem.min_reconnect_m > 0.0:
-        heuristic = distances_to_finish(problem, x, y)
+        heuristic = distances_to_finish(problem, x, y, radius)
     # under tau_min, coarsen the epsilon-dominance when a search exhausts its label budget:
     # with padding, a coarser epsilon never loses feasibility, only optimality on the graph
     eps_steps = [label_eps]
@@ -191,7 +198,7 @@ def solve(
     for eps in eps_steps:
         budget = MAX_LABELS if eps == eps_steps[-1] else TAU_MIN_LABEL_BUDGET
         path, pads, length, labels, edges = search(
-            problem, x, y, layer, 0, 1, eps, heuristic, budget
+            problem, x, y, layer, 0, 1, eps, heuristic, budget, radius
         )
         stats.update(graph_nodes=len(x), graph_edges=edges, labels=labels, label_eps_m=eps)
         if len(path) or labels < budget:
@@ -236,13 +243,14 @@ def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = TAU_MI
         nodes = build_nodes(p, samples_per_circle, bn)
         x, y = np.array(nodes.x), np.array(nodes.y)
         layer = np.full(len(x), -1, dtype=np.int64)
-        heuristic = distances_to_finish(p, x, y)
+        radius = edge_radius_m(p)
+        heuristic = distances_to_finish(p, x, y, radius)
         if not np.isfinite(heuristic[0]):
             return False
         # padding repairs any shortfall of connected length, so a coarse epsilon-dominance
         # keeps feasibility exact and the search cheap
         eps = max(TAU_MIN_LABEL_EPS_M, 0.05 * p.min_reconnect_m)
-        path, *_ = search(p, x, y, layer, 0, 1, eps, heuristic)
+        path, *_ = search(p, x, y, layer, 0, 1, eps, heuristic, MAX_LABELS, radius)
         return len(path) > 0
 
     lo = bn.value_m

@@ -9,16 +9,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planning import bottleneck
+from planning._disk_index import build_index
 from planning._searches import all_distances, graph_search
 from planning.problem import Problem
 
 #: Label budget of one search (a search that makes more gives up and says so).
 MAX_LABELS = 20_000_000
+EDGE_RUNS = 1.0
 #: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
 TIGHT_SAMPLES = 24
 #: ... fewer per arc when there are many arcs (at least 6 each).
@@ -86,27 +89,33 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> No
                     x = cx[k] + sg * math.sqrt(s2)
                     if -AREA_TOL_M <= x <= w + AREA_TOL_M:
                         nodes.add(x, ey, int(k), math.atan2(ey - cy[k], x - cx[k]))
+    # pairs of usable disks whose centres are within reach (a coarse numpy filter, 1 m wide;
+    # the tests below are the exact ones), in the order of nested loops over idx
+    ux, uy, ur = cx[idx], cy[idx], r[idx]
+    dcs = np.hypot(ux[None, :] - ux[:, None], uy[None, :] - uy[:, None])
+    reach = ur[:, None] + ur[None, :]
     # circle-circle intersections
-    for a_i, a in enumerate(idx):
-        for b in idx[a_i + 1 :]:
-            dx, dy = cx[b] - cx[a], cy[b] - cy[a]
-            dc = math.hypot(dx, dy)
-            if dc == 0.0 or dc >= r[a] + r[b] or dc <= abs(r[a] - r[b]):
-                continue
-            along = (r[a] ** 2 - r[b] ** 2 + dc * dc) / (2.0 * dc)
-            half = math.sqrt(max(r[a] ** 2 - along * along, 0.0))
-            mx, my = cx[a] + along * dx / dc, cy[a] + along * dy / dc
-            for sg in (-1.0, 1.0):
-                x, y = mx - sg * half * dy / dc, my + sg * half * dx / dc
-                if inside(x, y, w, h):
-                    nodes.add(
-                        x,
-                        y,
-                        int(a),
-                        math.atan2(y - cy[a], x - cx[a]),
-                        int(b),
-                        math.atan2(y - cy[b], x - cx[b]),
-                    )
+    upper = np.triu(np.ones((len(idx), len(idx)), dtype=bool), 1)
+    for a_i, b_i in zip(*np.nonzero(upper & (dcs < reach + 1.0)), strict=True):
+        a, b = idx[a_i], idx[b_i]
+        dx, dy = cx[b] - cx[a], cy[b] - cy[a]
+        dc = math.hypot(dx, dy)
+        if dc == 0.0 or dc >= r[a] + r[b] or dc <= abs(r[a] - r[b]):
+            continue
+        along = (r[a] ** 2 - r[b] ** 2 + dc * dc) / (2.0 * dc)
+        half = math.sqrt(max(r[a] ** 2 - along * along, 0.0))
+        mx, my = cx[a] + along * dx / dc, cy[a] + along * dy / dc
+        for sg in (-1.0, 1.0):
+            x, y = mx - sg * half * dy / dc, my + sg * half * dx / dc
+            if inside(x, y, w, h):
+                nodes.add(
+                    x,
+                    y,
+                    int(a),
+                    math.atan2(y - cy[a], x - cx[a]),
+                    int(b),
+                    math.atan2(y - cy[b], x - cx[b]),
+                )
     # dense samples where outage chords are tight: on each circle, the arc whose points lie
     # within d_max of another disk (or of an uncovered start/finish) when that arc is short
     base = 2.0 * math.pi / samples
@@ -114,15 +123,19 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> No
         (px, py, 0.0) for px, py in (problem.start_m, problem.finish_m)
     ]
     arcs: list[tuple[int, float, float]] = []
-    for k in idx:
-        for tx, ty, tr in targets:
-            dc = math.hypot(tx - cx[k], ty - cy[k])
-            if dc <= r[k] + tr or dc - r[k] - tr > d_max:
-                continue
-            cos_half = (r[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * r[k] * dc)
-            if cos_half <= -1.0:
-                continue
-            arcs.append((int(k), math.atan2(ty - cy[k], tx - cx[k]), math.acos(min(cos_half, 1.0))))
+    ends = np.array([problem.start_m, problem.finish_m], dtype=np.float64).reshape(2, 2)
+    dce = np.hypot(ends[None, :, 0] - ux[:, None], ends[None, :, 1] - uy[:, None])
+    near = np.concatenate([dcs <= reach + d_max + 1.0, dce <= ur[:, None] + d_max + 1.0], axis=1)
+    for k_i, t_i in zip(*np.nonzero(near), strict=True):
+        k = idx[k_i]
+        tx, ty, tr = targets[t_i]
+        dc = math.hypot(tx - cx[k], ty - cy[k])
+        if dc <= r[k] + tr or dc - r[k] - tr > d_max:
+            continue
+        cos_half = (r[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * r[k] * dc)
+        if cos_half <= -1.0:
+            continue
+        arcs.append((int(k), math.atan2(ty - cy[k], tx - cx[k]), math.acos(min(cos_half, 1.0))))
     # at most about TIGHT_BUDGET such samples in all
     per_arc = min(TIGHT_SAMPLES, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
     for ka, mid, half in arcs:
@@ -136,25 +149,26 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> No
     # nearest points of clipped disks within d_max (the bottleneck path's own points)
     kk = len(r)
     wt, pts = bn.weights_m, bn.points_m
-    for a_i, a in enumerate(idx):
-        for b in list(idx[a_i + 1 :]) + [kk, kk + 1]:
-            if not wt[a, b] <= d_max:
+    cols = np.concatenate([idx, [kk, kk + 1]]).astype(np.int64)
+    later = np.concatenate([upper, np.ones((len(idx), 2), dtype=bool)], axis=1)
+    close = later & (wt[np.ix_(idx, cols)] <= d_max)
+    for a_i, b_i in zip(*np.nonzero(close), strict=True):
+        a, b = idx[a_i], cols[b_i]
+        if wt[a, b] == 0.0 and b < kk:
+            # overlapping: only needed when their intersection points lie outside the area
+            px, py = pts[a, b]
+            nodes.add(px, py)
+            continue
+        for i, j in ((a, b), (b, a)):
+            if j >= kk and i >= kk:
                 continue
-            if wt[a, b] == 0.0 and b < kk:
-                # overlapping: only needed when their intersection points lie outside the area
-                px, py = pts[a, b]
+            if i >= kk:
+                continue
+            px, py = pts[i, j]
+            if math.isclose(math.hypot(px - cx[i], py - cy[i]), r[i], abs_tol=1e-6):
+                nodes.add(px, py, int(i), math.atan2(py - cy[i], px - cx[i]))
+            else:
                 nodes.add(px, py)
-                continue
-            for i, j in ((a, b), (b, a)):
-                if j >= kk and i >= kk:
-                    continue
-                if i >= kk:
-                    continue
-                px, py = pts[i, j]
-                if math.isclose(math.hypot(px - cx[i], py - cy[i]), r[i], abs_tol=1e-6):
-                    nodes.add(px, py, int(i), math.atan2(py - cy[i], px - cx[i]))
-                else:
-                    nodes.add(px, py)
     return nodes
 
 
@@ -168,8 +182,11 @@ def search(
     eps: float = 0.0,
     heuristic: NDArray[np.float64] | None = None,
     max_labels: int = MAX_LABELS,
+    radius_m: float = math.inf,
+    bound_m: float = math.inf,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], float, int, int]:
-    """Shortest feasible path from node 0 to ``finish`` over the points ``(x, y)`` (see
+    """Shortest feasible path from node 0 to ``finish`` over the points ``(x, y)``, edges no
+    longer than ``radius_m`` unless a corridor of layers, no longer than ``bound_m`` (see
     :func:`planning._searches.graph_search`): ``(path, pads, length_m, labels, edges)``."""
     path, pads, length, labels, edges = graph_search(
         x,
@@ -178,25 +195,52 @@ def search(
         skip,
         0,
         finish,
-        problem.cx,
-        problem.cy,
-        problem.r,
+        disk_index(problem),
+        radius_m,
         problem.max_disconnect_m,
         problem.min_reconnect_m,
         True,
         eps,
         max_labels,
         np.zeros(0) if heuristic is None else heuristic,
+        bound_m,
     )
     return path, pads, float(length), int(labels), int(edges)
 
 
 def distances_to_finish(
-    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64]
+    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64], radius_m: float
 ) -> NDArray[np.float64]:
-    """Shortest distances (m) to the finish (node 1) without ``tau_min``: the A* heuristic
-    of the searches with ``tau_min``."""
+    """Shortest distances (m) to the finish (node 1) without ``tau_min`` over edges no longer
+    than ``radius_m``: the A* heuristic of the searches with ``tau_min`` on those edges."""
     d: NDArray[np.float64] = all_distances(
-        x, y, 1, problem.cx, problem.cy, problem.r, problem.max_disconnect_m
+        x, y, 1, disk_index(problem), radius_m, problem.max_disconnect_m
     )
     return d
+
+
+def edge_radius_m(problem: Problem) -> float:
+    """Longest edge of the stage-1 graph (m): an outage run, a chord across a disk and another
+    run, ``2 d_max + 2 r_max``. At least ``d_max`` and a disk's diameter, so the bottleneck
+    path's own hops (nearest points of two disks, and chords inside one) are all edges and the
+    graph has a path whenever the mission has one; longer straight stretches are chains of
+    edges, straightened again by the polish and the tube pass (whose graph is complete)."""
+    r_max = float(problem.r.max()) if len(problem.r) else 0.0
+    return EDGE_RUNS * problem.max_disconnect_m + 2.0 * r_max
+
+
+_INDEX_CACHE: dict[bytes, Any] = {}
+
+
+def disk_index(problem: Problem) -> Any:
+    """The spatial index of the problem's disks (:mod:`planning._disk_index`), built once per
+    set of disks (cells of twice the largest radius)."""
+    key = problem.disks_m.tobytes()
+    got = _INDEX_CACHE.get(key)
+    if got is None:
+        r_max = float(problem.r.max()) if len(problem.r) else 0.0
+        got = build_index(problem.cx, problem.cy, problem.r, max(2.0 * r_max, 1.0))
+        if len(_INDEX_CACHE) >= 8:
+            _INDEX_CACHE.clear()
+        _INDEX_CACHE[key] = got
+    return got

@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning import bottleneck
-from planning.exact_graph import Nodes, inside, search
+from planning._kernels import near_polyline
+from planning.exact_graph import Nodes, edge_radius_m, inside, search
 from planning.problem import Problem
 
 #: Under tau_min, a search that makes more labels than this gives up (a polish round then
@@ -24,6 +25,11 @@ TAU_MIN_LABEL_BUDGET = 50_000
 #: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
 TUBE_REFINE = 8
 TUBE_M = 60.0
+#: ... searched for routes at most this many times the polished path's length.
+TUBE_BOUND = 1.001
+#: ... with edges up to this many times as long as stage 1's (their chains straighten in the
+#: polish that follows).
+TUBE_EDGE_RADII = 3.0
 #: Bend samples on each side of the current position in a polish round.
 POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m).
@@ -173,30 +179,36 @@ def tube_pass(
     w, h = problem.width_m, problem.height_m
     fine = samples * TUBE_REFINE
     t = 2.0 * math.pi * np.arange(fine) / fine
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    vx = np.ascontiguousarray(pts[:, 0])
+    vy = np.ascontiguousarray(pts[:, 1])
 
-    def near_path(q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        u = np.clip(((q[:, None, :] - a[None]) * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
-        foot = a[None] + u[..., None] * ab[None]
-        dist = np.min(np.hypot(*(q[:, None, :] - foot).transpose(2, 0, 1)), axis=1)
-        return np.asarray(dist <= TUBE_M)
+    def near_path(
+        qx: NDArray[np.float64], qy: NDArray[np.float64], tol: float | NDArray[np.float64] = TUBE_M
+    ) -> NDArray[np.bool_]:
+        tols = np.broadcast_to(np.asarray(tol, dtype=np.float64), qx.shape)
+        return np.asarray(near_polyline(qx, qy, vx, vy, np.ascontiguousarray(tols)))
 
     # the stage-1 nodes in the tube (start and finish always), then the dense samples
-    keep = near_path(np.column_stack([nodes.x, nodes.y]))
+    keep = near_path(np.array(nodes.x), np.array(nodes.y))
     keep[:2] = True
     tube = Nodes([], [], [], [], [], [])
     for i in np.flatnonzero(keep):
         tube.add(nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i])
-    for k in np.flatnonzero(bottleneck.usable_disks(problem)):
+    # only circles that come within TUBE_M of the path can have samples in the tube
+    use = bottleneck.usable_disks(problem)
+    use &= near_path(cx, cy, r + TUBE_M)
+    for k in np.flatnonzero(use):
         px = cx[k] + r[k] * np.cos(t)
         py = cy[k] + r[k] * np.sin(t)
-        for i in np.flatnonzero(near_path(np.column_stack([px, py]))):
+        for i in np.flatnonzero(near_path(px, py)):
             if inside(px[i], py[i], w, h):
                 tube.add(px[i], py[i], int(k), float(t[i]))
     x, y = np.array(tube.x), np.array(tube.y)
-    path, _, _, _, _ = search(problem, x, y, np.full(len(x), -1, dtype=np.int64), 0, 1)
+    # only a route near the polished one's length can polish into a shorter one
+    bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+    no_layers = np.full(len(x), -1, dtype=np.int64)
+    radius = TUBE_EDGE_RADII * edge_radius_m(problem)
+    path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
     if len(path) == 0:
         return None, math.inf
     out, _, _ = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)

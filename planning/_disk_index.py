@@ -1,0 +1,182 @@
+"""A uniform-grid spatial index over the coverage disks (numba kernels, no state kept).
+
+A segment meets only the disks near it; testing those alone gives the same covered
+intervals as testing every disk (:func:`planning._kernels.segment_cover` skips a disk the
+segment misses, and the merged intervals do not depend on the order of the disks).
+
+The index is a tuple ``(cx, cy, r, x0, y0, cell, nx, ny, start, items, stamp, gx, gy, gr)``:
+the disks, the grid's origin and cell size (m) and shape, the disks of cell ``k`` (index
+``j * nx + i``) as ``items[start[k]:start[k + 1]]``, and scratch buffers (``stamp``: the last
+query that saw each disk, its last slot the query counter; ``gx, gy, gr``: the gathered
+disks). A disk is filed under every cell that its bounding box, grown by :data:`MARGIN_M`,
+overlaps, so every point of a segment within a disk lies in a cell the segment's walk visits,
+rounding included.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Growth of each disk's bounding box when filing it (m): far above any rounding of the walk.
+MARGIN_M = 1.0
+
+
+@njit(cache=True)
+def _cells(x, y, r, x0, y0, cell, nx, ny):
+    """The cell range ``(i0, i1, j0, j1)`` under the disk's bounding box grown by MARGIN_M."""
+    i0 = max(0, int((x - r - MARGIN_M - x0) / cell))
+    i1 = min(nx - 1, int((x + r + MARGIN_M - x0) / cell))
+    j0 = max(0, int((y - r - MARGIN_M - y0) / cell))
+    j1 = min(ny - 1, int((y + r + MARGIN_M - y0) / cell))
+    return i0, i1, j0, j1
+
+
+@njit(cache=True)
+def build_index(cx, cy, r, cell):
+    """The index of disks ``(cx, cy, r)`` (disks with ``r <= 0`` left out) on cells of
+    ``cell`` metres."""
+    k = cx.shape[0]
+    x0 = np.inf
+    y0 = np.inf
+    x1 = -np.inf
+    y1 = -np.inf
+    for q in range(k):
+        if r[q] > 0.0:
+            x0 = min(x0, cx[q] - r[q] - MARGIN_M)
+            y0 = min(y0, cy[q] - r[q] - MARGIN_M)
+            x1 = max(x1, cx[q] + r[q] + MARGIN_M)
+            y1 = max(y1, cy[q] + r[q] + MARGIN_M)
+    if x0 == np.inf:
+        x0 = y0 = 0.0
+        x1 = y1 = cell
+    nx = max(1, int(math.ceil((x1 - x0) / cell)))
+    ny = max(1, int(math.ceil((y1 - y0) / cell)))
+    count = np.zeros(nx * ny + 1, dtype=np.int64)
+    for q in range(k):
+        if r[q] > 0.0:
+            i0, i1, j0, j1 = _cells(cx[q], cy[q], r[q], x0, y0, cell, nx, ny)
+            for j in range(j0, j1 + 1):
+                for i in range(i0, i1 + 1):
+                    count[j * nx + i + 1] += 1
+    for c in range(nx * ny):
+        count[c + 1] += count[c]
+    items = np.empty(count[nx * ny], dtype=np.int64)
+    fill = count[:-1].copy()
+    for q in range(k):
+        if r[q] > 0.0:
+            i0, i1, j0, j1 = _cells(cx[q], cy[q], r[q], x0, y0, cell, nx, ny)
+            for j in range(j0, j1 + 1):
+                for i in range(i0, i1 + 1):
+                    items[fill[j * nx + i]] = q
+                    fill[j * nx + i] += 1
+    stamp = np.zeros(k + 1, dtype=np.int64)
+    m = max(k, 1)
+    return (
+        cx,
+        cy,
+        r,
+        x0,
+        y0,
+        cell,
+        nx,
+        ny,
+        count,
+        items,
+        stamp,
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+    )
+
+
+@njit(cache=True)
+def _clip(ax, ay, bx, by, x0, y0, x1, y1):
+    """The parameter range ``[t0, t1]`` of A->B inside the rectangle (t0 > t1: none)."""
+    t0 = 0.0
+    t1 = 1.0
+    dx = bx - ax
+    dy = by - ay
+    for p, q in ((-dx, ax - x0), (dx, x1 - ax), (-dy, ay - y0), (dy, y1 - ay)):
+        if p == 0.0:
+            if q < 0.0:
+                return 1.0, 0.0
+        else:
+            t = q / p
+            if p < 0.0:
+                t0 = max(t0, t)
+            else:
+                t1 = min(t1, t)
+    return t0, t1
+
+
+@njit(cache=True)
+def gather(index, ax, ay, bx, by):
+    """The disks filed under the cells segment A->B passes through, each once: copied into
+    the index's ``gx, gy, gr`` buffers; returns their number ``n``. They include every disk
+    the segment meets (a point segment ``A = B`` included)."""
+    cx, cy, r, x0, y0, cell, nx, ny, start, items, stamp, gx, gy, gr = index
+    kq = stamp.shape[0] - 1
+    stamp[kq] += 1
+    qid = stamp[kq]
+    t0, t1 = _clip(ax, ay, bx, by, x0, y0, x0 + nx * cell, y0 + ny * cell)
+    if t0 > t1:
+        return 0
+    dx = bx - ax
+    dy = by - ay
+    # walk the cells from the clipped start to the clipped end (Amanatides & Woo)
+    sx = (ax + t0 * dx - x0) / cell
+    sy = (ay + t0 * dy - y0) / cell
+    ex = (ax + t1 * dx - x0) / cell
+    ey = (ay + t1 * dy - y0) / cell
+    i = min(max(int(math.floor(sx)), 0), nx - 1)
+    j = min(max(int(math.floor(sy)), 0), ny - 1)
+    ie = min(max(int(math.floor(ex)), 0), nx - 1)
+    je = min(max(int(math.floor(ey)), 0), ny - 1)
+    gdx = ex - sx
+    gdy = ey - sy
+    si = 1 if gdx > 0.0 else -1
+    sj = 1 if gdy > 0.0 else -1
+    if gdx != 0.0:
+        tdx = 1.0 / abs(gdx)
+        tmx = ((i + (1 if si > 0 else 0)) - sx) / gdx
+    else:
+        tdx = np.inf
+        tmx = np.inf
+    if gdy != 0.0:
+        tdy = 1.0 / abs(gdy)
+        tmy = ((j + (1 if sj > 0 else 0)) - sy) / gdy
+    else:
+        tdy = np.inf
+        tmy = np.inf
+    n = 0
+    steps = abs(ie - i) + abs(je - j) + 1
+    for _ in range(steps):
+        c = j * nx + i
+        for q in range(start[c], start[c + 1]):
+            d = items[q]
+            if stamp[d] != qid:
+                stamp[d] = qid
+                gx[n] = cx[d]
+                gy[n] = cy[d]
+                gr[n] = r[d]
+                n += 1
+        if i == ie and j == je:
+            break
+        if tmx < tmy:
+            if i == ie:
+                tmy += tdy
+                j += sj
+            else:
+                tmx += tdx
+                i += si
+        else:
+            if j == je:
+                tmx += tdx
+                i += si
+            else:
+                tmy += tdy
+                j += sj
+    return n
