@@ -88,6 +88,7 @@ def polish(
     m = POLISH_SIDE
     rounds = 0
     best_len = math.inf
+    best: tuple[list[Bend], NDArray[np.float64]] | None = None
     pads = np.zeros(len(bends))
     widest = window0 * float(np.max(r)) if len(r) else 0.0
     stale = 0
@@ -158,6 +159,9 @@ def polish(
         pads = np.array(new_pads)
         bends = new
         improved = length < best_len - 1e-7
+        if length < best_len:
+            # under tau_min a round's search is approximate (epsilon-dominance): keep the best
+            best = (bends, pads)
         stale = 0 if improved else stale + 1
         best_len = min(best_len, length)
         widest = 0.0
@@ -166,6 +170,8 @@ def polish(
                 widest = max(widest, sl.window_rad * r[sl.circle])
         if (widest < POLISH_TOL_M and not improved) or stale >= POLISH_STALE_ROUNDS:
             break
+    if best is not None:
+        bends, pads = best
     return np.array([[b.x, b.y] for b in bends], dtype=np.float64), pads, rounds
 
 
