@@ -141,6 +141,7 @@ def solve(
     samples_per_circle: int | None = None,
     polish: bool = True,
     label_eps_m: float | None = None,
+    complete_graph: bool = False,
 ) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
     """The continuous shortest feasible path.
 
@@ -157,6 +158,10 @@ def solve(
         Epsilon-dominance (m) of the stage-1 labels under ``tau_min`` (default
         :data:`TAU_MIN_LABEL_EPS_M`; 0 for the exact graph optimum). Unused without
         ``tau_min``, where one label per node is exact.
+    complete_graph
+        Every node pair a candidate edge in stage 1 and the tube pass (the planner before
+        issue 15, slower by far at regional scale; the tests' reference), instead of pairs
+        within :func:`planning.exact_graph.edge_radius_m`.
 
     Returns
     -------
@@ -186,7 +191,7 @@ def solve(
     nodes = build_nodes(problem, samples, bn)
     x, y = np.array(nodes.x), np.array(nodes.y)
     layer = np.full(len(x), -1, dtype=np.int64)
-    radius = edge_radius_m(problem)
+    radius = math.inf if complete_graph else edge_radius_m(problem)
     heuristic = None
     if problem.min_reconnect_m > 0.0:
         heuristic = distances_to_finish(problem, x, y, radius)
@@ -218,7 +223,7 @@ def solve(
         # stage 2b: a dense graph in a tube around the polished path, on every circle
         # (lets the route gain a bend on a circle it did not touch), polished again; kept
         # if shorter. A feasible straight line is already optimal.
-        pts2, length2 = tube_pass(problem, nodes, pts, samples)
+        pts2, length2 = tube_pass(problem, nodes, pts, samples, complete_graph)
         if pts2 is not None and length2 < float(np.sum(np.hypot(*np.diff(pts, axis=0).T))):
             pts, pads = pts2, np.zeros(len(pts2))
             stats["tube_pass"] = True
@@ -231,7 +236,9 @@ def solve(
     return pts, stats, ""
 
 
-def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = TAU_MIN_SAMPLES) -> float:
+def min_feasible_disconnect_m(
+    problem: Problem, samples_per_circle: int = TAU_MIN_SAMPLES, complete_graph: bool = False
+) -> float:
     """Smallest ``d_max`` (m) for which the stage-1 graph has a feasible path, honouring
     ``tau_min``: bisection from the bottleneck value (a lower bound) to 0.1% or 0.01 s of
     flight. Without ``tau_min`` use :func:`planning.bottleneck.solve`, which is exact.
@@ -243,7 +250,7 @@ def min_feasible_disconnect_m(problem: Problem, samples_per_circle: int = TAU_MI
         nodes = build_nodes(p, samples_per_circle, bn)
         x, y = np.array(nodes.x), np.array(nodes.y)
         layer = np.full(len(x), -1, dtype=np.int64)
-        radius = edge_radius_m(p)
+        radius = math.inf if complete_graph else edge_radius_m(p)
         heuristic = distances_to_finish(p, x, y, radius)
         if not np.isfinite(heuristic[0]):
             return False

@@ -176,11 +176,17 @@ def polish(
 
 
 def tube_pass(
-    problem: Problem, nodes: Nodes, pts: NDArray[np.float64], samples: int
+    problem: Problem,
+    nodes: Nodes,
+    pts: NDArray[np.float64],
+    samples: int,
+    complete_graph: bool = False,
 ) -> tuple[NDArray[np.float64] | None, float]:
     """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus samples
     :data:`TUBE_REFINE` times denser on every circle there, then polish the result. Returns
-    the waypoints and their length (m), or ``(None, inf)``."""
+    the waypoints and their length (m), or ``(None, inf)``. The search keeps routes within
+    :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
+    radii long, or (``complete_graph``) any route over every pair."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
     fine = samples * TUBE_REFINE
@@ -214,6 +220,8 @@ def tube_pass(
     bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     no_layers = np.full(len(x), -1, dtype=np.int64)
     radius = TUBE_EDGE_RADII * edge_radius_m(problem)
+    if complete_graph:
+        bound = radius = math.inf
     path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
     if len(path) == 0:
         return None, math.inf
