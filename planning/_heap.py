@@ -23,8 +23,9 @@ def heap_push(keys, vals, n, key, val):
     if n == keys.shape[0]:
         k2 = np.empty(2 * n)
         v2 = np.empty(2 * n, dtype=np.int64)
-        k2[:n] = keys
-        v2[:n] = vals
+        for i in range(n):  # a loop: a slice copy costs seconds of compilation
+            k2[i] = keys[i]
+            v2[i] = vals[i]
         keys = k2
         vals = v2
     i = n

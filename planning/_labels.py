@@ -42,7 +42,8 @@ def add_label(lab, head, nl, node, prev, d, cov, c, run, pad):
     """Append a live label at ``node`` (first in its list): ``(lab, nl + 1)``."""
     if nl == lab.shape[0]:
         grown = np.empty(2 * nl, dtype=LABEL)
-        grown[:nl] = lab
+        for k in range(nl):  # a loop: a slice copy costs seconds of compilation
+            grown[k] = lab[k]
         lab = grown
     q = lab[nl]
     q.node = node

@@ -3,8 +3,10 @@
 Built on the heap (:mod:`planning._heap`), the label store (:mod:`planning._labels`) and the
 step logic (:mod:`planning._steps`):
 
-* :func:`graph_search`: A* over a set of points, every pair (or a corridor of layers) a
-  candidate edge (``exact``'s graph and its polish);
+* :func:`graph_search`: A* over a set of points, pairs within a radius (or a corridor of
+  layers) the candidate edges, labels Pareto-optimal per point (``exact`` with ``tau_min``);
+* :func:`shortest_path`: the same without ``tau_min``, one distance per point (``exact``'s
+  graph and its polish);
 * :func:`all_distances`: Dijkstra from one point without ``tau_min`` (the A* heuristic of the
   searches with ``tau_min``);
 * :func:`grid_search`: A* over the paper's grid and stencil (``grid-exact``).
@@ -260,6 +262,87 @@ def graph_search(
         if nl >= max_labels:
             return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
     return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
+
+
+@njit(cache=True)
+def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, bound):
+    """:func:`graph_search` without ``tau_min`` (``m_r = 0``), where one label per point is
+    exact: A* on the straight-line distance to ``finish`` with a distance and a predecessor
+    per point (a kernel of its own, so commands that never plan with ``tau_min`` never compile
+    the label store). Same candidate edges, coverage, ``bound`` and visiting order as
+    :func:`graph_search`. Returns ``(path, length, labels, edges)`` (``labels``: how often a
+    point's distance was set)."""
+    n = px.shape[0]
+    kk = index[0].shape[0]
+    lo = np.empty(max(kk, 1))
+    hi = np.empty(max(kk, 1))
+    fx = px[finish]
+    fy = py[finish]
+    h = np.empty(n)
+    cov = np.zeros(n, dtype=np.bool_)
+    for v in range(n):
+        h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
+        cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
+        cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+    lstart = _layer_starts(layer)
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    cand = np.empty(n, dtype=np.int64)
+    best = np.full(n, np.inf)
+    prev = np.full(n, -1, dtype=np.int64)
+    at_cov = cov.copy()
+    at_run = np.zeros(n)
+    settled = np.zeros(n, dtype=np.bool_)
+    hk, hv = new_heap(4 * n + 16)
+    best[start] = 0.0
+    hk, hv, hn = heap_push(hk, hv, 0, h[start], start)
+    labels = 1
+    edges = 0
+    while hn > 0:
+        key, u, hn = heap_pop(hk, hv, hn)
+        if settled[u] or key != best[u] + h[u]:
+            continue  # settled, or a stale entry (the point's distance fell since)
+        if u == finish:
+            cnt = 0
+            k = u
+            while k >= 0:
+                cnt += 1
+                k = prev[k]
+            path = np.empty(cnt, dtype=np.int64)
+            k = u
+            for q in range(cnt - 1, -1, -1):
+                path[q] = k
+                k = prev[k]
+            return path, best[u], labels, edges
+        settled[u] = True
+        du = best[u]
+        ucov = at_cov[u]
+        urun = at_run[u]
+        m = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
+        for q in range(m):
+            v = cand[q]
+            if v in (u, start) or settled[v]:
+                continue
+            dist = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
+            nd = du + dist
+            if nd + h[v] > bound or best[v] <= nd:
+                continue
+            edges += 1
+            if dist <= d_max and (ucov or urun == 0.0) and (cov[v] or v == finish):
+                ok, ncov, nrun = True, cov[v], 0.0
+            else:
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
+                ok, ncov, _, nrun, _ = step_state(
+                    px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, ucov, 0.0, urun, d_max, 0.0
+                )
+            if not ok:
+                continue
+            best[v] = nd
+            prev[v] = u
+            at_cov[v] = ncov
+            at_run[v] = nrun
+            labels += 1
+            hk, hv, hn = heap_push(hk, hv, hn, nd + h[v], v)
+    return np.empty(0, dtype=np.int64), np.inf, labels, edges
 
 
 @njit(cache=True)

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from planning import bottleneck
 from planning._disk_index import build_index
-from planning._searches import all_distances, graph_search
+from planning._searches import all_distances, graph_search, shortest_path
 from planning.problem import Problem
 
 #: Label budget of one search (a search that makes more gives up and says so).
@@ -188,6 +188,13 @@ def search(
     """Shortest feasible path from node 0 to ``finish`` over the points ``(x, y)``, edges no
     longer than ``radius_m`` unless a corridor of layers, no longer than ``bound_m`` (see
     :func:`planning._searches.graph_search`): ``(path, pads, length_m, labels, edges)``."""
+    index = disk_index(problem)
+    if problem.min_reconnect_m <= 0.0:
+        path, length, labels, edges = shortest_path(
+            x, y, layer, skip, 0, finish, index, radius_m, problem.max_disconnect_m, bound_m
+        )
+        pads = np.zeros(len(path))
+        return path, pads, float(length), int(labels), int(edges)
     path, pads, length, labels, edges = graph_search(
         x,
         y,
@@ -195,7 +202,7 @@ def search(
         skip,
         0,
         finish,
-        disk_index(problem),
+        index,
         radius_m,
         problem.max_disconnect_m,
         problem.min_reconnect_m,
