@@ -164,12 +164,13 @@ def _toml(data: dict[str, Any]) -> str:
 
 
 def run_command(args: list[str], repeat: int) -> dict[str, Any]:
-    """Median wall time and peak RSS of ``python -m tether ARGS`` (this checkout's code), the
-    JSON it printed, over ``repeat`` fresh processes after one untimed (cache-warming) run."""
+    """Median wall time, median CPU time (user + system: what a shared machine's load does not
+    inflate) and peak RSS of ``python -m tether ARGS`` (this checkout's code), and the JSON it
+    printed, over ``repeat`` fresh processes after one untimed (cache-warming) run."""
     root = Path(__file__).resolve().parents[1]
     env = dict(os.environ, PYTHONPATH=str(root))
     cmd = [sys.executable, "-m", "tether", *args]
-    times, peaks = [], []
+    times, cpus, peaks = [], [], []
     out = ""
     with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
         for i in range(repeat + 1):
@@ -190,8 +191,14 @@ def run_command(args: list[str], repeat: int) -> dict[str, Any]:
             out = fo.read().decode()
             if i:
                 times.append(dt)
+                cpus.append(usage.ru_utime + usage.ru_stime)
                 peaks.append(usage.ru_maxrss / 1024.0)
-    return {"median_s": statistics.median(times), "peak_mb": max(peaks), "plan": json.loads(out)}
+    return {
+        "median_s": statistics.median(times),
+        "cpu_s": statistics.median(cpus),
+        "peak_mb": max(peaks),
+        "plan": json.loads(out),
+    }
 
 
 def _rss_mb() -> float:
@@ -279,11 +286,12 @@ def rows(quick: bool) -> list[Row]:
 
 def regional(repeat: int, stations: tuple[int, ...], tau_mins: tuple[float, ...]) -> None:
     """The regional-scale table: the whole ``tether plan --json`` command per map."""
-    head = f"{'stations':>8} {'tau_min_s':>9} {'tau_s':>7} {'median_s':>9} {'peak_MB':>8} "
+    head = f"{'stations':>8} {'tau_min_s':>9} {'tau_s':>7} {'median_s':>9} {'cpu_s':>7} "
+    head += f"{'peak_MB':>8} "
     head += f"{'length_m':>10} {'feasible':>8} {'before_s':>9} {'before_MB':>9} {'before_m':>10}"
     print(head)
     print("-" * len(head))
-    times: dict[float, list[tuple[int, float]]] = {}
+    times: dict[float, list[tuple[int, float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for tau_min in tau_mins:
             for k in stations:
@@ -298,16 +306,19 @@ def regional(repeat: int, stations: tuple[int, ...], tau_mins: tuple[float, ...]
                     before = f"{b[0]:>9.2f} {b[1]:>9.1f} {b[2]:>10.1f}"
                 length = "-" if p["length_m"] is None else f"{p['length_m']:.1f}"
                 print(
-                    f"{k:>8} {tau_min:>9g} {tau:>7g} {r['median_s']:>9.2f} {r['peak_mb']:>8.1f} "
+                    f"{k:>8} {tau_min:>9g} {tau:>7g} {r['median_s']:>9.2f} {r['cpu_s']:>7.2f} "
+                    f"{r['peak_mb']:>8.1f} "
                     f"{length:>10} {str(p['feasible']):>8} {before}",
                     flush=True,
                 )
-                times.setdefault(tau_min, []).append((k, r["median_s"]))
+                times.setdefault(tau_min, []).append((k, r["median_s"], r["cpu_s"]))
     for tau_min, pts in times.items():
         if len(pts) >= 2:
+            wall = _slope([(k, t) for k, t, _ in pts])
+            cpu = _slope([(k, c) for k, _, c in pts])
             print(
-                f"tau_min={tau_min:g} s: log-log slope of time against stations "
-                f"{_slope(pts):.2f} (target <= 1.3)"
+                f"tau_min={tau_min:g} s: log-log slope of time against stations {wall:.2f} "
+                f"(CPU time: {cpu:.2f}; target <= 1.3)"
             )
 
 
