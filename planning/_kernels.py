@@ -1,7 +1,8 @@
 """Hot geometry kernels (numba): covered intervals of a segment against a set of disks.
 
-Everything Tether says about coverage along a path goes through :func:`segment_cover`, so the
-planners, the checker and telemetry agree to the last bit.
+Everything planning says about coverage along a path goes through :func:`segment_cover`, so the
+planners and the checker agree to the last bit (telemetry has its own kernel for the link,
+``telemetry._kernels.sphere_cover``; its tests compare the two).
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """The path checker: exact coverage along a polyline, from segment/disk intersections.
 
-Every planner's output is re-verified here, and telemetry judges ideally flown tracks with the
-same code. Nothing is sampled: covered intervals come from solving each segment against each
-disk; runs are carried across vertices.
+Every planner's output is re-verified here (telemetry measures flown tracks with its own
+kernel; its tests compare an ideally flown track with this checker). Nothing is sampled:
+covered intervals come from solving each segment against each disk; runs are carried across
+vertices.
 
 Definitions (``docs/problem.md``): an *outage run* is a maximal uncovered stretch of the
 path; the runs at the start and at the finish count like any other. A *connected stretch* is a

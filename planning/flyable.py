@@ -44,7 +44,8 @@ class FlyableOptions:
     turn_radius_m : float or None
         Radius the aircraft turns its corners on at ``V`` (0: flown sharp, as a multirotor
         can). ``None`` until the caller fills it from the airframe
-        (:func:`flightsim.airframes.with_turn_radius`); planning with ``None`` is an error.
+        (the application does, in :func:`tether.options.with_corner_radius`); planning with
+        ``None`` is an error.
     margin_m : float
         Lateral margin: the rounded path must keep its outages within the limit on disks
         shrunk by this much (cross-track error, GNSS noise).

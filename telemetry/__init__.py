@@ -43,5 +43,6 @@ topic            schema                   content
 ================ ======================== =========================================================
 
 Attachment ``scenario.toml`` (the scenario file's text) and metadata ``tether.run`` (method,
-airframe, flight status, link model, seed, limits) come first, so a cut log keeps them.
+airframe, link model, seed, limits) come first, so a cut log keeps them; metadata
+``tether.flight`` (the flight status and its reason) comes last.
 """

@@ -224,7 +224,7 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
             run, tel, failed = rid, None, None
             try:
                 tel = RunTelemetry(payload)
-            except Exception as exc:  # noqa: BLE001 - the run is told at its finish
+            except Exception as exc:  # the run is told at its finish
                 failed = _failure(exc)
             continue
         if rid != run:
@@ -234,7 +234,7 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
             if tel is not None:
                 try:
                     tel.add(payload)
-                except Exception as exc:  # noqa: BLE001 - the run is told at its finish
+                except Exception as exc:  # the run is told at its finish
                     failed = _failure(exc)
                     _abort(tel)
                     tel = None
@@ -243,7 +243,7 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
             if tel is not None:
                 try:
                     answer = ("ok", tel.finish(payload))
-                except Exception as exc:  # noqa: BLE001 - reported to the run
+                except Exception as exc:  # reported to the run
                     answer = _failure(exc)
                     _abort(tel)
             run, tel, failed = None, None, None

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from flightsim.guidance import (
@@ -44,8 +44,7 @@ def test_geometry_rejects_degenerate_paths() -> None:
 def test_leg_frame_decomposes_the_offset(
     ax: float, ay: float, bx: float, by: float, px: float, py: float
 ) -> None:
-    if math.hypot(bx - ax, by - ay) < 1.0:
-        return
+    assume(math.hypot(bx - ax, by - ay) >= 1.0)
     geo = PathGeometry.from_waypoints(np.array([[ax, ay], [bx, by]]))
     along, cross = leg_frame(geo, 0, px, py)
     assert math.hypot(along, cross) == pytest.approx(math.hypot(px - ax, py - ay), abs=1e-6)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from planning.checker import check_path
@@ -143,8 +143,7 @@ def test_checker_agrees_with_dense_sampling(pts: list, disks: list) -> None:
     p = np.array(pts)
     seg = np.hypot(*np.diff(p, axis=0).T)
     p = p[np.concatenate([[True], seg > 1e-3])]
-    if len(p) < 2:
-        return
+    assume(len(p) >= 2)
     d = np.array(disks, dtype=np.float64).reshape(-1, 3)
     c = check_path(p, d)
     step = 0.01

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from scenarios.model import Scenario, Station, load_text
@@ -97,9 +97,9 @@ def test_review_applies_the_logged_rule() -> None:
 
 
 @st.composite
-def _traces(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _traces(draw: st.DrawFn, min_k: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n = draw(st.integers(2, 60))
-    k = draw(st.integers(1, 4))
+    k = draw(st.integers(min_k, 4))
     steps = draw(
         st.lists(st.floats(-4.0, 4.0), min_size=n * k, max_size=n * k).map(
             lambda v: np.array(v).reshape(n, k)
@@ -157,10 +157,13 @@ def test_without_a_trigger_delay_no_neighbour_beats_the_hysteresis(trace, hyster
 
 
 @settings(max_examples=100, deadline=None)
-@given(_traces(), st.floats(0.0, 6.0), st.floats(0.0, 3.0))
+@given(_traces(min_k=2), st.floats(0.0, 6.0), st.floats(0.0, 3.0))
 def test_a_longer_trigger_delay_never_hands_over_sooner(trace, hysteresis_db, ttt_s) -> None:
     t, snr, connected = trace
     _, fast, *_ = _run(t, snr, connected, hysteresis_db, 0.0)
     _, slow, *_ = _run(t, snr, connected, hysteresis_db, ttt_s)
-    if len(fast) and len(slow):
-        assert slow[0] >= fast[0] - 1e-9
+    assume(len(slow) > 0)  # a run that never hands over says nothing about when
+    # until the first handover of either both serve the same station, so whatever made the
+    # delayed rule hand over made the immediate one hand over no later
+    assert len(fast) > 0
+    assert slow[0] >= fast[0] - 1e-9

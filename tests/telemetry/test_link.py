@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flightsim.track import ideal_track
 from planning.checker import PathCheck, check_path
 from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
-from telemetry.link import evaluate, measure_samples
+from telemetry.link import LinkMeter, evaluate, measure_samples
+from telemetry.records import LinkTrace
 from tests.helpers import polyline_track
 
 V, H = 50.0, 90.0
@@ -95,8 +96,7 @@ def test_start_and_finish_outside_coverage(scenario: Scenario) -> None:
 def test_random_polylines_equal_checker(scenario: Scenario, pts: list[tuple[float, float]]) -> None:
     wp = np.array(pts, dtype=np.float64)
     seg = np.hypot(*np.diff(wp, axis=0).T)
-    if np.any(seg < 1.0):
-        return
+    assume(np.all(seg >= 1.0))
     _assert_matches_checker(scenario, wp, 10.0)
 
 
@@ -135,13 +135,30 @@ def test_interpolated_crossings_agree_with_exact_ones(scenario: Scenario) -> Non
         assert a.duration_s == pytest.approx(b.duration_s, abs=1e-3)
 
 
-def test_one_sample_and_no_stations(scenario: Scenario) -> None:
+def _one_sample(scenario: Scenario, xy: tuple[float, float]) -> LinkTrace:
+    """The trace of a track of one sample at ``xy`` (a flight that ended where it began)."""
+    meter = LinkMeter.for_scenario(scenario, _rng())
+    meter.add(np.array([0.0]), np.array([[xy[0], xy[1], H]]))
+    return meter.finish()[1]
+
+
+def test_one_sample_inside_and_outside_coverage(scenario: Scenario) -> None:
+    # one sample has no chord: whether it is connected comes from the one-sample branch
+    inside = _one_sample(scenario, (500.0, 800.0))  # on the west station
+    assert inside.n == 1 and inside.length_m == 0.0
+    assert inside.outages == () and len(inside.stretches) == 1
+    assert inside.stretches[0].at_finish and inside.stretches[0].length_m == 0.0
+    assert inside.connected.tolist() == [True] and inside.best_station.tolist() == [0]
+    outside = _one_sample(scenario, (0.0, 0.0))  # 520 m from the west station: uncovered
+    assert outside.n == 1 and outside.stretches == ()
+    (o,) = outside.outages
+    assert o.at_start and o.at_finish and o.length_m == 0.0 and o.duration_s == 0.0
+    assert outside.connected.tolist() == [False]
+
+
+def test_no_stations(scenario: Scenario) -> None:
     from dataclasses import replace
 
-    one = evaluate(
-        polyline_track(np.array([[500.0, 800.0], [500.0, 900.0]]), V, H, 1.0), scenario, _rng()
-    )
-    assert one.n >= 2
     none = replace(scenario, stations=())
     trace = evaluate(polyline_track(np.array([[0.0, 0.0], [500.0, 0.0]]), V, H), none, _rng())
     assert len(trace.outages) == 1 and trace.outages[0].at_start and trace.outages[0].at_finish
