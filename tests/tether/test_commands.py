@@ -131,28 +131,43 @@ def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
 def test_3gpp_link_is_seeded(
     scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    outs = []
+    outs, codes = [], []
     for i, seed in enumerate((1, 1, 2)):
         out = tmp_path / f"o{i}"
-        main(
-            [
-                "run",
-                str(scenario_file),
-                "--airframe",
-                "ideal",
-                "--out",
-                str(out),
-                "--no-rrd",
-                "--link-model",
-                "3gpp-uma-av",
-                "--seed",
-                str(seed),
-                "--json",
-            ]
+        codes.append(
+            main(
+                [
+                    "run",
+                    str(scenario_file),
+                    "--airframe",
+                    "ideal",
+                    "--out",
+                    str(out),
+                    "--no-rrd",
+                    "--link-model",
+                    "3gpp-uma-av",
+                    "--seed",
+                    str(seed),
+                    "--json",
+                ]
+            )
         )
         outs.append(json.loads(capsys.readouterr().out))
-    assert outs[0] == outs[1]
+    # a run either passes (0) or its flown track breaks the limit (4); the code is the verdict's
+    for rc, s in zip(codes, outs, strict=True):
+        assert rc == (0 if s["verdict"] == "pass" else 4), (rc, s["verdict"])
     assert outs[0]["seed"] == 1 and outs[2]["seed"] == 2
+    # the same seed gives the same run; another seed draws another channel (the ideal flyer
+    # draws nothing, so only the link can make the difference)
+    assert outs[0] == outs[1] and codes[0] == codes[1]
+    assert outs[2]["flown_length_m"] == outs[0]["flown_length_m"]
+    # (no outages on this strong channel: the draws show in where the SNRs cross)
+    assert outs[2]["handovers"] == outs[0]["handovers"] == 2
+    moved = [
+        abs(a["s_m"] - b["s_m"])
+        for a, b in zip(outs[0]["handover_events"], outs[2]["handover_events"], strict=True)
+    ]
+    assert min(moved) > 1.0, moved
 
 
 def test_bundled_map2_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
