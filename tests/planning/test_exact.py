@@ -120,8 +120,8 @@ def test_beats_paper_dp_on_map2() -> None:
     ex = plan(sc)
     dp = plan(sc, "paper-dp", PlanOptions(neighbor_range=6))
     assert ex.feasible and ex.length_m is not None
-    if dp.feasible:
-        assert dp.length_m is not None and ex.length_m < dp.length_m
+    assert dp.feasible and dp.length_m is not None, dp.reason
+    assert ex.length_m < dp.length_m
 
 
 def test_json_contract() -> None:

@@ -98,23 +98,35 @@ def test_never_longer_than_paper_dp_on_map2(n_r: int, tau: float) -> None:
     ge = plan(sc, "grid-exact", opts)
     dp = plan(sc, "paper-dp", opts)
     assert ge.feasible, ge.reason
-    if dp.feasible:
-        assert ge.length_m is not None and dp.length_m is not None
-        assert ge.length_m <= dp.length_m + 1e-6
+    assert dp.feasible, dp.reason  # paper-dp finds Map 2's path at all these limits
+    assert ge.length_m is not None and dp.length_m is not None
+    assert ge.length_m <= dp.length_m + 1e-6
 
 
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 100_000), k=st.integers(1, 6), slack=st.floats(1.0, 2.5))
-def test_never_longer_than_paper_dp_on_random_scenarios(seed: int, k: int, slack: float) -> None:
-    sc = random_scenario(np.random.default_rng(seed), k, width=2000.0, height=1500.0)
-    limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
-    pr = problem_from(sc.with_mission(max_disconnect_s=limit * slack + 0.2))
-    dp_pts, _, _ = paper_dp.solve(pr, 50.0, 3)
-    ge_pts, _, _ = grid_exact.solve(pr, 50.0, 3)
-    dp_len = None if dp_pts is None else _checked_length(pr, dp_pts)
-    if dp_len is not None:
-        assert ge_pts is not None
-        ge_len = _checked_length(pr, ge_pts)
-        assert ge_len is not None and ge_len <= dp_len + 1e-6
-    if ge_pts is not None:
-        assert _checked_length(pr, ge_pts) is not None  # every answer passes the checker
+def test_never_longer_than_paper_dp_on_random_scenarios() -> None:
+    compared = vacuous = 0
+
+    @settings(max_examples=40, deadline=None)
+    @given(seed=st.integers(0, 100_000), k=st.integers(1, 6), slack=st.floats(1.0, 2.5))
+    def case(seed: int, k: int, slack: float) -> None:
+        nonlocal compared, vacuous
+        sc = random_scenario(np.random.default_rng(seed), k, width=2000.0, height=1500.0)
+        limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
+        pr = problem_from(sc.with_mission(max_disconnect_s=limit * slack + 0.2))
+        dp_pts, _, _ = paper_dp.solve(pr, 50.0, 3)
+        ge_pts, _, _ = grid_exact.solve(pr, 50.0, 3)
+        if ge_pts is not None:
+            assert _checked_length(pr, ge_pts) is not None  # every answer passes the checker
+        dp_len = None if dp_pts is None else _checked_length(pr, dp_pts)
+        if dp_len is None:
+            vacuous += 1  # paper-dp found nothing: no length to compare with
+        else:
+            compared += 1
+            assert ge_pts is not None
+            ge_len = _checked_length(pr, ge_pts)
+            assert ge_len is not None and ge_len <= dp_len + 1e-6
+
+    case()
+    # paper-dp misses some paths (that is the point of grid-exact), but most examples must
+    # compare two lengths, or the test says nothing
+    assert vacuous < compared, (vacuous, compared)
