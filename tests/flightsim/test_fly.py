@@ -45,7 +45,6 @@ def test_straight_leg_holds_altitude_speed_and_line(straight: FlownTrack) -> Non
 
 
 def test_track_record_is_consistent(straight: FlownTrack) -> None:
-    n = straight.n
     assert straight.t_s[0] == 0.0
     np.testing.assert_allclose(np.diff(straight.t_s)[:-1], 1 / 20.0, atol=1e-9)  # 20 Hz
     assert straight.output_hz == 20.0 and straight.leg.dtype == np.int64
@@ -72,7 +71,15 @@ def test_track_record_is_consistent(straight: FlownTrack) -> None:
         disp, straight.pos_enu_m[-1, :2] - straight.pos_enu_m[0, :2], atol=2.0
     )
     assert len(straight.gnss_t_s) == pytest.approx(straight.duration_s * 5, abs=2)
-    assert n == len(straight.nav_pos_enu_m)
+    # one leg, flown east: the cross-track error of the true position is positive to the
+    # right of travel, south of y = 500 m
+    assert np.all(straight.leg == 0)
+    np.testing.assert_allclose(
+        straight.cross_track_m, STRAIGHT[0][1] - straight.pos_enu_m[:, 1], atol=1e-9
+    )
+    # the navigation column is the filter's estimate: near the truth, but not the truth
+    nav_err = np.hypot(*(straight.nav_pos_enu_m[:, :2] - straight.pos_enu_m[:, :2]).T)
+    assert 0.05 < float(np.sqrt(np.mean(nav_err**2))) < 3.0
 
 
 def test_filtered_estimate_beats_the_raw_fixes(straight: FlownTrack) -> None:
