@@ -154,3 +154,47 @@ def grid_nodes(nx: int, ny: int) -> Iterator[tuple[int, int]]:
     for j in range(ny):
         for i in range(nx):
             yield i, j
+
+
+def coverage_radius_m(
+    ref_snr_db: float, min_snr_db: float, altitude_m: float, height_m: float
+) -> float:
+    """The free-space coverage radius at the flight altitude, from the link budget alone:
+    ``ref - 20 log10(d) = min`` at 3-D distance ``d``, less the height difference."""
+    d3 = 10.0 ** ((ref_snr_db - min_snr_db) / 20.0)
+    return math.sqrt(max(d3 * d3 - (altitude_m - height_m) ** 2, 0.0))
+
+
+def widest_forced_gap_m(
+    centres: list[tuple[float, float]],
+    radii: list[float],
+    start: tuple[float, float],
+    finish: tuple[float, float],
+) -> float:
+    """The smallest outage limit (m) any path from ``start`` to ``finish`` needs: the
+    minimax path over start, finish and the disks, an edge costing the gap between them.
+
+    Valid when every centre and both endpoints lie in the (convex) area, so the nearest
+    points of two disks, on the segment between their centres, lie in it too.
+    """
+    nodes = len(centres) + 2  # 0 .. K-1 the disks, K the start, K + 1 the finish
+    k = len(centres)
+
+    def gap(i: int, j: int) -> float:
+        pi = start if i == k else finish if i == k + 1 else centres[i]
+        pj = start if j == k else finish if j == k + 1 else centres[j]
+        ri = radii[i] if i < k else 0.0
+        rj = radii[j] if j < k else 0.0
+        return max(math.dist(pi, pj) - ri - rj, 0.0)
+
+    # Dijkstra with max in place of +
+    best = [math.inf] * nodes
+    best[k] = 0.0
+    done = [False] * nodes
+    for _ in range(nodes):
+        u = min((i for i in range(nodes) if not done[i]), key=lambda i: best[i])
+        done[u] = True
+        for v in range(nodes):
+            if not done[v]:
+                best[v] = min(best[v], max(best[u], gap(u, v)))
+    return best[k + 1]
