@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator
 
@@ -198,3 +199,148 @@ def widest_forced_gap_m(
             if not done[v]:
                 best[v] = min(best[v], max(best[u], gap(u, v)))
     return best[k + 1]
+
+
+# ------------------------------------------------------------------------------------------
+# The continuous problem by a visibility graph, written from docs/problem.md alone: its own
+# segment/disk geometry and its own tolerance, NumPy only (no numba, no planning kernel).
+
+#: Slack (m) on every coverage and run-length comparison of the reference geometry.
+REF_TOL_M = 1e-6
+
+
+def _segment_intervals(
+    p: np.ndarray, q: np.ndarray, disks: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segments ``p -> q`` (``(M, 2)`` each) against ``disks`` ``(K, 3)``: their lengths
+    ``(M,)`` and each disk's covered interval ``[lo, hi]`` ``(M, K)`` as distances from ``p``
+    (NaN where the disk misses the segment)."""
+    d = q - p
+    length = np.hypot(d[:, 0], d[:, 1])
+    safe = np.where(length > 0, length, 1.0)
+    u = d / safe[:, None]
+    # |p + s u - c|^2 = rr^2 for s in [0, length]
+    w = p[:, None, :] - disks[None, :, :2]  # (M, K, 2)
+    b = np.einsum("mkj,mj->mk", w, u)
+    rr = disks[None, :, 2] + REF_TOL_M
+    c = np.einsum("mkj,mkj->mk", w, w) - rr * rr
+    disc = b * b - c
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(disc)
+    lo = np.maximum(-b - root, 0.0)
+    hi = np.minimum(-b + root, length[:, None])
+    hit = (disc >= 0) & (hi >= lo) & (disks[None, :, 2] > 0)
+    point = length[:, None] == 0
+    hit = np.where(point, (c <= 0) & (disks[None, :, 2] > 0), hit)
+    lo = np.where(hit, np.where(point, 0.0, lo), np.nan)
+    hi = np.where(hit, np.where(point, 0.0, hi), np.nan)
+    return length, lo, hi
+
+
+def longest_uncovered_m(p: np.ndarray, q: np.ndarray, disks: np.ndarray) -> np.ndarray:
+    """The longest uncovered run on each segment ``p -> q`` (``(M, 2)`` each), its
+    uncovered ends included; ``(M,)``."""
+    length, lo, hi = _segment_intervals(p, q, disks)
+    order = np.argsort(np.where(np.isnan(lo), np.inf, lo), axis=1)
+    lo = np.take_along_axis(lo, order, axis=1)
+    hi = np.take_along_axis(hi, order, axis=1)
+    reach = np.zeros(len(p))  # covered up to here (the run in progress began here)
+    longest = np.zeros(len(p))
+    for j in range(lo.shape[1]):
+        ok = ~np.isnan(lo[:, j])
+        longest = np.where(ok, np.maximum(longest, lo[:, j] - reach), longest)
+        reach = np.where(ok, np.maximum(reach, hi[:, j]), reach)
+    return np.maximum(longest, length - reach)
+
+
+def path_runs_m(waypoints: np.ndarray, disks: np.ndarray) -> list[float]:
+    """Every uncovered run along a polyline, carried across its vertices (metres)."""
+    pts = np.asarray(waypoints, dtype=np.float64)
+    length, lo, hi = _segment_intervals(pts[:-1], pts[1:], disks)
+    at = np.concatenate([[0.0], np.cumsum(length)])
+    spans = sorted(
+        (at[i] + a, at[i] + z)
+        for i in range(len(length))
+        for a, z in zip(lo[i], hi[i], strict=True)
+        if not np.isnan(a)
+    )
+    runs, reach = [], 0.0
+    for a, z in spans:
+        if a > reach:
+            runs.append(a - reach)
+        reach = max(reach, z)
+    if at[-1] > reach or not spans:
+        runs.append(at[-1] - reach)
+    return runs
+
+
+def _circle_points(
+    disks: np.ndarray, samples: int, width: float, height: float
+) -> list[tuple[float, float]]:
+    """Samples on every circle, every circle-circle and circle-edge intersection."""
+    out: list[tuple[float, float]] = []
+    ang = 2 * np.pi * np.arange(samples) / samples
+    for x, y, r in disks:
+        if r > 0:
+            out += list(zip(x + r * np.cos(ang), y + r * np.sin(ang), strict=True))
+    for (x1, y1, r1), (x2, y2, r2) in itertools.combinations(disks, 2):
+        d = math.hypot(x2 - x1, y2 - y1)
+        if r1 <= 0 or r2 <= 0 or d == 0 or d > r1 + r2 or d < abs(r1 - r2):
+            continue
+        a = (d * d + r1 * r1 - r2 * r2) / (2 * d)
+        h = math.sqrt(max(r1 * r1 - a * a, 0.0))
+        mx, my = x1 + a * (x2 - x1) / d, y1 + a * (y2 - y1) / d
+        out += [(mx + h * (y2 - y1) / d, my - h * (x2 - x1) / d)]
+        out += [(mx - h * (y2 - y1) / d, my + h * (x2 - x1) / d)]
+    for x, y, r in disks:
+        for edge_x in (0.0, width):  # vertical edges
+            h2 = r * r - (edge_x - x) ** 2
+            if r > 0 and h2 >= 0:
+                out += [(edge_x, y + math.sqrt(h2)), (edge_x, y - math.sqrt(h2))]
+        for edge_y in (0.0, height):
+            h2 = r * r - (edge_y - y) ** 2
+            if r > 0 and h2 >= 0:
+                out += [(x + math.sqrt(h2), edge_y), (x - math.sqrt(h2), edge_y)]
+    return [
+        (px, py)
+        for px, py in out
+        if -REF_TOL_M <= px <= width + REF_TOL_M and -REF_TOL_M <= py <= height + REF_TOL_M
+    ]
+
+
+def visibility_shortest_m(
+    disks: np.ndarray,
+    start: tuple[float, float],
+    finish: tuple[float, float],
+    width: float,
+    height: float,
+    d_max: float,
+    samples: int,
+) -> float:
+    """The shortest path from ``start`` to ``finish`` whose every outage run fits ``d_max``,
+    over a visibility graph: nodes the endpoints and ``samples`` points on every coverage
+    circle plus the intersections, edges the straight segments whose longest uncovered run
+    fits. Every bend is covered, so each edge is judged alone. An upper bound on the optimum
+    that converges to it from above as ``samples`` grows (``inf`` when no path)."""
+    nodes = np.array([start, finish, *_circle_points(disks, samples, width, height)])
+    n = len(nodes)
+    ok = np.zeros((n, n), dtype=np.bool_)
+    for i in range(n - 1):  # row by row: the upper triangle
+        j = np.arange(i + 1, n)
+        p = np.broadcast_to(nodes[i], (len(j), 2))
+        ok[i, j] = longest_uncovered_m(p, nodes[j], disks) <= d_max + REF_TOL_M
+    ok |= ok.T
+    dist = np.full(n, np.inf)
+    dist[0] = 0.0
+    done = np.zeros(n, dtype=np.bool_)
+    for _ in range(n):
+        u = int(np.argmin(np.where(done, np.inf, dist)))
+        if done[u] or not np.isfinite(dist[u]):
+            break
+        if u == 1:
+            break
+        done[u] = True
+        step = np.hypot(*(nodes - nodes[u]).T)
+        cand = np.where(ok[u] & ~done, dist[u] + step, np.inf)
+        dist = np.minimum(dist, cand)
+    return float(dist[1])

@@ -1,5 +1,6 @@
-"""``exact``: the continuous optimum. Against a closed form, against brute force (dense
-graphs, no polish), against grid-exact on fine grids, and its own convergence."""
+"""``exact``: the continuous optimum. Against a closed form, against an independent
+visibility graph, against its own dense unpolished graph, against grid-exact on fine grids,
+and its own convergence."""
 
 from __future__ import annotations
 
@@ -16,6 +17,12 @@ from planning.checker import check_path
 from planning.problem import Problem, problem_from
 from scenarios import library
 from scenarios.model import Scenario
+from tests.planning.reference import (
+    coverage_radius_m,
+    longest_uncovered_m,
+    path_runs_m,
+    visibility_shortest_m,
+)
 from tests.planning.scenario_factory import random_scenario, scenario
 
 
@@ -53,10 +60,11 @@ def test_straight_line_when_it_is_feasible() -> None:
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_against_brute_force_on_small_cases(seed: int) -> None:
-    """Brute force: the same graph with 720 samples per circle, no polish (an upper bound
-    converging from above) and the true optimum is below it; ``exact`` must be within 0.1%
-    of it, and polishing the brute-force graph's path must not lengthen it."""
+def test_no_longer_than_its_own_graph_at_720_samples(seed: int) -> None:
+    """The same graph with 720 samples per circle and no polish is an upper bound that
+    converges from above; ``exact`` must be within 0.1% of it, and polishing that graph's
+    path must not lengthen it. (Not an independent check: it shares the node set and the edge
+    test; see the next test for that.)"""
     rng = np.random.default_rng(seed)
     sc = random_scenario(rng, 3, width=2500.0, height=2000.0)
     limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
@@ -65,6 +73,45 @@ def test_against_brute_force_on_small_cases(seed: int) -> None:
     got = _exact_len(sc)
     assert got <= brute * (1 + 1e-3)
     assert _exact_len(sc, 720) <= brute + 1e-6
+
+
+def _reference_disks(sc: Scenario) -> np.ndarray:
+    """The coverage disks from the link budget (not from ``scenarios.coverage``)."""
+    return np.array(
+        [(st.x_m, st.y_m, coverage_radius_m(*_budget(sc), st.height_m)) for st in sc.stations]
+    )
+
+
+def _budget(sc: Scenario) -> tuple[float, float, float]:
+    return sc.link.ref_snr_db, sc.link.min_snr_db, sc.uav.altitude_m
+
+
+@pytest.mark.parametrize("seed", [1, 2, 5, 7])
+def test_against_an_independent_visibility_graph(seed: int) -> None:
+    """Against ``reference.visibility_shortest_m``, written from docs/problem.md with its own
+    segment/disk geometry: its dense graph holds only feasible paths, so the optimum is no
+    longer than it, and it converges from above (within 0.1% at 360 samples per circle). The
+    path ``exact`` returns must keep every outage run within the limit by the reference's
+    own measure. Seeds where the straight line is infeasible, so the path must bend."""
+    sc = random_scenario(np.random.default_rng(seed), 3, width=2500.0, height=2000.0)
+    limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
+    sc = sc.with_mission(max_disconnect_s=limit * 1.2 + 0.5)
+    disks = _reference_disks(sc)
+    d_max = sc.max_disconnect_m
+    ends = (np.array([sc.mission.start_m]), np.array([sc.mission.finish_m]))
+    assert longest_uncovered_m(*ends, disks)[0] > d_max  # the straight line is not enough
+    ref = visibility_shortest_m(
+        disks, sc.mission.start_m, sc.mission.finish_m, sc.area.width_m, sc.area.height_m,
+        d_max, 360,
+    )  # fmt: skip
+    pts, _, why = exact.solve(problem_from(sc))
+    assert pts is not None, why
+    assert tuple(pts[0]) == sc.mission.start_m and tuple(pts[-1]) == sc.mission.finish_m
+    assert np.all((pts >= -1e-6) & (pts <= np.array([sc.area.width_m, sc.area.height_m]) + 1e-6))
+    assert max(path_runs_m(pts, disks)) <= d_max + 1e-6
+    got = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+    assert got <= ref + 1e-6
+    assert ref <= got * (1 + 1e-3)
 
 
 def test_against_grid_exact_on_a_fine_grid() -> None:
