@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import math
 from collections.abc import Iterator
@@ -9,6 +10,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from planning._kernels import COVER_TOL_M
+from scenarios.model import Scenario
 
 
 def covered(
@@ -344,3 +346,58 @@ def visibility_shortest_m(
         cand = np.where(ok[u] & ~done, dist[u] + step, np.inf)
         dist = np.minimum(dist, cand)
     return float(dist[1])
+
+
+def reference_disks(scenario: Scenario) -> np.ndarray:
+    """Every station's coverage disk ``(x, y, r)`` from the link budget, computed here (not
+    by ``scenarios.coverage``)."""
+    link, uav = scenario.link, scenario.uav
+    return np.array(
+        [
+            (st.x_m, st.y_m, coverage_radius_m(link.ref_snr_db, link.min_snr_db, uav.altitude_m,
+                                               st.height_m))
+            for st in scenario.stations
+        ]
+    ).reshape(-1, 3)  # fmt: skip
+
+
+def reference_shortest_m(scenario: Scenario, samples: int) -> float:
+    """:func:`visibility_shortest_m` of a scenario (its limit ``V tau_max``)."""
+    return visibility_shortest_m(
+        reference_disks(scenario),
+        scenario.mission.start_m,
+        scenario.mission.finish_m,
+        scenario.area.width_m,
+        scenario.area.height_m,
+        scenario.uav.speed_mps * scenario.mission.max_disconnect_s,
+        samples,
+    )
+
+
+def lattice_walk_cells(dx: int, dy: int, n_r: int) -> float:
+    """The shortest walk from ``(0, 0)`` to ``(dx, dy)`` on the integer lattice in steps to
+    any point within ``n_r`` cells (Euclidean cost), with no other constraint: the length a
+    grid planner gives where coverage does not bind (cells)."""
+    steps = [
+        (i, j, math.hypot(i, j))
+        for i in range(-n_r, n_r + 1)
+        for j in range(-n_r, n_r + 1)
+        if 0 < i * i + j * j <= n_r * n_r
+    ]
+    pad = n_r
+    lo_x, hi_x = min(0, dx) - pad, max(0, dx) + pad
+    lo_y, hi_y = min(0, dy) - pad, max(0, dy) + pad
+    best = {(0, 0): 0.0}
+    heap = [(0.0, 0, 0)]
+    while heap:
+        d, x, y = heapq.heappop(heap)
+        if (x, y) == (dx, dy):
+            return d
+        if d > best[(x, y)]:
+            continue
+        for i, j, c in steps:
+            q = (x + i, y + j)
+            if lo_x <= q[0] <= hi_x and lo_y <= q[1] <= hi_y and d + c < best.get(q, math.inf):
+                best[q] = d + c
+                heapq.heappush(heap, (d + c, *q))
+    return math.inf

@@ -18,10 +18,10 @@ from planning.problem import Problem, problem_from
 from scenarios import library
 from scenarios.model import Scenario
 from tests.planning.reference import (
-    coverage_radius_m,
     longest_uncovered_m,
     path_runs_m,
-    visibility_shortest_m,
+    reference_disks,
+    reference_shortest_m,
 )
 from tests.planning.scenario_factory import random_scenario, scenario
 
@@ -75,17 +75,6 @@ def test_no_longer_than_its_own_graph_at_720_samples(seed: int) -> None:
     assert _exact_len(sc, 720) <= brute + 1e-6
 
 
-def _reference_disks(sc: Scenario) -> np.ndarray:
-    """The coverage disks from the link budget (not from ``scenarios.coverage``)."""
-    return np.array(
-        [(st.x_m, st.y_m, coverage_radius_m(*_budget(sc), st.height_m)) for st in sc.stations]
-    )
-
-
-def _budget(sc: Scenario) -> tuple[float, float, float]:
-    return sc.link.ref_snr_db, sc.link.min_snr_db, sc.uav.altitude_m
-
-
 @pytest.mark.parametrize("seed", [1, 2, 5, 7])
 def test_against_an_independent_visibility_graph(seed: int) -> None:
     """Against ``reference.visibility_shortest_m``, written from docs/problem.md with its own
@@ -96,14 +85,11 @@ def test_against_an_independent_visibility_graph(seed: int) -> None:
     sc = random_scenario(np.random.default_rng(seed), 3, width=2500.0, height=2000.0)
     limit = bottleneck.solve(problem_from(sc)).value_m / 50.0
     sc = sc.with_mission(max_disconnect_s=limit * 1.2 + 0.5)
-    disks = _reference_disks(sc)
+    disks = reference_disks(sc)
     d_max = sc.max_disconnect_m
     ends = (np.array([sc.mission.start_m]), np.array([sc.mission.finish_m]))
     assert longest_uncovered_m(*ends, disks)[0] > d_max  # the straight line is not enough
-    ref = visibility_shortest_m(
-        disks, sc.mission.start_m, sc.mission.finish_m, sc.area.width_m, sc.area.height_m,
-        d_max, 360,
-    )  # fmt: skip
+    ref = reference_shortest_m(sc, 360)
     pts, _, why = exact.solve(problem_from(sc))
     assert pts is not None, why
     assert tuple(pts[0]) == sc.mission.start_m and tuple(pts[-1]) == sc.mission.finish_m

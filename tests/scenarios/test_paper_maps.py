@@ -17,6 +17,7 @@ from planning import plan
 from scenarios import library
 from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
+from tests.planning.reference import lattice_walk_cells, reference_shortest_m
 
 UNIT_S = 1.0  # one time unit is one second of flight
 
@@ -99,8 +100,19 @@ def test_map1_continuous_connectivity_path_exists(map1: Scenario) -> None:
 
 
 def test_map1_very_high_tolerance_is_close_to_the_straight_line(map1: Scenario) -> None:
+    # at 40 units (2000 m) no outage can bind a path of about 25 units, so paper-dp's path is
+    # the shortest walk on its grid: from L_S = (25, 20) to L_F = (5, 5), steps within n_r = 3
+    unit = map1.uav.speed_mps * UNIT_S
+    cells = [
+        round((f - s) / unit)
+        for s, f in zip(map1.mission.start_m, map1.mission.finish_m, strict=True)
+    ]
+    walk = lattice_walk_cells(cells[0], cells[1], 3) * unit
+    assert walk < 40 * unit
     excess = dp_length(map1, 40) / straight(map1) - 1
-    assert 0.009 < excess < 0.015  # the paper reports 1.1%; Tether's paper-dp gives 1.3%
+    assert excess == pytest.approx(walk / straight(map1) - 1, rel=1e-9)
+    # the paper reports 1.1% (its own DP, whose details it does not give); this walk is 1.3%
+    assert 0.009 < excess < 0.015
 
 
 def test_map1_flat_from_7_to_10_units(map1: Scenario) -> None:
@@ -191,7 +203,12 @@ def test_smallest_feasible_limits(map1: Scenario, map2: Scenario) -> None:
 def test_exact_map1_flat_from_7_to_10_and_straight_when_unconstrained(map1: Scenario) -> None:
     lengths = [exact_length(map1, t) for t in (7, 8, 9, 10)]
     assert max(lengths) - min(lengths) < 1e-3 * lengths[0]
-    assert lengths[0] / straight(map1) - 1 == pytest.approx(0.008, abs=0.002)
+    # about 0.8% above the straight line: no longer than the independent visibility graph at 7
+    # units (which converges from above) and within 0.01% of it
+    ref = reference_shortest_m(map1.with_mission(max_disconnect_s=7 * UNIT_S), 180)
+    assert lengths[0] <= ref + 1e-6
+    assert ref <= lengths[0] * (1 + 1e-4)
+    assert ref / straight(map1) - 1 == pytest.approx(0.008, abs=0.001)
     assert exact_length(map1, 40) == pytest.approx(straight(map1), rel=1e-6)
 
 
