@@ -1,16 +1,25 @@
-"""Fixtures every test package may use: the small test scenario and one logged run of it."""
+"""Fixtures every test package may use: the small test scenario, a file of it, and one logged
+run of it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-from scenarios.model import Scenario, load_text
-from tests.helpers import SCENARIO_TOML
+from scenarios.model import Scenario
+from tests.helpers import small_scenario, write_scenario
 
 
 @pytest.fixture(scope="session")
 def scenario() -> Scenario:
-    return load_text(SCENARIO_TOML, "test:telemetry")
+    return small_scenario()
+
+
+@pytest.fixture()
+def scenario_file(tmp_path: Path) -> Path:
+    """:data:`tests.helpers.SCENARIO_TOML` written to a file."""
+    return write_scenario(tmp_path)
 
 
 @pytest.fixture(scope="session")

@@ -1,11 +1,17 @@
-"""What several test packages share: a small free-space scenario and exactly flown tracks."""
+"""What several test packages share: a small free-space scenario (its text, the record and a
+file of it), exactly flown tracks, and the command line run as a user runs it."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from flightsim.track import FlownTrack, ideal_track
+from scenarios.model import Scenario, load_text
 
 #: The keys the issue requires of summary.json.
 SUMMARY_KEYS = {
@@ -73,3 +79,25 @@ def polyline_track(
 ) -> FlownTrack:
     """An exactly flown polyline (a sample on every waypoint)."""
     return ideal_track(waypoints_m, speed_mps, altitude_m, hz)
+
+
+def small_scenario() -> Scenario:
+    """:data:`SCENARIO_TOML` read (three stations on a 3 km x 1.5 km strip)."""
+    return load_text(SCENARIO_TOML, "test:telemetry")
+
+
+def write_scenario(folder: Path, text: str = SCENARIO_TOML, name: str = "s.toml") -> Path:
+    """A scenario file ``folder / name`` holding ``text``; its path."""
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def tether(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    """``tether ARGS...`` in a fresh interpreter (``python -m tether.cli``), output captured."""
+    return subprocess.run(
+        [sys.executable, "-m", "tether.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )

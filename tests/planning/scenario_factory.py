@@ -29,15 +29,18 @@ def scenario(
     tau_max_s: float = 2.0,
     tau_min_s: float = 0.0,
     radius_m: float = 494.0,
+    ref_snr_db: float | None = None,
     speed_mps: float = 50.0,
     name: str = "test",
 ) -> Scenario:
-    """A scenario whose stations all cover disks of ``radius_m`` at the flight altitude."""
+    """A scenario whose stations all cover disks of ``radius_m`` at the flight altitude (or
+    whatever ``ref_snr_db`` gives, if set: 80 dB is the paper's 494.0 m)."""
+    ref = ref_snr_for_radius(radius_m) if ref_snr_db is None else ref_snr_db
     return from_mapping(
         {
             "name": name,
             "area": {"width_m": width, "height_m": height},
-            "link": {"ref_snr_db": ref_snr_for_radius(radius_m), "min_snr_db": 26.02},
+            "link": {"ref_snr_db": ref, "min_snr_db": 26.02},
             "uav": {"altitude_m": 90.0, "speed_mps": speed_mps},
             "mission": {
                 "start_m": list(start),

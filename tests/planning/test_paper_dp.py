@@ -16,8 +16,9 @@ from planning.paper_dp import _relax, solve
 from planning.problem import Problem
 from scenarios import library
 from scenarios.errors import InputError, PlanningError
-from scenarios.model import from_mapping
+from scenarios.model import Scenario
 from tests.planning.reference import brute_force_grid, paper_dp_literal
+from tests.planning.scenario_factory import scenario as factory_scenario
 
 
 def tiny_problem(
@@ -46,28 +47,15 @@ def scenario(
     stations: list[tuple[float, float]],
     tau: float,
     *,
-    start=(100.0, 100.0),
-    finish=(900.0, 700.0),
-    width=1000.0,
-    height=800.0,
+    start: tuple[float, float] = (100.0, 100.0),
+    finish: tuple[float, float] = (900.0, 700.0),
     tau_min: float = 0.0,
-):
-    return from_mapping(
-        {
-            "name": "t",
-            "area": {"width_m": width, "height_m": height},
-            "link": {"ref_snr_db": 80.0, "min_snr_db": 26.02},
-            "uav": {"altitude_m": 90.0, "speed_mps": 50.0},
-            "mission": {
-                "start_m": list(start),
-                "finish_m": list(finish),
-                "max_disconnect_s": tau,
-                "min_reconnect_s": tau_min,
-            },
-            "stations": [{"x_m": x, "y_m": y, "height_m": 12.5} for x, y in stations],
-        },
-        "test",
-    )
+) -> Scenario:
+    """A 1000 m x 800 m scenario with the paper's link budget (80 dB: r = 494.0 m)."""
+    return factory_scenario(
+        stations, start, finish, width=1000.0, height=800.0, tau_max_s=tau, tau_min_s=tau_min,
+        ref_snr_db=80.0, name="t",
+    )  # fmt: skip
 
 
 def test_stencil_is_the_papers_neighbourhood() -> None:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,6 +10,7 @@ import pytest
 from scenarios import library
 from scenarios.errors import ScenarioError
 from scenarios.model import load_file, load_text
+from tests.helpers import tether, write_scenario
 
 GOOD = """
 name = "t"
@@ -166,12 +165,6 @@ def test_unknown_name_is_one_clear_error() -> None:
         library.load("paper/map9")
 
 
-def _tether(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=120
-    )
-
-
 @pytest.mark.parametrize(
     ("content", "fragment"),
     [
@@ -183,10 +176,8 @@ def _tether(*args: str) -> subprocess.CompletedProcess[str]:
 def test_cli_bad_scenario_is_one_line_and_exit_2(
     tmp_path: Path, content: str | None, fragment: str
 ) -> None:
-    path = tmp_path / "s.toml"
-    if content is not None:
-        path.write_text(content)
-    r = _tether("scenario", "check", str(path))
+    path = write_scenario(tmp_path, content) if content is not None else tmp_path / "s.toml"
+    r = tether("scenario", "check", str(path))
     assert r.returncode == 2
     assert r.stdout == ""
     lines = r.stderr.strip().splitlines()
@@ -201,9 +192,8 @@ def test_cli_scenario_check_reports_radius_and_coverage(tmp_path: Path) -> None:
         .replace("x_m = 500\ny_m = 400", "x_m = 1000\ny_m = 1000")
         + "\n[[stations]]\nx_m = -300\ny_m = 4000\nheight_m = 800\n"
     )
-    path = tmp_path / "s.toml"
-    path.write_text(text)
-    r = _tether("scenario", "check", str(path))
+    path = write_scenario(tmp_path, text)
+    r = tether("scenario", "check", str(path))
     assert r.returncode == 0, r.stderr
     assert "radius  494.0 m" in r.stdout
     assert "outside the area; no coverage at the flight altitude" in r.stdout
@@ -213,6 +203,6 @@ def test_cli_scenario_check_reports_radius_and_coverage(tmp_path: Path) -> None:
 
 
 def test_cli_scenario_list() -> None:
-    r = _tether("scenario", "list")
+    r = tether("scenario", "list")
     assert r.returncode == 0
     assert "paper/map1" in r.stdout and "paper/map2" in r.stdout

@@ -10,10 +10,10 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from scenarios.model import Scenario, Station, load_text
+from scenarios.model import Scenario, Station
 from telemetry._kernels import serving_cells
 from telemetry.link import evaluate, measure_samples
-from tests.helpers import SCENARIO_TOML, polyline_track
+from tests.helpers import polyline_track, small_scenario
 
 V, H = 50.0, 90.0
 #: two stations 600 m apart on the flight line y = 750 m, flown from x = 800 m to 1800 m
@@ -22,7 +22,7 @@ MAST = 12.5
 
 
 def _two_stations(hysteresis_db: float, ttt_s: float) -> Scenario:
-    base = load_text(SCENARIO_TOML, "test")
+    base = small_scenario()
     link = dataclasses.replace(
         base.link, handover_hysteresis_db=hysteresis_db, handover_ttt_s=ttt_s
     )

@@ -51,13 +51,10 @@ def _assert_matches_checker(scenario: Scenario, wp: np.ndarray, hz: float = 20.0
     assert trace.length_m == pytest.approx(check.length_m, abs=1e-6)
 
 
-def test_no_rounding_sized_runs_where_a_chord_ends_on_a_circle() -> None:
+def test_no_rounding_sized_runs_where_a_chord_ends_on_a_circle(scenario: Scenario) -> None:
     """A segment whose length rounds differently in hypot and sqrt once showed a ~1e-13 m
     outage in the checker at its end; checker and flown measure now agree there."""
-    from scenarios.model import load_text
-    from tests.helpers import SCENARIO_TOML
-
-    s = load_text(SCENARIO_TOML, "test")
+    s = scenario
     wp = np.array([(0.0, 0.0), (356.52923175714, 1084.75)])
     check = check_path(wp, coverage_disks(s))
     trace = evaluate(polyline_track(wp, V, H, 10.0), s, _rng())

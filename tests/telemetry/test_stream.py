@@ -15,7 +15,6 @@ from planning import plan
 from scenarios.model import Scenario
 from telemetry.mcap_log import read_log
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
-from tests.helpers import SCENARIO_TOML
 from tether.cli import main
 from tether.run import RunOptions, ideal_flight, rng_streams, run
 
@@ -106,10 +105,8 @@ def test_the_worker_gives_the_inline_run(scenario: Scenario, tmp_path: Path) -> 
 
 
 def test_a_log_that_cannot_be_written_is_one_line_before_the_flight(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    scenario_file = tmp_path / "s.toml"
-    scenario_file.write_text(SCENARIO_TOML)
     out = tmp_path / "out"
     (out / "run.rrd").mkdir(parents=True)
     for mode in ("worker", "inline"):

@@ -3,20 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from flightsim import AIRFRAMES, load_track
-
-
-def tether(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=300
-    )
+from tests.helpers import tether
 
 
 def test_fly_map2_writes_the_track_and_prints_the_figures(tmp_path: Path) -> None:

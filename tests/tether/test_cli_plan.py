@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 from planning.checker import check_path
 from scenarios import library
 from scenarios.coverage import coverage_disks
+from tests.helpers import tether
 
 KEYS = {
     "scenario",
@@ -24,12 +23,6 @@ KEYS = {
     "outages",
     "plan_time_s",
 }
-
-
-def tether(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=300
-    )
 
 
 def test_json_contract_and_exit_0() -> None:
@@ -115,3 +108,14 @@ def test_ctrl_c_inside_a_kernel_is_one_line(
     monkeypatch.setattr(cmd, "run", broken)
     with pytest.raises(SystemError, match="something else"):
         main(["plan", "paper/map2"])
+
+
+def test_samples_per_circle_help_states_the_default(capsys: pytest.CaptureFixture[str]) -> None:
+    from planning.exact import default_samples
+    from tether.cli import main
+
+    assert main(["plan", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    fewest, most = default_samples(10_000), default_samples(1)
+    assert f"within {fewest}-{most} per circle" in text
+    assert f"at most {default_samples(1, tau_min=True)} with tau_min" in text

@@ -12,16 +12,9 @@ import pytest
 from flightsim.track import FlownTrack
 from planning.records import Plan
 from scenarios.model import Scenario
-from tests.helpers import SCENARIO_TOML, SUMMARY_KEYS
+from tests.helpers import SCENARIO_TOML, SUMMARY_KEYS, write_scenario
 from tether.cli import main
 from tether.run import RunOptions, ideal_flight, run
-
-
-@pytest.fixture()
-def scenario_file(tmp_path: Path) -> Path:
-    p = tmp_path / "s.toml"
-    p.write_text(SCENARIO_TOML)
-    return p
 
 
 def test_run_writes_the_four_files(
@@ -105,8 +98,7 @@ def test_infeasible_plan_exits_3_and_flies_nothing(scenario_file: Path, tmp_path
 
 def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
     weak = SCENARIO_TOML.replace("min_snr_db = 26.02", "min_snr_db = 26.02\ntx_power_dbm = -20.0")
-    path = tmp_path / "weak.toml"
-    path.write_text(weak)
+    path = write_scenario(tmp_path, weak, "weak.toml")
     out = tmp_path / "o"
     rc = main(
         [

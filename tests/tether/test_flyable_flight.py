@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -13,6 +11,7 @@ from flightsim.pilots import corner_radius_m
 from planning import PlanOptions, plan
 from scenarios import library
 from scenarios.errors import PlanningError
+from tests.helpers import tether
 from tether.options import with_corner_radius
 from tether.run import RunOptions, run
 
@@ -54,21 +53,7 @@ def test_optimum_fails_in_flight_and_flyable_passes() -> None:
 
 
 def test_cli_flyable_plan() -> None:
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tether.cli",
-            "plan",
-            "paper/map2",
-            "--method",
-            "flyable",
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = tether("plan", "paper/map2", "--method", "flyable", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["method"] == "flyable" and out["feasible"]
@@ -76,20 +61,5 @@ def test_cli_flyable_plan() -> None:
         corner_radius_m(get_airframe("c172x"), 50.0)
     )
     assert out["grazing_m"] == []
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tether.cli",
-            "plan",
-            "paper/map2",
-            "--method",
-            "flyable",
-            "--margin-m",
-            "-3",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = tether("plan", "paper/map2", "--method", "flyable", "--margin-m", "-3")
     assert r.returncode == 2 and "--margin-m" in r.stderr
