@@ -9,7 +9,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.checker import PathCheck
+from planning.checker import OutageRun, PathCheck, Stretch
+from scenarios.coverage import MERGE_TOL_M
+from scenarios.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,104 @@ class Plan:
         }
         if self.min_feasible_disconnect_s is not None:
             out["min_feasible_disconnect_s"] = self.min_feasible_disconnect_s
+        if self.check is not None and not self.check.inside_area:
+            out["inside_area"] = False  # written only when false: older plans stay the same
         return out
+
+    @classmethod
+    def from_json(cls, obj: object, where: str = "plan") -> Plan:
+        """Read :meth:`to_json`'s object back (``plan.json``, a log's ``/plan``).
+
+        The check is rebuilt from the outage runs: the connected stretches are the gaps
+        between them, and a stretch shorter than :data:`~scenarios.coverage.GRAZE_M` is a
+        grazing contact, as the checker has it. ``stats`` come back as JSON gave them (a
+        non-finite figure was written as ``null``). Raises :class:`InputError` naming the key
+        when one is missing or of the wrong type.
+        """
+        if not isinstance(obj, Mapping):
+            raise InputError(f"{where}: expected an object, got {type(obj).__name__}")
+        d = obj
+
+        def get(key: str, kinds: type | tuple[type, ...], optional: bool = False) -> Any:
+            if key not in d:
+                raise InputError(f"{where}: {key}: missing")
+            v = d[key]
+            if v is None and optional:
+                return None
+            if isinstance(v, bool) and bool not in (
+                kinds if isinstance(kinds, tuple) else (kinds,)
+            ):
+                raise InputError(f"{where}: {key}: expected a number, got {v!r}")
+            if not isinstance(v, kinds):
+                raise InputError(f"{where}: {key}: wrong type ({type(v).__name__})")
+            return v
+
+        num = (int, float)
+        pts = get("waypoints_m", list)
+        try:
+            wp = np.array(pts, dtype=np.float64).reshape(-1, 2)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: waypoints_m: expected a list of [x, y] pairs") from None
+        if not np.all(np.isfinite(wp)):
+            raise InputError(f"{where}: waypoints_m: non-finite coordinate")
+        length = get("length_m", num, optional=True)
+        check = None
+        if length is not None and len(wp) >= 1:
+            runs = []
+            for i, o in enumerate(get("outages", list)):
+                if not isinstance(o, Mapping) or not all(
+                    isinstance(o.get(k), num) and not isinstance(o.get(k), bool)
+                    for k in ("start_m", "length_m")
+                ):
+                    raise InputError(f"{where}: outages[{i}]: expected start_m and length_m")
+                runs.append((float(o["start_m"]), float(o["length_m"])))
+            check = _check_from_runs(float(length), runs, bool(d.get("inside_area", True)))
+        mfd = d.get("min_feasible_disconnect_s")
+        stats = get("stats", dict) if "stats" in d else {}
+        return cls(
+            scenario=get("scenario", str),
+            method=get("method", str),
+            feasible=get("feasible", bool),
+            waypoints_m=wp if check is not None else np.zeros((0, 2)),
+            check=check,
+            max_disconnect_s=float(get("max_disconnect_s", num)),
+            min_reconnect_s=float(get("min_reconnect_s", num)),
+            speed_mps=float(get("speed_mps", num)),
+            plan_time_s=float(get("plan_time_s", num)),
+            min_feasible_disconnect_s=None
+            if mfd is None
+            else float(get("min_feasible_disconnect_s", num)),
+            reason=get("reason", str),
+            stats=dict(stats),
+        )
+
+
+def _check_from_runs(
+    length_m: float, runs: list[tuple[float, float]], inside_area: bool
+) -> PathCheck:
+    """The :class:`PathCheck` whose outage runs are ``runs`` (``(start_m, length_m)``, in
+    order) on a path of ``length_m``, built as :func:`planning.checker.check_path` builds it:
+    the covered intervals are the gaps between the runs (one between every two runs, if only
+    a touch), and a run that reaches the finish is the last one."""
+    tail = bool(runs) and sum(runs[-1]) >= length_m - MERGE_TOL_M
+    ends = [0.0] + [a + n for a, n in runs]
+    starts = [a for a, _ in runs] + [length_m]
+    covered = [
+        (ends[i], starts[i])
+        for i in range(len(starts))
+        if not (i == 0 and runs and runs[0][0] <= 0.0) and not (i == len(runs) and tail)
+    ]
+    outages = [
+        OutageRun(a, n, at_start=a == 0.0, at_finish=tail and k == len(runs) - 1)
+        for k, (a, n) in enumerate(runs)
+    ]
+    connected = []
+    seen = 0
+    for a, b in covered:
+        while seen < len(runs) and runs[seen][0] < a + MERGE_TOL_M:
+            seen += 1
+        connected.append(Stretch(a, b - a, seen > 0, b >= length_m - MERGE_TOL_M))
+    return PathCheck(length_m, tuple(outages), tuple(connected), inside_area)
 
 
 def _finite(v: Any) -> Any:

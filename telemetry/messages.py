@@ -24,6 +24,7 @@ from scenarios.coverage import coverage_disks
 from scenarios.model import Scenario
 from telemetry.geo import circle_xy, quaternion_enu
 from telemetry.records import FlownOutage, LinkTrace
+from telemetry.summary import Summary
 
 #: A message: a JSON-ready dict, or its JSON text already encoded (UTF-8).
 Message = dict[str, Any] | bytes
@@ -272,7 +273,7 @@ def run_messages(
     plan_json: Mapping[str, Any],
     track: TrackBlock,
     trace: LinkTrace,
-    summary: Mapping[str, Any] | None,
+    summary: Summary | None,
     fix_every: int = 1,
 ) -> Iterator[tuple[int, str, Message]]:
     """Every message of a finished run's log (see :class:`RunMessages`), in one go."""
@@ -399,14 +400,14 @@ class RunMessages:
         self._n = n0 + m
         self._last_ns = t_ns_all[-1]
 
-    def end(self, summary: Mapping[str, Any] | None) -> Iterator[tuple[int, str, Message]]:
+    def end(self, summary: Summary | None) -> Iterator[tuple[int, str, Message]]:
         """The outages still to log, then ``/summary`` (when given) at the last sample."""
         self._ended = True
         while self._pending:
             o = self._pending.popleft()
             yield _outage(ns(o.end_s), o, self._limit)
         if summary is not None:
-            yield self._last_ns, "/summary", dict(summary)
+            yield self._last_ns, "/summary", summary.to_json()
 
 
 @dataclass(frozen=True)

@@ -90,8 +90,8 @@ def save_review_plot(review: Review, path: str | Path) -> None:
     )
     ax_map.plot([], [], color="tab:green", lw=2.5, label="flown, connected")
     ax_map.plot([], [], color="tab:red", lw=2.5, label="flown, outage")
-    if review.plan is not None and review.plan.get("waypoints_m"):
-        wp = np.asarray(review.plan["waypoints_m"], dtype=np.float64)
+    if review.plan is not None and len(review.plan.waypoints_m):
+        wp = review.plan.waypoints_m
         ax_map.plot(wp[:, 0], wp[:, 1], color="tab:blue", lw=1.0, ls="--", zorder=4, label="plan")
     ax_map.set_aspect("equal")
     ax_map.set_xlabel("east (m)")

@@ -19,7 +19,7 @@ def replay(log_path: str | Path, rrd_path: str | Path) -> Review:
     r = review_log(log_path)
     if r.scenario is None:
         raise InputError(f"{log_path}: the log carries no readable scenario.toml attachment")
-    waypoints = np.asarray((r.plan or {}).get("waypoints_m", []), dtype=np.float64).reshape(-1, 2)
+    waypoints = r.plan.waypoints_m if r.plan is not None else np.zeros((0, 2))
     meta = r.metadata
     rec_id = "tether:{}:{}:{}:seed{}".format(
         meta.get("scenario", r.scenario.name),

@@ -1,40 +1,35 @@
-"""Text tables of a run's summary (the ``summary.json`` object): planned beside flown.
+"""Text tables of a run's :class:`~telemetry.summary.Summary`: planned beside flown.
 
 Pure formatting; the commands print what these return.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from telemetry.summary import Summary
 
 
-def _m(v: Any) -> str:
-    return "-" if v is None else f"{float(v):.1f} m"
+def _m(v: float | None) -> str:
+    return "-" if v is None else f"{v:.1f} m"
 
 
-def _s(v: Any) -> str:
-    return "-" if v is None else f"{float(v):.2f} s"
+def _s(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2f} s"
 
 
-def planned_vs_flown(summary: Mapping[str, Any]) -> str:
+def planned_vs_flown(summary: Summary) -> str:
     """Three-column table: figure, planned, flown."""
-    planned_n = len(summary.get("planned_outages", []))
+    s = summary
     rows = [
         ("", "planned", "flown"),
-        ("length", _m(summary.get("planned_length_m")), _m(summary.get("flown_length_m"))),
-        (
-            "longest outage",
-            _s(summary.get("planned_longest_outage_s")),
-            _s(summary.get("flown_longest_outage_s")),
-        ),
+        ("length", _m(s.planned_length_m), _m(s.flown_length_m)),
+        ("longest outage", _s(s.planned_longest_outage_s), _s(s.flown_longest_outage_s)),
         (
             "outages",
-            str(planned_n) if summary.get("planned_length_m") is not None else "-",
-            str(len(summary.get("outages", []))),
+            str(len(s.planned_outages)) if s.planned_length_m is not None else "-",
+            str(len(s.outages)),
         ),
-        ("time over limit", "-", _s(summary.get("time_over_limit_s"))),
-        ("handovers", "-", str(summary.get("handovers", 0))),
+        ("time over limit", "-", _s(s.time_over_limit_s)),
+        ("handovers", "-", str(s.handovers)),
     ]
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
@@ -42,22 +37,21 @@ def planned_vs_flown(summary: Mapping[str, Any]) -> str:
     return "\n".join(f"  {a.ljust(w0)}  {b.rjust(w1)}  {c.rjust(w2)}" for a, b, c in rows)
 
 
-def outage_rows(summary: Mapping[str, Any], limit: int = 12) -> str:
+def outage_rows(summary: Summary, limit: int = 12) -> str:
     """One line per flown outage (the first ``limit``)."""
-    outs = summary.get("outages", [])
+    outs = summary.outages
     lines = []
     for i, o in enumerate(outs[:limit]):
-        flag = "  OVER LIMIT" if o.get("over_limit") else ""
-        where = " (at start)" if o.get("at_start") else " (at finish)" if o.get("at_finish") else ""
+        flag = "  OVER LIMIT" if o.over_limit else ""
+        where = " (at start)" if o.at_start else " (at finish)" if o.at_finish else ""
         lines.append(
-            f"  {i + 1:>3}. t = {o['start_s']:8.2f} s  {o['duration_s']:6.2f} s  "
-            f"{o['length_m']:7.1f} m{where}{flag}"
+            f"  {i + 1:>3}. t = {o.start_s:8.2f} s  {o.duration_s:6.2f} s  "
+            f"{o.length_m:7.1f} m{where}{flag}"
         )
     if len(outs) > limit:
         lines.append(f"  ... {len(outs) - limit} more")
     return "\n".join(lines)
 
 
-def verdict_line(summary: Mapping[str, Any]) -> str:
-    word = str(summary.get("verdict", "fail")).upper()
-    return f"verdict: {word}: {summary.get('reason', '')}"
+def verdict_line(summary: Summary) -> str:
+    return f"verdict: {summary.verdict.upper()}: {summary.reason}"

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import functools
 import tempfile
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +37,7 @@ from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic
 from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink
 from telemetry.records import LinkTrace
+from telemetry.summary import Summary
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
@@ -107,7 +107,7 @@ def write_recording(
     *,
     max_disconnect_s: float,
     recording_id: str,
-    summary: Mapping[str, Any] | None = None,
+    summary: Summary | None = None,
 ) -> None:
     """Save a finished run as ``path`` (a ``.rrd`` file) in one go; see :class:`RecordingWriter`
     for the parameters (``track`` and ``trace``: the whole run, ``N`` samples)."""
@@ -192,7 +192,7 @@ class RecordingWriter:
             if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
                 self._send_series()
 
-    def close(self, trace: LinkTrace | None, summary: Mapping[str, Any] | None = None) -> None:
+    def close(self, trace: LinkTrace | None, summary: Summary | None = None) -> None:
         """Send the rest: the series still held, the static scene with the flown track of
         ``trace`` (the whole run's; ``None`` for none) and the text log; close the file."""
         if self._closed:
@@ -211,7 +211,7 @@ class RecordingWriter:
                     "events/summary",
                     rr.TextLog,
                     "text",
-                    f"verdict {summary.get('verdict')}: {summary.get('reason')}",
+                    f"verdict {summary.verdict}: {summary.reason}",
                 )
             for columns in batches:
                 columns.send(self._rec)

@@ -17,12 +17,14 @@ from typing import Any
 import numpy as np
 
 from flightsim.track import TrackBlock
+from planning.records import Plan
 from scenarios.errors import InputError, TetherError
 from scenarios.model import HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S, Scenario, load_text
 from telemetry.link import measure_samples
 from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_log
 from telemetry.records import LinkTrace, Verdict
-from telemetry.verdict import judge, summary
+from telemetry.summary import Summary, planned_outages, summarise
+from telemetry.verdict import judge, judge_plan
 
 #: Review and the run agree when their outage figures differ by at most this (s). The run
 #: solves free-space crossings exactly; review interpolates the logged SNR linearly, which on
@@ -31,42 +33,94 @@ AGREE_TOL_S = 0.01
 
 
 @dataclass(frozen=True)
+class ReviewReport:
+    """What ``tether review --json`` prints: the recomputed :class:`Summary` beside the log's
+    own ``/summary`` (if it survived) and the figures where they disagree."""
+
+    log: str
+    messages_recovered: int
+    complete: bool
+    problem: str
+    recomputed: Summary
+    logged_summary: Summary | None
+    disagreements: tuple[str, ...]
+
+    @property
+    def agrees_with_logged_summary(self) -> bool | None:
+        return None if self.logged_summary is None else not self.disagreements
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "log": self.log,
+            "messages_recovered": self.messages_recovered,
+            "complete": self.complete,
+            "problem": self.problem,
+            "recomputed": self.recomputed.to_json(),
+            "logged_summary": None
+            if self.logged_summary is None
+            else self.logged_summary.to_json(),
+            "agrees_with_logged_summary": self.agrees_with_logged_summary,
+            "disagreements": list(self.disagreements),
+        }
+
+    @classmethod
+    def from_json(cls, obj: object, where: str = "review") -> ReviewReport:
+        if not isinstance(obj, dict):
+            raise InputError(f"{where}: expected an object, got {type(obj).__name__}")
+        try:
+            logged = obj["logged_summary"]
+            return cls(
+                log=str(obj["log"]),
+                messages_recovered=int(obj["messages_recovered"]),
+                complete=bool(obj["complete"]),
+                problem=str(obj["problem"]),
+                recomputed=Summary.from_json(obj["recomputed"], f"{where}: recomputed"),
+                logged_summary=None
+                if logged is None
+                else Summary.from_json(logged, f"{where}: logged_summary"),
+                disagreements=tuple(str(x) for x in obj["disagreements"]),
+            )
+        except KeyError as exc:
+            raise InputError(f"{where}: {exc.args[0]}: missing") from None
+
+
+@dataclass(frozen=True)
 class Review:
-    """A log re-measured. ``summary`` is the recomputed summary (same keys as
-    ``summary.json``); ``logged_summary`` the log's ``/summary`` message, if it survived;
-    ``disagreements`` lists the figures where they differ beyond :data:`AGREE_TOL_S`."""
+    """A log re-measured. ``summary`` is the recomputed :class:`Summary`; ``logged_summary``
+    the log's ``/summary`` message, if it survived and reads as one; ``disagreements`` lists
+    the figures where they differ beyond :data:`AGREE_TOL_S`."""
 
     path: str
     messages_recovered: int
     truncated: bool
     problem: str
     scenario: Scenario | None
-    plan: dict[str, Any] | None
+    plan: Plan | None
     metadata: dict[str, str]
     track: TrackBlock
     trace: LinkTrace
     verdict: Verdict
-    summary: dict[str, Any]
-    logged_summary: dict[str, Any] | None
+    summary: Summary
+    logged_summary: Summary | None
     disagreements: tuple[str, ...]
 
     @property
     def complete(self) -> bool:
         return not self.truncated
 
+    def report(self) -> ReviewReport:
+        return ReviewReport(
+            self.path,
+            self.messages_recovered,
+            self.complete,
+            self.problem,
+            self.summary,
+            self.logged_summary,
+            self.disagreements,
+        )
+
     def to_json(self) -> dict[str, Any]:
-        return {
-            "log": self.path,
-            "messages_recovered": self.messages_recovered,
-            "complete": self.complete,
-            "problem": self.problem,
-            "recomputed": self.summary,
-            "logged_summary": self.logged_summary,
-            "agrees_with_logged_summary": (
-                None if self.logged_summary is None else not self.disagreements
-            ),
-            "disagreements": list(self.disagreements),
-        }
+        return self.report().to_json()
 
 
 def review_log(path: str | Path) -> Review:
@@ -87,7 +141,8 @@ def review_content(content: LogContent) -> Review:
         how = " (the log was cut before any)" if content.truncated else ""
         raise InputError(f"{p}: no /link/snr and /uav/pose samples: not a Tether run log{how}")
     scenario = _scenario(content)
-    plan = content.messages["/plan"][0][1] if content.messages.get("/plan") else None
+    plan_msg = content.messages["/plan"][0][1] if content.messages.get("/plan") else None
+    plan = None if plan_msg is None else Plan.from_json(plan_msg, f"{p}: /plan")
     # the run's facts, then how its flight ended (written last: absent from a log cut short)
     meta = content.metadata.get(RUN_METADATA, {}) | content.metadata.get(FLIGHT_METADATA, {})
 
@@ -127,44 +182,33 @@ def review_content(content: LogContent) -> Review:
         else (HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S)
     )
     trace = measure_samples(t_s, pos, snr, min_snr, names, model=model, handover=rule)
-    speed = float(plan["speed_mps"]) if plan else (scenario.uav.speed_mps if scenario else 1.0)
-    max_s = float(plan["max_disconnect_s"]) if plan else _meta_float(meta, "max_disconnect_s")
-    min_s = float(plan["min_reconnect_s"]) if plan else _meta_float(meta, "min_reconnect_s")
-    planned_len = plan.get("length_m") if plan else None
-    planned_out = plan.get("longest_outage_m") if plan else None
-    verdict = judge(
-        trace,
-        max_disconnect_s=max_s,
-        min_reconnect_s=min_s,
-        planned_feasible=bool(plan["feasible"]) if plan else False,
-        planned_length_m=planned_len,
-        planned_longest_outage_s=None if planned_out is None else float(planned_out) / speed,
-        flight_status=meta.get("flight_status", "unknown"),
-        flight_reason=meta.get("flight_reason", ""),
-        plan_reason=str(plan.get("reason", "")) if plan else "no /plan message",
-    )
-    planned_outages = (
-        [
-            {
-                "start_m": o["start_m"],
-                "length_m": o["length_m"],
-                "duration_s": o["length_m"] / speed,
-            }
-            for o in plan.get("outages", [])
-        ]
-        if plan
-        else []
-    )
-    recomputed = summary(
+    status, reason = meta.get("flight_status", "unknown"), meta.get("flight_reason", "")
+    if plan is not None:
+        verdict = judge_plan(plan, status, reason, trace)
+    else:
+        verdict = judge(
+            trace,
+            max_disconnect_s=_meta_float(meta, "max_disconnect_s"),
+            min_reconnect_s=_meta_float(meta, "min_reconnect_s"),
+            planned_feasible=False,
+            planned_length_m=None,
+            planned_longest_outage_s=None,
+            flight_status=status,
+            flight_reason=reason,
+            plan_reason="no /plan message",
+        )
+    recomputed = summarise(
         verdict,
         trace,
         scenario=meta.get("scenario", scenario.name if scenario else ""),
-        method=meta.get("method", plan.get("method", "") if plan else ""),
+        method=meta.get("method", plan.method if plan else ""),
         airframe=meta.get("airframe", ""),
         seed=int(meta.get("seed", scenario.seed if scenario else 0)),
-        planned_outages=planned_outages,
+        planned=() if plan is None else planned_outages(plan),
     )
-    logged = content.messages["/summary"][-1][1] if content.messages.get("/summary") else None
+    logged = None
+    if content.messages.get("/summary"):
+        logged = Summary.from_json(content.messages["/summary"][-1][1], f"{p}: /summary")
     return Review(
         path=p,
         messages_recovered=content.message_count,
@@ -182,22 +226,24 @@ def review_content(content: LogContent) -> Review:
     )
 
 
-def compare(recomputed: dict[str, Any], logged: dict[str, Any]) -> list[str]:
+def compare(recomputed: Summary, logged: Summary) -> list[str]:
     """Figures where a recomputed summary and a logged one differ (beyond the tolerance)."""
     out: list[str] = []
     for key in ("verdict", "handovers", "flight_status"):
-        if recomputed.get(key) != logged.get(key):
-            out.append(f"{key}: recomputed {recomputed.get(key)!r}, logged {logged.get(key)!r}")
-    a, b = recomputed.get("outages", []), logged.get("outages", [])
+        x, y = getattr(recomputed, key), getattr(logged, key)
+        if x != y:
+            out.append(f"{key}: recomputed {x!r}, logged {y!r}")
+    a, b = recomputed.outages, logged.outages
     if len(a) != len(b):
         out.append(f"outages: recomputed {len(a)}, logged {len(b)}")
     else:
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+        for i, (o, q) in enumerate(zip(a, b, strict=True)):
             for k in ("start_s", "duration_s"):
-                if abs(float(x[k]) - float(y[k])) > AGREE_TOL_S:
-                    out.append(f"outage {i + 1} {k}: recomputed {x[k]:.3f}, logged {y[k]:.3f}")
-    x, y = recomputed.get("flown_longest_outage_s"), logged.get("flown_longest_outage_s")
-    if x is not None and y is not None and abs(float(x) - float(y)) > AGREE_TOL_S:
+                u, v = getattr(o, k), getattr(q, k)
+                if abs(u - v) > AGREE_TOL_S:
+                    out.append(f"outage {i + 1} {k}: recomputed {u:.3f}, logged {v:.3f}")
+    x, y = recomputed.flown_longest_outage_s, logged.flown_longest_outage_s
+    if abs(x - y) > AGREE_TOL_S:
         out.append(f"flown_longest_outage_s: recomputed {x:.3f}, logged {y:.3f}")
     return out
 

@@ -20,7 +20,6 @@ import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -32,7 +31,8 @@ from telemetry.geo import with_geodetic
 from telemetry.link import LinkMeter, LinkRows
 from telemetry.messages import RunMessages
 from telemetry.records import LinkTrace, Verdict
-from telemetry.verdict import judge_plan, planned_outages, summary
+from telemetry.summary import Summary, planned_outages, summarise
+from telemetry.verdict import judge_plan
 
 
 @dataclass(frozen=True)
@@ -61,12 +61,12 @@ class FlightEnd:
 
 @dataclass(frozen=True)
 class TelemetryResult:
-    """The measured run: the link trace, the verdict, ``summary.json``'s object, the files
+    """The measured run: the link trace, the verdict, the :class:`Summary`, the files
     written and the seconds spent measuring and writing each log (busy time)."""
 
     trace: LinkTrace
     verdict: Verdict
-    summary: dict[str, Any]
+    summary: Summary
     files: dict[str, Path] = field(default_factory=dict)
     measure_s: float = 0.0
     mcap_s: float = 0.0
@@ -189,14 +189,14 @@ class RunTelemetry:
         t0 = time.perf_counter()
         last, trace = self._meter.finish()
         verdict = judge_plan(p, end.status, end.reason, trace)
-        summ = summary(
+        summ = summarise(
             verdict,
             trace,
             scenario=sc.name,
             method=p.method,
             airframe=self._setup.airframe,
             seed=sc.seed,
-            planned_outages=planned_outages(p),
+            planned=planned_outages(p),
         )
         self._measure_s += time.perf_counter() - t0
         assert self._held is not None  # the meter had samples

@@ -1,13 +1,11 @@
 """The verdict on a flight: planned beside flown, and the mission's rules on the flown track.
 
 :func:`judge` works from plain figures so that ``tether review`` can judge a log it has
-re-measured; :func:`judge_run` is the in-memory shortcut. :func:`summary` is the object
-``summary.json`` and the log's ``/summary`` channel hold (a contract, see README).
+re-measured; :func:`judge_run` is the in-memory shortcut. The summary of a judged run
+(``summary.json``) is :class:`telemetry.summary.Summary`.
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 from flightsim.track import FlownTrack
 from planning.records import Plan
@@ -103,64 +101,3 @@ def judge_plan(plan: Plan, flight_status: str, flight_reason: str, trace: LinkTr
         flight_reason=flight_reason,
         plan_reason=plan.reason,
     )
-
-
-def summary(
-    verdict: Verdict,
-    trace: LinkTrace,
-    *,
-    scenario: str,
-    method: str,
-    airframe: str,
-    seed: int,
-    planned_outages: list[dict[str, float]] | None = None,
-) -> dict[str, Any]:
-    """The ``summary.json`` object (JSON-ready: finite floats, plain types)."""
-    limit = verdict.max_disconnect_s
-    return {
-        "scenario": scenario,
-        "method": method,
-        "airframe": airframe,
-        "link_model": trace.model,
-        "seed": seed,
-        "feasible": verdict.planned_feasible,
-        "planned_length_m": verdict.planned_length_m,
-        "flown_length_m": verdict.flown_length_m,
-        "flight_status": verdict.flight_status,
-        "flight_reason": verdict.flight_reason,
-        "duration_s": float(trace.t_s[-1] - trace.t_s[0]) if trace.n else 0.0,
-        "max_disconnect_s": limit,
-        "min_reconnect_s": verdict.min_reconnect_s,
-        "planned_longest_outage_s": verdict.planned_longest_outage_s,
-        "flown_longest_outage_s": verdict.flown_longest_outage_s,
-        "flown_longest_outage_m": verdict.flown_longest_outage_m,
-        "time_over_limit_s": verdict.time_over_limit_s,
-        "planned_outages": planned_outages or [],
-        "outages": [o.to_json(limit) for o in trace.outages],
-        "handovers": len(trace.handovers),
-        "handover_events": [
-            {
-                "t_s": h.t_s,
-                "s_m": h.s_m,
-                "from": trace.station_names[h.from_station],
-                "to": trace.station_names[h.to_station],
-            }
-            for h in trace.handovers
-        ],
-        "short_reconnects": [
-            {"start_s": s.start_s, "duration_s": s.duration_s, "start_m": s.start_m}
-            for s in verdict.short_reconnects
-        ],
-        "verdict": verdict.word,
-        "reason": verdict.reason,
-    }
-
-
-def planned_outages(plan: Plan) -> list[dict[str, float]]:
-    """The plan's outage runs with their durations at the planned speed."""
-    if plan.check is None:
-        return []
-    return [
-        {"start_m": o.start_m, "length_m": o.length_m, "duration_s": o.length_m / plan.speed_mps}
-        for o in plan.check.outages
-    ]

@@ -41,6 +41,7 @@ from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
+from telemetry.summary import Summary, not_flown
 
 #: where a run's telemetry runs (see :class:`RunOptions`)
 TelemetryMode = Literal["inline", "worker", "auto"]
@@ -108,7 +109,7 @@ class RunResult:
     track: FlownTrack | None
     trace: LinkTrace | None
     verdict: Verdict | None
-    summary: dict[str, Any]
+    summary: Summary
     files: dict[str, Path]
     timings: Timings
 
@@ -226,9 +227,9 @@ def run(
         files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
     t_files = time.perf_counter() - t0
     if len(p.waypoints_m) < 2:
-        summ = _not_flown_summary(scenario, p, airframe)
+        summ = not_flown(p, airframe=airframe, link_model=scenario.link.model, seed=scenario.seed)
         if out is not None:
-            files["summary"] = _write_json(out / SUMMARY_FILE, summ)
+            files["summary"] = _write_json(out / SUMMARY_FILE, summ.to_json())
         return RunResult(
             scenario, p, airframe, None, None, None, summ, files, Timings(t_plan, files_s=t_files)
         )
@@ -280,7 +281,7 @@ def run(
     files.update(tel.files)
     t0 = time.perf_counter()
     if out is not None:
-        files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary)
+        files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
     return RunResult(
         scenario=scenario,
@@ -365,35 +366,6 @@ def _streams(options: RunOptions) -> bool:
     from tether import worker as telemetry_worker
 
     return options.telemetry == "worker" or telemetry_worker.can_stream()
-
-
-def _not_flown_summary(scenario: Scenario, p: Plan, airframe: str) -> dict[str, Any]:
-    return {
-        "scenario": scenario.name,
-        "method": p.method,
-        "airframe": airframe,
-        "link_model": scenario.link.model,
-        "seed": scenario.seed,
-        "feasible": p.feasible,
-        "planned_length_m": p.length_m,
-        "flown_length_m": 0.0,
-        "flight_status": "not-flown",
-        "flight_reason": "the plan has no path",
-        "duration_s": 0.0,
-        "max_disconnect_s": p.max_disconnect_s,
-        "min_reconnect_s": p.min_reconnect_s,
-        "planned_longest_outage_s": None,
-        "flown_longest_outage_s": 0.0,
-        "flown_longest_outage_m": 0.0,
-        "time_over_limit_s": 0.0,
-        "planned_outages": [],
-        "outages": [],
-        "handovers": 0,
-        "handover_events": [],
-        "short_reconnects": [],
-        "verdict": "fail",
-        "reason": f"not flown: {p.reason or 'the plan is infeasible'}",
-    }
 
 
 def _check_writable(path: Path) -> None:

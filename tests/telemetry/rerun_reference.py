@@ -54,7 +54,7 @@ def write_reference(
         if summary is not None:
             rec.log(
                 "events/summary",
-                rr.TextLog(f"verdict {summary.get('verdict')}: {summary.get('reason')}"),
+                rr.TextLog(f"verdict {summary.verdict}: {summary.reason}"),
                 static=True,
             )
     finally:

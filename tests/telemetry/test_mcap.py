@@ -167,9 +167,9 @@ def test_review_agrees_with_summary_json(run_dir) -> None:
     _, out = run_dir
     saved = json.loads((out / "summary.json").read_text())
     r = review_log(out / "run.mcap")
-    assert r.logged_summary == saved
+    assert r.logged_summary is not None and r.logged_summary.to_json() == saved
     assert not r.disagreements
-    re = r.summary
+    re = r.summary.to_json()
     assert re["verdict"] == saved["verdict"]
     assert len(re["outages"]) == len(saved["outages"])
     for a, b in zip(re["outages"], saved["outages"], strict=True):
@@ -242,7 +242,7 @@ def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:
         bare.with_mission(max_disconnect_s=1000.0),
         RunOptions(airframe="ideal", out_dir=tmp_path, write_rrd=False),
     )
-    assert result.summary["outages"] and result.summary["verdict"] == "pass"
+    assert result.summary.outages and result.summary.verdict == "pass"
     summary, msgs, _, _ = _read_all(tmp_path / "run.mcap")
     schemas = {sid: json.loads(s.data) for sid, s in summary.schemas.items()}
     for _, ch, m in msgs:

@@ -102,7 +102,7 @@ def test_the_worker_gives_the_inline_run(scenario: Scenario, tmp_path: Path) -> 
     assert _messages(worker.files["mcap"]) == _messages(inline.files["mcap"])
     assert read_log(worker.files["mcap"]).metadata == read_log(inline.files["mcap"]).metadata
     assert _rows(worker.files["rrd"]) == _rows(inline.files["rrd"])
-    assert json.loads(worker.files["summary"].read_text()) == worker.summary
+    assert json.loads(worker.files["summary"].read_text()) == worker.summary.to_json()
 
 
 def test_a_log_that_cannot_be_written_is_one_line_before_the_flight(
@@ -214,10 +214,10 @@ def test_the_worker_stays_in_step_after_a_failed_run_and_a_run_given_up_on(
         w._run = None
         w.begin(setup(3))
         w.add(track.block(0))
-        assert w.finish(end).summary["seed"] == 3
+        assert w.finish(end).summary.seed == 3
         w.begin(setup(4))
         w.add(track.block(0))
-        assert w.finish(end).summary["seed"] == 4
+        assert w.finish(end).summary.seed == 4
     finally:
         w.close()
 
@@ -237,8 +237,8 @@ def test_a_flight_that_diverges_is_judged_on_its_finite_part(
     assert not np.all(np.isfinite(result.track.pos_enu_m))  # the track keeps what happened
     assert result.trace.n < result.track.n and result.trace.t_s[-1] < 20.5
     s = result.summary
-    assert s["flight_status"] == "diverged" and s["verdict"] == "fail"
-    assert "diverged" in s["reason"]
+    assert s.flight_status == "diverged" and s.verdict == "fail"
+    assert "diverged" in s.reason
     log = read_log(tmp_path / "run.mcap")
     assert log.metadata["tether.flight"]["flight_status"] == "diverged"
     assert len(log.messages["/uav/pose"]) == result.trace.n

@@ -8,7 +8,8 @@ import pytest
 from planning import plan
 from scenarios.model import Scenario
 from telemetry.link import evaluate
-from telemetry.verdict import judge, judge_run, summary
+from telemetry.summary import summarise
+from telemetry.verdict import judge, judge_run
 from tests.helpers import SUMMARY_KEYS, polyline_track
 
 V, H = 50.0, 90.0
@@ -85,9 +86,9 @@ def test_judge_run_and_summary_keys(scenario: Scenario) -> None:
     v = judge_run(p, track, trace)
     assert v.planned_longest_outage_s == pytest.approx(v.flown_longest_outage_s, abs=1e-6)
     assert v.planned_length_m == pytest.approx(v.flown_length_m, abs=1e-6)
-    s = summary(
+    s = summarise(
         v, trace, scenario=scenario.name, method=p.method, airframe="ideal", seed=scenario.seed
-    )
+    ).to_json()
     assert set(s) >= SUMMARY_KEYS
     assert s["verdict"] == "pass"
     assert all({"start_s", "duration_s", "length_m"} <= set(o) for o in s["outages"])

@@ -194,10 +194,10 @@ def _shifted(dy: float):
 def test_a_flight_off_the_plan_is_measured_where_it_flew(scenario: Scenario) -> None:
     on = run(scenario, RunOptions(airframe="ideal"))
     off = run(scenario, RunOptions(airframe="ideal"), flyer=_shifted(450.0))
-    assert on.summary["verdict"] == "pass"
-    assert off.summary["airframe"] == "shifted"
-    assert off.summary["flown_longest_outage_s"] > on.summary["flown_longest_outage_s"] + 1.0
-    assert off.summary["planned_longest_outage_s"] == on.summary["planned_longest_outage_s"]
+    assert on.summary.verdict == "pass"
+    assert off.summary.airframe == "shifted"
+    assert off.summary.flown_longest_outage_s > on.summary.flown_longest_outage_s + 1.0
+    assert off.summary.planned_longest_outage_s == on.summary.planned_longest_outage_s
 
 
 def test_the_3gpp_sector_example_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -221,11 +221,11 @@ def test_a_jsbsim_flight_is_measured_and_reviewed(scenario: Scenario, tmp_path: 
     from telemetry.review import review_log
 
     r = run(scenario, RunOptions(airframe="c172x", out_dir=tmp_path, write_rrd=False))
-    assert r.airframe == "c172x" and r.summary["flight_status"] == "completed"
+    assert r.airframe == "c172x" and r.summary.flight_status == "completed"
     assert r.track is not None and r.trace is not None
     assert r.trace.n == r.track.n
     # a real airframe does not fly the plan exactly
-    assert r.summary["flown_length_m"] != pytest.approx(r.summary["planned_length_m"], abs=1e-3)
+    assert r.summary.flown_length_m != pytest.approx(r.summary.planned_length_m, abs=1e-3)
     review = review_log(tmp_path / "run.mcap")
     assert not review.disagreements and review.metadata["airframe"] == "c172x"
 
@@ -239,7 +239,7 @@ def test_a_crash_fails_the_verdict_and_the_log_says_so(scenario: Scenario, tmp_p
         scenario,
         RunOptions(airframe="c172x", out_dir=tmp_path, write_rrd=False, flight_options=opts),
     )
-    assert r.summary["flight_status"] == "crashed"
-    assert r.summary["verdict"] == "fail" and "crashed" in r.summary["reason"]
+    assert r.summary.flight_status == "crashed"
+    assert r.summary.verdict == "fail" and "crashed" in r.summary.reason
     review = review_log(tmp_path / "run.mcap")
-    assert review.summary["verdict"] == "fail" and review.summary["flight_status"] == "crashed"
+    assert review.summary.verdict == "fail" and review.summary.flight_status == "crashed"

@@ -41,13 +41,13 @@ def test_optimum_fails_in_flight_and_flyable_passes() -> None:
     flyable = run(s, RunOptions(method="flyable", write_mcap=False, write_rrd=False))
     assert optimum.plan.feasible and flyable.plan.feasible
     # the optimum touches gbs-8 for a few tens of metres; the Cessna misses it
-    assert optimum.summary["verdict"] == "fail"
-    assert optimum.summary["flown_longest_outage_s"] > s.mission.max_disconnect_s
-    assert flyable.summary["verdict"] == "pass"
-    assert flyable.summary["flown_longest_outage_s"] <= s.mission.max_disconnect_s
+    assert optimum.summary.verdict == "fail"
+    assert optimum.summary.flown_longest_outage_s > s.mission.max_disconnect_s
+    assert flyable.summary.verdict == "pass"
+    assert flyable.summary.flown_longest_outage_s <= s.mission.max_disconnect_s
     # and what was planned is what was flown, within a second
-    assert flyable.summary["flown_longest_outage_s"] == pytest.approx(
-        flyable.summary["planned_longest_outage_s"], abs=1.0
+    assert flyable.summary.flown_longest_outage_s == pytest.approx(
+        flyable.summary.planned_longest_outage_s, abs=1.0
     )
     # the price of robustness: a longer path than the optimum, by little
     assert optimum.plan.length_m < flyable.plan.length_m < 1.05 * optimum.plan.length_m

@@ -35,9 +35,9 @@ def test_a_row_is_the_runners_summary() -> None:
     s = dataclasses.replace(library.load("paper/map2"), seed=3)
     ref = run(s, RunOptions(airframe="ideal"))
     assert row.error is None and row.seed == 3 and row.max_disconnect_s == 12.0
-    assert row.planned_length_m == pytest.approx(ref.summary["planned_length_m"])
-    assert row.flown_longest_outage_s == pytest.approx(ref.summary["flown_longest_outage_s"])
-    assert row.verdict == ref.summary["verdict"] == "pass"
+    assert row.planned_length_m == pytest.approx(ref.summary.planned_length_m)
+    assert row.flown_longest_outage_s == pytest.approx(ref.summary.flown_longest_outage_s)
+    assert row.verdict == ref.summary.verdict == "pass"
 
 
 def test_pool_and_dask_give_the_serial_rows() -> None:

@@ -28,9 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def human(r: Review) -> str:
     s = r.summary
     if r.truncated:
-        state = (
-            f"TRUNCATED ({r.problem or 'no footer'}); covers t = {s['duration_s']:.1f} s of flight"
-        )
+        state = f"TRUNCATED ({r.problem or 'no footer'}); covers t = {s.duration_s:.1f} s of flight"
     else:
         state = "complete"
     rows = [
@@ -38,16 +36,16 @@ def human(r: Review) -> str:
         ("messages recovered", f"{r.messages_recovered} ({state})"),
         (
             "scenario",
-            f"{s['scenario']}" + ("" if r.scenario is not None else " (scenario text missing)"),
+            s.scenario + ("" if r.scenario is not None else " (scenario text missing)"),
         ),
-        ("method", str(s["method"])),
-        ("airframe", str(s["airframe"])),
-        ("link model", str(s["link_model"])),
-        ("flight (logged)", str(s["flight_status"])),
-        ("outage limit", f"{s['max_disconnect_s']:g} s"),
+        ("method", s.method),
+        ("airframe", s.airframe),
+        ("link model", s.link_model),
+        ("flight (logged)", s.flight_status),
+        ("outage limit", f"{s.max_disconnect_s:g} s"),
     ]
     parts = [table(rows), "", "recomputed from /link/snr:", planned_vs_flown(s)]
-    if s.get("outages"):
+    if s.outages:
         parts += ["", "flown outages:", outage_rows(s)]
     parts += ["", verdict_line(s)]
     if r.truncated:
@@ -73,4 +71,4 @@ def run(args: argparse.Namespace) -> int:
         print(human(r))
         if args.plot:
             print(f"wrote {args.plot}")
-    return 0 if r.summary["verdict"] == "pass" else exits.FAILED
+    return 0 if r.summary.passed else exits.FAILED

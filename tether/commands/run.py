@@ -87,12 +87,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / scenario.name
     result = run_job(scenario, options_from_args(args, out))
     if args.json:
-        print_json(result.summary)
+        print_json(result.summary.to_json())
     else:
         print(human(result))
     if not result.flown:
         return exits.INFEASIBLE
-    return 0 if result.summary["verdict"] == "pass" else exits.FAILED
+    return 0 if result.summary.passed else exits.FAILED
 
 
 def human(r: RunResult) -> str:
@@ -101,7 +101,7 @@ def human(r: RunResult) -> str:
         ("scenario", f"{r.scenario.name} ({r.scenario.source})"),
         ("method", r.plan.method),
         ("airframe", r.airframe),
-        ("link model", str(s.get("link_model"))),
+        ("link model", s.link_model),
         (
             "outage limit",
             f"{r.plan.max_disconnect_s:g} s"
@@ -113,14 +113,14 @@ def human(r: RunResult) -> str:
         ),
     ]
     if r.flown:
-        reason = f" ({s['flight_reason']})" if s.get("flight_reason") else ""
-        rows.append(("flight", f"{s['flight_status']}, {s['duration_s']:.1f} s{reason}"))
+        reason = f" ({s.flight_reason})" if s.flight_reason else ""
+        rows.append(("flight", f"{s.flight_status}, {s.duration_s:.1f} s{reason}"))
     if not r.flown:
         parts = [table(rows), "", f"nothing flown: {r.plan.reason or 'the plan has no path'}"]
         parts += [f"wrote {p}" for p in r.files.values()]
         return "\n".join(parts)
     parts = [table(rows), "", planned_vs_flown(s)]
-    if s.get("outages"):
+    if s.outages:
         parts += ["", "flown outages:", outage_rows(s)]
     parts += ["", verdict_line(s)]
     if r.files:

@@ -1,0 +1,75 @@
+"""``Summary``: one record for summary.json, the log's /summary, sweeps and review."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from planning import plan
+from scenarios.model import Scenario
+from telemetry.summary import SUMMARY_KEYS, Summary, not_flown
+from tests.helpers import SUMMARY_KEYS as REQUIRED_KEYS
+
+
+@pytest.fixture(scope="module")
+def summ(run_dir) -> Summary:
+    result, _ = run_dir
+    return result.summary
+
+
+def test_summary_json_is_the_record_and_reads_back(summ: Summary, run_dir) -> None:
+    _, out = run_dir
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert list(on_disk) == list(SUMMARY_KEYS)  # the one list, in its order
+    assert set(REQUIRED_KEYS) <= set(SUMMARY_KEYS)
+    assert on_disk == summ.to_json()
+    assert Summary.from_json(on_disk) == summ
+    assert summ.handovers == on_disk["handovers"] == len(on_disk["handover_events"])
+    assert summ.outages and summ.planned_outages  # the test run has outages to carry
+
+
+def test_every_field_is_a_key() -> None:
+    names = {f.name for f in dataclasses.fields(Summary)}
+    assert set(SUMMARY_KEYS) == names | {"handovers"}
+
+
+def test_a_run_with_nothing_flown(scenario: Scenario) -> None:
+    p = plan(dataclasses.replace(scenario, stations=()))
+    s = not_flown(p, airframe="c172x", link_model="free-space", seed=1)
+    assert s.verdict == "fail" and s.flight_status == "not-flown" and s.flown_length_m == 0.0
+    assert Summary.from_json(json.loads(json.dumps(s.to_json()))) == s
+
+
+@pytest.mark.parametrize(
+    "mutate,message",
+    [
+        (lambda d: d.pop("verdict"), "summary: verdict: missing"),
+        (lambda d: d.update(verdict="maybe"), "summary: verdict: 'maybe'"),
+        (lambda d: d.update(seed="7"), "summary: seed: expected an integer"),
+        (lambda d: d.update(flown_length_m=float("nan")), "summary: flown_length_m: expected a"),
+        (lambda d: d.update(feasible=1), "summary: feasible: expected true or false"),
+        (lambda d: d.update(outages={}), "summary: outages: expected a list"),
+        (lambda d: d["outages"][0].pop("end_s"), r"summary: outages\[0\]: end_s: missing"),
+        (lambda d: d.update(handovers=99), "summary: handovers: 99 but"),
+        (lambda d: d.update(planned_outages=[[1, 2]]), r"planned_outages\[0\]: expected an"),
+    ],
+)
+def test_a_bad_summary_is_one_error_naming_the_key(summ: Summary, mutate, message: str) -> None:
+    from scenarios.errors import InputError
+
+    d = json.loads(json.dumps(summ.to_json()))
+    mutate(d)
+    with pytest.raises(InputError, match=message):
+        Summary.from_json(d)
+
+
+def test_the_review_report_reads_back(run_dir) -> None:
+    from telemetry.review import ReviewReport, review_log
+
+    _, out = run_dir
+    r = review_log(out / "run.mcap")
+    report = ReviewReport.from_json(json.loads(json.dumps(r.to_json())))
+    assert report == r.report()
+    assert report.agrees_with_logged_summary is True
