@@ -1,8 +1,10 @@
 """What several test packages share: a small free-space scenario (its text, the record and a
-file of it), exactly flown tracks, and the command line run as a user runs it."""
+file of it), exactly flown tracks, the command line run as a user runs it, and comparisons of
+link traces and logs read back."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +14,7 @@ from numpy.typing import NDArray
 
 from flightsim.track import FlownTrack, ideal_track
 from scenarios.model import Scenario, load_text
+from telemetry.records import LinkTrace
 
 #: The keys the issue requires of summary.json.
 SUMMARY_KEYS = {
@@ -101,3 +104,43 @@ def tether(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]
         text=True,
         timeout=timeout,
     )
+
+
+def assert_same_trace(a: LinkTrace, b: LinkTrace) -> None:
+    """Two link traces equal field by field, arrays bit for bit (NaN equal to NaN)."""
+    for f in dataclasses.fields(LinkTrace):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and x.shape == y.shape, f.name
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f.name
+        else:
+            assert x == y, f.name
+
+
+def recording_rows(path: Path) -> dict[tuple[str, bool], list[str]]:
+    """Every row of the recording by entity and static-ness, whatever chunk holds it: each
+    row's columns (no row ids), sorted."""
+    from rerun.chunk import RrdReader
+
+    out: dict[tuple[str, bool], list[str]] = {}
+    for chunk in RrdReader(path).store().stream():
+        rb = chunk.to_record_batch()
+        names = [n for n in rb.schema.names if "RowId" not in n]
+        cols = {
+            n: (rb.column(n).cast("int64") if n == "sim_time" else rb.column(n)).to_pylist()
+            for n in names
+        }
+        rows = out.setdefault((chunk.entity_path, chunk.is_static), [])
+        rows += [repr({n: cols[n][i] for n in names}) for i in range(rb.num_rows)]
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def log_messages(path: Path) -> dict[str, list[tuple[int, object]]]:
+    """The MCAP log's messages by topic, read back whole (the plan's wall time zeroed)."""
+    from telemetry.mcap_log import read_log
+
+    log = read_log(path)
+    assert not log.truncated
+    msgs = dict(log.messages)
+    msgs["/plan"] = [(t, {**m, "plan_time_s": 0.0}) for t, m in msgs["/plan"]]  # wall time
+    return msgs

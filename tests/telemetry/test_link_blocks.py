@@ -11,8 +11,7 @@ from hypothesis import strategies as st
 
 from scenarios.model import Scenario
 from telemetry.link import LinkMeter, LinkRows, evaluate
-from telemetry.records import LinkTrace
-from tests.helpers import polyline_track
+from tests.helpers import assert_same_trace, polyline_track
 
 V, H = 50.0, 90.0
 #: link models and settings with outages, overlapping coverage (handovers) or both
@@ -23,16 +22,6 @@ MODELS = [
     ("3gpp-uma-av", {"min_snr_db": 50.0}),
     ("3gpp-rma-av", {"min_snr_db": 50.0}),
 ]
-
-
-def _same(a: LinkTrace, b: LinkTrace) -> None:
-    for f in dataclasses.fields(LinkTrace):
-        x, y = getattr(a, f.name), getattr(b, f.name)
-        if isinstance(x, np.ndarray):
-            assert x.dtype == y.dtype and x.shape == y.shape, f.name
-            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f.name
-        else:
-            assert x == y, f.name
 
 
 def _track(seed: int, jitter_m: float):  # type: ignore[no-untyped-def]
@@ -72,7 +61,7 @@ def test_single_samples_and_odd_blocks_give_the_whole_tracks_trace(
     track = _track(1, 3.0)
     whole = evaluate(track, sc, np.random.default_rng(1))
     for sizes in ([1], [7], [3, 50]):
-        _same(_fed(sc, track, 1, sizes)[1], whole)
+        assert_same_trace(_fed(sc, track, 1, sizes)[1], whole)
 
 
 @settings(max_examples=40, deadline=None)
@@ -100,7 +89,7 @@ def test_blocks_give_the_whole_tracks_trace(
     whole = evaluate(track, sc, np.random.default_rng(seed))
 
     rows, blocked = _fed(sc, track, seed, sizes)
-    _same(blocked, whole)
+    assert_same_trace(blocked, whole)
 
     # the rows handed out on the way are the trace's rows, and its outages and handovers
     # come out as they become known, each once
