@@ -35,6 +35,30 @@ SUMMARY_KEYS = {
     "reason",
 }
 
+#: The smallest full scenario: one station in a 1000 m x 800 m area (r = 494 m).
+MINIMAL_TOML = """
+name = "t"
+description = "a test"
+seed = 7
+[area]
+width_m = 1000
+height_m = 800
+[link]
+ref_snr_db = 80
+min_snr_db = 26.02
+[uav]
+altitude_m = 90
+speed_mps = 50
+[mission]
+start_m = [100, 100]
+finish_m = [900, 700]
+max_disconnect_s = 3
+[[stations]]
+x_m = 500
+y_m = 400
+height_m = 12.5
+"""
+
 SCENARIO_TOML = """
 name = "telemetry-test"
 description = "three stations on a 3 km x 1.5 km strip; gaps between them"

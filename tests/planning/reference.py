@@ -401,3 +401,18 @@ def lattice_walk_cells(dx: int, dy: int, n_r: int) -> float:
                 best[q] = d + c
                 heapq.heappush(heap, (d + c, *q))
     return math.inf
+
+
+def smallest_limit_s(scenario: Scenario) -> float:
+    """A scenario's smallest feasible limit (s), from its station coordinates and link budget
+    alone (:func:`widest_forced_gap_m`; every centre must lie in the area)."""
+    w, h = scenario.area.width_m, scenario.area.height_m
+    disks = reference_disks(scenario)
+    assert all(0 <= x <= w and 0 <= y <= h for x, y, _ in disks)  # the reference's premise
+    gap = widest_forced_gap_m(
+        [(x, y) for x, y, _ in disks],
+        [r for _, _, r in disks],
+        scenario.mission.start_m,
+        scenario.mission.finish_m,
+    )
+    return gap / scenario.uav.speed_mps

@@ -15,7 +15,7 @@ from planning.api import PlanOptions
 from planning.bottleneck import clipped_distance, project_clipped
 from planning.problem import problem_from
 from scenarios import library
-from tests.planning.reference import coverage_radius_m, widest_forced_gap_m
+from tests.planning.reference import smallest_limit_s
 from tests.planning.scenario_factory import random_scenario, scenario
 
 
@@ -68,24 +68,9 @@ def test_clipped_distance_when_the_nearest_points_leave_the_area() -> None:
     assert py == pytest.approx(0.0, abs=1e-9) and qy == pytest.approx(0.0, abs=1e-9)
 
 
-def map2_smallest_limit_s() -> float:
-    """Map 2's smallest feasible limit, from its station coordinates and link budget alone
-    (Map 2's reconstruction: the chain's gaps are about 75 m, 1.5 s at 50 m/s)."""
-    sc = library.load("paper/map2")
-    w, h = sc.area.width_m, sc.area.height_m
-    centres = [(st.x_m, st.y_m) for st in sc.stations]
-    assert all(0 <= x <= w and 0 <= y <= h for x, y in centres)  # the reference's premise
-    radii = [
-        coverage_radius_m(sc.link.ref_snr_db, sc.link.min_snr_db, sc.uav.altitude_m, st.height_m)
-        for st in sc.stations
-    ]
-    gap = widest_forced_gap_m(centres, radii, sc.mission.start_m, sc.mission.finish_m)
-    return gap / sc.uav.speed_mps
-
-
 def test_paper_map2_smallest_limit_is_its_widest_forced_gap() -> None:
     p = plan(library.load("paper/map2"))
-    expected = map2_smallest_limit_s()
+    expected = smallest_limit_s(library.load("paper/map2"))
     assert expected == pytest.approx(1.5, abs=0.01)
     assert p.min_feasible_disconnect_s == pytest.approx(expected, rel=1e-9)
     assert "min_feasible_disconnect_s" in p.to_json()
@@ -106,28 +91,3 @@ def test_infeasible_exactly_below_the_smallest_feasible_limit(seed: int, k: int)
     assert above.feasible, above.reason
     assert above.longest_outage_m is not None
     assert above.longest_outage_m <= limit_m * (1 + 1e-6) + 1e-4
-
-
-def test_cli_names_the_smallest_limit_when_infeasible(capsys: pytest.CaptureFixture[str]) -> None:
-    from tether.cli import main
-
-    assert main(["plan", "paper/map2", "--max-disconnect-s", "1"]) == 3
-    out = capsys.readouterr().out
-    lines = [ln for ln in out.splitlines() if ln.startswith("infeasible:")]
-    expected = f"smallest feasible limit is {map2_smallest_limit_s():.3f} s"
-    assert len(lines) == 1 and expected in lines[0], lines
-
-
-@pytest.mark.parametrize("method", ["exact", "grid-exact", "paper-dp"])
-def test_cli_json_carries_the_smallest_limit(
-    method: str, capsys: pytest.CaptureFixture[str]
-) -> None:
-    import json
-
-    from tether.cli import main
-
-    assert main(["plan", "paper/map2", "--method", method, "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["method"] == method
-    assert out["min_feasible_disconnect_s"] == pytest.approx(map2_smallest_limit_s(), rel=1e-9)
-    assert all({"start_m", "length_m"} <= set(o) for o in out["outages"])

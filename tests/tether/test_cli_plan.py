@@ -10,6 +10,8 @@ from planning.checker import check_path
 from scenarios import library
 from scenarios.coverage import coverage_disks
 from tests.helpers import tether
+from tests.planning.reference import smallest_limit_s
+from tether.cli import main
 
 KEYS = {
     "scenario",
@@ -112,10 +114,30 @@ def test_ctrl_c_inside_a_kernel_is_one_line(
 
 def test_samples_per_circle_help_states_the_default(capsys: pytest.CaptureFixture[str]) -> None:
     from planning.exact import default_samples
-    from tether.cli import main
 
     assert main(["plan", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     fewest, most = default_samples(10_000), default_samples(1)
     assert f"within {fewest}-{most} per circle" in text
     assert f"at most {default_samples(1, tau_min=True)} with tau_min" in text
+
+
+def test_cli_names_the_smallest_limit_when_infeasible(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "paper/map2", "--max-disconnect-s", "1"]) == 3
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if ln.startswith("infeasible:")]
+    expected = f"smallest feasible limit is {smallest_limit_s(library.load('paper/map2')):.3f} s"
+    assert len(lines) == 1 and expected in lines[0], lines
+
+
+@pytest.mark.parametrize("method", ["exact", "grid-exact", "paper-dp"])
+def test_cli_json_carries_the_smallest_limit(
+    method: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["plan", "paper/map2", "--method", method, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == method
+    assert out["min_feasible_disconnect_s"] == pytest.approx(
+        smallest_limit_s(library.load("paper/map2")), rel=1e-9
+    )
+    assert all({"start_m", "length_m"} <= set(o) for o in out["outages"])
