@@ -1,4 +1,6 @@
-"""Independent pure-Python references for the planning tests (no numba, no shared kernels)."""
+"""Independent references for the planning tests, in Python and NumPy (no numba, no planning
+kernel): Algorithm 1 written out, exhaustive grid search, a lattice walk, the minimax gap
+between disks and a visibility graph of the continuous problem."""
 
 from __future__ import annotations
 
