@@ -126,24 +126,9 @@ def test_3gpp_link_is_seeded(
     outs, codes = [], []
     for i, seed in enumerate((1, 1, 2)):
         out = tmp_path / f"o{i}"
-        codes.append(
-            main(
-                [
-                    "run",
-                    str(scenario_file),
-                    "--airframe",
-                    "ideal",
-                    "--out",
-                    str(out),
-                    "--no-rrd",
-                    "--link-model",
-                    "3gpp-uma-av",
-                    "--seed",
-                    str(seed),
-                    "--json",
-                ]
-            )
-        )
+        link = ["--link-model", "3gpp-uma-av", "--seed", str(seed)]
+        ideal = ["--airframe", "ideal", "--out", str(out), "--no-rrd", "--json"]
+        codes.append(main(["run", str(scenario_file), *ideal, *link]))
         outs.append(json.loads(capsys.readouterr().out))
     # a run either passes (0) or its flown track breaks the limit (4); the code is the verdict's
     for rc, s in zip(codes, outs, strict=True):
