@@ -15,17 +15,23 @@ def replay(log_path: str | Path, rrd_path: str | Path) -> Review:
     recording to ``rrd_path``. The log must carry its scenario (attachment
     ``scenario.toml``): the 3-D scene needs the stations. Returns the review it drew on."""
     from telemetry.rerun_log import write_recording
+    from telemetry.stream import recording_id
 
     r = review_log(log_path)
     if r.scenario is None:
         raise InputError(f"{log_path}: the log carries no readable scenario.toml attachment")
     waypoints = np.asarray((r.plan or {}).get("waypoints_m", []), dtype=np.float64).reshape(-1, 2)
     meta = r.metadata
-    rec_id = "tether:{}:{}:{}:seed{}".format(
+    properties: dict[str, str] = {
+        k: meta[k]
+        for k in ("scenario", "source", "method", "airframe", "link_model", "seed")
+        if k in meta
+    }
+    rec_id = recording_id(
         meta.get("scenario", r.scenario.name),
         meta.get("method", ""),
         meta.get("airframe", ""),
-        meta.get("seed", r.scenario.seed),
+        meta.get("seed", str(r.scenario.seed)),
     )
     write_recording(
         rrd_path,
@@ -35,6 +41,7 @@ def replay(log_path: str | Path, rrd_path: str | Path) -> Review:
         r.trace,
         max_disconnect_s=r.verdict.max_disconnect_s,
         recording_id=rec_id,
+        properties=properties,
         summary=r.logged_summary or r.summary,
     )
     return r

@@ -1,46 +1,56 @@
-"""The rerun seam.
+"""The rerun seam: the only module that imports ``rerun``, through its public API alone.
 
 :class:`RecordingWriter` saves one run as a ``.rrd`` file as its samples come in
-(:func:`write_recording`: a finished run's, in one go) with a default blueprint: a 3-D view
-(``world/``: area, stations, coverage circles at the flight altitude, planned path, flown
-track coloured by link state, the UAV over time), a map view (``map/``: the same from
-latitude/longitude), time series of each station's SNR (``snr/stations``, one series a
-station, named after it), the best SNR and the ``S_min`` line
-(``snr/``), the current outage length against ``tau_max`` (``outage/``) and a text log of
-outages and handovers (``events``). Everything goes in as Arrow record batches (see
-:class:`_Columns`): static ones (the scene first, the flown track's strips at the end), and the
-time-varying data as columns on the single timeline ``sim_time`` (simulation seconds), a batch
-every few simulated seconds; the log-time and log-tick timelines are off, so
-the recording's content depends on the run alone (its chunk ids still differ). The only
-module that imports ``rerun`` (and ``pyarrow``, for those batches).
+(:func:`write_recording`: a finished run's, in one go), with a name (scenario, method,
+airframe, seed), the run's properties (``/__properties/run``; the verdict in
+``/__properties/verdict`` at the end) and a default blueprint (:func:`blueprint`). Entities:
+
+- ``world/`` (3-D, ENU m, z up), static: the area, the stations with masts, the coverage
+  circles and disks at the flight altitude, the planned path;
+- ``world/uav``: a box 40 m long (``Boxes3D``, coloured by link state) moved and turned by a
+  ``Transform3D`` (position, attitude) a sample; ``world/uav/nose`` an arrow forward;
+- ``world/track/NNNN`` and ``map/track/NNNN``: the flown track in pieces, one a batch of
+  samples, each coloured by link state and logged at its last sample's time, so at any time
+  the views show the track flown so far (a piece joins the one before it);
+- ``map/`` the same from latitude/longitude (``GeoPoints``, ``GeoLineStrings``);
+- ``snr/stations`` (one series a station, named after it, in the colours of
+  :mod:`telemetry.palette`), ``snr/best``, ``snr/min`` (``S_min``), ``outage/current_s``
+  against ``outage/limit_s`` (``tau_max``; the two limits are constant lines of two points,
+  at the first and the last sample), a text log of outages and handovers (``events/link``)
+  and the verdict (``events/summary``).
+
+Static data goes in with ``rec.log(..., static=True)``, the time series with
+``rec.send_columns`` a batch every ``send_every_s`` simulated seconds, on the one timeline
+``sim_time`` (simulation seconds); the log-time and log-tick timelines are off, so the
+recording's content depends on the run alone.
 """
 
 from __future__ import annotations
 
-import functools
-import tempfile
+import itertools
 from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
-import rerun_bindings
 from numpy.typing import NDArray
-from rerun.chunk import Chunk, RrdReader
 
 from flightsim.track import TrackBlock
 from scenarios.coverage import coverage_disks
 from scenarios.errors import InputError
 from scenarios.model import Area, Scenario
-from telemetry.geo import circle_xy, geodetic
+from telemetry.geo import circle_xy, geodetic, quaternion_enu
 from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink
+from telemetry.palette import station_rgb8
 from telemetry.records import LinkTrace
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
+#: the UAV's box: half its length (forward), span (left) and height, m
+UAV_HALF_SIZE_M = (20.0, 12.0, 3.0)
 
 
 def _rgba8(color: tuple[float, ...]) -> tuple[int, ...]:
@@ -54,18 +64,17 @@ _RED = _rgba8(RED)
 _BLUE = _rgba8(BLUE)
 _GREY = _rgba8(GREY)
 _CYAN = (*_rgba8(COVER)[:3], 200)  # the circles a little more transparent than the log's
-_PALETTE = [
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (127, 127, 127),
-    (188, 189, 34),
-    (23, 190, 207),
-]
+_INK = (20, 20, 20)
+
+
+def _packed(rgba8: tuple[int, ...]) -> np.uint32:
+    """A 0..255 colour as rerun's packed ``0xRRGGBBAA`` (what it converts colours to)."""
+    r, g, b, a = (*rgba8, 255)[:4]
+    return np.uint32((r << 24) | (g << 16) | (b << 8) | a)
+
+
+# the link state's colours, packed: [outage, connected]
+_STATE = np.array([_packed(_RED), _packed(_GREEN)], dtype=np.uint32)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -86,7 +95,16 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
-def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int, bool]]:
+def recording_name(properties: Mapping[str, str]) -> str:
+    """The recording's name: ``scenario / method / airframe / seed N`` from ``properties``
+    (those present)."""
+    parts = [properties.get(k, "") for k in ("scenario", "method", "airframe")]
+    if "seed" in properties:
+        parts.append(f"seed {properties['seed']}")
+    return " / ".join(p for p in parts if p) or APPLICATION_ID
+
+
+def runs(mask: NDArray[np.bool_]) -> list[tuple[int, int, bool]]:
     """Maximal runs ``(start, stop_inclusive, value)`` of a boolean array, each extended by
     one sample so consecutive strips join."""
     n = len(mask)
@@ -107,6 +125,7 @@ def write_recording(
     *,
     max_disconnect_s: float,
     recording_id: str,
+    properties: Mapping[str, str] | None = None,
     summary: Mapping[str, Any] | None = None,
 ) -> None:
     """Save a finished run as ``path`` (a ``.rrd`` file) in one go; see :class:`RecordingWriter`
@@ -119,6 +138,7 @@ def write_recording(
         trace.min_snr_db,
         max_disconnect_s=max_disconnect_s,
         recording_id=recording_id,
+        properties=properties,
     )
     try:
         if trace.n:
@@ -130,9 +150,9 @@ def write_recording(
 class RecordingWriter:
     """One run's recording, sent as its samples come in (see the module docstring).
 
-    The static scene goes out first; the time series every ``send_every_s`` simulated seconds
-    (a batch each); the flown track's strips (coloured by the link state of the whole run) and
-    the text log of outages and handovers at :meth:`close`.
+    The static scene goes out first; the time series and the next piece of the flown track
+    every ``send_every_s`` simulated seconds (a batch); the text log of outages and handovers
+    and the verdict at :meth:`close`.
 
     Parameters
     ----------
@@ -148,6 +168,10 @@ class RecordingWriter:
         ``tau_max`` (s), drawn beside the current outage length.
     recording_id : str
         Stored as the recording's id (pass one that depends on the run alone).
+    properties : mapping of str to str, optional
+        The run's properties (``telemetry.stream.run_metadata``: scenario, method, airframe,
+        seed, ...), stored as the recording property ``run``; the name comes from them
+        (:func:`recording_name`).
     """
 
     def __init__(
@@ -160,30 +184,38 @@ class RecordingWriter:
         *,
         max_disconnect_s: float,
         recording_id: str,
+        properties: Mapping[str, str] | None = None,
         send_every_s: float = 2.5,
     ) -> None:
         p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self._waypoints = np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2)
+        self._area = scenario.area
         self._names = names
         self._min_snr_db = float(min_snr_db)
         self._limit = float(max_disconnect_s)
         self._every = send_every_s
         self._pending: list[tuple[TrackBlock, SampleLink]] = []
-        self._points: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []  # sent so far
+        self._held = _TrackRows.empty()  # the flown track's samples not sent in a piece
+        self._joined = False  # the held rows start with the last sample sent
+        self._t_first_s: float | None = None  # the first and last sample's time sent
+        self._t_last_s = 0.0
+        # send_properties=False: the automatic properties hold the wall-clock start time
         self._rec = rr.RecordingStream(
             APPLICATION_ID, recording_id=recording_id, send_properties=False
         )
         self._closed = False
         try:
-            _save_with_blueprint(self._rec, p)
+            p.parent.mkdir(parents=True, exist_ok=True)
+            self._rec.save(p, default_blueprint=blueprint())
         except (OSError, RuntimeError) as exc:
             raise InputError(f"{p}: cannot write the rerun recording: {exc}") from None
         self._rec.set_log_time_enabled(False)
         self._rec.set_log_tick_enabled(False)
-        scene = _Columns()
-        _static(scene, scenario, self._waypoints, names)
-        scene.send(self._rec)
+        props: dict[str, Any] = dict(properties or {})
+        self._rec.send_recording_name(recording_name(props))
+        if props:
+            self._rec.send_property("run", rr.AnyValues(**props))
+        wp = np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2)
+        _static(self._rec, scenario, wp, names)
 
     def rows(self, track: TrackBlock, link: SampleLink) -> None:
         """The next samples' track and link rows (the same number)."""
@@ -193,28 +225,29 @@ class RecordingWriter:
                 self._send_series()
 
     def close(self, trace: LinkTrace | None, summary: Mapping[str, Any] | None = None) -> None:
-        """Send the rest: the series still held, the static scene with the flown track of
-        ``trace`` (the whole run's; ``None`` for none) and the text log; close the file."""
+        """Send the rest: the series still held, the text log of ``trace`` (the whole run's;
+        ``None`` for none) and the verdict of ``summary``; close the file."""
         if self._closed:
             return
         self._closed = True
         try:
             self._send_series()
-            static = _Columns()
-            batches = [static]
+            self._send_pieces(_TrackRows.empty(), final=True)
+            self._send_limits()
             if trace is not None and trace.n:
-                pos = np.concatenate([p for p, _ in self._points]).reshape(-1, 3)
-                latlon = np.concatenate([g for _, g in self._points]).reshape(-1, 2)
-                batches += _track_strips(static, pos, latlon, trace, self._limit)
+                ev_t, ev_text, ev_level = link_events(trace, self._limit)
+                if len(ev_t):
+                    self._rec.send_columns(
+                        "events/link",
+                        indexes=[rr.TimeColumn(TIMELINE, duration=ev_t)],
+                        columns=rr.TextLog.columns(text=ev_text, level=ev_level),
+                    )
             if summary is not None:
-                static.add(
-                    "events/summary",
-                    rr.TextLog,
-                    "text",
-                    f"verdict {summary.get('verdict')}: {summary.get('reason')}",
+                verdict, reason = str(summary.get("verdict")), str(summary.get("reason"))
+                self._rec.log(
+                    "events/summary", rr.TextLog(f"verdict {verdict}: {reason}"), static=True
                 )
-            for columns in batches:
-                columns.send(self._rec)
+                self._rec.send_property("verdict", rr.AnyValues(verdict=verdict, reason=reason))
         finally:
             self._rec.disconnect()  # flushes and closes the file
 
@@ -224,143 +257,110 @@ class RecordingWriter:
         tracks = [t for t, _ in self._pending]
         links = [lk for _, lk in self._pending]
         self._pending = []
-        pos = np.concatenate([t.pos_enu_m for t in tracks])
-        latlon = np.column_stack(
-            [
-                np.concatenate([t.lat_deg for t in tracks]),
-                np.concatenate([t.lon_deg for t in tracks]),
-            ]
-        )
-        self._points.append((pos, latlon))
 
         def cat(name: str) -> NDArray[Any]:
             return np.concatenate([getattr(lk, name) for lk in links])
 
-        _series(
-            np.concatenate([t.t_s for t in tracks]),
-            pos,
-            latlon,
-            cat("connected"),
-            cat("snr_db").reshape(len(pos), len(self._names)),
-            cat("best_snr_db"),
-            cat("outage_s"),
-            self._min_snr_db,
-            self._limit,
-        ).send(self._rec)
-
-
-@functools.cache
-def _descriptor(archetype: type, component: str) -> tuple[str, dict[bytes, bytes], Any]:
-    """``(component name, Arrow field metadata, batch class)`` of ``archetype``'s
-    ``component``, as rerun describes it (``rr.Points3D.descriptor_positions()``)."""
-    d = getattr(archetype, f"descriptor_{component}")()
-    metadata = {
-        b"rerun:kind": b"data",
-        b"rerun:archetype": d.archetype.encode(),
-        b"rerun:component": d.component.encode(),
-        b"rerun:component_type": d.component_type.encode(),
-    }
-    batch = getattr(rr.components, d.component_type.rsplit(".", 1)[1] + "Batch")
-    return d.component, metadata, batch
-
-
-class _Columns:
-    """Component columns of one Arrow record batch, sent as one chunk an entity: static (one
-    row) or on the ``sim_time`` timeline (a row a time).
-
-    rerun's archetype API (``rec.log(path, rr.Points3D(...))``) costs about 0.25 ms of Python a
-    call, most of a short run's recording; here each column is encoded by rerun's own
-    component batch class and described by the archetype's descriptor, so the chunks are the
-    ones that API writes (``tests/telemetry/rerun_reference.py`` writes them that way and
-    ``test_rerun`` compares), sent with one ``send_chunks`` a batch.
-    """
-
-    def __init__(self, times_s: NDArray[np.float64] | None = None) -> None:
-        self._fields: list[pa.Field] = []
-        self._arrays: list[pa.Array] = []
-        self._rows = 1
-        if times_s is not None:
-            index = rr.TimeColumn(TIMELINE, duration=np.asarray(times_s, dtype=np.float64)).times
-            self._rows = len(index)
-            self._fields.append(
-                pa.field(
-                    TIMELINE,
-                    index.type,
-                    metadata={b"rerun:kind": b"index", b"rerun:index_name": TIMELINE.encode()},
-                )
-            )
-            self._arrays.append(index)
-        self._timed = times_s is not None
-
-    def add(
-        self, entity: str, archetype: type, component: str, values: Any, width: int = 1
-    ) -> None:
-        """Add ``archetype``'s ``component`` of ``entity``: all of ``values`` in the one row of a
-        static batch, ``width`` instances a row of a timed one."""
-        name, metadata, batch = _descriptor(archetype, component)
-        flat = batch(values).as_arrow_array()
-        if self._timed:
-            offsets = np.arange(self._rows + 1, dtype=np.int32) * width
-            if offsets[-1] != len(flat):
-                raise ValueError(f"{entity} {name}: {len(flat)} values for {self._rows} rows")
-        else:
-            offsets = np.array([0, len(flat)], dtype=np.int32)
-        rows = pa.ListArray.from_arrays(pa.array(offsets), flat)
-        path = "/" + entity.strip("/")
-        self._fields.append(
-            pa.field(
-                f"{path}:{name}",
-                rows.type,
-                metadata={b"rerun:entity_path": path.encode()} | metadata,
-            )
+        t = np.concatenate([b.t_s for b in tracks])
+        pos = np.concatenate([b.pos_enu_m for b in tracks])
+        latlon = np.column_stack(
+            [
+                np.concatenate([b.lat_deg for b in tracks]),
+                np.concatenate([b.lon_deg for b in tracks]),
+            ]
         )
-        self._arrays.append(rows)
-
-    def send(self, rec: rr.RecordingStream) -> None:
-        if len(self._arrays) == int(self._timed):
-            return  # nothing but the index
-        batch = pa.RecordBatch.from_arrays(self._arrays, schema=pa.schema(self._fields))
-        rec.send_chunks(Chunk.from_record_batch(batch, index=TIMELINE if self._timed else None))
-
-
-@functools.cache
-def _blueprint_chunks() -> tuple[Chunk, ...]:
-    """The default blueprint as chunks, made once a process: :func:`blueprint` saved as a
-    ``.rbl`` and read back."""
-    with tempfile.TemporaryDirectory() as tmp:
-        f = Path(tmp) / "blueprint.rbl"
-        blueprint().save(APPLICATION_ID, f)
-        reader = RrdReader(f)
-        (store,) = reader.blueprints()
-        return tuple(reader.stream(store=store))
-
-
-def _save_with_blueprint(rec: rr.RecordingStream, path: Path) -> None:
-    """``rec.save(path, default_blueprint=blueprint())``, from the chunks of
-    :func:`_blueprint_chunks`: building a blueprint through the blueprint API costs about
-    2 ms a recording. rerun (pinned to 0.41 in ``pyproject.toml``) has no public call that
-    takes a ready blueprint stream, so this uses the three internals its own ``save`` uses;
-    ``test_rerun`` checks the stored blueprint against one made by ``rec.save``."""
-    stream = rr.RecordingStream._from_native(
-        rerun_bindings.new_blueprint(
-            application_id=APPLICATION_ID,
-            make_default=False,
-            make_thread_default=False,
-            default_enabled=True,
+        attitude = np.concatenate([b.attitude_rad for b in tracks])
+        connected = cat("connected").astype(bool)
+        rec = self._rec
+        times = [rr.TimeColumn(TIMELINE, duration=t)]
+        state = _STATE[connected.astype(np.intp)]
+        pose = rr.Transform3D.columns(translation=pos, quaternion=quaternion_enu(attitude))
+        rec.send_columns(
+            "world/uav", indexes=times, columns=[*pose, *rr.Boxes3D.columns(colors=state)]
         )
-    )
-    stream.send_chunks(_blueprint_chunks())
-    memory = stream.memory_recording()
-    try:
-        rerun_bindings.save(
-            path=str(path),
-            default_blueprint=memory.storage,
-            recording=rec.to_native(),
-            write_footer=True,
+        rec.send_columns(
+            "map/uav", indexes=times, columns=rr.GeoPoints.columns(positions=latlon, colors=state)
         )
-    except BaseException:
-        memory.drain_as_bytes()  # left full, rerun warns on stderr as it is dropped
-        raise
+        k = len(self._names)
+        if k:  # one series a station, in one entity: one call, not one each
+            snr = cat("snr_db").reshape(len(t), k)
+            rec.send_columns("snr/stations", indexes=times, columns=rr.Scalars.columns(scalars=snr))
+        best = cat("best_snr_db")
+        best = np.where(np.isfinite(best), best, np.nan)
+        for entity, values in (("snr/best", best), ("outage/current_s", cat("outage_s"))):
+            rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
+        if self._t_first_s is None:
+            self._t_first_s = float(t[0])
+        self._t_last_s = float(t[-1])
+        self._send_pieces(_TrackRows(t, pos, latlon, connected))
+
+    def _send_limits(self) -> None:
+        """``S_min`` and ``tau_max``: constant lines, two points each (the first and the last
+        sample's time)."""
+        if self._t_first_s is None:
+            return
+        times = [rr.TimeColumn(TIMELINE, duration=[self._t_first_s, self._t_last_s])]
+        for entity, value in (("snr/min", self._min_snr_db), ("outage/limit_s", self._limit)):
+            rec_values = rr.Scalars.columns(scalars=[value, value])
+            self._rec.send_columns(entity, indexes=times, columns=rec_values)
+
+    def _send_pieces(self, samples: _TrackRows, final: bool = False) -> None:
+        """Add ``samples`` to the flown track and send its pieces that are complete (all of
+        them when ``final``). Piece ``k`` holds the samples of ``k * piece_s <= t < (k + 1)
+        * piece_s`` and the one before them (so pieces join) and is logged at its last
+        sample's time: however the samples come in, the pieces are the same."""
+        rows = _TrackRows.concat(self._held, samples)
+        if not len(rows.t_s):
+            return
+        piece = np.floor(rows.t_s / self._every).astype(np.int64)
+        done = len(piece) if final else int(np.searchsorted(piece, piece[-1]))
+        unsent = 1 if self._joined else 0  # held row 0: the last sample sent, where we join
+        if done <= unsent:
+            self._held = rows
+            return
+        changes = unsent + 1 + np.flatnonzero(piece[unsent + 1 : done] != piece[unsent : done - 1])
+        for a, b in itertools.pairwise([unsent, *changes.tolist(), done]):
+            lo = max(a - 1, 0)  # from the sample before the piece
+            if b - lo >= 2:
+                self._send_piece(int(piece[a]), rows.slice(lo, b))
+        self._held = rows.slice(done - 1, len(piece))
+        self._joined = True
+
+    def _send_piece(self, k: int, rows: _TrackRows) -> None:
+        strips, geo, colors = [], [], []
+        for u, v, conn in runs(rows.connected):
+            if v > u:
+                strips.append(rows.pos_enu_m[u : v + 1])
+                geo.append(rows.latlon_deg[u : v + 1])
+                colors.append(_STATE[int(conn)])
+        rec = self._rec
+        rec.set_time(TIMELINE, duration=float(rows.t_s[-1]))
+        rec.log(f"world/track/{k:04d}", rr.LineStrips3D(strips, colors=colors))
+        rec.log(f"map/track/{k:04d}", rr.GeoLineStrings(lat_lon=geo, colors=colors))
+        rec.reset_time()
+
+
+@dataclass(frozen=True)
+class _TrackRows:
+    """Samples of the flown track as the pieces take them."""
+
+    t_s: NDArray[np.float64]
+    pos_enu_m: NDArray[np.float64]
+    latlon_deg: NDArray[np.float64]
+    connected: NDArray[np.bool_]
+
+    @staticmethod
+    def empty() -> _TrackRows:
+        return _TrackRows(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0, bool))
+
+    @staticmethod
+    def concat(a: _TrackRows, b: _TrackRows) -> _TrackRows:
+        return _TrackRows(
+            *(np.concatenate([getattr(a, f.name), getattr(b, f.name)]) for f in fields(_TrackRows))
+        )
+
+    def slice(self, a: int, b: int) -> _TrackRows:
+        return _TrackRows(*(getattr(self, f.name)[a:b] for f in fields(_TrackRows)))
 
 
 def area_outline(area: Area) -> NDArray[np.float64]:
@@ -370,139 +370,70 @@ def area_outline(area: Area) -> NDArray[np.float64]:
 
 
 def _static(
-    out: _Columns, scenario: Scenario, wp: NDArray[np.float64], names_: tuple[str, ...]
+    rec: rr.RecordingStream, scenario: Scenario, wp: NDArray[np.float64], names_: tuple[str, ...]
 ) -> None:
     h = scenario.uav.altitude_m
     area = scenario.area
-    # x east, y north, z up
-    out.add("world", rr.ViewCoordinates, "xyz", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
-    out.add("world/area", rr.LineStrips3D, "strips", [area_outline(area)])
-    out.add("world/area", rr.LineStrips3D, "colors", [_GREY])
+
+    def log(entity: str, archetype: Any) -> None:
+        rec.log(entity, archetype, static=True)
+
+    log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)  # x east, y north, z up
+    log("world/area", rr.LineStrips3D([area_outline(area)], colors=[_GREY]))
+    # the box's colour is timed (the link state): static data would hide it
+    log("world/uav", rr.Boxes3D(half_sizes=[UAV_HALF_SIZE_M], fill_mode="solid"))
+    log(
+        "world/uav/nose",
+        rr.Arrows3D(vectors=[(3.0 * UAV_HALF_SIZE_M[0], 0.0, 0.0)], colors=[_INK], radii=1.5),
+    )
     names = list(names_)
-    # every geodetic point of the static scene in one conversion: coverage, stations, plan
-    geo_parts: list[NDArray[np.float64]] = []
-    closed: list[NDArray[np.float64]] = []
-    colors: list[tuple[int, int, int]] = []
     if scenario.stations:
         st = np.array([(s.x_m, s.y_m, s.height_m) for s in scenario.stations], dtype=np.float64)
-        colors = [_PALETTE[i % len(_PALETTE)] for i in range(len(st))]
-        out.add("world/stations", rr.Points3D, "positions", st)
-        out.add("world/stations", rr.Points3D, "radii", 15.0)
-        out.add("world/stations", rr.Points3D, "colors", colors)
-        out.add("world/stations", rr.Points3D, "labels", names)
+        colors = [station_rgb8(i) for i in range(len(st))]
+        log("world/stations", rr.Points3D(st, radii=15.0, colors=colors, labels=names))
         masts = [np.array([[x, y, 0.0], [x, y, z]]) for x, y, z in st]
-        out.add("world/stations/masts", rr.LineStrips3D, "strips", masts)
-        out.add("world/stations/masts", rr.LineStrips3D, "colors", [_GREY])
+        log("world/stations/masts", rr.LineStrips3D(masts, colors=[_GREY]))
         disks = coverage_disks(scenario)
+        covered = disks[disks[:, 2] > 0]
         closed = [
             np.column_stack([c := circle_xy(float(x), float(y), float(r)), np.full(len(c), h)])
-            for x, y, r in disks
-            if r > 0
+            for x, y, r in covered
         ]
         closed = [np.vstack([c, c[:1]]) for c in closed]
         if closed:
-            out.add("world/coverage", rr.LineStrips3D, "strips", closed)
-            out.add("world/coverage", rr.LineStrips3D, "colors", [_CYAN])
-            covered = disks[disks[:, 2] > 0]
-            entity = "world/coverage/disks"
-            out.add(entity, rr.Cylinders3D, "lengths", np.full(len(covered), 1.0))
-            out.add(entity, rr.Cylinders3D, "radii", covered[:, 2])
-            out.add(
-                entity,
-                rr.Cylinders3D,
-                "centers",
-                np.column_stack([covered[:, :2], np.full(len(covered), h)]),
+            log("world/coverage", rr.LineStrips3D(closed, colors=[_CYAN]))
+            log(
+                "world/coverage/disks",
+                rr.Cylinders3D(
+                    lengths=np.full(len(covered), 1.0),
+                    radii=covered[:, 2],
+                    centers=np.column_stack([covered[:, :2], np.full(len(covered), h)]),
+                    colors=[(51, 191, 242, 40)],
+                    fill_mode="solid",
+                ),
             )
-            out.add(entity, rr.Cylinders3D, "colors", [(51, 191, 242, 40)])
-            out.add(entity, rr.Cylinders3D, "fill_mode", "solid")
-        geo_parts += [*closed, st]
+            lat, lon, _ = geodetic(area, np.vstack(closed))
+            rings = np.split(np.column_stack([lat, lon]), len(closed))
+            log("map/coverage", rr.GeoLineStrings(lat_lon=rings, colors=[_CYAN]))
+        lat, lon, _ = geodetic(area, st)
+        log(
+            "map/stations",
+            rr.GeoPoints(
+                lat_lon=np.column_stack([lat, lon]), radii=rr.Radius.ui_points(8.0), colors=colors
+            ),
+        )
+        log("snr/stations", rr.SeriesLines(colors=colors, names=names))
     if len(wp):
-        plan3 = np.column_stack([wp, np.full(len(wp), h)])
-        geo_parts.append(np.column_stack([wp, np.zeros(len(wp))]))
-    if geo_parts:
-        lat, lon, _ = geodetic(area, np.vstack(geo_parts))
-        latlon = np.split(np.column_stack([lat, lon]), np.cumsum([len(g) for g in geo_parts])[:-1])
-    if scenario.stations:
-        if closed:
-            out.add("map/coverage", rr.GeoLineStrings, "line_strings", latlon[: len(closed)])
-            out.add("map/coverage", rr.GeoLineStrings, "colors", [_CYAN])
-        out.add("map/stations", rr.GeoPoints, "positions", latlon[len(closed)])
-        out.add("map/stations", rr.GeoPoints, "radii", rr.Radius.ui_points(8.0))
-        out.add("map/stations", rr.GeoPoints, "colors", colors)
-        out.add("snr/stations", rr.SeriesLines, "colors", colors)
-        out.add("snr/stations", rr.SeriesLines, "names", names)
-    if len(wp):
-        out.add("world/plan", rr.LineStrips3D, "strips", [plan3])
-        out.add("world/plan", rr.LineStrips3D, "colors", [_BLUE])
-        out.add("map/plan", rr.GeoLineStrings, "line_strings", [latlon[-1]])
-        out.add("map/plan", rr.GeoLineStrings, "colors", [_BLUE])
-    for entity, color, name, width in (
-        ("snr/best", (20, 20, 20), "best", 2.5),
-        ("snr/min", _RED, "S_min", 1.5),
-        ("outage/current_s", _RED, "current outage", None),
-        ("outage/limit_s", (20, 20, 20), "tau_max", None),
-    ):
-        out.add(entity, rr.SeriesLines, "colors", [color])
-        out.add(entity, rr.SeriesLines, "names", name)
-        if width is not None:
-            out.add(entity, rr.SeriesLines, "widths", width)
-
-
-def _series(
-    t: NDArray[np.float64],
-    pos: NDArray[np.float64],
-    latlon: NDArray[np.float64],
-    connected: NDArray[np.bool_],
-    snr_db: NDArray[np.float64],
-    best_snr_db: NDArray[np.float64],
-    outage_s: NDArray[np.float64],
-    min_snr_db: float,
-    max_disconnect_s: float,
-) -> _Columns:
-    """The time series of some samples, as one batch."""
-    state_colors = np.where(connected[:, None], np.array(_GREEN), np.array(_RED)).astype(np.uint8)
-    timed = _Columns(t)
-    timed.add("world/uav", rr.Points3D, "positions", pos)
-    timed.add("world/uav", rr.Points3D, "colors", state_colors)
-    timed.add("world/uav", rr.Points3D, "radii", np.full(len(t), 12.0, dtype=np.float32))
-    timed.add("map/uav", rr.GeoPoints, "positions", latlon)
-    timed.add("map/uav", rr.GeoPoints, "colors", state_colors)
-    k = snr_db.shape[1]
-    if k:  # one series a station, in one entity
-        timed.add("snr/stations", rr.Scalars, "scalars", snr_db.reshape(-1), width=k)
-    best = np.where(np.isfinite(best_snr_db), best_snr_db, np.nan)
-    timed.add("snr/best", rr.Scalars, "scalars", best)
-    timed.add("snr/min", rr.Scalars, "scalars", np.full(len(t), min_snr_db))
-    timed.add("outage/current_s", rr.Scalars, "scalars", outage_s)
-    timed.add("outage/limit_s", rr.Scalars, "scalars", np.full(len(t), max_disconnect_s))
-    return timed
-
-
-def _track_strips(
-    static: _Columns,
-    pos: NDArray[np.float64],
-    latlon: NDArray[np.float64],
-    trace: LinkTrace,
-    max_disconnect_s: float,
-) -> list[_Columns]:
-    """The flown track (strips by link state) into ``static``; the text log as a batch."""
-    strips, geo, strip_colors = [], [], []
-    for a, b, conn in _runs(trace.connected):
-        strips.append(pos[a : b + 1])
-        geo.append(latlon[a : b + 1])
-        strip_colors.append(_GREEN if conn else _RED)
-    static.add("world/track", rr.LineStrips3D, "strips", strips)
-    static.add("world/track", rr.LineStrips3D, "colors", strip_colors)
-    static.add("map/track", rr.GeoLineStrings, "line_strings", geo)
-    static.add("map/track", rr.GeoLineStrings, "colors", strip_colors)
-
-    ev_t, ev_text, ev_level = link_events(trace, max_disconnect_s)
-    if not len(ev_t):
-        return []
-    events = _Columns(ev_t)
-    events.add("events/link", rr.TextLog, "text", ev_text)
-    events.add("events/link", rr.TextLog, "level", ev_level)
-    return [events]
+        log(
+            "world/plan",
+            rr.LineStrips3D([np.column_stack([wp, np.full(len(wp), h)])], colors=[_BLUE]),
+        )
+        lat, lon, _ = geodetic(area, np.column_stack([wp, np.zeros(len(wp))]))
+        log("map/plan", rr.GeoLineStrings(lat_lon=[np.column_stack([lat, lon])], colors=[_BLUE]))
+    log("snr/best", rr.SeriesLines(colors=[_INK], names="best", widths=2.5))
+    log("snr/min", rr.SeriesLines(colors=[_RED], names="S_min", widths=1.5))
+    log("outage/current_s", rr.SeriesLines(colors=[_RED], names="current outage"))
+    log("outage/limit_s", rr.SeriesLines(colors=[_INK], names="tau_max"))
 
 
 def link_events(
@@ -545,6 +476,4 @@ def open_viewer(path: str | Path) -> None:
     try:
         subprocess.Popen([exe, str(path)])
     except OSError as exc:
-        from scenarios.errors import InputError
-
         raise InputError(f"--spawn: cannot start the rerun viewer ({exe}): {exc}") from None

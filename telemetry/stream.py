@@ -107,7 +107,7 @@ def fix_every(scenario: Scenario) -> int:
     return max(1, round(scenario.flight.output_hz / scenario.gnss.rate_hz))
 
 
-def recording_id(scenario: str, method: str, airframe: str, seed: int) -> str:
+def recording_id(scenario: str, method: str, airframe: str, seed: int | str) -> str:
     """A recording id that depends on the run alone."""
     return f"tether:{scenario}:{method}:{airframe}:seed{seed}"
 
@@ -148,6 +148,7 @@ class RunTelemetry:
                     smin,
                     max_disconnect_s=p.max_disconnect_s,
                     recording_id=recording_id(sc.name, p.method, setup.airframe, sc.seed),
+                    properties=run_metadata(sc, p, setup.airframe),
                 )
             except BaseException:
                 self.abort()

@@ -1,15 +1,25 @@
-"""The .rrd recordings read back with rerun's RrdReader: entity paths, rows, timelines."""
+"""The .rrd recordings read back with rerun's own reader (``rerun.chunk.RrdReader``): entity
+paths, rows, timelines, static against timed, and the values against the run's track and
+link trace (positions, geodetic points from pymap3d, attitude from closed-form directions,
+link-state colours, the track's pieces growing with time)."""
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pymap3d
+import pytest
+from numpy.typing import NDArray
 from rerun.chunk import RrdReader
 
 from tether.cli import main
 
-TIMED = (
+S = 1e-9  # sim_time is stored in nanoseconds
+
+TIMED = {
     "/world/uav",
     "/map/uav",
     "/snr/stations",
@@ -17,82 +27,435 @@ TIMED = (
     "/snr/min",
     "/outage/current_s",
     "/outage/limit_s",
-)
-STATIC = (
+    "/events/link",
+}
+STATIC = {
+    "/world",
     "/world/area",
+    "/world/uav",
+    "/world/uav/nose",
     "/world/stations",
+    "/world/stations/masts",
     "/world/coverage",
+    "/world/coverage/disks",
     "/world/plan",
-    "/world/track",
     "/map/stations",
     "/map/plan",
-    "/map/track",
     "/map/coverage",
-)
+    "/snr/stations",
+    "/snr/best",
+    "/snr/min",
+    "/outage/current_s",
+    "/outage/limit_s",
+    "/events/summary",
+    "/__properties",
+    "/__properties/run",
+    "/__properties/verdict",
+}
+# the link state's colours as rerun packs them (0xRRGGBBAA), from telemetry.messages' floats
+GREEN = 0x1ABF40FF
+RED = 0xE62626FF
 
 
-def _rows(path: Path) -> tuple[set[str], dict[str, int], set[str], RrdReader]:
-    reader = RrdReader(path)
-    store = reader.store()
-    paths = set(store.schema().entity_paths())
-    timed: dict[str, int] = {}
-    timelines: set[str] = set()
-    for chunk in store.stream():
-        if not chunk.is_static:
-            timed[chunk.entity_path] = timed.get(chunk.entity_path, 0) + chunk.num_rows
+def _pieces(entities: set[str], prefix: str) -> list[str]:
+    return sorted(e for e in entities if e.startswith(prefix + "/"))
+
+
+@dataclass
+class Recording:
+    """A recording's chunks, read back: ``static[entity][column]`` (the one row) and
+    ``timed[entity]`` = ``(times_s, {column: rows})`` sorted by time."""
+
+    static: dict[str, dict[str, list[object]]]
+    timed: dict[str, tuple[NDArray[np.float64], dict[str, list[object]]]]
+    reader: RrdReader
+
+    @staticmethod
+    def read(path: Path) -> Recording:
+        reader = RrdReader(path)
+        static: dict[str, dict[str, list[object]]] = {}
+        rows: dict[str, tuple[list[float], dict[str, list[object]]]] = {}
+        timelines: set[str] = set()
+        for chunk in reader.store().stream():
+            rb = chunk.to_record_batch()
+            names = [n for n in rb.schema.names if "RowId" not in n]
+            if chunk.is_static:
+                assert chunk.num_rows == 1, chunk.entity_path
+                entry = static.setdefault(chunk.entity_path, {})
+                entry.update({n: rb.column(n).to_pylist()[0] for n in names})
+                continue
             timelines |= set(chunk.timeline_names)
-    return paths, timed, timelines, reader
+            ts, cols = rows.setdefault(chunk.entity_path, ([], {}))
+            ts += (np.asarray(rb.column("sim_time").cast("int64")) * S).tolist()
+            for n in names:
+                if n != "sim_time":
+                    cols.setdefault(n, []).extend(rb.column(n).to_pylist())
+        assert timelines <= {"sim_time"}, timelines  # no wall-clock log_time, no log_tick
+        timed = {}
+        for entity, (ts, cols) in rows.items():
+            order = np.argsort(ts, kind="stable")
+            assert all(len(v) == len(ts) for v in cols.values()), entity
+            timed[entity] = (
+                np.asarray(ts)[order],
+                {n: [v[i] for i in order] for n, v in cols.items()},
+            )
+        return Recording(static, timed, reader)
+
+    def column(self, entity: str, column: str) -> NDArray[np.float64]:
+        """A timed column whose rows hold one value each, as an array."""
+        rows = self.timed[entity][1][column]
+        assert all(len(r) == 1 for r in rows), (entity, column)  # type: ignore[arg-type]
+        return np.array([r[0] for r in rows], dtype=np.float64)  # type: ignore[index]
 
 
-def _static_column(reader: RrdReader, entity: str, column: str) -> list[object]:
-    return [
-        v
-        for chunk in reader.store().stream()
-        if chunk.entity_path == entity and chunk.is_static
-        for v in chunk.to_record_batch().column(column).to_pylist()
+@pytest.fixture(scope="module")
+def recording(run_dir) -> Recording:
+    return Recording.read(run_dir[1] / "run.rrd")
+
+
+def test_recording_layout(run_dir, recording: Recording) -> None:
+    result, _ = run_dir
+    rec = recording
+    pieces = _pieces(set(rec.timed), "/world/track")
+    assert set(rec.static) == STATIC
+    assert set(rec.timed) - set(pieces) - set(_pieces(set(rec.timed), "/map/track")) == TIMED
+    assert len(pieces) >= 3  # the flight is 20+ s; a piece every 2.5 s
+    assert [p.replace("world", "map") for p in pieces] == _pieces(set(rec.timed), "/map/track")
+    n = result.track.n
+    for entity in TIMED - {"/snr/min", "/outage/limit_s", "/events/link"}:
+        assert len(rec.timed[entity][0]) == n, entity
+    # every station's SNR in one entity: a series a station, named after it, n rows
+    names = list(result.trace.station_names)
+    assert rec.static["/snr/stations"]["SeriesLines:names"] == names == ["west", "middle", "GBS3"]
+    assert {len(r) for r in rec.timed["/snr/stations"][1]["Scalars:scalars"]} == {3}  # type: ignore[arg-type]
+
+    (store,) = rec.reader.recordings()
+    assert store.application_id == "tether"
+    sc = result.scenario
+    assert store.recording_id == f"tether:{sc.name}:{result.plan.method}:ideal:seed{sc.seed}"
+    name = f"{sc.name} / {result.plan.method} / ideal / seed {sc.seed}"
+    assert rec.static["/__properties"]["RecordingInfo:name"] == [name]
+    props = {k: v[0] for k, v in rec.static["/__properties/run"].items()}  # type: ignore[index]
+    assert {k: props[k] for k in ("scenario", "method", "airframe", "seed")} == {
+        "scenario": sc.name,
+        "method": result.plan.method,
+        "airframe": "ideal",
+        "seed": str(sc.seed),
+    }
+    verdict = rec.static["/__properties/verdict"]
+    assert verdict["verdict"] == [result.summary["verdict"]]
+    assert verdict["reason"] == [result.summary["reason"]]
+
+
+def test_the_default_blueprint_is_stored(recording: Recording) -> None:
+    (store,) = recording.reader.blueprints()
+    views = set()
+    for chunk in recording.reader.stream(store=store):
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in rb.schema.names:
+            kind = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            origin = rb.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+            views.add((kind, origin))
+    assert views == {
+        ("3D", "world"),
+        ("Map", "map"),
+        ("TimeSeries", "snr"),
+        ("TimeSeries", "outage"),
+        ("TextLog", "events"),
+    }
+
+
+def test_timed_values_are_the_runs(run_dir, recording: Recording) -> None:
+    result, _ = run_dir
+    trace, track, sc = result.trace, result.track, result.scenario
+    rec = recording
+    t, cols = rec.timed["/world/uav"]
+    np.testing.assert_allclose(t, trace.t_s, atol=1e-9)
+    pos = np.array([r[0] for r in cols["Transform3D:translation"]])  # type: ignore[index]
+    np.testing.assert_allclose(pos, track.pos_enu_m, atol=1e-3)  # float32
+    state = np.where(trace.connected, GREEN, RED)
+    assert [r[0] for r in cols["Boxes3D:colors"]] == state.tolist()  # type: ignore[index]
+    assert trace.connected.any() and not trace.connected.all()  # both colours are checked
+
+    t_map, geo = rec.timed["/map/uav"]
+    np.testing.assert_allclose(t_map, trace.t_s, atol=1e-9)
+    latlon = np.array([r[0] for r in geo["GeoPoints:positions"]])  # type: ignore[index]
+    a = sc.area
+    lat, lon, _ = pymap3d.enu2geodetic(
+        *track.pos_enu_m.T, a.origin_lat_deg, a.origin_lon_deg, a.origin_alt_m
+    )
+    np.testing.assert_allclose(latlon, np.column_stack([lat, lon]), rtol=0, atol=1e-9)
+    assert [r[0] for r in geo["GeoPoints:colors"]] == state.tolist()  # type: ignore[index]
+
+    snr = np.array(rec.timed["/snr/stations"][1]["Scalars:scalars"], dtype=np.float64)
+    np.testing.assert_array_equal(snr, trace.snr_db)
+    best = rec.column("/snr/best", "Scalars:scalars")
+    np.testing.assert_array_equal(
+        best, np.where(np.isfinite(trace.best_snr_db), trace.best_snr_db, np.nan)
+    )
+    np.testing.assert_array_equal(
+        rec.column("/outage/current_s", "Scalars:scalars"), trace.outage_s
+    )
+    # the limits: constant lines from the first sample to the last
+    for entity, value in (
+        ("/snr/min", trace.min_snr_db),
+        ("/outage/limit_s", result.plan.max_disconnect_s),
+    ):
+        t_lim, _ = rec.timed[entity]
+        np.testing.assert_allclose(t_lim, [trace.t_s[0], trace.t_s[-1]], atol=1e-9)
+        assert rec.column(entity, "Scalars:scalars").tolist() == [value, value]
+
+    t_ev, ev = rec.timed["/events/link"]
+    expected = sorted(
+        [o.start_s for o in trace.outages]
+        + [o.end_s for o in trace.outages]
+        + [h.t_s for h in trace.handovers]
+    )
+    assert len(trace.outages) >= 1
+    np.testing.assert_allclose(t_ev, expected, atol=1e-9)
+    assert sum("begins" in r[0] for r in ev["TextLog:text"]) == len(trace.outages)  # type: ignore[index]
+    assert rec.static["/events/summary"]["TextLog:text"] == [
+        f"verdict {result.summary['verdict']}: {result.summary['reason']}"
     ]
 
 
-def test_recording_layout(run_dir) -> None:
-    result, out = run_dir
-    paths, timed, timelines, reader = _rows(out / "run.rrd")
-    n = result.track.n
-    for p in STATIC + TIMED:
-        assert p in paths, p
-    # every station's SNR in one entity: a series a station, named after it, n rows
-    assert timed["/snr/stations"] == n
-    names = _static_column(reader, "/snr/stations", "SeriesLines:names")
-    assert names == [list(result.trace.station_names)] == [["west", "middle", "GBS3"]]
-    widths = {
-        len(row)
-        for chunk in reader.store().stream()
-        if chunk.entity_path == "/snr/stations" and not chunk.is_static
-        for row in chunk.to_record_batch().column("Scalars:scalars").to_pylist()
-    }
-    assert widths == {3}
-    for p in TIMED:
-        assert timed[p] == n, p
-    # only simulation time: no wall-clock log_time, no log_tick
-    assert timelines == {"sim_time"}
-    assert len(reader.blueprints()) == 1  # the default blueprint is stored with the recording
-    (rec,) = reader.recordings()
-    assert rec.application_id == "tether"
-    assert (
-        rec.recording_id
-        == f"tether:{result.scenario.name}:{result.plan.method}:ideal:seed{result.scenario.seed}"
+def _track_pieces(
+    rec: Recording, prefix: str, column: str
+) -> list[tuple[float, list[NDArray[np.float64]], list[int]]]:
+    """``(time_s, strips, colours)`` of every piece of the flown track, in time order."""
+    out = []
+    for entity in _pieces(set(rec.timed), prefix):
+        t, cols = rec.timed[entity]
+        assert len(t) == 1, entity  # one row a piece
+        strips = [np.asarray(s, dtype=np.float64) for s in cols[column][0]]  # type: ignore[index]
+        out.append((float(t[0]), strips, list(cols[column.split(":")[0] + ":colors"][0])))  # type: ignore[index]
+    return sorted(out, key=lambda p: p[0])
+
+
+def _check_pieces(
+    pieces: list[tuple[float, list[NDArray[np.float64]], list[int]]],
+    t_s: NDArray[np.float64],
+    points: NDArray[np.float64],
+    connected: NDArray[np.bool_],
+    piece_s: float,
+    atol: float,
+) -> None:
+    """The pieces, in time order, are the track: each starts where the one before it ended,
+    holds the samples of one ``piece_s`` slot, is logged at its last sample's time, and each
+    of its segments has the colour of the link state at the segment's start."""
+    at = 0  # the sample where the next piece starts
+    for time_s, strips, colors in pieces:
+        assert len(strips) == len(colors) >= 1
+        # consecutive strips of a piece share their joining sample
+        joined = np.vstack([strips[0]] + [s[1:] for s in strips[1:]])
+        for s, nxt in zip(strips, strips[1:], strict=False):
+            np.testing.assert_allclose(s[-1], nxt[0], atol=atol)
+        stop = at + len(joined)
+        np.testing.assert_allclose(joined, points[at:stop], atol=atol)
+        assert time_s == pytest.approx(t_s[stop - 1], abs=1e-9)
+        slot = np.floor(t_s[at + 1 : stop] / piece_s)
+        assert len(set(slot.tolist())) == 1  # its new samples lie in one slot
+        seg_colors = np.concatenate(
+            [[c] * (len(s) - 1) for s, c in zip(strips, colors, strict=True)]
+        )
+        np.testing.assert_array_equal(seg_colors, np.where(connected[at : stop - 1], GREEN, RED))
+        at = stop - 1
+    assert at == len(t_s) - 1  # the whole track, to the last sample
+
+
+def test_the_flown_track_grows_with_the_timeline(run_dir, recording: Recording) -> None:
+    result, _ = run_dir
+    trace, track, a = result.trace, result.track, result.scenario.area
+    world = _track_pieces(recording, "/world/track", "LineStrips3D:strips")
+    _check_pieces(world, trace.t_s, track.pos_enu_m, trace.connected, 2.5, atol=1e-3)
+    lat, lon, _ = pymap3d.enu2geodetic(
+        *track.pos_enu_m.T, a.origin_lat_deg, a.origin_lon_deg, a.origin_alt_m
+    )
+    geo = _track_pieces(recording, "/map/track", "GeoLineStrings:line_strings")
+    _check_pieces(geo, trace.t_s, np.column_stack([lat, lon]), trace.connected, 2.5, atol=1e-9)
+    # at any time the pieces logged so far end at most a piece behind the UAV
+    assert np.all(np.diff([p[0] for p in world]) <= 2.5 + 1e-9)
+
+
+@dataclass(frozen=True)
+class _LinkRows:
+    """Rows ``a:b`` of a trace, as the writer takes them."""
+
+    connected: NDArray[np.bool_]
+    snr_db: NDArray[np.float64]
+    best_snr_db: NDArray[np.float64]
+    outage_s: NDArray[np.float64]
+
+    @staticmethod
+    def of(trace, a: int, b: int) -> _LinkRows:
+        return _LinkRows(*(getattr(trace, f.name)[a:b] for f in dataclasses.fields(_LinkRows)))
+
+
+def _flattened(rec: Recording) -> dict[str, object]:
+    """Every entity's rows in time order, however they were cut into chunks."""
+    out: dict[str, object] = {k: repr(v) for k, v in rec.static.items()}
+    for k, (t, cols) in rec.timed.items():
+        out[k] = repr((np.round(t, 9).tolist(), sorted(cols.items())))
+    return out
+
+
+def _write(path: Path, result, cuts: list[int] | None = None, attitude=None) -> None:
+    """The run's recording, in one go (``cuts=None``) or fed in blocks ending at ``cuts``."""
+    from telemetry.geo import with_geodetic
+    from telemetry.rerun_log import RecordingWriter, write_recording
+
+    sc, trace = result.scenario, result.trace
+    block = with_geodetic(sc.area, result.track.block(0))
+    if attitude is not None:
+        block = dataclasses.replace(block, attitude_rad=attitude)
+    args = (sc, np.asarray(result.plan.waypoints_m, dtype=np.float64).reshape(-1, 2))
+    kw = {"max_disconnect_s": result.plan.max_disconnect_s, "recording_id": "x"}
+    if cuts is None:
+        write_recording(path, *args, block, trace, summary=result.summary, **kw)  # type: ignore[arg-type]
+        return
+    rec = RecordingWriter(path, *args, trace.station_names, trace.min_snr_db, **kw)  # type: ignore[arg-type]
+    for a, b in zip([0, *cuts], [*cuts, trace.n], strict=True):
+        rec.rows(block.rows(a, b), _LinkRows.of(trace, a, b))
+    rec.close(trace, result.summary)
+
+
+def test_the_recording_does_not_depend_on_how_the_track_comes_in(run_dir, tmp_path: Path) -> None:
+    result, _ = run_dir
+    whole = tmp_path / "whole.rrd"
+    _write(whole, result)
+    ref = _flattened(Recording.read(whole))
+    rng = np.random.default_rng(7)
+    n = result.trace.n
+    for cuts in (
+        [1],
+        [n - 1],
+        sorted(set(rng.integers(1, n, size=40).tolist())),
+        list(range(1, n)),
+    ):
+        blocks = tmp_path / f"blocks{len(cuts)}.rrd"
+        _write(blocks, result, cuts)
+        assert _flattened(Recording.read(blocks)) == ref
+
+
+def test_the_uav_turns_with_its_attitude(run_dir, tmp_path: Path) -> None:
+    """The box's frame: body x forward, y left, z up, turned by roll (right wing down +),
+    pitch (nose up +) and heading (clockwise from north): its forward axis is
+    ``(sin h cos p, cos h cos p, sin p)`` and its left axis climbs ``cos p sin r``."""
+    result, _ = run_dir
+    n = result.trace.n
+    rng = np.random.default_rng(3)
+    att = np.column_stack(
+        [rng.uniform(-1.2, 1.2, n), rng.uniform(-1.2, 1.2, n), rng.uniform(-np.pi, 2 * np.pi, n)]
+    )
+    path = tmp_path / "attitude.rrd"
+    _write(path, result, attitude=att)
+    rec = Recording.read(path)
+    q = np.array(
+        [r[0] for r in rec.timed["/world/uav"][1]["Transform3D:quaternion"]], dtype=np.float64
+    )  # type: ignore[index]
+
+    def rotate(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        u, w = q[:, :3], q[:, 3:]
+        return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+    roll, pitch, heading = att.T
+    fwd = rotate(q, np.array([1.0, 0.0, 0.0]))
+    left = rotate(q, np.array([0.0, 1.0, 0.0]))
+    expected = np.column_stack(
+        [np.sin(heading) * np.cos(pitch), np.cos(heading) * np.cos(pitch), np.sin(pitch)]
+    )
+    np.testing.assert_allclose(fwd, expected, atol=1e-5)
+    np.testing.assert_allclose(left[:, 2], np.cos(pitch) * np.sin(roll), atol=1e-5)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", fwd, left), 0.0, atol=1e-5)
+    half = rec.static["/world/uav"]["Boxes3D:half_sizes"]
+    assert 20.0 <= 2 * half[0][0] <= 50.0  # type: ignore[index]  # a visible 20-50 m box
+
+
+def test_the_static_scene_is_the_scenarios(run_dir, recording: Recording) -> None:
+    from scenarios.coverage import coverage_disks
+    from telemetry.palette import station_rgb8
+
+    result, _ = run_dir
+    sc = result.scenario
+    st = recording.static
+    stations = np.array([(s.x_m, s.y_m, s.height_m) for s in sc.stations])
+    np.testing.assert_allclose(st["/world/stations"]["Points3D:positions"], stations, atol=1e-3)
+    assert st["/world/stations"]["Points3D:labels"] == list(result.trace.station_names)
+    packed = [
+        (r << 24) | (g << 16) | (b << 8) | 255
+        for r, g, b in map(station_rgb8, range(len(stations)))
+    ]
+    assert st["/world/stations"]["Points3D:colors"] == packed
+    assert st["/map/stations"]["GeoPoints:colors"] == packed
+    assert st["/snr/stations"]["SeriesLines:colors"] == packed
+    h = sc.uav.altitude_m
+    disks = coverage_disks(sc)
+    disks = disks[disks[:, 2] > 0]
+    rings = [np.asarray(r) for r in st["/world/coverage"]["LineStrips3D:strips"]]  # type: ignore[union-attr]
+    assert len(rings) == len(disks) >= 1
+    for ring, (x, y, r) in zip(rings, disks, strict=True):
+        np.testing.assert_allclose(np.hypot(ring[:, 0] - x, ring[:, 1] - y), r, rtol=1e-6)
+        np.testing.assert_allclose(ring[:, 2], h)
+        np.testing.assert_allclose(ring[0], ring[-1])  # closed
+    (plan,) = st["/world/plan"]["LineStrips3D:strips"]  # type: ignore[misc]
+    wp = np.asarray(result.plan.waypoints_m)
+    np.testing.assert_allclose(
+        np.asarray(plan), np.column_stack([wp, np.full(len(wp), h)]), atol=1e-3
     )
 
 
-def test_replay_rebuilds_the_recording_from_the_log(run_dir, tmp_path: Path) -> None:
+def test_a_run_without_coverage_or_plan(run_dir, scenario, tmp_path: Path) -> None:
+    """Every station too weak to cover anything at altitude: no coverage circles, one outage
+    over the whole flight; and a recording without a plan has no plan entities."""
+    from scenarios.model import load_text
+    from telemetry.geo import with_geodetic
+    from telemetry.rerun_log import write_recording
+    from tether.run import RunOptions, run
+
+    text = scenario.text.replace("ref_snr_db = 80.0", "ref_snr_db = 10.0")
+    text = text.replace("max_disconnect_s = 12.0", "max_disconnect_s = 1000.0")
+    assert text != scenario.text
+    run(
+        load_text(text, "test:no-coverage"),
+        RunOptions(airframe="ideal", out_dir=tmp_path, write_mcap=False),
+    )
+    rec = Recording.read(tmp_path / "run.rrd")
+    assert "/world/coverage" not in rec.static and "/map/coverage" not in rec.static
+    assert "/world/stations" in rec.static
+    pieces = _track_pieces(rec, "/world/track", "LineStrips3D:strips")
+    assert {c for _, _, colors in pieces for c in colors} == {RED}
+
+    r = run_dir[0]
+    path = tmp_path / "no-plan.rrd"
+    block = with_geodetic(r.scenario.area, r.track.block(0))
+    write_recording(
+        path, r.scenario, np.zeros((0, 2)), block, r.trace, max_disconnect_s=12.0, recording_id="x"
+    )
+    rec = Recording.read(path)
+    assert "/world/plan" not in rec.static and "/map/plan" not in rec.static
+    assert "/world/stations" in rec.static and "/__properties/verdict" not in rec.static
+
+
+def test_an_unwritable_recording_is_an_input_error(run_dir, tmp_path: Path) -> None:
+    from scenarios.errors import InputError
+
+    (tmp_path / "file").write_text("")
+    with pytest.raises(InputError, match="cannot write the rerun recording"):
+        _write(tmp_path / "file" / "run.rrd", run_dir[0])
+
+
+def test_replay_rebuilds_the_recording_from_the_log(
+    run_dir, recording: Recording, tmp_path: Path
+) -> None:
     result, out = run_dir
     rrd = tmp_path / "replay.rrd"
     assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd)]) == 0
-    a_paths, a_rows, a_tl, _ = _rows(out / "run.rrd")
-    b_paths, b_rows, b_tl, _ = _rows(rrd)
-    assert a_paths == b_paths
-    assert b_tl == {"sim_time"}
+    again = Recording.read(rrd)
+    assert set(again.static) == set(recording.static)
+    assert set(again.timed) == set(recording.timed)
     for p in TIMED:
-        assert b_rows[p] == a_rows[p] == result.track.n
+        assert len(again.timed[p][0]) == len(recording.timed[p][0]), p
+    assert again.static["/__properties"] == recording.static["/__properties"]
 
 
 def test_replay_of_a_cut_log(run_dir, tmp_path: Path) -> None:
@@ -101,22 +464,8 @@ def test_replay_of_a_cut_log(run_dir, tmp_path: Path) -> None:
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) // 2])
     assert main(["replay", str(cut)]) == 0
-    _, rows, _, _ = _rows(tmp_path / "cut.replay.rrd")
-    assert 0 < rows["/world/uav"] < result.track.n
-
-
-def _content(path: Path) -> dict[tuple[str, bool], list[object]]:
-    """Every chunk's data without its row ids: what the recording says, not how it is keyed."""
-    out: dict[tuple[str, bool], list[object]] = {}
-    for chunk in RrdReader(path).store().stream():
-        rb = chunk.to_record_batch()
-        cols = {
-            n: (rb.column(n).cast("int64") if n == "sim_time" else rb.column(n)).to_pylist()
-            for n in rb.schema.names
-            if "RowId" not in n
-        }
-        out.setdefault((chunk.entity_path, chunk.is_static), []).append(cols)
-    return out
+    rows = len(Recording.read(tmp_path / "cut.replay.rrd").timed["/world/uav"][0])
+    assert 0 < rows < result.track.n
 
 
 def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> None:
@@ -124,10 +473,9 @@ def test_recording_content_depends_on_the_run_alone(run_dir, tmp_path: Path) -> 
 
     result, out = run_dir
     run(result.scenario, RunOptions(airframe="ideal", out_dir=tmp_path, write_mcap=False))
-    a, b = _content(out / "run.rrd"), _content(tmp_path / "run.rrd")
-    assert a.keys() == b.keys()
-    for key in a:
-        assert sorted(map(repr, a[key])) == sorted(map(repr, b[key])), key
+    assert _flattened(Recording.read(out / "run.rrd")) == _flattened(
+        Recording.read(tmp_path / "run.rrd")
+    )
 
 
 def test_replay_spawn_opens_the_viewer_on_the_file(run_dir, tmp_path: Path, monkeypatch) -> None:
@@ -139,102 +487,3 @@ def test_replay_spawn_opens_the_viewer_on_the_file(run_dir, tmp_path: Path, monk
     rrd = tmp_path / "spawned.rrd"
     assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd), "--spawn"]) == 0
     assert len(calls) == 1 and calls[0][-1] == str(rrd) and calls[0][0].endswith("rerun")
-
-
-def _chunks(path: Path, blueprint: bool = False) -> dict[tuple[str, bool], list[str]]:
-    """Every chunk of the recording (or of its one blueprint, with view ids blanked), keyed
-    by entity and static-ness: each column's name, Arrow type, metadata and values, without
-    row and chunk ids (and the wall-clock ``log_time`` the blueprint API stamps)."""
-    import re
-
-    import pyarrow as pa
-
-    reader = RrdReader(path)
-    (store,) = reader.blueprints() if blueprint else reader.recordings()
-    out: dict[tuple[str, bool], list[str]] = {}
-    for chunk in reader.stream(store=store):
-        rb = chunk.to_record_batch()
-
-        def values(rb: pa.RecordBatch, name: str) -> list[object]:
-            col = rb.column(name)
-            if blueprint and "uint8 not null>[16]" in str(col.type):
-                return ["<id>"]  # container and view ids: 16 random bytes each
-            return (col.cast("int64") if pa.types.is_temporal(col.type) else col).to_pylist()
-
-        cols = [
-            (f.name, str(f.type), sorted((f.metadata or {}).items()), values(rb, f.name))
-            for f in rb.schema
-            if "RowId" not in f.name and f.name != "log_time"  # log_time: blueprints only
-        ]
-        text = repr(sorted(cols, key=lambda c: c[0]))
-        path_ = chunk.entity_path
-        if blueprint:
-            uuid = r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}"
-            text, path_ = re.sub(uuid, "<id>", text), re.sub(uuid, "<id>", path_)
-        out.setdefault((path_, chunk.is_static), []).append(text)
-    return {k: sorted(v) for k, v in out.items()}
-
-
-def _map2_3gpp_run(tmp_path: Path):
-    from scenarios import library
-    from tether.run import RunOptions, run
-
-    sc = library.load("paper/map2").with_changes("link", model="3gpp-uma-av")
-    return run(sc, RunOptions(airframe="ideal", out_dir=tmp_path / "map2"))
-
-
-def _no_coverage_run(tmp_path: Path, scenario):
-    """The test scenario with every station too weak to cover anything at altitude: no
-    coverage circles, one outage over the whole flight."""
-    from scenarios.model import load_text
-    from tether.run import RunOptions, run
-
-    text = scenario.text.replace("ref_snr_db = 80.0", "ref_snr_db = 10.0")
-    text = text.replace("max_disconnect_s = 12.0", "max_disconnect_s = 1000.0")
-    assert text != scenario.text
-    return run(load_text(text, "test:no-coverage"), RunOptions(airframe="ideal", out_dir=tmp_path))
-
-
-def test_recording_matches_the_archetype_api(run_dir, scenario, tmp_path: Path) -> None:
-    """The record batches write exactly the chunks rerun's archetype API writes: the same
-    entities, component descriptors, Arrow types and values (static and timed, events, a
-    3GPP run with handovers, a run without coverage and a recording without a plan)."""
-    from telemetry.geo import with_geodetic
-    from telemetry.rerun_log import write_recording
-    from tests.telemetry.rerun_reference import write_reference
-
-    runs = (run_dir[0], _map2_3gpp_run(tmp_path), _no_coverage_run(tmp_path / "nc", scenario))
-    for result, keep_plan in [(r, True) for r in runs] + [(runs[0], False)]:
-        waypoints = np.asarray(result.plan.waypoints_m, dtype=np.float64).reshape(-1, 2)
-        args = (
-            result.scenario,
-            waypoints if keep_plan else waypoints[:0],
-            with_geodetic(result.scenario.area, result.track.block(0)),
-            result.trace,
-        )
-        kw = {"max_disconnect_s": result.plan.max_disconnect_s, "summary": result.summary}
-        fast, ref = tmp_path / "fast.rrd", tmp_path / "ref.rrd"
-        write_recording(fast, *args, recording_id="x", **kw)
-        write_reference(ref, *args, **kw)
-        a, b = _chunks(fast), _chunks(ref)
-        assert a.keys() == b.keys()
-        assert ("/events/link", False) in a
-        assert (("/world/plan", True) in a) == keep_plan
-        assert (("/world/coverage", True) in a) == (result is not runs[2])
-        for key in b:
-            assert a[key] == b[key], key
-
-
-def test_stored_blueprint_is_the_one_rerun_saves(run_dir, tmp_path: Path) -> None:
-    import rerun as rr
-
-    from telemetry.rerun_log import APPLICATION_ID, blueprint
-
-    _, out = run_dir
-    ref = tmp_path / "ref.rrd"
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id="ref", send_properties=False)
-    rec.save(ref, default_blueprint=blueprint())
-    rec.disconnect()
-    ours, theirs = _chunks(out / "run.rrd", blueprint=True), _chunks(ref, blueprint=True)
-    assert sum(map(len, ours.values())) > 10  # views and containers
-    assert ours == theirs
