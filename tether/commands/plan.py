@@ -3,18 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
+from typing import cast
 
+from flightsim.mission_export import FORMATS, SUFFIXES, ExportFormat, export_text
 from planning import PLANNERS, PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.flyable import FlyableOptions
 from planning.records import Plan
+from scenarios.errors import InputError
 from scenarios.model import Scenario
 from tether import exits
 from tether.commands._common import (
     add_scenario_argument,
     finite_float,
     load_scenario,
-    print_json,
     table,
     with_mission_overrides,
 )
@@ -110,7 +114,19 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_scenario_argument(p)
     add_plan_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--json", action="store_true", help="print one JSON object (= --format json)")
+    p.add_argument(
+        "--format",
+        choices=FORMATS,
+        help="write the plan as json (the --json object), geojson (path, start, finish, "
+        "stations), qgc (a QGroundControl .plan mission for PX4/ArduPilot) or kml "
+        "[default: a table; json with --json; from the suffix of --out]",
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        help="write the --format output to FILE instead of stdout (and print the table)",
+    )
 
 
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
@@ -158,10 +174,33 @@ def human(p: Plan) -> str:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    _, p = plan_from_args(args)
+def export_format(args: argparse.Namespace) -> ExportFormat | None:
+    """The format asked for: ``--format``, else json for ``--json``, else the suffix of
+    ``--out`` (json for an unknown one); ``None``: the table only."""
+    if args.json and args.format not in (None, "json"):
+        raise InputError(f"--json and --format {args.format}: choose one")
+    if args.format is not None:
+        return cast(ExportFormat, args.format)
     if args.json:
-        print_json(p.to_json())
-    else:
+        return "json"
+    if args.out is not None:
+        return SUFFIXES.get(Path(args.out).suffix.lower(), "json")
+    return None
+
+
+def run(args: argparse.Namespace) -> int:
+    fmt = export_format(args)
+    scenario, p = plan_from_args(args)
+    if fmt is None:
         print(human(p))
+    else:
+        text = export_text(fmt, scenario, p)
+        if args.out is None:
+            sys.stdout.write(text)
+        else:
+            try:
+                Path(args.out).write_text(text)
+            except OSError as exc:
+                raise InputError(f"--out: cannot write {args.out}: {exc.strerror}") from None
+            print(human(p))
     return 0 if p.feasible else exits.INFEASIBLE
