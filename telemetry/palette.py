@@ -3,13 +3,13 @@
 A station's colour follows from its index in the scenario (``[[stations]]`` order) alone, so
 the same station has the same colour in every run of a scenario, in the review plot
 (:mod:`telemetry.plot`) and in the rerun recording (:mod:`telemetry.rerun_log`) alike. The
-colours are matplotlib's ``tab10`` (written out here, so the recording needs no matplotlib);
-after ten stations they repeat.
+colours are matplotlib's ``tab10`` with its grey swapped for an indigo (written out here, so
+the recording needs no matplotlib); after ten stations they repeat.
 """
 
 from __future__ import annotations
 
-#: ``tab10`` as 0..255 RGB
+#: ``tab10`` (grey swapped) as 0..255 RGB
 STATION_RGB8: tuple[tuple[int, int, int], ...] = (
     (31, 119, 180),
     (255, 127, 14),
@@ -18,7 +18,7 @@ STATION_RGB8: tuple[tuple[int, int, int], ...] = (
     (148, 103, 189),
     (140, 86, 75),
     (227, 119, 194),
-    (127, 127, 127),
+    (57, 59, 121),  # tab10's grey would read as "no colour": tab20b's indigo instead
     (188, 189, 34),
     (23, 190, 207),
 )

@@ -45,7 +45,7 @@ from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic, quaternion_enu
 from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink
 from telemetry.palette import station_rgb8
-from telemetry.records import LinkTrace
+from telemetry.records import TIME_TOL_S, LinkTrace
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
@@ -445,7 +445,7 @@ def link_events(
     ev_text: list[str] = []
     ev_level: list[str] = []
     for o in trace.outages:
-        over = o.duration_s > max_disconnect_s
+        over = o.duration_s > max_disconnect_s + TIME_TOL_S  # as the verdict judges it
         ev_t += [o.start_s, o.end_s]
         ev_text += [
             f"outage begins at {o.start_m:.0f} m",
