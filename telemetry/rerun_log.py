@@ -9,9 +9,10 @@ airframe, seed), the run's properties (``/__properties/run``; the verdict in
   circles and disks at the flight altitude, the planned path;
 - ``world/uav``: a box 40 m long (``Boxes3D``, coloured by link state) moved and turned by a
   ``Transform3D`` (position, attitude) a sample; ``world/uav/nose`` an arrow forward;
-- ``world/track/NNNN`` and ``map/track/NNNN``: the flown track in pieces, one a batch of
-  samples, each coloured by link state and logged at its last sample's time, so at any time
-  the views show the track flown so far (a piece joins the one before it);
+- ``world/track/NNNN`` and ``map/track/NNNN``: the flown track in pieces of
+  :data:`PIECE_S` simulated seconds (``NNNN``: the piece's number from t = 0), each coloured
+  by link state and logged at its last sample's time, so at any time the views show the track
+  flown so far, up to a piece behind the UAV (a piece joins the one before it);
 - ``map/`` the same from latitude/longitude (``GeoPoints``, ``GeoLineStrings``);
 - ``snr/stations`` (one series a station, named after it, in the colours of
   :mod:`telemetry.palette`), ``snr/best``, ``snr/min`` (``S_min``), ``outage/current_s``
@@ -51,6 +52,8 @@ TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
 #: the UAV's box: half its length (forward), span (left) and height, m
 UAV_HALF_SIZE_M = (20.0, 12.0, 3.0)
+#: simulated seconds of flown track a piece (``world/track/NNNN``)
+PIECE_S = 2.5
 
 
 def _rgba8(color: tuple[float, ...]) -> tuple[int, ...]:
@@ -150,9 +153,10 @@ def write_recording(
 class RecordingWriter:
     """One run's recording, sent as its samples come in (see the module docstring).
 
-    The static scene goes out first; the time series and the next piece of the flown track
-    every ``send_every_s`` simulated seconds (a batch); the text log of outages and handovers
-    and the verdict at :meth:`close`.
+    The static scene goes out first; the time series and the flown track's completed pieces
+    every ``send_every_s`` simulated seconds (a batch: each ``send_columns`` call costs about
+    0.1-0.3 ms whatever its rows, so fewer, longer batches cost less; the pieces' times do not
+    depend on it); the text log of outages and handovers and the verdict at :meth:`close`.
 
     Parameters
     ----------
@@ -185,7 +189,7 @@ class RecordingWriter:
         max_disconnect_s: float,
         recording_id: str,
         properties: Mapping[str, str] | None = None,
-        send_every_s: float = 2.5,
+        send_every_s: float = 10.0,
     ) -> None:
         p = Path(path)
         self._area = scenario.area
@@ -306,13 +310,13 @@ class RecordingWriter:
 
     def _send_pieces(self, samples: _TrackRows, final: bool = False) -> None:
         """Add ``samples`` to the flown track and send its pieces that are complete (all of
-        them when ``final``). Piece ``k`` holds the samples of ``k * piece_s <= t < (k + 1)
-        * piece_s`` and the one before them (so pieces join) and is logged at its last
+        them when ``final``). Piece ``k`` holds the samples of ``k * PIECE_S <= t < (k + 1)
+        * PIECE_S`` and the one before them (so pieces join) and is logged at its last
         sample's time: however the samples come in, the pieces are the same."""
         rows = _TrackRows.concat(self._held, samples)
         if not len(rows.t_s):
             return
-        piece = np.floor(rows.t_s / self._every).astype(np.int64)
+        piece = np.floor(rows.t_s / PIECE_S).astype(np.int64)
         done = len(piece) if final else int(np.searchsorted(piece, piece[-1]))
         unsent = 1 if self._joined else 0  # held row 0: the last sample sent, where we join
         if done <= unsent:
@@ -333,11 +337,18 @@ class RecordingWriter:
                 strips.append(rows.pos_enu_m[u : v + 1])
                 geo.append(rows.latlon_deg[u : v + 1])
                 colors.append(_STATE[int(conn)])
-        rec = self._rec
-        rec.set_time(TIMELINE, duration=float(rows.t_s[-1]))
-        rec.log(f"world/track/{k:04d}", rr.LineStrips3D(strips, colors=colors))
-        rec.log(f"map/track/{k:04d}", rr.GeoLineStrings(lat_lon=geo, colors=colors))
-        rec.reset_time()
+        times = [rr.TimeColumn(TIMELINE, duration=rows.t_s[-1:])]  # one row
+        n = [len(strips)]
+        self._rec.send_columns(
+            f"world/track/{k:04d}",
+            indexes=times,
+            columns=rr.LineStrips3D.columns(strips=strips, colors=colors).partition(n),
+        )
+        self._rec.send_columns(
+            f"map/track/{k:04d}",
+            indexes=times,
+            columns=rr.GeoLineStrings.columns(line_strings=geo, colors=colors).partition(n),
+        )
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ import pytest
 from numpy.typing import NDArray
 from rerun.chunk import RrdReader
 
+from telemetry.rerun_log import PIECE_S
 from tether.cli import main
 
 S = 1e-9  # sim_time is stored in nanoseconds
@@ -119,7 +120,7 @@ def test_recording_layout(run_dir, recording: Recording) -> None:
     pieces = _pieces(set(rec.timed), "/world/track")
     assert set(rec.static) == STATIC
     assert set(rec.timed) - set(pieces) - set(_pieces(set(rec.timed), "/map/track")) == TIMED
-    assert len(pieces) >= 3  # the flight is 20+ s; a piece every 2.5 s
+    assert len(pieces) >= 3  # the flight is 20+ s; a piece every PIECE_S = 2.5 s
     assert [p.replace("world", "map") for p in pieces] == _pieces(set(rec.timed), "/map/track")
     n = result.track.n
     for entity in TIMED - {"/snr/min", "/outage/limit_s", "/events/link"}:
@@ -267,14 +268,14 @@ def test_the_flown_track_grows_with_the_timeline(run_dir, recording: Recording) 
     result, _ = run_dir
     trace, track, a = result.trace, result.track, result.scenario.area
     world = _track_pieces(recording, "/world/track", "LineStrips3D:strips")
-    _check_pieces(world, trace.t_s, track.pos_enu_m, trace.connected, 2.5, atol=1e-3)
+    _check_pieces(world, trace.t_s, track.pos_enu_m, trace.connected, PIECE_S, atol=1e-3)
     lat, lon, _ = pymap3d.enu2geodetic(
         *track.pos_enu_m.T, a.origin_lat_deg, a.origin_lon_deg, a.origin_alt_m
     )
     geo = _track_pieces(recording, "/map/track", "GeoLineStrings:line_strings")
-    _check_pieces(geo, trace.t_s, np.column_stack([lat, lon]), trace.connected, 2.5, atol=1e-9)
+    _check_pieces(geo, trace.t_s, np.column_stack([lat, lon]), trace.connected, PIECE_S, atol=1e-9)
     # at any time the pieces logged so far end at most a piece behind the UAV
-    assert np.all(np.diff([p[0] for p in world]) <= 2.5 + 1e-9)
+    assert np.all(np.diff([p[0] for p in world]) <= PIECE_S + 1e-9)
 
 
 @dataclass(frozen=True)
