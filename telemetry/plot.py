@@ -101,8 +101,8 @@ def review_figure(review: Review) -> Any:
 
     xy = track.pos_enu_m[:, :2]
     wp = np.zeros((0, 2))
-    if review.plan is not None and review.plan.get("waypoints_m"):
-        wp = np.asarray(review.plan["waypoints_m"], dtype=np.float64).reshape(-1, 2)
+    if review.plan is not None and len(review.plan.waypoints_m):
+        wp = np.asarray(review.plan.waypoints_m, dtype=np.float64).reshape(-1, 2)
     sc = review.scenario
     if sc is not None:
         drawn: set[tuple[float, float, float]] = set()

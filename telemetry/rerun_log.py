@@ -47,6 +47,7 @@ from telemetry.geo import circle_xy, geodetic, quaternion_enu
 from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink
 from telemetry.palette import station_rgb8
 from telemetry.records import TIME_TOL_S, LinkTrace
+from telemetry.summary import Summary
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
@@ -129,7 +130,7 @@ def write_recording(
     max_disconnect_s: float,
     recording_id: str,
     properties: Mapping[str, str] | None = None,
-    summary: Mapping[str, Any] | None = None,
+    summary: Summary | None = None,
 ) -> None:
     """Save a finished run as ``path`` (a ``.rrd`` file) in one go; see :class:`RecordingWriter`
     for the parameters (``track`` and ``trace``: the whole run, ``N`` samples)."""
@@ -228,7 +229,7 @@ class RecordingWriter:
             if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
                 self._send_series()
 
-    def close(self, trace: LinkTrace | None, summary: Mapping[str, Any] | None = None) -> None:
+    def close(self, trace: LinkTrace | None, summary: Summary | None = None) -> None:
         """Send the rest: the series still held, the text log of ``trace`` (the whole run's;
         ``None`` for none) and the verdict of ``summary``; close the file."""
         if self._closed:
@@ -247,7 +248,7 @@ class RecordingWriter:
                         columns=rr.TextLog.columns(text=ev_text, level=ev_level),
                     )
             if summary is not None:
-                verdict, reason = str(summary.get("verdict")), str(summary.get("reason"))
+                verdict, reason = summary.verdict, summary.reason
                 self._rec.log(
                     "events/summary", rr.TextLog(f"verdict {verdict}: {reason}"), static=True
                 )

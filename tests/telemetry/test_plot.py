@@ -87,7 +87,8 @@ def test_the_map_is_zoomed_to_the_route(review: Review) -> None:
     fig = review_figure(review)
     ax = fig.axes[1]
     xy = review.track.pos_enu_m[:, :2]
-    wp = np.asarray(review.plan["waypoints_m"])  # type: ignore[index]
+    assert review.plan is not None
+    wp = np.asarray(review.plan.waypoints_m)
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     (bx0, bx1), (by0, by1) = route_bounds(np.vstack([xy, wp]))
     assert (x0, x1, y0, y1) == pytest.approx((bx0, bx1, by0, by1))  # the route's, not the area's

@@ -144,8 +144,8 @@ def test_recording_layout(run_dir, recording: Recording) -> None:
         "seed": str(sc.seed),
     }
     verdict = rec.static["/__properties/verdict"]
-    assert verdict["verdict"] == [result.summary["verdict"]]
-    assert verdict["reason"] == [result.summary["reason"]]
+    assert verdict["verdict"] == [result.summary.verdict]
+    assert verdict["reason"] == [result.summary.reason]
 
 
 def test_the_default_blueprint_is_stored(recording: Recording) -> None:
@@ -216,7 +216,7 @@ def test_timed_values_are_the_runs(run_dir, recording: Recording) -> None:
     np.testing.assert_allclose(t_ev, expected, atol=1e-9)
     assert sum("begins" in r[0] for r in ev["TextLog:text"]) == len(trace.outages)  # type: ignore[index]
     assert rec.static["/events/summary"]["TextLog:text"] == [
-        f"verdict {result.summary['verdict']}: {result.summary['reason']}"
+        f"verdict {result.summary.verdict}: {result.summary.reason}"
     ]
 
 
