@@ -117,7 +117,8 @@ class Plan:
                 ):
                     raise InputError(f"{where}: outages[{i}]: expected start_m and length_m")
                 runs.append((float(o["start_m"]), float(o["length_m"])))
-            check = _check_from_runs(float(length), runs, bool(d.get("inside_area", True)))
+            graze = tuple(float(g) for g in d.get("grazing_m", []) if isinstance(g, int | float))
+            check = _check_from_runs(float(length), runs, bool(d.get("inside_area", True)), graze)
         mfd = d.get("min_feasible_disconnect_s")
         stats = get("stats", dict) if "stats" in d else {}
         return cls(
@@ -139,13 +140,19 @@ class Plan:
 
 
 def _check_from_runs(
-    length_m: float, runs: list[tuple[float, float]], inside_area: bool
+    length_m: float,
+    runs: list[tuple[float, float]],
+    inside_area: bool,
+    grazing_m: tuple[float, ...] = (),
 ) -> PathCheck:
     """The :class:`PathCheck` whose outage runs are ``runs`` (``(start_m, length_m)``, in
     order) on a path of ``length_m``, built as :func:`planning.checker.check_path` builds it:
     the covered intervals are the gaps between the runs (one between every two runs, if only
-    a touch), and a run that reaches the finish is the last one."""
-    tail = bool(runs) and sum(runs[-1]) >= length_m - MERGE_TOL_M
+    a touch), and a run that reaches the finish is the last one, unless a grazing contact
+    (``grazing_m``, positions) touches coverage right at its end."""
+    end = sum(runs[-1]) if runs else 0.0
+    touch = any(abs(g - end) <= MERGE_TOL_M for g in grazing_m)
+    tail = bool(runs) and end >= length_m - MERGE_TOL_M and not touch
     ends = [0.0] + [a + n for a, n in runs]
     starts = [a for a, _ in runs] + [length_m]
     covered = [

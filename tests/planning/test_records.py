@@ -72,7 +72,17 @@ def test_any_check_is_rebuilt_from_its_runs(pts, disks) -> None:
 
     c = check_path(np.array(pts), np.array(disks, dtype=np.float64).reshape(-1, 3), (1e4, 1e4))
     runs = [(o.start_m, o.length_m) for o in c.outages]
-    _same_check(c, _check_from_runs(c.length_m, runs, c.inside_area))
+    _same_check(c, _check_from_runs(c.length_m, runs, c.inside_area, c.grazing_m))
+
+
+def test_a_touch_at_the_finish_is_not_an_outage_to_the_finish() -> None:
+    """A path whose last outage ends on a tangent touch at the finish (found by hypothesis)."""
+    from planning.records import _check_from_runs
+
+    c = check_path(np.array([(0.0, 12.0), (0.0, 0.0)]), np.array([(0.0, 0.0, 1e-184)]))
+    assert c.connected and c.connected[-1].length_m == 0.0 and not c.outages[-1].at_finish
+    runs = [(o.start_m, o.length_m) for o in c.outages]
+    _same_check(c, _check_from_runs(c.length_m, runs, True, c.grazing_m))
 
 
 def test_a_plan_outside_the_area_reads_back_outside() -> None:
