@@ -61,7 +61,7 @@ def sphere_cover(pos, centres, radius, first=0):
 
     ``centres`` ``(K, 3)`` and ``radius`` ``(K,)`` (metres; ``radius <= 0`` = no coverage).
     A point is covered when its 3-D distance to some centre is at most ``radius +``
-    :data:`planning._kernels.COVER_TOL_M`. Each chord is solved exactly (a quadratic per
+    :data:`scenarios.coverage.COVER_TOL_M`. Each chord is solved exactly (a quadratic per
     ball). Returns ``(lo, hi, m)``: the first ``m`` entries are the merged intervals in ``u``
     (sample ``i`` of ``pos`` at ``u = first + i``).
     """
