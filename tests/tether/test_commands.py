@@ -12,16 +12,9 @@ import pytest
 from flightsim.track import FlownTrack
 from planning.records import Plan
 from scenarios.model import Scenario
-from tests.helpers import SCENARIO_TOML, SUMMARY_KEYS
+from tests.helpers import SCENARIO_TOML, SUMMARY_KEYS, write_scenario
 from tether.cli import main
 from tether.run import RunOptions, ideal_flight, run
-
-
-@pytest.fixture()
-def scenario_file(tmp_path: Path) -> Path:
-    p = tmp_path / "s.toml"
-    p.write_text(SCENARIO_TOML)
-    return p
 
 
 def test_run_writes_the_four_files(
@@ -105,8 +98,7 @@ def test_infeasible_plan_exits_3_and_flies_nothing(scenario_file: Path, tmp_path
 
 def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
     weak = SCENARIO_TOML.replace("min_snr_db = 26.02", "min_snr_db = 26.02\ntx_power_dbm = -20.0")
-    path = tmp_path / "weak.toml"
-    path.write_text(weak)
+    path = write_scenario(tmp_path, weak, "weak.toml")
     out = tmp_path / "o"
     rc = main(
         [
@@ -131,28 +123,28 @@ def test_harsh_channel_fails_with_exit_4(tmp_path: Path) -> None:
 def test_3gpp_link_is_seeded(
     scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    outs = []
+    outs, codes = [], []
     for i, seed in enumerate((1, 1, 2)):
         out = tmp_path / f"o{i}"
-        main(
-            [
-                "run",
-                str(scenario_file),
-                "--airframe",
-                "ideal",
-                "--out",
-                str(out),
-                "--no-rrd",
-                "--link-model",
-                "3gpp-uma-av",
-                "--seed",
-                str(seed),
-                "--json",
-            ]
-        )
+        link = ["--link-model", "3gpp-uma-av", "--seed", str(seed)]
+        ideal = ["--airframe", "ideal", "--out", str(out), "--no-rrd", "--json"]
+        codes.append(main(["run", str(scenario_file), *ideal, *link]))
         outs.append(json.loads(capsys.readouterr().out))
-    assert outs[0] == outs[1]
+    # a run either passes (0) or its flown track breaks the limit (4); the code is the verdict's
+    for rc, s in zip(codes, outs, strict=True):
+        assert rc == (0 if s["verdict"] == "pass" else 4), (rc, s["verdict"])
     assert outs[0]["seed"] == 1 and outs[2]["seed"] == 2
+    # the same seed gives the same run; another seed draws another channel (the ideal flyer
+    # draws nothing, so only the link can make the difference)
+    assert outs[0] == outs[1] and codes[0] == codes[1]
+    assert outs[2]["flown_length_m"] == outs[0]["flown_length_m"]
+    # (no outages on this strong channel: the draws show in where the SNRs cross)
+    assert outs[2]["handovers"] == outs[0]["handovers"] == 2
+    moved = [
+        abs(a["s_m"] - b["s_m"])
+        for a, b in zip(outs[0]["handover_events"], outs[2]["handover_events"], strict=True)
+    ]
+    assert min(moved) > 1.0, moved
 
 
 def test_bundled_map2_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -194,10 +186,10 @@ def _shifted(dy: float):
 def test_a_flight_off_the_plan_is_measured_where_it_flew(scenario: Scenario) -> None:
     on = run(scenario, RunOptions(airframe="ideal"))
     off = run(scenario, RunOptions(airframe="ideal"), flyer=_shifted(450.0))
-    assert on.summary["verdict"] == "pass"
-    assert off.summary["airframe"] == "shifted"
-    assert off.summary["flown_longest_outage_s"] > on.summary["flown_longest_outage_s"] + 1.0
-    assert off.summary["planned_longest_outage_s"] == on.summary["planned_longest_outage_s"]
+    assert on.summary.verdict == "pass"
+    assert off.summary.airframe == "shifted"
+    assert off.summary.flown_longest_outage_s > on.summary.flown_longest_outage_s + 1.0
+    assert off.summary.planned_longest_outage_s == on.summary.planned_longest_outage_s
 
 
 def test_the_3gpp_sector_example_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -221,11 +213,11 @@ def test_a_jsbsim_flight_is_measured_and_reviewed(scenario: Scenario, tmp_path: 
     from telemetry.review import review_log
 
     r = run(scenario, RunOptions(airframe="c172x", out_dir=tmp_path, write_rrd=False))
-    assert r.airframe == "c172x" and r.summary["flight_status"] == "completed"
+    assert r.airframe == "c172x" and r.summary.flight_status == "completed"
     assert r.track is not None and r.trace is not None
     assert r.trace.n == r.track.n
     # a real airframe does not fly the plan exactly
-    assert r.summary["flown_length_m"] != pytest.approx(r.summary["planned_length_m"], abs=1e-3)
+    assert r.summary.flown_length_m != pytest.approx(r.summary.planned_length_m, abs=1e-3)
     review = review_log(tmp_path / "run.mcap")
     assert not review.disagreements and review.metadata["airframe"] == "c172x"
 
@@ -239,7 +231,7 @@ def test_a_crash_fails_the_verdict_and_the_log_says_so(scenario: Scenario, tmp_p
         scenario,
         RunOptions(airframe="c172x", out_dir=tmp_path, write_rrd=False, flight_options=opts),
     )
-    assert r.summary["flight_status"] == "crashed"
-    assert r.summary["verdict"] == "fail" and "crashed" in r.summary["reason"]
+    assert r.summary.flight_status == "crashed"
+    assert r.summary.verdict == "fail" and "crashed" in r.summary.reason
     review = review_log(tmp_path / "run.mcap")
-    assert review.summary["verdict"] == "fail" and review.summary["flight_status"] == "crashed"
+    assert review.summary.verdict == "fail" and review.summary.flight_status == "crashed"
