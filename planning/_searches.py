@@ -23,6 +23,7 @@ from planning._disk_index import gather
 from planning._heap import heap_pop, heap_push, new_heap
 from planning._labels import add_label, any_shorter, new_labels, path_of, relax
 from planning._steps import apply_profile, point_covered, step_profile, step_run, step_state
+from scenarios.coverage import COVER_TOL_M
 
 
 @njit(cache=True)
@@ -265,6 +266,15 @@ def graph_search(
 
 
 @njit(cache=True)
+def _holds(cx, cy, r, x, y):
+    """Whether disk ``(cx, cy, r)`` holds the point with room to spare for rounding (half the
+    coverage tolerance): the coverage kernel then covers any segment between two such points
+    from end to end."""
+    rr = r + 0.5 * COVER_TOL_M
+    return r > 0.0 and (x - cx) ** 2 + (y - cy) ** 2 <= rr * rr
+
+
+@njit(cache=True)
 def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, bound):
     """:func:`graph_search` without ``tau_min`` (``m_r = 0``), where one label per point is
     exact: A* on the straight-line distance to ``finish`` with a distance and a predecessor
@@ -280,10 +290,19 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
     fy = py[finish]
     h = np.empty(n)
     cov = np.zeros(n, dtype=np.bool_)
+    # a disk holding each point (x, y, r; r < 0: none): a segment whose ends lie in one disk
+    # is covered all along (the disk is convex) and needs no coverage test
+    home = np.full((n, 3), -1.0)
     for v in range(n):
         h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
         cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
         cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+        for k in range(cx.shape[0]):
+            if _holds(cx[k], cy[k], r[k], px[v], py[v]):
+                home[v, 0] = cx[k]
+                home[v, 1] = cy[k]
+                home[v, 2] = r[k]
+                break
     lstart = _layer_starts(layer)
     grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
     cand = np.empty(n, dtype=np.int64)
@@ -329,6 +348,8 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
             edges += 1
             if dist <= d_max and (ucov or urun == 0.0) and (cov[v] or v == finish):
                 ok, ncov, nrun = True, cov[v], 0.0
+            elif home[u, 2] >= 0.0 and _holds(home[u, 0], home[u, 1], home[u, 2], px[v], py[v]):
+                ok, ncov, nrun = True, True, 0.0
             else:
                 cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
                 ok, ncov, _, nrun, _ = step_state(

@@ -29,7 +29,7 @@ TUBE_M = 60.0
 TUBE_BOUND = 1.001
 #: ... with edges up to this many times as long as stage 1's (their chains straighten in the
 #: polish that follows).
-TUBE_EDGE_RADII = 3.0
+TUBE_EDGE_RADII = 1.0
 #: Bend samples on each side of the current position in a polish round.
 POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m).
