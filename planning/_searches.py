@@ -106,6 +106,45 @@ def _layer_starts(layer):
 
 
 @njit(cache=True)
+def _holds(cx, cy, r, x, y):
+    """Whether disk ``(cx, cy, r)`` holds the point with room to spare for rounding (half the
+    coverage tolerance): the coverage kernel then covers any segment between two such points
+    from end to end."""
+    rr = r + 0.5 * COVER_TOL_M
+    return r > 0.0 and (x - cx) ** 2 + (y - cy) ** 2 <= rr * rr
+
+
+@njit(cache=True)
+def _points(px, py, finish, index, h_in):
+    """Per point: the A* heuristic (``h_in`` when it has a value a point, else the
+    straight-line distance to ``finish``), whether it is covered, and a disk holding it
+    (``(x, y, r)``, ``r < 0``: none; a segment whose ends lie in one disk is covered all along,
+    the disk being convex); with the coverage kernel's scratch buffers:
+    ``(h, cov, home, lo, hi)``."""
+    n = px.shape[0]
+    kk = index[0].shape[0]
+    lo = np.empty(max(kk, 1))
+    hi = np.empty(max(kk, 1))
+    h = np.empty(n)
+    cov = np.zeros(n, dtype=np.bool_)
+    home = np.full((n, 3), -1.0)
+    for v in range(n):
+        if h_in.shape[0] == n:
+            h[v] = h_in[v]
+        else:
+            h[v] = math.sqrt((px[v] - px[finish]) ** 2 + (py[v] - py[finish]) ** 2)
+        cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
+        cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+        for k in range(cx.shape[0]):
+            if _holds(cx[k], cy[k], r[k], px[v], py[v]):
+                home[v, 0] = cx[k]
+                home[v, 1] = cy[k]
+                home[v, 2] = r[k]
+                break
+    return h, cov, home, lo, hi
+
+
+@njit(cache=True)
 def graph_search(
     px,
     py,
@@ -149,20 +188,7 @@ def graph_search(
     the number of labels created and of edges evaluated.
     """
     n = px.shape[0]
-    kk = index[0].shape[0]
-    lo = np.empty(max(kk, 1))
-    hi = np.empty(max(kk, 1))
-    fx = px[finish]
-    fy = py[finish]
-    h = np.empty(n)
-    cov = np.zeros(n, dtype=np.bool_)
-    for v in range(n):
-        if h_in.shape[0] == n:
-            h[v] = h_in[v]
-        else:
-            h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
-        cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
-        cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+    h, cov, _, lo, hi = _points(px, py, finish, index, h_in)
     lstart = _layer_starts(layer)
     grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
     cand = np.empty(n, dtype=np.int64)
@@ -266,15 +292,6 @@ def graph_search(
 
 
 @njit(cache=True)
-def _holds(cx, cy, r, x, y):
-    """Whether disk ``(cx, cy, r)`` holds the point with room to spare for rounding (half the
-    coverage tolerance): the coverage kernel then covers any segment between two such points
-    from end to end."""
-    rr = r + 0.5 * COVER_TOL_M
-    return r > 0.0 and (x - cx) ** 2 + (y - cy) ** 2 <= rr * rr
-
-
-@njit(cache=True)
 def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, bound):
     """:func:`graph_search` without ``tau_min`` (``m_r = 0``), where one label per point is
     exact: A* on the straight-line distance to ``finish`` with a distance and a predecessor
@@ -283,26 +300,7 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
     :func:`graph_search`. Returns ``(path, length, labels, edges)`` (``labels``: how often a
     point's distance was set)."""
     n = px.shape[0]
-    kk = index[0].shape[0]
-    lo = np.empty(max(kk, 1))
-    hi = np.empty(max(kk, 1))
-    fx = px[finish]
-    fy = py[finish]
-    h = np.empty(n)
-    cov = np.zeros(n, dtype=np.bool_)
-    # a disk holding each point (x, y, r; r < 0: none): a segment whose ends lie in one disk
-    # is covered all along (the disk is convex) and needs no coverage test
-    home = np.full((n, 3), -1.0)
-    for v in range(n):
-        h[v] = math.sqrt((px[v] - fx) ** 2 + (py[v] - fy) ** 2)
-        cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
-        cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
-        for k in range(cx.shape[0]):
-            if _holds(cx[k], cy[k], r[k], px[v], py[v]):
-                home[v, 0] = cx[k]
-                home[v, 1] = cy[k]
-                home[v, 2] = r[k]
-                break
+    h, cov, home, lo, hi = _points(px, py, finish, index, np.zeros(0))
     lstart = _layer_starts(layer)
     grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
     cand = np.empty(n, dtype=np.int64)
