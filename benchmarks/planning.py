@@ -104,13 +104,15 @@ REGIONAL_STATIONS = (100, 400, 1000)
 REGIONAL_TAU_MIN_S = 2.0
 #: ``exact`` before issue 15 on these maps (commit cf875b1), with this benchmark's command
 #: (``--repeat 1``): wall s, peak MB, length m, keyed by (stations, tau_min_s). Wall times on a
-#: shared 2-core machine: the 100-station rows at a load average near 2, the 400-station rows
-#: near 10 (issue 15 measured 44 s for 400 and 185 s for 1000 when it was quieter).
+#: shared 2-core machine: the 100-station rows at a load average near 2, the others near 10
+#: (issue 15 measured 44 s for 400 and 185 s for 1000 when it was quieter); 1000 stations
+#: with tau_min was not run (hours).
 BEFORE: dict[tuple[int, float], tuple[float, float, float] | None] = {
     (100, 0.0): (3.01, 230.9, 18639.9),
     (100, 2.0): (4.82, 236.0, 18659.5),
     (400, 0.0): (97.04, 249.9, 40100.1),
     (400, 2.0): (695.49, 280.0, 40145.0),
+    (1000, 0.0): (1595.74, 307.4, 64403.8),
 }
 
 
