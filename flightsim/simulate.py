@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -128,6 +128,33 @@ class FlyOptions:
                 raise InputError(f"FlyOptions.{name}: must be a positive number, got {v!r}")
         if self.acceptance_m is not None and not self.acceptance_m > 0:
             raise InputError(f"FlyOptions.acceptance_m: must be > 0, got {self.acceptance_m!r}")
+
+
+#: One recorded sample, as :meth:`_Flight._row` builds it: the fields of :data:`ROW_DTYPE`.
+_Row = tuple[Any, ...]
+
+#: The named columns of the flight's recorded rows (JSBSim's truth in its frame, the
+#: navigation estimate, the active leg); :func:`_rows_array` turns rows into this.
+ROW_DTYPE = np.dtype(
+    [
+        ("t_s", np.float64),
+        ("lat_deg", np.float64),
+        ("lon_deg", np.float64),
+        ("alt_m", np.float64),
+        ("h_agl_m", np.float64),
+        ("vel_enu_mps", np.float64, (3,)),
+        ("wind_enu_mps", np.float64, (3,)),
+        ("airspeed_mps", np.float64),
+        ("attitude_rad", np.float64, (3,)),  # roll, pitch, heading
+        ("nav_pos_enu_m", np.float64, (3,)),  # the estimate, local ENU from the area's corner
+        ("leg", np.int64),
+    ]
+)
+
+
+def _rows_array(rows: list[_Row]) -> NDArray[np.void]:
+    """Rows as a structured array of :data:`ROW_DTYPE` (named columns)."""
+    return np.array(rows, dtype=ROW_DTYPE).reshape(-1)
 
 
 ProgressFn = Callable[[float, float], None]
@@ -300,7 +327,7 @@ class _Flight:
                 self.opt.corner_tolerance_m,
             )
         fault = self.opt.fault
-        rows: list[tuple[float, ...]] = []
+        rows: list[_Row] = []
         fixes: list[tuple[float, float, float, float]] = []
         status: FlightStatus | None = None
         reason = ""
@@ -318,7 +345,7 @@ class _Flight:
                 # ---- failure checks, on the truth
                 status, reason, stall_s = self._check(st, t, stall_s)
                 if status is not None:
-                    rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
+                    rows.append(self._row(st, nav.x, pilot.plan_leg))
                     break
                 # ---- navigation: accelerometer every interval, GNSS when a fix is due
                 if ticks > 1:
@@ -348,7 +375,7 @@ class _Flight:
                 cmd = pilot.update(sensed, Nav(*nav.x[:6].tolist()))
                 if cmd is None:
                     status, reason = "completed", ""
-                    rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
+                    rows.append(self._row(st, nav.x, pilot.plan_leg))
                     break
                 active = fault is not None and t >= fault.at_s
                 if pilot.kind == "fixed-wing":
@@ -372,7 +399,7 @@ class _Flight:
                     self.progress(t, self.time_limit_s)
             if i == next_o:
                 next_o += self.k_out
-                rows.append(self._row(st, nav.x, pilot.plan_leg, e0, n0))
+                rows.append(self._row(st, nav.x, pilot.plan_leg))
                 if len(rows) - self._converted() >= self.block_rows:
                     block = self._convert(rows)
                     if self.on_samples is not None:
@@ -445,46 +472,43 @@ class _Flight:
             return "timeout", f"time limit of {self.time_limit_s:.0f} s reached", stall_s
         return None, "", stall_s
 
-    def _row(
-        self, st: State, x: NDArray[np.float64], leg: int, e0: float, n0: float
-    ) -> tuple[float, ...]:
+    def _row(self, st: State, x: NDArray[np.float64], leg: int) -> _Row:
         return (
             st.t_s, st.lat_deg, st.lon_deg, st.alt_m, st.h_agl_m,
-            st.v_east_mps, st.v_north_mps, st.v_up_mps,
-            st.w_east_mps, st.w_north_mps, st.w_up_mps, st.airspeed_mps,
-            st.roll_rad, st.pitch_rad, st.heading_rad,
-            float(x[0]), float(x[1]), float(x[2]), float(leg),
-            e0 + st.east_m, n0 + st.north_m,
+            (st.v_east_mps, st.v_north_mps, st.v_up_mps),
+            (st.w_east_mps, st.w_north_mps, st.w_up_mps), st.airspeed_mps,
+            (st.roll_rad, st.pitch_rad, st.heading_rad),
+            (float(x[0]), float(x[1]), float(x[2])), leg,
         )  # fmt: skip
 
     def _converted(self) -> int:
         """Rows converted to blocks so far."""
         return self.blocks[-1].start + self.blocks[-1].n if self.blocks else 0
 
-    def _convert(self, rows: list[tuple[float, ...]]) -> TrackBlock:
+    def _convert(self, rows: list[_Row]) -> TrackBlock:
         """The rows not converted yet as a block (what ``on_samples`` is handed). The
         returned track is made of these blocks, so what was handed on is what it holds, bit
         for bit."""
         start = self._converted()
-        a = np.asarray(rows[start:], dtype=np.float64).reshape(-1, 21)
-        lat, lon, alt, h = a[:, 1].copy(), a[:, 2].copy(), a[:, 3].copy(), a[:, 4]
+        a = _rows_array(rows[start:])
+        lat, lon, alt = a["lat_deg"].copy(), a["lon_deg"].copy(), a["alt_m"].copy()
         e, n, _ = geodesy.geodetic_to_enu(self.sc.area, lat, lon, alt)
         block = TrackBlock(
             start,
-            a[:, 0] - rows[0][0],
-            np.column_stack([e, n, h]),
+            a["t_s"] - rows[0][0],
+            np.column_stack([e, n, a["h_agl_m"]]),
             lat,
             lon,
             alt,
-            a[:, 5:8].copy(),
-            a[:, 12:15].copy(),
+            a["vel_enu_mps"].copy(),
+            a["attitude_rad"].copy(),
         )
         self.blocks.append(block)
         return block
 
     def _track(
         self,
-        rows: list[tuple[float, ...]],
+        rows: list[_Row],
         status: FlightStatus | None,
         reason: str,
         fixes: list[tuple[float, float, float, float]],
@@ -493,9 +517,9 @@ class _Flight:
             self._convert(rows)
         whole = TrackBlock.concat(self.blocks)  # a flight has a row at least: where it ended
         t, pos, vel = whole.t_s, whole.pos_enu_m, whole.vel_enu_mps
-        a = np.asarray(rows, dtype=np.float64).reshape(-1, 21)
-        wind = a[:, 8:11]
-        leg = a[:, 18].astype(np.int64)
+        a = _rows_array(rows)
+        wind = a["wind_enu_mps"]
+        leg = a["leg"].copy()
         pts = np.asarray(self.plan.waypoints_m, dtype=np.float64)
         d = pts[leg + 1] - pts[leg]
         norm = np.hypot(d[:, 0], d[:, 1])
@@ -511,9 +535,9 @@ class _Flight:
             alt_m=whole.alt_m,
             vel_enu_mps=vel,
             air_vel_enu_mps=vel - wind,
-            airspeed_mps=a[:, 11].copy(),
+            airspeed_mps=a["airspeed_mps"].copy(),
             attitude_rad=whole.attitude_rad,
-            nav_pos_enu_m=a[:, 15:18].copy(),
+            nav_pos_enu_m=a["nav_pos_enu_m"].copy(),
             leg=leg,
             cross_track_m=cross,
             status=status or "timeout",
@@ -522,7 +546,7 @@ class _Flight:
             output_hz=self.sc.flight.output_hz,
             waypoints_m=pts.copy(),
             wind_enu_mps=wind.copy(),
-            gnss_t_s=fx[:, 0] - a[0, 0],
+            gnss_t_s=fx[:, 0] - a["t_s"][0],
             gnss_enu_m=fx[:, 1:4].copy(),
             speed_mps=self.speed,
             altitude_m=self.alt,
