@@ -13,10 +13,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning import bottleneck, exact, flyable, grid_exact, paper_dp
-from planning.checker import check_path
-from planning.flyable import FlyableOptions
+from planning.checker import Clock, SpeedModel, check_path, time_check
+from planning.flyable import DisksAt, FlyableOptions
 from planning.problem import Problem, problem_from
 from planning.records import Plan
+from scenarios.coverage import coverage_disks
 from scenarios.errors import InputError, PlanningError
 from scenarios.model import Scenario
 
@@ -33,6 +34,13 @@ class PlanOptions:
     polish: bool = True
     #: ``flyable``: margins and the turn radius (callers fill the radius from the airframe).
     flyable: FlyableOptions = field(default_factory=FlyableOptions)
+    #: ``V`` is the airspeed the aircraft holds (a fixed-wing: ground speed from the wind
+    #: triangle) rather than its ground speed (a multirotor, the ideal flyer); the
+    #: application sets it from the airframe. Every plan's outage durations use it.
+    airspeed_hold: bool = False
+    #: The forecast wind ``(east, north)`` (m/s) the durations assume; ``None``: the
+    #: scenario's ``[flight] wind_mps``.
+    wind_mps: tuple[float, float] | None = None
 
     def validate(self) -> None:
         """Reject bad values whichever method will use them (the message names the option)."""
@@ -43,6 +51,38 @@ class PlanOptions:
         if self.samples_per_circle is not None and self.samples_per_circle < 4:
             raise InputError(f"--samples-per-circle: must be >= 4, got {self.samples_per_circle!r}")
         self.flyable.validate(require_radius=False)
+        if self.wind_mps is not None and not all(math.isfinite(w) for w in self.wind_mps):
+            raise InputError(f"--wind-mps: must be finite, got {self.wind_mps!r}")
+
+
+@dataclass(frozen=True)
+class Context:
+    """What a planner may need beyond the problem: the time rule, and the disks at a raised
+    SNR threshold (``flyable``'s dB margin)."""
+
+    speed: SpeedModel
+    disks_at: DisksAt
+
+
+def speed_model(scenario: Scenario, options: PlanOptions) -> SpeedModel:
+    """The time rule of ``scenario`` under ``options``: ``V``, the forecast wind, and whether
+    ``V`` is the airspeed."""
+    wind = options.wind_mps if options.wind_mps is not None else scenario.flight.wind_mps
+    return SpeedModel(
+        scenario.uav.speed_mps, (float(wind[0]), float(wind[1])), options.airspeed_hold
+    )
+
+
+def disks_at(scenario: Scenario) -> DisksAt:
+    """``margin_db -> disks``: every station's coverage disk at ``S_min + margin_db``."""
+
+    def at(margin_db: float) -> NDArray[np.float64]:
+        if margin_db == 0.0:
+            return coverage_disks(scenario)
+        raised = scenario.with_changes("link", min_snr_db=scenario.link.min_snr_db + margin_db)
+        return coverage_disks(raised)
+
+    return at
 
 
 @dataclass(frozen=True)
@@ -52,10 +92,10 @@ class PlannerResult:
     reason: str = ""
 
 
-PlannerFn = Callable[[Problem, PlanOptions], PlannerResult]
+PlannerFn = Callable[[Problem, PlanOptions, Context], PlannerResult]
 
 
-def _paper_dp(problem: Problem, options: PlanOptions) -> PlannerResult:
+def _paper_dp(problem: Problem, options: PlanOptions, ctx: Context) -> PlannerResult:
     if problem.min_reconnect_m > 0:
         raise PlanningError(
             "paper-dp does not support min_reconnect_s (tau_min); use --method exact or grid-exact"
@@ -65,23 +105,23 @@ def _paper_dp(problem: Problem, options: PlanOptions) -> PlannerResult:
     return PlannerResult(pts, stats, reason)
 
 
-def _grid_exact(problem: Problem, options: PlanOptions) -> PlannerResult:
+def _grid_exact(problem: Problem, options: PlanOptions, ctx: Context) -> PlannerResult:
     cell = options.cell_m if options.cell_m is not None else problem.speed_mps * 1.0
     pts, stats, reason = grid_exact.solve(problem, cell, options.neighbor_range)
     return PlannerResult(pts, stats, reason)
 
 
-def _exact(problem: Problem, options: PlanOptions) -> PlannerResult:
+def _exact(problem: Problem, options: PlanOptions, ctx: Context | None = None) -> PlannerResult:
     pts, stats, reason = exact.solve(problem, options.samples_per_circle, options.polish)
     return PlannerResult(pts, stats, reason)
 
 
-def _flyable(problem: Problem, options: PlanOptions) -> PlannerResult:
+def _flyable(problem: Problem, options: PlanOptions, ctx: Context) -> PlannerResult:
     def base(p: Problem) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
         r = _exact(p, options)
         return r.waypoints_m, r.stats, r.reason
 
-    pts, stats, reason = flyable.solve(problem, options.flyable, base)
+    pts, stats, reason = flyable.solve(problem, options.flyable, base, ctx.speed, ctx.disks_at)
     return PlannerResult(pts, stats, reason)
 
 
@@ -119,16 +159,22 @@ def plan(
     options = options or PlanOptions()
     options.validate()
     problem = problem_from(scenario)
+    ctx = Context(speed_model(scenario, options), disks_at(scenario))
     t0 = time.perf_counter()
-    result = PLANNERS[method](problem, options)
+    result = PLANNERS[method](problem, options, ctx)
     elapsed = time.perf_counter() - t0
-    plan_ = _finish(scenario, problem, method, result, elapsed)
+    plan_ = _finish(scenario, problem, method, result, elapsed, ctx.speed)
     limit = _or_none(min_feasible_disconnect_s(problem))
     return dataclasses.replace(plan_, min_feasible_disconnect_s=limit)
 
 
 def _finish(
-    scenario: Scenario, problem: Problem, method: str, result: PlannerResult, elapsed: float
+    scenario: Scenario,
+    problem: Problem,
+    method: str,
+    result: PlannerResult,
+    elapsed: float,
+    speed: SpeedModel,
 ) -> Plan:
     common: dict[str, Any] = dict(
         scenario=scenario.name,
@@ -138,6 +184,8 @@ def _finish(
         speed_mps=scenario.uav.speed_mps,
         plan_time_s=elapsed,
         stats=result.stats,
+        wind_mps=speed.wind_mps,
+        airspeed_hold=speed.airspeed_hold,
     )
     if result.waypoints_m is None:
         return Plan(
@@ -148,7 +196,11 @@ def _finish(
             **common,
         )
     check = check_path(result.waypoints_m, problem.disks_m, (problem.width_m, problem.height_m))
-    problems = check.violations(problem.max_disconnect_m, problem.min_reconnect_m)
+    timing = time_check(check, Clock.along(result.waypoints_m, speed))
+    # judged in seconds: with V the ground speed, exactly the metres' rule at V
+    problems = timing.violations(
+        scenario.mission.max_disconnect_s, scenario.mission.min_reconnect_s
+    )
     reason = result.reason
     if problems:
         reason = f"{method} returned a path that breaks the mission: " + "; ".join(problems[:3])
@@ -156,6 +208,7 @@ def _finish(
         feasible=not problems,
         waypoints_m=np.asarray(result.waypoints_m, dtype=np.float64),
         check=check,
+        timing=timing,
         reason=reason,
         **common,
     )

@@ -1,5 +1,10 @@
 """The path checker: exact coverage along a polyline, from segment/disk intersections.
 
+The limits are in seconds: :class:`SpeedModel` says how fast the aircraft covers the ground
+along each leg (``V`` as ground speed, or as airspeed in the forecast wind: the wind
+triangle), :class:`Clock` turns arclength into time along a path and :func:`time_check` gives
+a :class:`PathCheck`'s runs their durations and judges them against ``tau_max``/``tau_min``.
+
 Every planner's output is re-verified here, and telemetry judges ideally flown tracks with the
 same code. Nothing is sampled: covered intervals come from solving each segment against each
 disk; runs are carried across vertices.
@@ -111,6 +116,153 @@ class PathCheck:
 
     def feasible(self, max_disconnect_m: float, min_reconnect_m: float = 0.0) -> bool:
         return not self.violations(max_disconnect_m, min_reconnect_m)
+
+
+@dataclass(frozen=True)
+class SpeedModel:
+    """How fast the aircraft moves over the ground along a leg: the time budget's rule.
+
+    ``airspeed_hold`` ``False``: ``V`` is the ground speed along every leg (a multirotor's
+    speed plan, the ideal flyer) and the wind changes no time. ``True``: ``V`` is the
+    airspeed the aircraft holds (a fixed-wing's speed loop) and it crabs into the wind
+    ``w`` to stay on a leg of unit direction ``u``, so its ground speed is the wind
+    triangle's ``w.u + sqrt(V**2 - (w x u)**2)``; 0 (the leg takes forever) where the
+    crosswind reaches ``V`` or a headwind stops it.
+    """
+
+    speed_mps: float
+    wind_mps: tuple[float, float] = (0.0, 0.0)
+    airspeed_hold: bool = False
+
+    @property
+    def constant(self) -> bool:
+        """Every leg is flown at ``V`` over the ground."""
+        return not self.airspeed_hold or (self.wind_mps[0] == 0.0 and self.wind_mps[1] == 0.0)
+
+    def ground_speed_mps(self, dx: ArrayLike, dy: ArrayLike) -> NDArray[np.float64]:
+        """Ground speed (m/s) along legs of direction ``(dx, dy)`` (any length, any shape)."""
+        dx = np.asarray(dx, dtype=np.float64)
+        dy = np.asarray(dy, dtype=np.float64)
+        v = float(self.speed_mps)
+        if self.constant:
+            return np.full(np.broadcast(dx, dy).shape, v)
+        n = np.hypot(dx, dy)
+        n = np.where(n > 0.0, n, 1.0)
+        ux, uy = dx / n, dy / n
+        we, wn = self.wind_mps
+        along = we * ux + wn * uy
+        cross = we * uy - wn * ux
+        disc = v * v - cross * cross
+        gs = along + np.sqrt(np.maximum(disc, 0.0))
+        return np.where((disc > 0.0) & (gs > 0.0), gs, 0.0)
+
+
+@dataclass(frozen=True)
+class Clock:
+    """Time along a polyline: arclength ``s_m`` ``(N,)`` and time ``t_s`` ``(N,)`` at its
+    vertices, ground speed ``v_mps`` ``(N - 1,)`` on its segments (from a
+    :class:`SpeedModel`); ``inf`` times after a leg that cannot be flown. ``speed_mps`` is
+    ``V``; ``constant``: every leg at ``V`` (times are then ``s / V`` exactly)."""
+
+    s_m: NDArray[np.float64]
+    t_s: NDArray[np.float64]
+    v_mps: NDArray[np.float64]
+    speed_mps: float
+    constant: bool
+
+    @classmethod
+    def along(cls, waypoints_m: ArrayLike, speed: SpeedModel) -> Clock:
+        pts = _as_points(waypoints_m)
+        d = np.diff(pts, axis=0)
+        # the checker's own arclength (covered_intervals): the same formula, summed in order
+        seg = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        v = speed.ground_speed_mps(d[:, 0], d[:, 1])
+        with np.errstate(divide="ignore"):
+            dt = np.where(seg > 0.0, seg / np.where(v > 0.0, v, 0.0), 0.0)
+        t = np.concatenate([[0.0], np.cumsum(dt)])
+        return cls(s, t, v, float(speed.speed_mps), speed.constant)
+
+    def time_at(self, s_m: ArrayLike) -> NDArray[np.float64]:
+        """Time (s) at arclength ``s_m`` (clipped to the path)."""
+        s = np.clip(np.asarray(s_m, dtype=np.float64), 0.0, self.s_m[-1])
+        if self.constant:
+            return s / self.speed_mps
+        i = np.clip(np.searchsorted(self.s_m, s, side="right") - 1, 0, max(len(self.v_mps) - 1, 0))
+        if len(self.v_mps) == 0:
+            return np.zeros_like(s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dt = np.where(s > self.s_m[i], (s - self.s_m[i]) / self.v_mps[i], 0.0)
+        return np.asarray(self.t_s[i] + dt, dtype=np.float64)
+
+    def duration_s(self, start_m: float, length_m: float) -> float:
+        """Time (s) to fly ``[start_m, start_m + length_m]``."""
+        if self.constant:
+            return length_m / self.speed_mps
+        a, b = self.time_at([start_m, start_m + length_m])
+        return float(b - a)
+
+    @property
+    def total_s(self) -> float:
+        return float(self.t_s[-1])
+
+
+@dataclass(frozen=True)
+class TimedCheck:
+    """A :class:`PathCheck` with the duration of every run and stretch (s), in order."""
+
+    check: PathCheck
+    outage_s: tuple[float, ...]
+    connected_s: tuple[float, ...]
+    duration_s: float
+    #: ``V``: the time tolerance is :data:`LENGTH_TOL_M` at this speed
+    speed_mps: float
+
+    @property
+    def longest_outage_s(self) -> float:
+        return max(self.outage_s, default=0.0)
+
+    def violations(self, max_disconnect_s: float, min_reconnect_s: float = 0.0) -> list[str]:
+        """Human-readable reasons the path breaks the mission's limits, in seconds."""
+        tol = LENGTH_TOL_M / self.speed_mps
+        out: list[str] = []
+        for o, d in zip(self.check.outages, self.outage_s, strict=True):
+            if not d <= max_disconnect_s + tol:
+                out.append(
+                    f"outage at {o.start_m:.1f} m lasts {d:.2f} s ({o.length_m:.1f} m) > limit "
+                    f"{max_disconnect_s:.2f} s"
+                )
+        if min_reconnect_s > 0.0:
+            for s, d in zip(self.check.connected, self.connected_s, strict=True):
+                if s.after_outage and not s.at_finish and d < min_reconnect_s - tol:
+                    out.append(
+                        f"reconnection at {s.start_m:.1f} m lasts {d:.2f} s < "
+                        f"{min_reconnect_s:.2f} s before the next outage"
+                    )
+        if not self.check.inside_area:
+            out.append("path leaves the area")
+        return out
+
+
+def time_check(check: PathCheck, clock: Clock) -> TimedCheck:
+    """The durations of ``check``'s runs and stretches along ``clock`` (the same path)."""
+    return TimedCheck(
+        check,
+        tuple(clock.duration_s(o.start_m, o.length_m) for o in check.outages),
+        tuple(clock.duration_s(s.start_m, s.length_m) for s in check.connected),
+        clock.duration_s(0.0, check.length_m),
+        clock.speed_mps,
+    )
+
+
+def timed_check(
+    waypoints_m: ArrayLike,
+    disks_m: ArrayLike,
+    speed: SpeedModel,
+    area_m: tuple[float, float] | None = None,
+) -> TimedCheck:
+    """:func:`check_path` and :func:`time_check` in one call."""
+    return time_check(check_path(waypoints_m, disks_m, area_m), Clock.along(waypoints_m, speed))
 
 
 def covered_intervals(

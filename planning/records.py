@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.checker import PathCheck
+from planning.checker import PathCheck, TimedCheck
 
 
 @dataclass(frozen=True)
@@ -20,6 +20,10 @@ class Plan:
     shape ``(0, 2)`` when the planner returned no path. ``feasible`` is the checker's verdict
     on that path against the mission (not the planner's belief). ``check`` is ``None`` only
     when there is no path. ``stats`` carries method-specific figures (iterations, labels...).
+    ``timing``: the durations of ``check``'s runs (s) along the path at ``speed_mps`` in the
+    forecast ``wind_mps``, ``V`` being the airspeed (``airspeed_hold``, a fixed-wing: the wind
+    triangle) or the ground speed (a multirotor, the ideal flyer); the limits are judged on
+    these durations.
     """
 
     scenario: str
@@ -34,6 +38,23 @@ class Plan:
     min_feasible_disconnect_s: float | None = None
     reason: str = ""
     stats: Mapping[str, Any] = field(default_factory=dict)
+    timing: TimedCheck | None = None
+    wind_mps: tuple[float, float] = (0.0, 0.0)
+    airspeed_hold: bool = False
+
+    @property
+    def longest_outage_s(self) -> float | None:
+        """The longest outage's duration (s): along ``timing``, else at ``V``."""
+        if self.timing is not None:
+            return self.timing.longest_outage_s
+        return None if self.check is None else self.check.longest_outage_m / self.speed_mps
+
+    def outage_durations_s(self) -> tuple[float, ...]:
+        """Every outage run's duration (s), in order."""
+        if self.timing is not None:
+            return self.timing.outage_s
+        outages = () if self.check is None else self.check.outages
+        return tuple(o.length_m / self.speed_mps for o in outages)
 
     @property
     def length_m(self) -> float | None:
@@ -52,11 +73,17 @@ class Plan:
             "feasible": self.feasible,
             "length_m": self.length_m,
             "longest_outage_m": self.longest_outage_m,
+            "longest_outage_s": _finite(self.longest_outage_s),
             "max_disconnect_s": self.max_disconnect_s,
             "min_reconnect_s": self.min_reconnect_s,
             "speed_mps": self.speed_mps,
+            "speed_is": "airspeed" if self.airspeed_hold else "ground speed",
+            "wind_mps": [float(self.wind_mps[0]), float(self.wind_mps[1])],
             "waypoints_m": [[float(x), float(y)] for x, y in self.waypoints_m],
-            "outages": [{"start_m": o.start_m, "length_m": o.length_m} for o in outages],
+            "outages": [
+                {"start_m": o.start_m, "length_m": o.length_m, "duration_s": _finite(d)}
+                for o, d in zip(outages, self.outage_durations_s(), strict=True)
+            ],
             "grazing_m": [] if self.check is None else list(self.check.grazing_m),
             "plan_time_s": self.plan_time_s,
             "reason": self.reason,

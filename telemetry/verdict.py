@@ -91,7 +91,7 @@ def judge_run(plan: Plan, track: FlownTrack, trace: LinkTrace) -> Verdict:
 
 def judge_plan(plan: Plan, flight_status: str, flight_reason: str, trace: LinkTrace) -> Verdict:
     """:func:`judge` with the figures taken from the plan, the flight ended as stated."""
-    planned_out = None if plan.longest_outage_m is None else plan.longest_outage_m / plan.speed_mps
+    planned_out = plan.longest_outage_s
     return judge(
         trace,
         max_disconnect_s=plan.max_disconnect_s,
@@ -157,10 +157,10 @@ def summary(
 
 
 def planned_outages(plan: Plan) -> list[dict[str, float]]:
-    """The plan's outage runs with their durations at the planned speed."""
+    """The plan's outage runs with their planned durations (the plan's time rule)."""
     if plan.check is None:
         return []
     return [
-        {"start_m": o.start_m, "length_m": o.length_m, "duration_s": o.length_m / plan.speed_mps}
-        for o in plan.check.outages
+        {"start_m": o.start_m, "length_m": o.length_m, "duration_s": d}
+        for o, d in zip(plan.check.outages, plan.outage_durations_s(), strict=True)
     ]

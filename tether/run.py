@@ -212,11 +212,9 @@ def run(
         (out / SUMMARY_FILE).unlink(missing_ok=True)
 
     t0 = time.perf_counter()
-    plan_options = options.plan_options
-    if options.method == "flyable":
-        from tether.options import with_corner_radius
+    from tether.options import with_flight
 
-        plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps)
+    plan_options = with_flight(options.plan_options, scenario, airframe)
     p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 

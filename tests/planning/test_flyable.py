@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -76,12 +77,54 @@ def test_rounded_plan_keeps_the_margins(name: str, tau: float) -> None:
     assert check_path(again, pr.disks_m).length_m == pytest.approx(c.length_m, rel=1e-3)
 
 
-def test_no_path_with_margins_is_reported() -> None:
-    s = library.load("paper/map2").with_mission(max_disconnect_s=2.0)
-    pts, _, reason = flyable.solve(
-        problem_from(s), FlyableOptions(turn_radius_m=441.0), lambda p: exact.solve(p)
+def test_margins_shrink_rather_than_refuse() -> None:
+    """Map 2 at 3 s: 15 m margins and a 0.5 s reserve leave no path; the planner keeps the
+    largest fraction that admits one, and the path keeps exactly those margins."""
+    s = library.load("paper/map2").with_mission(max_disconnect_s=3.0)
+    pr = problem_from(s)
+    full = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, reserve_s=0.5)
+    refused = dataclasses.replace(full, min_scale=1.0)
+    pts, stats, reason = flyable.solve(pr, refused, lambda p: exact.solve(p))
+    assert pts is None and "margins at 100%" in reason
+    pts, stats, reason = flyable.solve(pr, full, lambda p: exact.solve(p))
+    assert pts is not None and reason == ""
+    k = stats["margin_scale"]
+    assert full.min_scale <= k < 1.0
+    assert stats["margin_m"] == pytest.approx(15.0 * k) and stats["reserve_s"] == pytest.approx(
+        0.5 * k
     )
-    assert pts is None and "margins" in reason
+    shrunk = pr.disks_m.copy()
+    shrunk[:, 2] -= 15.0 * k
+    c = check_path(pts, shrunk, (pr.width_m, pr.height_m))
+    assert c.feasible(pr.max_disconnect_m - 0.5 * k * pr.speed_mps + 1e-6, 2.0 * pr.speed_mps)
+    assert 0.0 < stats["predicted_pass_probability"] <= 1.0
+
+
+def test_no_plan_names_the_smallest_limit_that_has_one() -> None:
+    s = library.load("paper/map2").with_mission(max_disconnect_s=1.0)  # below 1.502 s
+    pr = problem_from(s)
+    opts = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, reserve_s=0.5)
+    pts, stats, reason = flyable.solve(pr, opts, lambda p: exact.solve(p))
+    assert pts is None
+    tau = stats["smallest_flyable_disconnect_s"]
+    assert f"from tau_max = {tau:.2f} s" in reason and reason.count("\n") == 0
+    assert tau > 1.502  # the mission's own smallest limit, with no margins at all
+    at = dataclasses.replace(pr, max_disconnect_m=tau * pr.speed_mps)
+    assert flyable.solve(at, opts, lambda p: exact.solve(p))[0] is not None
+    below = dataclasses.replace(pr, max_disconnect_m=0.97 * tau * pr.speed_mps)
+    low = dataclasses.replace(opts, min_scale=opts.min_scale)
+    assert (
+        flyable.solve(below, dataclasses.replace(low, min_scale=1.0), lambda p: exact.solve(p))[0]
+        is None
+    )
+
+
+def test_pass_probability_by_hand() -> None:
+    # two outages, 1 s and 2 s of room, excess N(0.5, 0.5): Phi(1) Phi(3)
+    p = flyable.pass_probability((9.0, 8.0), 10.0, 0.5, 0.5)
+    assert p == pytest.approx(0.8413447 * 0.9986501, rel=1e-6)
+    assert flyable.pass_probability((), 10.0, 0.5, 0.5) == 1.0
+    assert flyable.pass_probability((10.2,), 10.0, 0.0, 0.0) == 0.0
 
 
 def test_options_are_validated() -> None:

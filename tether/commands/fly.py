@@ -126,10 +126,10 @@ def run(args: argparse.Namespace) -> int:
     from flightsim.simulate import FlyOptions, fly
     from flightsim.trackio import save_track
     from planning import plan
-    from tether.options import with_corner_radius
+    from tether.options import with_flight
 
     options = FlyOptions(airframe=args.airframe)
-    plan_options = with_corner_radius(plan_options_from_args(args), airframe.name, sc.uav.speed_mps)
+    plan_options = with_flight(plan_options_from_args(args), sc, airframe.name)
     p = plan(sc, args.method, plan_options)
     if not p.feasible or len(p.waypoints_m) < 2:
         print(f"infeasible: {p.reason or 'no feasible path'}; nothing to fly", file=sys.stderr)

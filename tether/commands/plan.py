@@ -18,7 +18,7 @@ from tether.commands._common import (
     table,
     with_mission_overrides,
 )
-from tether.options import with_corner_radius
+from tether.options import with_flight
 
 HELP = "plan the shortest path that keeps every outage within the limit"
 
@@ -68,7 +68,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="exact: return the graph path without sliding its bends",
     )
-    d = FlyableOptions()
+    d = FlyableOptions()  # defaults shown in --help
     p.add_argument(
         "--turn-radius-m",
         type=finite_float("--turn-radius-m"),
@@ -78,9 +78,22 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--margin-m",
         type=finite_float("--margin-m"),
-        default=d.margin_m,
         metavar="M",
-        help=f"flyable: lateral margin inside every disk (m) [default: {d.margin_m:g}]",
+        help="flyable: full lateral margin inside every disk (m) [default: the airframe's "
+        "calibration at the scenario's turbulence]",
+    )
+    p.add_argument(
+        "--margin-db",
+        type=finite_float("--margin-db"),
+        metavar="DB",
+        help="flyable: full SNR margin (dB): disks at S_min + DB [default: the calibration's "
+        "for the link model]",
+    )
+    p.add_argument(
+        "--reserve-s",
+        type=finite_float("--reserve-s"),
+        metavar="T",
+        help="flyable: full time reserve per outage (s) [default: the calibration's at the limit]",
     )
     p.add_argument(
         "--min-contact-s",
@@ -93,7 +106,8 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
 
 def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
     """The :class:`PlanOptions` of the options :func:`add_plan_options` added (the flyable
-    turn radius stays unset unless given: the airframe fills it, see ``with_corner_radius``)."""
+    turn radius and margins stay unset unless given: the airframe and its calibration fill
+    them, see ``tether.options.with_flight``)."""
     return PlanOptions(
         cell_m=args.cell_m,
         neighbor_range=args.neighbor_range,
@@ -102,6 +116,8 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
         flyable=FlyableOptions(
             turn_radius_m=args.turn_radius_m,
             margin_m=args.margin_m,
+            margin_db=args.margin_db,
+            reserve_s=args.reserve_s,
             min_contact_s=args.min_contact_s,
         ),
     )
@@ -115,9 +131,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
     scenario = with_mission_overrides(load_scenario(args.scenario), args)
-    options = with_corner_radius(
-        plan_options_from_args(args), scenario.uav.airframe, scenario.uav.speed_mps
-    )
+    options = with_flight(plan_options_from_args(args), scenario)
     return scenario, plan(scenario, args.method, options)
 
 
@@ -136,14 +150,29 @@ def human(p: Plan) -> str:
             ("outages", str(len(p.check.outages))),
             (
                 "longest outage",
-                f"{p.check.longest_outage_m:.1f} m "
-                f"({p.check.longest_outage_m / p.speed_mps:.2f} s)",
+                f"{p.check.longest_outage_m:.1f} m ({p.longest_outage_s or 0.0:.2f} s)",
+            ),
+            (
+                "V is",
+                ("airspeed" if p.airspeed_hold else "ground speed")
+                + (f", wind {p.wind_mps[0]:g},{p.wind_mps[1]:g} m/s" if any(p.wind_mps) else ""),
             ),
         ]
         if p.check.grazing_m:
             rows.append(("grazing contacts", str(len(p.check.grazing_m))))
     if p.min_feasible_disconnect_s is not None:
         rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s"))
+    if p.method == "flyable" and "margin_scale" in p.stats:
+        st = p.stats
+        rows.append(
+            (
+                "margins kept",
+                f"{st['margin_scale']:.0%}: {st['margin_m']:.1f} m, {st['margin_db']:.1f} dB, "
+                f"{st['reserve_s']:.2f} s ({st['margins_from']})",
+            )
+        )
+        if "predicted_pass_probability" in st:
+            rows.append(("predicted pass", f"{st['predicted_pass_probability']:.1%}"))
     for key in ("sweeps", "iteration_bound_X", "labels"):
         if key in p.stats:
             v = p.stats[key]

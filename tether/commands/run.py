@@ -20,6 +20,7 @@ from tether.commands._common import (
 from tether.commands.plan import add_plan_options, plan_options_from_args
 from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult
 from tether.run import run as run_job
+from tether.verify import Flight, Verification, verify
 
 HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, summary.json"
 
@@ -53,10 +54,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="measure and log in a second process while the flight flies (worker), after it "
         "(inline), or the worker where there is a core to spare (auto) [default: auto]",
     )
+    p.add_argument(
+        "--verify",
+        type=_flights,
+        metavar="N",
+        help="also fly the plan with seeds SEED..SEED+N-1 (the first is this run's flight) "
+        "and report the pass rate, its 95%% Wilson interval and the worst flown outage",
+    )
     p.epilog = (
         f"exit status: 0 pass, {exits.INFEASIBLE} the plan is infeasible (nothing flown), "
         f"{exits.FAILED} the flight broke the outage rules or did not complete, 2 bad input"
     )
+
+
+def _flights(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 flight, got {v}")
+    return v
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -86,13 +104,21 @@ def run(args: argparse.Namespace) -> int:
         telemetry_worker.prestart()  # its imports overlap planning
     out = Path(args.out) if args.out else Path("out") / scenario.name
     result = run_job(scenario, options_from_args(args, out))
+    checked = verify_run(result, args.verify) if args.verify and result.flown else None
     if args.json:
-        print_json(result.summary)
+        print_json(result.summary | ({"verify": checked.to_json()} if checked else {}))
     else:
-        print(human(result))
+        print(human(result) + (f"\n{checked.line()}" if checked else ""))
     if not result.flown:
         return exits.INFEASIBLE
     return 0 if result.summary["verdict"] == "pass" else exits.FAILED
+
+
+def verify_run(result: RunResult, n: int) -> Verification:
+    """``--verify N``: the run's flight and N - 1 more seeded flights of its plan."""
+    assert result.track is not None and result.trace is not None and result.verdict is not None
+    first = Flight(result.scenario.seed, result.track, result.trace, result.verdict, result.summary)
+    return verify(result.plan, result.scenario, n, result.airframe, first=first)
 
 
 def human(r: RunResult) -> str:

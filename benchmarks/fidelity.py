@@ -1,0 +1,213 @@
+"""Do flown plans keep their promise? Pass rates of each method's plans in wind and turbulence.
+
+Random maps of the benchmark's own (``tether.calibrate.random_scenario`` from seed 0; the
+calibration's maps start at 10000), each flown by the c172x (50 m/s) and the quad (15 m/s),
+the limit a random 1.2-2x above the map's smallest feasible one. Every method plans each map
+once and the plan is flown with 30 seeds (``tether run --seed``'s flights), in a 5 m/s wind
+in a random direction with moderate turbulence and 1.5 m GNSS noise (``disturbed``), and
+with 5 seeds in calm air (``calm``: no wind, no turbulence, the same GNSS). Per condition,
+airframe and method it prints the flown pass rate (with its 95% Wilson interval), the plans
+returned, and the length over ``exact``'s on the maps where both returned one.
+
+Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--calm-flights 5]
+[--workers 2] [--json FILE]``; progress on stderr. About 25 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+from planning import PlanOptions, plan
+from scenarios.model import Scenario
+from tether.calibrate import random_scenario
+from tether.options import with_flight
+from tether.verify import fly_once, wilson_interval
+
+METHODS = ("exact", "paper-dp", "flyable")
+AIRFRAMES = {"c172x": 50.0, "quad": 15.0}
+#: the target: pass rate, extra length mean / worst, the slack under which a refusal counts
+TARGET_PASS = 0.99
+TARGET_MEAN_EXTRA = 0.05
+TARGET_WORST_EXTRA = 0.10
+SLACK = 1.10
+
+
+def maps(n: int, airframe: str, calm: bool) -> list[Scenario]:
+    out, seed = [], 0
+    while len(out) < n:
+        sc = random_scenario(
+            seed,
+            airframe,
+            AIRFRAMES[airframe],
+            wind_mps=0.0 if calm else 5.0,
+            turbulence="none" if calm else "moderate",
+        )
+        seed += 1
+        if sc is not None:
+            out.append(sc)
+    return out
+
+
+def job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
+    condition, method, sc, flights = args
+    airframe = sc.uav.airframe
+    t0 = time.perf_counter()
+    p = plan(sc, method, with_flight(PlanOptions(), sc, airframe))
+    row: dict[str, Any] = {
+        "condition": condition,
+        "airframe": airframe,
+        "map": sc.name,
+        "method": method,
+        "limit_s": sc.mission.max_disconnect_s,
+        "returned": len(p.waypoints_m) >= 2,
+        "feasible": p.feasible,
+        "length_m": p.length_m,
+        "planned_longest_s": p.longest_outage_s,
+        "plan_s": time.perf_counter() - t0,
+        "reason": p.reason,
+        "stats": {k: v for k, v in p.stats.items() if isinstance(v, int | float | str)},
+        "passed": 0,
+        "flown": 0,
+        "worst_outage_s": 0.0,
+    }
+    if not row["returned"]:
+        return row
+    for i in range(flights):
+        f = fly_once(p, sc, sc.seed * 1000 + i, airframe)
+        row["flown"] += 1
+        row["passed"] += int(f.verdict.passed)
+        row["worst_outage_s"] = max(row["worst_outage_s"], f.trace.longest_outage_s)
+    return row
+
+
+def table(rows: list[dict[str, Any]], condition: str) -> list[str]:
+    out = [
+        f"== {condition} ==",
+        "| airframe | method | flown plans that pass (95% Wilson) | plans returned "
+        "| length over exact: mean, worst |",
+        "|---|---|---|---|---|",
+    ]
+    for airframe in AIRFRAMES:
+        sub = [r for r in rows if r["condition"] == condition and r["airframe"] == airframe]
+        exact = {r["map"]: r for r in sub if r["method"] == "exact"}
+        for method in METHODS:
+            mine = [r for r in sub if r["method"] == method]
+            passed = sum(r["passed"] for r in mine)
+            flown = sum(r["flown"] for r in mine)
+            lo, hi = wilson_interval(passed, flown)
+            returned = sum(r["returned"] for r in mine)
+            extra = [
+                r["length_m"] / exact[r["map"]]["length_m"] - 1.0
+                for r in mine
+                if r["returned"] and exact.get(r["map"], {}).get("returned")
+            ]
+            ext = (
+                f"{100 * sum(extra) / len(extra):+.1f}%, {100 * max(extra):+.1f}%"
+                if extra and method != "exact"
+                else ("0" if extra else "-")
+            )
+            rate = f"{100 * passed / flown:.1f}% ({lo:.1%}-{hi:.1%})" if flown else "-"
+            out.append(
+                f"| {airframe} | {method} | {passed}/{flown} = {rate} | {returned} of {len(mine)} "
+                f"| {ext} |"
+            )
+    return out
+
+
+def targets(rows: list[dict[str, Any]]) -> list[str]:
+    fl = [r for r in rows if r["condition"] == "disturbed" and r["method"] == "flyable"]
+    ex = {
+        (r["airframe"], r["map"]): r
+        for r in rows
+        if r["condition"] == "disturbed" and r["method"] == "exact"
+    }
+    passed, flown = sum(r["passed"] for r in fl), sum(r["flown"] for r in fl)
+    rate = passed / flown if flown else 0.0
+    refused = [r for r in fl if not r["returned"] and ex[(r["airframe"], r["map"])]["returned"]]
+    extra = [
+        r["length_m"] / ex[(r["airframe"], r["map"])]["length_m"] - 1.0
+        for r in fl
+        if r["returned"] and ex[(r["airframe"], r["map"])]["returned"]
+    ]
+    mean = sum(extra) / len(extra) if extra else math.nan
+    worst = max(extra, default=math.nan)
+    failing = sorted(
+        (
+            (r["flown"] - r["passed"], r["airframe"], r["map"])
+            for r in fl
+            if r["passed"] < r["flown"]
+        ),
+        reverse=True,
+    )
+
+    def met(ok: bool) -> str:
+        return "met" if ok else "NOT met"
+
+    lines = [
+        "targets (disturbed, flyable):",
+        f"  pass rate {rate:.2%} (>= {TARGET_PASS:.0%}): {met(rate >= TARGET_PASS)}",
+        f"  refused where exact has a plan (limit >= {SLACK:g}x the smallest): {len(refused)}: "
+        f"{met(not refused)}",
+        f"  extra length mean {mean:+.2%} (<= {TARGET_MEAN_EXTRA:.0%}): "
+        f"{met(mean <= TARGET_MEAN_EXTRA)}; worst {worst:+.2%} (<= {TARGET_WORST_EXTRA:.0%}): "
+        f"{met(worst <= TARGET_WORST_EXTRA)}",
+    ]
+    for r in refused:
+        lines.append(f"  refused: {r['airframe']} {r['map']}: {r['reason']}")
+    for fails, af, name in failing[:8]:
+        lines.append(f"  failed flights: {af} {name}: {fails}")
+    return lines
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--maps", type=int, default=20)
+    ap.add_argument("--flights", type=int, default=30)
+    ap.add_argument("--calm-flights", type=int, default=5)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--json", metavar="FILE", help="also write every row")
+    a = ap.parse_args()
+    jobs = []
+    for condition, flights in (("disturbed", a.flights), ("calm", a.calm_flights)):
+        if flights <= 0:
+            continue
+        for airframe in AIRFRAMES:
+            for sc in maps(a.maps, airframe, condition == "calm"):
+                jobs += [(condition, m, sc, flights) for m in METHODS]
+    # the longest first (paper-dp on the quad's fine grid, disturbed flights), for balance
+    jobs.sort(key=lambda j: (j[0] != "disturbed", j[1] != "paper-dp"))
+    rows: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(a.workers) as pool:
+        futures = [pool.submit(job, j) for j in jobs]
+        for i, fut in enumerate(as_completed(futures), 1):
+            rows.append(fut.result())
+            el = time.perf_counter() - t0
+            print(
+                f"\rfidelity: {i}/{len(jobs)} plans flown, {el:.0f} s, "
+                f"about {el / i * (len(jobs) - i):.0f} s left   ",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+    print(file=sys.stderr)
+    for condition in ("disturbed", "calm"):
+        if any(r["condition"] == condition for r in rows):
+            print("\n".join(table(rows, condition)))
+            print()
+    print("\n".join(targets(rows)))
+    print(f"wall time {time.perf_counter() - t0:.0f} s on {a.workers} workers")
+    if a.json:
+        with open(a.json, "w", encoding="utf-8") as fh:
+            json.dump(rows, fh, indent=1, default=str)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

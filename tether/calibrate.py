@@ -1,0 +1,333 @@
+"""``python -m tether.calibrate``: fly seeded flights and rewrite ``flightsim/calibration.json``.
+
+For every airframe and turbulence level it plans ``flyable`` on random maps of its own
+(:func:`random_scenario`, seeds from :data:`CALIBRATION_SEED`, apart from the fidelity
+benchmark's), flies each plan with several seeds (a 5 m/s wind in a random direction, GNSS
+noise of 1.5 m), measures the link along each track and records how the flight strayed from
+the plan (see :mod:`flightsim.calibration` for what each figure is and how the planner uses
+it). The plans are made with the table being replaced (or the planner's defaults without
+one): run the command twice after a change to the flight or the planner so that the second
+run measures plans made with the first's margins.
+
+Usage: ``python -m tether.calibrate [--maps 8] [--flights 5] [--workers 2] [--out FILE]``;
+progress goes to stderr. About 15 minutes on 2 cores with the defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from flightsim.calibration import TABLE_PATH
+from planning import PlanOptions, plan
+from planning.api import min_feasible_disconnect_s
+from planning.checker import Clock, SpeedModel
+from planning.problem import problem_from
+from planning.records import Plan
+from scenarios.model import Scenario, from_mapping
+from tether.options import with_flight
+from tether.verify import Flight, fly_once
+
+#: The seeds of the calibration maps start here (the fidelity benchmark's start at 0).
+CALIBRATION_SEED = 10_000
+#: Airframes and the V each is calibrated at (m/s).
+SPEEDS = {"c172x": 50.0, "c310": 65.0, "quad": 15.0}
+TURBULENCE = ("none", "light", "moderate", "severe")
+WIND_MPS = 5.0
+GNSS_SIGMA_M = 1.5
+#: Window lengths of the pace figure (s of planned flight).
+WINDOWS_S = (5.0, 10.0, 20.0, 40.0)
+#: Link models whose dB margin is measured (against free space) on the c172x's tracks.
+LINK_MODELS = ("3gpp-rma-av", "3gpp-uma-av")
+
+
+def random_scenario(
+    seed: int,
+    airframe: str,
+    speed_mps: float,
+    *,
+    wind_mps: float = WIND_MPS,
+    turbulence: str = "moderate",
+    gnss_sigma_m: float = GNSS_SIGMA_M,
+    limit_factor: tuple[float, float] = (1.2, 2.0),
+) -> Scenario | None:
+    """A random mission (seeded): 5-10 stations over 3-5 km by 2.5-4 km, start and finish
+    near opposite edges, a wind of ``wind_mps`` in a random direction and ``tau_max`` a random
+    ``limit_factor`` times the smallest feasible limit. ``None`` when the draw has no outage
+    to plan around (the straight line is covered) or needs more than a minute of outage."""
+    rng = np.random.default_rng(seed)
+    w, h = float(rng.uniform(3000, 5000)), float(rng.uniform(2500, 4000))
+    k = int(rng.integers(5, 11))
+    stations = [
+        {
+            "x_m": float(rng.uniform(0, w)),
+            "y_m": float(rng.uniform(0, h)),
+            "height_m": float(rng.uniform(10.0, 30.0)),
+            "name": f"gbs-{i + 1}",
+        }
+        for i in range(k)
+    ]
+    ys = rng.uniform(0.1 * h, 0.9 * h, size=2)
+    start, finish = [0.05 * w, float(ys[0])], [0.95 * w, float(ys[1])]
+    if rng.random() < 0.5:
+        start, finish = finish, start
+    az = float(rng.uniform(0.0, 2.0 * math.pi))
+    data: dict[str, Any] = {
+        "name": f"random-{seed}",
+        "seed": seed,
+        "area": {"width_m": w, "height_m": h},
+        "link": {"ref_snr_db": float(rng.uniform(78.0, 82.0)), "min_snr_db": 26.02},
+        "uav": {"altitude_m": 90.0, "speed_mps": speed_mps, "airframe": airframe},
+        "mission": {"start_m": start, "finish_m": finish, "max_disconnect_s": 1.0},
+        "flight": {
+            "wind_mps": [wind_mps * math.sin(az), wind_mps * math.cos(az)],
+            "turbulence": turbulence,
+        },
+        "gnss": {"sigma_h_m": gnss_sigma_m},
+        "stations": stations,
+    }
+    sc = from_mapping(data, f"<random {seed}>")
+    smallest = min_feasible_disconnect_s(problem_from(sc))
+    if not (0.5 < smallest < 60.0):
+        return None
+    factor = float(rng.uniform(*limit_factor))
+    return sc.with_mission(max_disconnect_s=round(factor * smallest, 2))
+
+
+def scenarios_for(
+    airframe: str, turbulence: str, n: int, first_seed: int, **kw: Any
+) -> list[Scenario]:
+    """The first ``n`` usable random scenarios from ``first_seed`` on."""
+    out: list[Scenario] = []
+    seed = first_seed
+    while len(out) < n:
+        sc = random_scenario(seed, airframe, SPEEDS[airframe], turbulence=turbulence, **kw)
+        seed += 1
+        if sc is not None:
+            out.append(sc)
+    return out
+
+
+# ---------------------------------------------------------------------------- measuring
+
+
+def project(
+    points: NDArray[np.float64], waypoints: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Distance of every point ``(N, 2)`` from the polyline and the arclength of its
+    nearest point on it."""
+    a, b = waypoints[:-1], waypoints[1:]
+    d = b - a
+    seg = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+    s0 = np.concatenate([[0.0], np.cumsum(seg)])[:-1]
+    best_d = np.full(len(points), np.inf)
+    best_s = np.zeros(len(points))
+    for j in range(len(a)):  # one pass a segment keeps memory at O(N)
+        rel = points - a[j]
+        L = seg[j] if seg[j] > 0 else 1.0
+        t = np.clip((rel @ d[j]) / (L * L), 0.0, 1.0)
+        q = rel - np.outer(t, d[j])
+        dist = np.hypot(q[:, 0], q[:, 1])
+        better = dist < best_d
+        best_d[better] = dist[better]
+        best_s[better] = s0[j] + t[better] * seg[j]
+    return best_d, best_s
+
+
+def measure(flight: Flight, p: Plan, speed: SpeedModel) -> dict[str, Any]:
+    """The calibration figures of one flight of ``p``."""
+    track = flight.track
+    pts = np.asarray(p.waypoints_m)
+    xy = track.pos_enu_m[:, :2]
+    dist, prog = project(xy, pts)
+    prog = np.maximum.accumulate(prog)
+    clock = Clock.along(pts, speed)
+    total = float(clock.s_m[-1])
+    # the release transient (first 3 s) and the finish's acceptance circle are not the path
+    flying = (track.t_s >= 3.0) & (prog < total - 40.0)
+    out: dict[str, Any] = {
+        "completed": track.status == "completed",
+        "passed": flight.verdict.passed,
+        "cross_track_m": dist[flying].tolist(),
+    }
+    # pace: time beyond the plan to cover stretches planned to last W seconds
+    t_f = track.t_s
+    ok = np.concatenate([[True], np.diff(prog) > 0])
+    pf, tf = prog[ok], t_f[ok]
+    pace: dict[str, list[float]] = {}
+    starts = np.arange(pf[0] + 1.0, total, max(p.speed_mps, 1.0))
+    for w in WINDOWS_S:
+        tp0 = clock.time_at(starts)
+        s1 = np.interp(tp0 + w, clock.t_s, clock.s_m)
+        keep = (tp0 >= 3.0) & (s1 < min(total - 40.0, pf[-1]))
+        if not keep.any():
+            pace[str(w)] = []
+            continue
+        took = np.interp(s1[keep], pf, tf) - np.interp(starts[keep], pf, tf)
+        pace[str(w)] = (took - w).tolist()
+    out["pace_excess_s"] = pace
+    # outages: each planned one against the flown ones it overlaps (in planned arclength)
+    excess: list[float] = []
+    if p.check is not None:
+        spans = []
+        last = track.n - 1
+        for fo in flight.trace.outages:
+            i0 = min(int(np.searchsorted(track.t_s, fo.start_s)), last)
+            i1 = min(int(np.searchsorted(track.t_s, fo.end_s)), last)
+            spans.append((prog[i0], prog[i1], fo.duration_s))
+        for o, d in zip(p.check.outages, p.outage_durations_s(), strict=True):
+            near = [fd for a, b, fd in spans if a <= o.end_m + 20.0 and b >= o.start_m - 20.0]
+            if near:
+                excess.append(max(near) - d)
+    out["outage_excess_s"] = excess
+    return out
+
+
+def _job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
+    airframe, turbulence, sc, flights = args
+    options = with_flight(PlanOptions(), sc, airframe)
+    p = plan(sc, "flyable", options)
+    if len(p.waypoints_m) < 2:
+        return {"airframe": airframe, "turbulence": turbulence, "flights": []}
+    speed = SpeedModel(sc.uav.speed_mps, sc.flight.wind_mps, options.airspeed_hold)
+    rows = []
+    db: dict[str, list[float]] = {m: [] for m in LINK_MODELS}
+    for i in range(flights):
+        f = fly_once(p, sc, sc.seed * 100 + i, airframe)
+        rows.append(measure(f, p, speed))
+        if airframe == "c172x" and turbulence == "moderate":
+            _link_deficit(f, sc, db)
+    return {"airframe": airframe, "turbulence": turbulence, "flights": rows, "db": db}
+
+
+def _link_deficit(f: Flight, sc: Scenario, db: dict[str, list[float]]) -> None:
+    """How far below free space each 3GPP model's best SNR falls near the coverage edge."""
+    from telemetry.link import evaluate
+
+    fs = f.trace
+    edge = (fs.best_snr_db >= fs.min_snr_db) & (fs.best_snr_db <= fs.min_snr_db + 3.0)
+    if not edge.any():
+        return
+    for m in LINK_MODELS:
+        other = evaluate(f.track, sc.with_changes("link", model=m), np.random.default_rng(f.seed))
+        gap = (other.best_snr_db - other.min_snr_db) - (fs.best_snr_db - fs.min_snr_db)
+        db[m].extend(gap[edge].tolist())
+
+
+def _quantiles(x: Iterable[float], qs: tuple[float, ...]) -> dict[str, float]:
+    a = np.asarray(list(x), dtype=np.float64)
+    if len(a) == 0:
+        return {f"q{q:g}": math.nan for q in qs}
+    return {f"q{q:g}": float(np.quantile(a, q / 100.0)) for q in qs}
+
+
+def build_table(results: list[dict[str, Any]], maps: int, flights: int) -> dict[str, Any]:
+    """The calibration table from the jobs' figures."""
+    airframes: dict[str, Any] = {}
+    db: dict[str, list[float]] = {m: [] for m in LINK_MODELS}
+    for r in results:
+        for m, v in r.get("db", {}).items():
+            db[m].extend(v)
+    keys = sorted({(r["airframe"], r["turbulence"]) for r in results})
+    for af, turb in keys:
+        rows = [
+            f
+            for r in results
+            if (r["airframe"], r["turbulence"]) == (af, turb)
+            for f in r["flights"]
+        ]
+        xt = [x for f in rows for x in f["cross_track_m"]]
+        exc = np.asarray([x for f in rows for x in f["outage_excess_s"]], dtype=np.float64)
+        q99 = []
+        for w in WINDOWS_S:
+            vals = [x for f in rows for x in f["pace_excess_s"].get(str(w), [])]
+            q99.append(float(np.quantile(vals, 0.99)) if vals else 0.0)
+        xq = _quantiles(xt, (50, 90, 99, 99.9))
+        entry = {
+            "flights": len(rows),
+            "completed": sum(f["completed"] for f in rows),
+            "passed": sum(f["passed"] for f in rows),
+            "cross_track_m": xq,
+            "margin_m": round(xq["q99.9"], 2) if math.isfinite(xq["q99.9"]) else 15.0,
+            "reserve_s": round(max(0.0, float(np.quantile(exc, 0.99))), 3) if len(exc) else 0.5,
+            "pace_excess_s": {"window_s": list(WINDOWS_S), "q99": [round(x, 3) for x in q99]},
+            "outage_excess_s": {
+                "n": len(exc),
+                "mean": float(exc.mean()) if len(exc) else 0.0,
+                "sd": float(exc.std(ddof=1)) if len(exc) > 1 else 0.25,
+                **_quantiles(exc, (50, 99)),
+            },
+        }
+        airframes.setdefault(af, {"speed_mps": SPEEDS[af], "turbulence": {}})
+        airframes[af]["turbulence"][turb] = entry
+    link = {"free-space": 0.0}
+    for m, v in db.items():
+        link[m] = round(max(0.0, -float(np.quantile(v, 0.05))), 2) if v else 0.0
+    return {
+        "about": (
+            "flyable margins measured by flying; regenerate with python -m tether.calibrate "
+            "(see flightsim/calibration.py for each figure)"
+        ),
+        "conditions": {
+            "maps_per_entry": maps,
+            "flights_per_map": flights,
+            "wind_mps": WIND_MPS,
+            "wind_direction": "random per map",
+            "gnss_sigma_m": GNSS_SIGMA_M,
+            "first_map_seed": CALIBRATION_SEED,
+        },
+        "airframes": airframes,
+        "link_margin_db": link,
+        "link_margin_rule": "5th percentile of (model SNR - free-space SNR) above S_min where "
+        "the free-space SNR is within 3 dB of S_min, c172x tracks, moderate turbulence",
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m tether.calibrate", description=__doc__.split("\n")[0]
+    )
+    ap.add_argument("--maps", type=int, default=8, help="random maps per airframe and level")
+    ap.add_argument("--flights", type=int, default=5, help="seeded flights per map")
+    ap.add_argument("--workers", type=int, default=2, help="processes [default: 2]")
+    ap.add_argument("--airframes", default=",".join(SPEEDS), help="comma-separated")
+    ap.add_argument("--turbulence", default=",".join(TURBULENCE), help="comma-separated")
+    ap.add_argument("--out", default=str(TABLE_PATH), help=f"[default: {TABLE_PATH}]")
+    a = ap.parse_args(argv)
+    jobs = []
+    for af in a.airframes.split(","):
+        for turb in a.turbulence.split(","):
+            for sc in scenarios_for(af, turb, a.maps, CALIBRATION_SEED):
+                jobs.append((af, turb, sc, a.flights))
+    results = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(a.workers) as pool:
+        for i, r in enumerate(pool.map(_job, jobs), 1):
+            results.append(r)
+            print(
+                f"\rcalibrate: {i}/{len(jobs)} maps flown, {time.perf_counter() - t0:.0f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+    print(file=sys.stderr)
+    tab = build_table(results, a.maps, a.flights)
+    tab = json.loads(json.dumps(tab).replace("NaN", "null"))
+    with open(a.out, "w", encoding="utf-8") as fh:
+        json.dump(tab, fh, indent=1, allow_nan=False)
+        fh.write("\n")
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
