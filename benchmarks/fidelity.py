@@ -15,19 +15,28 @@ Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--calm-flight
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
+import os
 import sys
-import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any
 
-from planning import PlanOptions, plan
-from scenarios.model import Scenario
-from tether.calibrate import random_scenario
-from tether.options import with_flight
-from tether.verify import fly_once, wilson_interval
+# benchmarks/planning.py is named like the ``planning`` package: keep this folder off the
+# import path (the pool's workers inherit it) and put the repository root first.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [os.path.dirname(_HERE)] + [
+    p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE
+]
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
+from typing import Any  # noqa: E402
+
+from planning import PlanOptions, plan  # noqa: E402
+from scenarios.model import Scenario  # noqa: E402
+from tether.calibrate import random_scenario  # noqa: E402
+from tether.options import with_flight  # noqa: E402
+from tether.verify import fly_once, wilson_interval  # noqa: E402
 
 METHODS = ("exact", "paper-dp", "flyable")
 AIRFRAMES = {"c172x": 50.0, "quad": 15.0}

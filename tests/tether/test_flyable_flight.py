@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -9,12 +10,18 @@ import sys
 import pytest
 
 from flightsim.airframes import get_airframe
+from flightsim.calibration import margins
 from flightsim.pilots import corner_radius_m
 from planning import PlanOptions, plan
+from planning.checker import Clock, SpeedModel, time_check
+from planning.flyable import FlyableOptions
 from scenarios import library
 from scenarios.errors import PlanningError
-from tether.options import with_corner_radius
+from scenarios.model import Scenario
+from tests.planning.scenario_factory import scenario
+from tether.options import with_corner_radius, with_flight
 from tether.run import RunOptions, run
+from tether.verify import Flight, fly_once, verify, wilson_interval
 
 
 def test_corner_radius_comes_from_the_airframe() -> None:
@@ -93,3 +100,97 @@ def test_cli_flyable_plan() -> None:
         timeout=300,
     )
     assert r.returncode == 2 and "--margin-m" in r.stderr
+
+
+def _corridor(tau_max_s: float) -> Scenario:
+    """Four stations zigzagging along a 4.2 km corridor flown east into a 15 m/s headwind
+    by the c172x at 50 m/s airspeed (35 m/s over the ground), calm otherwise."""
+    stations = [(800.0, 1500.0), (1700.0, 2050.0), (2600.0, 950.0), (3500.0, 1500.0)]
+    s = scenario(
+        stations, (100.0, 1500.0), (4300.0, 1500.0), width=4400, height=3000, tau_max_s=tau_max_s
+    )
+    return s.with_changes("flight", wind_mps=(-15.0, 0.0)).with_changes("uav", airframe="c172x")
+
+
+def test_a_headwind_breaks_the_distance_budget_and_not_the_time_budget() -> None:
+    s = _corridor(16.0)
+    timed = with_flight(PlanOptions(), s)
+    assert timed.airspeed_hold  # the c172x holds its airspeed
+    by_time = plan(s, "flyable", timed)
+    by_distance = plan(s, "flyable", dataclasses.replace(timed, airspeed_hold=False))
+    assert by_time.feasible and by_distance.feasible
+    # the distance budget believes its outages last length / V and keeps them under 16 s ...
+    assert by_distance.longest_outage_s is not None and by_distance.longest_outage_s < 16.0
+    # ... which the time rule, on the same path, says is wrong
+    honest = time_check(
+        by_distance.check,  # type: ignore[arg-type]
+        Clock.along(by_distance.waypoints_m, SpeedModel(50.0, (-15.0, 0.0), airspeed_hold=True)),
+    )
+    assert honest.longest_outage_s > 16.0
+    flown_d = fly_once(by_distance, s, 3, "c172x")
+    flown_t = fly_once(by_time, s, 3, "c172x")
+    assert flown_d.track.status == flown_t.track.status == "completed"
+    assert flown_d.trace.longest_outage_s > 16.0 and not flown_d.verdict.passed
+    assert flown_t.trace.longest_outage_s <= 16.0 and flown_t.verdict.passed
+    # the time budget predicted the flown outage to a second; the distance budget did not
+    assert flown_t.trace.longest_outage_s == pytest.approx(by_time.longest_outage_s, abs=1.0)
+    assert flown_d.trace.longest_outage_s == pytest.approx(honest.longest_outage_s, abs=1.0)
+
+
+def test_verify_counts_are_the_flights_verdicts() -> None:
+    """``--verify 3`` = the run's own flight and the runs of the next two seeds."""
+    s = library.load("paper/map1").with_changes("flight", turbulence="severe", wind_mps=(6.0, 0.0))
+    s = s.with_mission(max_disconnect_s=6.0)
+    opts = RunOptions(method="exact", write_mcap=False, write_rrd=False)
+    runs = [run(dataclasses.replace(s, seed=s.seed + i), opts) for i in range(3)]
+    first = Flight(s.seed, runs[0].track, runs[0].trace, runs[0].verdict, runs[0].summary)  # type: ignore[arg-type]
+    v = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe, first=first)
+    words = [r.summary["verdict"] for r in runs]
+    assert list(v.verdicts) == words and v.seeds == (s.seed, s.seed + 1, s.seed + 2)
+    assert v.passed == words.count("pass") and v.flights == 3
+    assert v.worst_outage_s == max(r.summary["flown_longest_outage_s"] for r in runs)
+    assert v.interval == wilson_interval(v.passed, 3)
+    # without the first flight handed in, verify flies it itself: the same answer
+    again = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe)
+    assert again.verdicts == v.verdicts and again.worst_outage_s == v.worst_outage_s
+
+
+def test_wilson_interval_by_hand() -> None:
+    z2 = 1.959963984540054**2
+    assert wilson_interval(0, 10) == pytest.approx((0.0, z2 / (10 + z2)))
+    assert wilson_interval(10, 10) == pytest.approx((10 / (10 + z2), 1.0))
+    # 7 of 10: centre (0.7 + z2/20) / (1 + z2/10), half-width from the score formula
+    lo, hi = wilson_interval(7, 10)
+    assert (lo, hi) == pytest.approx((0.3968, 0.8922), abs=1e-4)
+
+
+def test_cli_verify_json() -> None:
+    r = subprocess.run(
+        [sys.executable, "-m", "tether.cli", "run", "paper/map2", "--method", "flyable",
+         "--verify", "2", "--json", "--no-rrd", "--telemetry", "inline",
+         "--wind-mps", "4,0", "--turbulence", "light", "--out", "/dev/null/x"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 2 and "--out" in r.stderr  # bad input first, nothing flown
+    r = subprocess.run(
+        [sys.executable, "-m", "tether.cli", "run", "paper/map2", "--method", "flyable",
+         "--verify", "0"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 2 and "--verify" in r.stderr
+
+
+def test_calibration_fills_the_margins() -> None:
+    s = library.load("paper/map2").with_changes("flight", turbulence="moderate")
+    for airframe in ("c172x", "c310", "quad"):
+        m = margins(airframe, "moderate")
+        assert m is not None and m.flights >= 20 and m.margin_m > 0 and m.reserve_s >= 0
+        fl = with_flight(PlanOptions(), s, airframe).flyable
+        assert (fl.margin_m, fl.reserve_s) == (m.margin_m, m.reserve_s)
+        assert fl.source == m.source
+    # what the caller sets stays; the ideal flyer needs no margins
+    mine = with_flight(PlanOptions(flyable=FlyableOptions(margin_m=3.0)), s, "c172x").flyable
+    assert mine.margin_m == 3.0
+    ideal = with_flight(PlanOptions(), s, "ideal")
+    assert not ideal.airspeed_hold and ideal.flyable.margin_m == 0.0
+    assert with_flight(PlanOptions(), s, "quad").flyable.turn_radius_m == 0.0
