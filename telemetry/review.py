@@ -138,7 +138,7 @@ def review_content(content: LogContent) -> Review:
         min_reconnect_s=min_s,
         planned_feasible=bool(plan["feasible"]) if plan else False,
         planned_length_m=planned_len,
-        planned_longest_outage_s=None if planned_out is None else float(planned_out) / speed,
+        planned_longest_outage_s=_planned_longest_s(plan, planned_out, speed),
         flight_status=meta.get("flight_status", "unknown"),
         flight_reason=meta.get("flight_reason", ""),
         plan_reason=str(plan.get("reason", "")) if plan else "no /plan message",
@@ -230,3 +230,11 @@ def _meta_float(meta: dict[str, str], key: str) -> float:
         return float(meta[key])
     except (KeyError, ValueError):
         return 0.0
+
+
+def _planned_longest_s(plan: dict[str, Any] | None, longest_m: Any, speed: float) -> float | None:
+    """The plan's longest outage in seconds: as it timed it (wind, what ``V`` is), or, from
+    a log written before plans carried seconds, its length at ``V``."""
+    if plan and plan.get("longest_outage_s") is not None:
+        return float(plan["longest_outage_s"])
+    return None if longest_m is None else float(longest_m) / speed
