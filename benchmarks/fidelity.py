@@ -4,13 +4,16 @@ Random maps of the benchmark's own (``tether.calibrate.random_scenario`` from se
 calibration's maps start at 10000), each flown by the c172x (50 m/s) and the quad (15 m/s),
 the limit a random 1.2-2x above the map's smallest feasible one. Every method plans each map
 once and the plan is flown with 30 seeds (``tether run --seed``'s flights), in a 5 m/s wind
-in a random direction with moderate turbulence and 1.5 m GNSS noise (``disturbed``), and
-with 5 seeds in calm air (``calm``: no wind, no turbulence, the same GNSS). Per condition,
+in a random direction with moderate turbulence and 1.5 m GNSS noise (``disturbed``; the
+baselines ``exact`` and ``paper-dp`` with ``--baseline-flights``, 10 by default, to keep
+the run short: their rates are far from 99% and need fewer flights to show it), and with 3
+seeds in calm air (``calm``: no wind, no turbulence, the same GNSS). Per condition,
 airframe and method it prints the flown pass rate (with its 95% Wilson interval), the plans
 returned, and the length over ``exact``'s on the maps where both returned one.
 
-Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--calm-flights 5]
-[--workers 2] [--json FILE]``; progress on stderr. About 25 minutes on 2 cores.
+Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--baseline-flights 10]
+[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 40 minutes on
+2 cores (a flight costs about 2 s of CPU: 4 km at 15-50 m/s).
 """
 
 from __future__ import annotations
@@ -178,7 +181,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--maps", type=int, default=20)
     ap.add_argument("--flights", type=int, default=30)
-    ap.add_argument("--calm-flights", type=int, default=5)
+    ap.add_argument("--baseline-flights", type=int, default=10, help="exact, paper-dp")
+    ap.add_argument("--calm-flights", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", metavar="FILE", help="also write every row")
     a = ap.parse_args()
@@ -186,11 +190,12 @@ def main() -> int:
     for condition, flights in (("disturbed", a.flights), ("calm", a.calm_flights)):
         if flights <= 0:
             continue
+        base = a.baseline_flights if condition == "disturbed" else flights
         for airframe in AIRFRAMES:
             for sc in maps(a.maps, airframe, condition == "calm"):
-                jobs += [(condition, m, sc, flights) for m in METHODS]
-    # the longest first (paper-dp on the quad's fine grid, disturbed flights), for balance
-    jobs.sort(key=lambda j: (j[0] != "disturbed", j[1] != "paper-dp"))
+                jobs += [(condition, m, sc, flights if m == "flyable" else base) for m in METHODS]
+    # the longest first (the most flights, the quad's), for balance
+    jobs.sort(key=lambda j: (-j[3], j[2].uav.airframe != "quad"))
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.workers) as pool:

@@ -9,7 +9,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.checker import PathCheck, TimedCheck
+from planning.checker import (
+    Clock,
+    OutageRun,
+    PathCheck,
+    SpeedModel,
+    Stretch,
+    TimedCheck,
+    time_check,
+)
+from scenarios.coverage import MERGE_TOL_M
+from scenarios.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -91,7 +101,130 @@ class Plan:
         }
         if self.min_feasible_disconnect_s is not None:
             out["min_feasible_disconnect_s"] = self.min_feasible_disconnect_s
+        if self.check is not None and not self.check.inside_area:
+            out["inside_area"] = False  # written only when false: older plans stay the same
         return out
+
+    @classmethod
+    def from_json(cls, obj: object, where: str = "plan") -> Plan:
+        """Read :meth:`to_json`'s object back (``plan.json``, a log's ``/plan``).
+
+        The check is rebuilt from the outage runs: the connected stretches are the gaps
+        between them, and a stretch shorter than :data:`~scenarios.coverage.GRAZE_M` is a
+        grazing contact, as the checker has it. ``stats`` come back as JSON gave them (a
+        non-finite figure was written as ``null``). Raises :class:`InputError` naming the key
+        when one is missing or of the wrong type.
+        """
+        if not isinstance(obj, Mapping):
+            raise InputError(f"{where}: expected an object, got {type(obj).__name__}")
+        d = obj
+
+        def get(key: str, kinds: type | tuple[type, ...], optional: bool = False) -> Any:
+            if key not in d:
+                raise InputError(f"{where}: {key}: missing")
+            v = d[key]
+            if v is None and optional:
+                return None
+            if isinstance(v, bool) and bool not in (
+                kinds if isinstance(kinds, tuple) else (kinds,)
+            ):
+                raise InputError(f"{where}: {key}: expected a number, got {v!r}")
+            if not isinstance(v, kinds):
+                raise InputError(f"{where}: {key}: wrong type ({type(v).__name__})")
+            return v
+
+        num = (int, float)
+        pts = get("waypoints_m", list)
+        try:
+            wp = np.array(pts, dtype=np.float64).reshape(-1, 2)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: waypoints_m: expected a list of [x, y] pairs") from None
+        if not np.all(np.isfinite(wp)):
+            raise InputError(f"{where}: waypoints_m: non-finite coordinate")
+        length = get("length_m", num, optional=True)
+        check = None
+        if length is not None and len(wp) >= 1:
+            runs = []
+            for i, o in enumerate(get("outages", list)):
+                if not isinstance(o, Mapping) or not all(
+                    isinstance(o.get(k), num) and not isinstance(o.get(k), bool)
+                    for k in ("start_m", "length_m")
+                ):
+                    raise InputError(f"{where}: outages[{i}]: expected start_m and length_m")
+                runs.append((float(o["start_m"]), float(o["length_m"])))
+            graze = tuple(float(g) for g in d.get("grazing_m", []) if isinstance(g, int | float))
+            check = _check_from_runs(float(length), runs, bool(d.get("inside_area", True)), graze)
+        mfd = d.get("min_feasible_disconnect_s")
+        stats = get("stats", dict) if "stats" in d else {}
+        # the time rule (plans from before it: V over the ground, no wind)
+        wind = d.get("wind_mps", [0.0, 0.0])
+        if not (
+            isinstance(wind, list)
+            and len(wind) == 2
+            and all(isinstance(w, int | float) and not isinstance(w, bool) for w in wind)
+        ):
+            raise InputError(f"{where}: wind_mps: expected [east, north] in m/s")
+        speed_is = d.get("speed_is", "ground speed")
+        if speed_is not in ("airspeed", "ground speed"):
+            raise InputError(f"{where}: speed_is: expected 'airspeed' or 'ground speed'")
+        speed = float(get("speed_mps", num))
+        rule = SpeedModel(speed, (float(wind[0]), float(wind[1])), speed_is == "airspeed")
+        timing = None
+        if check is not None and len(wp) >= 1:
+            timing = time_check(check, Clock.along(wp, rule))
+        return cls(
+            scenario=get("scenario", str),
+            method=get("method", str),
+            feasible=get("feasible", bool),
+            waypoints_m=wp if check is not None else np.zeros((0, 2)),
+            check=check,
+            max_disconnect_s=float(get("max_disconnect_s", num)),
+            min_reconnect_s=float(get("min_reconnect_s", num)),
+            speed_mps=speed,
+            plan_time_s=float(get("plan_time_s", num)),
+            min_feasible_disconnect_s=None
+            if mfd is None
+            else float(get("min_feasible_disconnect_s", num)),
+            reason=get("reason", str),
+            stats=dict(stats),
+            timing=timing,
+            wind_mps=rule.wind_mps,
+            airspeed_hold=rule.airspeed_hold,
+        )
+
+
+def _check_from_runs(
+    length_m: float,
+    runs: list[tuple[float, float]],
+    inside_area: bool,
+    grazing_m: tuple[float, ...] = (),
+) -> PathCheck:
+    """The :class:`PathCheck` whose outage runs are ``runs`` (``(start_m, length_m)``, in
+    order) on a path of ``length_m``, built as :func:`planning.checker.check_path` builds it:
+    the covered intervals are the gaps between the runs (one between every two runs, if only
+    a touch), and a run that reaches the finish is the last one, unless a grazing contact
+    (``grazing_m``, positions) touches coverage right at its end."""
+    end = sum(runs[-1]) if runs else 0.0
+    touch = any(abs(g - end) <= MERGE_TOL_M for g in grazing_m)
+    tail = bool(runs) and end >= length_m - MERGE_TOL_M and not touch
+    ends = [0.0] + [a + n for a, n in runs]
+    starts = [a for a, _ in runs] + [length_m]
+    covered = [
+        (ends[i], starts[i])
+        for i in range(len(starts))
+        if not (i == 0 and runs and runs[0][0] <= 0.0) and not (i == len(runs) and tail)
+    ]
+    outages = [
+        OutageRun(a, n, at_start=a == 0.0, at_finish=tail and k == len(runs) - 1)
+        for k, (a, n) in enumerate(runs)
+    ]
+    connected = []
+    seen = 0
+    for a, b in covered:
+        while seen < len(runs) and runs[seen][0] < a + MERGE_TOL_M:
+            seen += 1
+        connected.append(Stretch(a, b - a, seen > 0, b >= length_m - MERGE_TOL_M))
+    return PathCheck(length_m, tuple(outages), tuple(connected), inside_area)
 
 
 def _finite(v: Any) -> Any:

@@ -19,6 +19,7 @@ from planning.records import Plan
 from scenarios.model import Scenario
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import FlightEnd, TelemetrySetup
+from telemetry.summary import Summary
 
 #: z for a two-sided 95% interval
 Z95 = 1.959963984540054
@@ -32,7 +33,7 @@ class Flight:
     track: FlownTrack
     trace: LinkTrace
     verdict: Verdict
-    summary: dict[str, Any]
+    summary: Summary
 
 
 @dataclass(frozen=True)

@@ -48,13 +48,13 @@ def test_optimum_fails_in_flight_and_flyable_passes() -> None:
     flyable = run(s, RunOptions(method="flyable", write_mcap=False, write_rrd=False))
     assert optimum.plan.feasible and flyable.plan.feasible
     # the optimum touches gbs-8 for a few tens of metres; the Cessna misses it
-    assert optimum.summary["verdict"] == "fail"
-    assert optimum.summary["flown_longest_outage_s"] > s.mission.max_disconnect_s
-    assert flyable.summary["verdict"] == "pass"
-    assert flyable.summary["flown_longest_outage_s"] <= s.mission.max_disconnect_s
+    assert optimum.summary.verdict == "fail"
+    assert optimum.summary.flown_longest_outage_s > s.mission.max_disconnect_s
+    assert flyable.summary.verdict == "pass"
+    assert flyable.summary.flown_longest_outage_s <= s.mission.max_disconnect_s
     # and what was planned is what was flown, within a second
-    assert flyable.summary["flown_longest_outage_s"] == pytest.approx(
-        flyable.summary["planned_longest_outage_s"], abs=1.0
+    assert flyable.summary.flown_longest_outage_s == pytest.approx(
+        flyable.summary.planned_longest_outage_s, abs=1.0
     )
     # the price of robustness: a longer path than the optimum, by little
     assert optimum.plan.length_m < flyable.plan.length_m < 1.05 * optimum.plan.length_m
@@ -145,10 +145,10 @@ def test_verify_counts_are_the_flights_verdicts() -> None:
     runs = [run(dataclasses.replace(s, seed=s.seed + i), opts) for i in range(3)]
     first = Flight(s.seed, runs[0].track, runs[0].trace, runs[0].verdict, runs[0].summary)  # type: ignore[arg-type]
     v = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe, first=first)
-    words = [r.summary["verdict"] for r in runs]
+    words = [r.summary.verdict for r in runs]
     assert list(v.verdicts) == words and v.seeds == (s.seed, s.seed + 1, s.seed + 2)
     assert v.passed == words.count("pass") and v.flights == 3
-    assert v.worst_outage_s == max(r.summary["flown_longest_outage_s"] for r in runs)
+    assert v.worst_outage_s == max(r.summary.flown_longest_outage_s for r in runs)
     assert v.interval == wilson_interval(v.passed, 3)
     # without the first flight handed in, verify flies it itself: the same answer
     again = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe)

@@ -12,6 +12,7 @@ from tether import exits
 from tether.commands._common import (
     add_flight_options,
     add_scenario_argument,
+    int_at_least,
     load_scenario,
     print_json,
     table,
@@ -56,7 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--verify",
-        type=_flights,
+        type=int_at_least(1, " flight"),
         metavar="N",
         help="also fly the plan with seeds SEED..SEED+N-1 (the first is this run's flight) "
         "and report the pass rate, its 95%% Wilson interval and the worst flown outage",
@@ -65,16 +66,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         f"exit status: 0 pass, {exits.INFEASIBLE} the plan is infeasible (nothing flown), "
         f"{exits.FAILED} the flight broke the outage rules or did not complete, 2 bad input"
     )
-
-
-def _flights(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1 flight, got {v}")
-    return v
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -106,12 +97,12 @@ def run(args: argparse.Namespace) -> int:
     result = run_job(scenario, options_from_args(args, out))
     checked = verify_run(result, args.verify) if args.verify and result.flown else None
     if args.json:
-        print_json(result.summary | ({"verify": checked.to_json()} if checked else {}))
+        print_json(result.summary.to_json() | ({"verify": checked.to_json()} if checked else {}))
     else:
         print(human(result) + (f"\n{checked.line()}" if checked else ""))
     if not result.flown:
         return exits.INFEASIBLE
-    return 0 if result.summary["verdict"] == "pass" else exits.FAILED
+    return 0 if result.summary.passed else exits.FAILED
 
 
 def verify_run(result: RunResult, n: int) -> Verification:
@@ -127,7 +118,7 @@ def human(r: RunResult) -> str:
         ("scenario", f"{r.scenario.name} ({r.scenario.source})"),
         ("method", r.plan.method),
         ("airframe", r.airframe),
-        ("link model", str(s.get("link_model"))),
+        ("link model", s.link_model),
         (
             "outage limit",
             f"{r.plan.max_disconnect_s:g} s"
@@ -139,14 +130,14 @@ def human(r: RunResult) -> str:
         ),
     ]
     if r.flown:
-        reason = f" ({s['flight_reason']})" if s.get("flight_reason") else ""
-        rows.append(("flight", f"{s['flight_status']}, {s['duration_s']:.1f} s{reason}"))
+        reason = f" ({s.flight_reason})" if s.flight_reason else ""
+        rows.append(("flight", f"{s.flight_status}, {s.duration_s:.1f} s{reason}"))
     if not r.flown:
         parts = [table(rows), "", f"nothing flown: {r.plan.reason or 'the plan has no path'}"]
         parts += [f"wrote {p}" for p in r.files.values()]
         return "\n".join(parts)
     parts = [table(rows), "", planned_vs_flown(s)]
-    if s.get("outages"):
+    if s.outages:
         parts += ["", "flown outages:", outage_rows(s)]
     parts += ["", verdict_line(s)]
     if r.files:
