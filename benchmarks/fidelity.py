@@ -12,8 +12,8 @@ airframe and method it prints the flown pass rate (with its 95% Wilson interval)
 returned, and the length over ``exact``'s on the maps where both returned one.
 
 Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--baseline-flights 10]
-[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 40 minutes on
-2 cores (a flight costs about 2 s of CPU: 4 km at 15-50 m/s).
+[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 30 minutes on
+2 cores (1784 s measured; a flight costs about 1.5 s of CPU: 4 km at 15-50 m/s).
 """
 
 from __future__ import annotations
