@@ -173,25 +173,19 @@ def compare_writers(run: Flown, repeat: int, folder: Path) -> dict[str, float]:
     from mcap.writer import CompressionType, Writer
 
     from telemetry.mcap_log import write_log
-    from telemetry.messages import run_messages, to_json
+    from telemetry.messages import epoch_ns, run_messages
     from telemetry.stream import fix_every, run_metadata
 
     sc, p, track, trace = run
     arrays = with_geodetic(sc.area, track.block(0))
-    msgs = [
-        (t, topic, m if isinstance(m, bytes) else to_json(m))
-        for t, topic, m in run_messages(sc, p.to_json(), arrays, trace, None, fix_every(sc))
-    ]
-    meta = run_metadata(sc, p, track.airframe)
+    epoch = epoch_ns(sc.mission.start_time)
+    msgs = list(run_messages(sc, p.to_json(), arrays, trace, None, fix_every(sc), epoch))
+    # the mcap package takes bytes: the SDK's messages encoded (protobuf) up front
+    encoded = [(t, topic, m if isinstance(m, bytes) else m.encode()) for t, topic, m in msgs]
+    meta = run_metadata(sc, p, track.airframe, trace.station_names)
 
     def sdk() -> None:
-        write_log(
-            folder / "sdk.mcap",
-            msgs,
-            scenario_text=sc.text,
-            metadata=meta,
-            station_names=trace.station_names,
-        )
+        write_log(folder / "sdk.mcap", msgs, scenario_text=sc.text, metadata=meta)
 
     def python() -> None:  # the same records, chunks closed every simulated second
         with (folder / "py.mcap").open("wb") as f:
@@ -202,7 +196,7 @@ def compare_writers(run: Flown, repeat: int, folder: Path) -> dict[str, float]:
             ids: dict[str, int] = {}
             seq: dict[str, int] = {}
             window = -1
-            for t, topic, data in msgs:
+            for t, topic, data in encoded:
                 if topic not in ids:
                     sid = w.register_schema(topic, "jsonschema", b"{}")
                     ids[topic] = w.register_channel(topic, "json", sid)
@@ -319,6 +313,10 @@ def main(argv: list[str] | None = None) -> int:
         f"MCAP writer, {CASES[1][0]} ({int(writers['messages'])} messages, prebuilt): "
         f"Foxglove SDK {writers['sdk']:.2f} us/message, mcap package {writers['python']:.2f} "
         f"us/message ({writers['python'] / writers['sdk']:.1f}x)"
+    )
+    print(
+        "MCAP/min of the previous log format (all JSON, no /tf, /flight/state, /events, /map; "
+        "the flown path in pieces): 240-290 kB on these cases"
     )
     print(
         "one-time costs per process (not in the overhead): "

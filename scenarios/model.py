@@ -118,12 +118,36 @@ class Uav:
     airframe: str = _field("c172x", non_empty)
 
 
+#: The mission epoch when a scenario gives none: fixed, so that runs stay reproducible.
+DEFAULT_START_TIME = "2025-06-01T09:00:00Z"
+
+
+def rfc3339_utc(v: Any) -> str | None:
+    """A UTC time in RFC 3339 (``2025-06-01T09:00:00Z``, or ``+00:00``), between 1970 and
+    9999."""
+    import datetime as dt
+    import re
+
+    problem = f"must be an RFC 3339 UTC time such as {DEFAULT_START_TIME!r}, got {v!r:.60}"
+    pattern = r"\d{4}-\d{2}-\d{2}[Tt ]\d{2}:\d{2}:\d{2}(\.\d{1,9})?([Zz]|[+-]00:00)"
+    if not re.fullmatch(pattern, v):
+        return problem
+    try:
+        t = dt.datetime.fromisoformat(re.sub(r"(\.\d{6})\d+", r"\1", v.replace("z", "Z")))
+    except ValueError:
+        return problem
+    return None if t.year >= 1970 else problem
+
+
 @dataclass(frozen=True)
 class Mission:
     start_m: tuple[float, float] = _field()
     finish_m: tuple[float, float] = _field()
     max_disconnect_s: float = _field(check=non_negative, doc="tau_max")
     min_reconnect_s: float = _field(0.0, non_negative, doc="tau_min (paper eq. 7)")
+    start_time: str = _field(
+        DEFAULT_START_TIME, rfc3339_utc, doc="mission epoch, RFC 3339 UTC: the logs' clock"
+    )
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,10 @@ the result when it has one. Nothing here prints.
 
 from __future__ import annotations
 
+import dataclasses
 import json
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,8 +22,10 @@ from flightsim.track import TrackBlock
 from planning.records import Plan
 from scenarios.errors import InputError, TetherError
 from scenarios.model import HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S, Scenario, load_text
+from telemetry.geo import geodetic
 from telemetry.link import measure_samples
 from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_log
+from telemetry.messages import plan_json_from_message, summary_json_from_message
 from telemetry.records import LinkTrace, Verdict
 from telemetry.summary import Summary, planned_outages, summarise
 from telemetry.verdict import judge, judge_plan
@@ -44,6 +48,8 @@ class ReviewReport:
     recomputed: Summary
     logged_summary: Summary | None
     disagreements: tuple[str, ...]
+    skipped: dict[str, int] = field(default_factory=dict)
+    incomplete: str = ""
 
     @property
     def agrees_with_logged_summary(self) -> bool | None:
@@ -61,6 +67,8 @@ class ReviewReport:
             else self.logged_summary.to_json(),
             "agrees_with_logged_summary": self.agrees_with_logged_summary,
             "disagreements": list(self.disagreements),
+            "skipped": dict(self.skipped),
+            "incomplete": self.incomplete,
         }
 
     @classmethod
@@ -79,6 +87,8 @@ class ReviewReport:
                 if logged is None
                 else Summary.from_json(logged, f"{where}: logged_summary"),
                 disagreements=tuple(str(x) for x in obj["disagreements"]),
+                skipped={str(k): int(v) for k, v in dict(obj.get("skipped", {})).items()},
+                incomplete=str(obj.get("incomplete", "")),
             )
         except KeyError as exc:
             raise InputError(f"{where}: {exc.args[0]}: missing") from None
@@ -103,10 +113,14 @@ class Review:
     summary: Summary
     logged_summary: Summary | None
     disagreements: tuple[str, ...]
+    skipped: dict[str, int] = field(default_factory=dict)
+    incomplete: str = ""
 
     @property
     def complete(self) -> bool:
-        return not self.truncated
+        """The review saw the whole flight (else :attr:`incomplete` says why, and the
+        recomputed verdict is a fail)."""
+        return not self.incomplete
 
     def report(self) -> ReviewReport:
         return ReviewReport(
@@ -117,6 +131,8 @@ class Review:
             self.summary,
             self.logged_summary,
             self.disagreements,
+            self.skipped,
+            self.incomplete,
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -127,53 +143,160 @@ def review_log(path: str | Path) -> Review:
     """Read and re-measure the log at ``path``.
 
     Raises :class:`~scenarios.errors.InputError` (one line naming the file) when the file is
-    missing, not MCAP, or holds no link samples.
+    missing, not MCAP, or holds no usable link samples.
     """
-    content = read_log(path)
-    return review_content(content)
+    return review_content(read_log(path, REVIEW_TOPICS))
+
+
+#: The topics a review reads (the rest of a log is skipped unread).
+REVIEW_TOPICS = ("/link/snr", "/uav/pose", "/uav/fix", "/plan", "/summary")
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _pose_xyz(msg: Any) -> tuple[float, float, float] | None:
+    """The position of a ``/uav/pose`` message: ``foxglove.PoseInFrame`` as protobuf (this
+    version's logs) or as JSON (older ones); ``None`` when it is not one."""
+    if isinstance(msg, dict):
+        pose = msg.get("pose")
+        pos = pose.get("position") if isinstance(pose, dict) else None
+        if not isinstance(pos, dict):
+            return None
+        xyz = tuple(pos.get(k) for k in "xyz")
+    elif _proto_type(msg) == "foxglove.PoseInFrame" and msg.HasField("pose"):
+        p = msg.pose.position
+        xyz = (p.x, p.y, p.z)
+    else:
+        return None
+    return xyz if all(_finite(v) for v in xyz) else None  # type: ignore[return-value]
+
+
+def _fix_lla(msg: Any) -> tuple[float, float, float] | None:
+    if isinstance(msg, dict):
+        lla = tuple(msg.get(k) for k in ("latitude", "longitude", "altitude"))
+    elif _proto_type(msg) == "foxglove.LocationFix":
+        lla = (msg.latitude, msg.longitude, msg.altitude)
+    else:
+        return None
+    return lla if all(_finite(v) for v in lla) else None  # type: ignore[return-value]
+
+
+def _proto_type(msg: Any) -> str:
+    descriptor = getattr(msg, "DESCRIPTOR", None)
+    return str(getattr(descriptor, "full_name", ""))
+
+
+def _snr_row(msg: Any, k: int | None) -> tuple[list[float], float] | None:
+    """``(snr_db, min_snr_db)`` of a ``/link/snr`` message with ``k`` stations (any number
+    when ``None``); ``None`` when it is not one."""
+    if not isinstance(msg, dict):
+        return None
+    snr, smin = msg.get("snr_db"), msg.get("min_snr_db")
+    if not isinstance(snr, list) or not _finite(smin) or (k is not None and len(snr) != k):
+        return None
+    if not all(_finite(v) for v in snr):
+        return None
+    return [float(v) for v in snr], float(smin)  # type: ignore[arg-type]
+
+
+class _Skipped:
+    """Messages read but not usable, counted by topic."""
+
+    def __init__(self, undecodable: dict[str, int]) -> None:
+        self.counts = dict(undecodable)
+
+    def add(self, topic: str, n: int = 1) -> None:
+        if n:
+            self.counts[topic] = self.counts.get(topic, 0) + n
 
 
 def review_content(content: LogContent) -> Review:
+    """Re-measure a log read with :func:`~telemetry.mcap_log.read_log`. Every message is
+    checked as it is used: one of the wrong shape (another application's ``/uav/pose``, a
+    ragged or non-numeric ``snr_db``, a ``/plan`` that is not a plan ...) is skipped and
+    counted in :attr:`Review.skipped`. A review that recovered less than the whole flight
+    (a cut log, skipped samples, less than the logged summary's duration) fails as
+    incomplete, whatever the outages it saw."""
     p = content.path
-    snr_msgs = content.messages.get("/link/snr", [])
-    pose_msgs = content.messages.get("/uav/pose", [])
-    if not snr_msgs or not pose_msgs:
-        how = " (the log was cut before any)" if content.truncated else ""
-        raise InputError(f"{p}: no /link/snr and /uav/pose samples: not a Tether run log{how}")
-    scenario = _scenario(content)
-    plan_msg = content.messages["/plan"][0][1] if content.messages.get("/plan") else None
-    plan = None if plan_msg is None else Plan.from_json(plan_msg, f"{p}: /plan")
-    # the run's facts, then how its flight ended (written last: absent from a log cut short)
+    skipped = _Skipped({})  # what did not decode is in its place in content.messages
     meta = content.metadata.get(RUN_METADATA, {}) | content.metadata.get(FLIGHT_METADATA, {})
+    epoch = _meta_int(meta, "epoch_ns")
+    scenario = _scenario(content)
+    names_hint = _names_hint(content, meta, scenario)
 
-    snr_t = np.array([t for t, _ in snr_msgs], dtype=np.int64)
-    pose_t = np.array([t for t, _ in pose_msgs], dtype=np.int64)
-    fix_msgs = content.messages.get("/uav/fix", [])
-    fix_t = np.array([t for t, _ in fix_msgs], dtype=np.int64)
-    times, i_snr, i_pose = np.intersect1d(snr_t, pose_t, assume_unique=False, return_indices=True)
+    # the link samples: the station count is the names' (or the first good message's)
+    k = None if names_hint is None else len(names_hint)
+    snr_rows: dict[int, tuple[list[float], float]] = {}
+    bad_times: set[int] = set()  # of the samples skipped: their partner is not counted again
+    for t, msg in content.messages.get("/link/snr", []):
+        row = _snr_row(msg, k)
+        if row is None or t in snr_rows:
+            skipped.add("/link/snr")
+            bad_times.add(t)
+            continue
+        k = len(row[0])
+        snr_rows[t] = row
+    poses: dict[int, tuple[float, float, float]] = {}
+    for t, msg in content.messages.get("/uav/pose", []):
+        xyz = _pose_xyz(msg)
+        if xyz is None or t in poses:
+            skipped.add("/uav/pose")
+            bad_times.add(t)
+            continue
+        poses[t] = xyz
+    times = np.array(sorted(set(snr_rows) & set(poses)), dtype=np.int64)
+    # a sample with no partner at its time (unless the partner was skipped: counted once)
+    skipped.add("/link/snr", len(set(snr_rows) - set(poses) - bad_times))
+    skipped.add("/uav/pose", len(set(poses) - set(snr_rows) - bad_times))
     if not len(times):
-        raise InputError(f"{p}: /link/snr and /uav/pose share no sample times")
-    snr = np.array([snr_msgs[i][1]["snr_db"] for i in i_snr], dtype=np.float64)
-    names = _names(content, scenario, snr.shape[1] if snr.ndim == 2 else 0)
-    snr = snr.reshape(len(times), len(names))
-    min_snr = float(snr_msgs[0][1]["min_snr_db"])
-    pos = np.array(
-        [[pose_msgs[i][1]["pose"]["position"][k] for k in "xyz"] for i in i_pose], dtype=np.float64
-    )
-    t_s = times.astype(np.float64) / 1e9
+        how = " (the log was cut before any)" if content.truncated else ""
+        bad = f"; {_skip_text(skipped.counts)} skipped" if skipped.counts else ""
+        raise InputError(
+            f"{p}: no usable /link/snr and /uav/pose samples at the same times: "
+            f"not a Tether run log{how}{bad}"
+        )
+    mins = {snr_rows[t][1] for t in times.tolist()}
+    min_snr = snr_rows[int(times[0])][1]
+    if len(mins) > 1:  # S_min is the run's: messages disagreeing with the first are bad
+        bad_t = [t for t in times.tolist() if snr_rows[t][1] != min_snr]
+        skipped.add("/link/snr", len(bad_t))
+        times = np.setdiff1d(times, np.array(bad_t, dtype=np.int64))
+    snr = np.array([snr_rows[t][0] for t in times.tolist()], dtype=np.float64)
+    snr = snr.reshape(len(times), k or 0)
+    names = names_hint if names_hint is not None and len(names_hint) == snr.shape[1] else None
+    names = names or tuple(f"GBS{i + 1}" for i in range(snr.shape[1]))
+    pos = np.array([poses[t] for t in times.tolist()], dtype=np.float64)
+    t_s = (times - epoch).astype(np.float64) / 1e9
+
     lat = np.full(len(times), np.nan)
     lon = np.full(len(times), np.nan)
     alt = np.full(len(times), np.nan)
-    if len(fix_t):
-        _, j_t, j_fix = np.intersect1d(times, fix_t, return_indices=True)
-        lat[j_t] = [fix_msgs[j][1]["latitude"] for j in j_fix]
-        lon[j_t] = [fix_msgs[j][1]["longitude"] for j in j_fix]
-        alt[j_t] = [fix_msgs[j][1]["altitude"] for j in j_fix]
+    index = {t: i for i, t in enumerate(times.tolist())}
+    for t, msg in content.messages.get("/uav/fix", []):
+        lla = _fix_lla(msg)
+        if lla is None:
+            skipped.add("/uav/fix")
+        elif t in index:
+            lat[index[t]], lon[index[t]], alt[index[t]] = lla
     if scenario is not None and not np.all(np.isfinite(lat)):
-        from telemetry.geo import geodetic
-
         lat, lon, alt = geodetic(scenario.area, pos)
     track = TrackBlock(0, t_s, pos, lat, lon, alt, np.zeros_like(pos), np.zeros_like(pos))
+
+    plan = None
+    for _, msg in content.messages.get("/plan", [])[:1]:
+        try:
+            plan = Plan.from_json(plan_json_from_message(msg), f"{p}: /plan")
+        except InputError:
+            skipped.add("/plan")
+    skipped.add("/plan", max(0, len(content.messages.get("/plan", [])) - 1))
+    logged = None
+    for _, msg in content.messages.get("/summary", [])[-1:]:
+        try:
+            logged = Summary.from_json(summary_json_from_message(msg), f"{p}: /summary")
+        except InputError:
+            skipped.add("/summary")
 
     model = meta.get("link_model", "logged")
     rule = (
@@ -195,7 +318,7 @@ def review_content(content: LogContent) -> Review:
             planned_longest_outage_s=None,
             flight_status=status,
             flight_reason=reason,
-            plan_reason="no /plan message",
+            plan_reason="no readable /plan message",
         )
     recomputed = summarise(
         verdict,
@@ -203,12 +326,17 @@ def review_content(content: LogContent) -> Review:
         scenario=meta.get("scenario", scenario.name if scenario else ""),
         method=meta.get("method", plan.method if plan else ""),
         airframe=meta.get("airframe", ""),
-        seed=int(meta.get("seed", scenario.seed if scenario else 0)),
+        seed=_meta_int(meta, "seed", scenario.seed if scenario else 0),
         planned=() if plan is None else planned_outages(plan),
     )
-    logged = None
-    if content.messages.get("/summary"):
-        logged = Summary.from_json(content.messages["/summary"][-1][1], f"{p}: /summary")
+    missing = _missing(content, skipped.counts, recomputed, logged)
+    if missing:
+        recomputed = dataclasses.replace(
+            recomputed,
+            verdict="fail",
+            reason=f"incomplete: {missing}; recovered t = {t_s[0]:.1f}-{t_s[-1]:.1f} s "
+            f"({len(times)} samples): {recomputed.verdict} on that part ({recomputed.reason})",
+        )
     return Review(
         path=p,
         messages_recovered=content.message_count,
@@ -223,7 +351,34 @@ def review_content(content: LogContent) -> Review:
         summary=recomputed,
         logged_summary=logged,
         disagreements=tuple(compare(recomputed, logged)) if logged is not None else (),
+        skipped=dict(sorted(skipped.counts.items())),
+        incomplete=missing,
     )
+
+
+def _skip_text(counts: dict[str, int]) -> str:
+    return ", ".join(f"{n} on {topic}" for topic, n in sorted(counts.items()))
+
+
+def _missing(
+    content: LogContent, skipped: dict[str, int], recomputed: Summary, logged: Summary | None
+) -> str:
+    """Why the review saw less than the whole flight (empty when it saw all of it)."""
+    why = []
+    if content.truncated:
+        why.append(f"the log is cut ({content.problem or 'no footer'})")
+    samples = {k: v for k, v in skipped.items() if k in ("/link/snr", "/uav/pose")}
+    if samples:
+        why.append(f"samples skipped ({_skip_text(samples)})")
+    if logged is not None and recomputed.duration_s < logged.duration_s - AGREE_TOL_S:
+        why.append(
+            f"the samples cover {recomputed.duration_s:.2f} s of the "
+            f"{logged.duration_s:.2f} s the log's /summary gives"
+        )
+    if FLIGHT_METADATA not in content.metadata and not content.truncated:
+        # a whole file without the record written last: its writer never finished the flight
+        why.append(f"no {FLIGHT_METADATA} record (the flight's end is unknown)")
+    return "; ".join(why)
 
 
 def compare(recomputed: Summary, logged: Summary) -> list[str]:
@@ -257,18 +412,32 @@ def _scenario(content: LogContent) -> Scenario | None:
         return None
 
 
-def _names(content: LogContent, scenario: Scenario | None, k: int) -> tuple[str, ...]:
-    raw = content.channel_metadata.get("/link/snr", {}).get("stations")
-    if raw:
-        try:
-            names = json.loads(raw)
-            if isinstance(names, list) and len(names) == k:
+def _names_hint(
+    content: LogContent, meta: dict[str, str], scenario: Scenario | None
+) -> tuple[str, ...] | None:
+    """The station names: the run's metadata (this version), the ``/link/snr`` channel's
+    metadata (older logs), else the scenario's stations."""
+    for raw in (
+        meta.get("stations"),
+        content.channel_metadata.get("/link/snr", {}).get("stations"),
+    ):
+        if raw:
+            try:
+                names = json.loads(raw)
+            except json.JSONDecodeError:
+                continue
+            if isinstance(names, list):
                 return tuple(str(n) for n in names)
-        except json.JSONDecodeError:
-            pass
-    if scenario is not None and len(scenario.stations) == k:
+    if scenario is not None:
         return tuple(s.name or f"GBS{i + 1}" for i, s in enumerate(scenario.stations))
-    return tuple(f"GBS{i + 1}" for i in range(k))
+    return None
+
+
+def _meta_int(meta: dict[str, str], key: str, default: int = 0) -> int:
+    try:
+        return int(meta[key])
+    except (KeyError, ValueError):
+        return default
 
 
 def _meta_float(meta: dict[str, str], key: str) -> float:

@@ -1,9 +1,17 @@
-"""JSON schemas of the log's channels (encoding ``jsonschema``, messages ``json``).
+"""JSON schemas of the log's project channels (encoding ``jsonschema``, messages ``json``).
 
-Foxglove recognises a channel by its schema *name* (``foxglove.LocationFix`` ...); the
-schemas below give the fields Tether writes with Foxglove's layout and field names (the
-upstream schemas are larger: optional fields Tether does not write, such as lineage, are
-left out). Tether's own channels use ``tether.*`` names. Times are ``{"sec", "nsec"}``.
+The Foxglove channels (``/uav/*``, ``/tf``, ``/scene/*``, ``/events``, ``/map``) are written
+with the Foxglove SDK's typed channels and carry the SDK's own protobuf schemas; nothing here
+describes them. Tether's own channels (``tether.*`` names) are described here, in the subset
+of JSON Schema that Foxglove's and Lichtblick's parser accepts (``parseJsonSchema.ts`` in
+their ``mcap-support`` package): every object has ``properties``, each field has one
+``type`` (no unions, no ``null``: a value that may be missing is left out of the message),
+arrays have typed items that are scalars or objects (never arrays), and every field carries
+a ``description`` with its unit. ``tests/telemetry/viewer_rules.py`` applies those rules to
+every schema a run's log embeds.
+
+Times: ``timestamp`` is the message's time on the mission clock (``[mission] start_time``
+plus the simulation time) as ``{sec, nsec}``; ``t_s`` is the simulation time (s).
 """
 
 from __future__ import annotations
@@ -12,241 +20,271 @@ from typing import Any
 
 Schema = dict[str, Any]
 
-NUMBER: Schema = {"type": "number"}
-INTEGER: Schema = {"type": "integer"}
-BOOLEAN: Schema = {"type": "boolean"}
-STRING: Schema = {"type": "string"}
-NULLABLE_NUMBER: Schema = {"type": ["number", "null"]}
+
+def number(description: str, **extra: Any) -> Schema:
+    return {"type": "number", "description": description, **extra}
 
 
-def _obj(title: str | None, props: dict[str, Schema], required: list[str] | None = None) -> Schema:
-    out: Schema = {"type": "object", "properties": props, "required": required or list(props)}
-    if title:
-        out = {"title": title, **out}
+def integer(description: str, minimum: int | None = None) -> Schema:
+    out: Schema = {"type": "integer", "description": description}
+    if minimum is not None:
+        out["minimum"] = minimum
     return out
 
 
-def _array(items: Schema, n: int | None = None) -> Schema:
-    out: Schema = {"type": "array", "items": items}
-    if n is not None:
-        out |= {"minItems": n, "maxItems": n}
-    return out
+def boolean(description: str) -> Schema:
+    return {"type": "boolean", "description": description}
 
 
-TIME = _obj(
-    "time",
+def string(description: str, **extra: Any) -> Schema:
+    return {"type": "string", "description": description, **extra}
+
+
+def obj(
+    description: str,
+    props: dict[str, Schema],
+    required: list[str] | None = None,
+    title: str | None = None,
+) -> Schema:
+    """An object; ``required``: all properties unless given."""
+    out: Schema = {
+        "type": "object",
+        "description": description,
+        "properties": props,
+        "required": list(props) if required is None else required,
+    }
+    return out if title is None else {"title": title, **out}
+
+
+def array(description: str, items: Schema) -> Schema:
+    return {"type": "array", "description": description, "items": items}
+
+
+def time(description: str) -> Schema:
+    return obj(
+        description,
+        {
+            "sec": integer("whole seconds since the Unix epoch (s)", 0),
+            "nsec": {
+                "type": "integer",
+                "description": "nanoseconds past sec (ns)",
+                "minimum": 0,
+                "maximum": 999_999_999,
+            },
+        },
+    )
+
+
+TIMESTAMP = time("message time on the mission clock: [mission] start_time + t_s")
+T_S = number("simulation time since the flight's first sample (s)")
+
+LINK_SNR = obj(
+    "SNR to every station at one sample of the flown track",
     {
-        "sec": {"type": "integer", "minimum": 0},
-        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
+        "timestamp": TIMESTAMP,
+        "t_s": T_S,
+        "snr_db": array(
+            "SNR to each station, in the order of the channel metadata 'stations' (dB)",
+            number("SNR to one station (dB)"),
+        ),
+        "best_station": integer("index of the strongest station, -1 when there is none", -1),
+        "best_snr_db": number("SNR of the strongest station (dB); absent when there is none"),
+        "min_snr_db": number("S_min: the SNR needed to be connected (dB)"),
     },
+    required=["timestamp", "t_s", "snr_db", "best_station", "min_snr_db"],
+    title="tether.LinkSnr",
 )
-DURATION = _obj(
-    "duration", {"sec": INTEGER, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}
-)
-VECTOR3 = _obj("foxglove.Vector3", {"x": NUMBER, "y": NUMBER, "z": NUMBER})
-POINT3 = _obj("foxglove.Point3", {"x": NUMBER, "y": NUMBER, "z": NUMBER})
-QUATERNION = _obj("foxglove.Quaternion", {"x": NUMBER, "y": NUMBER, "z": NUMBER, "w": NUMBER})
-POSE = _obj("foxglove.Pose", {"position": VECTOR3, "orientation": QUATERNION})
-COLOR = _obj("foxglove.Color", {"r": NUMBER, "g": NUMBER, "b": NUMBER, "a": NUMBER})
-KEY_VALUE = _obj("foxglove.KeyValuePair", {"key": STRING, "value": STRING})
-
-LOCATION_FIX = _obj(
-    "foxglove.LocationFix",
+LINK_STATE = obj(
+    "the link at one sample: connected or not, the serving station, the current outage",
     {
-        "timestamp": TIME,
-        "frame_id": STRING,
-        "latitude": NUMBER,
-        "longitude": NUMBER,
-        "altitude": NUMBER,
-        "position_covariance": _array(NUMBER, 9),
-        "position_covariance_type": {"type": "integer", "enum": [0, 1, 2, 3]},
-        "heading": NUMBER,
-        "velocity": VECTOR3,
+        "timestamp": TIMESTAMP,
+        "t_s": T_S,
+        "connected": boolean("some station's SNR is at least S_min"),
+        "serving_station": integer("index of the serving station, -1 in an outage", -1),
+        "serving_name": string("name of the serving station, empty in an outage"),
+        "outage_s": number("time spent in the current outage so far, 0 when connected (s)"),
+        "max_disconnect_s": number("tau_max: the longest outage allowed (s)"),
+        "s_m": number("horizontal distance flown since the start (m)"),
     },
-    [
-        "timestamp",
-        "frame_id",
-        "latitude",
-        "longitude",
-        "altitude",
-        "position_covariance",
-        "position_covariance_type",
+    title="tether.LinkState",
+)
+_OUTAGE_PROPS: dict[str, Schema] = {
+    "start_s": number("simulation time the outage began (s)"),
+    "end_s": number("simulation time it ended (s)"),
+    "duration_s": number("its duration (s)"),
+    "start_m": number("distance flown when it began (m)"),
+    "length_m": number("distance flown during it (m)"),
+    "at_start": boolean("it began at the flight's first sample"),
+    "at_finish": boolean("it lasted to the flight's last sample"),
+    "over_limit": boolean("longer than tau_max"),
+}
+LINK_OUTAGE = obj(
+    "one outage run of the flown track, logged at its end",
+    {
+        "timestamp": TIMESTAMP,
+        "start": time("when it began, on the mission clock"),
+        "end": time("when it ended, on the mission clock"),
+        **_OUTAGE_PROPS,
+    },
+    title="tether.LinkOutage",
+)
+FLIGHT_STATE = obj(
+    "the flown state at one sample, for judging the flight",
+    {
+        "timestamp": TIMESTAMP,
+        "t_s": T_S,
+        "altitude_m": number("height above the area's ground (m)"),
+        "altitude_error_m": number("height above the planned altitude H; negative below (m)"),
+        "ground_speed_mps": number("horizontal speed over the ground (m/s)"),
+        "climb_mps": number("vertical speed, up positive (m/s)"),
+        "roll_deg": number("roll, right wing down positive (deg)"),
+        "pitch_deg": number("pitch, nose up positive (deg)"),
+        "heading_deg": number("true heading, clockwise from north, 0-360 (deg)"),
+        "cross_track_m": number(
+            "distance from the plan's polyline, positive to the right of the active leg (m)"
+        ),
+        "active_leg": integer("index of the nearest leg of the plan, from 0", 0),
+    },
+    title="tether.FlightState",
+)
+PLAN = obj(
+    "the plan as tether plan --json prints it; waypoints as objects, stats as name/value rows",
+    {
+        "scenario": string("the scenario's name"),
+        "method": string("the planning method"),
+        "feasible": boolean("the plan keeps every outage within tau_max"),
+        "length_m": number("path length (m); absent when there is no path"),
+        "longest_outage_m": number("longest planned outage (m); absent when there is no path"),
+        "max_disconnect_s": number("tau_max (s)"),
+        "min_reconnect_s": number("tau_min (s)"),
+        "speed_mps": number("planned speed V (m/s)"),
+        "waypoints": array(
+            "the path's vertices in the area's east/north frame",
+            obj(
+                "a waypoint",
+                {
+                    "x_m": number("east of the area's south-west corner (m)"),
+                    "y_m": number("north of the area's south-west corner (m)"),
+                },
+            ),
+        ),
+        "outages": array(
+            "planned outage runs along the path",
+            obj(
+                "a planned outage run",
+                {
+                    "start_m": number("distance along the path where it begins (m)"),
+                    "length_m": number("its length (m)"),
+                },
+            ),
+        ),
+        "grazing_m": array(
+            "distances along the path of grazing contacts (m)", number("a grazing contact (m)")
+        ),
+        "plan_time_s": number("time the planner took (s)"),
+        "reason": string("why the plan is infeasible, or empty"),
+        "stats": array(
+            "the planner's statistics",
+            obj(
+                "one statistic",
+                {
+                    "name": string("the statistic's name"),
+                    "value_json": string("its value as JSON text (units in the name)"),
+                },
+            ),
+        ),
+        "min_feasible_disconnect_s": number("the smallest tau_max with a path (s); optional"),
+        "inside_area": boolean("the path stays in the area; written only when false"),
+    },
+    required=[
+        "scenario",
+        "method",
+        "feasible",
+        "max_disconnect_s",
+        "min_reconnect_s",
+        "speed_mps",
+        "waypoints",
+        "outages",
+        "grazing_m",
+        "plan_time_s",
+        "reason",
+        "stats",
     ],
+    title="tether.Plan",
+)
+_SUMMARY_PROPS: dict[str, Schema] = {
+    "scenario": string("the scenario's name"),
+    "method": string("the planning method"),
+    "airframe": string("the flyer"),
+    "link_model": string("the link model measured with"),
+    "seed": integer("the scenario's seed"),
+    "feasible": boolean("the plan was feasible"),
+    "planned_length_m": number("planned path length (m); absent without a path"),
+    "flown_length_m": number("horizontal length flown (m)"),
+    "flight_status": string("how the flight ended"),
+    "flight_reason": string("why, when it did not complete"),
+    "duration_s": number("flight duration (s)"),
+    "max_disconnect_s": number("tau_max (s)"),
+    "min_reconnect_s": number("tau_min (s)"),
+    "planned_longest_outage_s": number("longest planned outage (s); absent without a path"),
+    "flown_longest_outage_s": number("longest flown outage (s)"),
+    "flown_longest_outage_m": number("its length (m)"),
+    "time_over_limit_s": number("total outage time beyond tau_max (s)"),
+    "planned_outages": array(
+        "planned outage runs",
+        obj(
+            "a planned outage run",
+            {
+                "start_m": number("distance along the path where it begins (m)"),
+                "length_m": number("its length (m)"),
+                "duration_s": number("its duration at the planned speed (s)"),
+            },
+        ),
+    ),
+    "outages": array("flown outage runs", obj("a flown outage run", dict(_OUTAGE_PROPS))),
+    "handovers": integer("number of handovers", 0),
+    "handover_events": array(
+        "changes of serving station",
+        obj(
+            "a handover",
+            {
+                "t_s": number("simulation time (s)"),
+                "s_m": number("distance flown (m)"),
+                "from": string("the station handed over from"),
+                "to": string("the station handed over to"),
+            },
+        ),
+    ),
+    "short_reconnects": array(
+        "connected stretches after an outage shorter than tau_min",
+        obj(
+            "a short reconnection",
+            {
+                "start_s": number("simulation time it began (s)"),
+                "duration_s": number("its duration (s)"),
+                "start_m": number("distance flown when it began (m)"),
+            },
+        ),
+    ),
+    "verdict": string("pass or fail", enum=["pass", "fail"]),
+    "reason": string("why the run failed, or a sum-up of the pass"),
+}
+#: Summary figures that may have no value: left out of ``/summary`` then.
+NULLABLE_SUMMARY = ("planned_length_m", "planned_longest_outage_s")
+SUMMARY = obj(
+    "the verdict on the run (summary.json; a figure without a value is left out)",
+    _SUMMARY_PROPS,
+    required=[k for k in _SUMMARY_PROPS if k not in NULLABLE_SUMMARY],
+    title="tether.Summary",
 )
 
-POSE_IN_FRAME = _obj("foxglove.PoseInFrame", {"timestamp": TIME, "frame_id": STRING, "pose": POSE})
 
-LINE_PRIMITIVE = _obj(
-    "foxglove.LinePrimitive",
-    {
-        "type": {"type": "integer", "enum": [0, 1, 2]},  # LINE_STRIP, LINE_LOOP, LINE_LIST
-        "pose": POSE,
-        "thickness": NUMBER,
-        "scale_invariant": BOOLEAN,
-        "points": _array(POINT3),
-        "color": COLOR,
-        "colors": _array(COLOR),
-        "indices": _array({"type": "integer", "minimum": 0}),
-    },
-)
-CYLINDER_PRIMITIVE = _obj(
-    "foxglove.CylinderPrimitive",
-    {"pose": POSE, "size": VECTOR3, "bottom_scale": NUMBER, "top_scale": NUMBER, "color": COLOR},
-)
-TEXT_PRIMITIVE = _obj(
-    "foxglove.TextPrimitive",
-    {
-        "pose": POSE,
-        "billboard": BOOLEAN,
-        "font_size": NUMBER,
-        "scale_invariant": BOOLEAN,
-        "color": COLOR,
-        "text": STRING,
-    },
-)
-_UNUSED_PRIMITIVE: Schema = {"type": "object"}
-SCENE_ENTITY = _obj(
-    "foxglove.SceneEntity",
-    {
-        "timestamp": TIME,
-        "frame_id": STRING,
-        "id": STRING,
-        "lifetime": DURATION,
-        "frame_locked": BOOLEAN,
-        "metadata": _array(KEY_VALUE),
-        "arrows": _array(_UNUSED_PRIMITIVE),
-        "cubes": _array(_UNUSED_PRIMITIVE),
-        "spheres": _array(_UNUSED_PRIMITIVE),
-        "cylinders": _array(CYLINDER_PRIMITIVE),
-        "lines": _array(LINE_PRIMITIVE),
-        "triangles": _array(_UNUSED_PRIMITIVE),
-        "texts": _array(TEXT_PRIMITIVE),
-        "models": _array(_UNUSED_PRIMITIVE),
-    },
-)
-SCENE_UPDATE = _obj(
-    "foxglove.SceneUpdate",
-    {
-        "deletions": _array(
-            _obj("foxglove.SceneEntityDeletion", {"timestamp": TIME, "type": INTEGER, "id": STRING})
-        ),
-        "entities": _array(SCENE_ENTITY),
-    },
-)
-
-LINK_SNR = _obj(
-    "tether.LinkSnr",
-    {
-        "timestamp": TIME,
-        "snr_db": _array(NUMBER),
-        "best_snr_db": NULLABLE_NUMBER,
-        "best_station": {"type": "integer", "minimum": -1},
-        "min_snr_db": NUMBER,
-    },
-)
-LINK_STATE = _obj(
-    "tether.LinkState",
-    {
-        "timestamp": TIME,
-        "connected": BOOLEAN,
-        "serving_station": {"type": "integer", "minimum": -1},
-        "serving_name": STRING,
-        "outage_s": {"type": "number", "minimum": 0},
-        "s_m": NUMBER,
-    },
-)
-LINK_OUTAGE = _obj(
-    "tether.LinkOutage",
-    {
-        "timestamp": TIME,
-        "start": TIME,
-        "end": TIME,
-        "start_s": NUMBER,
-        "end_s": NUMBER,
-        "duration_s": {"type": "number", "minimum": 0},
-        "start_m": NUMBER,
-        "length_m": {"type": "number", "minimum": 0},
-        "at_start": BOOLEAN,
-        "at_finish": BOOLEAN,
-        "over_limit": BOOLEAN,
-    },
-)
-PLAN = _obj(
-    "tether.Plan",
-    {
-        "scenario": STRING,
-        "method": STRING,
-        "feasible": BOOLEAN,
-        "length_m": NULLABLE_NUMBER,
-        "longest_outage_m": NULLABLE_NUMBER,
-        "max_disconnect_s": NUMBER,
-        "min_reconnect_s": NUMBER,
-        "speed_mps": NUMBER,
-        "waypoints_m": _array(_array(NUMBER, 2)),
-        "outages": _array(_obj(None, {"start_m": NUMBER, "length_m": NUMBER})),
-        "grazing_m": _array(NUMBER),
-        "plan_time_s": NUMBER,
-        "reason": STRING,
-        "stats": {"type": "object"},
-    },
-)
-_OUTAGE_ROW = _obj(
-    None,
-    {
-        "start_s": NUMBER,
-        "end_s": NUMBER,
-        "duration_s": NUMBER,
-        "start_m": NUMBER,
-        "length_m": NUMBER,
-        "at_start": BOOLEAN,
-        "at_finish": BOOLEAN,
-        "over_limit": BOOLEAN,
-    },
-)
-SUMMARY = _obj(
-    "tether.Summary",
-    {
-        "scenario": STRING,
-        "method": STRING,
-        "airframe": STRING,
-        "link_model": STRING,
-        "seed": INTEGER,
-        "feasible": BOOLEAN,
-        "planned_length_m": NULLABLE_NUMBER,
-        "flown_length_m": NUMBER,
-        "flight_status": STRING,
-        "flight_reason": STRING,
-        "duration_s": NUMBER,
-        "max_disconnect_s": NUMBER,
-        "min_reconnect_s": NUMBER,
-        "planned_longest_outage_s": NULLABLE_NUMBER,
-        "flown_longest_outage_s": NUMBER,
-        "flown_longest_outage_m": NUMBER,
-        "time_over_limit_s": NUMBER,
-        "planned_outages": _array(
-            _obj(None, {"start_m": NUMBER, "length_m": NUMBER, "duration_s": NUMBER})
-        ),
-        "outages": _array(_OUTAGE_ROW),
-        "handovers": {"type": "integer", "minimum": 0},
-        "handover_events": _array(
-            _obj(None, {"t_s": NUMBER, "s_m": NUMBER, "from": STRING, "to": STRING})
-        ),
-        "short_reconnects": _array(
-            _obj(None, {"start_s": NUMBER, "duration_s": NUMBER, "start_m": NUMBER})
-        ),
-        "verdict": {"type": "string", "enum": ["pass", "fail"]},
-        "reason": STRING,
-    },
-)
-
-#: Topic -> schema, in the order channels are registered.
-CHANNELS: dict[str, Schema] = {
+#: Project topic -> schema (JSON channels).
+JSON_CHANNELS: dict[str, Schema] = {
     "/plan": PLAN,
-    "/scene": SCENE_UPDATE,
-    "/uav/fix": LOCATION_FIX,
-    "/uav/pose": POSE_IN_FRAME,
     "/link/snr": LINK_SNR,
     "/link/state": LINK_STATE,
     "/link/outage": LINK_OUTAGE,
+    "/flight/state": FLIGHT_STATE,
     "/summary": SUMMARY,
 }

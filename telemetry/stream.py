@@ -16,10 +16,13 @@ last (a log cut short has none: its flight's end is unknown).
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import hashlib
+import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import numpy as np
 
@@ -29,7 +32,7 @@ from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.geo import with_geodetic
 from telemetry.link import LinkMeter, LinkRows
-from telemetry.messages import RunMessages
+from telemetry.messages import RunMessages, epoch_ns
 from telemetry.records import LinkTrace, Verdict
 from telemetry.summary import Summary, planned_outages, summarise
 from telemetry.verdict import judge_plan
@@ -71,6 +74,7 @@ class TelemetryResult:
     measure_s: float = 0.0
     mcap_s: float = 0.0
     rrd_s: float = 0.0
+    log_error: str = ""  # the MCAP log could not be written (one line); the rest was
 
 
 @functools.cache
@@ -84,11 +88,19 @@ def tether_version() -> str:
         return "unknown"
 
 
-def run_metadata(scenario: Scenario, plan: Plan, airframe: str) -> dict[str, str]:
-    """The log's ``tether.run`` metadata record (strings only, per MCAP)."""
+def run_metadata(
+    scenario: Scenario, plan: Plan, airframe: str, names: tuple[str, ...] = ()
+) -> dict[str, str]:
+    """The log's ``tether.run`` metadata record (strings only, per MCAP). The scenario file
+    is named by its file name and the SHA-256 of its text (the text itself is attached),
+    never by the path it was given as: logs are shared."""
     return {
         "scenario": scenario.name,
-        "source": scenario.source,
+        "scenario_file": scenario_file_name(scenario.source),
+        "scenario_sha256": hashlib.sha256(scenario.text.encode()).hexdigest(),
+        "stations": json.dumps(list(names)),
+        "start_time": scenario.mission.start_time,
+        "epoch_ns": str(epoch_ns(scenario.mission.start_time)),
         "method": plan.method,
         "airframe": airframe,
         "link_model": scenario.link.model,
@@ -99,6 +111,12 @@ def run_metadata(scenario: Scenario, plan: Plan, airframe: str) -> dict[str, str
         "output_hz": repr(scenario.flight.output_hz),
         "tether_version": tether_version(),
     }
+
+
+def scenario_file_name(source: str) -> str:
+    """The last part of a scenario's source (a path, or a bundled name such as
+    ``paper/map2``)."""
+    return PurePath(source.replace("\\", "/")).name or source
 
 
 def fix_every(scenario: Scenario) -> int:
@@ -124,17 +142,30 @@ class RunTelemetry:
         self._stopped = False  # a non-finite position came: the rest is not measured
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
         self._log = self._messages = self._rrd = None
+        self._log_error = ""
+        self._layout: Path | None = None
         t0 = time.perf_counter()
         if setup.mcap_path is not None:
             from telemetry.mcap_log import LogWriter
 
-            self._messages = RunMessages(sc, p.to_json(), names, smin, fix_every(sc))
+            self._messages = RunMessages(
+                sc, p.to_json(), names, smin, fix_every(sc), epoch_ns(sc.mission.start_time)
+            )
             self._log = LogWriter(
                 setup.mcap_path,
                 scenario_text=sc.text,
-                metadata=run_metadata(sc, p, setup.airframe),
-                station_names=names,
+                metadata=run_metadata(sc, p, setup.airframe, names),
             )
+            from telemetry.layout import write_layout
+            from telemetry.mcap_log import LogWriteError
+
+            try:
+                self._layout = write_layout(setup.mcap_path, names)
+            except OSError as exc:
+                self._log.close()
+                raise LogWriteError(
+                    f"{setup.mcap_path}: cannot write its layout: {exc.strerror or exc}"
+                ) from None
         t1 = time.perf_counter()
         if setup.rrd_path is not None:
             from telemetry.rerun_log import RecordingWriter
@@ -204,13 +235,18 @@ class RunTelemetry:
         files: dict[str, Path] = {}
         t0 = time.perf_counter()
         if self._log is not None and self._messages is not None:
-            from telemetry.mcap_log import FLIGHT_METADATA
+            from telemetry.mcap_log import FLIGHT_METADATA, LogWriteError
 
-            self._log.write(self._messages.end(summ))
-            flight = {"flight_status": end.status, "flight_reason": end.reason}
-            self._log.close({FLIGHT_METADATA: flight})
+            try:
+                self._log.write(self._messages.end(summ))
+                flight = {"flight_status": end.status, "flight_reason": end.reason}
+                self._log.close({FLIGHT_METADATA: flight})
+            except LogWriteError as exc:
+                self._lost_log(exc)
             assert self._setup.mcap_path is not None  # the log exists because of it
             files["mcap"] = Path(self._setup.mcap_path)
+        if self._layout is not None:
+            files["layout"] = self._layout
         t1 = time.perf_counter()
         if self._rrd is not None:
             self._rrd.close(trace, summ)
@@ -219,7 +255,14 @@ class RunTelemetry:
         self._mcap_s += t1 - t0
         self._rrd_s += time.perf_counter() - t1
         return TelemetryResult(
-            trace, verdict, summ, files, self._measure_s, self._mcap_s, self._rrd_s
+            trace,
+            verdict,
+            summ,
+            files,
+            self._measure_s,
+            self._mcap_s,
+            self._rrd_s,
+            self._log_error,
         )
 
     def abort(self) -> None:
@@ -235,18 +278,35 @@ class RunTelemetry:
         ]
         try:
             if self._log is not None:
-                self._log.close()
+                from telemetry.mcap_log import LogWriteError
+
+                with contextlib.suppress(LogWriteError):  # the run's own error is the news
+                    self._log.close()
         finally:
             if self._rrd is not None:
                 self._rrd.close(None)
         if self._meter.n == 0:
-            for path in opened:
+            for path in opened + ([self._layout] if self._layout is not None else []):
                 path.unlink(missing_ok=True)
+
+    def _lost_log(self, exc: Exception) -> None:
+        """The MCAP log failed (a full disk): keep what it holds, stop writing it, and let the
+        run finish its other outputs before it says so."""
+        self._log_error = self._log_error or str(exc)
+        log, self._log, self._messages = self._log, None, None
+        if log is not None:
+            with contextlib.suppress(Exception):
+                log.close()
 
     def _write(self, track: TrackBlock, rows: LinkRows, final: bool = False) -> None:
         t0 = time.perf_counter()
         if self._log is not None and self._messages is not None:
-            self._log.write(self._messages.rows(track, rows, last=final))
+            from telemetry.mcap_log import LogWriteError
+
+            try:
+                self._log.write(self._messages.rows(track, rows, last=final))
+            except LogWriteError as exc:
+                self._lost_log(exc)
         t1 = time.perf_counter()
         if self._rrd is not None:
             self._rrd.rows(track, rows)

@@ -283,6 +283,8 @@ def run(
     if out is not None:
         files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
+    if tel.log_error:  # the other outputs are written: now say what could not be
+        raise InputError(tel.log_error)
     return RunResult(
         scenario=scenario,
         plan=p,
@@ -291,7 +293,7 @@ def run(
         trace=tel.trace,
         verdict=tel.verdict,
         summary=tel.summary,
-        files={k: files[k] for k in ("plan", "summary", "mcap", "rrd") if k in files},
+        files={k: files[k] for k in ("plan", "summary", "mcap", "layout", "rrd") if k in files},
         timings=Timings(
             t_plan, t_fly, tel.measure_s, tel.mcap_s, tel.rrd_s, t_files, t_wait, streamed
         ),

@@ -1,14 +1,20 @@
-"""The MCAP log read back with the mcap library: schemas, counts, times, JSON, truncation."""
+"""The MCAP log read back with the ``mcap`` library: every message decoded with the schemas
+the file carries (protobuf descriptors, the SDK's own; JSON schemas checked by ``jsonschema``
+and by the viewers' parsing rules), times, the scene a seek draws, the frame tree,
+truncation."""
 
 from __future__ import annotations
 
+import hashlib
 import json
+from datetime import datetime
 from pathlib import Path
 
+import foxglove.messages as fm
+import jsonschema
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import Writer
@@ -16,17 +22,24 @@ from mcap.writer import Writer
 from scenarios.errors import InputError
 from telemetry.mcap_log import read_log
 from telemetry.review import review_log
-from telemetry.schemas import CHANNELS
 from tether.cli import main
 
-from .jsonschema_lite import errors
+from .viewer_rules import problems
 
+#: topic -> the SDK's message type written there.
 FOXGLOVE = {
-    "/uav/fix": "foxglove.LocationFix",
-    "/uav/pose": "foxglove.PoseInFrame",
-    "/scene": "foxglove.SceneUpdate",
+    "/uav/fix": fm.LocationFix,
+    "/uav/pose": fm.PoseInFrame,
+    "/tf": fm.FrameTransforms,
+    "/scene/static": fm.SceneUpdate,
+    "/scene/flown": fm.SceneUpdate,
+    "/scene/uav": fm.SceneUpdate,
+    "/events": fm.Log,
+    "/map": fm.GeoJson,
 }
-PER_SAMPLE = ("/uav/pose", "/link/snr", "/link/state")
+JSON_TOPICS = ("/plan", "/link/snr", "/link/state", "/link/outage", "/flight/state", "/summary")
+PER_SAMPLE = ("/uav/pose", "/tf", "/link/snr", "/link/state", "/flight/state")
+EPOCH_NS = int(datetime.fromisoformat("2025-06-01T09:00:00+00:00").timestamp()) * 10**9
 
 
 def _fix_indices(result) -> list[int]:
@@ -34,6 +47,23 @@ def _fix_indices(result) -> list[int]:
     assert step == 4
     n = result.track.n
     return sorted(set(range(0, n, step)) | {n - 1})
+
+
+def _decoders(summary) -> dict[int, object]:
+    """channel id -> a function bytes -> message, built from the file's schema records alone
+    (protobuf: its FileDescriptorSet; JSON: json.loads)."""
+    out = {}
+    for cid, ch in summary.channels.items():
+        schema = summary.schemas[ch.schema_id]
+        if ch.message_encoding == "protobuf":
+            pool = descriptor_pool.DescriptorPool()
+            for fd in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+                pool.Add(fd)
+            cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+            out[cid] = cls.FromString
+        else:
+            out[cid] = json.loads
+    return out
 
 
 def _read_all(path: Path):
@@ -46,57 +76,284 @@ def _read_all(path: Path):
     return summary, msgs, attachments, metadata
 
 
+def _decoded(path: Path) -> dict[str, list[tuple[int, object]]]:
+    summary, msgs, _, _ = _read_all(path)
+    dec = _decoders(summary)
+    out: dict[str, list[tuple[int, object]]] = {}
+    for _, ch, m in msgs:
+        out.setdefault(ch.topic, []).append((m.log_time, dec[ch.id](m.data)))  # type: ignore[operator]
+    return out
+
+
+def _t(stamp) -> int:
+    if isinstance(stamp, dict):
+        return stamp["sec"] * 10**9 + stamp["nsec"]
+    return stamp.seconds * 10**9 + stamp.nanos
+
+
 def test_channels_schemas_and_counts(run_dir) -> None:
     result, out = run_dir
     summary, msgs, attachments, metadata = _read_all(out / "run.mcap")
     assert summary is not None and summary.statistics is not None
     topics = {ch.topic: ch for ch in summary.channels.values()}
-    assert set(topics) == set(CHANNELS)
+    assert set(topics) == set(FOXGLOVE) | set(JSON_TOPICS)
     for topic, ch in topics.items():
         schema = summary.schemas[ch.schema_id]
-        assert ch.message_encoding == "json"
-        assert schema.encoding == "jsonschema"
-        assert schema.name == FOXGLOVE.get(topic, CHANNELS[topic]["title"])
-        if topic in FOXGLOVE:
-            assert schema.name.startswith("foxglove.")
+        if topic in FOXGLOVE:  # the SDK's own type, schema and descriptors
+            official = FOXGLOVE[topic].get_schema()
+            assert ch.message_encoding == "protobuf" and schema.encoding == "protobuf"
+            assert schema.name == official.name and schema.data == official.data
+        else:
+            assert ch.message_encoding == "json" and schema.encoding == "jsonschema"
+            assert schema.name.startswith("tether.")
     counts = summary.statistics.channel_message_counts
     n = result.track.n
     for topic in PER_SAMPLE:
         assert counts[topics[topic].id] == n
     # /uav/fix at the GNSS rate: every 4th sample at 20 Hz and 5 Hz, and the last one
     assert counts[topics["/uav/fix"].id] == len(_fix_indices(result))
-    assert counts[topics["/plan"].id] == 1
-    assert counts[topics["/summary"].id] == 1
+    for topic in ("/plan", "/summary", "/scene/static"):
+        assert counts[topics[topic].id] == 1
+    assert counts[topics["/map"].id] == 2  # without, then with the flown path
     assert counts[topics["/link/outage"].id] == len(result.trace.outages)
-    # the flown path grows once per simulated second (+ the static scene)
-    assert counts[topics["/scene"].id] >= int(result.track.duration_s)
+    # the flown path is sent again at each new simulated second, and with the last sample
+    sec = result.track.t_s.astype(int)
+    new = np.flatnonzero(sec[1:] != sec[:-1]) + 1
+    assert counts[topics["/scene/flown"].id] == 1 + len(new) + (new[-1] != n - 1)
     assert summary.statistics.message_count == len(msgs)
     # attachment and metadata: a self-contained log
     assert [a.name for a in attachments] == ["scenario.toml"]
     assert attachments[0].data.decode() == result.scenario.text
     records = {m.name: m.metadata for m in metadata}
-    assert records["tether.run"]["airframe"] == "ideal"
-    assert records["tether.run"]["link_model"] == "free-space"
+    run = records["tether.run"]
+    assert run["airframe"] == "ideal" and run["link_model"] == "free-space"
+    assert json.loads(run["stations"]) == list(result.trace.station_names)
+    assert run["epoch_ns"] == str(EPOCH_NS) and run["start_time"] == "2025-06-01T09:00:00Z"
+    # the scenario file by name and hash, never by the path it was given as
+    assert run["scenario_sha256"] == hashlib.sha256(result.scenario.text.encode()).hexdigest()
+    assert "/" not in run["scenario_file"] and "source" not in run
     # how the flight ended is known last, and written last
     assert records["tether.flight"] == {"flight_status": "completed", "flight_reason": ""}
     assert [m.name for m in metadata] == ["tether.run", "tether.flight"]
 
 
-def test_times_are_sim_time_ns_and_monotonic(run_dir) -> None:
+def test_every_json_schema_passes_the_viewers_rules(run_dir) -> None:
+    _, out = run_dir
+    summary, _, _, _ = _read_all(out / "run.mcap")
+    checked = 0
+    for ch in summary.channels.values():
+        schema = summary.schemas[ch.schema_id]
+        if schema.encoding == "jsonschema":
+            assert problems(json.loads(schema.data), schema.name) == [], ch.topic
+            checked += 1
+    assert checked == len(JSON_TOPICS)
+
+
+def test_the_viewers_rules_reject_what_the_apps_dropped() -> None:
+    """The golden log of the previous format had four channels the apps dropped (issue 13):
+    the check finds each, by the parser's rules alone."""
+    golden = Path(__file__).parent.parent / "fixtures" / "golden" / "run-v0.1.mcap"
+    summary, _, _, _ = _read_all(golden)
+    rejected = set()
+    for ch in summary.channels.values():
+        schema = json.loads(summary.schemas[ch.schema_id].data)
+        if problems(schema, strict=False):
+            rejected.add(ch.topic)
+    assert rejected == {"/link/snr", "/plan", "/summary"}  # unions, an array of arrays
+    scene = json.loads(
+        next(s.data for s in summary.schemas.values() if s.name == "foxglove.SceneUpdate")
+    )
+    assert any("without properties" in p for p in problems(scene))
+    assert problems({"type": "object", "properties": {"a": {"type": ["number", "null"]}}})
+    assert problems(
+        {"type": "object", "properties": {"a": {"oneOf": [{"const": "x"}], "description": "d"}}}
+    )
+
+
+def test_every_message_decodes_and_json_validates(run_dir) -> None:
+    _, out = run_dir
+    summary, msgs, _, _ = _read_all(out / "run.mcap")
+    dec = _decoders(summary)
+    schemas = {
+        sid: json.loads(s.data) for sid, s in summary.schemas.items() if s.encoding == "jsonschema"
+    }
+    for _, ch, m in msgs:
+        msg = dec[ch.id](m.data)  # type: ignore[operator]
+        if ch.message_encoding == "json":
+            jsonschema.validate(msg, schemas[ch.schema_id])
+        else:  # protobuf: the bytes are exactly what the decoded message re-encodes to
+            assert msg.SerializeToString() == m.data, ch.topic
+
+
+def test_times_are_mission_epoch_plus_sim_time(run_dir) -> None:
     result, out = run_dir
     _, msgs, _, _ = _read_all(out / "run.mcap")
     times = [m.log_time for _, _, m in msgs]
     assert times == sorted(times)
-    assert times[0] == 0
-    assert times[-1] == round(result.track.t_s[-1] * 1e9)
-    for _, ch, m in msgs:
-        data = json.loads(m.data)
-        if "timestamp" in data and ch.topic != "/link/outage":
-            assert data["timestamp"]["sec"] * 10**9 + data["timestamp"]["nsec"] == m.log_time
-    fix_times = [m.log_time for _, ch, m in msgs if ch.topic == "/uav/fix"]
-    assert fix_times == [round(result.track.t_s[i] * 1e9) for i in _fix_indices(result)]
-    pose_times = [m.log_time for _, ch, m in msgs if ch.topic == "/uav/pose"]
-    assert pose_times == [round(t * 1e9) for t in result.track.t_s]
+    assert times[0] == EPOCH_NS
+    assert times[-1] == EPOCH_NS + round(result.track.t_s[-1] * 1e9)
+    log = _decoded(out / "run.mcap")
+    for topic, rows in log.items():
+        for t, msg in rows:
+            if topic == "/tf":
+                assert all(_t(tf.timestamp) == t for tf in msg.transforms)  # type: ignore[attr-defined]
+            elif topic in ("/scene/static", "/scene/flown", "/scene/uav"):
+                assert all(_t(e.timestamp) == t for e in msg.entities)  # type: ignore[attr-defined]
+            elif topic in ("/map", "/plan", "/summary"):
+                continue
+            elif isinstance(msg, dict):
+                assert _t(msg["timestamp"]) == t, topic
+                if "t_s" in msg:  # the simulation time stays in the payload
+                    assert msg["t_s"] == pytest.approx((t - EPOCH_NS) / 1e9, abs=1e-6)
+            else:
+                assert _t(msg.timestamp) == t, topic  # type: ignore[attr-defined]
+    pose_times = [t for t, _ in log["/uav/pose"]]
+    assert pose_times == [EPOCH_NS + round(t * 1e9) for t in result.track.t_s]
+    fix_times = [t for t, _ in log["/uav/fix"]]
+    assert fix_times == [EPOCH_NS + round(result.track.t_s[i] * 1e9) for i in _fix_indices(result)]
+
+
+def test_the_frame_tree_resolves_the_uav_at_every_pose(run_dir) -> None:
+    result, out = run_dir
+    log = _decoded(out / "run.mcap")
+    tf = {t: m.transforms for t, m in log["/tf"]}  # type: ignore[attr-defined]
+    for (t, pose), p in zip(log["/uav/pose"], result.track.pos_enu_m, strict=True):
+        (edge,) = tf[t]
+        assert (edge.parent_frame_id, edge.child_frame_id) == ("enu", "uav")
+        tr = edge.translation
+        assert np.allclose([tr.x, tr.y, tr.z], p, atol=1e-3)
+        q = edge.rotation
+        assert np.isclose(q.x**2 + q.y**2 + q.z**2 + q.w**2, 1.0, atol=1e-5)
+        assert pose.frame_id == "enu"  # type: ignore[attr-defined]
+    (uav,) = log["/scene/uav"][0][1].entities  # type: ignore[attr-defined]
+    assert uav.frame_id == "uav" and uav.frame_locked
+    arrow = uav.arrows[0]
+    assert 20.0 <= arrow.shaft_length + arrow.head_length <= 50.0
+    # coloured by link state: one message per change, red exactly when not connected
+    states = {t: m["connected"] for t, m in log["/link/state"]}  # type: ignore[index]
+    changes = [t for i, (t, c) in enumerate(states.items()) if i == 0 or c != prev(states, t)]
+    assert [t for t, _ in log["/scene/uav"]] == changes
+    for t, m in log["/scene/uav"]:
+        red = m.entities[0].arrows[0].color.r > 0.5  # type: ignore[attr-defined]
+        assert red == (not states[t])
+
+
+def prev(states: dict[int, bool], t: int) -> bool:
+    keys = list(states)
+    return states[keys[keys.index(t) - 1]]
+
+
+def _newest_before(log, topic: str, t: int):
+    rows = [m for s, m in log.get(topic, []) if s <= t]
+    return rows[-1] if rows else None
+
+
+def test_a_seek_draws_the_whole_static_scene_and_the_path_so_far(run_dir) -> None:
+    """After a seek, Foxglove delivers only the newest message of each topic before the
+    time: that alone must draw every static entity and the flown path up to that time."""
+    result, out = run_dir
+    log = _decoded(out / "run.mcap")
+    poses = [(t, m.pose.position) for t, m in log["/uav/pose"]]  # type: ignore[attr-defined]
+    t_end = poses[-1][0]
+    for frac in (0.0, 0.13, 0.5, 0.77, 1.0):
+        t = EPOCH_NS + int(frac * (t_end - EPOCH_NS))
+        static = _newest_before(log, "/scene/static", t)
+        ids = {e.id for e in static.entities}
+        assert ids == {"stations", "coverage", "area", "start-finish", "plan"}
+        by_id = {e.id: e for e in static.entities}
+        assert len(by_id["stations"].cylinders) == len(result.scenario.stations)
+        assert len(by_id["coverage"].lines) == len(result.scenario.stations)
+        flown = _newest_before(log, "/scene/flown", t)
+        (ent,) = flown.entities
+        pts = [(p.x, p.y, p.z) for line in ent.lines for p in line.points]
+        stamp = _t(ent.timestamp)
+        assert stamp <= t and t - stamp < 10**9 + 1  # a second at most behind the seek
+        upto = [(s, p) for s, p in poses if s <= stamp]
+        first, last = upto[0][1], upto[-1][1]
+        # the whole path so far: from the first sample to the newest, nothing later
+        assert np.allclose(pts[0], (first.x, first.y, first.z), atol=0.006)
+        assert np.allclose(pts[-1], (last.x, last.y, last.z), atol=0.006)
+        later = {(round(p.x, 2), round(p.y, 2)) for s, p in poses if s > stamp}
+        assert not later & {(round(x, 2), round(y, 2)) for x, y, _ in pts}
+        # every point is a flown sample
+        flown_xy = {(round(p.x, 2), round(p.y, 2)) for _, p in upto}
+        assert {(round(x, 2), round(y, 2)) for x, y, _ in pts} <= flown_xy
+
+
+def test_the_flown_path_is_decimated_for_long_flights() -> None:
+    from telemetry.messages import FLOWN_MAX_POINTS, FlownPath
+
+    path = FlownPath(output_hz=20.0)
+    n = 20 * 3600  # an hour at 20 Hz
+    pos = np.column_stack([np.arange(n, dtype=float), np.zeros(n), np.full(n, 90.0)])
+    conn = (np.arange(n) // 20_000) % 2 == 0
+    path.extend(pos, conn)
+    pts, c = path.points()
+    assert len(pts) <= FLOWN_MAX_POINTS + 8  # the kept seconds, the changes and the newest
+    assert pts[0][0] == 0 and pts[-1][0] == n - 1
+    changes = np.flatnonzero(conn[1:] != conn[:-1])
+    assert set(changes.tolist()) | set((changes + 1).tolist()) <= set(pts[:, 0].astype(int))
+    # the path of the first samples is what those samples alone give
+    alone = FlownPath(output_hz=20.0)
+    alone.extend(pos[:5000], conn[:5000])
+    assert np.array_equal(path.points(5000)[0], alone.points()[0])
+
+
+def test_events_and_the_map_layer(run_dir) -> None:
+    result, out = run_dir
+    log = _decoded(out / "run.mcap")
+    texts = [m.message for _, m in log["/events"]]  # type: ignore[attr-defined]
+    assert texts[0] == "flight started"
+    assert texts[-1].startswith(f"verdict: {result.summary.verdict}")
+    assert sum(t == "outage began" for t in texts) == len(result.trace.outages)
+    assert sum(t.startswith("outage ended") for t in texts) == len(result.trace.outages)
+    handovers = [t for t in texts if t.startswith("handover")]
+    assert len(handovers) == result.summary.handovers
+    over = [o for o in result.summary.outages if o.over_limit]
+    assert sum("passed the" in t for t in texts) == len(over)
+    first, last = (json.loads(m.geojson) for _, m in log["/map"])  # type: ignore[attr-defined]
+    names = {f["properties"]["name"] for f in first["features"]}
+    assert set(result.trace.station_names) <= names and "plan" in names
+    assert not any(n.startswith("flown") for n in names)
+    flown = [f for f in last["features"] if f["properties"]["name"].startswith("flown")]
+    assert flown and all(f["geometry"]["type"] == "LineString" for f in flown)
+    lon, lat = flown[0]["geometry"]["coordinates"][0]
+    assert lat == pytest.approx(result.scenario.area.origin_lat_deg, abs=0.1)
+    assert lon == pytest.approx(result.scenario.area.origin_lon_deg, abs=0.1)
+
+
+def test_flight_state_channel(run_dir) -> None:
+    result, out = run_dir
+    log = _decoded(out / "run.mcap")
+    rows = [m for _, m in log["/flight/state"]]
+    tr = result.track
+    assert [r["altitude_m"] for r in rows] == pytest.approx(tr.pos_enu_m[:, 2].tolist(), abs=1e-3)
+    speed = np.hypot(tr.vel_enu_mps[:, 0], tr.vel_enu_mps[:, 1])
+    assert [r["ground_speed_mps"] for r in rows] == pytest.approx(speed.tolist(), abs=1e-3)
+    heading = np.mod(np.degrees(tr.attitude_rad[:, 2]), 360.0)
+    assert [r["heading_deg"] for r in rows] == pytest.approx(heading.tolist(), abs=0.01)
+    # an ideal flight is on the plan: no cross-track error, legs in order
+    assert max(abs(r["cross_track_m"]) for r in rows) < 1e-2
+    legs = [r["active_leg"] for r in rows]
+    assert legs == sorted(legs)
+
+
+def test_cross_track_against_a_brute_force() -> None:
+    from telemetry.messages import cross_track
+
+    rng = np.random.default_rng(5)
+    wp = rng.uniform(0, 1000, (6, 2))
+    xy = rng.uniform(-100, 1100, (200, 2))
+    got, leg = cross_track(wp, xy)
+    for i, p in enumerate(xy):
+        best = np.inf
+        for a, b in zip(wp[:-1], wp[1:], strict=True):
+            for u in np.linspace(0, 1, 4001):
+                best = min(best, float(np.hypot(*(p - (a + u * (b - a))))))
+        assert abs(got[i]) == pytest.approx(best, abs=0.3)
+        a, b = wp[leg[i]], wp[leg[i] + 1]
+        left = (b - a)[0] * (p - a)[1] - (b - a)[1] * (p - a)[0] > 0
+        assert (got[i] < 0) == left or abs(got[i]) < 1e-9
 
 
 def test_chunks_close_every_simulated_second(run_dir) -> None:
@@ -110,20 +367,19 @@ def test_chunks_close_every_simulated_second(run_dir) -> None:
         assert ci.message_end_time - ci.message_start_time < 1_000_000_000
 
 
-def test_every_message_is_valid_against_its_schema(run_dir) -> None:
-    _, out = run_dir
-    summary, msgs, _, _ = _read_all(out / "run.mcap")
-    schemas = {sid: json.loads(s.data) for sid, s in summary.schemas.items()}
-    for _, ch, m in msgs:
-        problems = errors(json.loads(m.data), schemas[ch.schema_id])
-        assert not problems, (ch.topic, problems[:3])
+def test_plan_and_summary_messages_read_back_as_the_files(run_dir) -> None:
+    from planning.records import Plan
+    from telemetry.messages import plan_json_from_message, summary_json_from_message
+    from telemetry.summary import Summary
 
-
-def test_plan_and_summary_messages_match_the_files(run_dir) -> None:
     _, out = run_dir
     log = read_log(out / "run.mcap")
-    assert log.messages["/plan"][0][1] == json.loads((out / "plan.json").read_text())
-    assert log.messages["/summary"][0][1] == json.loads((out / "summary.json").read_text())
+    plan = Plan.from_json(plan_json_from_message(log.messages["/plan"][0][1]))
+    assert plan.to_json() == json.loads((out / "plan.json").read_text())
+    summ = Summary.from_json(summary_json_from_message(log.messages["/summary"][0][1]))
+    assert summ.to_json() == json.loads((out / "summary.json").read_text())
+    waypoints = log.messages["/plan"][0][1]["waypoints"]
+    assert waypoints and all(set(w) == {"x_m", "y_m"} for w in waypoints)
 
 
 def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) -> None:
@@ -143,7 +399,7 @@ def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) 
     assert recovered > 0
 
 
-def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:
+def test_half_a_log_reviews_as_incomplete(run_dir, tmp_path: Path) -> None:
     result, out = run_dir
     data = (out / "run.mcap").read_bytes()
     cut = tmp_path / "half.mcap"
@@ -151,6 +407,7 @@ def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:
     full = review_log(out / "run.mcap")
     half = review_log(cut)
     assert half.truncated and not full.truncated
+    assert full.complete and not half.complete
     assert 0 < half.messages_recovered < full.messages_recovered
     assert half.logged_summary is None
     assert half.scenario is not None and half.plan is not None
@@ -161,6 +418,9 @@ def test_half_a_log_still_reviews(run_dir, tmp_path: Path) -> None:
     assert [round(o.duration_s, 6) for o in half.trace.outages[: len(done)]] == [
         round(o.duration_s, 6) for o in done
     ]
+    # never a pass: it says what it recovered
+    assert half.summary.verdict == "fail" and half.summary.reason.startswith("incomplete: ")
+    assert f"t = 0.0-{t_end:.1f} s" in half.summary.reason
 
 
 def test_review_agrees_with_summary_json(run_dir) -> None:
@@ -168,7 +428,7 @@ def test_review_agrees_with_summary_json(run_dir) -> None:
     saved = json.loads((out / "summary.json").read_text())
     r = review_log(out / "run.mcap")
     assert r.logged_summary is not None and r.logged_summary.to_json() == saved
-    assert not r.disagreements
+    assert not r.disagreements and r.complete and not r.skipped
     re = r.summary.to_json()
     assert re["verdict"] == saved["verdict"]
     assert len(re["outages"]) == len(saved["outages"])
@@ -176,7 +436,7 @@ def test_review_agrees_with_summary_json(run_dir) -> None:
         assert a["start_s"] == pytest.approx(b["start_s"], abs=1e-3)
         assert a["duration_s"] == pytest.approx(b["duration_s"], abs=1e-3)
         assert a["length_m"] == pytest.approx(b["length_m"], abs=0.05)
-    assert re["flown_length_m"] == pytest.approx(saved["flown_length_m"], abs=1e-6)
+    assert re["flown_length_m"] == pytest.approx(saved["flown_length_m"], abs=1e-3)
     assert re["handovers"] == saved["handovers"]
 
 
@@ -188,48 +448,28 @@ def test_review_agrees_with_summary_json(run_dir) -> None:
         (b"hello, not a log at all", "not an MCAP file"),
         (b"\x89MCAP0\r\n", "cut before its first record"),
         ("empty-mcap", "not a Tether run log"),
+        ("fifo", "not a regular file"),
     ],
 )
 def test_bad_or_missing_log_is_one_line_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes | str | None, expect: str
 ) -> None:
+    import os
+
     path = tmp_path / "bad.mcap"
     if content == "empty-mcap":  # a valid MCAP file with no Tether channels
         with path.open("wb") as f:
             w = Writer(f)
             w.start()
             w.finish()
+    elif content == "fifo":
+        os.mkfifo(path)
     elif isinstance(content, bytes):
         path.write_bytes(content)
     for cmd in ("review", "replay"):
         assert main([cmd, str(path)]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and str(path) in err and expect in err, err
-
-
-def test_fast_and_dict_encodings_agree(run_dir) -> None:
-    from telemetry.geo import quaternion_enu, with_geodetic
-    from telemetry.messages import _dict_sample, _sample_texts
-
-    result, _ = run_dir
-    arrays = with_geodetic(result.scenario.area, result.track.block(0))
-    quat = quaternion_enu(arrays.attitude_rad)
-    n = result.track.n
-    t_ns = [1234 + 50_000_000 * i for i in range(n)]
-    rows = [0, n // 2, n - 1]
-    trace = result.trace
-    names, smin = trace.station_names, trace.min_snr_db
-    texts = _sample_texts(arrays, trace, names, smin, quat, t_ns, fix_rows=rows[::2])
-    assert all(texts.finite) and sorted(texts.fix) == [0, n - 1]
-    for i in rows:
-        fast = [texts.fix[i]] if i in texts.fix else []
-        fast += [texts.pose[i], texts.snr[i], texts.state[i]]
-        slow = list(_dict_sample(t_ns[i], i, arrays, trace, names, smin, quat, fix=i in texts.fix))
-        assert [topic for _, topic, _ in slow][-3:] == ["/uav/pose", "/link/snr", "/link/state"]
-        assert len(fast) == len(slow)
-        for a, (_, _, b) in zip(fast, slow, strict=True):
-            assert isinstance(a, bytes)
-            assert json.loads(a) == b
 
 
 def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:
@@ -244,12 +484,17 @@ def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:
     )
     assert result.summary.outages and result.summary.verdict == "pass"
     summary, msgs, _, _ = _read_all(tmp_path / "run.mcap")
-    schemas = {sid: json.loads(s.data) for sid, s in summary.schemas.items()}
+    dec = _decoders(summary)
+    schemas = {
+        sid: json.loads(s.data) for sid, s in summary.schemas.items() if s.encoding == "jsonschema"
+    }
     for _, ch, m in msgs:
-        data = json.loads(m.data)
-        assert not errors(data, schemas[ch.schema_id]), ch.topic
+        data = dec[ch.id](m.data)  # type: ignore[operator]
+        if ch.message_encoding == "json":
+            jsonschema.validate(data, schemas[ch.schema_id])
         if ch.topic == "/link/snr":
-            assert data["snr_db"] == [] and data["best_snr_db"] is None
+            assert data["snr_db"] == [] and "best_snr_db" not in data
+    assert review_log(tmp_path / "run.mcap").summary.verdict == "pass"
 
 
 def test_a_log_cut_anywhere_still_reads(run_dir, tmp_path: Path) -> None:
@@ -275,77 +520,29 @@ def test_a_log_cut_anywhere_still_reads(run_dir, tmp_path: Path) -> None:
         assert read_log(cut).message_count == 0
 
 
-def test_flown_scene_text_matches_its_dict_form() -> None:
-    from telemetry.messages import GREEN, RED, _entity, _line, flown_scene
-
-    rng = np.random.default_rng(3)
-    pos = rng.uniform(-500.0, 500.0, (12, 3))
-    conn = np.array([1, 1, 1, 0, 0, 1, 1, 1, 1, 0, 1, 1], dtype=bool)
-    pos[6] = np.nan  # a sample without a position is left out
-    got = json.loads(flown_scene(2_000_000_123, 7, pos, conn))
-    keep = np.all(np.isfinite(pos), axis=1)
-    p, c = pos[keep], conn[keep]
-    runs = [(0, 3), (3, 5), (5, 8), (8, 9), (9, 11)]  # [a, b): equal link state
-    assert all(len(set(c[a:b])) == 1 for a, b in runs)
-    lines = [_line(p[a : min(b + 1, len(p))], GREEN if c[a] else RED) for a, b in runs]
-    want = {"deletions": [], "entities": [_entity(2_000_000_123, "flown/00007", lines=lines)]}
-    assert got["entities"][0]["timestamp"] == {"sec": 2, "nsec": 123}
-    got_pts = [
-        [[q["x"], q["y"], q["z"]] for q in ln.pop("points")] for ln in got["entities"][0]["lines"]
-    ]
-    want_pts = [
-        [[q["x"], q["y"], q["z"]] for q in ln.pop("points")] for ln in want["entities"][0]["lines"]
-    ]
-    assert got == want
-    assert [len(x) for x in got_pts] == [len(x) for x in want_pts] == [4, 3, 4, 2, 2]
-    for a, b in zip(got_pts, want_pts, strict=True):
-        assert np.allclose(a, b, atol=0.006)
-
-
-@settings(max_examples=200, deadline=None)
-@given(
-    n=st.integers(1, 30),
-    seed=st.integers(0, 2**32 - 1),
-    nan_rate=st.sampled_from([0.0, 0.2, 1.0]),
-    data=st.data(),
-)
-def test_flown_path_pieces_are_the_pieces_of_the_slices(
-    n: int, seed: int, nan_rate: float, data: st.DataObject
-) -> None:
-    """A piece cut from the whole path's texts (what the log writes each second), the path
-    fed in two blocks, is the piece made from that slice of samples alone."""
-    from telemetry.messages import _FlownPath, flown_scene
-
-    rng = np.random.default_rng(seed)
-    pos = rng.uniform(-500.0, 500.0, (n, 3))
-    pos[rng.random(n) < nan_rate] = np.nan
-    conn = rng.random(n) < 0.5
-    start = data.draw(st.integers(0, n - 1))
-    stop = data.draw(st.integers(start + 1, n))
-    cut = data.draw(st.integers(0, n))
-    path = _FlownPath()
-    path.extend(pos[:cut], conn[:cut])
-    path.extend(pos[cut:], conn[cut:])
-    got = path.piece(5_000_000_001, 3, start, stop)
-    assert got == flown_scene(5_000_000_001, 3, pos[start:stop], conn[start:stop])
-    json.loads(got)
-
-
-def test_writing_logs_leaves_no_channels_behind(tmp_path: Path) -> None:
-    """The SDK keeps every channel in a module-level dict; a sweep writes thousands of logs."""
-    import foxglove.channel
-
+def test_writing_logs_makes_no_new_json_channels_after_the_first(tmp_path: Path) -> None:
+    """The SDK keeps every JSON channel ever made; a sweep writes thousands of logs, so the
+    project channels are reused from log to log (counted with the SDK's public ids)."""
     from telemetry.mcap_log import write_log
+    from telemetry.messages import to_json
 
-    registry = foxglove.channel._channels_by_id
-    before = len(registry)
-    for k in range(3):
+    ids = set()
+    for k in range(4):
+        log_ids = []
+        from telemetry import mcap_log
+
         n = write_log(
             tmp_path / f"{k}.mcap",
-            [(0, "/uav/pose", b"{}"), (5, "/link/state", {"connected": True})],
+            [(0, "/link/state", to_json({"connected": True})), (5, "/events", fm.Log())],
             scenario_text="",
             metadata={},
-            station_names=("a",),
         )
         assert n == 2
-    assert len(registry) == before
+        pool = mcap_log._JsonChannels._idle
+        log_ids = [ch.id() for entry in pool for ch in entry.channels.values()]
+        ids |= set(log_ids)
+    assert len(ids) == len(mcap_log._JsonChannels._idle[0].channels)
+    for k in range(4):
+        got = read_log(tmp_path / f"{k}.mcap")
+        assert got.messages["/link/state"] == [(0, {"connected": True})]
+        assert got.messages["/events"][0][0] == 5

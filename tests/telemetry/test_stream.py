@@ -41,7 +41,11 @@ def _rows(path: Path) -> dict[tuple[str, bool], list[str]]:
 def _messages(path: Path) -> dict[str, list[tuple[int, object]]]:
     log = read_log(path)
     assert not log.truncated
-    msgs = dict(log.messages)
+    # protobuf messages as their bytes (each read builds its own message classes)
+    msgs = {
+        topic: [(t, m if isinstance(m, dict) else m.SerializeToString()) for t, m in rows]
+        for topic, rows in log.messages.items()
+    }
     msgs["/plan"] = [(t, {**m, "plan_time_s": 0.0}) for t, m in msgs["/plan"]]  # wall time
     return msgs
 
@@ -182,7 +186,8 @@ def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
     assert "/summary" not in log.messages
     poses = log.messages["/uav/pose"]
     assert 390 <= len(poses) <= 399  # all but the newest sample, whose link was not final
-    assert [t for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
+    epoch = int(log.metadata["tether.run"]["epoch_ns"])
+    assert [t - epoch for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
     assert _rows(rrd)[("/world/uav", False)]
 
 

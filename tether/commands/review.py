@@ -30,10 +30,15 @@ def human(r: Review) -> str:
     if r.truncated:
         state = f"TRUNCATED ({r.problem or 'no footer'}); covers t = {s.duration_s:.1f} s of flight"
     else:
-        state = "complete"
+        state = "complete" if r.complete else f"INCOMPLETE: covers t = {s.duration_s:.1f} s"
     rows = [
         ("log", r.path),
         ("messages recovered", f"{r.messages_recovered} ({state})"),
+        *(
+            [("skipped (wrong shape)", ", ".join(f"{n} on {t}" for t, n in r.skipped.items()))]
+            if r.skipped
+            else []
+        ),
         (
             "scenario",
             s.scenario + ("" if r.scenario is not None else " (scenario text missing)"),
@@ -48,8 +53,8 @@ def human(r: Review) -> str:
     if s.outages:
         parts += ["", "flown outages:", outage_rows(s)]
     parts += ["", verdict_line(s)]
-    if r.truncated:
-        parts.append("(the verdict covers the recovered part of the flight only)")
+    if not r.complete:
+        parts.append("(a review of less than the whole flight never passes)")
     if r.logged_summary is None:
         parts.append("/summary: not in the log" + (" (cut before the end)" if r.truncated else ""))
     elif r.disagreements:
