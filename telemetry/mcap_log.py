@@ -64,7 +64,8 @@ TOPICS = (*FOXGLOVE_CHANNELS, *JSON_CHANNELS)
 
 
 class LogWriteError(InputError):
-    """The log could not be written (a full disk, a file that cannot be written)."""
+    """The log, once opened, could not be written on (a full disk, an I/O error); what was
+    written before stays in the file. (A log that cannot be opened is an InputError.)"""
 
 
 def _quiet_sdk() -> None:
@@ -159,7 +160,7 @@ class LogWriter:
         try:
             p.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise LogWriteError(f"{p}: cannot write the MCAP log: {exc.strerror or exc}") from None
+            raise InputError(f"{p}: cannot write the MCAP log: {exc.strerror or exc}") from None
         self._json = _JsonChannels.take()
         ctx = self._json.ctx
         options = MCAPWriteOptions(
@@ -175,7 +176,7 @@ class LogWriter:
         except (OSError, RuntimeError) as exc:
             self._json.give_back()
             self._closed = True
-            raise LogWriteError(f"{p}: cannot write the MCAP log: {exc}") from None
+            raise InputError(f"{p}: cannot write the MCAP log: {exc}") from None
         self._flush_every_ns = flush_every_ns
         self.count = 0
         self._last = -1
@@ -238,8 +239,8 @@ class LogWriter:
 
     def _failed(self, exc: BaseException) -> LogWriteError:
         return LogWriteError(
-            f"{self.path}: cannot write the MCAP log (disk full or an I/O error; "
-            f"what was written before is kept): {exc}"
+            f"{self.path}: writing the MCAP log failed (a full disk or an I/O error), "
+            f"what was written before is kept ({exc})"
         )
 
     def close(self, metadata: dict[str, dict[str, str]] | None = None) -> int:

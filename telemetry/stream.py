@@ -146,26 +146,29 @@ class RunTelemetry:
         self._layout: Path | None = None
         t0 = time.perf_counter()
         if setup.mcap_path is not None:
-            from telemetry.mcap_log import LogWriter
-
-            self._messages = RunMessages(
-                sc, p.to_json(), names, smin, fix_every(sc), epoch_ns(sc.mission.start_time)
-            )
-            self._log = LogWriter(
-                setup.mcap_path,
-                scenario_text=sc.text,
-                metadata=run_metadata(sc, p, setup.airframe, names),
-            )
             from telemetry.layout import write_layout
-            from telemetry.mcap_log import LogWriteError
+            from telemetry.mcap_log import LogWriter, LogWriteError
 
             try:
-                self._layout = write_layout(setup.mcap_path, names)
-            except OSError as exc:
-                self._log.close()
-                raise LogWriteError(
-                    f"{setup.mcap_path}: cannot write its layout: {exc.strerror or exc}"
-                ) from None
+                self._log = LogWriter(
+                    setup.mcap_path,
+                    scenario_text=sc.text,
+                    metadata=run_metadata(sc, p, setup.airframe, names),
+                )
+            except LogWriteError as exc:  # opened, then failed (a full disk): the rest goes on
+                self._log_error = str(exc)
+            else:
+                self._messages = RunMessages(
+                    sc, p.to_json(), names, smin, fix_every(sc), epoch_ns(sc.mission.start_time)
+                )
+                try:
+                    self._layout = write_layout(setup.mcap_path, names)
+                except OSError as exc:
+                    self._lost_log(
+                        LogWriteError(
+                            f"{setup.mcap_path}: cannot write its layout: {exc.strerror or exc}"
+                        )
+                    )
         t1 = time.perf_counter()
         if setup.rrd_path is not None:
             from telemetry.rerun_log import RecordingWriter
