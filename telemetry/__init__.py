@@ -16,8 +16,10 @@ Public API
     The verdict: ``tau_max``, ``tau_min``, planned beside flown.
 :func:`telemetry.verdict.summary`
     The ``summary.json`` object.
-:func:`telemetry.mcap_log.write_log` / :func:`~telemetry.mcap_log.read_log`
-    The MCAP seam (the only module importing ``mcap``); the reader survives truncation.
+:class:`telemetry.mcap_log.LogWriter` / :func:`~telemetry.mcap_log.read_log`
+    The MCAP seam (with :mod:`telemetry.messages` and :mod:`telemetry.layout`, the only
+    modules importing ``foxglove``; the only one importing ``mcap`` and ``google.protobuf``);
+    the reader survives truncation and undecodable messages.
 :func:`telemetry.rerun_log.write_recording`
     The rerun seam (the only module importing ``rerun``).
 :func:`telemetry.review.review_log`, :func:`telemetry.replay.replay`
@@ -25,23 +27,33 @@ Public API
 :func:`telemetry.plot.save_review_plot`
     The review figure (the only module importing ``matplotlib``).
 
-The log (one per run, opens in Foxglove; times are simulation nanoseconds)
---------------------------------------------------------------------------
-================ ======================== =========================================================
-topic            schema                   content
-================ ======================== =========================================================
-``/plan``        ``tether.Plan``          the plan as ``tether plan --json`` prints it
-``/scene``       ``foxglove.SceneUpdate`` stations, coverage circles at ``H``, area, plan; then the
-                                          flown path, one piece per simulated second, by link state
-``/uav/fix``     ``foxglove.LocationFix`` true position, WGS84, at ``[gnss] rate_hz``
-``/uav/pose``    ``foxglove.PoseInFrame`` true pose in frame ``enu``, every sample
-``/link/snr``    ``tether.LinkSnr``       SNR to every station (channel metadata ``stations``
-                                          names them), the best, ``S_min``
-``/link/state``  ``tether.LinkState``     connected, serving station, current outage (s)
-``/link/outage`` ``tether.LinkOutage``    one per outage run, at its end
-``/summary``     ``tether.Summary``       the verdict (``summary.json``)
-================ ======================== =========================================================
+The log (one per run, opens in Foxglove; times from the mission epoch ``[mission] start_time``)
+----------------------------------------------------------------------------------------------
+================= =========================== =====================================================
+topic             schema (encoding)           content
+================= =========================== =====================================================
+``/plan``         ``tether.Plan`` (JSON)      the plan (``plan.json``; waypoints as ``{x_m, y_m}``)
+``/scene/static`` ``foxglove.SceneUpdate``    area, stations, coverage circles at ``H``, plan,
+                  (protobuf)                  start and finish: one message, first
+``/scene/flown``  ``foxglove.SceneUpdate``    the whole flown path so far by link state, once a
+                                              simulated second (decimated for long flights)
+``/scene/uav``    ``foxglove.SceneUpdate``    the UAV (30 m arrow) in frame ``uav``, coloured by
+                                              link state, at each change
+``/tf``           ``foxglove.FrameTransforms`` ``enu`` -> ``uav``, every sample
+``/uav/pose``     ``foxglove.PoseInFrame``    true pose in frame ``enu``, every sample
+``/uav/fix``      ``foxglove.LocationFix``    true position, WGS84, at ``[gnss] rate_hz``
+``/map``          ``foxglove.GeoJSON``        coverage, stations, plan; at the end the flown path
+``/events``       ``foxglove.Log``            outage start/end, limit crossed, handover, verdict
+``/link/snr``     ``tether.LinkSnr`` (JSON)   SNR to every station (metadata ``stations`` of
+                                              ``tether.run`` names them), the best, ``S_min``
+``/link/state``   ``tether.LinkState``        connected, serving station, current outage, tau_max
+``/link/outage``  ``tether.LinkOutage``       one per outage run, at its end
+``/flight/state`` ``tether.FlightState``      altitude, speeds, attitude (deg), cross-track, leg
+``/summary``      ``tether.Summary``          the verdict (``summary.json``)
+================= =========================== =====================================================
 
-Attachment ``scenario.toml`` (the scenario file's text) and metadata ``tether.run`` (method,
-airframe, flight status, link model, seed, limits) come first, so a cut log keeps them.
+Attachment ``scenario.toml`` (the scenario file's text) and metadata ``tether.run`` (scenario
+file name and SHA-256, method, airframe, link model, seed, limits, stations, mission epoch)
+come first, so a cut log keeps them; ``tether.flight`` (how the flight ended) comes last.
+``run.layout.json`` beside the log is the Foxglove layout to open it with.
 """

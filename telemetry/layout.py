@@ -26,10 +26,10 @@ def _hex(c: tuple[float, float, float, float]) -> str:
 
 def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
     """The layout for a log of stations ``station_names`` (one SNR series each)."""
-    header = fl.PlotSeries  # series are timed by each message's header stamp
 
     def series(value: str, label: str, color: str | None = None, **kw: object) -> fl.PlotSeries:
-        return header(value=value, label=label, color=color, timestamp_method="headerStamp", **kw)  # type: ignore[arg-type]
+        # timed by the log time: the mission clock (the project messages carry no header)
+        return fl.PlotSeries(value=value, label=label, color=color, **kw)  # type: ignore[arg-type]
 
     snr = [series(f"/link/snr.snr_db[{i}]", f"{name} (dB)") for i, name in enumerate(station_names)]
     snr.append(series("/link/snr.min_snr_db", "S_min (dB)", _hex(RED), line_style="dashed"))
@@ -38,20 +38,16 @@ def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
         series("/link/state.max_disconnect_s", "tau_max (s)", _hex(BLUE), line_style="dashed"),
     ]
     flight = [
-        series("/flight/state.altitude_error_m", "altitude - H (m)", _hex(COVER)),
+        series("/flight/state.altitude_m", "altitude (m)", _hex(COVER)),
         series("/flight/state.cross_track_m", "cross-track error (m)", _hex(GREEN)),
     ]
     states = fl.StateTransitionsPanel(
         title="link",
         config=fl.StateTransitionsConfig(
             paths=[
+                fl.StateTransitionsSeries(value="/link/state.connected", label="connected"),
                 fl.StateTransitionsSeries(
-                    value="/link/state.connected", label="connected", timestamp_method="headerStamp"
-                ),
-                fl.StateTransitionsSeries(
-                    value="/link/state.serving_name",
-                    label="serving station",
-                    timestamp_method="headerStamp",
+                    value="/link/state.serving_name", label="serving station"
                 ),
             ]
         ),

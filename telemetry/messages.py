@@ -7,8 +7,8 @@ JSON text (UTF-8 bytes) of a project channel described in :mod:`telemetry.schema
 module and :mod:`telemetry.mcap_log` are the Foxglove seam.
 
 Times: a message's log time is the mission epoch (``[mission] start_time``) plus the
-simulation time; the Foxglove messages carry the same time as their ``timestamp``, the project
-messages carry it too, with the simulation time itself as ``t_s``. Positions are ENU metres in
+simulation time; the Foxglove messages carry the same time as their ``timestamp``, the
+per-sample project messages the simulation time itself as ``t_s``. Positions are ENU metres in
 frame ``enu`` (origin: the area's south-west corner on the ground); geodetic fixes are WGS84.
 
 One encoder a message: the per-sample JSON channels are formatted a column at a time
@@ -54,7 +54,7 @@ WHITE = (1.0, 1.0, 1.0, 1.0)
 UAV_LENGTH_M = 30.0
 #: The flown path on ``/scene/flown`` keeps a point a second of flight (and every change of
 #: link state); past this many points, every second point of those is dropped, and so on.
-FLOWN_MAX_POINTS = 300
+FLOWN_MAX_POINTS = 150
 
 
 def ns(t_s: float) -> int:
@@ -107,10 +107,6 @@ def json_rows(fields: Sequence[tuple[str, Sequence[bytes | None]]]) -> list[byte
             + b"}"
         )
     return out
-
-
-def _stamps(t_ns: Sequence[int]) -> list[bytes]:
-    return [b'{"sec":%d,"nsec":%d}' % divmod(t, 1_000_000_000) for t in t_ns]
 
 
 def plan_message(plan_json: Mapping[str, Any]) -> dict[str, Any]:
@@ -178,12 +174,20 @@ def _timestamp(t_ns: int) -> fm.Timestamp:
 def _line(
     points: NDArray[np.float64], color: Any, loop: bool = False, thickness: float = 4.0
 ) -> fm.LinePrimitive:
+    """A line through ``points`` ``(N, 3)`` (to the centimetre)."""
+    pts = [fm.Point3(x=x, y=y, z=z) for x, y, z in np.round(points, 2).tolist()]
+    return _line_of(pts, color, loop, thickness)
+
+
+def _line_of(
+    points: list[fm.Point3], color: Any, loop: bool = False, thickness: float = 4.0
+) -> fm.LinePrimitive:
     return fm.LinePrimitive(
         type=fm.LinePrimitiveLineType.LineLoop if loop else fm.LinePrimitiveLineType.LineStrip,
         pose=_pose(),
         thickness=thickness,
         scale_invariant=True,
-        points=[fm.Point3(x=x, y=y, z=z) for x, y, z in np.round(points, 2).tolist()],
+        points=points,
         color=_color(color),
     )
 
@@ -231,20 +235,15 @@ def static_scene(
         _entity(t_ns, "coverage", lines=circles),
         _entity(t_ns, "area", lines=[_line(area, GREY, loop=True, thickness=1.0)]),
     ]
-    ends = []
+    ends, labels = [], []
     for label, (x, y), color in (
         ("start", scenario.mission.start_m, GREEN),
         ("finish", scenario.mission.finish_m, RED),
     ):
-        ends.append(
-            fm.SpherePrimitive(
-                pose=_pose(x, y, h), size=fm.Vector3(x=25.0, y=25.0, z=25.0), color=_color(color)
-            )
-        )
-        texts.append(_text(x, y, h + 30.0, label))
-    entities.append(
-        _entity(t_ns, "start-finish", spheres=ends, texts=[texts.pop(), texts.pop()][::-1])
-    )
+        size = fm.Vector3(x=25.0, y=25.0, z=25.0)
+        ends.append(fm.SpherePrimitive(pose=_pose(x, y, h), size=size, color=_color(color)))
+        labels.append(_text(x, y, h + 30.0, label))
+    entities.append(_entity(t_ns, "start-finish", spheres=ends, texts=labels))
     if len(waypoints_m):
         wp = np.column_stack([waypoints_m, np.full(len(waypoints_m), h)])
         entities.append(_entity(t_ns, "plan", lines=[_line(wp, BLUE, thickness=3.0)]))
@@ -295,6 +294,7 @@ class FlownPath:
         self._conn: list[NDArray[np.bool_]] = []
         self._index: list[NDArray[np.int64]] = []  # each kept sample's index in the track
         self._n = 0
+        self._point3: dict[int, fm.Point3] = {}  # made once a kept point
 
     def extend(self, pos: NDArray[np.float64], connected: NDArray[np.bool_]) -> None:
         p = np.asarray(pos, dtype=np.float64).reshape(-1, 3)
@@ -304,45 +304,53 @@ class FlownPath:
         self._pos.append(p[keep])
         self._conn.append(np.asarray(connected, dtype=np.bool_)[keep])
 
-    def points(self, upto: int | None = None) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-        """The kept points of the first ``upto`` samples (all) and their link state."""
+    def _arrays(self) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.int64]]:
         if len(self._pos) > 1:
             self._pos = [np.concatenate(self._pos)]
             self._conn = [np.concatenate(self._conn)]
-        pos = self._pos[0] if self._pos else np.zeros((0, 3))
-        conn = self._conn[0] if self._conn else np.zeros(0, dtype=np.bool_)
-        if upto is not None:
-            kept = self._kept_before(upto)
-            pos, conn = pos[:kept], conn[:kept]
-        n = len(pos)
+            self._index = [np.concatenate(self._index)]
+        if not self._pos:
+            return np.zeros((0, 3)), np.zeros(0, dtype=np.bool_), np.zeros(0, dtype=np.int64)
+        return self._pos[0], self._conn[0], self._index[0]
+
+    def kept(self, upto: int | None = None) -> NDArray[np.intp]:
+        """Which finite samples of the first ``upto`` samples (all) the path keeps
+        (positions in the finite samples)."""
+        _, conn, index = self._arrays()
+        n = len(conn) if upto is None else int(np.searchsorted(index, upto))
         if n == 0:
-            return pos, conn
+            return np.zeros(0, dtype=np.intp)
         step = self._per_point
         while n / step > FLOWN_MAX_POINTS:
             step *= 2
-        changes = np.flatnonzero(conn[1:] != conn[:-1])
-        idx = np.union1d(np.arange(0, n, step), np.concatenate([changes, changes + 1, [n - 1]]))
+        c = conn[:n]
+        changes = np.flatnonzero(c[1:] != c[:-1])
+        return np.union1d(
+            np.arange(0, n, step), np.concatenate([changes, changes + 1, [n - 1]])
+        ).astype(np.intp)
+
+    def points(self, upto: int | None = None) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """The kept points of the first ``upto`` samples (all) and their link state."""
+        pos, conn, _ = self._arrays()
+        idx = self.kept(upto)
         return pos[idx], conn[idx]
-
-    def _kept_before(self, upto: int) -> int:
-        """How many finite samples are among the first ``upto``."""
-        return int(np.searchsorted(self._sample_index(), upto))
-
-    def _sample_index(self) -> NDArray[np.int64]:
-        if len(self._index) > 1:
-            self._index = [np.concatenate(self._index)]
-        return self._index[0] if self._index else np.zeros(0, dtype=np.int64)
 
     def scene(self, t_ns: int, upto: int | None = None) -> fm.SceneUpdate:
         """The entity ``flown``: the path of the first ``upto`` samples (all)."""
-        pos, conn = self.points(upto)
+        pos, conn, _ = self._arrays()
+        idx = self.kept(upto).tolist()
+        cache = self._point3
+        for j in idx:
+            if j not in cache:
+                x, y, z = np.round(pos[j], 2).tolist()
+                cache[j] = fm.Point3(x=x, y=y, z=z)
+        state = conn[idx].tolist()
         lines = []
-        if len(pos):
-            bounds = [0, *(np.flatnonzero(conn[1:] != conn[:-1]) + 1).tolist(), len(pos)]
-            for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-                # each run ends on the next run's first point, so the runs join
-                seg = pos[lo : min(hi + 1, len(pos))]
-                lines.append(_line(seg, GREEN if conn[lo] else RED))
+        bounds = [0, *[i for i in range(1, len(idx)) if state[i] != state[i - 1]], len(idx)]
+        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+            if hi > lo:  # each run ends on the next run's first point, so the runs join
+                points = [cache[j] for j in idx[lo : hi + 1]]
+                lines.append(_line_of(points, GREEN if state[lo] else RED))
         return fm.SceneUpdate(entities=[_entity(t_ns, "flown", lines=lines)])
 
 
@@ -438,8 +446,8 @@ class RunMessages:
 
     First: ``/plan``, ``/scene/static``, ``/map`` (without the flown path) and ``/events``
     (the flight's start). Per sample: ``/uav/pose`` (true pose, ENU), ``/tf`` (``enu`` ->
-    ``uav``), ``/link/snr``, ``/link/state``, ``/flight/state``; ``/uav/fix`` (the true
-    position, geodetic) on every ``fix_every``-th sample and the last. ``/scene/uav`` at the
+    ``uav``), ``/link/snr``, ``/link/state``; ``/uav/fix`` (the true position, geodetic) and
+    ``/flight/state`` on every ``fix_every``-th sample and the last. ``/scene/uav`` at the
     first sample and whenever the link state changes; ``/events`` at an outage's start, at
     the sample where it passes ``tau_max`` and at its end (with ``/link/outage``), and at a
     handover. Per simulated second: ``/scene/flown``, the whole path so far. Last: ``/map``
@@ -510,24 +518,18 @@ class RunMessages:
             yield t0, "/events", event(t0, "info", "flight started")
         n0 = self._n
         self._flown.extend(track.pos_enu_m, link.connected)
-        texts = self._json(track, link, t_ns)
-        poses = self._poses(track, t_ns)
         every = self._fix_every
-        fixes = {
-            r: fx
-            for r, fx in self._fixes(
-                track,
-                t_ns,
-                [r for r in range(m) if (n0 + r) % every == 0 or (last and r == m - 1)],
-            )
-        }
+        fix_rows = [r for r in range(m) if (n0 + r) % every == 0 or (last and r == m - 1)]
+        snr, state, flight_texts = self._json(track, link, t_ns, fix_rows)
+        flight = dict(zip(fix_rows, flight_texts, strict=True))
+        poses = self._poses(track, t_ns)
+        fixes = dict(self._fixes(track, t_ns, fix_rows))
         pending, limit = self._pending, self._limit
         names = self._names
         connected = link.connected.tolist()
         serving = link.serving_station.tolist()
         outage_s = link.outage_s.tolist()
         seconds = track.t_s.astype(np.int64).tolist()
-        snr, state, flight = texts
         for r, t in enumerate(t_ns):
             while pending and ns(pending[0].end_s) + epoch < t:
                 yield from self._outage(pending.popleft())
@@ -539,7 +541,8 @@ class RunMessages:
             yield t, "/tf", tf
             yield t, "/link/snr", snr[r]
             yield t, "/link/state", state[r]
-            yield t, "/flight/state", flight[r]
+            if fix is not None:
+                yield t, "/flight/state", flight[r]
             c = connected[r]
             if c != self._conn:
                 yield t, "/scene/uav", uav_scene(t, c)
@@ -607,12 +610,12 @@ class RunMessages:
         )
 
     def _json(
-        self, track: TrackBlock, link: SampleLink, t_ns: list[int]
+        self, track: TrackBlock, link: SampleLink, t_ns: list[int], flight_rows: list[int]
     ) -> tuple[list[bytes], list[bytes], list[bytes]]:
-        """``/link/snr``, ``/link/state`` and ``/flight/state`` of every row (decimal places:
-        4 for dB and outage seconds, 3 for metres and m/s, 2 for degrees, 3 for t_s ...)."""
+        """``/link/snr`` and ``/link/state`` of every row, ``/flight/state`` of
+        ``flight_rows`` (decimal places: 4 for dB and outage seconds, 3 for distances, 2 for
+        the flight state, 6 for t_s)."""
         m = len(t_ns)
-        ts = _stamps(t_ns)
         t_s = column(track.t_s, b"%.6f")
         snr_cols = [column(c, b"%.4f") for c in np.asarray(link.snr_db).T]
         snr_arrays = [
@@ -623,7 +626,6 @@ class RunMessages:
         best_snr = column(np.where(best >= 0, link.best_snr_db, np.nan), b"%.4f")
         snr = json_rows(
             [
-                ("timestamp", ts),
                 ("t_s", t_s),
                 ("snr_db", snr_arrays),
                 ("best_station", [b"%d" % k for k in best.tolist()]),
@@ -635,7 +637,6 @@ class RunMessages:
         serving = link.serving_station.tolist()
         state = json_rows(
             [
-                ("timestamp", ts),
                 ("t_s", t_s),
                 ("connected", [b"true" if c else b"false" for c in link.connected.tolist()]),
                 ("serving_station", [b"%d" % k for k in serving]),
@@ -645,24 +646,20 @@ class RunMessages:
                 ("s_m", column(link.s_m, b"%.3f")),
             ]
         )
-        pos, vel = track.pos_enu_m, track.vel_enu_mps
-        att = np.degrees(track.attitude_rad)
+        rows = np.asarray(flight_rows, dtype=np.intp)
+        pos, vel = track.pos_enu_m[rows], track.vel_enu_mps[rows]
+        att = np.degrees(track.attitude_rad[rows])
         cross, leg = cross_track(self._waypoints, pos[:, :2])
         flight = json_rows(
             [
-                ("timestamp", ts),
-                ("t_s", t_s),
-                ("altitude_m", column(pos[:, 2], b"%.3f")),
-                (
-                    "altitude_error_m",
-                    column(pos[:, 2] - self._scenario.uav.altitude_m, b"%.3f"),
-                ),
-                ("ground_speed_mps", column(np.hypot(vel[:, 0], vel[:, 1]), b"%.3f")),
-                ("climb_mps", column(vel[:, 2], b"%.3f")),
+                ("t_s", [t_s[i] for i in flight_rows]),
+                ("altitude_m", column(pos[:, 2], b"%.2f")),
+                ("ground_speed_mps", column(np.hypot(vel[:, 0], vel[:, 1]), b"%.2f")),
+                ("climb_mps", column(vel[:, 2], b"%.2f")),
                 ("roll_deg", column(att[:, 0], b"%.2f")),
                 ("pitch_deg", column(att[:, 1], b"%.2f")),
                 ("heading_deg", column(np.mod(att[:, 2], 360.0), b"%.2f")),
-                ("cross_track_m", column(cross, b"%.3f")),
+                ("cross_track_m", column(cross, b"%.2f")),
                 ("active_leg", [b"%d" % k for k in leg.tolist()]),
             ]
         )

@@ -10,8 +10,9 @@ arrays have typed items that are scalars or objects (never arrays), and every fi
 a ``description`` with its unit. ``tests/telemetry/viewer_rules.py`` applies those rules to
 every schema a run's log embeds.
 
-Times: ``timestamp`` is the message's time on the mission clock (``[mission] start_time``
-plus the simulation time) as ``{sec, nsec}``; ``t_s`` is the simulation time (s).
+Times: a message's log time is its time on the mission clock (``[mission] start_time`` plus
+the simulation time); the per-sample channels carry the simulation time itself as ``t_s``
+(s), ``/link/outage`` its times on the mission clock as ``{sec, nsec}`` too.
 """
 
 from __future__ import annotations
@@ -81,7 +82,6 @@ T_S = number("simulation time since the flight's first sample (s)")
 LINK_SNR = obj(
     "SNR to every station at one sample of the flown track",
     {
-        "timestamp": TIMESTAMP,
         "t_s": T_S,
         "snr_db": array(
             "SNR to each station, in the order of the channel metadata 'stations' (dB)",
@@ -91,13 +91,12 @@ LINK_SNR = obj(
         "best_snr_db": number("SNR of the strongest station (dB); absent when there is none"),
         "min_snr_db": number("S_min: the SNR needed to be connected (dB)"),
     },
-    required=["timestamp", "t_s", "snr_db", "best_station", "min_snr_db"],
+    required=["t_s", "snr_db", "best_station", "min_snr_db"],
     title="tether.LinkSnr",
 )
 LINK_STATE = obj(
     "the link at one sample: connected or not, the serving station, the current outage",
     {
-        "timestamp": TIMESTAMP,
         "t_s": T_S,
         "connected": boolean("some station's SNR is at least S_min"),
         "serving_station": integer("index of the serving station, -1 in an outage", -1),
@@ -129,12 +128,10 @@ LINK_OUTAGE = obj(
     title="tether.LinkOutage",
 )
 FLIGHT_STATE = obj(
-    "the flown state at one sample, for judging the flight",
+    "the flown state at one sample (at the GNSS rate), for judging the flight",
     {
-        "timestamp": TIMESTAMP,
         "t_s": T_S,
-        "altitude_m": number("height above the area's ground (m)"),
-        "altitude_error_m": number("height above the planned altitude H; negative below (m)"),
+        "altitude_m": number("height above the area's ground (m); H is planned"),
         "ground_speed_mps": number("horizontal speed over the ground (m/s)"),
         "climb_mps": number("vertical speed, up positive (m/s)"),
         "roll_deg": number("roll, right wing down positive (deg)"),

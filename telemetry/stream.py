@@ -147,7 +147,7 @@ class RunTelemetry:
         t0 = time.perf_counter()
         if setup.mcap_path is not None:
             from telemetry.layout import write_layout
-            from telemetry.mcap_log import LogWriter, LogWriteError
+            from telemetry.mcap_log import LogWriteError, LogWriter
 
             try:
                 self._log = LogWriter(

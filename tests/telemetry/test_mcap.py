@@ -38,7 +38,7 @@ FOXGLOVE = {
     "/map": fm.GeoJson,
 }
 JSON_TOPICS = ("/plan", "/link/snr", "/link/state", "/link/outage", "/flight/state", "/summary")
-PER_SAMPLE = ("/uav/pose", "/tf", "/link/snr", "/link/state", "/flight/state")
+PER_SAMPLE = ("/uav/pose", "/tf", "/link/snr", "/link/state")
 EPOCH_NS = int(datetime.fromisoformat("2025-06-01T09:00:00+00:00").timestamp()) * 10**9
 
 
@@ -110,8 +110,10 @@ def test_channels_schemas_and_counts(run_dir) -> None:
     n = result.track.n
     for topic in PER_SAMPLE:
         assert counts[topics[topic].id] == n
-    # /uav/fix at the GNSS rate: every 4th sample at 20 Hz and 5 Hz, and the last one
+    # /uav/fix and /flight/state at the GNSS rate: every 4th sample at 20 Hz and 5 Hz, and
+    # the last one
     assert counts[topics["/uav/fix"].id] == len(_fix_indices(result))
+    assert counts[topics["/flight/state"].id] == len(_fix_indices(result))
     for topic in ("/plan", "/summary", "/scene/static"):
         assert counts[topics[topic].id] == 1
     assert counts[topics["/map"].id] == 2  # without, then with the flown path
@@ -201,10 +203,11 @@ def test_times_are_mission_epoch_plus_sim_time(run_dir) -> None:
                 assert all(_t(e.timestamp) == t for e in msg.entities)  # type: ignore[attr-defined]
             elif topic in ("/map", "/plan", "/summary"):
                 continue
-            elif isinstance(msg, dict):
-                assert _t(msg["timestamp"]) == t, topic
-                if "t_s" in msg:  # the simulation time stays in the payload
-                    assert msg["t_s"] == pytest.approx((t - EPOCH_NS) / 1e9, abs=1e-6)
+            elif topic == "/link/outage":
+                assert _t(msg["timestamp"]) == t == _t(msg["end"])  # type: ignore[index]
+                assert _t(msg["end"]) - EPOCH_NS == round(msg["end_s"] * 1e9)  # type: ignore[index]
+            elif isinstance(msg, dict):  # the simulation time stays in the payload
+                assert msg["t_s"] == pytest.approx((t - EPOCH_NS) / 1e9, abs=1e-6), topic
             else:
                 assert _t(msg.timestamp) == t, topic  # type: ignore[attr-defined]
     pose_times = [t for t, _ in log["/uav/pose"]]
@@ -326,11 +329,13 @@ def test_flight_state_channel(run_dir) -> None:
     result, out = run_dir
     log = _decoded(out / "run.mcap")
     rows = [m for _, m in log["/flight/state"]]
+    i = _fix_indices(result)
     tr = result.track
-    assert [r["altitude_m"] for r in rows] == pytest.approx(tr.pos_enu_m[:, 2].tolist(), abs=1e-3)
-    speed = np.hypot(tr.vel_enu_mps[:, 0], tr.vel_enu_mps[:, 1])
-    assert [r["ground_speed_mps"] for r in rows] == pytest.approx(speed.tolist(), abs=1e-3)
-    heading = np.mod(np.degrees(tr.attitude_rad[:, 2]), 360.0)
+    assert [r["t_s"] for r in rows] == pytest.approx(tr.t_s[i].tolist(), abs=1e-6)
+    assert [r["altitude_m"] for r in rows] == pytest.approx(tr.pos_enu_m[i, 2].tolist(), abs=6e-3)
+    speed = np.hypot(tr.vel_enu_mps[i, 0], tr.vel_enu_mps[i, 1])
+    assert [r["ground_speed_mps"] for r in rows] == pytest.approx(speed.tolist(), abs=6e-3)
+    heading = np.mod(np.degrees(tr.attitude_rad[i, 2]), 360.0)
     assert [r["heading_deg"] for r in rows] == pytest.approx(heading.tolist(), abs=0.01)
     # an ideal flight is on the plan: no cross-track error, legs in order
     assert max(abs(r["cross_track_m"]) for r in rows) < 1e-2

@@ -102,7 +102,9 @@ def test_the_worker_gives_the_inline_run(scenario: Scenario, tmp_path: Path) -> 
     assert inline.trace is not None and worker.trace is not None
     _same(worker.trace, inline.trace)
     assert worker.summary == inline.summary
-    assert worker.files.keys() == inline.files.keys() == {"plan", "summary", "mcap", "rrd"}
+    assert (
+        worker.files.keys() == inline.files.keys() == {"plan", "summary", "mcap", "layout", "rrd"}
+    )
     assert _messages(worker.files["mcap"]) == _messages(inline.files["mcap"])
     assert read_log(worker.files["mcap"]).metadata == read_log(inline.files["mcap"]).metadata
     assert _rows(worker.files["rrd"]) == _rows(inline.files["rrd"])

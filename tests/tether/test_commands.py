@@ -24,7 +24,7 @@ def scenario_file(tmp_path: Path) -> Path:
     return p
 
 
-def test_run_writes_the_four_files(
+def test_run_writes_its_files(
     scenario_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "out"
@@ -33,6 +33,7 @@ def test_run_writes_the_four_files(
     assert "verdict: PASS" in text and "planned" in text and "flown" in text
     assert sorted(p.name for p in out.iterdir()) == [
         "plan.json",
+        "run.layout.json",
         "run.mcap",
         "run.rrd",
         "summary.json",
