@@ -172,19 +172,28 @@ def test_the_viewers_rules_reject_what_the_apps_dropped() -> None:
     )
 
 
-def test_every_message_decodes_and_json_validates(run_dir) -> None:
-    _, out = run_dir
-    summary, msgs, _, _ = _read_all(out / "run.mcap")
+def _checked_messages(path: Path) -> list[tuple[str, object]]:
+    """Every message of the log decoded with the file's schemas: a JSON one validated by
+    ``jsonschema`` against its embedded schema, a protobuf one re-encoding to its bytes."""
+    summary, msgs, _, _ = _read_all(path)
     dec = _decoders(summary)
     schemas = {
         sid: json.loads(s.data) for sid, s in summary.schemas.items() if s.encoding == "jsonschema"
     }
+    out = []
     for _, ch, m in msgs:
         msg = dec[ch.id](m.data)  # type: ignore[operator]
         if ch.message_encoding == "json":
             jsonschema.validate(msg, schemas[ch.schema_id])
-        else:  # protobuf: the bytes are exactly what the decoded message re-encodes to
+        else:
             assert msg.SerializeToString() == m.data, ch.topic
+        out.append((ch.topic, msg))
+    return out
+
+
+def test_every_message_decodes_and_json_validates(run_dir) -> None:
+    _, out = run_dir
+    assert len(_checked_messages(out / "run.mcap")) > 1000
 
 
 def test_times_are_mission_epoch_plus_sim_time(run_dir) -> None:
@@ -488,17 +497,9 @@ def test_a_log_without_stations_is_valid(scenario, tmp_path: Path) -> None:
         RunOptions(airframe="ideal", out_dir=tmp_path, write_rrd=False),
     )
     assert result.summary.outages and result.summary.verdict == "pass"
-    summary, msgs, _, _ = _read_all(tmp_path / "run.mcap")
-    dec = _decoders(summary)
-    schemas = {
-        sid: json.loads(s.data) for sid, s in summary.schemas.items() if s.encoding == "jsonschema"
-    }
-    for _, ch, m in msgs:
-        data = dec[ch.id](m.data)  # type: ignore[operator]
-        if ch.message_encoding == "json":
-            jsonschema.validate(data, schemas[ch.schema_id])
-        if ch.topic == "/link/snr":
-            assert data["snr_db"] == [] and "best_snr_db" not in data
+    for topic, data in _checked_messages(tmp_path / "run.mcap"):
+        if topic == "/link/snr":
+            assert data["snr_db"] == [] and "best_snr_db" not in data  # type: ignore[index,operator]
     assert review_log(tmp_path / "run.mcap").summary.verdict == "pass"
 
 
