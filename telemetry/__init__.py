@@ -17,9 +17,10 @@ Public API
 :func:`telemetry.verdict.summary`
     The ``summary.json`` object.
 :class:`telemetry.mcap_log.LogWriter` / :func:`~telemetry.mcap_log.read_log`
-    The MCAP seam (with :mod:`telemetry.messages` and :mod:`telemetry.layout`, the only
-    modules importing ``foxglove``; the only one importing ``mcap`` and ``google.protobuf``);
-    the reader survives truncation and undecodable messages.
+    The MCAP seam (with :mod:`telemetry.messages`, :mod:`~telemetry.scene` and
+    :mod:`~telemetry.layout`, the only modules importing ``foxglove``; the only one importing
+    ``mcap`` and ``google.protobuf``); the reader survives truncation and undecodable
+    messages.
 :func:`telemetry.rerun_log.write_recording`
     The rerun seam (the only module importing ``rerun``).
 :func:`telemetry.review.review_log`, :func:`telemetry.replay.replay`

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
-from telemetry.messages import BLUE, COVER, FRAME, GREEN, RED, UAV_FRAME
+from telemetry.scene import BLUE, COVER, FRAME, GREEN, RED, UAV_FRAME
 
 #: The layout file beside a log ``run.mcap``.
 LAYOUT_SUFFIX = ".layout.json"

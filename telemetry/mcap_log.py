@@ -1,6 +1,6 @@
-"""The MCAP seam: with :mod:`telemetry.messages`, the only modules that import ``foxglove``
-(the SDK, which writes), and the only one that imports ``mcap`` and ``google.protobuf`` (which
-read).
+"""The MCAP seam: with :mod:`telemetry.messages`, :mod:`telemetry.scene` and
+:mod:`telemetry.layout`, the only modules that import ``foxglove`` (the SDK, which writes),
+and the only one that imports ``mcap`` and ``google.protobuf`` (which read).
 
 :class:`LogWriter` writes one run's log with the Foxglove SDK's MCAP writer (Rust) as its
 messages come in: the Foxglove channels through the SDK's typed channels

@@ -19,10 +19,10 @@ from numpy.typing import NDArray
 
 from scenarios.coverage import coverage_disks
 from scenarios.errors import InputError
-from telemetry.messages import GREEN, RED
 from telemetry.palette import station_rgb
 from telemetry.records import TIME_TOL_S
 from telemetry.review import Review
+from telemetry.scene import GREEN, RED
 
 #: the map's margin around the route: a fraction of its extent, at least this many metres
 MARGIN_FRACTION = 0.08

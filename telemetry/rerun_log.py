@@ -44,9 +44,10 @@ from scenarios.coverage import coverage_disks
 from scenarios.errors import InputError
 from scenarios.model import Area, Scenario
 from telemetry.geo import circle_xy, geodetic, quaternion_enu
-from telemetry.messages import BLUE, COVER, GREEN, GREY, RED, SampleLink
+from telemetry.messages import SampleLink
 from telemetry.palette import station_rgb8
 from telemetry.records import TIME_TOL_S, LinkTrace
+from telemetry.scene import BLUE, COVER, GREEN, GREY, RED
 from telemetry.summary import Summary
 
 TIMELINE = "sim_time"

@@ -149,7 +149,7 @@ def review_log(path: str | Path) -> Review:
 
 
 #: The topics a review reads (the rest of a log is skipped unread).
-REVIEW_TOPICS = ("/link/snr", "/uav/pose", "/uav/fix", "/plan", "/summary")
+REVIEW_TOPICS = ("/link/snr", "/tf", "/uav/pose", "/uav/fix", "/plan", "/summary")
 
 
 def _finite(v: Any) -> bool:
@@ -171,6 +171,19 @@ def _pose_xyz(msg: Any) -> tuple[float, float, float] | None:
     else:
         return None
     return xyz if all(_finite(v) for v in xyz) else None  # type: ignore[return-value]
+
+
+def _tf_xyz(msg: Any) -> tuple[float, float, float] | None:
+    """The ``uav`` frame's origin in ``enu`` from a ``/tf`` message (``foxglove.FrameTransforms``,
+    this version's logs); ``None`` when it holds no such transform."""
+    if _proto_type(msg) != "foxglove.FrameTransforms":
+        return None
+    for tf in msg.transforms:
+        if (tf.parent_frame_id, tf.child_frame_id) == ("enu", "uav"):
+            p = tf.translation
+            xyz = (p.x, p.y, p.z)
+            return xyz if all(math.isfinite(v) for v in xyz) else None
+    return None
 
 
 def _fix_lla(msg: Any) -> tuple[float, float, float] | None:
@@ -238,23 +251,30 @@ def review_content(content: LogContent) -> Review:
             continue
         k = len(row[0])
         snr_rows[t] = row
+    # positions: /tf at every sample (this version), /uav/pose (older logs: every sample)
+    source = "/tf" if content.messages.get("/tf") else "/uav/pose"
     poses: dict[int, tuple[float, float, float]] = {}
-    for t, msg in content.messages.get("/uav/pose", []):
-        xyz = _pose_xyz(msg)
-        if xyz is None or t in poses:
-            skipped.add("/uav/pose")
-            bad_times.add(t)
-            continue
-        poses[t] = xyz
+    for topic, read in (("/tf", _tf_xyz), ("/uav/pose", _pose_xyz)):
+        seen: set[int] = set()
+        for t, msg in content.messages.get(topic, []):
+            xyz = read(msg)
+            if xyz is None or t in seen:
+                skipped.add(topic)
+                if topic == source:
+                    bad_times.add(t)
+                continue
+            seen.add(t)
+            if topic == source:
+                poses[t] = xyz
     times = np.array(sorted(set(snr_rows) & set(poses)), dtype=np.int64)
     # a sample with no partner at its time (unless the partner was skipped: counted once)
     skipped.add("/link/snr", len(set(snr_rows) - set(poses) - bad_times))
-    skipped.add("/uav/pose", len(set(poses) - set(snr_rows) - bad_times))
+    skipped.add(source, len(set(poses) - set(snr_rows) - bad_times))
     if not len(times):
         how = " (the log was cut before any)" if content.truncated else ""
         bad = f"; {_skip_text(skipped.counts)} skipped" if skipped.counts else ""
         raise InputError(
-            f"{p}: no usable /link/snr and /uav/pose samples at the same times: "
+            f"{p}: no usable /link/snr and {source} samples at the same times: "
             f"not a Tether run log{how}{bad}"
         )
     mins = {snr_rows[t][1] for t in times.tolist()}
@@ -329,7 +349,8 @@ def review_content(content: LogContent) -> Review:
         seed=_meta_int(meta, "seed", scenario.seed if scenario else 0),
         planned=() if plan is None else planned_outages(plan),
     )
-    missing = _missing(content, skipped.counts, recomputed, logged)
+    lost = {k: n for k, n in skipped.counts.items() if k in ("/link/snr", source)}
+    missing = _missing(content, lost, recomputed, logged)
     if missing:
         recomputed = dataclasses.replace(
             recomputed,
@@ -361,15 +382,15 @@ def _skip_text(counts: dict[str, int]) -> str:
 
 
 def _missing(
-    content: LogContent, skipped: dict[str, int], recomputed: Summary, logged: Summary | None
+    content: LogContent, lost: dict[str, int], recomputed: Summary, logged: Summary | None
 ) -> str:
-    """Why the review saw less than the whole flight (empty when it saw all of it)."""
+    """Why the review saw less than the whole flight (empty when it saw all of it); ``lost``:
+    the samples skipped, by topic."""
     why = []
     if content.truncated:
         why.append(f"the log is cut ({content.problem or 'no footer'})")
-    samples = {k: v for k, v in skipped.items() if k in ("/link/snr", "/uav/pose")}
-    if samples:
-        why.append(f"samples skipped ({_skip_text(samples)})")
+    if lost:
+        why.append(f"samples skipped ({_skip_text(lost)})")
     if logged is not None and recomputed.duration_s < logged.duration_s - AGREE_TOL_S:
         why.append(
             f"the samples cover {recomputed.duration_s:.2f} s of the "

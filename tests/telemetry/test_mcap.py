@@ -38,7 +38,7 @@ FOXGLOVE = {
     "/map": fm.GeoJson,
 }
 JSON_TOPICS = ("/plan", "/link/snr", "/link/state", "/link/outage", "/flight/state", "/summary")
-PER_SAMPLE = ("/uav/pose", "/tf", "/link/snr", "/link/state")
+PER_SAMPLE = ("/tf", "/link/snr", "/link/state")
 EPOCH_NS = int(datetime.fromisoformat("2025-06-01T09:00:00+00:00").timestamp()) * 10**9
 
 
@@ -110,9 +110,10 @@ def test_channels_schemas_and_counts(run_dir) -> None:
     n = result.track.n
     for topic in PER_SAMPLE:
         assert counts[topics[topic].id] == n
-    # /uav/fix and /flight/state at the GNSS rate: every 4th sample at 20 Hz and 5 Hz, and
-    # the last one
+    # /uav/fix, /uav/pose and /flight/state at the GNSS rate: every 4th sample at 20 Hz and
+    # 5 Hz, and the last one
     assert counts[topics["/uav/fix"].id] == len(_fix_indices(result))
+    assert counts[topics["/uav/pose"].id] == len(_fix_indices(result))
     assert counts[topics["/flight/state"].id] == len(_fix_indices(result))
     for topic in ("/plan", "/summary", "/scene/static"):
         assert counts[topics[topic].id] == 1
@@ -219,24 +220,35 @@ def test_times_are_mission_epoch_plus_sim_time(run_dir) -> None:
                 assert msg["t_s"] == pytest.approx((t - EPOCH_NS) / 1e9, abs=1e-6), topic
             else:
                 assert _t(msg.timestamp) == t, topic  # type: ignore[attr-defined]
-    pose_times = [t for t, _ in log["/uav/pose"]]
-    assert pose_times == [EPOCH_NS + round(t * 1e9) for t in result.track.t_s]
-    fix_times = [t for t, _ in log["/uav/fix"]]
-    assert fix_times == [EPOCH_NS + round(result.track.t_s[i] * 1e9) for i in _fix_indices(result)]
+    tf_times = [t for t, _ in log["/tf"]]
+    assert tf_times == [EPOCH_NS + round(t * 1e9) for t in result.track.t_s]
+    at_fixes = [EPOCH_NS + round(result.track.t_s[i] * 1e9) for i in _fix_indices(result)]
+    assert [t for t, _ in log["/uav/fix"]] == at_fixes == [t for t, _ in log["/uav/pose"]]
 
 
 def test_the_frame_tree_resolves_the_uav_at_every_pose(run_dir) -> None:
+    """``uav`` in ``enu`` at every sample's time (the flight's pose rate), where the UAV is,
+    and at every /uav/pose the same pose."""
+    from telemetry.geo import quaternion_enu
+
     result, out = run_dir
     log = _decoded(out / "run.mcap")
     tf = {t: m.transforms for t, m in log["/tf"]}  # type: ignore[attr-defined]
-    for (t, pose), p in zip(log["/uav/pose"], result.track.pos_enu_m, strict=True):
+    quat = quaternion_enu(result.track.attitude_rad)
+    times = [EPOCH_NS + round(t * 1e9) for t in result.track.t_s]
+    for t, p, q_want in zip(times, result.track.pos_enu_m, quat, strict=True):
         (edge,) = tf[t]
         assert (edge.parent_frame_id, edge.child_frame_id) == ("enu", "uav")
-        tr = edge.translation
+        tr, q = edge.translation, edge.rotation
         assert np.allclose([tr.x, tr.y, tr.z], p, atol=1e-3)
-        q = edge.rotation
-        assert np.isclose(q.x**2 + q.y**2 + q.z**2 + q.w**2, 1.0, atol=1e-5)
+        assert np.allclose([q.x, q.y, q.z, q.w], q_want, atol=1e-6)
+    for t, pose in log["/uav/pose"]:
+        (edge,) = tf[t]
         assert pose.frame_id == "enu"  # type: ignore[attr-defined]
+        a, b = pose.pose.position, edge.translation  # type: ignore[attr-defined]
+        assert (a.x, a.y, a.z) == (b.x, b.y, b.z)
+        a, b = pose.pose.orientation, edge.rotation  # type: ignore[attr-defined]
+        assert (a.x, a.y, a.z, a.w) == (b.x, b.y, b.z, b.w)
     (uav,) = log["/scene/uav"][0][1].entities  # type: ignore[attr-defined]
     assert uav.frame_id == "uav" and uav.frame_locked
     arrow = uav.arrows[0]
@@ -265,7 +277,7 @@ def test_a_seek_draws_the_whole_static_scene_and_the_path_so_far(run_dir) -> Non
     time: that alone must draw every static entity and the flown path up to that time."""
     result, out = run_dir
     log = _decoded(out / "run.mcap")
-    poses = [(t, m.pose.position) for t, m in log["/uav/pose"]]  # type: ignore[attr-defined]
+    poses = [(t, m.transforms[0].translation) for t, m in log["/tf"]]  # type: ignore[attr-defined]
     t_end = poses[-1][0]
     for frac in (0.0, 0.13, 0.5, 0.77, 1.0):
         t = EPOCH_NS + int(frac * (t_end - EPOCH_NS))
@@ -293,7 +305,7 @@ def test_a_seek_draws_the_whole_static_scene_and_the_path_so_far(run_dir) -> Non
 
 
 def test_the_flown_path_is_decimated_for_long_flights() -> None:
-    from telemetry.messages import FLOWN_MAX_POINTS, FlownPath
+    from telemetry.scene import FLOWN_MAX_POINTS, FlownPath
 
     path = FlownPath(output_hz=20.0)
     n = 20 * 3600  # an hour at 20 Hz

@@ -263,3 +263,44 @@ def _review_once(path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     if not report["complete"]:
         assert s["verdict"] == "fail" and s["reason"].startswith("incomplete: ")
     assert all(math.isfinite(o["duration_s"]) for o in s["outages"])
+
+
+def test_a_new_log_takes_positions_from_tf_and_counts_a_foreign_pose(
+    run_dir, tmp_path: Path
+) -> None:
+    """This version's logs carry every sample's position on /tf; another application's
+    /uav/pose beside it is counted and left out, and the review stays whole."""
+    import foxglove.messages as fm
+    from mcap.reader import make_reader as reader_of
+
+    _, out = run_dir
+    src = out / "run.mcap"
+    with src.open("rb") as f:
+        r = reader_of(f)
+        rows = list(r.iter_messages(log_time_order=False))
+        attachments = list(r.iter_attachments())
+        metadata = list(r.iter_metadata())
+    dst = tmp_path / "foreign.mcap"
+    with dst.open("wb") as f:
+        w = Writer(f, compression=CompressionType.NONE)
+        w.start(profile="", library="test")
+        for a in attachments:
+            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
+        for m in metadata:
+            w.add_metadata(m.name, m.metadata)
+        ids: dict[int, int] = {}
+        for schema, ch, msg in rows:
+            if ch.id not in ids:
+                if ch.topic == "/uav/pose":  # another app's pose type on the same topic
+                    other = fm.Vector3.get_schema()
+                    sid = w.register_schema(other.name, other.encoding, other.data)
+                else:
+                    sid = w.register_schema(schema.name, schema.encoding, schema.data)
+                ids[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sid, ch.metadata)
+            data = fm.Vector3(x=1.0).encode() if ch.topic == "/uav/pose" else msg.data
+            w.add_message(ids[ch.id], msg.log_time, data, msg.publish_time, msg.sequence)
+        w.finish()
+    whole, foreign = review_log(src), review_log(dst)
+    n_pose = sum(1 for _, ch, _ in rows if ch.topic == "/uav/pose")
+    assert foreign.skipped == {"/uav/pose": n_pose} and foreign.complete
+    assert foreign.summary == whole.summary

@@ -120,7 +120,7 @@ def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
     log = read_log(mcap)
     assert not log.truncated and "tether.flight" not in log.metadata
     assert "/summary" not in log.messages
-    poses = log.messages["/uav/pose"]
+    poses = log.messages["/tf"]  # the pose of every sample
     assert 390 <= len(poses) <= 399  # all but the newest sample, whose link was not final
     epoch = int(log.metadata["tether.run"]["epoch_ns"])
     assert [t - epoch for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
@@ -182,7 +182,7 @@ def test_a_flight_that_diverges_is_judged_on_its_finite_part(
     assert "diverged" in s.reason
     log = read_log(tmp_path / "run.mcap")
     assert log.metadata["tether.flight"]["flight_status"] == "diverged"
-    assert len(log.messages["/uav/pose"]) == result.trace.n
+    assert len(log.messages["/tf"]) == result.trace.n
 
 
 def test_a_run_that_fails_before_flying_leaves_no_logs_and_no_old_verdict(
