@@ -33,7 +33,7 @@ WHITE = (1.0, 1.0, 1.0, 1.0)
 
 #: The UAV's marker in the 3-D scene: an arrow along the body's x axis (m).
 UAV_LENGTH_M = 30.0
-#: The flown path on ``/scene/flown`` keeps a point a second of flight (and every change of
+#: The flown path on ``/scene/flown`` keeps a point every 2 s of flight (and every change of
 #: link state); past this many points, every second point of those is dropped, and so on.
 FLOWN_MAX_POINTS = 150
 
@@ -167,12 +167,12 @@ def uav_scene(t_ns: int, connected: bool) -> fm.SceneUpdate:
 class FlownPath:
     """The flown path so far, for ``/scene/flown``: each message is one entity ``flown``
     holding the whole path (a solid line per run of equal link state, green connected, red
-    in outage), decimated to a point a second of flight plus every change of link state and
+    in outage), decimated to a point every 2 s of flight plus every change of link state and
     the newest sample, at most about :data:`FLOWN_MAX_POINTS` points (a long flight keeps
-    every 2nd, 4th, ... of its seconds). Samples without a finite position are left out."""
+    every 2nd, 4th, ... of those points). Samples without a finite position are left out."""
 
     def __init__(self, output_hz: float) -> None:
-        self._per_point = max(1, int(round(output_hz)))  # samples a second
+        self._per_point = max(1, int(round(2.0 * output_hz)))  # samples in 2 s
         self._pos: list[NDArray[np.float64]] = []
         self._conn: list[NDArray[np.bool_]] = []
         self._index: list[NDArray[np.int64]] = []  # each kept sample's index in the track
