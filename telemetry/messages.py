@@ -92,8 +92,12 @@ def json_rows(fields: Sequence[tuple[str, Sequence[bytes | None]]]) -> list[byte
     """Row ``i``'s JSON object from every field's ``i``-th JSON value text (``None``: the
     field is left out of that row)."""
     keys = [json.dumps(k).encode() + b":" for k, _ in fields]
+    columns = [v for _, v in fields]
+    if not any(None in c for c in columns):  # every field in every row: one %-template
+        template = b"{" + b",".join(k.replace(b"%", b"%%") + b"%b" for k in keys) + b"}"
+        return list(map(template.__mod__, zip(*columns, strict=True)))
     out = []
-    for values in zip(*(v for _, v in fields), strict=True):
+    for values in zip(*columns, strict=True):
         out.append(
             b"{"
             + b",".join([k + v for k, v in zip(keys, values, strict=True) if v is not None])

@@ -15,6 +15,8 @@ import jsonschema
 import numpy as np
 import pytest
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import Writer
@@ -564,3 +566,30 @@ def test_writing_logs_makes_no_new_json_channels_after_the_first(tmp_path: Path)
         got = read_log(tmp_path / f"{k}.mcap")
         assert got.messages["/link/state"] == [(0, {"connected": True})]
         assert got.messages["/events"][0][0] == 5
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    rows=st.lists(
+        st.tuples(
+            st.floats(allow_nan=True, allow_infinity=True, width=64),
+            st.floats(allow_nan=False, allow_infinity=False, width=64),
+        ),
+        min_size=1,
+        max_size=8,
+    )
+)
+def test_json_rows_are_the_json_of_the_finite_values(rows: list[tuple[float, float]]) -> None:
+    """The per-sample encoder against json.loads: every finite value at its precision, a
+    non-finite one left out of its row (both with and without one in the block)."""
+    from telemetry.messages import column, json_rows
+
+    a = np.array([r[0] for r in rows])
+    b = np.array([r[1] for r in rows])
+    got = [json.loads(t) for t in json_rows([("a%", column(a, b"%.3f")), ("b", column(b, b"%r"))])]
+    for (x, y), obj in zip(rows, got, strict=True):
+        assert obj["b"] == y
+        if np.isfinite(x):
+            assert obj["a%"] == pytest.approx(round(x, 3), abs=1e-9, rel=1e-12)
+        else:
+            assert "a%" not in obj
