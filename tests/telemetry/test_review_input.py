@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
+from telemetry.mcap_log import read_log
 from telemetry.review import review_log
 from tether.cli import main
 
@@ -24,10 +25,17 @@ GOLDEN = Path(__file__).parent.parent / "fixtures" / "golden" / "run-v0.1.mcap"
 Mutate = Callable[[str, int, Any], Any]  # (topic, index on topic, message) -> new message
 
 
-def rewrite(src: Path, dst: Path, mutate: Mutate | None = None, schema_of: dict | None = None):
-    """Copy the JSON log ``src`` to ``dst`` with the ``mcap`` package's writer (chunks left
-    uncompressed), each message passed through ``mutate`` (``_DROP``: left out; bytes: written
-    as they are)."""
+def rewrite(
+    src: Path,
+    dst: Path,
+    mutate: Mutate | None = None,
+    schema_of: dict[str, tuple[str, str, bytes]] | None = None,
+    decode: bool = True,
+):
+    """Copy the log ``src`` to ``dst`` with the ``mcap`` package's writer (chunks left
+    uncompressed), each message passed through ``mutate`` (parsed JSON, or its bytes when not
+    ``decode``; it returns ``_DROP`` to leave it out, bytes to write as they are);
+    ``schema_of[topic]``: another schema ``(name, encoding, data)`` for that topic."""
     with src.open("rb") as f:
         reader = make_reader(f)
         rows = list(reader.iter_messages(log_time_order=False))
@@ -45,12 +53,14 @@ def rewrite(src: Path, dst: Path, mutate: Mutate | None = None, schema_of: dict 
         seen: dict[str, int] = {}
         for schema, ch, msg in rows:
             if ch.id not in ids:
-                data = (schema_of or {}).get(ch.topic, schema.data)
-                sid = w.register_schema(schema.name, schema.encoding, data)
+                name, encoding, data = (schema_of or {}).get(
+                    ch.topic, (schema.name, schema.encoding, schema.data)
+                )
+                sid = w.register_schema(name, encoding, data)
                 ids[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sid, ch.metadata)
             k = seen.get(ch.topic, 0)
             seen[ch.topic] = k + 1
-            body = json.loads(msg.data)
+            body = json.loads(msg.data) if decode else msg.data
             new = body if mutate is None else mutate(ch.topic, k, body)
             if new is _DROP:
                 continue
@@ -271,36 +281,18 @@ def test_a_new_log_takes_positions_from_tf_and_counts_a_foreign_pose(
     """This version's logs carry every sample's position on /tf; another application's
     /uav/pose beside it is counted and left out, and the review stays whole."""
     import foxglove.messages as fm
-    from mcap.reader import make_reader as reader_of
 
     _, out = run_dir
     src = out / "run.mcap"
-    with src.open("rb") as f:
-        r = reader_of(f)
-        rows = list(r.iter_messages(log_time_order=False))
-        attachments = list(r.iter_attachments())
-        metadata = list(r.iter_metadata())
-    dst = tmp_path / "foreign.mcap"
-    with dst.open("wb") as f:
-        w = Writer(f, compression=CompressionType.NONE)
-        w.start(profile="", library="test")
-        for a in attachments:
-            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-        for m in metadata:
-            w.add_metadata(m.name, m.metadata)
-        ids: dict[int, int] = {}
-        for schema, ch, msg in rows:
-            if ch.id not in ids:
-                if ch.topic == "/uav/pose":  # another app's pose type on the same topic
-                    other = fm.Vector3.get_schema()
-                    sid = w.register_schema(other.name, other.encoding, other.data)
-                else:
-                    sid = w.register_schema(schema.name, schema.encoding, schema.data)
-                ids[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sid, ch.metadata)
-            data = fm.Vector3(x=1.0).encode() if ch.topic == "/uav/pose" else msg.data
-            w.add_message(ids[ch.id], msg.log_time, data, msg.publish_time, msg.sequence)
-        w.finish()
+    other = fm.Vector3.get_schema()  # another app's pose type on the same topic
+    dst = rewrite(
+        src,
+        tmp_path / "foreign.mcap",
+        lambda t, k, m: fm.Vector3(x=1.0).encode() if t == "/uav/pose" else m,
+        {"/uav/pose": (other.name, other.encoding, other.data)},
+        decode=False,
+    )
+    n_pose = len(read_log(src, ["/uav/pose"]).messages["/uav/pose"])
     whole, foreign = review_log(src), review_log(dst)
-    n_pose = sum(1 for _, ch, _ in rows if ch.topic == "/uav/pose")
     assert foreign.skipped == {"/uav/pose": n_pose} and foreign.complete
     assert foreign.summary == whole.summary
