@@ -80,8 +80,8 @@ class FlyableOptions:
     min_contact_s : float
         Least time in coverage between two outages (a tau_min of at least this); not scaled.
         Default 0: a contact with a disk shrunk by the lateral margin already crosses the
-        real disk along a chord of ``2 sqrt(2 r margin)`` or more (136 m for r = 494 m and
-        a 4.7 m margin), and the base planner meets a reconnection requirement with
+        real disk along a chord of ``2 sqrt(2 r margin)`` or more (278 m for r = 494 m and
+        the c172x's 19.6 m), and the base planner meets a reconnection requirement with
         out-and-back detours that no aircraft flies (they count as tight bends).
     min_scale : float
         The smallest useful fraction of the margins: below it the plan would be the optimum's

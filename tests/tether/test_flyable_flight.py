@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -18,6 +16,7 @@ from planning.flyable import FlyableOptions
 from scenarios import library
 from scenarios.errors import PlanningError
 from scenarios.model import Scenario
+from tests.helpers import tether
 from tests.planning.scenario_factory import scenario
 from tether.options import with_corner_radius, with_flight
 from tether.run import RunOptions, run
@@ -61,21 +60,7 @@ def test_optimum_fails_in_flight_and_flyable_passes() -> None:
 
 
 def test_cli_flyable_plan() -> None:
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tether.cli",
-            "plan",
-            "paper/map2",
-            "--method",
-            "flyable",
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = tether("plan", "paper/map2", "--method", "flyable", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["method"] == "flyable" and out["feasible"]
@@ -83,22 +68,7 @@ def test_cli_flyable_plan() -> None:
         corner_radius_m(get_airframe("c172x"), 50.0)
     )
     assert out["grazing_m"] == []
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tether.cli",
-            "plan",
-            "paper/map2",
-            "--method",
-            "flyable",
-            "--margin-m",
-            "-3",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = tether("plan", "paper/map2", "--method", "flyable", "--margin-m", "-3")
     assert r.returncode == 2 and "--margin-m" in r.stderr
 
 
@@ -165,18 +135,13 @@ def test_wilson_interval_by_hand() -> None:
 
 
 def test_cli_verify_json() -> None:
-    r = subprocess.run(
-        [sys.executable, "-m", "tether.cli", "run", "paper/map2", "--method", "flyable",
-         "--verify", "2", "--json", "--no-rrd", "--telemetry", "inline",
-         "--wind-mps", "4,0", "--turbulence", "light", "--out", "/dev/null/x"],
-        capture_output=True, text=True, timeout=300,
+    r = tether(
+        "run", "paper/map2", "--method", "flyable", "--verify", "2", "--json", "--no-rrd",
+        "--telemetry", "inline", "--wind-mps", "4,0", "--turbulence", "light",
+        "--out", "/dev/null/x",
     )  # fmt: skip
     assert r.returncode == 2 and "--out" in r.stderr  # bad input first, nothing flown
-    r = subprocess.run(
-        [sys.executable, "-m", "tether.cli", "run", "paper/map2", "--method", "flyable",
-         "--verify", "0"],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+    r = tether("run", "paper/map2", "--method", "flyable", "--verify", "0")
     assert r.returncode == 2 and "--verify" in r.stderr
 
 
