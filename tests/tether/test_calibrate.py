@@ -1,0 +1,41 @@
+"""``python -m tether.calibrate``: the table it writes is the one the planner reads."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flightsim.calibration import margins
+from tether.calibrate import main, project, random_scenario
+
+
+def test_projection_onto_a_polyline_by_hand() -> None:
+    path = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]])
+    pts = np.array([[50.0, 3.0], [104.0, 40.0], [120.0, -20.0], [-5.0, 0.0]])
+    dist, s = project(pts, path)
+    assert dist == pytest.approx([3.0, 4.0, np.hypot(20.0, 20.0), 5.0])
+    assert s == pytest.approx([50.0, 140.0, 100.0, 0.0])
+
+
+def test_random_maps_are_seeded_and_keep_the_limit_in_range() -> None:
+    a = random_scenario(3, "quad", 15.0)
+    b = random_scenario(3, "quad", 15.0)
+    assert a is not None and a == b
+    assert a.flight.turbulence == "moderate"
+    assert np.hypot(*a.flight.wind_mps) == pytest.approx(5.0)
+
+
+def test_the_command_writes_a_table_the_planner_reads(tmp_path: Path) -> None:
+    out = tmp_path / "calibration.json"
+    argv = ["--maps", "1", "--flights", "1", "--airframes", "quad", "--turbulence", "none"]
+    assert main([*argv, "--workers", "1", "--out", str(out)]) == 0
+    table = json.loads(out.read_text())
+    entry = table["airframes"]["quad"]["turbulence"]["none"]
+    assert entry["flights"] == 1 and entry["completed"] == 1
+    assert entry["margin_m"] == pytest.approx(entry["cross_track_m"]["q99.9"], abs=0.01)
+    m = margins("quad", "none", out)
+    assert m is not None and m.margin_m == entry["margin_m"] and m.reserve_s == entry["reserve_s"]
+    assert margins("quad", "severe", out) is None
