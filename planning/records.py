@@ -9,7 +9,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.checker import OutageRun, PathCheck, Stretch
+from planning.checker import (
+    Clock,
+    OutageRun,
+    PathCheck,
+    SpeedModel,
+    Stretch,
+    TimedCheck,
+    time_check,
+)
 from scenarios.coverage import MERGE_TOL_M
 from scenarios.errors import InputError
 
@@ -22,6 +30,10 @@ class Plan:
     shape ``(0, 2)`` when the planner returned no path. ``feasible`` is the checker's verdict
     on that path against the mission (not the planner's belief). ``check`` is ``None`` only
     when there is no path. ``stats`` carries method-specific figures (iterations, labels...).
+    ``timing``: the durations of ``check``'s runs (s) along the path at ``speed_mps`` in the
+    forecast ``wind_mps``, ``V`` being the airspeed (``airspeed_hold``, a fixed-wing: the wind
+    triangle) or the ground speed (a multirotor, the ideal flyer); the limits are judged on
+    these durations.
     """
 
     scenario: str
@@ -36,6 +48,23 @@ class Plan:
     min_feasible_disconnect_s: float | None = None
     reason: str = ""
     stats: Mapping[str, Any] = field(default_factory=dict)
+    timing: TimedCheck | None = None
+    wind_mps: tuple[float, float] = (0.0, 0.0)
+    airspeed_hold: bool = False
+
+    @property
+    def longest_outage_s(self) -> float | None:
+        """The longest outage's duration (s): along ``timing``, else at ``V``."""
+        if self.timing is not None:
+            return self.timing.longest_outage_s
+        return None if self.check is None else self.check.longest_outage_m / self.speed_mps
+
+    def outage_durations_s(self) -> tuple[float, ...]:
+        """Every outage run's duration (s), in order."""
+        if self.timing is not None:
+            return self.timing.outage_s
+        outages = () if self.check is None else self.check.outages
+        return tuple(o.length_m / self.speed_mps for o in outages)
 
     @property
     def length_m(self) -> float | None:
@@ -54,11 +83,17 @@ class Plan:
             "feasible": self.feasible,
             "length_m": self.length_m,
             "longest_outage_m": self.longest_outage_m,
+            "longest_outage_s": _finite(self.longest_outage_s),
             "max_disconnect_s": self.max_disconnect_s,
             "min_reconnect_s": self.min_reconnect_s,
             "speed_mps": self.speed_mps,
+            "speed_is": "airspeed" if self.airspeed_hold else "ground speed",
+            "wind_mps": [float(self.wind_mps[0]), float(self.wind_mps[1])],
             "waypoints_m": [[float(x), float(y)] for x, y in self.waypoints_m],
-            "outages": [{"start_m": o.start_m, "length_m": o.length_m} for o in outages],
+            "outages": [
+                {"start_m": o.start_m, "length_m": o.length_m, "duration_s": _finite(d)}
+                for o, d in zip(outages, self.outage_durations_s(), strict=True)
+            ],
             "grazing_m": [] if self.check is None else list(self.check.grazing_m),
             "plan_time_s": self.plan_time_s,
             "reason": self.reason,
@@ -121,6 +156,22 @@ class Plan:
             check = _check_from_runs(float(length), runs, bool(d.get("inside_area", True)), graze)
         mfd = d.get("min_feasible_disconnect_s")
         stats = get("stats", dict) if "stats" in d else {}
+        # the time rule (plans from before it: V over the ground, no wind)
+        wind = d.get("wind_mps", [0.0, 0.0])
+        if not (
+            isinstance(wind, list)
+            and len(wind) == 2
+            and all(isinstance(w, int | float) and not isinstance(w, bool) for w in wind)
+        ):
+            raise InputError(f"{where}: wind_mps: expected [east, north] in m/s")
+        speed_is = d.get("speed_is", "ground speed")
+        if speed_is not in ("airspeed", "ground speed"):
+            raise InputError(f"{where}: speed_is: expected 'airspeed' or 'ground speed'")
+        speed = float(get("speed_mps", num))
+        rule = SpeedModel(speed, (float(wind[0]), float(wind[1])), speed_is == "airspeed")
+        timing = None
+        if check is not None and len(wp) >= 1:
+            timing = time_check(check, Clock.along(wp, rule))
         return cls(
             scenario=get("scenario", str),
             method=get("method", str),
@@ -129,13 +180,16 @@ class Plan:
             check=check,
             max_disconnect_s=float(get("max_disconnect_s", num)),
             min_reconnect_s=float(get("min_reconnect_s", num)),
-            speed_mps=float(get("speed_mps", num)),
+            speed_mps=speed,
             plan_time_s=float(get("plan_time_s", num)),
             min_feasible_disconnect_s=None
             if mfd is None
             else float(get("min_feasible_disconnect_s", num)),
             reason=get("reason", str),
             stats=dict(stats),
+            timing=timing,
+            wind_mps=rule.wind_mps,
+            airspeed_hold=rule.airspeed_hold,
         )
 
 

@@ -311,12 +311,12 @@ def not_flown(plan: Plan, *, airframe: str, link_model: str, seed: int) -> Summa
 
 
 def planned_outages(plan: Plan) -> tuple[PlannedOutage, ...]:
-    """The plan's outage runs with their durations at the planned speed."""
+    """The plan's outage runs with their planned durations (the plan's time rule)."""
     if plan.check is None:
         return ()
     return tuple(
-        PlannedOutage(o.start_m, o.length_m, o.length_m / plan.speed_mps)
-        for o in plan.check.outages
+        PlannedOutage(o.start_m, o.length_m, d)
+        for o, d in zip(plan.check.outages, plan.outage_durations_s(), strict=True)
     )
 
 

@@ -82,14 +82,23 @@ def _wind(text: str) -> tuple[float, float]:
     return e, n
 
 
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
+def int_at_least(low: int, unit: str = "") -> Any:
+    """argparse ``type=`` for an integer of at least ``low`` (``unit`` names what it counts
+    in the message)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}{unit}, got {v}")
+        return v
+
+    return parse
+
+
+_seed = int_at_least(0)
 
 
 def add_flight_options(p: argparse.ArgumentParser) -> None:
