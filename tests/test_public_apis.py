@@ -28,16 +28,10 @@ FOLDERS = ["scenarios", "planning", "flightsim", "telemetry", "tether", "benchma
 LIBRARIES = {"rerun", "foxglove", "rerun_bindings"}
 PRIVATE_NAMES = {"rerun_bindings", "_from_native", "_channels_by_id"}
 
-#: Hits in the MCAP writer and its test, which the MCAP/Foxglove rewrite (issue 13, another
-#: branch) removes: the Foxglove channels' ``.base`` (their native channel, for speed) and the
-#: SDK's channel registry (emptied after each log). Known until that branch lands: then
-#: ``test_the_known_hits_are_still_there`` fails and this list is to be emptied.
-KNOWN_UNTIL_MCAP_REWRITE = {
-    ("telemetry/mcap_log.py", "attribute .base"),
-    ("telemetry/mcap_log.py", "private name '_channels_by_id' in a string"),
-    ("tests/telemetry/test_mcap.py", "private attribute foxglove.channel._channels_by_id"),
-    ("tests/telemetry/test_mcap.py", "private name _channels_by_id"),
-}
+#: Known hits allowed for now: none (the MCAP writer uses the SDK's public API since the
+#: rewrite of issue 13). ``test_the_known_hits_are_still_there`` keeps the list from growing
+#: stale: an entry no longer found fails it.
+KNOWN_UNTIL_MCAP_REWRITE: set[tuple[str, str]] = set()
 
 
 def _library_names(tree: ast.AST) -> dict[str, str]:
