@@ -1,0 +1,519 @@
+"""The label-setting searches of the exact planners (numba kernels, no state kept).
+
+Built on the heap (:mod:`planning._heap`), the label store (:mod:`planning._labels`) and the
+step logic (:mod:`planning._steps`):
+
+* :func:`graph_search`: A* over a set of points, pairs within a radius (or a corridor of
+  layers) the candidate edges, labels Pareto-optimal per point (``exact`` with ``tau_min``);
+* :func:`shortest_path`: the same without ``tau_min``, one distance per point (``exact``'s
+  graph and its polish);
+* :func:`all_distances`: Dijkstra from one point without ``tau_min`` (the A* heuristic of the
+  searches with ``tau_min``);
+* :func:`grid_search`: A* over the paper's grid and stencil (``grid-exact``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planning._disk_index import gather
+from planning._heap import heap_pop, heap_push, new_heap
+from planning._labels import add_label, any_shorter, new_labels, path_of, relax
+from planning._steps import apply_profile, point_covered, step_profile, step_run, step_state
+from scenarios.coverage import COVER_TOL_M
+
+
+@njit(cache=True)
+def _near(index, ax, ay, bx, by):
+    """The disks near segment A->B (a superset of those it meets): ``(cx, cy, r)`` views."""
+    n = gather(index, ax, ay, bx, by)
+    return index[11][:n], index[12][:n], index[13][:n]
+
+
+@njit(cache=True)
+def _point_grid(px, py, cell):
+    """Points filed by cell of ``cell`` metres: ``(x0, y0, cell, nx, ny, start, items)``."""
+    n = px.shape[0]
+    x0 = px.min()
+    y0 = py.min()
+    nx = int((px.max() - x0) / cell) + 1
+    ny = int((py.max() - y0) / cell) + 1
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for v in range(n):
+        start[int((py[v] - y0) / cell) * nx + int((px[v] - x0) / cell) + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    items = np.empty(n, dtype=np.int64)
+    for v in range(n):
+        c = int((py[v] - y0) / cell) * nx + int((px[v] - x0) / cell)
+        items[fill[c]] = v
+        fill[c] += 1
+    return x0, y0, cell, nx, ny, start, items
+
+
+@njit(cache=True)
+def _candidates(u, px, py, layer, lstart, max_skip, radius, grid, out):
+    """The candidate ends of edges from ``u`` into ``out``; returns their number. A corridor
+    (``layer[u] >= 0``: the points of the next ``max_skip`` layers), the points within
+    ``radius`` (finite), or every point, in index order except for the radius."""
+    n = px.shape[0]
+    m = 0
+    if layer[u] >= 0:
+        lo_ = lstart[min(layer[u] + 1, lstart.shape[0] - 1)]
+        hi_ = lstart[min(layer[u] + max_skip + 1, lstart.shape[0] - 1)]
+        for v in range(lo_, hi_):
+            out[m] = v
+            m += 1
+        return m
+    if radius == np.inf:
+        for v in range(n):
+            out[m] = v
+            m += 1
+        return m
+    x0, y0, cell, nx, ny, start, items = grid
+    iu = int((px[u] - x0) / cell)
+    ju = int((py[u] - y0) / cell)
+    r2 = radius * radius
+    for j in range(max(ju - 1, 0), min(ju + 2, ny)):
+        for i in range(max(iu - 1, 0), min(iu + 2, nx)):
+            c = j * nx + i
+            for q in range(start[c], start[c + 1]):
+                v = items[q]
+                if (px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2 <= r2:
+                    out[m] = v
+                    m += 1
+    return m
+
+
+@njit(cache=True)
+def _layer_starts(layer):
+    """``lstart[L]``: the first index whose layer is at least ``L`` (layers sorted; empty
+    when there are no layers)."""
+    n = layer.shape[0]
+    if n == 0 or layer[0] < 0:
+        return np.zeros(1, dtype=np.int64)
+    top = layer[n - 1]
+    lstart = np.full(top + 2, n, dtype=np.int64)
+    for v in range(n - 1, -1, -1):
+        lstart[layer[v]] = v
+    for q in range(top, -1, -1):
+        lstart[q] = min(lstart[q], lstart[q + 1])
+    return lstart
+
+
+@njit(cache=True)
+def _holds(cx, cy, r, x, y):
+    """Whether disk ``(cx, cy, r)`` holds the point with room to spare for rounding (half the
+    coverage tolerance): the coverage kernel then covers any segment between two such points
+    from end to end."""
+    rr = r + 0.5 * COVER_TOL_M
+    return r > 0.0 and (x - cx) ** 2 + (y - cy) ** 2 <= rr * rr
+
+
+@njit(cache=True)
+def _points(px, py, finish, index, h_in):
+    """Per point: the A* heuristic (``h_in`` when it has a value a point, else the
+    straight-line distance to ``finish``), whether it is covered, and a disk holding it
+    (``(x, y, r)``, ``r < 0``: none; a segment whose ends lie in one disk is covered all along,
+    the disk being convex); with the coverage kernel's scratch buffers:
+    ``(h, cov, home, lo, hi)``."""
+    n = px.shape[0]
+    kk = index[0].shape[0]
+    lo = np.empty(max(kk, 1))
+    hi = np.empty(max(kk, 1))
+    h = np.empty(n)
+    cov = np.zeros(n, dtype=np.bool_)
+    home = np.full((n, 3), -1.0)
+    for v in range(n):
+        if h_in.shape[0] == n:
+            h[v] = h_in[v]
+        else:
+            h[v] = math.sqrt((px[v] - px[finish]) ** 2 + (py[v] - py[finish]) ** 2)
+        cx, cy, r = _near(index, px[v], py[v], px[v], py[v])
+        cov[v] = point_covered(px[v], py[v], cx, cy, r, lo, hi)
+        for k in range(cx.shape[0]):
+            if _holds(cx[k], cy[k], r[k], px[v], py[v]):
+                home[v, 0] = cx[k]
+                home[v, 1] = cy[k]
+                home[v, 2] = r[k]
+                break
+    return h, cov, home, lo, hi
+
+
+@njit(cache=True)
+def graph_search(
+    px,
+    py,
+    layer,
+    max_skip,
+    start,
+    finish,
+    index,
+    radius,
+    d_max,
+    m_r,
+    pad_ok,
+    eps,
+    max_labels,
+    h_in,
+    bound,
+):
+    """Shortest feasible polyline from ``start`` to ``finish`` through points ``(px, py)``.
+
+    Candidate edges (:func:`_candidates`): every pair within ``radius`` metres of each other
+    (``inf``: every pair) when ``layer[u] < 0``, or only pairs with ``1 <= layer[v] - layer[u]
+    <= max_skip`` (a corridor; layers sorted by index). Coverage comes from the disks of the
+    spatial ``index`` (:mod:`planning._disk_index`) near each segment. A* with the heuristic
+    ``h_in`` (shape ``(N,)``, a consistent lower bound on the distance to the finish, ``inf``
+    where the finish cannot be reached) or, when ``h_in`` has another length, the
+    straight-line distance. Labels are Pareto-optimal ``(D, c, run)`` per point. Labels whose
+    length plus heuristic exceeds ``bound`` (m) are not kept: a path is returned only when
+    one is no longer than ``bound`` (``inf``: any).
+
+    * ``m_r = 0``: intermediate points are covered, so one label per point survives and the
+      search is Dijkstra's; edges are evaluated lazily, once, from the settled end.
+    * ``m_r > 0``: a point's outgoing edges are profiled (:func:`step_profile`) the first
+      time one of its labels leaves the heap, and kept for its later labels. With ``pad_ok``
+      a too-short connected stretch may be padded at a point (see :func:`apply_profile`).
+      ``eps > 0`` (m) prunes labels within ``eps`` of an existing one (epsilon-dominance):
+      the result is then within about ``eps`` per point of the optimum on the graph.
+
+    Returns ``(path, pads, length, labels, edges)``: the point indices of the path (empty
+    when there is none, or when more than ``max_labels`` labels were needed), the padding
+    (m) to insert at each path point before leaving it, the length (m, padding included),
+    the number of labels created and of edges evaluated.
+    """
+    n = px.shape[0]
+    h, cov, _, lo, hi = _points(px, py, finish, index, h_in)
+    lstart = _layer_starts(layer)
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    cand = np.empty(n, dtype=np.int64)
+    lab = new_labels(4 * n + 16)
+    head = np.full(n, -1, dtype=np.int64)
+    settled = np.zeros(n, dtype=np.bool_)
+    slack = m_r if pad_ok and m_r > 0.0 else -1.0
+    hk, hv = new_heap(4 * n + 16)
+    single = m_r <= 0.0
+    # edge cache (m_r > 0)
+    e_first = np.full(n, -1, dtype=np.int64)
+    e_count = np.zeros(n, dtype=np.int64)
+    e_to = np.empty(16, dtype=np.int64)
+    e_p = np.empty((16, 8))
+    ne = 0
+    prof = np.empty(8)
+    lab, nl = add_label(lab, head, 0, start, -1, 0.0, cov[start], m_r, 0.0, 0.0)
+    hk, hv, hn = heap_push(hk, hv, 0, h[start], 0)
+    edges = 0
+    while hn > 0:
+        _, li, hn = heap_pop(hk, hv, hn)
+        if not lab[li].alive:
+            continue
+        u = lab[li].node
+        if u == finish:
+            path, pads = path_of(lab, li)
+            return path, pads, lab[li].d, nl, edges
+        if single:
+            if settled[u]:
+                continue
+            settled[u] = True
+        du = lab[li].d
+        ucov = lab[li].cov
+        uc = lab[li].c
+        urun = lab[li].run
+        nc_ = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
+        if not single and e_first[u] < 0:
+            # profile u's edges once
+            if ne + nc_ >= e_to.shape[0]:
+                m = 2 * (ne + nc_)
+                et2 = np.empty(m, dtype=np.int64)
+                et2[:ne] = e_to[:ne]
+                e_to = et2
+                ep2 = np.empty((m, 8))
+                ep2[:ne] = e_p[:ne]
+                e_p = ep2
+            e_first[u] = ne
+            for q in range(nc_):
+                v = cand[q]
+                if v in (u, start):
+                    continue
+                edges += 1
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
+                step_profile(px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, prof)
+                if prof[2] > d_max or prof[5] > d_max or prof[7] > d_max or prof[4] < m_r:
+                    continue
+                e_to[ne] = v
+                e_p[ne] = prof
+                ne += 1
+            e_count[u] = ne - e_first[u]
+        if not single:
+            for q in range(e_first[u], e_first[u] + e_count[u]):
+                v = e_to[q]
+                nd = du + e_p[q, 0]
+                ok, ncov, nc, nrun, npad = apply_profile(e_p[q], ucov, uc, urun, d_max, m_r, pad_ok)
+                if not ok or h[v] == np.inf:
+                    continue
+                nd += npad
+                if nd + h[v] > bound:
+                    continue
+                lab, nl, ins = relax(lab, head, nl, v, nd, ncov, nc, nrun, npad, li, slack, eps)
+                if ins:
+                    hk, hv, hn = heap_push(hk, hv, hn, nd + h[v], nl - 1)
+            if nl >= max_labels:
+                return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
+            continue
+        for q in range(nc_):
+            v = cand[q]
+            if v in (u, start) or settled[v]:
+                continue
+            dist = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
+            nd = du + dist
+            if nd + h[v] > bound or any_shorter(lab, head, v, nd):
+                continue
+            edges += 1
+            if dist <= d_max and (ucov or urun == 0.0) and (cov[v] or v == finish):
+                ok, ncov, nc, nrun = True, cov[v], 0.0, 0.0
+            else:
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
+                ok, ncov, nc, nrun, _ = step_state(
+                    px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, ucov, uc, urun, d_max, m_r
+                )
+            if not ok:
+                continue
+            lab, nl, ins = relax(lab, head, nl, v, nd, ncov, nc, nrun, 0.0, li, slack, 0.0)
+            if ins:
+                hk, hv, hn = heap_push(hk, hv, hn, nd + h[v], nl - 1)
+        if nl >= max_labels:
+            return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
+    return np.empty(0, dtype=np.int64), np.zeros(0), np.inf, nl, edges
+
+
+@njit(cache=True)
+def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, bound):
+    """:func:`graph_search` without ``tau_min`` (``m_r = 0``), where one label per point is
+    exact: A* on the straight-line distance to ``finish`` with a distance and a predecessor
+    per point (a kernel of its own, so commands that never plan with ``tau_min`` never compile
+    the label store). Same candidate edges, coverage, ``bound`` and visiting order as
+    :func:`graph_search`. Returns ``(path, length, labels, edges)`` (``labels``: how often a
+    point's distance was set)."""
+    n = px.shape[0]
+    h, cov, home, lo, hi = _points(px, py, finish, index, np.zeros(0))
+    lstart = _layer_starts(layer)
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    cand = np.empty(n, dtype=np.int64)
+    best = np.full(n, np.inf)
+    prev = np.full(n, -1, dtype=np.int64)
+    at_cov = cov.copy()
+    at_run = np.zeros(n)
+    settled = np.zeros(n, dtype=np.bool_)
+    hk, hv = new_heap(4 * n + 16)
+    best[start] = 0.0
+    hk, hv, hn = heap_push(hk, hv, 0, h[start], start)
+    labels = 1
+    edges = 0
+    while hn > 0:
+        key, u, hn = heap_pop(hk, hv, hn)
+        if settled[u] or key != best[u] + h[u]:
+            continue  # settled, or a stale entry (the point's distance fell since)
+        if u == finish:
+            cnt = 0
+            k = u
+            while k >= 0:
+                cnt += 1
+                k = prev[k]
+            path = np.empty(cnt, dtype=np.int64)
+            k = u
+            for q in range(cnt - 1, -1, -1):
+                path[q] = k
+                k = prev[k]
+            return path, best[u], labels, edges
+        settled[u] = True
+        du = best[u]
+        ucov = at_cov[u]
+        urun = at_run[u]
+        m = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
+        for q in range(m):
+            v = cand[q]
+            if v in (u, start) or settled[v]:
+                continue
+            dist = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
+            nd = du + dist
+            if nd + h[v] > bound or best[v] <= nd:
+                continue
+            edges += 1
+            if dist <= d_max and (ucov or urun == 0.0) and (cov[v] or v == finish):
+                ok, ncov, nrun = True, cov[v], 0.0
+            elif home[u, 2] >= 0.0 and _holds(home[u, 0], home[u, 1], home[u, 2], px[v], py[v]):
+                ok, ncov, nrun = True, True, 0.0
+            else:
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
+                ok, ncov, _, nrun, _ = step_state(
+                    px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, ucov, 0.0, urun, d_max, 0.0
+                )
+            if not ok:
+                continue
+            best[v] = nd
+            prev[v] = u
+            at_cov[v] = ncov
+            at_run[v] = nrun
+            labels += 1
+            hk, hv, hn = heap_push(hk, hv, hn, nd + h[v], v)
+    return np.empty(0, dtype=np.int64), np.inf, labels, edges
+
+
+@njit(cache=True)
+def all_distances(px, py, source, index, radius, d_max):
+    """Shortest feasible distance (m) from ``source`` to every point without ``tau_min``, over
+    the edges :func:`graph_search` considers with ``radius`` (Dijkstra, edges evaluated
+    lazily; ``inf`` where unreachable). Segments are feasible in both directions alike, so
+    this is also the distance *to* ``source``: a consistent A* heuristic for searches with
+    ``tau_min`` on the same edges, which only add constraints and padding."""
+    n = px.shape[0]
+    kk = index[0].shape[0]
+    lo = np.empty(max(kk, 1))
+    hi = np.empty(max(kk, 1))
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    dist[source] = 0.0
+    cx, cy, r = _near(index, px[source], py[source], px[source], py[source])
+    cov_src = point_covered(px[source], py[source], cx, cy, r, lo, hi)
+    layer = np.full(n, -1, dtype=np.int64)
+    lstart = np.zeros(1, dtype=np.int64)
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    cand = np.empty(n, dtype=np.int64)
+    hk, hv = new_heap(n + 16)
+    hk, hv, hn = heap_push(hk, hv, 0, 0.0, source)
+    while hn > 0:
+        best, u, hn = heap_pop(hk, hv, hn)
+        if done[u]:
+            continue
+        done[u] = True
+        cu = True if u != source else cov_src
+        m = _candidates(u, px, py, layer, lstart, 0, radius, grid, cand)
+        for q in range(m):
+            v = cand[q]
+            if done[v]:
+                continue
+            dd = math.sqrt((px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2)
+            if best + dd >= dist[v]:
+                continue
+            if dd > d_max:
+                cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
+                ok, _, _, _, _ = step_state(
+                    px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, cu, 0.0, 0.0, d_max, 0.0
+                )
+                if not ok:
+                    continue
+            dist[v] = best + dd
+            hk, hv, hn = heap_push(hk, hv, hn, dist[v], v)
+    return dist
+
+
+@njit(cache=True)
+def grid_search(
+    nx,
+    cell,
+    offsets,
+    step,
+    profile,
+    gs,
+    gf,
+    fx,
+    fy,
+    init_cov,
+    init_c,
+    init_run,
+    cx,
+    cy,
+    r,
+    d_max,
+    m_r,
+    max_labels,
+):
+    """Exact shortest walk on the grid from node ``gs`` to node ``gf`` then to ``(fx, fy)``.
+
+    Labels are Pareto-optimal per node. With ``m_r = 0`` a label is ``(D, I)`` and steps use
+    the grid's precomputed ``profile`` with the paper-dp step rule (:func:`step_run`), so any
+    walk paper-dp accepts is a walk this search considers. With ``m_r > 0`` a label is
+    ``(D, cov, c, run)`` carried with :func:`step_state`. A* on the distance to ``gf``.
+
+    ``init_*`` is the state after the attachment segment from the start point to ``gs``. The
+    attachment from ``gf`` to the finish point is checked when a label leaves the heap at
+    ``gf``. Returns ``(nodes, length_to_gf, labels)`` (``nodes`` empty when there is none).
+    """
+    n = profile.shape[0]
+    ny = n // nx
+    n_off = offsets.shape[0]
+    lo = np.empty(max(cx.shape[0], 1))
+    hi = np.empty(max(cx.shape[0], 1))
+    gfi = gf % nx
+    gfj = gf // nx
+    tau = m_r > 0.0
+    lab = new_labels(4 * n + 16)
+    head = np.full(n, -1, dtype=np.int64)
+    hk, hv = new_heap(4 * n + 16)
+    lab, nl = add_label(lab, head, 0, gs, -1, 0.0, init_cov, init_c, init_run, 0.0)
+    h0 = cell * math.sqrt((gs % nx - gfi) ** 2 + (gs // nx - gfj) ** 2)
+    hk, hv, hn = heap_push(hk, hv, 0, h0, 0)
+    while hn > 0:
+        _, li, hn = heap_pop(hk, hv, hn)
+        if not lab[li].alive:
+            continue
+        u = lab[li].node
+        ui = u % nx
+        uj = u // nx
+        ucov = lab[li].cov
+        uc = lab[li].c
+        urun = lab[li].run
+        if u == gf:
+            ok, _, _, _, _ = step_state(
+                ui * cell, uj * cell, fx, fy, cx, cy, r, lo, hi, ucov, uc, urun, d_max, m_r
+            )
+            if ok:
+                path, _ = path_of(lab, li)
+                return path, lab[li].d, nl
+        du = lab[li].d
+        for o in range(n_off):
+            vi = ui + offsets[o, 0]
+            vj = uj + offsets[o, 1]
+            if vi < 0 or vi >= nx or vj < 0 or vj >= ny:
+                continue
+            v = vj * nx + vi
+            nd = du + step[o]
+            if tau:
+                ok, ncov, nc, nrun, _ = step_state(
+                    ui * cell,
+                    uj * cell,
+                    vi * cell,
+                    vj * cell,
+                    cx,
+                    cy,
+                    r,
+                    lo,
+                    hi,
+                    ucov,
+                    uc,
+                    urun,
+                    d_max,
+                    m_r,
+                )
+                if not ok:
+                    continue
+            else:
+                p = profile[u, o]
+                nrun = step_run(urun, step[o], p[0], p[1], p[2], p[3], d_max)
+                if nrun < 0.0:
+                    continue
+                ncov = nrun == 0.0
+                nc = 0.0
+            lab, nl, ins = relax(lab, head, nl, v, nd, ncov, nc, nrun, 0.0, li, -1.0, 0.0)
+            if not ins:
+                continue
+            if nl > max_labels:
+                return np.empty(0, dtype=np.int64), np.inf, nl - 1
+            h = cell * math.sqrt((vi - gfi) ** 2 + (vj - gfj) ** 2)
+            hk, hv, hn = heap_push(hk, hv, hn, nd + h, nl - 1)
+    return np.empty(0, dtype=np.int64), np.inf, nl

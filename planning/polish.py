@@ -1,0 +1,229 @@
+"""Stages 2 and 2b of ``exact`` (see :mod:`planning.exact`): slide the bends of a graph path
+along their circles, and search a denser graph in a tube around the result.
+
+A bend is a small record (:class:`Bend`): its point and the circles it may slide on, each
+with its angle and the window searched around it in the next round.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planning import bottleneck
+from planning._kernels import near_polyline
+from planning.exact_graph import Nodes, edge_radius_m, inside, search
+from planning.problem import Problem
+
+#: Under tau_min, a search that makes more labels than this gives up (a polish round then
+#: stops; stage 1 retries with a coarser epsilon-dominance, ``label_eps_m`` in the stats).
+TAU_MIN_LABEL_BUDGET = 50_000
+#: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
+TUBE_REFINE = 8
+TUBE_M = 60.0
+#: ... searched for routes at most this many times the polished path's length.
+TUBE_BOUND = 1.001
+#: ... with edges up to this many times as long as stage 1's (their chains straighten in the
+#: polish that follows).
+TUBE_EDGE_RADII = 1.0
+#: Bend samples on each side of the current position in a polish round.
+POLISH_SIDE = 4
+#: Polish stops when every window is below this arc length (m).
+POLISH_TOL_M = 1e-7
+POLISH_MAX_ROUNDS = 400
+#: ... or when this many rounds in a row shortened the path by less than 1e-7 m.
+POLISH_STALE_ROUNDS = 25
+
+
+@dataclass(frozen=True)
+class Slide:
+    """Where a bend may slide: circle ``circle`` at angle ``angle_rad``, within
+    ``window_rad`` either side in the next polish round."""
+
+    circle: int
+    angle_rad: float
+    window_rad: float
+
+
+@dataclass(frozen=True)
+class Bend:
+    """A vertex of the path being polished and the circles it lies on (none for the start,
+    the finish and points that cannot slide; two for an intersection point)."""
+
+    x: float
+    y: float
+    slides: tuple[Slide, ...]
+
+    def halved(self) -> Bend:
+        """The same bend with every window halved."""
+        return Bend(
+            self.x,
+            self.y,
+            tuple(dataclasses.replace(s, window_rad=s.window_rad * 0.5) for s in self.slides),
+        )
+
+
+def polish(
+    problem: Problem, nodes: Nodes, path: list[int], window0: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """Stage 2: slide the bends along their circles. Returns waypoints and rounds used."""
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    w, h = problem.width_m, problem.height_m
+    bends = [
+        Bend(
+            nodes.x[i],
+            nodes.y[i],
+            tuple(
+                Slide(c, t, window0)
+                for c, t in ((nodes.ca[i], nodes.ta[i]), (nodes.cb[i], nodes.tb[i]))
+                if c >= 0
+            ),
+        )
+        for i in path
+    ]
+    m = POLISH_SIDE
+    rounds = 0
+    best_len = math.inf
+    best: tuple[list[Bend], NDArray[np.float64]] | None = None
+    pads = np.zeros(len(bends))
+    widest = window0 * float(np.max(r)) if len(r) else 0.0
+    stale = 0
+    for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
+        xs: list[float] = []
+        ys: list[float] = []
+        ls: list[int] = []
+        src: list[tuple[int, int, int]] = []  # (bend, slide index or -1, k)
+        nb = len(bends)
+        for li, b in enumerate(bends):
+            # every interior bend twice (entry and exit copies), so a touch can open into a
+            # chord; the corridor may skip either copy, or both (dropping the bend)
+            ends = li == 0 or li == nb - 1
+            copies = (0,) if li == 0 else (2 * nb - 3,) if li == nb - 1 else (2 * li - 1, 2 * li)
+            for lay in copies:
+                xs.append(b.x)
+                ys.append(b.y)
+                ls.append(lay)
+                src.append((li, -1, 0))
+                if ends:
+                    continue
+                for slot, sl in enumerate(b.slides):
+                    c = sl.circle
+                    for k in range(-m, m + 1):
+                        if k == 0:
+                            continue
+                        t = sl.angle_rad + sl.window_rad * k / m
+                        px, py = cx[c] + r[c] * math.cos(t), cy[c] + r[c] * math.sin(t)
+                        if inside(px, py, w, h):
+                            xs.append(px)
+                            ys.append(py)
+                            ls.append(lay)
+                            src.append((li, slot, k))
+        finish = len(xs) - 1
+        # under tau_min the corridor's labels are pruned within a tenth of the widest window
+        # (exact in the limit: the windows shrink to micrometres)
+        eps = 0.1 * widest if problem.min_reconnect_m > 0.0 else 0.0
+        p, pads_p, length, _, _ = search(
+            problem,
+            np.array(xs),
+            np.array(ys),
+            np.array(ls, dtype=np.int64),
+            3,
+            finish,
+            eps,
+            None,
+            TAU_MIN_LABEL_BUDGET,
+        )
+        if len(p) == 0:  # the current path is in the corridor: only a spent label budget
+            break
+        new: list[Bend] = []
+        new_pads: list[float] = []
+        for q, pad in zip(p, pads_p, strict=True):
+            li, slot, k = src[int(q)]
+            b = bends[li]
+            if slot >= 0:
+                sl = b.slides[slot]
+                t = sl.angle_rad + sl.window_rad * k / m
+                win = sl.window_rad if abs(k) == m else sl.window_rad * 0.5
+                b = Bend(xs[int(q)], ys[int(q)], (Slide(sl.circle, t, win),))
+            else:
+                b = b.halved()
+            if new and new[-1].x == b.x and new[-1].y == b.y:
+                new_pads[-1] += float(pad)  # both copies at one point: one bend
+                continue
+            new.append(b)
+            new_pads.append(float(pad))
+        pads = np.array(new_pads)
+        bends = new
+        improved = length < best_len - 1e-7
+        if length < best_len:
+            # under tau_min a round's search is approximate (epsilon-dominance): keep the best
+            best = (bends, pads)
+        stale = 0 if improved else stale + 1
+        best_len = min(best_len, length)
+        widest = 0.0
+        for b in bends[1:-1]:
+            for sl in b.slides:
+                widest = max(widest, sl.window_rad * r[sl.circle])
+        if (widest < POLISH_TOL_M and not improved) or stale >= POLISH_STALE_ROUNDS:
+            break
+    if best is not None:
+        bends, pads = best
+    return np.array([[b.x, b.y] for b in bends], dtype=np.float64), pads, rounds
+
+
+def tube_pass(
+    problem: Problem,
+    nodes: Nodes,
+    pts: NDArray[np.float64],
+    samples: int,
+    complete_graph: bool = False,
+) -> tuple[NDArray[np.float64] | None, float]:
+    """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus samples
+    :data:`TUBE_REFINE` times denser on every circle there, then polish the result. Returns
+    the waypoints and their length (m), or ``(None, inf)``. The search keeps routes within
+    :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
+    radii long, or (``complete_graph``) any route over every pair."""
+    cx, cy, r = problem.cx, problem.cy, problem.r
+    w, h = problem.width_m, problem.height_m
+    fine = samples * TUBE_REFINE
+    t = 2.0 * math.pi * np.arange(fine) / fine
+    vx = np.ascontiguousarray(pts[:, 0])
+    vy = np.ascontiguousarray(pts[:, 1])
+
+    def near_path(
+        qx: NDArray[np.float64], qy: NDArray[np.float64], tol: float | NDArray[np.float64] = TUBE_M
+    ) -> NDArray[np.bool_]:
+        tols = np.broadcast_to(np.asarray(tol, dtype=np.float64), qx.shape)
+        return np.asarray(near_polyline(qx, qy, vx, vy, np.ascontiguousarray(tols)))
+
+    # the stage-1 nodes in the tube (start and finish always), then the dense samples
+    keep = near_path(np.array(nodes.x), np.array(nodes.y))
+    keep[:2] = True
+    tube = Nodes([], [], [], [], [], [])
+    for i in np.flatnonzero(keep):
+        tube.add(nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i])
+    # only circles that come within TUBE_M of the path can have samples in the tube
+    use = bottleneck.usable_disks(problem)
+    use &= near_path(cx, cy, r + TUBE_M)
+    for k in np.flatnonzero(use):
+        px = cx[k] + r[k] * np.cos(t)
+        py = cy[k] + r[k] * np.sin(t)
+        for i in np.flatnonzero(near_path(px, py)):
+            if inside(px[i], py[i], w, h):
+                tube.add(px[i], py[i], int(k), float(t[i]))
+    x, y = np.array(tube.x), np.array(tube.y)
+    # only a route near the polished one's length can polish into a shorter one
+    bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+    no_layers = np.full(len(x), -1, dtype=np.int64)
+    radius = TUBE_EDGE_RADII * edge_radius_m(problem)
+    if complete_graph:
+        bound = radius = math.inf
+    path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
+    if len(path) == 0:
+        return None, math.inf
+    out, _, _ = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
+    return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T)))
