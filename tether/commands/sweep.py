@@ -1,48 +1,101 @@
-"""``tether sweep``: many missions (scenarios x outage limits x seeds), in parallel."""
+"""``tether sweep``: scenarios x limits x methods x seeds, one row per task, resumable."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
+from typing import Any, get_args
 
-from tqdm import tqdm
-
-from planning import PLANNERS
-from scenarios import library
 from scenarios.errors import InputError
-from tether.commands._common import print_json
-from tether.sweep import default_workers, expand, run_sweep, summarise, write_rows
+from scenarios.model import Turbulence
+from tether import exits
+from tether.commands._common import _wind, finite_float, print_json
+from tether.sweep import MAX_TASKS, Conditions, Method, ScenarioInput
+from tether.sweep_pool import cpu_count
+from tether.sweep_runner import SweepSpec, Tally, run_sweep
 
-HELP = "run many missions (scenarios x limits x seeds) locally or on a Dask cluster"
+HELP = "run scenarios x limits x methods x seeds (plans, or flights) locally or on Dask"
+DEFAULT_METHODS = "exact"
 
 
-def _floats(text: str) -> list[float]:
+def parse_limits(text: str) -> list[float]:
+    """``2,4,8``, ``0:12:1`` (start:stop:step, stop included) or a mix; at most
+    :data:`MAX_TASKS` values, each finite and >= 0."""
+    out: list[float] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        try:
+            nums = [float(x) for x in part.split(":")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"not a number or start:stop:step range: {part!r}"
+            ) from None
+        if not all(math.isfinite(v) and v >= 0 for v in nums):
+            raise argparse.ArgumentTypeError(f"limits must be finite and >= 0: {part!r}")
+        if len(nums) == 1:
+            out.append(nums[0])
+            continue
+        if len(nums) != 3 or nums[2] <= 0:
+            raise argparse.ArgumentTypeError(f"a range is start:stop:step with step > 0: {part!r}")
+        a, b, step = nums
+        if b < a:
+            raise argparse.ArgumentTypeError(
+                f"{part!r} is a reversed range (start {a:g} is after stop {b:g})"
+            )
+        n = math.floor((b - a) / step + 1e-9) + 1
+        if n + len(out) > MAX_TASKS:
+            raise argparse.ArgumentTypeError(
+                f"{part!r} makes {n:,} limits; the limit is {MAX_TASKS:,} tasks"
+            )
+        out.extend(round(a + k * step, 12) for k in range(n))
+    if not out:
+        raise argparse.ArgumentTypeError(f"no limits in {text!r}")
+    return list(dict.fromkeys(out))
+
+
+def parse_seeds(text: str) -> range | list[int]:
+    """``0-29``, ``1,5,7`` or a mix; a single range stays a ``range`` (never listed out)."""
+    parts: list[range] = []
+    total = 0
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        a, sep, b = part.partition("-")
+        try:
+            lo, hi = int(a), int(b) if sep else int(a)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"seeds are N, N-M or a comma list of them (>= 0): {part!r}"
+            ) from None
+        if hi < lo:
+            raise argparse.ArgumentTypeError(
+                f"{part!r} is a reversed range (the first seed must not exceed the last: "
+                f"{hi}-{lo})"
+            )
+        total += hi - lo + 1
+        if total > MAX_TASKS:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} makes {total:,} seeds; the limit is {MAX_TASKS:,} tasks"
+            )
+        parts.append(range(lo, hi + 1))
+    if not parts:
+        raise argparse.ArgumentTypeError(f"no seeds in {text!r}")
+    if len(parts) == 1:
+        return parts[0]
+    return list(dict.fromkeys(s for r in parts for s in r))
+
+
+def parse_methods(text: str) -> list[Method]:
     try:
-        values = [float(t) for t in text.split(",") if t.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"not a comma-separated list of numbers: {text!r}"
-        ) from None
-    if not values or any(not (v >= 0 and v < float("inf")) for v in values):
-        raise argparse.ArgumentTypeError(f"limits must be finite and >= 0: {text!r}")
-    return values
-
-
-def _seeds(text: str) -> list[int]:
-    out: list[int] = []
-    try:
-        for part in text.split(","):
-            if "-" in part.strip()[1:]:
-                a, b = part.split("-", 1)
-                out.extend(range(int(a), int(b) + 1))
-            elif part.strip():
-                out.append(int(part))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds are N, N-M or a comma list: {text!r}") from None
-    if not out or min(out) < 0:
-        raise argparse.ArgumentTypeError(f"seeds must be >= 0: {text!r}")
-    return out
+        methods = [Method.parse(t) for t in text.split(",") if t.strip()]
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--methods: ")) from None
+    if not methods:
+        raise argparse.ArgumentTypeError(f"no methods in {text!r}")
+    return list(dict.fromkeys(methods))
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -51,94 +104,177 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--max-disconnect-s",
-        type=_floats,
-        metavar="T1,T2,...",
-        help="outage limits to sweep [default: each scenario's own]",
+        type=parse_limits,
+        metavar="T1,T2|A:B:STEP",
+        help="outage limits, e.g. 2,4,8 or 0:12:1 [default: each scenario's own]",
     )
     p.add_argument(
         "--seeds",
-        type=_seeds,
+        type=parse_seeds,
         metavar="N-M",
-        help="seeds to sweep, e.g. 0-9 or 1,5,7 [default: each scenario's own]",
+        help="seeds, e.g. 0-29 or 1,5,7 [default: each scenario's own]",
     )
-    p.add_argument("--method", choices=list(PLANNERS), help="planner [default: tether plan's]")
+    p.add_argument(
+        "--methods",
+        "--method",
+        type=parse_methods,
+        default=parse_methods(DEFAULT_METHODS),
+        metavar="M1,M2",
+        help="planners, e.g. exact,grid-exact,paper-dp,paper-dp:6,flyable (a grid method's "
+        f"neighbour range after a colon) [default: {DEFAULT_METHODS}]",
+    )
     p.add_argument("--airframe", help="airframe for every run (ideal = the perfect flyer)")
+    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
+    p.add_argument("--turbulence", choices=get_args(Turbulence), help="JSBSim turbulence level")
+    p.add_argument(
+        "--gnss-sigma-m",
+        type=finite_float("--gnss-sigma-m"),
+        metavar="S",
+        help="horizontal GNSS noise, 1 sigma (m)",
+    )
+    p.add_argument("--plan-only", action="store_true", help="plan without flying")
     p.add_argument(
         "--workers",
         type=int,
-        default=default_workers(),
+        default=cpu_count(),
         metavar="N",
-        help="parallel worker processes [default: CPU count]",
+        help="worker processes (or LocalCluster workers) [default: the CPUs this process may "
+        "use]",
     )
     p.add_argument(
         "--scheduler",
         metavar="ADDR",
-        help="Dask scheduler address (tcp://host:8786), or 'local' for a local Dask "
-        "cluster [default: a plain process pool]",
+        help="a Dask scheduler (tcp://host:8786), or 'local' for a Dask LocalCluster "
+        "[default: local worker processes]",
     )
     p.add_argument(
         "--out",
         type=Path,
         default=Path("out/sweep"),
         metavar="DIR",
-        help="where sweep.csv and sweep.json go [default: out/sweep]",
+        help="rows.parquet, rows.csv, sweep.json and the figures; the same command with the "
+        "same DIR resumes [default: out/sweep]",
     )
     p.add_argument(
         "--logs",
         action="store_true",
-        help="also write each run's plan, summary, MCAP log and rerun recording",
+        help="also write each run's plan, summary, MCAP log and rerun recording "
+        "under DIR/runs/",
     )
-    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--json", action="store_true", help="print the per-group counts as JSON")
+    p.epilog = (
+        f"exit status: 0 every plan feasible and every flight passed; {exits.INFEASIBLE} some "
+        f"plan infeasible; {exits.FAILED} some flight broke the rules; 2 bad input (a task "
+        "with bad input is a row with its error; the sweep goes on)"
+    )
+
+
+def spec_from_args(args: argparse.Namespace) -> SweepSpec:
+    scenarios = tuple(dict.fromkeys(ScenarioInput.read(n) for n in args.scenarios))
+    if args.gnss_sigma_m is not None and args.gnss_sigma_m < 0:
+        raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
+    conditions = Conditions(
+        airframe=args.airframe,
+        wind_mps=args.wind_mps,
+        turbulence=args.turbulence,
+        gnss_sigma_m=args.gnss_sigma_m,
+        plan_only=args.plan_only,
+        log_root=str(args.out / "runs") if args.logs else None,
+    )
+    spec = SweepSpec(
+        scenarios=scenarios,
+        limits_s=tuple(args.max_disconnect_s or [None]),
+        methods=tuple(args.methods),
+        seeds=args.seeds if args.seeds is not None else (None,),
+        conditions=conditions,
+    )
+    _ = spec.size  # over the limit: one line, before anything is written
+    return spec
+
+
+def progress(total: int, skipped: int) -> Any:
+    """A tqdm bar on a terminal (done/total, rate, ETA); ``None`` elsewhere."""
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=skipped, desc="sweep", unit="task", file=sys.stderr)
 
 
 def run(args: argparse.Namespace) -> int:
-    for name in args.scenarios:  # bad files fail here, before any work starts
-        library.load(name)
-    jobs = expand(
-        args.scenarios,
-        args.max_disconnect_s or [None],
-        args.seeds or [None],
-        method=args.method,
-        airframe=args.airframe,
-        log_root=args.out / "runs" if args.logs else None,
-    )
-    with tqdm(total=len(jobs), desc="sweep", unit="run", file=sys.stderr, disable=None) as bar:
-        rows = run_sweep(
-            jobs,
+    spec = spec_from_args(args)
+    bar: Any = None
+
+    def started(skipped: int, total: int) -> None:
+        nonlocal bar
+        if skipped:
+            print(
+                f"tether sweep: resuming {args.out}: {skipped} of {total} tasks done before, "
+                "skipped",
+                file=sys.stderr,
+            )
+        bar = progress(total, skipped)
+
+    try:
+        tally = run_sweep(
+            spec,
+            args.out,
             workers=args.workers,
             scheduler=args.scheduler,
-            on_done=lambda k: bar.update(k - bar.n),
+            on_start=started,
+            on_row=lambda _row: bar.update(1) if bar is not None else None,
         )
-    files = write_rows(rows, args.out)
-    if args.json:
-        print_json([r.__dict__ for r in rows])
-    else:
+    finally:
+        if bar is not None:
+            bar.close()
+    print(tally.line(), file=sys.stderr)
+    report(tally, args.json)
+    written = []
+    if not args.no_figures:
+        from tether import figures
+        from tether.sweep_store import read_rows
+
+        written = figures.write_all(read_rows(args.out), args.out)
+    print(
+        f"wrote {args.out}/rows.parquet, rows.csv"
+        + "".join(f", {p.name}" for p in written),
+        file=sys.stderr,
+    )
+    code = tally.exit_code()
+    if code == exits.BAD_INPUT:
+        errors = sum(g.errors for g in tally.groups.values())
+        raise InputError(f"{errors} of {tally.rows} tasks had bad input; first: {tally.first_error}")
+    return code
+
+
+def report(tally: Tally, as_json: bool) -> None:
+    rows = [
+        {
+            "scenario": name,
+            "max_disconnect_s": tau,
+            "method": method,
+            "runs": g.runs,
+            "errors": g.errors,
+            "feasible": g.feasible,
+            "flown": g.flown,
+            "passed": g.passed,
+            "worst_flown_outage_s": g.worst_flown_outage_s,
+        }
+        for (name, tau, method), g in tally.groups.items()
+    ]
+    if as_json:
+        print_json(rows)
+        return
+    print(
+        f"{'scenario':<22} {'tau_s':>7} {'method':<12} {'runs':>5} {'feasible':>8} "
+        f"{'passed':>9} {'worst_s':>8} {'errors':>6}"
+    )
+    for r in rows:
+        tau = "-" if r["max_disconnect_s"] is None else f"{r['max_disconnect_s']:g}"
+        passed = f"{r['passed']}/{r['flown']}" if r["flown"] else "-"
+        worst = r["worst_flown_outage_s"]
         print(
-            f"{'scenario':<22} {'tau_s':>6} {'seed':>5} {'plan':>5} {'planned_m':>10} "
-            f"{'flown_out_s':>11} {'verdict':>8}"
+            f"{r['scenario']:<22} {tau:>7} {r['method']:<12} {r['runs']:>5} {r['feasible']:>8} "
+            f"{passed:>9} {'-' if worst is None else f'{worst:.2f}':>8} {r['errors']:>6}"
         )
-        for r in rows:
-            tau = "-" if r.max_disconnect_s is None else f"{r.max_disconnect_s:g}"
-            if r.error:
-                print(f"{r.scenario:<22} {tau:>6} {r.seed!s:>5}  error: {r.error}")
-                continue
-            planned = "-" if r.planned_length_m is None else f"{r.planned_length_m:.0f}"
-            flown = "-" if r.flown_longest_outage_s is None else f"{r.flown_longest_outage_s:.2f}"
-            print(
-                f"{r.scenario:<22} {tau:>6} {r.seed!s:>5} {'yes' if r.feasible else 'no':>5} "
-                f"{planned:>10} {flown:>11} {r.verdict or '-':>8}"
-            )
-        print()
-        for g in summarise(rows):
-            tau = "-" if g["max_disconnect_s"] is None else f"{g['max_disconnect_s']:g} s"
-            print(
-                f"{g['scenario']} at {tau}: {g['runs']} runs, {g['feasible']} feasible plans, "
-                f"{g['passed']} passed in flight"
-            )
-        print(f"wrote {files['csv']} and {files['json']}")
-    errors = [r for r in rows if r.error]
-    if errors:
-        raise InputError(
-            f"{len(errors)} of {len(rows)} runs had bad input; first: {errors[0].error}"
-        )
-    return 0

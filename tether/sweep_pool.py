@@ -1,0 +1,347 @@
+"""Where a sweep's tasks run: this process, a pool of local worker processes, or Dask.
+
+Every executor takes an iterator of :class:`~tether.sweep.Task` and yields one
+:class:`~tether.sweep.Row` per task as tasks complete (not in order), holding at most a
+bounded window of tasks in flight: a sweep of a million tasks never lists them, nor keeps
+their results. A task that raises something other than bad input (a bug), or whose worker
+died under it, is retried once; a second failure is a row with its error.
+
+Local workers are processes (JSBSim holds the GIL) started from a fork server that has the
+heavy modules imported; each takes one task at a time with one more queued. A worker that
+dies (killed, out of memory) is replaced at once, its task retried and its queued task
+handed to another; results it sent before dying are kept. On Dask the scheduler reruns a
+dead worker's tasks elsewhere (``distributed.scheduler.allowed-failures``); a task it gives
+up on (``KilledWorker``) counts as a failed attempt here.
+
+The only module that imports ``dask`` (an optional extra: ``pip install 'tether[dask]'``).
+"""
+
+from __future__ import annotations
+
+import collections
+import contextlib
+import itertools
+import multiprocessing as mp
+import os
+import signal
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from scenarios.errors import InputError
+from tether.sweep import MAX_ATTEMPTS, Failure, Row, Task, attempt, error_row
+
+#: ``(task, pid_or_worker)`` when a task is handed to a worker (tests kill it by pid)
+OnAssign = Callable[[Task, Any], None]
+
+#: modules a fresh worker imports before its first task (the fork server imports them once)
+PRELOAD = ["tether.sweep", "tether.run", "flightsim.simulate", "telemetry.link", "planning"]
+
+
+@dataclass
+class Stats:
+    """What the executor did besides running tasks."""
+
+    retried: int = 0  # attempts repeated (a bug, or a dead worker)
+    workers_lost: int = 0
+    workers_started: int = 0
+    failed: int = 0  # tasks recorded with their error after MAX_ATTEMPTS failures
+
+
+def _failed_row(task: Task, error: str, attempts: int) -> Row:
+    return error_row(task, f"failed {attempts} times; last: {error}", attempts=attempts)
+
+
+@dataclass
+class _Job:
+    task: Task
+    attempts: int = 0
+    t0: float = field(default_factory=time.perf_counter)
+
+
+def run_here(tasks: Iterable[Task], stats: Stats) -> Iterator[Row]:
+    """In this process, one after another (a bug is retried once, then a row)."""
+    for task in tasks:
+        for n in range(1, MAX_ATTEMPTS + 1):
+            out = attempt(task)
+            if isinstance(out, Row):
+                yield out if n == 1 else _with_attempts(out, n)
+                break
+            if n == MAX_ATTEMPTS:
+                stats.failed += 1
+                yield _failed_row(task, out.error, n)
+            else:
+                stats.retried += 1
+
+
+def _with_attempts(row: Row, n: int) -> Row:
+    import dataclasses
+
+    return dataclasses.replace(row, attempts=n)
+
+
+# ------------------------------------------------------------------------ local processes
+
+
+def _worker_main(conn: Connection) -> None:
+    """A local worker: tasks in, rows (or failures) out, until told to stop."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        seq, task = msg
+        conn.send((seq, attempt(task)))
+
+
+class _Slot:
+    def __init__(self, ctx: Any) -> None:
+        parent, child = ctx.Pipe(duplex=True)
+        self.conn: Connection = parent
+        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.proc.start()
+        child.close()
+        self.queue: collections.deque[tuple[int, _Job]] = collections.deque()
+
+    def stop(self, kill: bool = False) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            if kill:
+                self.proc.kill()
+            else:
+                self.conn.send(None)
+        self.proc.join(timeout=5)
+        if self.proc.is_alive():
+            self.proc.kill()
+            self.proc.join()
+        self.conn.close()
+
+
+_CTX: Any = None
+
+
+def _context() -> Any:
+    global _CTX
+    if _CTX is None:
+        _CTX = mp.get_context("forkserver")
+        _CTX.set_forkserver_preload(PRELOAD)
+    return _CTX
+
+
+def run_local(
+    tasks: Iterable[Task],
+    workers: int,
+    stats: Stats,
+    on_assign: OnAssign | None = None,
+    depth: int = 2,
+) -> Iterator[Row]:
+    """In ``workers`` local processes; rows as they complete."""
+    source = iter(tasks)
+    first = next(source, None)
+    if first is None:
+        return  # nothing to do: no workers started
+    source = itertools.chain([first], source)
+    ctx = _context()
+    retry: collections.deque[_Job] = collections.deque()
+    slots = [_Slot(ctx) for _ in range(workers)]
+    stats.workers_started += workers
+    seq = 0
+    exhausted = False
+    try:
+        while True:
+            for slot in slots:  # keep every worker fed: one running, one queued
+                while len(slot.queue) < depth:
+                    if retry:
+                        job = retry.popleft()
+                    elif not exhausted:
+                        task = next(source, None)
+                        if task is None:
+                            exhausted = True
+                            break
+                        job = _Job(task)
+                    else:
+                        break
+                    seq += 1
+                    slot.queue.append((seq, job))
+                    try:
+                        slot.conn.send((seq, job.task))
+                    except OSError:
+                        break  # it died: found below
+                    if on_assign is not None and len(slot.queue) == 1:
+                        on_assign(job.task, slot.proc.pid)
+            if exhausted and not retry and not any(s.queue for s in slots):
+                return
+            ready = wait([s.conn for s in slots] + [s.proc.sentinel for s in slots])
+            for i, slot in enumerate(list(slots)):
+                if slot.conn in ready:
+                    yield from _drain(slot, retry, stats, on_assign)
+                if slot.proc.sentinel in ready:  # it died: keep what it sent, retry the rest
+                    yield from _drain(slot, retry, stats, on_assign)
+                    yield from _lost(slot, retry, stats)
+                    slot.stop(kill=True)
+                    slots[i] = _Slot(ctx)
+                    stats.workers_started += 1
+    finally:
+        for slot in slots:
+            slot.stop()
+
+
+def _drain(
+    slot: _Slot, retry: collections.deque[_Job], stats: Stats, on_assign: OnAssign | None
+) -> Iterator[Row]:
+    while True:
+        try:
+            if not slot.conn.poll():
+                return
+            seq, out = slot.conn.recv()
+        except (EOFError, OSError):
+            return
+        if not slot.queue or slot.queue[0][0] != seq:  # cannot happen: one worker, in order
+            raise RuntimeError(f"sweep worker answered task {seq} out of order")
+        _, job = slot.queue.popleft()
+        if slot.queue and on_assign is not None:
+            on_assign(slot.queue[0][1].task, slot.proc.pid)
+        job.attempts += 1
+        yield from _settle(job, out, retry, stats)
+
+
+def _settle(
+    job: _Job, out: Row | Failure, retry: collections.deque[_Job], stats: Stats
+) -> Iterator[Row]:
+    if isinstance(out, Row):
+        yield out if job.attempts == 1 else _with_attempts(out, job.attempts)
+    elif job.attempts >= MAX_ATTEMPTS:
+        stats.failed += 1
+        yield _failed_row(job.task, out.error, job.attempts)
+    else:
+        stats.retried += 1
+        retry.append(job)
+
+
+def _lost(slot: _Slot, retry: collections.deque[_Job], stats: Stats) -> Iterator[Row]:
+    """A worker died: the task it was running failed an attempt; its queued one goes back."""
+    stats.workers_lost += 1
+    code = slot.proc.exitcode
+    how = f"signal {-code}" if code is not None and code < 0 else f"exit code {code}"
+    queued = list(slot.queue)
+    slot.queue.clear()
+    for k, (_, job) in enumerate(queued):
+        if k == 0:
+            job.attempts += 1
+            yield from _settle(job, Failure(f"its worker process died ({how})"), retry, stats)
+        else:
+            retry.appendleft(job)
+
+
+# ----------------------------------------------------------------------------------- Dask
+
+
+def _warm() -> str:
+    """Run on every Dask worker before its first task: import the heavy modules (and so
+    load numba's cached kernels) and say which Tether the worker has."""
+    import importlib
+
+    for name in PRELOAD:
+        importlib.import_module(name)
+    return tether_version()
+
+
+def tether_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("tether")
+    except metadata.PackageNotFoundError:
+        return "?"
+
+
+def run_dask(
+    tasks: Iterable[Task],
+    scheduler: str,
+    workers: int,
+    stats: Stats,
+    *,
+    connect_timeout_s: float = 10.0,
+    window: int | None = None,
+    client_hook: Callable[[Any], None] | None = None,
+) -> Iterator[Row]:
+    """On a Dask cluster (``scheduler``: an address, or ``"local"`` for a LocalCluster of
+    ``workers`` processes). At most ``window`` tasks are submitted at a time (default: 4 per
+    worker thread, at least 16); each result is released once its row is out."""
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError(
+            "--scheduler: Dask is not installed (pip install 'tether[dask]')"
+        ) from None
+    cluster = None
+    if scheduler == "local":
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=f"{connect_timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
+    try:
+        versions = set(client.run(_warm).values())
+        mine = tether_version()
+        if versions - {mine}:
+            raise InputError(
+                f"--scheduler: the workers run Tether {', '.join(sorted(versions))}, "
+                f"this client {mine}: install the same version on every worker"
+            )
+        if client_hook is not None:
+            client_hook(client)
+        threads = sum(client.nthreads().values()) or 1
+        limit = window or max(16, 4 * threads)
+        source = iter(tasks)
+        jobs: dict[str, _Job] = {}
+        ac = as_completed()
+        retry: collections.deque[_Job] = collections.deque()
+
+        def submit(job: _Job) -> None:
+            key = f"tether-{job.task.task_id}-{job.attempts}"
+            fut = client.submit(attempt, job.task, key=key, pure=False)
+            jobs[fut.key] = job
+            ac.add(fut)
+
+        def fill() -> None:
+            while len(jobs) < limit:
+                if retry:
+                    submit(retry.popleft())
+                    continue
+                task = next(source, None)
+                if task is None:
+                    return
+                submit(_Job(task))
+
+        fill()
+        while jobs:
+            fut = next(ac)
+            job = jobs.pop(fut.key)
+            job.attempts += 1
+            try:
+                out: Row | Failure = fut.result()
+            except Exception as exc:  # KilledWorker, a lost connection...
+                out = Failure(f"{type(exc).__name__}: {exc}")
+            fut.release()
+            yield from _settle(job, out, retry, stats)
+            fill()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def cpu_count() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)

@@ -1,0 +1,291 @@
+"""A sweep's folder: ``sweep.json`` (its options), ``rows.csv`` and ``rows.parquet``.
+
+``rows.csv`` is the journal: each row is appended as one line (one ``write``, flushed) the
+moment its task completes, so a crash loses only the tasks in flight; a line torn by a kill
+mid-write is cut off when the sweep resumes (and its task redone). ``rows.parquet`` holds
+the same rows for analysis (pyarrow); it is rewritten to a temporary file and renamed into
+place, never torn, and at most a few seconds behind the journal while the sweep runs (each
+rewrite streams the old file's batches: memory stays one batch, and rewrites are spaced so
+they cost about 2% of the sweep's time); it is complete when the sweep ends, and rebuilt
+from the journal when a sweep resumes after a crash.
+
+Resume: :meth:`RowStore.open` reads the task ids already done; a folder holding a sweep
+with other options is refused with one line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import time
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from scenarios.errors import InputError
+from tether.sweep import ROW_FIELDS, Row
+
+MANIFEST = "sweep.json"
+CSV_FILE = "rows.csv"
+PARQUET_FILE = "rows.parquet"
+_BATCH = 65_536
+
+_ARROW = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
+SCHEMA = pa.schema(
+    [
+        pa.field(f.name, _ARROW[str(f.type).split(" ")[0]], nullable=str(f.type) != "str")
+        for f in ROW_FIELDS
+    ]
+)
+_KINDS = [str(f.type).split(" ")[0] for f in ROW_FIELDS]
+NAMES = [f.name for f in ROW_FIELDS]
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)  # round-trips exactly
+    return str(v)
+
+
+def _value(text: str, kind: str) -> Any:
+    if kind == "str":
+        return text
+    if text == "":
+        return None
+    if kind == "bool":
+        return text == "true"
+    if kind == "int":
+        return int(text)
+    return float(text)
+
+
+def row_from_csv(cells: list[str]) -> Row:
+    return Row(**{n: _value(c, k) for n, c, k in zip(NAMES, cells, _KINDS, strict=True)})
+
+
+def rows_table(rows: list[Row]) -> pa.Table:
+    cols = {n: [getattr(r, n) for r in rows] for n in NAMES}
+    return pa.table(cols, schema=SCHEMA)
+
+
+def table_rows(table: pa.Table) -> list[Row]:
+    return [Row(**d) for d in table.select(NAMES).to_pylist()]
+
+
+class RowStore:
+    """Rows of one sweep folder, appended as they come; :meth:`done` says which tasks are."""
+
+    def __init__(self, folder: Path, done: set[str], fresh_parquet: bool) -> None:
+        self.folder = folder
+        self._done = done
+        self._pending: list[Row] = []
+        self._csv = (folder / CSV_FILE).open("a", newline="", encoding="utf-8")
+        self._writer = csv.writer(self._csv, lineterminator="\n")
+        self._last_flush = time.monotonic()
+        self._flush_cost = 0.0
+        self.duplicates = 0
+        self.write_s = 0.0  # time spent writing rows (the sweep's own overhead)
+        if fresh_parquet:
+            self._rebuild_parquet()
+
+    # -- opening -------------------------------------------------------------------------
+
+    @classmethod
+    def open(cls, folder: Path, options: Mapping[str, Any]) -> RowStore:
+        """Open ``folder`` for the sweep whose options are ``options`` (JSON-ready): new, or
+        the same sweep resumed. Another sweep's folder is one line."""
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"--out: cannot create {folder}: {exc.strerror or exc}") from None
+        manifest = folder / MANIFEST
+        csv_path = folder / CSV_FILE
+        if manifest.exists():
+            try:
+                old = json.loads(manifest.read_text(encoding="utf-8"))["options"]
+            except (OSError, ValueError, KeyError, TypeError):
+                raise InputError(f"--out: {manifest} is not a sweep's manifest") from None
+            diff = first_difference(old, dict(options))
+            if diff:
+                raise InputError(
+                    f"--out: {folder} holds a sweep with other options ({diff}); "
+                    "use another --out or remove the folder"
+                )
+        elif csv_path.exists() and csv_path.stat().st_size > 0:
+            raise InputError(f"--out: {folder} has {CSV_FILE} but no {MANIFEST}")
+        else:
+            _atomic_write(
+                manifest,
+                (json.dumps({"version": 1, "options": options}, indent=2) + "\n").encode(),
+            )
+        done = _repair_journal(csv_path)
+        if not done and not csv_path.exists():
+            csv_path.write_text(",".join(NAMES) + "\n", encoding="utf-8")
+        parquet_ids = _parquet_ids(folder / PARQUET_FILE)
+        return cls(folder, done, fresh_parquet=parquet_ids != done)
+
+    # -- rows ----------------------------------------------------------------------------
+
+    def done(self, task_id: str) -> bool:
+        return task_id in self._done
+
+    @property
+    def count(self) -> int:
+        return len(self._done)
+
+    def add(self, row: Row) -> bool:
+        """Append ``row`` (journal now, Parquet soon); a second row for a task is dropped
+        (counted in :attr:`duplicates`) and ``False`` returned."""
+        if row.task_id in self._done:
+            self.duplicates += 1
+            return False
+        t0 = time.perf_counter()
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow([_cell(getattr(row, n)) for n in NAMES])
+        self._csv.write(buf.getvalue())  # one line, one write
+        self._csv.flush()
+        self._done.add(row.task_id)
+        self._pending.append(row)
+        now = time.monotonic()
+        if now - self._last_flush >= max(1.0, 50 * self._flush_cost):
+            self.flush()
+        self.write_s += time.perf_counter() - t0
+        return True
+
+    def flush(self) -> None:
+        """Bring ``rows.parquet`` up to date with the journal (atomic replace)."""
+        if not self._pending:
+            return
+        t0 = time.perf_counter()
+        new = rows_table(self._pending)
+        path = self.folder / PARQUET_FILE
+
+        def batches() -> Iterator[pa.RecordBatch]:
+            if path.exists():
+                yield from pq.ParquetFile(path).iter_batches(batch_size=_BATCH)
+            yield from new.to_batches()
+
+        _write_parquet(path, batches())
+        self._pending = []
+        self._flush_cost = time.perf_counter() - t0
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        t0 = time.perf_counter()
+        try:
+            self.flush()
+        finally:
+            with contextlib.suppress(OSError):
+                os.fsync(self._csv.fileno())
+            self._csv.close()
+        self.write_s += time.perf_counter() - t0
+
+    def _rebuild_parquet(self) -> None:
+        """``rows.parquet`` from the journal (after a crash left it behind)."""
+
+        def batches() -> Iterator[pa.RecordBatch]:
+            chunk: list[Row] = []
+            for row in iter_csv(self.folder / CSV_FILE):
+                chunk.append(row)
+                if len(chunk) >= _BATCH:
+                    yield from rows_table(chunk).to_batches()
+                    chunk = []
+            yield from rows_table(chunk).to_batches()
+
+        _write_parquet(self.folder / PARQUET_FILE, batches())
+
+
+def iter_csv(path: Path) -> Iterator[Row]:
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, None)
+        if header is not None and header != NAMES:
+            raise InputError(f"{path}: not a Tether sweep's rows (its columns differ)")
+        for cells in reader:
+            yield row_from_csv(cells)
+
+
+def read_rows(folder: Path) -> list[Row]:
+    """Every row of a finished sweep folder (from ``rows.parquet``)."""
+    path = folder / PARQUET_FILE
+    if not path.exists():
+        raise InputError(f"{path}: no such file (run the sweep first)")
+    return table_rows(pq.read_table(path))
+
+
+def first_difference(old: Mapping[str, Any], new: Mapping[str, Any]) -> str:
+    """``""`` if equal, else the first option that differs, as ``name: was A, now B``."""
+    for key in sorted(set(old) | set(new)):
+        if old.get(key) != new.get(key):
+            return f"{key}: was {_short(old.get(key))}, now {_short(new.get(key))}"
+    return ""
+
+
+def _short(v: Any) -> str:
+    text = json.dumps(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _repair_journal(path: Path) -> set[str]:
+    """The task ids in ``path``, after cutting off a torn last line (a kill mid-write)."""
+    if not path.exists():
+        return set()
+    data = path.read_bytes()
+    cut = data.rfind(b"\n") + 1
+    if cut < len(data):
+        with path.open("r+b") as fh:
+            fh.truncate(cut)
+    done: set[str] = set()
+    if cut == 0:
+        path.write_text(",".join(NAMES) + "\n", encoding="utf-8")
+        return done
+    for row in iter_csv(path):
+        done.add(row.task_id)
+    return done
+
+
+def _parquet_ids(path: Path) -> set[str]:
+    if not path.exists():
+        return set()
+    try:
+        return set(pq.read_table(path, columns=["task_id"]).column(0).to_pylist())
+    except (OSError, pa.ArrowException):
+        return set()  # unreadable: rebuilt from the journal
+
+
+def _write_parquet(path: Path, batches: Iterator[pa.RecordBatch]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with pq.ParquetWriter(tmp, SCHEMA) as w:
+            pending: list[pa.RecordBatch] = []
+            size = 0
+            for b in batches:
+                pending.append(b)
+                size += b.num_rows
+                if size >= _BATCH:
+                    w.write_table(pa.Table.from_batches(pending, SCHEMA))
+                    pending, size = [], 0
+            if pending or size == 0:
+                w.write_table(pa.Table.from_batches(pending, SCHEMA))
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
