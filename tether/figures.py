@@ -34,7 +34,10 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     denom = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # exactly 0 and 1 at k = 0 and k = n (rounding would leave 1e-16 off), and never off p
+    lo = 0.0 if k == 0 else min(p, centre - half)
+    hi = 1.0 if k == n else max(p, centre + half)
+    return max(0.0, lo), min(1.0, hi)
 
 
 def _plans(rows: Sequence[Row]) -> dict[tuple[str, float, str], Row]:
@@ -78,7 +81,9 @@ def length_vs_limit(rows: Sequence[Row], path: Path) -> Path | None:
     fig, axes = _panels(plt, len(scenarios))
     for ax, sc in zip(axes, scenarios, strict=True):
         for m in methods:
-            pts = sorted((k[1], r.planned_length_m) for k, r in feasible.items() if k[::2] == (sc, m))
+            pts = sorted(
+                (k[1], r.planned_length_m) for k, r in feasible.items() if k[::2] == (sc, m)
+            )
             if pts:
                 ax.plot(*zip(*pts, strict=True), marker="o", ms=3, label=m)
         ax.set_title(sc)

@@ -127,8 +127,9 @@ class ScenarioInput:
         path = Path(name)
         if path.exists() or name.endswith(".toml") or path.is_absolute():
             if not path.is_file():
-                raise InputError(f"{name}: no such file" if not path.exists() else
-                                 f"{name}: not a regular file")
+                raise InputError(
+                    f"{name}: no such file" if not path.exists() else f"{name}: not a regular file"
+                )
             try:
                 return cls(name, str(path), path.read_text(encoding="utf-8"))
             except (OSError, UnicodeDecodeError) as exc:
@@ -362,9 +363,7 @@ def run_task(task: Task) -> Row:
         "scenario_name": s.name,
         "feasible": plan_.feasible,
         "planned_length_m": plan_.length_m,
-        "planned_longest_outage_s": None
-        if planned_out is None
-        else planned_out / plan_.speed_mps,
+        "planned_longest_outage_s": None if planned_out is None else planned_out / plan_.speed_mps,
         "min_feasible_disconnect_s": plan_.min_feasible_disconnect_s,
         "plan_time_s": plan_.plan_time_s,
         "plan_reason": _clean(plan_.reason),

@@ -36,8 +36,8 @@ from tether.sweep import MAX_ATTEMPTS, Failure, Row, Task, attempt, error_row
 #: ``(task, pid_or_worker)`` when a task is handed to a worker (tests kill it by pid)
 OnAssign = Callable[[Task, Any], None]
 
-#: modules a fresh worker imports before its first task (the fork server imports them once)
-PRELOAD = ["tether.sweep", "tether.run", "flightsim.simulate", "telemetry.link", "planning"]
+#: what the fork server imports before it forks a worker (the last one warms the kernels)
+PRELOAD = ["tether.sweep", "tether.run", "tether.sweep_warm"]
 
 
 @dataclass
@@ -241,12 +241,11 @@ def _lost(slot: _Slot, retry: collections.deque[_Job], stats: Stats) -> Iterator
 
 
 def _warm() -> str:
-    """Run on every Dask worker before its first task: import the heavy modules (and so
-    load numba's cached kernels) and say which Tether the worker has."""
-    import importlib
+    """Run on every Dask worker before the sweep's tasks: import the heavy modules, load
+    (or, on a fresh machine, compile and cache) numba's kernels, and say which Tether the
+    worker has."""
+    import tether.sweep_warm  # noqa: F401  (warms on import)
 
-    for name in PRELOAD:
-        importlib.import_module(name)
     return tether_version()
 
 
@@ -309,7 +308,7 @@ def run_dask(
         def submit(job: _Job) -> None:
             key = f"tether-{job.task.task_id}-{job.attempts}"
             fut = client.submit(attempt, job.task, key=key, pure=False)
-            jobs[fut.key] = job
+            jobs[key] = job
             ac.add(fut)
 
         def fill() -> None:
@@ -325,7 +324,7 @@ def run_dask(
         fill()
         while jobs:
             fut = next(ac)
-            job = jobs.pop(fut.key)
+            job = jobs.pop(str(fut.key))
             job.attempts += 1
             try:
                 out: Row | Failure = fut.result()

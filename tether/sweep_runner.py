@@ -195,4 +195,3 @@ def run_sweep(
         tally.write_s = store.write_s
         tally.duplicates = store.duplicates
     return tally
-

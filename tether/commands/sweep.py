@@ -72,8 +72,7 @@ def parse_seeds(text: str) -> range | list[int]:
             ) from None
         if hi < lo:
             raise argparse.ArgumentTypeError(
-                f"{part!r} is a reversed range (the first seed must not exceed the last: "
-                f"{hi}-{lo})"
+                f"{part!r} is a reversed range (the first seed must not exceed the last: {hi}-{lo})"
             )
         total += hi - lo + 1
         if total > MAX_TASKS:
@@ -138,8 +137,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=int,
         default=cpu_count(),
         metavar="N",
-        help="worker processes (or LocalCluster workers) [default: the CPUs this process may "
-        "use]",
+        help="worker processes (or LocalCluster workers) [default: the CPUs this process may use]",
     )
     p.add_argument(
         "--scheduler",
@@ -158,8 +156,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--logs",
         action="store_true",
-        help="also write each run's plan, summary, MCAP log and rerun recording "
-        "under DIR/runs/",
+        help="also write each run's plan, summary, MCAP log and rerun recording under DIR/runs/",
     )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true", help="print the per-group counts as JSON")
@@ -237,14 +234,15 @@ def run(args: argparse.Namespace) -> int:
 
         written = figures.write_all(read_rows(args.out), args.out)
     print(
-        f"wrote {args.out}/rows.parquet, rows.csv"
-        + "".join(f", {p.name}" for p in written),
+        f"wrote {args.out}/rows.parquet, rows.csv" + "".join(f", {p.name}" for p in written),
         file=sys.stderr,
     )
     code = tally.exit_code()
     if code == exits.BAD_INPUT:
         errors = sum(g.errors for g in tally.groups.values())
-        raise InputError(f"{errors} of {tally.rows} tasks had bad input; first: {tally.first_error}")
+        raise InputError(
+            f"{errors} of {tally.rows} tasks had bad input; first: {tally.first_error}"
+        )
     return code
 
 
