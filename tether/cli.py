@@ -18,7 +18,17 @@ from scenarios.errors import TetherError
 from tether import exits
 
 #: Subcommands, in the order ``tether --help`` lists them.
-COMMANDS = ["run", "plan", "fly", "review", "replay", "sweep", "scenario", "airframes"]
+COMMANDS = [
+    "run",
+    "plan",
+    "fly",
+    "review",
+    "replay",
+    "sweep",
+    "reproduce",
+    "scenario",
+    "airframes",
+]
 
 
 def _available() -> list[str]:

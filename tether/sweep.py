@@ -222,6 +222,8 @@ class Row:
     error: str
     attempts: int
     wall_s: float
+    #: the task's CPU time (its process's): what it costs whatever else shares the machine
+    cpu_s: float
     # the plan
     scenario_name: str
     feasible: bool | None
@@ -257,9 +259,9 @@ class Row:
         return self.flight_status not in ("", "not-flown")
 
     def result(self) -> Row:
-        """The row without what depends on where and when it ran (``wall_s``, ``attempts``,
-        ``plan_time_s``): equal inputs give equal results."""
-        return dataclasses.replace(self, wall_s=0.0, attempts=0, plan_time_s=None)
+        """The row without what depends on where and when it ran (``wall_s``, ``cpu_s``,
+        ``attempts``, ``plan_time_s``): equal inputs give equal results."""
+        return dataclasses.replace(self, wall_s=0.0, cpu_s=0.0, attempts=0, plan_time_s=None)
 
 
 ROW_FIELDS: tuple[dataclasses.Field[Any], ...] = dataclasses.fields(Row)
@@ -300,7 +302,9 @@ def _clean(text: str) -> str:
     return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
-def error_row(task: Task, error: str, attempts: int = 1, wall_s: float = 0.0) -> Row:
+def error_row(
+    task: Task, error: str, attempts: int = 1, wall_s: float = 0.0, cpu_s: float = 0.0
+) -> Row:
     return Row(
         **(
             _EMPTY
@@ -313,6 +317,7 @@ def error_row(task: Task, error: str, attempts: int = 1, wall_s: float = 0.0) ->
                 "error": _clean(error) or "error",
                 "attempts": attempts,
                 "wall_s": wall_s,
+                "cpu_s": cpu_s,
             }
         )
     )
@@ -323,7 +328,7 @@ def run_task(task: Task) -> Row:
     anything else is a bug and propagates (executors retry it once, then record it)."""
     from tether.run import RunOptions, run  # heavy imports stay in the worker
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         s = load_text(task.scenario.text, task.scenario.source)
         if task.max_disconnect_s is not None:
@@ -350,7 +355,9 @@ def run_task(task: Task) -> Row:
             result = run(s, options)
             plan_, summary = result.plan, result.summary
     except TetherError as exc:
-        return error_row(task, str(exc), wall_s=time.perf_counter() - t0)
+        return error_row(
+            task, str(exc), wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0
+        )
     stats = plan_.stats
     planned_out = plan_.longest_outage_m
     fields: dict[str, Any] = _EMPTY | {
@@ -378,6 +385,7 @@ def run_task(task: Task) -> Row:
         fields["flight_reason"] = _clean(fields["flight_reason"])
         fields["reason"] = _clean(fields["reason"])
     fields["wall_s"] = time.perf_counter() - t0
+    fields["cpu_s"] = time.process_time() - c0
     return Row(**fields)
 
 

@@ -77,7 +77,8 @@ class Tally:
     ran: int = 0
     first_error: str = ""
     wall_s: float = 0.0
-    task_s: float = 0.0  # the tasks' own time, summed
+    task_s: float = 0.0  # the tasks' own wall time, summed (this invocation's)
+    task_cpu_s: float = 0.0  # ... and their CPU time
     write_s: float = 0.0
     duplicates: int = 0
     stats: Stats = field(default_factory=Stats)
@@ -186,6 +187,7 @@ def run_sweep(
             if store.add(row):
                 tally.ran += 1
                 tally.task_s += row.wall_s
+                tally.task_cpu_s += row.cpu_s
                 tally.add(row)
                 if on_row is not None:
                     on_row(row)

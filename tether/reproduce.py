@@ -1,0 +1,476 @@
+"""The paper's experiments in one call: sweeps on the bundled Map 1 and Map 2, the claims
+its text makes checked one by one, and what it could not show.
+
+:func:`reproduce` runs three sweeps into sub-folders of ``out`` (resumable like any sweep):
+plans at every limit with every method, then each method's plans flown by the c172x over
+30 seeds in calm air and in moderate turbulence. :func:`claims` checks each statement of the
+paper (listed in ``docs/problem.md``, "What the paper reports", and its eq. 6) against the
+rows, with the criterion written beside it; two claims about a path's shape read the plan's
+geometry directly. :func:`report` writes ``report.md`` with the figures.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planning import plan
+from scenarios import library
+from scenarios.coverage import coverage_disks
+from scenarios.model import Scenario
+from tether import figures
+from tether.sweep import Conditions, Method, Row, ScenarioInput
+from tether.sweep_runner import SweepSpec, Tally, run_sweep
+from tether.sweep_store import read_rows
+
+MAPS = ("paper/map1", "paper/map2")
+#: n_r = 3 is the paper's setting (Table I); 6 its Fig. 5's finer one
+PLAN_METHODS = ("exact", "grid-exact", "paper-dp", "paper-dp:6", "flyable")
+FLY_METHODS = PLAN_METHODS
+#: the paper's limits: 0 to 12 time units (1 unit = 1 s), and a "very high tolerance"
+PLAN_LIMITS = tuple(float(t) for t in range(13)) + (40.0,)
+HIGH_TOLERANCE_S = 40.0
+AIRFRAME = "c172x"
+
+
+@dataclass(frozen=True)
+class Setup:
+    """How much to run: the limits flown and the seeds."""
+
+    fly_limits_s: tuple[float, ...]
+    seeds: range
+    label: str
+
+    @classmethod
+    def full(cls) -> Setup:
+        return cls((4.0, 8.0, 12.0), range(30), "full")
+
+    @classmethod
+    def quick(cls) -> Setup:
+        return cls((4.0, 12.0), range(3), "quick")
+
+
+CONDITIONS = {
+    "calm": Conditions(airframe=AIRFRAME, wind_mps=(0.0, 0.0), turbulence="none"),
+    "moderate": Conditions(airframe=AIRFRAME, wind_mps=(0.0, 0.0), turbulence="moderate"),
+}
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One statement of the paper beside what Tether measures."""
+
+    source: str  # where the paper says it
+    statement: str
+    criterion: str  # what "held" means here
+    measured: str
+    held: bool
+
+
+@dataclass(frozen=True)
+class Result:
+    plans: list[Row]
+    flown: dict[str, list[Row]]
+    claims: list[Claim]
+    report: Path
+    wall_s: float
+    tallies: dict[str, Tally]
+
+
+def specs(setup: Setup) -> dict[str, SweepSpec]:
+    maps = tuple(ScenarioInput.read(m) for m in MAPS)
+    methods = tuple(Method.parse(m) for m in PLAN_METHODS)
+    out = {
+        "plans": SweepSpec(
+            maps, PLAN_LIMITS, methods, (None,), Conditions(airframe=AIRFRAME, plan_only=True)
+        )
+    }
+    for name, cond in CONDITIONS.items():
+        out[f"flown-{name}"] = SweepSpec(
+            maps,
+            setup.fly_limits_s,
+            tuple(Method.parse(m) for m in FLY_METHODS),
+            setup.seeds,
+            cond,
+        )
+    return out
+
+
+def reproduce(
+    out: Path,
+    setup: Setup,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    on_sweep: Callable[[str, SweepSpec], None] | None = None,
+) -> Result:
+    t0 = time.perf_counter()
+    tallies: dict[str, Tally] = {}
+    rows: dict[str, list[Row]] = {}
+    for name, spec in specs(setup).items():
+        folder = out / f"{setup.label}-{name}"
+        if on_sweep is not None:
+            on_sweep(name, spec)
+        tallies[name] = run_sweep(spec, folder, workers=workers, scheduler=scheduler)
+        rows[name] = read_rows(folder)
+    flown = {k.removeprefix("flown-"): v for k, v in rows.items() if k.startswith("flown-")}
+    found = claims(rows["plans"])
+    figs = figures.write_all(rows["plans"], out, prefix="plans-")
+    for cond, rs in flown.items():
+        figs += figures.write_all(rs, out, prefix=f"{cond}-")
+    wall = time.perf_counter() - t0
+    path = report(out, setup, rows["plans"], flown, found, figs, wall)
+    return Result(rows["plans"], flown, found, path, wall, tallies)
+
+
+# -------------------------------------------------------------------------------- claims
+
+
+def _index(rows: Sequence[Row]) -> dict[tuple[str, float, str], Row]:
+    return {
+        (r.scenario, r.max_disconnect_s, r.method): r
+        for r in rows
+        if r.max_disconnect_s is not None and not r.error
+    }
+
+
+def _length(ix: dict[tuple[str, float, str], Row], sc: str, tau: float, m: str) -> float | None:
+    r = ix.get((sc, tau, m))
+    return r.planned_length_m if r is not None and r.feasible else None
+
+
+def _pct(v: float) -> str:
+    return f"{v:+.2f}%"
+
+
+def _gaps(ix: dict[tuple[str, float, str], Row], sc: str, method: str) -> list[float]:
+    out = []
+    for tau in PLAN_LIMITS:
+        opt, got = _length(ix, sc, tau, "exact"), _length(ix, sc, tau, method)
+        if opt and got:
+            out.append(100.0 * (got / opt - 1.0))
+    return out
+
+
+def _straight(s: Scenario) -> float:
+    return math.dist(s.mission.start_m, s.mission.finish_m)
+
+
+def _overlapping_pairs(s: Scenario) -> int:
+    d = coverage_disks(s)
+    return sum(
+        math.hypot(*(d[i, :2] - d[j, :2])) < d[i, 2] + d[j, 2]
+        for i, j in itertools.combinations(range(len(d)), 2)
+    )
+
+
+def _crossings(values: np.ndarray, line: float) -> int:
+    side = np.sign(values - line)
+    side = side[side != 0]
+    return int(np.count_nonzero(np.diff(side)))
+
+
+def claims(plans: Sequence[Row]) -> list[Claim]:
+    """Every claim of the paper's text, checked against the plan rows (and, for the shape of
+    two paths, the plans themselves)."""
+    ix = _index(plans)
+    m1, m2 = (library.load(m) for m in MAPS)
+    unit = m1.uav.speed_mps * 1.0  # one time unit of flight, in metres
+    out: list[Claim] = []
+
+    n1 = _overlapping_pairs(m1)
+    out.append(
+        Claim(
+            "Sec. V, Map 1",
+            "Map 1: the coverage areas of some stations overlap",
+            "at least two overlapping pairs (a fact Tether's reconstruction was built to hold)",
+            f"{n1} overlapping pairs of {len(m1.stations)} stations",
+            n1 >= 2,
+        )
+    )
+    zero = [_length(ix, MAPS[0], 0.0, m) for m in ("paper-dp", "exact")]
+    out.append(
+        Claim(
+            "Sec. V, Map 1",
+            "Map 1: a path with continuous connectivity exists (through the overlaps)",
+            "paper-dp and exact feasible at tau_max = 0",
+            "paper-dp {}, exact {}".format(*(f"{v:.0f} m" if v else "infeasible" for v in zero)),
+            all(zero),
+        )
+    )
+    dp_hi = _length(ix, MAPS[0], HIGH_TOLERANCE_S, "paper-dp")
+    ex_hi = _length(ix, MAPS[0], HIGH_TOLERANCE_S, "exact")
+    excess = None if dp_hi is None else 100.0 * (dp_hi / _straight(m1) - 1)
+    out.append(
+        Claim(
+            "Sec. V, Map 1",
+            "Map 1, very high tolerance: the path is about 1.1% longer than the straight line",
+            f"paper-dp at tau_max = {HIGH_TOLERANCE_S:g} units within 1.1% +- 0.5 points",
+            "paper-dp "
+            + ("infeasible" if excess is None else _pct(excess))
+            + (
+                ""
+                if ex_hi is None
+                else f"; exact {_pct(100.0 * (ex_hi / _straight(m1) - 1))} (the straight line)"
+            ),
+            excess is not None and abs(excess - 1.1) <= 0.5,
+        )
+    )
+    n2 = _overlapping_pairs(m2)
+    out.append(
+        Claim(
+            "Sec. V, Map 2",
+            "Map 2: nine stations, no two coverage areas overlap",
+            "9 stations, 0 overlapping pairs (built into the reconstruction)",
+            f"{len(m2.stations)} stations, {n2} overlapping pairs",
+            len(m2.stations) == 9 and n2 == 0,
+        )
+    )
+    low = {
+        (tau, m): _length(ix, MAPS[1], tau, m)
+        for tau in (0.0, 1.0)
+        for m in ("exact", "grid-exact", "paper-dp", "paper-dp:6")
+    }
+    r2 = ix.get((MAPS[1], 12.0, "exact"))
+    smallest = None if r2 is None else r2.min_feasible_disconnect_s
+    out.append(
+        Claim(
+            "Sec. V, Map 2",
+            "Map 2: no feasible path for tau_max = 0 and 1 units",
+            "no method finds a path at 0 or 1, and the smallest feasible tau_max is over 1",
+            f"{sum(v is not None for v in low.values())} feasible plans of {len(low)}; "
+            f"smallest feasible tau_max {smallest:.3f} s"
+            if smallest is not None
+            else "no exact row",
+            all(v is None for v in low.values()) and smallest is not None and smallest > 1.0,
+        )
+    )
+    sides = m2.area.width_m + m2.area.height_m
+    p2 = plan(m2.with_mission(max_disconnect_s=2.0), "paper-dp")
+    cross = (
+        _crossings(p2.waypoints_m[:, 0], m2.area.width_m / 2)
+        + _crossings(p2.waypoints_m[:, 1], m2.area.height_m / 2)
+        if p2.feasible
+        else 0
+    )
+    ex2 = _length(ix, MAPS[1], 2.0, "exact")
+    out.append(
+        Claim(
+            "Sec. V, Map 2",
+            "Map 2, tau_max = 2 units: a zigzag that crosses the area several times, longer "
+            f"than the sum of the area's sides ({sides:.0f} m)",
+            f"paper-dp's path longer than {sides:.0f} m and crossing the mid-lines >= 4 times",
+            (
+                f"paper-dp {p2.length_m:.0f} m, {cross} mid-line crossings"
+                if p2.feasible and p2.length_m
+                else "paper-dp infeasible"
+            )
+            + ("" if ex2 is None else f"; exact {ex2:.0f} m"),
+            bool(p2.feasible and p2.length_m and p2.length_m > sides and cross >= 4),
+        )
+    )
+    p12 = plan(m2.with_mission(max_disconnect_s=12.0), "paper-dp")
+    middle = (
+        [c for c in p12.check.connected if c.after_outage and not c.at_finish]
+        if p12.check is not None
+        else []
+    )
+    out.append(
+        Claim(
+            "Sec. V, Map 2",
+            "Map 2, tau_max = 12 units: the path visits the finish station's neighbour only "
+            "briefly, to break an outage",
+            "paper-dp: one connected stretch between two outages, shorter than 3 units",
+            f"{len(middle)} such stretch(es)"
+            + (
+                f", {middle[0].length_m:.0f} m ({middle[0].length_m / unit:.1f} units)"
+                if middle
+                else ""
+            ),
+            p12.feasible and len(middle) == 1 and middle[0].length_m < 3 * unit,
+        )
+    )
+    flat = []
+    for sc in MAPS:
+        for m in ("paper-dp", "exact"):
+            ls = [_length(ix, sc, t, m) for t in (7.0, 8.0, 9.0, 10.0)]
+            spread = (
+                100.0 * (max(ls) - min(ls)) / min(ls) if all(ls) else math.inf  # type: ignore[type-var,operator]
+            )
+            flat.append((sc, m, spread))
+    out.append(
+        Claim(
+            "Fig. 4",
+            "Both maps: the path length is flat for tau_max from 7 to 10 units",
+            "paper-dp's lengths at 7-10 units within 0.5% of each other on each map",
+            "; ".join(f"{sc.split('/')[1]} {m} spread {s:.2f}%" for sc, m, s in flat),
+            all(s <= 0.5 for _, m, s in flat if m == "paper-dp"),
+        )
+    )
+    for method, statement, criterion, test in (
+        (
+            "paper-dp",
+            "Fig. 5: the DP with n_r = 3 is about 2% longer than the optimum",
+            "mean gap to exact over the limits where both have a path, 1-3%, on each map",
+            lambda g: 1.0 <= statistics.fmean(g) <= 3.0,
+        ),
+        (
+            "paper-dp:6",
+            "Fig. 5: with n_r = 6 the DP is under 1% longer than the optimum",
+            "mean gap to exact under 1% on each map",
+            lambda g: statistics.fmean(g) < 1.0,
+        ),
+    ):
+        per = {sc: _gaps(ix, sc, method) for sc in MAPS}
+        out.append(
+            Claim(
+                "Fig. 5",
+                statement,
+                criterion,
+                "; ".join(
+                    f"{sc.split('/')[1]} mean {statistics.fmean(g):+.2f}% "
+                    f"(range {min(g):+.2f} to {max(g):+.2f}%, {len(g)} limits)"
+                    if g
+                    else f"{sc.split('/')[1]} no common limits"
+                    for sc, g in per.items()
+                ),
+                all(g and test(g) for g in per.values()),
+            )
+        )
+    bound = []
+    for sc in MAPS:
+        rs = [r for k, r in ix.items() if k[0] == sc and k[2] == "paper-dp"]
+        if rs:
+            x = max(r.dp_iteration_bound_x or 0.0 for r in rs)
+            sweeps = [r.dp_sweeps or 0 for r in rs]
+            bound.append((sc, x, min(sweeps), max(sweeps)))
+    out.append(
+        Claim(
+            "Sec. IV, eq. (6)",
+            "The DP converges within X = NM / (4 R^2 n_r^2) iterations",
+            "paper-dp's sweeps until nothing changes <= X at every limit",
+            "; ".join(f"{sc.split('/')[1]} X = {x:.2f}, sweeps {a}-{b}" for sc, x, a, b in bound),
+            bool(bound) and all(b <= x for _, x, _, b in bound),
+        )
+    )
+    return out
+
+
+# -------------------------------------------------------------------------------- report
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return lines
+
+
+def claims_table(found: Sequence[Claim]) -> list[str]:
+    return _table(
+        ["#", "where", "the paper says", "held if", "Tether measures", "held"],
+        [
+            [str(i), c.source, c.statement, c.criterion, c.measured, "yes" if c.held else "**no**"]
+            for i, c in enumerate(found, 1)
+        ],
+    )
+
+
+def report(
+    out: Path,
+    setup: Setup,
+    plans: Sequence[Row],
+    flown: dict[str, list[Row]],
+    found: Sequence[Claim],
+    figs: Sequence[Path],
+    wall_s: float,
+) -> Path:
+    ix = _index(plans)
+    lines = [
+        "# Bulut & Guvenc 2018, reproduced by Tether",
+        "",
+        f"`tether reproduce{' --quick' if setup.label == 'quick' else ''}`: bundled Map 1 and "
+        f"Map 2 (Tether's reconstructions, see `scenarios/paper/`), {wall_s:.0f} s. Plans at "
+        f"tau_max = {', '.join(f'{t:g}' for t in PLAN_LIMITS)} s (1 time unit = 1 s = 50 m); "
+        f"flights of each method's plans by the {AIRFRAME} at "
+        f"{', '.join(f'{t:g}' for t in setup.fly_limits_s)} s over {len(setup.seeds)} seeds, "
+        "calm and in moderate turbulence (GNSS noise as the scenario has it).",
+        "",
+        "## The paper's claims",
+        "",
+        *claims_table(found),
+        "",
+        f"{sum(c.held for c in found)} of {len(found)} held.",
+        "",
+        "## What the paper could not show",
+        "",
+        "### Every method at every limit (path length, m)",
+        "",
+    ]
+    for sc in MAPS:
+        rows = []
+        for tau in PLAN_LIMITS:
+            cells = [f"{tau:g}"]
+            for m in PLAN_METHODS:
+                r = ix.get((sc, tau, m))
+                if r is None:
+                    cells.append("-")
+                elif r.feasible and r.planned_length_m:
+                    cells.append(f"{r.planned_length_m:.1f}")
+                elif r.planned_length_m:
+                    cells.append(f"breaks the limit ({r.planned_length_m:.0f})")
+                else:
+                    cells.append("no path")
+            rows.append(cells)
+        r = ix.get((sc, 12.0, "exact"))
+        smallest = None if r is None else r.min_feasible_disconnect_s
+        first = {
+            m: next((t for t in PLAN_LIMITS if _length(ix, sc, t, m)), None) for m in PLAN_METHODS
+        }
+        lines += [
+            f"**{sc}**: smallest feasible tau_max "
+            + ("none" if smallest is None else f"{smallest:.3f} s")
+            + " (exact bottleneck path); the first limit at which each method finds a path: "
+            + ", ".join(f"{m} {'never' if t is None else f'{t:g} s'}" for m, t in first.items()),
+            "",
+            *_table(["tau_max (s)", *PLAN_METHODS], rows),
+            "",
+        ]
+    lines += [
+        f"### Flown by the {AIRFRAME}: flights that passed (95% Wilson interval)",
+        "",
+    ]
+    rates = {cond: figures.pass_rates(rs) for cond, rs in flown.items()}
+    for sc in MAPS:
+        rows = []
+        for tau in setup.fly_limits_s:
+            for m in FLY_METHODS:
+                cells = [f"{tau:g}", m]
+                for cond in flown:
+                    k, n = rates[cond].get((sc, m, tau), (0, 0))
+                    if n == 0:
+                        cells.append("not flown (no path)")
+                        continue
+                    lo, hi = figures.wilson(k, n)
+                    cells.append(f"{k}/{n} ({100 * lo:.0f}-{100 * hi:.0f}%)")
+                rows.append(cells)
+        lines += [f"**{sc}**", "", *_table(["tau_max (s)", "method", *flown], rows), ""]
+    lines += ["## Figures", ""]
+    lines += [f"![{p.stem}]({p.name})" for p in figs]
+    lines += [
+        "",
+        "Rows: the sub-folders' `rows.parquet` / `rows.csv` (one per task; rerunning the "
+        "command resumes them).",
+        "",
+    ]
+    path = out / "report.md"
+    tmp = path.with_name("report.md.tmp")
+    tmp.write_text("\n".join(lines), encoding="utf-8")
+    tmp.replace(path)
+    return path
