@@ -174,7 +174,7 @@ def run_local(
                     if on_assign is not None and len(slot.queue) == 1:
                         on_assign(job.task, slot.proc.pid)
             if exhausted and not retry and not any(s.queue for s in slots):
-                return
+                break
             ready = wait([s.conn for s in slots] + [s.proc.sentinel for s in slots])
             for i, slot in enumerate(list(slots)):
                 if slot.conn in ready:
@@ -185,9 +185,12 @@ def run_local(
                     slot.stop(kill=True)
                     slots[i] = _Slot(ctx)
                     stats.workers_started += 1
-    finally:
+    except BaseException:  # Ctrl-C, or the consumer stopped: do not wait for the tasks
         for slot in slots:
-            slot.stop()
+            slot.stop(kill=True)
+        raise
+    for slot in slots:
+        slot.stop()
 
 
 def _drain(

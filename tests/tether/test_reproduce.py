@@ -13,7 +13,7 @@ import pytest
 #: The paper's claims (docs/problem.md, "What the paper reports", and eq. 6), each by words
 #: its row must hold, written here independently of tether/reproduce.py.
 CLAIMS = [
-    ("Map 1", "overlap"),
+    ("Map 1", "stations overlap"),
     ("Map 1", "continuous connectivity"),
     ("Map 1", "1.1%"),
     ("Map 2", "no two coverage areas overlap"),
