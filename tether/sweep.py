@@ -402,10 +402,14 @@ def _plan_only(s: Scenario, options: Any) -> Any:
     if options.out_dir is not None:
         from tether.run import PLAN_FILE
 
-        Path(options.out_dir).mkdir(parents=True, exist_ok=True)
-        tmp = Path(options.out_dir) / (PLAN_FILE + ".tmp")
-        tmp.write_text(json.dumps(p.to_json(), indent=2, allow_nan=False) + "\n")
-        tmp.replace(Path(options.out_dir) / PLAN_FILE)
+        folder = Path(options.out_dir)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / (PLAN_FILE + ".tmp")
+            tmp.write_text(json.dumps(p.to_json(), indent=2, allow_nan=False) + "\n")
+            tmp.replace(folder / PLAN_FILE)
+        except OSError as exc:
+            raise InputError(f"--logs: cannot write {folder}: {exc.strerror or exc}") from None
     return p
 
 

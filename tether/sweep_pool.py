@@ -21,6 +21,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import itertools
+import logging
 import multiprocessing as mp
 import os
 import signal
@@ -261,6 +262,17 @@ def tether_version() -> str:
         return "?"
 
 
+#: Dask: tasks go in batches of about this many seconds of work (tiny plan-only tasks would
+#: otherwise cost the scheduler more than they do), at most MAX_BATCH tasks
+BATCH_S = 0.25
+MAX_BATCH = 64
+
+
+def attempt_many(tasks: list[Task]) -> list[Row | Failure]:
+    """:func:`~tether.sweep.attempt` for each task of a batch, on a Dask worker."""
+    return [attempt(t) for t in tasks]
+
+
 def run_dask(
     tasks: Iterable[Task],
     scheduler: str,
@@ -272,8 +284,10 @@ def run_dask(
     client_hook: Callable[[Any], None] | None = None,
 ) -> Iterator[Row]:
     """On a Dask cluster (``scheduler``: an address, or ``"local"`` for a LocalCluster of
-    ``workers`` processes). At most ``window`` tasks are submitted at a time (default: 4 per
-    worker thread, at least 16); each result is released once its row is out."""
+    ``workers`` processes). At most ``window`` batches are submitted at a time (default: 4
+    per worker thread, at least 16), each of one task at first, then of as many as make
+    about :data:`BATCH_S` seconds of work (by the tasks' mean time so far); each result is
+    released once its rows are out. A task that failed goes again alone."""
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -283,7 +297,11 @@ def run_dask(
     cluster = None
     if scheduler == "local":
         cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,  # its shutdown chatter is not the user's business
         )
         client = Client(cluster)
     else:
@@ -292,7 +310,13 @@ def run_dask(
         except (OSError, TimeoutError) as exc:
             raise InputError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
     try:
-        versions = set(client.run(_warm).values())
+        try:
+            versions = set(client.run(_warm).values())
+        except Exception as exc:  # a worker without Tether, or a broken install
+            raise InputError(
+                f"--scheduler: a worker cannot run Tether ({type(exc).__name__}: {exc}); "
+                "install 'tether[dask]' on every worker"
+            ) from None
         mine = tether_version()
         if versions - {mine}:
             raise InputError(
@@ -304,37 +328,48 @@ def run_dask(
         threads = sum(client.nthreads().values()) or 1
         limit = window or max(16, 4 * threads)
         source = iter(tasks)
-        jobs: dict[str, _Job] = {}
+        batches: dict[str, list[_Job]] = {}
         ac = as_completed()
         retry: collections.deque[_Job] = collections.deque()
+        per_task_s = 0.0  # a running mean of the tasks' wall time, to size the batches
+        done = 0
 
-        def submit(job: _Job) -> None:
-            key = f"tether-{job.task.task_id}-{job.attempts}"
-            fut = client.submit(attempt, job.task, key=key, pure=False)
-            jobs[key] = job
+        def batch_size() -> int:
+            if not done or retry:
+                return 1
+            return max(1, min(MAX_BATCH, round(BATCH_S / max(per_task_s, 1e-6))))
+
+        def submit(jobs: list[_Job]) -> None:
+            key = f"tether-{jobs[0].task.task_id}-{jobs[0].attempts}-{len(jobs)}"
+            fut = client.submit(attempt_many, [j.task for j in jobs], key=key, pure=False)
+            batches[key] = jobs
             ac.add(fut)
 
         def fill() -> None:
-            while len(jobs) < limit:
+            while len(batches) < limit:
                 if retry:
-                    submit(retry.popleft())
+                    submit([retry.popleft()])  # alone: it failed once
                     continue
-                task = next(source, None)
-                if task is None:
+                jobs = [_Job(t) for t in itertools.islice(source, batch_size())]
+                if not jobs:
                     return
-                submit(_Job(task))
+                submit(jobs)
 
         fill()
-        while jobs:
+        while batches:
             fut = next(ac)
-            job = jobs.pop(str(fut.key))
-            job.attempts += 1
+            jobs = batches.pop(str(fut.key))
             try:
-                out: Row | Failure = fut.result()
+                outs: list[Row | Failure] = fut.result()
             except Exception as exc:  # KilledWorker, a lost connection...
-                out = Failure(f"{type(exc).__name__}: {exc}")
+                outs = [Failure(f"{type(exc).__name__}: {exc}")] * len(jobs)
             fut.release()
-            yield from _settle(job, out, retry, stats)
+            for job, out in zip(jobs, outs, strict=True):
+                job.attempts += 1
+                if isinstance(out, Row):
+                    done += 1
+                    per_task_s += (out.wall_s - per_task_s) / min(done, 50)
+                yield from _settle(job, out, retry, stats)
             fill()
     finally:
         client.close()

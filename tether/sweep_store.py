@@ -34,7 +34,7 @@ from tether.sweep import ROW_FIELDS, Row
 MANIFEST = "sweep.json"
 CSV_FILE = "rows.csv"
 PARQUET_FILE = "rows.parquet"
-_BATCH = 65_536
+_BATCH = 8_192
 
 _ARROW = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
 SCHEMA = pa.schema(

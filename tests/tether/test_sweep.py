@@ -411,11 +411,11 @@ def test_a_dask_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
 
 def test_executors_hold_a_bounded_window(tmp_path: Path) -> None:
     """The client pulls tasks as rows come: never the whole sweep at once."""
-    from tether.sweep_pool import run_dask
+    from tether.sweep_pool import MAX_BATCH, run_dask
 
-    for name, make in [
-        ("local", lambda src, st: run_local(src, 2, st)),
-        ("dask", lambda src, st: run_dask(src, "local", 1, st, window=3)),
+    for name, make, bound in [
+        ("local", lambda src, st: run_local(src, 2, st), 2 * 2),  # two a worker
+        ("dask", lambda src, st: run_dask(src, "local", 1, st, window=3), 3 * MAX_BATCH),
     ]:
         pulled = 0
 
@@ -429,7 +429,7 @@ def test_executors_hold_a_bounded_window(tmp_path: Path) -> None:
         first = [next(rows) for _ in range(3)]
         rows.close()
         assert len(first) == 3
-        assert pulled <= 3 + 4, (name, pulled)  # what came back + the window (2 x 2, or 3)
+        assert pulled <= 3 + bound, (name, pulled)  # what came back + the window
 
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path: Path) -> None:
