@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 from planning.checker import check_path
 from scenarios import library
 from scenarios.coverage import coverage_disks
+from tests.helpers import tether
+from tests.planning.reference import smallest_limit_s
+from tether.cli import main
 
 KEYS = {
     "scenario",
@@ -24,12 +25,6 @@ KEYS = {
     "outages",
     "plan_time_s",
 }
-
-
-def tether(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "tether.cli", *args], capture_output=True, text=True, timeout=300
-    )
 
 
 def test_json_contract_and_exit_0() -> None:
@@ -115,3 +110,34 @@ def test_ctrl_c_inside_a_kernel_is_one_line(
     monkeypatch.setattr(cmd, "run", broken)
     with pytest.raises(SystemError, match="something else"):
         main(["plan", "paper/map2"])
+
+
+def test_samples_per_circle_help_states_the_default(capsys: pytest.CaptureFixture[str]) -> None:
+    from planning.exact import default_samples
+
+    assert main(["plan", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    fewest, most = default_samples(10_000), default_samples(1)
+    assert f"within {fewest}-{most} per circle" in text
+    assert f"at most {default_samples(1, tau_min=True)} with tau_min" in text
+
+
+def test_cli_names_the_smallest_limit_when_infeasible(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "paper/map2", "--max-disconnect-s", "1"]) == 3
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if ln.startswith("infeasible:")]
+    expected = f"smallest feasible limit is {smallest_limit_s(library.load('paper/map2')):.3f} s"
+    assert len(lines) == 1 and expected in lines[0], lines
+
+
+@pytest.mark.parametrize("method", ["exact", "grid-exact", "paper-dp"])
+def test_cli_json_carries_the_smallest_limit(
+    method: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["plan", "paper/map2", "--method", method, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == method
+    assert out["min_feasible_disconnect_s"] == pytest.approx(
+        smallest_limit_s(library.load("paper/map2")), rel=1e-9
+    )
+    assert all({"start_m", "length_m"} <= set(o) for o in out["outages"])
