@@ -62,6 +62,14 @@ def _panels(plt: Any, n: int) -> tuple[Any, list[Any]]:
     return fig, list(axes[0])
 
 
+def _label(ax: Any, title: str, xlabel: str, ylabel: str) -> None:
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
 def _save(fig: Any, path: Path) -> Path:
     fig.tight_layout()
     tmp = path.with_name(path.stem + ".tmp.png")
@@ -86,11 +94,7 @@ def length_vs_limit(rows: Sequence[Row], path: Path) -> Path | None:
             )
             if pts:
                 ax.plot(*zip(*pts, strict=True), marker="o", ms=3, label=m)
-        ax.set_title(sc)
-        ax.set_xlabel("tau_max (s)")
-        ax.set_ylabel("path length (m)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _label(ax, sc, "tau_max (s)", "path length (m)")
     fig.suptitle("path length against the outage limit (the paper's Fig. 4)")
     out = _save(fig, path)
     plt.close(fig)
@@ -119,11 +123,7 @@ def gap_to_optimum(rows: Sequence[Row], path: Path) -> Path | None:
             if s == sc:
                 ax.plot(*zip(*sorted(pts), strict=True), marker="o", ms=3, label=m)
         ax.axhline(0.0, color="k", lw=0.8)
-        ax.set_title(sc)
-        ax.set_xlabel("tau_max (s)")
-        ax.set_ylabel("length over exact (%)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _label(ax, sc, "tau_max (s)", "length over exact (%)")
     fig.suptitle("gap to the continuous optimum (the paper's Fig. 5)")
     out = _save(fig, path)
     plt.close(fig)
@@ -143,11 +143,12 @@ def flown_vs_planned(rows: Sequence[Row], path: Path) -> Path | None:
     ax.plot([0, top], [0, top], color="k", lw=0.8, label="flown = planned")
     for m, p in sorted(pts.items()):
         ax.scatter(*zip(*p, strict=True), s=10, alpha=0.6, label=m)
-    ax.set_xlabel("planned longest outage (s)")
-    ax.set_ylabel("flown longest outage (s)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("flown against planned longest outage")
+    _label(
+        ax,
+        "flown against planned longest outage",
+        "planned longest outage (s)",
+        "flown longest outage (s)",
+    )
     out = _save(fig, path)
     plt.close(fig)
     return out
@@ -184,11 +185,7 @@ def pass_rate(rows: Sequence[Row], path: Path) -> Path | None:
             hi = [wilson(k, n)[1] - y for y, (_, (k, n)) in zip(ys, pts, strict=True)]
             ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", ms=3, capsize=2, label=m)
         ax.set_ylim(-0.05, 1.05)
-        ax.set_title(sc)
-        ax.set_xlabel("tau_max (s)")
-        ax.set_ylabel("flights that passed (95% Wilson interval)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _label(ax, sc, "tau_max (s)", "flights that passed (95% Wilson interval)")
     fig.suptitle("pass rate per limit")
     out = _save(fig, path)
     plt.close(fig)

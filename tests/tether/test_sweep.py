@@ -8,6 +8,7 @@ import dataclasses
 import itertools
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -44,6 +45,14 @@ from tether.sweep_store import CSV_FILE, PARQUET_FILE, iter_csv, read_rows
 MAP1 = ScenarioInput.read("paper/map1")
 MAP2 = ScenarioInput.read("paper/map2")
 IDEAL = Conditions(airframe="ideal")
+#: eight c172x flights of about a second each (long enough to be killed mid-flight)
+FLIGHTS = SweepSpec(
+    (MAP2,),
+    (2.0, 3.0),
+    (Method("exact"), Method("grid-exact")),
+    range(2),
+    Conditions(airframe="c172x"),
+)
 
 
 def tether(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
@@ -351,13 +360,7 @@ def test_local_pool_and_dask_give_identical_rows(tmp_path: Path) -> None:
 
 def test_a_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
     """SIGKILL a local worker by pid while it flies: its task is retried, every row once."""
-    spec = SweepSpec(
-        (MAP2,),
-        (2.0, 3.0),
-        (Method("exact"), Method("grid-exact")),
-        range(2),
-        Conditions(airframe="c172x"),
-    )
+    spec = FLIGHTS
     running: dict[int, tuple[str, float]] = {}
     killed: list[str] = []
 
@@ -381,13 +384,7 @@ def test_a_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
 
 
 def test_a_dask_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
-    spec = SweepSpec(
-        (MAP2,),
-        (2.0, 3.0),
-        (Method("exact"), Method("grid-exact")),
-        range(2),
-        Conditions(airframe="c172x"),
-    )
+    spec = FLIGHTS
     clients: list[object] = []
     killed: list[int] = []
 
@@ -563,3 +560,48 @@ def test_wilson_holds_the_estimate(n: int, data: st.DataObject) -> None:
     # symmetric under swapping successes and failures
     lo2, hi2 = wilson(n - k, n)
     assert math.isclose(lo, 1 - hi2, abs_tol=1e-12) and math.isclose(hi, 1 - lo2, abs_tol=1e-12)
+
+
+def test_a_terminal_gets_a_progress_bar(tmp_path: Path) -> None:
+    """On a terminal: done/total, rate and ETA (tqdm's bar); elsewhere one summary line."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # 100 wide
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tether.cli",
+            "sweep",
+            "paper/map1",
+            "--seeds",
+            "0-2",
+            "--airframe",
+            "ideal",
+            "--workers",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--no-figures",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=follower,
+    )
+    os.close(follower)
+    chunks = []
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:  # the other end closed
+            break
+        if not data:
+            break
+        chunks.append(data)
+    assert proc.wait(timeout=300) == exits.OK
+    os.close(leader)
+    text = b"".join(chunks).decode(errors="replace")
+    assert re.search(r"sweep: 100%.*\| 3/3 \[\d\d:\d\d<00:00, +[\d.]+task/s\]", text), text

@@ -94,6 +94,12 @@ def _seed(text: str) -> int:
 
 def add_flight_options(p: argparse.ArgumentParser) -> None:
     """Disturbance and seed options shared by ``fly`` and ``run``."""
+    add_disturbance_options(p)
+    p.add_argument("--seed", type=_seed, metavar="N", help="random seed [default: the scenario's]")
+
+
+def add_disturbance_options(p: argparse.ArgumentParser) -> None:
+    """Wind, turbulence and GNSS noise (``fly``, ``run``, ``sweep``)."""
     p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
     p.add_argument("--turbulence", choices=get_args(Turbulence), help="JSBSim turbulence level")
     p.add_argument(
@@ -102,7 +108,6 @@ def add_flight_options(p: argparse.ArgumentParser) -> None:
         metavar="S",
         help="horizontal GNSS noise, 1 sigma (m)",
     )
-    p.add_argument("--seed", type=_seed, metavar="N", help="random seed [default: the scenario's]")
 
 
 def with_flight_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:

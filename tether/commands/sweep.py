@@ -6,12 +6,11 @@ import argparse
 import math
 import sys
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 from scenarios.errors import InputError
-from scenarios.model import Turbulence
 from tether import exits
-from tether.commands._common import _wind, finite_float, print_json
+from tether.commands._common import add_disturbance_options, print_json
 from tether.sweep import MAX_TASKS, Conditions, Method, ScenarioInput
 from tether.sweep_pool import cpu_count
 from tether.sweep_runner import SweepSpec, Tally, run_sweep
@@ -123,14 +122,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         f"neighbour range after a colon) [default: {DEFAULT_METHODS}]",
     )
     p.add_argument("--airframe", help="airframe for every run (ideal = the perfect flyer)")
-    p.add_argument("--wind-mps", type=_wind, metavar="E,N", help="steady wind east,north (m/s)")
-    p.add_argument("--turbulence", choices=get_args(Turbulence), help="JSBSim turbulence level")
-    p.add_argument(
-        "--gnss-sigma-m",
-        type=finite_float("--gnss-sigma-m"),
-        metavar="S",
-        help="horizontal GNSS noise, 1 sigma (m)",
-    )
+    add_disturbance_options(p)
     p.add_argument("--plan-only", action="store_true", help="plan without flying")
     p.add_argument(
         "--workers",
