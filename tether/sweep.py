@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import itertools
 import json
 import math
 import re
@@ -184,8 +183,11 @@ def tasks(
 ) -> Iterator[Task]:
     """The cross product, scenarios outermost and seeds innermost, lazily (a range of seeds
     is never listed out)."""
-    for sc, tau, m, seed in itertools.product(scenarios, limits_s, methods, seeds):
-        yield Task(sc, tau, m, seed, conditions)
+    for sc in scenarios:  # not itertools.product, which would list every axis first
+        for tau in limits_s:
+            for m in methods:
+                for seed in seeds:
+                    yield Task(sc, tau, m, seed, conditions)
 
 
 def count_tasks(

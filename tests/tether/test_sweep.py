@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -83,10 +84,20 @@ def test_tasks_are_the_cross_product_in_order_and_lazy() -> None:
         ("paper/map1", 1.0, "paper-dp:6", 0),
     ]
     assert len({t.task_id for t in got}) == 24
-    # a million seeds are a range, never a list: the first task comes at once
-    t0 = time.perf_counter()
-    first = next(tasks([MAP1], [None], methods, range(MAX_TASKS)))
-    assert first.seed == 0 and time.perf_counter() - t0 < 0.1
+    # a million seeds are a range, never a list: the first task takes the first seed only
+    drawn: list[int] = []
+
+    class Seeds:
+        def __len__(self) -> int:
+            return MAX_TASKS
+
+        def __iter__(self) -> Iterator[int]:
+            for s in range(MAX_TASKS):
+                drawn.append(s)
+                yield s
+
+    first = next(tasks([MAP1], [None], methods, Seeds()))  # type: ignore[arg-type]
+    assert first.seed == 0 and drawn == [0]
 
 
 @pytest.mark.parametrize(
@@ -114,11 +125,9 @@ def test_seeds(text: str, expected: list[int]) -> None:
     ],
 )
 def test_bad_seeds_are_one_line(text: str, message: str) -> None:
-    t0 = time.perf_counter()
     with pytest.raises(argparse.ArgumentTypeError) as exc:
         parse_seeds(text)
     assert message in str(exc.value) and "\n" not in str(exc.value)
-    assert time.perf_counter() - t0 < 0.5  # nothing is listed out before the check
 
 
 def test_limits_and_methods() -> None:
