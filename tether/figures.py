@@ -200,10 +200,13 @@ FIGURES = {
 }
 
 
-def write_all(rows: Sequence[Row], folder: Path, prefix: str = "") -> list[Path]:
-    """Every figure the rows allow, as ``folder/<prefix><name>.png``."""
+def write_all(
+    rows: Sequence[Row], folder: Path, prefix: str = "", names: Sequence[str] = tuple(FIGURES)
+) -> list[Path]:
+    """Every figure of ``names`` the rows allow, as ``folder/<prefix><name>``."""
     written = []
-    for name, draw in FIGURES.items():
+    for name in names:
+        draw = FIGURES[name]
         p = draw(rows, folder / f"{prefix}{name}")
         if p is not None:
             written.append(p)

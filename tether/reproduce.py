@@ -124,7 +124,7 @@ def reproduce(
     found = claims(rows["plans"])
     figs = figures.write_all(rows["plans"], out, prefix="plans-")
     for cond, rs in flown.items():
-        figs += figures.write_all(rs, out, prefix=f"{cond}-")
+        figs += figures.write_all(rs, out, f"{cond}-", ("flown_vs_planned.png", "pass_rate.png"))
     wall = time.perf_counter() - t0
     path = report(out, setup, rows["plans"], flown, found, figs, wall)
     return Result(rows["plans"], flown, found, path, wall, tallies)
