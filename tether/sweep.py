@@ -17,6 +17,7 @@ the same names (its tuples as counts: ``outages``, ``handovers``, ``short_reconn
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -115,7 +116,7 @@ class ScenarioInput:
     source: str
     text: str
 
-    @property
+    @functools.cached_property
     def sha256(self) -> str:
         return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
@@ -147,7 +148,7 @@ class Task:
     seed: int | None
     conditions: Conditions
 
-    @property
+    @functools.cached_property
     def task_id(self) -> str:
         """A hash of every input: equal ids, equal rows."""
         key = json.dumps(

@@ -5,9 +5,10 @@ moment its task completes, so a crash loses only the tasks in flight; a line tor
 mid-write is cut off when the sweep resumes (and its task redone). ``rows.parquet`` holds
 the same rows for analysis (pyarrow); it is rewritten to a temporary file and renamed into
 place, never torn, and at most a few seconds behind the journal while the sweep runs (each
-rewrite streams the old file's batches: memory stays one batch, and rewrites are spaced so
-they cost about 2% of the sweep's time); it is complete when the sweep ends, and rebuilt
-from the journal when a sweep resumes after a crash.
+rewrite streams the old file's batches, and rewrites are spaced so they cost about 2% of
+the sweep's time, or come every 8,192 rows, so memory holds a batch, never the sweep); it
+is complete when the sweep ends, and rebuilt from the journal when a sweep resumes after a
+crash.
 
 Resume: :meth:`RowStore.open` reads the task ids already done; a folder holding a sweep
 with other options is refused with one line.
@@ -157,8 +158,10 @@ class RowStore:
         self._done.add(row.task_id)
         self._pending.append(row)
         now = time.monotonic()
-        if now - self._last_flush >= max(1.0, 50 * self._flush_cost):
-            self.flush()
+        if len(self._pending) >= _BATCH or now - self._last_flush >= max(
+            1.0, 50 * self._flush_cost
+        ):
+            self.flush()  # about 2% of the time, and never more than a batch held
         self.write_s += time.perf_counter() - t0
         return True
 
