@@ -89,7 +89,7 @@ def judge_run(plan: Plan, track: FlownTrack, trace: LinkTrace) -> Verdict:
 
 def judge_plan(plan: Plan, flight_status: str, flight_reason: str, trace: LinkTrace) -> Verdict:
     """:func:`judge` with the figures taken from the plan, the flight ended as stated."""
-    planned_out = None if plan.longest_outage_m is None else plan.longest_outage_m / plan.speed_mps
+    planned_out = plan.longest_outage_s
     return judge(
         trace,
         max_disconnect_s=plan.max_disconnect_s,

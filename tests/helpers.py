@@ -165,6 +165,10 @@ def log_messages(path: Path) -> dict[str, list[tuple[int, object]]]:
 
     log = read_log(path)
     assert not log.truncated
-    msgs = dict(log.messages)
+    # protobuf messages as their bytes (each read builds its own message classes)
+    msgs = {
+        topic: [(t, m if isinstance(m, dict) else m.SerializeToString()) for t, m in rows]
+        for topic, rows in log.messages.items()
+    }
     msgs["/plan"] = [(t, {**m, "plan_time_s": 0.0}) for t, m in msgs["/plan"]]  # wall time
     return msgs

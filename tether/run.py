@@ -213,11 +213,9 @@ def run(
         (out / SUMMARY_FILE).unlink(missing_ok=True)
 
     t0 = time.perf_counter()
-    plan_options = options.plan_options
-    if options.method == "flyable":
-        from tether.options import with_corner_radius
+    from tether.options import with_flight
 
-        plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps)
+    plan_options = with_flight(options.plan_options, scenario, airframe)
     p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 
@@ -283,6 +281,8 @@ def run(
     if out is not None:
         files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
+    if tel.log_error:  # the other outputs are written: now say what could not be
+        raise InputError(tel.log_error)
     return RunResult(
         scenario=scenario,
         plan=p,
@@ -291,7 +291,7 @@ def run(
         trace=tel.trace,
         verdict=tel.verdict,
         summary=tel.summary,
-        files={k: files[k] for k in ("plan", "summary", "mcap", "rrd") if k in files},
+        files={k: files[k] for k in ("plan", "summary", "mcap", "layout", "rrd") if k in files},
         timings=Timings(
             t_plan, t_fly, tel.measure_s, tel.mcap_s, tel.rrd_s, t_files, t_wait, streamed
         ),

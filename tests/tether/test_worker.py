@@ -38,7 +38,8 @@ def test_the_worker_gives_the_inline_run(scenario: Scenario, tmp_path: Path) -> 
     assert inline.trace is not None and worker.trace is not None
     assert_same_trace(worker.trace, inline.trace)
     assert worker.summary == inline.summary
-    assert worker.files.keys() == inline.files.keys() == {"plan", "summary", "mcap", "rrd"}
+    keys = {"plan", "summary", "mcap", "layout", "rrd"}
+    assert worker.files.keys() == inline.files.keys() == keys
     assert log_messages(worker.files["mcap"]) == log_messages(inline.files["mcap"])
     assert read_log(worker.files["mcap"]).metadata == read_log(inline.files["mcap"]).metadata
     assert recording_rows(worker.files["rrd"]) == recording_rows(inline.files["rrd"])
@@ -119,9 +120,10 @@ def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
     log = read_log(mcap)
     assert not log.truncated and "tether.flight" not in log.metadata
     assert "/summary" not in log.messages
-    poses = log.messages["/uav/pose"]
+    poses = log.messages["/tf"]  # the pose of every sample
     assert 390 <= len(poses) <= 399  # all but the newest sample, whose link was not final
-    assert [t for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
+    epoch = int(log.metadata["tether.run"]["epoch_ns"])
+    assert [t - epoch for t, _ in poses] == [round(t * 1e9) for t in track.t_s[: len(poses)]]
     assert recording_rows(rrd)[("/world/uav", False)]
 
 
@@ -180,7 +182,7 @@ def test_a_flight_that_diverges_is_judged_on_its_finite_part(
     assert "diverged" in s.reason
     log = read_log(tmp_path / "run.mcap")
     assert log.metadata["tether.flight"]["flight_status"] == "diverged"
-    assert len(log.messages["/uav/pose"]) == result.trace.n
+    assert len(log.messages["/tf"]) == result.trace.n
 
 
 def test_a_run_that_fails_before_flying_leaves_no_logs_and_no_old_verdict(
