@@ -17,27 +17,22 @@ files it wrote. Plans do not depend on the seed, so a plan's figures take one ro
 
 from __future__ import annotations
 
-import math
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from tether.sweep import Row
+from tether.verify import Z95, wilson_interval
 
 
-def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """The Wilson score interval for ``k`` successes in ``n`` trials (95% by default)."""
-    if n <= 0:
-        return 0.0, 1.0
-    p = k / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    # exactly 0 and 1 at k = 0 and k = n (rounding would leave 1e-16 off), and never off p
-    lo = 0.0 if k == 0 else min(p, centre - half)
-    hi = 1.0 if k == n else max(p, centre + half)
-    return max(0.0, lo), min(1.0, hi)
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval for ``k`` successes in ``n`` trials (95% by default):
+    :func:`tether.verify.wilson_interval`, exactly 0 at ``k = 0`` and 1 at ``k = n`` (its
+    rounding leaves the bound 1e-16 short of the estimate there) and never off ``k / n``."""
+    lo, hi = wilson_interval(k, n, z)
+    p = k / n if n > 0 else 0.0
+    return (0.0 if k == 0 else min(p, lo)), (1.0 if k == n else max(p, hi))
 
 
 def _plans(rows: Sequence[Row]) -> dict[tuple[str, float, str], Row]:
