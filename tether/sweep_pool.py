@@ -26,6 +26,7 @@ import multiprocessing as mp
 import os
 import signal
 import time
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
@@ -296,13 +297,15 @@ def run_dask(
         ) from None
     cluster = None
     if scheduler == "local":
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.CRITICAL,  # its shutdown chatter is not the user's business
-        )
+        with warnings.catch_warnings():  # "Hosting the HTTP server on port ... instead"
+            warnings.simplefilter("ignore", UserWarning)
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.CRITICAL,  # its shutdown chatter is not the user's
+            )
         client = Client(cluster)
     else:
         try:
