@@ -36,6 +36,37 @@ NICE = 10
 ABORT_TIMEOUT_S = 10.0
 
 
+#: The worker's bootstrap: ``python -I`` (no current folder, no ``PYTHON*`` variables, no
+#: user site) puts only the interpreter's own paths on ``sys.path``; the folders
+#: :func:`import_paths` gives follow, and nothing else.
+_BOOTSTRAP = (
+    "import sys; sys.path[:0] = [p for p in sys.argv[2:] if p not in sys.path]; "
+    "from tether.worker import main; main(int(sys.argv[1]))"
+)
+
+
+def worker_command() -> list[str]:
+    """The worker's command line before its arguments (the socket's file descriptor, then
+    :func:`import_paths`)."""
+    return [sys.executable, "-I", "-c", _BOOTSTRAP]
+
+
+def import_paths() -> list[str]:
+    """Where the worker imports from beyond the interpreter's own paths: the folder this
+    Tether was imported from (its checkout, or site-packages) first, then this process's
+    absolute ``sys.path`` entries except the current folder (a ``concurrent.py`` or
+    ``numpy.py`` there must never run in the worker, as it did when ``python -m`` put the
+    current folder first)."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    cwd = os.getcwd()
+    paths = [here]
+    for p in sys.path:
+        if p and os.path.isabs(p) and os.path.realpath(p) != os.path.realpath(cwd):
+            if p not in paths:
+                paths.append(p)
+    return paths
+
+
 class WorkerError(RuntimeError):
     """The worker failed in a way that is not the user's input (a bug, or it died)."""
 
@@ -53,7 +84,8 @@ class TelemetryWorker:
     """The process and its connection; :meth:`begin`, :meth:`add` ... :meth:`finish` (or
     :meth:`abort`) per run.
 
-    The process is ``python -m tether.worker`` on one end of a socket pair (not
+    The process is ``python -I`` running :func:`main` (:func:`worker_command`: nothing is
+    imported from the current folder) on one end of a socket pair (not
     a ``multiprocessing`` child: those re-run the parent's main script, which a script
     without a main guard or a ``python -`` session cannot take), in a process group of its
     own, so a Ctrl-C at the terminal reaches only the run, which then aborts the worker's run
@@ -66,13 +98,11 @@ class TelemetryWorker:
 
     def __init__(self) -> None:
         ours, theirs = socket.socketpair()
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p or os.curdir for p in sys.path))
         with theirs:
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "tether.worker", str(theirs.fileno())],
+                [*worker_command(), str(theirs.fileno()), *import_paths()],
                 pass_fds=(theirs.fileno(),),
                 stdin=subprocess.DEVNULL,
-                env=env,
                 process_group=0,  # not the terminal's: Ctrl-C goes to the run alone
             )
         self._conn = multiprocessing.connection.Connection(ours.detach())
@@ -276,5 +306,6 @@ def _failure(exc: BaseException) -> tuple[str, str]:
     return "error", "".join(traceback.format_exception(exc))
 
 
-if __name__ == "__main__":
-    _serve(multiprocessing.connection.Connection(int(sys.argv[1])))
+def main(fd: int) -> None:
+    """The worker process's entry point (see :func:`worker_command`): serve on socket ``fd``."""
+    _serve(multiprocessing.connection.Connection(fd))
