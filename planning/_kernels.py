@@ -22,6 +22,13 @@ def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):
     ``lo, hi``: output buffers of shape ``(K,)`` (at least); returns the number ``n`` of
     disjoint intervals written, sorted, ``lo[k] <= hi[k]``. Zero-length intervals are kept:
     they are tangent touches (grazing contacts).
+
+    Numerics: nothing squares a centre's offset. The line's distance ``h`` to a centre is a
+    cross product with the unit direction, the half chord ``sqrt(rr - h) * sqrt(rr + h)``, so
+    a far station can neither overflow (a station at 1e155 m once covered the whole path: its
+    squares were inf, inf - inf NaN) nor cancel digits (``b**2 - c`` lost them when the line
+    passed a centre far along it). The segment's own length ``sqrt(dx**2 + dy**2)`` is the one
+    square, the formula every caller shares; the reader keeps ``|dx|`` under 3000 km.
     """
     dx = bx - ax
     dy = by - ay
@@ -34,20 +41,19 @@ def segment_cover(ax, ay, bx, by, cx, cy, r, lo, hi):
         rr = rk + COVER_TOL_M
         px = ax - cx[k]
         py = ay - cy[k]
-        c = px * px + py * py - rr * rr
         if seg == 0.0:
-            if c <= 0.0:
+            if math.hypot(px, py) <= rr:
                 lo[n] = 0.0
                 hi[n] = 0.0
                 n += 1
             continue
         ux = dx / seg
         uy = dy / seg
-        b = px * ux + py * uy
-        disc = b * b - c
-        if disc < 0.0:
+        b = px * ux + py * uy  # A's offset from the centre's foot on the line, along it
+        h = abs(px * uy - py * ux)  # the centre's distance from the line
+        if h > rr:
             continue
-        sq = math.sqrt(disc)
+        sq = math.sqrt(rr - h) * math.sqrt(rr + h)
         t0 = -b - sq
         t1 = -b + sq
         if t1 < 0.0 or t0 > seg:

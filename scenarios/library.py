@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -30,7 +31,8 @@ def bundled_names() -> list[str]:
 def load(name_or_path: str | Path) -> Scenario:
     """Load a scenario from a file path, or else from the bundled scenario of that name."""
     p = Path(name_or_path)
-    if p.exists() or str(name_or_path).endswith(".toml") or p.is_absolute():
+    # anything there (even a broken link, a loop or a FIFO) is a file to read and judge
+    if os.path.lexists(p) or str(name_or_path).endswith(".toml") or p.is_absolute():
         return load_file(p)
     name = str(name_or_path)
     if name in bundled_names():

@@ -13,7 +13,10 @@ from the area's south-west corner.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import math
+import os
+import stat
 import tomllib
 import types
 import typing
@@ -49,6 +52,72 @@ def non_empty(v: Any) -> str | None:
     return None if str(v).strip() else "must not be empty"
 
 
+def between(
+    lo: float, hi: float, unit: str = "", *, lo_open: bool = False, hi_open: bool = False
+) -> Check:
+    """A physical bound: ``lo <= v <= hi`` (``<`` on an open side). The message names the
+    interval and the unit, e.g. ``must be > 0 and <= 100000 m, got 1e+308``."""
+    lo_ok = (lambda v: v > lo) if lo_open else (lambda v: v >= lo)
+    hi_ok = (lambda v: v < hi) if hi_open else (lambda v: v <= hi)
+    text = f"must be {'>' if lo_open else '>='} {lo:g} and {'<' if hi_open else '<='} {hi:g}"
+    text += f" {unit}" if unit else ""
+
+    def check(v: Any) -> str | None:
+        return None if lo_ok(v) and hi_ok(v) else f"{text}, got {v!r}"
+
+    return check
+
+
+def each(check: Check) -> Check:
+    """``check`` applied to every element of a tuple (the first problem, naming its index)."""
+
+    def check_all(v: Any) -> str | None:
+        for i, x in enumerate(v):
+            problem = check(x)
+            if problem:
+                return f"[{i}] {problem}"
+        return None
+
+    return check_all
+
+
+# Physical bounds (SI). Whatever the reader lets through, every stage computes with finite
+# numbers and bounded work: no square of a coordinate overflows, no rate asks for unbounded
+# samples. The limits are generous for any real flight of these airframes.
+
+#: Largest side of the area, and how far outside it a station may stand (m).
+MAX_AREA_M = 1_000_000.0
+MAX_STATION_OFFSET_M = 1_000_000.0
+#: Heights of stations, flight altitude (m; the bound is open: under 100 km).
+MAX_HEIGHT_M = 100_000.0
+#: Ground height of the area's origin above the WGS84 ellipsoid (m).
+MAX_GROUND_ALT_M = 10_000.0
+#: SNRs and per-dB settings (dB).
+MAX_ABS_DB = 400.0
+#: Transmit power (dBm): a base station radiates at most a few hundred watts (~ 55 dBm).
+MAX_ABS_TX_DBM = 100.0
+#: The speed of sound at sea level (m/s): every airframe here flies well below it.
+SPEED_OF_SOUND_MPS = 343.0
+#: Wind and gusts (m/s).
+MAX_WIND_MPS = 100.0
+#: Longest time setting (s): the flight's time limit, tau_min, dropout durations (a day).
+MAX_TIME_S = 86_400.0
+#: Largest outage limit tau_max (s): larger is "no limit" for any flight here.
+MAX_DISCONNECT_S = 1_000_000.0
+#: The flight's output rate (Hz): the track's samples, which the link is measured on and the
+#: logs hold. At least 10 Hz (a sample every 0.1 s, 34 m at the speed of sound), so no outage
+#: or contact falls between samples unseen: at 0.1 Hz a flight that fails at 20 Hz passed.
+OUTPUT_HZ_RANGE = (10.0, 200.0)
+#: GNSS fix rate (Hz): receivers give 1-20 Hz; above the guidance rate a fix comes every step.
+MAX_GNSS_HZ = 100.0
+#: GNSS noise and bias (m).
+MAX_GNSS_ERROR_M = 1_000.0
+#: Scenario names: printable, at most this long.
+MAX_NAME_CHARS = 200
+#: Seeds: what numpy's generators take as one 64-bit word.
+MAX_SEED = 2**64 - 1
+
+
 def _field(default: Any = dataclasses.MISSING, check: Check | None = None, doc: str = "") -> Any:
     meta = {"check": check, "doc": doc}
     if default is dataclasses.MISSING:
@@ -72,11 +141,15 @@ DEFAULT_ORIGIN_LON_DEG = -78.6382
 class Area:
     """The rectangle ``[0, width_m] x [0, height_m]`` the path must stay in."""
 
-    width_m: float = _field(check=positive)
-    height_m: float = _field(check=positive)
+    width_m: float = _field(check=between(0.0, MAX_AREA_M, "m", lo_open=True))
+    height_m: float = _field(check=between(0.0, MAX_AREA_M, "m", lo_open=True))
     origin_lat_deg: float = _field(DEFAULT_ORIGIN_LAT_DEG, in_range(-90.0, 90.0))
     origin_lon_deg: float = _field(DEFAULT_ORIGIN_LON_DEG, in_range(-180.0, 180.0))
-    origin_alt_m: float = _field(0.0, doc="ground height above the WGS84 ellipsoid at origin")
+    origin_alt_m: float = _field(
+        0.0,
+        between(-MAX_GROUND_ALT_M, MAX_GROUND_ALT_M, "m"),
+        doc="ground height above the WGS84 ellipsoid at origin",
+    )
 
 
 #: Handover defaults: an A3 offset of 3 dB held for 320 ms, mid-range of the usual 1-6 dB and
@@ -90,31 +163,42 @@ class Link:
     """Radio link. Planning always uses the free-space disks from ``ref_snr_db``/``min_snr_db``;
     the 3GPP models (and their parameters) are used when measuring along the flown track."""
 
-    ref_snr_db: float = _field(doc="SNR at 1 m (the paper's gamma_0)")
-    min_snr_db: float = _field(doc="SNR needed to be connected (the paper's S_min)")
+    ref_snr_db: float = _field(
+        check=between(-MAX_ABS_DB, MAX_ABS_DB, "dB"), doc="SNR at 1 m (the paper's gamma_0)"
+    )
+    min_snr_db: float = _field(
+        check=between(-MAX_ABS_DB, MAX_ABS_DB, "dB"),
+        doc="SNR needed to be connected (the paper's S_min)",
+    )
     model: LinkModel = _field("free-space")
-    carrier_ghz: float = _field(2.0, positive)
-    tx_power_dbm: float = _field(46.0)
-    bandwidth_mhz: float = _field(10.0, positive)
-    noise_figure_db: float = _field(7.0, non_negative)
+    carrier_ghz: float = _field(2.0, between(0.0, 100.0, "GHz", lo_open=True))
+    tx_power_dbm: float = _field(46.0, between(-MAX_ABS_TX_DBM, MAX_ABS_TX_DBM, "dBm"))
+    bandwidth_mhz: float = _field(10.0, between(0.0, 10_000.0, "MHz", lo_open=True))
+    noise_figure_db: float = _field(7.0, between(0.0, MAX_ABS_DB, "dB"))
     shadowing: bool = _field(True)
-    shadow_decorrelation_m: float = _field(50.0, positive)
+    shadow_decorrelation_m: float = _field(50.0, between(0.0, MAX_AREA_M, "m", lo_open=True))
     antenna: Antenna = _field("omni")
     downtilt_deg: float = _field(10.0, in_range(-90.0, 90.0))
     handover_hysteresis_db: float = _field(
         HANDOVER_HYSTERESIS_DB,
-        non_negative,
+        between(0.0, MAX_ABS_DB, "dB"),
         doc="a neighbour must beat the serving station by this much (3GPP event A3)",
     )
     handover_ttt_s: float = _field(
-        HANDOVER_TTT_S, non_negative, doc="... for this long before it takes over"
+        HANDOVER_TTT_S,
+        between(0.0, MAX_TIME_S, "s"),
+        doc="... for this long before it takes over",
     )
 
 
 @dataclass(frozen=True)
 class Uav:
-    altitude_m: float = _field(check=positive)
-    speed_mps: float = _field(check=positive)
+    altitude_m: float = _field(check=between(0.0, MAX_HEIGHT_M, "m", lo_open=True, hi_open=True))
+    speed_mps: float = _field(
+        check=between(
+            0.0, SPEED_OF_SOUND_MPS, "m/s (the speed of sound)", lo_open=True, hi_open=True
+        )
+    )
     airframe: str = _field("c172x", non_empty)
 
 
@@ -122,45 +206,63 @@ class Uav:
 class Mission:
     start_m: tuple[float, float] = _field()
     finish_m: tuple[float, float] = _field()
-    max_disconnect_s: float = _field(check=non_negative, doc="tau_max")
-    min_reconnect_s: float = _field(0.0, non_negative, doc="tau_min (paper eq. 7)")
+    max_disconnect_s: float = _field(check=between(0.0, MAX_DISCONNECT_S, "s"), doc="tau_max")
+    min_reconnect_s: float = _field(0.0, between(0.0, MAX_TIME_S, "s"), doc="tau_min (paper eq. 7)")
 
 
 @dataclass(frozen=True)
 class Flight:
     """Disturbances and output of the flight simulation."""
 
-    wind_mps: tuple[float, float] = _field((0.0, 0.0), doc="steady wind, [east, north]")
+    wind_mps: tuple[float, float] = _field(
+        (0.0, 0.0), each(between(-MAX_WIND_MPS, MAX_WIND_MPS, "m/s")), "steady wind, [east, north]"
+    )
     turbulence: Turbulence = _field("none")
-    gust_mps: float = _field(0.0, non_negative, doc="1-cosine gust magnitude, 0 = no gusts")
-    gust_interval_s: float = _field(30.0, positive, doc="mean time between gusts (Poisson)")
-    output_hz: float = _field(20.0, positive)
-    time_limit_s: float = _field(0.0, non_negative, doc="0 = derived from the plan")
+    gust_mps: float = _field(
+        0.0, between(0.0, MAX_WIND_MPS, "m/s"), doc="1-cosine gust magnitude, 0 = no gusts"
+    )
+    gust_interval_s: float = _field(
+        30.0, between(1.0, MAX_TIME_S, "s"), doc="mean time between gusts (Poisson)"
+    )
+    output_hz: float = _field(
+        20.0,
+        between(*OUTPUT_HZ_RANGE, "Hz (the link is measured on these samples)"),
+        doc="the track's sample rate",
+    )
+    time_limit_s: float = _field(
+        0.0, between(0.0, MAX_TIME_S, "s"), doc="0 = derived from the plan"
+    )
 
 
 @dataclass(frozen=True)
 class Gnss:
     """GNSS receiver model; a Kalman filter fuses its fixes."""
 
-    rate_hz: float = _field(5.0, positive)
-    sigma_h_m: float = _field(1.5, non_negative)
-    sigma_v_m: float = _field(3.0, non_negative)
-    bias_m: tuple[float, float, float] = _field((0.0, 0.0, 0.0))
-    dropout_rate_per_min: float = _field(0.0, non_negative)
-    dropout_duration_s: float = _field(0.0, non_negative)
+    rate_hz: float = _field(5.0, between(0.0, MAX_GNSS_HZ, "Hz", lo_open=True))
+    sigma_h_m: float = _field(1.5, between(0.0, MAX_GNSS_ERROR_M, "m"))
+    sigma_v_m: float = _field(3.0, between(0.0, MAX_GNSS_ERROR_M, "m"))
+    bias_m: tuple[float, float, float] = _field(
+        (0.0, 0.0, 0.0), each(between(-MAX_GNSS_ERROR_M, MAX_GNSS_ERROR_M, "m"))
+    )
+    dropout_rate_per_min: float = _field(0.0, between(0.0, 600.0, "per minute"))
+    dropout_duration_s: float = _field(0.0, between(0.0, MAX_TIME_S, "s"))
 
 
 @dataclass(frozen=True)
 class Station:
     """A ground base station. May lie outside the area; may have no coverage at altitude."""
 
-    x_m: float = _field()
-    y_m: float = _field()
-    height_m: float = _field(check=non_negative)
+    x_m: float = _field(doc="within 1000 km of the area (checked with the area)")
+    y_m: float = _field(doc="within 1000 km of the area (checked with the area)")
+    height_m: float = _field(check=between(0.0, MAX_HEIGHT_M, "m", hi_open=True))
     name: str = _field("")
-    azimuth_deg: float = _field(0.0, doc="boresight of a sector antenna, clockwise from north")
+    azimuth_deg: float = _field(
+        0.0, in_range(-360.0, 360.0), doc="boresight of a sector antenna, clockwise from north"
+    )
     tx_power_dbm: float | None = _field(
-        None, doc="3GPP link models: this station's transmit power; unset = [link] tx_power_dbm"
+        None,
+        between(-MAX_ABS_TX_DBM, MAX_ABS_TX_DBM, "dBm"),
+        doc="3GPP link models: this station's transmit power; unset = [link] tx_power_dbm",
     )
     downtilt_deg: float | None = _field(
         None, in_range(-90.0, 90.0), doc="sector antenna downtilt; unset = [link] downtilt_deg"
@@ -224,25 +326,80 @@ _TOP_KEYS = {"name", "description", "seed", "stations", *_TABLES}
 
 
 def load_text(text: str, source: str) -> Scenario:
-    """Parse TOML ``text`` (``source`` names it in messages) into a :class:`Scenario`."""
+    """Parse TOML ``text`` (``source`` names it in messages) into a :class:`Scenario`. A UTF-8
+    byte-order mark at the start (some editors write one) is dropped."""
+    text = text.removeprefix("\ufeff")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, None, f"malformed TOML: {exc}") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise ScenarioError(source, None, f"unreadable number: {exc}") from None
     return from_mapping(data, source, text)
 
 
-def load_file(path: str | Path) -> Scenario:
-    p = Path(path)
+#: Largest scenario file read (bytes): a scenario is a page of text.
+MAX_FILE_BYTES = 16 * 1024 * 1024
+
+
+def read_regular_file(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of a regular file, or one :class:`ScenarioError` naming ``path`` and what it
+    is instead: missing, a broken link, a link loop, a folder, a FIFO or device (refused
+    without blocking: it is opened non-blocking and checked before reading), too large, or
+    unreadable."""
+    p = str(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
-        raise ScenarioError(str(p), None, "no such file") from None
+        kind = "a broken symbolic link" if os.path.islink(p) else "no such file"
+        raise ScenarioError(p, None, kind) from None
     except IsADirectoryError:
-        raise ScenarioError(str(p), None, "is a directory, not a scenario file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(str(p), None, f"cannot read: {exc}") from None
-    return load_text(text, str(p))
+        raise ScenarioError(p, None, "is a directory, not a scenario file") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise ScenarioError(p, None, "a loop of symbolic links") from None
+        raise ScenarioError(p, None, f"cannot read: {exc.strerror or exc}") from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):
+        os.close(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise ScenarioError(p, None, "is a directory, not a scenario file")
+        raise ScenarioError(p, None, f"is not a regular file (a {_file_kind(st.st_mode)})")
+    with os.fdopen(fd, "rb") as f:
+        if st.st_size > max_bytes:
+            raise ScenarioError(
+                p, None, f"is {st.st_size} bytes, larger than the limit of {max_bytes}"
+            )
+        os.set_blocking(f.fileno(), True)
+        try:
+            data = f.read(max_bytes + 1)
+        except OSError as exc:
+            raise ScenarioError(p, None, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:
+        raise ScenarioError(p, None, f"is larger than the limit of {max_bytes} bytes")
+    return data
+
+
+def _file_kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISFIFO, "FIFO"),
+        (stat.S_ISCHR, "character device"),
+        (stat.S_ISBLK, "block device"),
+        (stat.S_ISSOCK, "socket"),
+    ):
+        if test(mode):
+            return name
+    return "special file"
+
+
+def load_file(path: str | Path) -> Scenario:
+    """Read a scenario file (a regular file of UTF-8 TOML; see :func:`read_regular_file`)."""
+    data = read_regular_file(path)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), None, f"not UTF-8 text: {exc}") from None
+    return load_text(text, str(path))
 
 
 def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenario:
@@ -250,12 +407,14 @@ def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenar
     if unknown:
         raise ScenarioError(source, unknown[0], f"unknown key (expected {_expected(_TOP_KEYS)})")
     name = _scalar(data, "name", str, source, required=True)
-    if not name.strip():
-        raise ScenarioError(source, "name", "must not be empty")
+    problem = name_problem(name)
+    if problem:
+        raise ScenarioError(source, "name", problem)
     description = _scalar(data, "description", str, source, default="")
     seed = _scalar(data, "seed", int, source, default=0)
-    if seed < 0:
-        raise ScenarioError(source, "seed", f"must be >= 0, got {seed}")
+    problem = seed_problem(seed)
+    if problem:
+        raise ScenarioError(source, "seed", problem)
     tables: dict[str, Any] = {}
     for key, (cls, required) in _TABLES.items():
         if key not in data:
@@ -288,8 +447,40 @@ def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenar
     return scenario
 
 
+def name_problem(name: str) -> str | None:
+    """What is wrong with a scenario name (``None``: nothing): empty, too long, or holding a
+    control character (a NUL, a newline). Names are text for people; the default output
+    folder is a slug made from one (``tether.run.output_folder``), never the name itself."""
+    if not name.strip():
+        return "must not be empty"
+    if len(name) > MAX_NAME_CHARS:
+        return f"must be at most {MAX_NAME_CHARS} characters, got {len(name)}"
+    bad = next((c for c in name if not c.isprintable()), None)
+    if bad is not None:
+        return f"must not hold control characters, got {bad!r}"
+    return None
+
+
+def seed_problem(seed: int) -> str | None:
+    """What is wrong with a seed (``None``: nothing): outside ``[0, 2**64 - 1]``."""
+    if 0 <= seed <= MAX_SEED:
+        return None
+    return f"must be >= 0 and <= 2**64 - 1, got {_short(seed)}"
+
+
 def _check_cross(s: Scenario) -> None:
     """Checks that involve more than one field."""
+    w, h = s.area.width_m, s.area.height_m
+    off = MAX_STATION_OFFSET_M
+    for i, st in enumerate(s.stations):
+        for key, v, side in (("x_m", st.x_m, w), ("y_m", st.y_m, h)):
+            if not -off <= v <= side + off:
+                raise ScenarioError(
+                    s.source,
+                    f"stations[{i}].{key}",
+                    f"{v:g} m lies more than {off / 1000:g} km outside the area "
+                    f"(must be >= {-off:g} and <= {side + off:g} m)",
+                )
     for key in ("start_m", "finish_m"):
         x, y = getattr(s.mission, key)
         if not (0.0 <= x <= s.area.width_m and 0.0 <= y <= s.area.height_m):
@@ -350,13 +541,23 @@ def _coerce(value: Any, tp: Any, source: str, key: str) -> Any:
         )
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(source, key, f"must be a number, got {_tname(value)} {value!r}")
-        if not math.isfinite(value):
+            raise ScenarioError(
+                source, key, f"must be a number, got {_tname(value)} {_short(value)}"
+            )
+        try:
+            number = float(value)
+        except OverflowError:  # an integer of hundreds of digits
+            raise ScenarioError(
+                source, key, f"must be a finite number, got an integer of {_digits(value)} digits"
+            ) from None
+        if not math.isfinite(number):
             raise ScenarioError(source, key, f"must be finite, got {value!r}")
-        return float(value)
+        return number
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(source, key, f"must be an integer, got {_tname(value)} {value!r}")
+            raise ScenarioError(
+                source, key, f"must be an integer, got {_tname(value)} {_short(value)}"
+            )
         return value
     if tp is bool:
         if not isinstance(value, bool):
@@ -364,7 +565,9 @@ def _coerce(value: Any, tp: Any, source: str, key: str) -> Any:
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ScenarioError(source, key, f"must be a string, got {_tname(value)} {value!r}")
+            raise ScenarioError(
+                source, key, f"must be a string, got {_tname(value)} {_short(value)}"
+            )
         return value
     raise TypeError(f"unsupported field type {tp!r} for {key}")  # a programming error
 
@@ -383,6 +586,21 @@ def _scalar(
             raise ScenarioError(source, key, "missing key")
         return default
     return _coerce(data[key], tp, source, key)
+
+
+def _short(v: Any, limit: int = 60) -> str:
+    """``repr(v)``, cut to ``limit`` characters (an error line stays one short line)."""
+    if isinstance(v, int) and not isinstance(v, bool) and _digits(v) > limit:
+        return f"(an integer of {_digits(v)} digits)"
+    text = repr(v)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _digits(v: int) -> int:
+    """Decimal digits of ``|v|`` (without converting a huge integer to text)."""
+    v = abs(v)
+    d = max(1, math.floor((v.bit_length() - 1) * math.log10(2)) + 1) if v else 1
+    return d + 1 if v >= 10**d else d
 
 
 def _tname(v: Any) -> str:
