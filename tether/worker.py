@@ -61,9 +61,9 @@ def import_paths() -> list[str]:
     cwd = os.getcwd()
     paths = [here]
     for p in sys.path:
-        if p and os.path.isabs(p) and os.path.realpath(p) != os.path.realpath(cwd):
-            if p not in paths:
-                paths.append(p)
+        usable = p and os.path.isabs(p) and os.path.realpath(p) != os.path.realpath(cwd)
+        if usable and p not in paths:
+            paths.append(p)
     return paths
 
 
