@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import fcntl
 import json
 import os
+import re
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, get_args
@@ -198,20 +200,28 @@ def run(
     options = options or RunOptions()
     if options.airframe is not None:
         scenario = scenario.with_changes("uav", airframe=options.airframe)
-    airframe = scenario.uav.airframe
-    fly_rng, link_rng = rng_streams(scenario.seed)
     out = Path(options.out_dir) if options.out_dir is not None else None
-    if out is not None:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    if out is None:
+        return _run(scenario, options, flyer, None)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    with output_lock(out):
         logs = [(LOG_FILE, options.write_mcap), (RRD_FILE, options.write_rrd)]
         for name in [PLAN_FILE, SUMMARY_FILE] + [n for n, on in logs if on]:
             _check_writable(out / name)  # before planning and flying, not after
         # an earlier run's verdict must not stand beside this run's plan if this one fails
         (out / SUMMARY_FILE).unlink(missing_ok=True)
+        return _run(scenario, options, flyer, out)
 
+
+def _run(
+    scenario: Scenario, options: RunOptions, flyer: Flyer | None, out: Path | None
+) -> RunResult:
+    """:func:`run` once the output folder (if any) is locked."""
+    airframe = scenario.uav.airframe
+    fly_rng, link_rng = rng_streams(scenario.seed)
     t0 = time.perf_counter()
     plan_options = options.plan_options
     if options.method == "flyable":
@@ -248,37 +258,42 @@ def run(
             flyer, airframe = _jsbsim_flyer(
                 scenario, options.flight_options, options.airframe, on_samples
             )
-    setup = TelemetrySetup(
-        scenario,
-        p,
-        airframe,
-        link_rng,
+    # the logs are written under partial names and renamed into place once closed, so no
+    # reader ever opens a log still being written; a run killed outright leaves them partial
+    logs = _Logs(
         out / LOG_FILE if out is not None and options.write_mcap else None,
         out / RRD_FILE if out is not None and options.write_rrd else None,
     )
+    setup = TelemetrySetup(scenario, p, airframe, link_rng, logs.mcap_tmp, logs.rrd_tmp)
 
     t0 = time.perf_counter()
-    stream.begin(setup)
     try:
-        track = flyer(p, scenario, fly_rng)
-        if track.n == 0:
-            raise InputError(
-                f"{scenario.source}: the flight produced no samples "
-                f"({track.status}: {track.reason})"
-            )
+        stream.begin(setup)
+        try:
+            track = flyer(p, scenario, fly_rng)
+            if track.n == 0:
+                raise InputError(
+                    f"{scenario.source}: the flight produced no samples "
+                    f"({track.status}: {track.reason})"
+                )
+        except BaseException:
+            stream.abort()
+            raise
+        t_fly = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        end = FlightEnd(track.status, track.reason)
+        tel = stream.finish(track, end)
+        if tel is None:  # after the flight: the logs name the airframe the flyer says it flew
+            airframe = track.airframe or airframe
+            tel = measure_after(dataclasses.replace(setup, airframe=airframe), track, end)
     except BaseException:
-        stream.abort()
+        with contextlib.suppress(Exception):  # the failure in flight is the one to report
+            logs.settle()  # what could be written is kept, under its own name
         raise
-    t_fly = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    end = FlightEnd(track.status, track.reason)
-    tel = stream.finish(track, end)
-    if tel is None:  # after the flight: the logs name the airframe the flyer says it flew
-        airframe = track.airframe or airframe
-        tel = measure_after(dataclasses.replace(setup, airframe=airframe), track, end)
+    written = logs.settle()
     t_wait = time.perf_counter() - t0
     streamed = stream.used
-    files.update(tel.files)
+    files.update(written)
     t0 = time.perf_counter()
     if out is not None:
         files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
@@ -381,8 +396,113 @@ def _check_writable(path: Path) -> None:
 
 
 def _write_json(path: Path, obj: Any) -> Path:
+    """Write ``obj`` to ``path`` through a temporary file renamed into place (a reader sees
+    the old file or the new one, never half of one); a full disk or a refused write is one
+    line, and the old file stays."""
+    text = json.dumps(obj, indent=2, allow_nan=False) + "\n"
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        path.write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
     except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
         raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
     return path
+
+
+def output_folder(name: str, root: Path = Path("out")) -> Path:
+    """The default output folder of a scenario named ``name``: ``root/<slug>``. The slug keeps
+    letters, digits, ``.``, ``_`` and ``-`` (anything else becomes ``-``), drops leading dots
+    and dashes and is at most 64 characters, so a name can never leave ``root`` (``..``,
+    ``/abs/path``, ``../../x``) or hold a NUL; an empty slug is ``scenario``."""
+    slug = re.sub(r"[^A-Za-z0-9._-]+", "-", name).lstrip(".-")[:64].rstrip(".-")
+    return root / (slug or "scenario")
+
+
+#: The output folder's lock file (held while a run writes there).
+LOCK_FILE = ".tether-run.lock"
+
+
+@contextlib.contextmanager
+def output_lock(out: Path) -> Iterator[None]:
+    """Hold ``out``'s lock for the run: a second run into the same folder is refused with one
+    line (two used to mix: one's plan beside the other's summary, a torn log). The lock is
+    ``flock`` on :data:`LOCK_FILE`, which exists only while a run holds it (the kernel drops
+    the lock with the process, so a killed run leaves at most an unlocked file behind, which
+    the next run takes over)."""
+    path = out / LOCK_FILE
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        except OSError as exc:
+            raise InputError(f"--out: cannot lock {out}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            os.close(fd)
+            who = f" (process {holder})" if holder.isdigit() else ""
+            raise InputError(
+                f"--out: {out} is in use by another tether run{who}; "
+                "wait for it to finish or choose another folder"
+            ) from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the holder removed the file as we opened it: take the new one
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            path.unlink()  # while still held: whoever opened it sees a removed file
+        os.close(fd)
+
+
+class _Logs:
+    """A run's two log files: written as ``run.partial.mcap`` / ``run.partial.rrd`` and
+    renamed to ``run.mcap`` / ``run.rrd`` by :meth:`settle` once closed (or the run failed:
+    what was written is kept). ``None``: that log is not written."""
+
+    def __init__(self, mcap: Path | None, rrd: Path | None) -> None:
+        self.final = {"mcap": mcap, "rrd": rrd}
+        self.tmp = {k: _partial(p) if p is not None else None for k, p in self.final.items()}
+        for p in (*self.final.values(), *self.tmp.values()):
+            if p is not None:  # an earlier run's log must not stand beside this run's
+                with contextlib.suppress(FileNotFoundError, IsADirectoryError):
+                    p.unlink()
+
+    @property
+    def mcap_tmp(self) -> Path | None:
+        return self.tmp["mcap"]
+
+    @property
+    def rrd_tmp(self) -> Path | None:
+        return self.tmp["rrd"]
+
+    def settle(self) -> dict[str, Path]:
+        """Rename what was written into place; the final paths of what exists."""
+        done: dict[str, Path] = {}
+        for key, tmp in self.tmp.items():
+            final = self.final[key]
+            if tmp is None or final is None or not tmp.exists():
+                continue
+            try:
+                os.replace(tmp, final)
+            except OSError as exc:
+                raise InputError(f"--out: cannot write {final}: {exc.strerror or exc}") from None
+            done[key] = final
+        return done
+
+
+def _partial(path: Path) -> Path:
+    """``run.mcap`` -> ``run.partial.mcap``: the name a log has while it is written."""
+    return path.with_name(f"{path.stem}.partial{path.suffix}")

@@ -18,7 +18,7 @@ from tether.commands._common import (
     with_flight_overrides,
 )
 from tether.commands.plan import add_plan_options, plan_options_from_args
-from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult
+from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult, output_folder
 from tether.run import run as run_job
 
 HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, summary.json"
@@ -43,7 +43,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="link model along the flown track, overriding the scenario "
         f"({', '.join(LINK_MODELS)}); planning always uses free-space disks",
     )
-    p.add_argument("--out", metavar="DIR", help="output folder [default: out/<scenario name>]")
+    p.add_argument(
+        "--out", metavar="DIR", help="output folder [default: out/<the scenario's name as a slug>]"
+    )
     p.add_argument("--no-rrd", action="store_true", help="skip the rerun recording")
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     p.add_argument(
@@ -84,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         from tether import worker as telemetry_worker
 
         telemetry_worker.prestart()  # its imports overlap planning
-    out = Path(args.out) if args.out else Path("out") / scenario.name
+    out = Path(args.out) if args.out else output_folder(scenario.name)
     result = run_job(scenario, options_from_args(args, out))
     if args.json:
         print_json(result.summary.to_json())
