@@ -20,6 +20,30 @@ from planning.records import Plan
 from scenarios.errors import InputError, PlanningError
 from scenarios.model import Scenario
 
+#: Work limits, checked before anything is allocated (``estimate_work``). Each is far above
+#: what a real mission needs: the defaults use 2000 graph nodes and a 28-neighbour stencil.
+MAX_NEIGHBOR_RANGE = 100
+MAX_SAMPLES_PER_CIRCLE = 4096
+#: grid methods: nodes x neighbours, the steps whose outage profiles are precomputed (32
+#: bytes each: 10 million is 320 MB; Map 2 at n_r = 20 has 6.2 million, about 2 s)
+MAX_GRID_STEPS = 10_000_000
+#: ``exact``: graph nodes (samples on every usable circle); under ``tau_min`` each node holds
+#: many labels and the edges grow with the square of the nodes, so the limit is lower
+MAX_GRAPH_NODES = 200_000
+MAX_GRAPH_NODES_TAU_MIN = 10_000
+#: ``flyable``: its distances and times are bounded like the scenario's
+_FLYABLE_BOUNDS = (
+    ("turn_radius_m", 1_000_000.0, "m"),
+    ("margin_m", 1_000_000.0, "m"),
+    ("min_contact_s", 86_400.0, "s"),
+    ("slack_s", 86_400.0, "s"),
+)
+
+
+def _short(v: int) -> str:
+    text = str(v) if abs(v) < 10**30 else f"an integer of {len(str(abs(v)))} digits"
+    return text
+
 
 @dataclass(frozen=True)
 class PlanOptions:
@@ -38,11 +62,21 @@ class PlanOptions:
         """Reject bad values whichever method will use them (the message names the option)."""
         if self.cell_m is not None and not (math.isfinite(self.cell_m) and self.cell_m > 0):
             raise InputError(f"--cell-m: must be a positive number of metres, got {self.cell_m!r}")
-        if self.neighbor_range < 1:
-            raise InputError(f"--neighbor-range: must be >= 1 cell, got {self.neighbor_range!r}")
-        if self.samples_per_circle is not None and self.samples_per_circle < 4:
-            raise InputError(f"--samples-per-circle: must be >= 4, got {self.samples_per_circle!r}")
+        if not 1 <= self.neighbor_range <= MAX_NEIGHBOR_RANGE:
+            raise InputError(
+                f"--neighbor-range: must be >= 1 and <= {MAX_NEIGHBOR_RANGE} cells, "
+                f"got {_short(self.neighbor_range)}"
+            )
+        m = self.samples_per_circle
+        if m is not None and not 4 <= m <= MAX_SAMPLES_PER_CIRCLE:
+            limit = MAX_SAMPLES_PER_CIRCLE
+            raise InputError(f"--samples-per-circle: must be >= 4 and <= {limit}, got {_short(m)}")
         self.flyable.validate(require_radius=False)
+        for name, hi, unit in _FLYABLE_BOUNDS:
+            v = getattr(self.flyable, name)
+            if v is not None and v > hi:
+                flag = "--" + name.replace("_", "-")
+                raise InputError(f"{flag}: must be <= {hi:g} {unit}, got {v:g}")
 
 
 @dataclass(frozen=True)
@@ -106,6 +140,40 @@ def min_feasible_disconnect_s(problem: Problem) -> float:
     return bottleneck.solve(problem).value_m / problem.speed_mps
 
 
+def estimate_work(problem: Problem, method: str, options: PlanOptions) -> None:
+    """Refuse, with one line giving the size and the limit, a request whose work would be
+    unbounded for its use: the grid methods' steps (nodes x neighbours), ``exact``'s graph
+    nodes (samples x usable circles). Computed from the sizes alone, before any allocation
+    (``--neighbor-range 1000`` was a MemoryError, ``--samples-per-circle 1000000`` 70 s)."""
+    if method in ("grid-exact", "paper-dp"):
+        cell = options.cell_m if options.cell_m is not None else problem.speed_mps * 1.0
+        nx = math.floor(problem.width_m / cell + 1e-9) + 1
+        ny = math.floor(problem.height_m / cell + 1e-9) + 1
+        n_r = options.neighbor_range
+        neighbours = round(math.pi * n_r * n_r)  # lattice points in the disk of radius n_r
+        steps = nx * ny * neighbours
+        if steps > MAX_GRID_STEPS:
+            raise InputError(
+                f"--cell-m/--neighbor-range: a grid of {nx} x {ny} nodes with about "
+                f"{neighbours} neighbours each is {steps:.3g} steps, over the limit of "
+                f"{MAX_GRID_STEPS:.3g} (a larger --cell-m or a smaller --neighbor-range)"
+            )
+        return
+    if method in ("exact", "flyable"):
+        m = options.samples_per_circle
+        if m is None:
+            return  # the default keeps to about 2000 nodes
+        circles = int(np.count_nonzero(problem.r > 0.0))
+        nodes = m * circles
+        tau_min = problem.min_reconnect_m > 0.0 or method == "flyable"
+        limit = MAX_GRAPH_NODES_TAU_MIN if tau_min else MAX_GRAPH_NODES
+        if nodes > limit:
+            raise InputError(
+                f"--samples-per-circle: {m} samples on {circles} circles is {nodes} graph "
+                f"nodes, over the limit of {limit}" + (" under tau_min" if tau_min else "")
+            )
+
+
 def _or_none(v: float) -> float | None:
     return v if np.isfinite(v) else None
 
@@ -119,6 +187,7 @@ def plan(
     options = options or PlanOptions()
     options.validate()
     problem = problem_from(scenario)
+    estimate_work(problem, method, options)
     t0 = time.perf_counter()
     result = PLANNERS[method](problem, options)
     elapsed = time.perf_counter() - t0

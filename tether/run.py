@@ -24,6 +24,7 @@ import contextlib
 import dataclasses
 import fcntl
 import json
+import math
 import os
 import re
 import time
@@ -244,6 +245,7 @@ def _run(
             scenario, p, airframe, None, None, None, summ, files, Timings(t_plan, files_s=t_files)
         )
 
+    check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
     worker = None
     if flyer is None and airframe != IDEAL_AIRFRAME and _streams(options):
         from tether import worker as telemetry_worker
@@ -311,6 +313,33 @@ def _run(
             t_plan, t_fly, tel.measure_s, tel.mcap_s, tel.rrd_s, t_files, t_wait, streamed
         ),
     )
+
+
+#: Most samples a flight may record (21 numbers each: 1 million is 170 MB, 14 h at 20 Hz).
+MAX_FLIGHT_SAMPLES = 1_000_000
+
+
+def check_flight_size(plan: Plan, scenario: Scenario, ideal: bool = False) -> int:
+    """The samples the flight of ``plan`` may record, or one line if they are too many
+    (estimated before flying: the flight runs to its time limit at worst, which
+    ``flightsim.fly`` derives as ``2.5 L / V + 120`` s unless ``[flight] time_limit_s`` sets
+    it; the ideal flyer takes ``L / V`` and a sample on every waypoint)."""
+    length = plan.length_m or 0.0
+    speed = scenario.uav.speed_mps
+    fl = scenario.flight
+    if ideal:
+        duration = length / speed
+        samples = math.ceil(duration * fl.output_hz) + len(plan.waypoints_m) + 1
+    else:
+        duration = fl.time_limit_s if fl.time_limit_s > 0 else 2.5 * length / speed + 120.0
+        samples = math.ceil(duration * fl.output_hz) + 1
+    if samples > MAX_FLIGHT_SAMPLES:
+        raise InputError(
+            f"{scenario.source}: the flight of the {length / 1000:.6g} km plan would record up "
+            f"to {samples} samples ({duration:.0f} s at {fl.output_hz:g} Hz), over the limit of "
+            f"{MAX_FLIGHT_SAMPLES} (a lower flight.output_hz, time_limit_s or a shorter plan)"
+        )
+    return samples
 
 
 def measure_after(setup: TelemetrySetup, track: FlownTrack, end: FlightEnd) -> TelemetryResult:

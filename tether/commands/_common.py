@@ -10,8 +10,8 @@ import sys
 from typing import Any, get_args
 
 from scenarios import library
-from scenarios.errors import InputError
-from scenarios.model import Scenario, Turbulence
+from scenarios.errors import InputError, ScenarioError
+from scenarios.model import Scenario, Turbulence, seed_problem
 
 
 def add_scenario_argument(p: argparse.ArgumentParser, optional: bool = False) -> None:
@@ -46,17 +46,25 @@ def load_scenario(name_or_path: str) -> Scenario:
 
 def with_mission_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:
     """Apply ``--max-disconnect-s`` / ``--min-reconnect-s`` if given (validated)."""
-    changes = {}
-    for opt, key in (
-        ("max_disconnect_s", "max_disconnect_s"),
-        ("min_reconnect_s", "min_reconnect_s"),
-    ):
-        v = getattr(args, opt, None)
+    sc = scenario
+    for key in ("max_disconnect_s", "min_reconnect_s"):
+        v = getattr(args, key, None)
         if v is not None:
-            if v < 0:
-                raise InputError(f"--{opt.replace('_', '-')}: must be >= 0, got {v:g}")
-            changes[key] = v
-    return scenario.with_mission(**changes) if changes else scenario
+            sc = override(sc, "mission", key, v)
+    return sc
+
+
+def override(scenario: Scenario, table: str, key: str, value: Any) -> Scenario:
+    """``scenario`` with ``[table] key`` set from the command line option of that name
+    (``--key-name``), checked like the file's value; a problem names the option."""
+    try:
+        if table == "mission":
+            return scenario.with_mission(**{key: value})
+        return scenario.with_changes(table, **{key: value})
+    except ScenarioError as exc:
+        if exc.key != f"{table}.{key}":
+            raise
+        raise InputError(f"--{key.replace('_', '-')}: {exc.problem}") from None
 
 
 def print_json(obj: Any) -> None:
@@ -87,8 +95,9 @@ def _seed(text: str) -> int:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    problem = seed_problem(v)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
     return v
 
 
@@ -109,13 +118,14 @@ def with_flight_overrides(scenario: Scenario, args: argparse.Namespace) -> Scena
     """Apply the mission and :func:`add_flight_options` overrides (each validated)."""
     sc = with_mission_overrides(scenario, args)
     if args.wind_mps is not None:
-        sc = sc.with_changes("flight", wind_mps=args.wind_mps)
+        sc = override(sc, "flight", "wind_mps", args.wind_mps)
     if args.turbulence is not None:
         sc = sc.with_changes("flight", turbulence=args.turbulence)
     if args.gnss_sigma_m is not None:
-        if args.gnss_sigma_m < 0:
-            raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
-        sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
+        try:
+            sc = sc.with_changes("gnss", sigma_h_m=args.gnss_sigma_m)
+        except ScenarioError as exc:
+            raise InputError(f"--gnss-sigma-m: {exc.problem}") from None
     if args.seed is not None:
         sc = dataclasses.replace(sc, seed=args.seed)
     return sc

@@ -127,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
     from flightsim.trackio import save_track
     from planning import plan
     from tether.options import with_corner_radius
+    from tether.run import check_flight_size
 
     options = FlyOptions(airframe=args.airframe)
     plan_options = with_corner_radius(plan_options_from_args(args), airframe.name, sc.uav.speed_mps)
@@ -134,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
     if not p.feasible or len(p.waypoints_m) < 2:
         print(f"infeasible: {p.reason or 'no feasible path'}; nothing to fly", file=sys.stderr)
         return exits.INFEASIBLE
+    check_flight_size(p, sc)
     progress = _Progress(not args.no_progress)
     t0 = time.perf_counter()
     try:
