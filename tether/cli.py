@@ -3,6 +3,7 @@
 Each subcommand lives in ``tether/commands/<name>.py`` and exposes ``HELP``,
 ``add_arguments(parser)`` and ``run(args) -> int``. A :class:`TetherError` becomes one line on
 stderr and its exit code (2 for bad input); nothing else is caught, so a bug still shows.
+Ctrl-C and SIGTERM are one line too (``interrupted``, ``terminated``; exits 130 and 143).
 """
 
 from __future__ import annotations
@@ -10,8 +11,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import signal
 import sys
 import typing
+import warnings
 from collections.abc import Sequence
 
 from scenarios.errors import TetherError
@@ -46,29 +49,69 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the program is (like Ctrl-C's KeyboardInterrupt), so the run
+    unwinds: its logs are closed and its output folder unlocked."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; its exit code (:mod:`tether.exits`).
+
+    SIGTERM is handled like Ctrl-C for the duration (one line, logs closed; exit 143 rather
+    than 130), also while the commands are still importing, and warnings are held back: a
+    failing command prints its one error line alone, a succeeding one its warnings after
+    its output, one line each.
+    """
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    args = list(sys.argv[1:] if argv is None else argv)
+    command = f"tether {args[0]}" if args and args[0] in COMMANDS else "tether"
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            code, command = _main(args)
+        if code == exits.OK or code in (exits.INFEASIBLE, exits.FAILED):
+            for w in caught:
+                print(f"{command}: warning: {_one_line(str(w.message))}", file=sys.stderr)
+        return code
+    except BaseException as exc:
+        if _caused_by(exc, Terminated):
+            print(f"{command}: terminated", file=sys.stderr)
+            return exits.TERMINATED
+        if _caused_by(exc, KeyboardInterrupt):
+            # also Ctrl-C inside a numba kernel ("returned a result with an exception set") or
+            # an import (whatever the importer wrapped it in)
+            print(f"{command}: interrupted", file=sys.stderr)
+            return exits.INTERRUPTED
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: Sequence[str]) -> tuple[int, str]:
+    """``(exit code, "tether COMMAND")``; interrupts propagate to :func:`main`."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or a usage error already printed on one line
-        return int(exc.code or 0)
+        return int(exc.code or 0), "tether"
+    command = f"tether {args.command}"
     try:
-        return int(args._run(args))
+        return int(args._run(args)), command
     except TetherError as exc:
-        print(f"tether {args.command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code
+        print(f"{command}: error: {_one_line(str(exc))}", file=sys.stderr)
+        return exc.exit_code, command
     except BrokenPipeError:  # e.g. `tether plan --json | head`
         sys.stderr.close()
-        return 0
-    except KeyboardInterrupt:
-        print(f"tether {args.command}: interrupted", file=sys.stderr)
-        return exits.INTERRUPTED
-    except SystemError as exc:
-        # Ctrl-C inside a numba kernel surfaces as "returned a result with an exception set"
-        if not _caused_by(exc, KeyboardInterrupt):
-            raise
-        print(f"tether {args.command}: interrupted", file=sys.stderr)
-        return exits.INTERRUPTED
+        return 0, command
+
+
+def _one_line(text: str) -> str:
+    """``text`` on one line (a message quoting a file's text could hold a newline)."""
+    return " ".join(text.split("\n")).strip()
 
 
 def _caused_by(exc: BaseException, kind: type[BaseException]) -> bool:

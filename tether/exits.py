@@ -11,5 +11,9 @@ INFEASIBLE = 3
 #: The flight broke the rules: a flown outage over the limit, a short reconnection, or a
 #: flight that did not complete (``run``, ``fly``, ``review``, ``sweep``).
 FAILED = 4
-#: Interrupted (Ctrl-C, SIGTERM): 128 + SIGINT, as shells report it.
+#: Interrupted by Ctrl-C (SIGINT): 128 + 2, as shells report it. One line, ``interrupted``;
+#: a run's logs are closed with what was flown and its output folder unlocked.
 INTERRUPTED = 130
+#: Terminated (SIGTERM, e.g. ``kill`` or a job scheduler): 128 + 15, handled like Ctrl-C
+#: (one line, ``terminated``, the logs closed).
+TERMINATED = 143

@@ -1,0 +1,74 @@
+"""Ctrl-C and SIGTERM are one line and an exit code, whenever they come (issue 16): while the
+commands import (a 24-56-line traceback before), while planning, while flying. A run's folder
+is left unlocked and without partial logs."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tether import exits
+from tether.run import LOCK_FILE
+
+TETHER = str(Path(sys.executable).with_name("tether"))
+EXPECTED = {
+    signal.SIGINT: (exits.INTERRUPTED, "tether run: interrupted\n"),
+    signal.SIGTERM: (exits.TERMINATED, "tether run: terminated\n"),
+}
+
+
+def _start(out: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [TETHER, "run", "paper/map2", "--max-disconnect-s", "2", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _check(proc: subprocess.Popen[str], sig: signal.Signals, out: Path) -> None:
+    _, err = proc.communicate(timeout=120)
+    code, line = EXPECTED[sig]
+    assert (proc.returncode, err) == (code, line)
+    left = sorted(p.name for p in out.iterdir()) if out.exists() else []
+    assert LOCK_FILE not in left and not [n for n in left if ".partial." in n], left
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
+@pytest.mark.parametrize("delay_s", [0.25, 0.8])
+def test_a_signal_while_importing_is_one_line(
+    sig: signal.Signals, delay_s: float, tmp_path: Path
+) -> None:
+    """The first second of ``tether run`` is imports (numba, JSBSim, rerun): a signal there
+    used to print a traceback (SIGINT) or nothing (SIGTERM). Only the interpreter's own start
+    (its first ~50 ms, before any of Tether runs) is out of reach."""
+    out = tmp_path / "o"
+    proc = _start(out)
+    time.sleep(delay_s)
+    proc.send_signal(sig)
+    _check(proc, sig, out)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
+def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    proc = _start(out)
+    deadline = time.monotonic() + 120
+    while not (out / "plan.json").exists() and proc.poll() is None:
+        assert time.monotonic() < deadline
+        time.sleep(0.005)
+    proc.send_signal(sig)
+    _check(proc, sig, out)
+
+
+def test_main_restores_the_sigterm_handler() -> None:
+    from tether.cli import main
+
+    before = signal.getsignal(signal.SIGTERM)
+    assert main(["airframes"]) == 0
+    assert signal.getsignal(signal.SIGTERM) is before
