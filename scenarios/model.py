@@ -470,6 +470,13 @@ def seed_problem(seed: int) -> str | None:
 
 def _check_cross(s: Scenario) -> None:
     """Checks that involve more than one field."""
+    if s.mission.start_m == s.mission.finish_m:
+        x, y = s.mission.start_m
+        raise ScenarioError(
+            s.source,
+            "mission.finish_m",
+            f"({x:g}, {y:g}) is the start: a mission goes somewhere (nothing to plan or fly)",
+        )
     w, h = s.area.width_m, s.area.height_m
     off = MAX_STATION_OFFSET_M
     for i, st in enumerate(s.stations):

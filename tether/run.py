@@ -190,8 +190,9 @@ def run(
     -------
     RunResult
         The plan, track, link trace, verdict, ``summary.json`` object, files written and
-        per-stage wall times. When the plan has no path nothing is flown (``track`` is None)
-        and only ``plan.json`` and ``summary.json`` are written.
+        per-stage wall times. When the plan is infeasible nothing is flown (``track`` is
+        None; ``tether fly`` refuses it too) and only ``plan.json`` and ``summary.json`` are
+        written.
 
     Raises
     ------
@@ -228,7 +229,8 @@ def _run(
     if options.method == "flyable":
         from tether.options import with_corner_radius
 
-        plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps)
+        where = "--airframe" if options.airframe is not None else f"{scenario.source}: uav.airframe"
+        plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps, where)
     p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 
@@ -237,7 +239,9 @@ def _run(
     if out is not None:
         files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
     t_files = time.perf_counter() - t0
-    if len(p.waypoints_m) < 2:
+    if not p.feasible or len(p.waypoints_m) < 2:
+        # one rule for run and fly: an infeasible plan is never flown (paper-dp's readout
+        # can return a path that breaks its limit: it is reported, not flown)
         summ = not_flown(p, airframe=airframe, link_model=scenario.link.model, seed=scenario.seed)
         if out is not None:
             files["summary"] = _write_json(out / SUMMARY_FILE, summ.to_json())

@@ -3,6 +3,7 @@ graphs, no polish), against grid-exact on fine grids, and its own convergence.""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -152,14 +153,17 @@ def test_random_scenarios_feasible_and_monotone_in_the_limit(
 
 @pytest.mark.parametrize("method", ["exact", "grid-exact"])
 def test_start_equal_to_finish(method: str) -> None:
+    """The planners take the degenerate mission (the reader refuses it, as bad input: one
+    answer for plan, run and fly, see tests/scenarios/test_bounds.py)."""
     sc = scenario(
         [(500, 500)],
         (100, 100),
-        (100, 100),
+        (100, 101),
         width=1000.0,
         height=1000.0,
         tau_max_s=0.0,
         radius_m=300.0,
     )
+    sc = dataclasses.replace(sc, mission=dataclasses.replace(sc.mission, finish_m=(100, 100)))
     p = plan(sc, method)
     assert p.feasible and p.length_m == 0.0

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import sys
+from pathlib import Path
 from typing import Any, get_args
 
 from scenarios import library
@@ -65,6 +66,17 @@ def override(scenario: Scenario, table: str, key: str, value: Any) -> Scenario:
         if exc.key != f"{table}.{key}":
             raise
         raise InputError(f"--{key.replace('_', '-')}: {exc.problem}") from None
+
+
+def check_output_file(option: str, path: Path) -> None:
+    """One line naming ``option`` unless ``path`` can be written as a file: its folder must
+    exist (nothing is created unasked) and no folder may stand at its name."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise InputError(f"{option}: {path} is a folder, not a file")
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise InputError(f"{option}: cannot write {path}: the folder {parent} {what}")
 
 
 def print_json(obj: Any) -> None:

@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     if args.airframe is not None:
         airframe = get_airframe(args.airframe, "--airframe")
     else:
-        airframe = get_airframe(sc.uav.airframe, "uav.airframe")
+        airframe = get_airframe(sc.uav.airframe, f"{sc.source}: uav.airframe")
     airframe.check_speed(sc.uav.speed_mps)
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a directory")

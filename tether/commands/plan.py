@@ -116,7 +116,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
     scenario = with_mission_overrides(load_scenario(args.scenario), args)
     options = with_corner_radius(
-        plan_options_from_args(args), scenario.uav.airframe, scenario.uav.speed_mps
+        plan_options_from_args(args),
+        scenario.uav.airframe,
+        scenario.uav.speed_mps,
+        f"{scenario.source}: uav.airframe",
     )
     return scenario, plan(scenario, args.method, options)
 

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from telemetry.replay import replay
+from tether.commands._common import check_output_file
 
 HELP = "build a rerun recording (.rrd) from a run's MCAP log alone"
 
@@ -23,6 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     log = Path(args.log)
     rrd = Path(args.rrd) if args.rrd else log.with_suffix(".replay.rrd")
+    check_output_file("--rrd" if args.rrd else "the recording", rrd)
     r = replay(log, rrd)
     note = f" (log truncated: {r.messages_recovered} messages recovered)" if r.truncated else ""
     print(f"wrote {rrd} from {log}{note}")

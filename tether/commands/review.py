@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from scenarios.errors import InputError
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from telemetry.review import AGREE_TOL_S, Review, review_log
 from tether import exits
-from tether.commands._common import print_json, table
+from tether.commands._common import check_output_file, print_json, table
 
 HELP = "read a run's MCAP log (a truncated one too), recompute its outages, print planned vs flown"
 
@@ -59,16 +61,38 @@ def human(r: Review) -> str:
     return "\n".join(parts)
 
 
+def plot_path(text: str) -> Path:
+    """The file ``--plot`` writes: ``text`` as given when its suffix names a format matplotlib
+    writes, ``text.png`` when it has none (matplotlib's default); one line otherwise."""
+    path = Path(text)
+    if not path.suffix:
+        path = path.with_name(path.name + ".png")
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix[1:].lower() not in formats:
+        raise InputError(
+            f"--plot: {text}: unknown image format {path.suffix!r} "
+            f"(one of {', '.join('.' + f for f in sorted(formats))})"
+        )
+    check_output_file("--plot", path)
+    return path
+
+
 def run(args: argparse.Namespace) -> int:
+    plot = plot_path(args.plot) if args.plot else None
     r = review_log(args.log)
-    if args.plot:
+    if plot is not None:
         from telemetry.plot import save_review_plot
 
-        save_review_plot(r, args.plot)
+        try:
+            save_review_plot(r, plot)
+        except OSError as exc:
+            raise InputError(f"--plot: cannot write {plot}: {exc.strerror or exc}") from None
     if args.json:
         print_json(r.to_json())
     else:
         print(human(r))
-        if args.plot:
-            print(f"wrote {args.plot}")
+        if plot is not None:
+            print(f"wrote {plot}")
     return 0 if r.summary.passed else exits.FAILED
