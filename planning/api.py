@@ -147,14 +147,14 @@ def estimate_work(problem: Problem, method: str, options: PlanOptions) -> None:
     (``--neighbor-range 1000`` was a MemoryError, ``--samples-per-circle 1000000`` 70 s)."""
     if method in ("grid-exact", "paper-dp"):
         cell = options.cell_m if options.cell_m is not None else problem.speed_mps * 1.0
-        nx = math.floor(problem.width_m / cell + 1e-9) + 1
-        ny = math.floor(problem.height_m / cell + 1e-9) + 1
+        nx = problem.width_m / cell + 1.0  # floats: a tiny cell must not make huge integers
+        ny = problem.height_m / cell + 1.0
         n_r = options.neighbor_range
         neighbours = round(math.pi * n_r * n_r)  # lattice points in the disk of radius n_r
         steps = nx * ny * neighbours
         if steps > MAX_GRID_STEPS:
             raise InputError(
-                f"--cell-m/--neighbor-range: a grid of {nx} x {ny} nodes with about "
+                f"--cell-m/--neighbor-range: a grid of {nx:.6g} x {ny:.6g} nodes with about "
                 f"{neighbours} neighbours each is {steps:.3g} steps, over the limit of "
                 f"{MAX_GRID_STEPS:.3g} (a larger --cell-m or a smaller --neighbor-range)"
             )

@@ -98,6 +98,8 @@ MAX_ABS_DB = 400.0
 MAX_ABS_TX_DBM = 100.0
 #: The speed of sound at sea level (m/s): every airframe here flies well below it.
 SPEED_OF_SOUND_MPS = 343.0
+#: Slowest mission speed (m/s): the grid methods' default cell is V x 1 s.
+MIN_SPEED_MPS = 0.1
 #: Wind and gusts (m/s).
 MAX_WIND_MPS = 100.0
 #: Longest time setting (s): the flight's time limit, tau_min, dropout durations (a day).
@@ -195,9 +197,7 @@ class Link:
 class Uav:
     altitude_m: float = _field(check=between(0.0, MAX_HEIGHT_M, "m", lo_open=True, hi_open=True))
     speed_mps: float = _field(
-        check=between(
-            0.0, SPEED_OF_SOUND_MPS, "m/s (the speed of sound)", lo_open=True, hi_open=True
-        )
+        check=between(MIN_SPEED_MPS, SPEED_OF_SOUND_MPS, "m/s (the speed of sound)", hi_open=True)
     )
     airframe: str = _field("c172x", non_empty)
 

@@ -68,8 +68,13 @@ BAD = [
     ("link", "handover_hysteresis_db", "1e6", "link.handover_hysteresis_db: must be >= 0"),
     ("uav", "altitude_m", "1e308", "uav.altitude_m: must be > 0 and < 100000 m"),
     ("uav", "altitude_m", "100000", "uav.altitude_m: must be > 0 and < 100000 m"),
-    ("uav", "speed_mps", "1e308", "uav.speed_mps: must be > 0 and < 343 m/s (the speed of sound)"),
-    ("uav", "speed_mps", "343", "uav.speed_mps: must be > 0 and < 343 m/s"),
+    (
+        "uav",
+        "speed_mps",
+        "1e308",
+        "uav.speed_mps: must be >= 0.1 and < 343 m/s (the speed of sound)",
+    ),
+    ("uav", "speed_mps", "343", "uav.speed_mps: must be >= 0.1 and < 343 m/s"),
     (
         "mission",
         "max_disconnect_s",

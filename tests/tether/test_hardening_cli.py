@@ -67,7 +67,7 @@ FRAGMENTS = {
     "min-snr--1e308": "link.min_snr_db: must be >= -400 and <= 400 dB",
     "width-401-digits": "area.width_m: must be a finite number, got an integer of 401 digits",
     "area-1e308": "area.height_m: must be > 0 and <= 1e+06 m",
-    "speed-1e308": "uav.speed_mps: must be > 0 and < 343 m/s (the speed of sound), got 1e+308",
+    "speed-1e308": "uav.speed_mps: must be >= 0.1 and < 343 m/s (the speed of sound), got 1e+308",
     "tx-power-1e308": "link.tx_power_dbm: must be >= -100 and <= 100 dBm",
     "tau-min-1e12": "mission.min_reconnect_s: must be >= 0 and <= 86400 s",
     "gnss-rate-1e9": "gnss.rate_hz: must be > 0 and <= 100 Hz",
