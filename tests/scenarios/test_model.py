@@ -64,7 +64,7 @@ def test_good_file_reads_into_typed_records() -> None:
         (GOOD.replace("width_m = 1000", "width_m = nan"), "area.width_m", "finite"),
         (GOOD.replace("width_m = 1000", "width_m = inf"), "area.width_m", "finite"),
         (GOOD.replace("width_m = 1000", "width_m = 0"), "area.width_m", "> 0"),
-        (GOOD.replace("speed_mps = 50", "speed_mps = -5"), "uav.speed_mps", "> 0"),
+        (GOOD.replace("speed_mps = 50", "speed_mps = -5"), "uav.speed_mps", ">= 0.1"),
         (GOOD.replace("speed_mps = 50", "speed_mps = true"), "uav.speed_mps", "number"),
         (
             GOOD.replace("max_disconnect_s = 3", "max_disconnect_s = -1"),
