@@ -555,7 +555,9 @@ def _coerce(value: Any, tp: Any, source: str, key: str) -> Any:
             number = float(value)
         except OverflowError:  # an integer of hundreds of digits
             raise ScenarioError(
-                source, key, f"must be a finite number, got an integer of {_digits(value)} digits"
+                source,
+                key,
+                f"must be a finite number, got an integer of {_digits(int(value))} digits",
             ) from None
         if not math.isfinite(number):
             raise ScenarioError(source, key, f"must be finite, got {value!r}")
