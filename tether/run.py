@@ -225,12 +225,10 @@ def _run(
     airframe = scenario.uav.airframe
     fly_rng, link_rng = rng_streams(scenario.seed)
     t0 = time.perf_counter()
-    plan_options = options.plan_options
-    if options.method == "flyable":
-        from tether.options import with_corner_radius
+    from tether.options import with_flight
 
-        where = "--airframe" if options.airframe is not None else f"{scenario.source}: uav.airframe"
-        plan_options = with_corner_radius(plan_options, airframe, scenario.uav.speed_mps, where)
+    where = "--airframe" if options.airframe is not None else f"{scenario.source}: uav.airframe"
+    plan_options = with_flight(options.plan_options, scenario, airframe, where)
     p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 
@@ -304,6 +302,8 @@ def _run(
     if out is not None:
         files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
+    if tel.log_error:  # the other outputs are written: now say what could not be
+        raise InputError(tel.log_error)
     return RunResult(
         scenario=scenario,
         plan=p,
@@ -312,7 +312,7 @@ def _run(
         trace=tel.trace,
         verdict=tel.verdict,
         summary=tel.summary,
-        files={k: files[k] for k in ("plan", "summary", "mcap", "rrd") if k in files},
+        files={k: files[k] for k in ("plan", "summary", "mcap", "layout", "rrd") if k in files},
         timings=Timings(
             t_plan, t_fly, tel.measure_s, tel.mcap_s, tel.rrd_s, t_files, t_wait, streamed
         ),
@@ -501,13 +501,20 @@ def output_lock(out: Path) -> Iterator[None]:
 
 
 class _Logs:
-    """A run's two log files: written as ``run.partial.mcap`` / ``run.partial.rrd`` and
-    renamed to ``run.mcap`` / ``run.rrd`` by :meth:`settle` once closed (or the run failed:
+    """A run's log files: written as ``run.partial.mcap`` (its layout
+    ``run.partial.layout.json``) and ``run.partial.rrd``, renamed to ``run.mcap``,
+    ``run.layout.json`` and ``run.rrd`` by :meth:`settle` once closed (or the run failed:
     what was written is kept). ``None``: that log is not written."""
 
     def __init__(self, mcap: Path | None, rrd: Path | None) -> None:
         self.final = {"mcap": mcap, "rrd": rrd}
         self.tmp = {k: _partial(p) if p is not None else None for k, p in self.final.items()}
+        if mcap is not None:  # the Foxglove layout the log writer puts beside the log
+            from telemetry.layout import layout_path
+
+            partial = self.tmp["mcap"]
+            assert partial is not None
+            self.final["layout"], self.tmp["layout"] = layout_path(mcap), layout_path(partial)
         for p in (*self.final.values(), *self.tmp.values()):
             if p is not None:  # an earlier run's log must not stand beside this run's
                 with contextlib.suppress(FileNotFoundError, IsADirectoryError):

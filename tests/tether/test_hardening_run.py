@@ -62,7 +62,8 @@ def test_a_run_without_out_writes_under_out_whatever_the_name(
     assert main(["run", str(src), "--airframe", "ideal", "--no-rrd"]) == 0
     written = sorted(str(p.relative_to(work)) for p in work.rglob("*.json"))
     folder = output_folder(name)
-    assert written == [str(folder / "plan.json"), str(folder / "summary.json"), "summary.json"]
+    names = ("plan.json", "run.layout.json", "summary.json")
+    assert written == [*(str(folder / n) for n in names), "summary.json"]
     assert (work / "summary.json").read_text() == "mine"
     assert not Path("/tmp/escape-attempt").exists()
     capsys.readouterr()
@@ -134,7 +135,12 @@ def test_a_full_disk_on_summary_json_is_one_line_and_keeps_the_plan(
     err = capsys.readouterr().err
     where = out / "summary.json"
     assert err == f"tether run: error: --out: cannot write {where}: No space left on device\n"
-    assert sorted(p.name for p in out.iterdir()) == ["plan.json", "run.mcap", "run.rrd"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "plan.json",
+        "run.layout.json",
+        "run.mcap",
+        "run.rrd",
+    ]
     json.loads((out / "plan.json").read_text())
 
 
@@ -171,6 +177,7 @@ def test_logs_are_written_under_partial_names_and_renamed(
     assert seen == ["run.partial.mcap", "run.partial.rrd"]
     assert sorted(p.name for p in out.iterdir()) == [
         "plan.json",
+        "run.layout.json",
         "run.mcap",
         "run.rrd",
         "summary.json",

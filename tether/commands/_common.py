@@ -102,6 +102,22 @@ def _wind(text: str) -> tuple[float, float]:
     return e, n
 
 
+def int_at_least(low: int, unit: str = "") -> Any:
+    """argparse ``type=`` for an integer of at least ``low`` (``unit`` names what it counts
+    in the message)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}{unit}, got {v}")
+        return v
+
+    return parse
+
+
 def _seed(text: str) -> int:
     try:
         v = int(text)

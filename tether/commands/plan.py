@@ -3,22 +3,26 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
+from typing import cast
 
+from flightsim.mission_export import FORMATS, SUFFIXES, ExportFormat, export_text
 from planning import PLANNERS, PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.flyable import FlyableOptions
 from planning.records import Plan
+from scenarios.errors import InputError
 from scenarios.model import Scenario
 from tether import exits
 from tether.commands._common import (
     add_scenario_argument,
     finite_float,
     load_scenario,
-    print_json,
     table,
     with_mission_overrides,
 )
-from tether.options import with_corner_radius
+from tether.options import with_flight
 
 HELP = "plan the shortest path that keeps every outage within the limit"
 
@@ -61,14 +65,14 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         type=int,
         metavar="M",
         help="exact: samples on each coverage circle in its graph "
-        "[default: about 2000 nodes in all, 16-96 per circle]",
+        "[default: 2000 / circles, within 16-64 per circle; at most 32 with tau_min]",
     )
     p.add_argument(
         "--no-polish",
         action="store_true",
         help="exact: return the graph path without sliding its bends",
     )
-    d = FlyableOptions()
+    d = FlyableOptions()  # defaults shown in --help
     p.add_argument(
         "--turn-radius-m",
         type=finite_float("--turn-radius-m"),
@@ -78,9 +82,22 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--margin-m",
         type=finite_float("--margin-m"),
-        default=d.margin_m,
         metavar="M",
-        help=f"flyable: lateral margin inside every disk (m) [default: {d.margin_m:g}]",
+        help="flyable: full lateral margin inside every disk (m) [default: the airframe's "
+        "calibration at the scenario's turbulence]",
+    )
+    p.add_argument(
+        "--margin-db",
+        type=finite_float("--margin-db"),
+        metavar="DB",
+        help="flyable: full SNR margin (dB): disks at S_min + DB [default: the calibration's "
+        "for the link model]",
+    )
+    p.add_argument(
+        "--reserve-s",
+        type=finite_float("--reserve-s"),
+        metavar="T",
+        help="flyable: full time reserve per outage (s) [default: the calibration's at the limit]",
     )
     p.add_argument(
         "--min-contact-s",
@@ -93,7 +110,8 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
 
 def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
     """The :class:`PlanOptions` of the options :func:`add_plan_options` added (the flyable
-    turn radius stays unset unless given: the airframe fills it, see ``with_corner_radius``)."""
+    turn radius and margins stay unset unless given: the airframe and its calibration fill
+    them, see ``tether.options.with_flight``)."""
     return PlanOptions(
         cell_m=args.cell_m,
         neighbor_range=args.neighbor_range,
@@ -102,6 +120,8 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
         flyable=FlyableOptions(
             turn_radius_m=args.turn_radius_m,
             margin_m=args.margin_m,
+            margin_db=args.margin_db,
+            reserve_s=args.reserve_s,
             min_contact_s=args.min_contact_s,
         ),
     )
@@ -110,17 +130,25 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_scenario_argument(p)
     add_plan_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--json", action="store_true", help="print one JSON object (= --format json)")
+    p.add_argument(
+        "--format",
+        choices=FORMATS,
+        help="write the plan as json (the --json object), geojson (path, start, finish, "
+        "stations), qgc (a QGroundControl .plan mission for PX4/ArduPilot) or kml "
+        "[default: a table; json with --json; from the suffix of --out]",
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        help="write the --format output to FILE instead of stdout (and print the table)",
+    )
 
 
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
     scenario = with_mission_overrides(load_scenario(args.scenario), args)
-    options = with_corner_radius(
-        plan_options_from_args(args),
-        scenario.uav.airframe,
-        scenario.uav.speed_mps,
-        f"{scenario.source}: uav.airframe",
-    )
+    where = f"{scenario.source}: uav.airframe"
+    options = with_flight(plan_options_from_args(args), scenario, where=where)
     return scenario, plan(scenario, args.method, options)
 
 
@@ -139,14 +167,29 @@ def human(p: Plan) -> str:
             ("outages", str(len(p.check.outages))),
             (
                 "longest outage",
-                f"{p.check.longest_outage_m:.1f} m "
-                f"({p.check.longest_outage_m / p.speed_mps:.2f} s)",
+                f"{p.check.longest_outage_m:.1f} m ({p.longest_outage_s or 0.0:.2f} s)",
+            ),
+            (
+                "V is",
+                ("airspeed" if p.airspeed_hold else "ground speed")
+                + (f", wind {p.wind_mps[0]:g},{p.wind_mps[1]:g} m/s" if any(p.wind_mps) else ""),
             ),
         ]
         if p.check.grazing_m:
             rows.append(("grazing contacts", str(len(p.check.grazing_m))))
     if p.min_feasible_disconnect_s is not None:
         rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s"))
+    if p.method == "flyable" and "margin_scale" in p.stats:
+        st = p.stats
+        rows.append(
+            (
+                "margins kept",
+                f"{st['margin_scale']:.0%}: {st['margin_m']:.1f} m, {st['margin_db']:.1f} dB, "
+                f"{st['reserve_s']:.2f} s ({st['margins_from']})",
+            )
+        )
+        if "predicted_pass_probability" in st:
+            rows.append(("predicted pass", f"{st['predicted_pass_probability']:.1%}"))
     for key in ("sweeps", "iteration_bound_X", "labels"):
         if key in p.stats:
             v = p.stats[key]
@@ -161,10 +204,33 @@ def human(p: Plan) -> str:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    _, p = plan_from_args(args)
+def export_format(args: argparse.Namespace) -> ExportFormat | None:
+    """The format asked for: ``--format``, else json for ``--json``, else the suffix of
+    ``--out`` (json for an unknown one); ``None``: the table only."""
+    if args.json and args.format not in (None, "json"):
+        raise InputError(f"--json and --format {args.format}: choose one")
+    if args.format is not None:
+        return cast(ExportFormat, args.format)
     if args.json:
-        print_json(p.to_json())
-    else:
+        return "json"
+    if args.out is not None:
+        return SUFFIXES.get(Path(args.out).suffix.lower(), "json")
+    return None
+
+
+def run(args: argparse.Namespace) -> int:
+    fmt = export_format(args)
+    scenario, p = plan_from_args(args)
+    if fmt is None:
         print(human(p))
+    else:
+        text = export_text(fmt, scenario, p)
+        if args.out is None:
+            sys.stdout.write(text)
+        else:
+            try:
+                Path(args.out).write_text(text)
+            except OSError as exc:
+                raise InputError(f"--out: cannot write {args.out}: {exc.strerror}") from None
+            print(human(p))
     return 0 if p.feasible else exits.INFEASIBLE
