@@ -76,10 +76,14 @@ def test_any_check_is_rebuilt_from_its_runs(pts, disks) -> None:
 
 
 def test_a_touch_at_the_finish_is_not_an_outage_to_the_finish() -> None:
-    """A path whose last outage ends on a tangent touch at the finish (found by hypothesis)."""
+    """A path whose last outage ends on a tangent touch at the finish (found by hypothesis
+    with a disk of radius 1e-184 on the finish, which covers the last 1e-7 m, the cover
+    tolerance, since segment_cover stopped cancelling digits: the touch is now a disk
+    tangent to the path's line at the finish, 1e-7 m further off)."""
     from planning.records import _check_from_runs
+    from scenarios.coverage import COVER_TOL_M
 
-    c = check_path(np.array([(0.0, 12.0), (0.0, 0.0)]), np.array([(0.0, 0.0, 1e-184)]))
+    c = check_path(np.array([(0.0, 12.0), (0.0, 0.0)]), np.array([(0.5 + COVER_TOL_M, 0.0, 0.5)]))
     assert c.connected and c.connected[-1].length_m == 0.0 and not c.outages[-1].at_finish
     runs = [(o.start_m, o.length_m) for o in c.outages]
     _same_check(c, _check_from_runs(c.length_m, runs, True, c.grazing_m))

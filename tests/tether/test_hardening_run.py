@@ -15,6 +15,9 @@ from tests.helpers import SCENARIO_TOML
 from tether.cli import main
 from tether.run import LOCK_FILE, output_folder, output_lock
 
+#: What a run with both logs leaves in its folder.
+RUN_FILES = ["plan.json", "run.layout.json", "run.mcap", "run.rrd", "summary.json"]
+
 
 @pytest.fixture()
 def scenario_file(tmp_path: Path) -> Path:
@@ -135,12 +138,7 @@ def test_a_full_disk_on_summary_json_is_one_line_and_keeps_the_plan(
     err = capsys.readouterr().err
     where = out / "summary.json"
     assert err == f"tether run: error: --out: cannot write {where}: No space left on device\n"
-    assert sorted(p.name for p in out.iterdir()) == [
-        "plan.json",
-        "run.layout.json",
-        "run.mcap",
-        "run.rrd",
-    ]
+    assert sorted(p.name for p in out.iterdir()) == [n for n in RUN_FILES if n != "summary.json"]
     json.loads((out / "plan.json").read_text())
 
 
@@ -175,10 +173,4 @@ def test_logs_are_written_under_partial_names_and_renamed(
     out = tmp_path / "out"
     assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 0
     assert seen == ["run.partial.mcap", "run.partial.rrd"]
-    assert sorted(p.name for p in out.iterdir()) == [
-        "plan.json",
-        "run.layout.json",
-        "run.mcap",
-        "run.rrd",
-        "summary.json",
-    ]
+    assert sorted(p.name for p in out.iterdir()) == RUN_FILES
