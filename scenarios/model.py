@@ -107,9 +107,9 @@ MAX_TIME_S = 86_400.0
 #: Largest outage limit tau_max (s): larger is "no limit" for any flight here.
 MAX_DISCONNECT_S = 1_000_000.0
 #: The flight's output rate (Hz): the track's samples, which the link is measured on and the
-#: logs hold. At least 10 Hz (a sample every 0.1 s, 34 m at the speed of sound), so no outage
-#: or contact falls between samples unseen: at 0.1 Hz a flight that fails at 20 Hz passed.
-OUTPUT_HZ_RANGE = (10.0, 200.0)
+#: logs hold. At least 1 Hz: at 0.1 Hz a flight that fails at 20 Hz passed (an outage fell
+#: between samples); Map 2's flights give the same verdicts from 1 to 200 Hz.
+OUTPUT_HZ_RANGE = (1.0, 200.0)
 #: GNSS fix rate (Hz): receivers give 1-20 Hz; above the guidance rate a fix comes every step.
 MAX_GNSS_HZ = 100.0
 #: GNSS noise and bias (m).

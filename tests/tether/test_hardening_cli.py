@@ -71,7 +71,7 @@ FRAGMENTS = {
     "tx-power-1e308": "link.tx_power_dbm: must be >= -100 and <= 100 dBm",
     "tau-min-1e12": "mission.min_reconnect_s: must be >= 0 and <= 86400 s",
     "gnss-rate-1e9": "gnss.rate_hz: must be > 0 and <= 100 Hz",
-    "output-hz-1e6": "flight.output_hz: must be >= 10 and <= 200 Hz",
+    "output-hz-1e6": "flight.output_hz: must be >= 1 and <= 200 Hz",
     "name-nul": "name: must not hold control characters, got '\\x00'",
     "start-is-finish": "mission.finish_m: (2300, 2300) is the start",
 }

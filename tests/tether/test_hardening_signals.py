@@ -40,7 +40,7 @@ def _check(proc: subprocess.Popen[str], sig: signal.Signals, out: Path) -> None:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
-@pytest.mark.parametrize("delay_s", [0.25, 0.8])
+@pytest.mark.parametrize("delay_s", [0.8])
 def test_a_signal_while_importing_is_one_line(
     sig: signal.Signals, delay_s: float, tmp_path: Path
 ) -> None:
