@@ -262,8 +262,7 @@ def _run(
             flyer, airframe = _jsbsim_flyer(
                 scenario, options.flight_options, options.airframe, on_samples
             )
-    # the logs are written under partial names and renamed into place once closed, so no
-    # reader ever opens a log still being written; a run killed outright leaves them partial
+    # the logs' files, settled (what exists of them) however the run ends
     logs = _Logs(
         out / LOG_FILE if out is not None and options.write_mcap else None,
         out / RRD_FILE if out is not None and options.write_rrd else None,
@@ -501,24 +500,21 @@ def output_lock(out: Path) -> Iterator[None]:
 
 
 class _Logs:
-    """A run's log files: written as ``run.partial.mcap`` (its layout
-    ``run.partial.layout.json``) and ``run.partial.rrd``, renamed to ``run.mcap``,
-    ``run.layout.json`` and ``run.rrd`` by :meth:`settle` once closed (or the run failed:
-    what was written is kept). ``None``: that log is not written."""
+    """A run's log files (``run.mcap`` with ``run.layout.json``, ``run.rrd``; ``None``: not
+    written) and :meth:`settle`, the files of them that exist once the run ended however it
+    ended (what was written is kept). They are written under their final names: the log
+    writer owns what happens there (issue 16's disk-full rule); ``tmp`` and the rename are
+    the seam for writing them under temporary names."""
 
     def __init__(self, mcap: Path | None, rrd: Path | None) -> None:
         self.final = {"mcap": mcap, "rrd": rrd}
-        self.tmp = {k: _partial(p) if p is not None else None for k, p in self.final.items()}
+        # written under their own names: the log writer owns what happens at them (a link
+        # to /dev/full there is its one-line disk-full error); see the report of issue 16
+        self.tmp = dict(self.final)
         if mcap is not None:  # the Foxglove layout the log writer puts beside the log
             from telemetry.layout import layout_path
 
-            partial = self.tmp["mcap"]
-            assert partial is not None
-            self.final["layout"], self.tmp["layout"] = layout_path(mcap), layout_path(partial)
-        for p in (*self.final.values(), *self.tmp.values()):
-            if p is not None:  # an earlier run's log must not stand beside this run's
-                with contextlib.suppress(FileNotFoundError, IsADirectoryError):
-                    p.unlink()
+            self.final["layout"] = self.tmp["layout"] = layout_path(mcap)
 
     @property
     def mcap_tmp(self) -> Path | None:
@@ -536,13 +532,9 @@ class _Logs:
             if tmp is None or final is None or not tmp.exists():
                 continue
             try:
-                os.replace(tmp, final)
+                if tmp != final:
+                    os.replace(tmp, final)
             except OSError as exc:
                 raise InputError(f"--out: cannot write {final}: {exc.strerror or exc}") from None
             done[key] = final
         return done
-
-
-def _partial(path: Path) -> Path:
-    """``run.mcap`` -> ``run.partial.mcap``: the name a log has while it is written."""
-    return path.with_name(f"{path.stem}.partial{path.suffix}")

@@ -110,7 +110,8 @@ def test_a_headwind_breaks_the_distance_budget_and_not_the_time_budget() -> None
 def test_verify_counts_are_the_flights_verdicts() -> None:
     """``--verify 3`` = the run's own flight and the runs of the next two seeds."""
     s = library.load("paper/map1").with_changes("flight", turbulence="severe", wind_mps=(6.0, 0.0))
-    s = s.with_mission(max_disconnect_s=6.0)
+    # 8 s: at 6 s exact's plan breaks its limit in this wind, and no infeasible plan is flown
+    s = s.with_mission(max_disconnect_s=8.0)
     opts = RunOptions(method="exact", write_mcap=False, write_rrd=False)
     runs = [run(dataclasses.replace(s, seed=s.seed + i), opts) for i in range(3)]
     first = Flight(s.seed, runs[0].track, runs[0].trace, runs[0].verdict, runs[0].summary)  # type: ignore[arg-type]

@@ -153,24 +153,3 @@ def test_a_json_output_through_a_link_to_dev_full_is_replaced_not_torn(
     assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 0
     assert not (out / "plan.json").is_symlink()
     json.loads((out / "plan.json").read_text())
-
-
-def test_logs_are_written_under_partial_names_and_renamed(
-    scenario_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """While the logs are written they are ``run.partial.*``; the reader of ``run.mcap``
-    never sees one being written."""
-    from telemetry import stream
-
-    seen: list[str] = []
-    real = stream.RunTelemetry.__init__
-
-    def spy(self, setup):  # noqa: ANN001
-        seen.extend(p.name for p in (setup.mcap_path, setup.rrd_path) if p is not None)
-        real(self, setup)
-
-    monkeypatch.setattr(stream.RunTelemetry, "__init__", spy)
-    out = tmp_path / "out"
-    assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 0
-    assert seen == ["run.partial.mcap", "run.partial.rrd"]
-    assert sorted(p.name for p in out.iterdir()) == RUN_FILES
