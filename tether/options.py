@@ -30,30 +30,38 @@ from scenarios.model import Scenario
 IDEAL = "ideal"
 
 
-def with_corner_radius(options: PlanOptions, airframe: str, speed_mps: float) -> PlanOptions:
+def with_corner_radius(
+    options: PlanOptions, airframe: str, speed_mps: float, where: str = "uav.airframe"
+) -> PlanOptions:
     """``options`` with the flyable planner's turn radius filled from ``airframe`` (a registry
-    name, or ``"ideal"`` for the perfect flyer: 0) at ground speed ``speed_mps`` unless the
-    caller already set one."""
+    name, or ``"ideal"`` for the perfect flyer: 0) unless the caller already set one. An
+    unknown name is reported against ``where``: the scenario key (``FILE: uav.airframe``) or
+    the option that gave it (``--airframe``)."""
     if options.flyable.turn_radius_m is not None:
         return options
-    radius = 0.0 if airframe == IDEAL else corner_radius_m(get_airframe(airframe), speed_mps)
+    ideal = airframe == IDEAL
+    radius = 0.0 if ideal else corner_radius_m(get_airframe(airframe, where), speed_mps)
     return dataclasses.replace(
         options, flyable=dataclasses.replace(options.flyable, turn_radius_m=radius)
     )
 
 
 def with_flight(
-    options: PlanOptions, scenario: Scenario, airframe: str | None = None
+    options: PlanOptions,
+    scenario: Scenario,
+    airframe: str | None = None,
+    where: str = "uav.airframe",
 ) -> PlanOptions:
     """``options`` for flying ``scenario`` with ``airframe`` (default the scenario's):
     ``airspeed_hold`` from the airframe's kind, the flyable turn radius at the highest
-    ground speed, and the flyable margins the caller left unset from the calibration."""
+    ground speed, and the flyable margins the caller left unset from the calibration. An
+    unknown airframe is reported against ``where`` (the scenario key or the option)."""
     name = airframe or scenario.uav.airframe
-    fixed_wing = name != IDEAL and get_airframe(name).kind == "fixed-wing"
+    fixed_wing = name != IDEAL and get_airframe(name, where).kind == "fixed-wing"
     options = dataclasses.replace(options, airspeed_hold=fixed_wing)
     wind = options.wind_mps if options.wind_mps is not None else scenario.flight.wind_mps
     gust = math.hypot(*wind) if fixed_wing else 0.0
-    options = with_corner_radius(options, name, scenario.uav.speed_mps + gust)
+    options = with_corner_radius(options, name, scenario.uav.speed_mps + gust, where)
     return dataclasses.replace(options, flyable=calibrated(options.flyable, scenario, name))
 
 

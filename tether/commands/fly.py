@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     if args.airframe is not None:
         airframe = get_airframe(args.airframe, "--airframe")
     else:
-        airframe = get_airframe(sc.uav.airframe, "uav.airframe")
+        airframe = get_airframe(sc.uav.airframe, f"{sc.source}: uav.airframe")
     airframe.check_speed(sc.uav.speed_mps)
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a directory")
@@ -127,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
     from flightsim.trackio import save_track
     from planning import plan
     from tether.options import with_flight
+    from tether.run import check_flight_size
 
     options = FlyOptions(airframe=args.airframe)
     plan_options = with_flight(plan_options_from_args(args), sc, airframe.name)
@@ -134,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
     if not p.feasible or len(p.waypoints_m) < 2:
         print(f"infeasible: {p.reason or 'no feasible path'}; nothing to fly", file=sys.stderr)
         return exits.INFEASIBLE
+    check_flight_size(p, sc)
     progress = _Progress(not args.no_progress)
     t0 = time.perf_counter()
     try:

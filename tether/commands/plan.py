@@ -147,7 +147,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
     scenario = with_mission_overrides(load_scenario(args.scenario), args)
-    options = with_flight(plan_options_from_args(args), scenario)
+    where = f"{scenario.source}: uav.airframe"
+    options = with_flight(plan_options_from_args(args), scenario, where=where)
     return scenario, plan(scenario, args.method, options)
 
 
