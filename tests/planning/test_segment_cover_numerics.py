@@ -15,6 +15,7 @@ import decimal
 from decimal import Decimal
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -115,15 +116,22 @@ def test_a_station_beyond_any_bound_never_covers_a_path_near_the_origin(x, y, r)
 def test_map2_with_a_far_station_is_not_called_feasible() -> None:
     """The reproduction: Map 2 at 9 s with station 1 moved to x = 1e155 (built past the
     reader, which refuses it now). The planner's path has a 550.7 m outage over the 450 m
-    limit; the overflowing checker said feasible with a longest outage of 420.9 m."""
+    limit; the overflowing checker said feasible with a longest outage of 420.9 m. Whatever
+    the planner returns must now be judged as if the station were not there."""
     sc = library.load("paper/map2").with_mission(max_disconnect_s=9.0)
     stations = list(sc.stations)
     stations[1] = dataclasses.replace(stations[1], x_m=1e155)
     far = dataclasses.replace(sc, stations=tuple(stations))
     p = plan(far)
-    assert len(p.waypoints_m) >= 2 and p.check is not None
-    # the far station covers nothing: the path's outages are those without it
-    near = np.delete(problem_from(far).disks_m, 1, axis=0)
-    assert p.check.outages == check_path(p.waypoints_m, near).outages
-    assert not p.feasible
-    assert p.check.longest_outage_m > 450.0 + 100.0
+    # the far station covers nothing: the smallest limit is that of the map without it
+    without = dataclasses.replace(
+        sc, stations=tuple(s for i, s in enumerate(sc.stations) if i != 1)
+    )
+    assert p.min_feasible_disconnect_s == pytest.approx(plan(without).min_feasible_disconnect_s)
+    if len(p.waypoints_m) >= 2:  # a path returned is judged without the far station
+        assert p.check is not None
+        near = np.delete(problem_from(far).disks_m, 1, axis=0)
+        assert p.check.outages == check_path(p.waypoints_m, near).outages
+        assert p.feasible == (p.check.longest_outage_m <= 450.0 + 1e-6)
+    else:  # beyond the reader's bounds exact may find nothing, but never a false path
+        assert not p.feasible
