@@ -56,14 +56,22 @@ def test_a_signal_while_importing_is_one_line(
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
 def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_path: Path) -> None:
-    out = tmp_path / "o"
-    proc = _start(out)
-    deadline = time.monotonic() + 120
-    while not (out / "plan.json").exists() and proc.poll() is None:
-        assert time.monotonic() < deadline
-        time.sleep(0.005)
-    proc.send_signal(sig)
-    _check(proc, sig, out)
+    for attempt in range(5):
+        out = tmp_path / f"o{attempt}"
+        proc = _start(out)
+        deadline = time.monotonic() + 120
+        while not (out / "plan.json").exists() and proc.poll() is None:
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        if proc.poll() is not None:
+            # the run ended before this process got the core back to signal it (seen once in
+            # CI on 2 busy cores): nothing was tested, so try again
+            proc.communicate()
+            continue
+        proc.send_signal(sig)
+        _check(proc, sig, out)
+        return
+    pytest.fail("the run always ended before it could be signalled")
 
 
 def test_main_restores_the_sigterm_handler() -> None:
