@@ -33,8 +33,12 @@ def _start(out: Path) -> subprocess.Popen[str]:
 
 def _check(proc: subprocess.Popen[str], sig: signal.Signals, out: Path) -> None:
     _, err = proc.communicate(timeout=120)
+    _check_ended(proc.returncode, err, sig, out)
+
+
+def _check_ended(returncode: int, err: str, sig: signal.Signals, out: Path) -> None:
     code, line = EXPECTED[sig]
-    assert (proc.returncode, err) == (code, line)
+    assert (returncode, err) == (code, line)
     left = sorted(p.name for p in out.iterdir()) if out.exists() else []
     assert LOCK_FILE not in left and not [n for n in left if ".partial." in n], left
 
@@ -69,7 +73,13 @@ def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_
             proc.communicate()
             continue
         proc.send_signal(sig)
-        _check(proc, sig, out)
+        _, err = proc.communicate(timeout=120)
+        if proc.returncode in (exits.OK, exits.FAILED) and (out / "summary.json").exists():
+            # it ended between the poll above and the signal (seen in CI on 2 busy cores: the
+            # signal reached a finished process); a run that ignored signals would end so on
+            # every attempt and fail below
+            continue
+        _check_ended(proc.returncode, err, sig, out)
         return
     pytest.fail("the run always ended before it could be signalled")
 
