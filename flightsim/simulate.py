@@ -4,9 +4,9 @@ The loop: JSBSim integrates at ``sim_hz`` (about 120 Hz); every ``1 / guidance_h
 for a fixed-wing, 10 Hz for the multirotor's outer loops) the flight is checked for failures
 on the *truth*, the navigation filter takes the accelerometer and any GNSS fix that is due,
 and the pilot (:mod:`flightsim.pilots`) picks the active leg and computes the inputs on the
-*estimate*. Every ``1 / output_hz`` s the truth and
-the estimate are recorded. All randomness (GNSS noise and dropouts, accelerometer errors,
-gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
+*estimate*. Every ``1 / output_hz`` s (at most every ``MEASURE_SPACING_S`` = 0.1 s:
+``flightsim.track.sample_hz``) the truth and the estimate are recorded. All randomness (GNSS
+noise and dropouts, accelerometer errors, gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
 gives the same track, sample for sample.
 
 ``V`` is the airspeed a fixed-wing holds and the ground speed along the legs a multirotor
@@ -37,7 +37,7 @@ from flightsim.pilots import (
     Sensed,
     multirotor_release_speed_mps,
 )
-from flightsim.track import FlightStatus, FlownTrack, TrackBlock
+from flightsim.track import FlightStatus, FlownTrack, TrackBlock, sample_hz
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
@@ -199,7 +199,8 @@ def fly(
     Returns
     -------
     FlownTrack
-        Sampled at ``[flight] output_hz`` (plus a last sample where the flight ended).
+        Sampled at ``[flight] output_hz``, at least every 0.1 s (``track.sample_hz``), plus
+        a last sample where the flight ended.
         ``status`` is ``completed`` only if the finish was reached; a crash, stall, NaN
         state, loss of control, leaving the area by more than 1 km or the time limit end
         the flight early with that status and a reason.
@@ -250,8 +251,9 @@ class _Flight:
         self.speed = scenario.uav.speed_mps
         self.alt = scenario.uav.altitude_m
         fl = scenario.flight
-        self.k_out = max(1, round(options.sim_hz / fl.output_hz))
-        self.sim_hz = fl.output_hz * self.k_out
+        record_hz = sample_hz(fl.output_hz)  # at most 0.1 s apart, to measure the link on
+        self.k_out = max(1, round(options.sim_hz / record_hz))
+        self.sim_hz = record_hz * self.k_out
         guidance_hz = options.guidance_hz or airframe.guidance_hz
         self.m_guid = max(1, round(self.sim_hz / guidance_hz))
         self.dt = 1.0 / self.sim_hz
@@ -265,7 +267,7 @@ class _Flight:
         self.imu = Accelerometer(imu_rng)
         self.gusts = _gust_schedule(fl.gust_mps, fl.gust_interval_s, gust_rng, self.time_limit_s)
         self.accept = options.acceptance_m or (30.0 if airframe.kind == "fixed-wing" else 3.0)
-        self.block_rows = max(1, round(BLOCK_S * fl.output_hz))
+        self.block_rows = max(1, round(BLOCK_S * record_hz))
         self.jsb_seed = jsb_seed
 
     # ------------------------------------------------------------------ run

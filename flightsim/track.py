@@ -6,6 +6,7 @@ speed; telemetry uses it as the reference where a flown track must reproduce the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Literal
@@ -13,12 +14,35 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+#: The longest time between two recorded samples of a flight (s), whatever ``[flight]
+#: output_hz``: below 10 Hz a flight records at a multiple of the output rate
+#: (:func:`sample_hz`). The link is measured on these samples, so this is the resolution of
+#: the outages a verdict reports: crossings are located on the sample-to-sample chords
+#: (exactly for free space, which leaves the chord's sagitta, ``(V dt)^2 / 8R``: 3 cm at
+#: 50 m/s in a 100 m radius turn), and an outage shorter than this can be missed only where
+#: the SNR margin is interpolated (sector antennas, 3GPP models). 0.1 s is 1% of the
+#: paper's tightest limits (tau_max of 9-12 s) and keeps the samples at 5 m or less below
+#: 50 m/s, a tenth of the 3GPP shadowing's default 50 m decorrelation distance; the default
+#: 20 Hz is unchanged.
+MEASURE_SPACING_S = 0.1
+
+
+def sample_hz(output_hz: float) -> float:
+    """The rate a flight records at: ``output_hz``, or its smallest integer multiple whose
+    samples are at most :data:`MEASURE_SPACING_S` apart (1 Hz -> 10 Hz, 3 Hz -> 12 Hz), so
+    every ``output_hz`` instant is a sample and the link is measured as densely at any
+    output rate."""
+    return output_hz * max(1, math.ceil(1.0 / (MEASURE_SPACING_S * output_hz) - 1e-9))
+
+
 FlightStatus = Literal["completed", "timeout", "crashed", "stalled", "diverged", "left-area"]
 
 
 @dataclass(frozen=True)
 class FlownTrack:
     """A flight sampled at a fixed rate: ``N`` samples, SI units, local ENU metres.
+
+    The rate is :func:`sample_hz` of ``output_hz`` (``output_hz`` itself from 10 Hz up).
 
     Arrays (``N`` rows): ``t_s`` ``(N,)`` simulation time from release; ``pos_enu_m`` ``(N, 3)``
     true position (east, north, up above the area's ground); ``lat_deg``, ``lon_deg``,
@@ -160,7 +184,8 @@ def ideal_track(
 ) -> FlownTrack:
     """A perfect flight along ``waypoints_m`` ``(N, 2)`` at ``speed_mps`` and ``altitude_m``.
 
-    Samples every ``1 / output_hz`` seconds, plus one on every waypoint and one at the finish,
+    Samples every ``1 / sample_hz(output_hz)`` seconds, plus one on every waypoint and one at
+    the finish,
     so the sample-to-sample chords are exactly the plan's legs. ``geodetic`` optionally
     supplies ``(lat, lon, alt)`` arrays for the samples; otherwise they are NaN.
     """
@@ -172,7 +197,7 @@ def ideal_track(
         pts = np.vstack([pts[:1], pts[:1]])
     seg = np.hypot(*np.diff(pts, axis=0).T)
     t_wp = np.concatenate([[0.0], np.cumsum(seg)]) / speed_mps
-    t = np.union1d(np.arange(0.0, t_wp[-1], 1.0 / output_hz), t_wp)
+    t = np.union1d(np.arange(0.0, t_wp[-1], 1.0 / sample_hz(output_hz)), t_wp)
     t = t[np.concatenate([[True], np.diff(t) > 1e-9])]
     xy = np.column_stack([np.interp(t, t_wp, pts[:, 0]), np.interp(t, t_wp, pts[:, 1])])
     leg = np.clip(np.searchsorted(t_wp, t, side="right") - 1, 0, len(pts) - 2)

@@ -30,7 +30,7 @@ import foxglove.messages as fm
 import numpy as np
 from numpy.typing import NDArray
 
-from flightsim.track import TrackBlock
+from flightsim.track import TrackBlock, sample_hz
 from scenarios.model import Scenario
 from telemetry.geo import quaternion_enu
 from telemetry.records import FlownOutage
@@ -228,7 +228,7 @@ class RunMessages:
         self._epoch = int(epoch)
         self._limit = float(plan_json.get("max_disconnect_s", np.inf))
         self._pending: deque[FlownOutage] = deque()  # known, not yet logged
-        self._flown = FlownPath(scenario.flight.output_hz)
+        self._flown = FlownPath(sample_hz(scenario.flight.output_hz))
         self._n = 0  # samples logged
         self._second: int | None = None
         self._started = False

@@ -26,7 +26,7 @@ from pathlib import Path, PurePath
 
 import numpy as np
 
-from flightsim.track import TrackBlock
+from flightsim.track import TrackBlock, sample_hz
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
@@ -120,9 +120,13 @@ def scenario_file_name(source: str) -> str:
 
 
 def fix_every(scenario: Scenario) -> int:
-    """Samples between two ``/uav/fix`` messages: the track's rate (``[flight] output_hz``)
-    over the GNSS rate (``[gnss] rate_hz``), at least 1."""
-    return max(1, round(scenario.flight.output_hz / scenario.gnss.rate_hz))
+    """Samples between two ``/uav/fix`` (and ``/uav/pose``, ``/flight/state``) messages: the
+    track's rate (``flightsim.track.sample_hz`` of ``[flight] output_hz``) over the output
+    rate or the GNSS rate (``[gnss] rate_hz``), whichever is lower, at least 1. The link's
+    channels (``/tf``, ``/link/snr``, ``/link/state``) carry every sample: the link is
+    measured on them (and ``tether review`` measures them again)."""
+    fl = scenario.flight
+    return max(1, round(sample_hz(fl.output_hz) / min(fl.output_hz, scenario.gnss.rate_hz)))
 
 
 def recording_id(scenario: str, method: str, airframe: str, seed: int | str) -> str:

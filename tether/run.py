@@ -36,7 +36,7 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from flightsim.track import FlownTrack, TrackBlock, ideal_track
+from flightsim.track import FlownTrack, TrackBlock, ideal_track, sample_hz
 from planning import PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.records import Plan
@@ -134,7 +134,8 @@ def ideal_flight(
     plan: Plan, scenario: Scenario, rng: np.random.Generator | None = None
 ) -> FlownTrack:
     """The perfect flyer: along ``plan.waypoints_m`` at ``V`` and ``H``, sampled at
-    ``[flight] output_hz`` plus one sample on every waypoint (so the chords are the plan)."""
+    ``[flight] output_hz`` (at least every 0.1 s, as a flight: ``flightsim.track.sample_hz``)
+    plus one sample on every waypoint (so the chords are the plan)."""
     del rng  # a perfect flyer draws nothing
     return ideal_track(
         plan.waypoints_m, scenario.uav.speed_mps, scenario.uav.altitude_m, scenario.flight.output_hz
@@ -330,16 +331,17 @@ def check_flight_size(plan: Plan, scenario: Scenario, ideal: bool = False) -> in
     length = plan.length_m or 0.0
     speed = scenario.uav.speed_mps
     fl = scenario.flight
+    hz = sample_hz(fl.output_hz)
     if ideal:
         duration = length / speed
-        samples = math.ceil(duration * fl.output_hz) + len(plan.waypoints_m) + 1
+        samples = math.ceil(duration * hz) + len(plan.waypoints_m) + 1
     else:
         duration = fl.time_limit_s if fl.time_limit_s > 0 else 2.5 * length / speed + 120.0
-        samples = math.ceil(duration * fl.output_hz) + 1
+        samples = math.ceil(duration * hz) + 1
     if samples > MAX_FLIGHT_SAMPLES:
         raise InputError(
             f"{scenario.source}: the flight of the {length / 1000:.6g} km plan would record up "
-            f"to {samples} samples ({duration:.0f} s at {fl.output_hz:g} Hz), over the limit of "
+            f"to {samples} samples ({duration:.0f} s at {hz:g} Hz), over the limit of "
             f"{MAX_FLIGHT_SAMPLES} (a lower flight.output_hz, time_limit_s or a shorter plan)"
         )
     return samples
