@@ -5,9 +5,9 @@ for a fixed-wing, 10 Hz for the multirotor's outer loops) the flight is checked 
 on the *truth*, the navigation filter takes the accelerometer and any GNSS fix that is due,
 and the pilot (:mod:`flightsim.pilots`) picks the active leg and computes the inputs on the
 *estimate*. Every ``1 / output_hz`` s (at most every ``MEASURE_SPACING_S`` = 0.1 s:
-``flightsim.track.sample_hz``) the truth and the estimate are recorded. All randomness (GNSS
-noise and dropouts, accelerometer errors, gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
-gives the same track, sample for sample.
+``flightsim.track.sample_hz``) the truth and the estimate are recorded. All randomness
+(GNSS noise and dropouts, accelerometer errors, gust arrivals, JSBSim's turbulence seed)
+comes from the ``rng`` handed in, so the same seed gives the same track, sample for sample.
 
 ``V`` is the airspeed a fixed-wing holds and the ground speed along the legs a multirotor
 flies. Release: airborne at ``H``, wings level on the first leg's heading at ``V`` (a

@@ -165,7 +165,7 @@ def test_a_flown_short_outage_is_the_same_at_every_rate(tmp_path: Path) -> None:
         assert len({p for p, _ in got.values()}) == 1, got
         longest = [o for _, o in got.values()]
         assert max(longest) - min(longest) < 0.01, got
-        assert 0.3 < min(longest) and max(longest) < 1.0, got
+        assert min(longest) > 0.3 and max(longest) < 1.0, got
 
 
 @pytest.mark.parametrize(
