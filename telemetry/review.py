@@ -27,6 +27,7 @@ from telemetry.link import measure_samples
 from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_log
 from telemetry.messages import plan_json_from_message, summary_json_from_message
 from telemetry.records import LinkTrace, Verdict
+from telemetry.stream import INTERRUPTED
 from telemetry.summary import Summary, planned_outages, summarise
 from telemetry.verdict import judge, judge_plan
 
@@ -350,7 +351,7 @@ def review_content(content: LogContent) -> Review:
         planned=() if plan is None else planned_outages(plan),
     )
     lost = {k: n for k, n in skipped.counts.items() if k in ("/link/snr", source)}
-    missing = _missing(content, lost, recomputed, logged)
+    missing = _missing(content, lost, recomputed, logged, meta)
     if missing:
         recomputed = dataclasses.replace(
             recomputed,
@@ -382,11 +383,18 @@ def _skip_text(counts: dict[str, int]) -> str:
 
 
 def _missing(
-    content: LogContent, lost: dict[str, int], recomputed: Summary, logged: Summary | None
+    content: LogContent,
+    lost: dict[str, int],
+    recomputed: Summary,
+    logged: Summary | None,
+    meta: dict[str, str],
 ) -> str:
     """Why the review saw less than the whole flight (empty when it saw all of it); ``lost``:
-    the samples skipped, by topic."""
+    the samples skipped, by topic; ``meta``: the log's metadata (a run stopped before its end
+    says so in ``tether.flight``)."""
     why = []
+    if meta.get("flight_status") == INTERRUPTED:
+        why.append(meta.get("flight_reason") or "the run was interrupted")
     if content.truncated:
         why.append(f"the log is cut ({content.problem or 'no footer'})")
     if lost:

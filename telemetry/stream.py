@@ -11,7 +11,9 @@ flight, so that a run's logs are done soon after its flight.
 
 The MCAP log's ``tether.run`` metadata record is written first, so it holds what is known
 before the flight ends; how the flight ended goes into the record ``tether.flight``, written
-last (a log cut short has none: its flight's end is unknown).
+last: the flight's status, or :data:`INTERRUPTED` when the run stopped before its logs were
+done (Ctrl-C, SIGTERM, a failure: :meth:`RunTelemetry.abort`). A log cut short has none (its
+flight's end is unknown); ``tether review`` fails both as incomplete.
 """
 
 from __future__ import annotations
@@ -54,12 +56,22 @@ class TelemetrySetup:
     rrd_path: Path | None = None
 
 
+#: ``FlightEnd.status`` of a run stopped before its logs were done (Ctrl-C, SIGTERM, a failure
+#: during the flight or while the logs were written): its logs hold the flight up to there.
+INTERRUPTED = "interrupted"
+
+
 @dataclass(frozen=True)
 class FlightEnd:
-    """How the flight ended (``flightsim.track.FlightStatus`` and its reason)."""
+    """How the flight ended (``flightsim.track.FlightStatus`` and its reason, or
+    :data:`INTERRUPTED` and what stopped the run)."""
 
     status: str
     reason: str = ""
+
+    def record(self) -> dict[str, str]:
+        """The log's ``tether.flight`` metadata record."""
+        return {"flight_status": self.status, "flight_reason": self.reason}
 
 
 @dataclass(frozen=True)
@@ -138,16 +150,23 @@ class RunTelemetry:
     """One run's telemetry, fed its track block after block (see the module docstring)."""
 
     def __init__(self, setup: TelemetrySetup) -> None:
-        sc, p = setup.scenario, setup.plan
         self._setup = setup
-        self._meter = LinkMeter.for_scenario(sc, setup.link_rng)
-        names, smin = self._meter.names, self._meter.min_snr_db
+        self._meter = LinkMeter.for_scenario(setup.scenario, setup.link_rng)
         self._held: TrackBlock | None = None  # samples whose link rows are not final yet
         self._stopped = False  # a non-finite position came: the rest is not measured
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
         self._log = self._messages = self._rrd = None
         self._log_error = ""
         self._layout: Path | None = None
+        try:
+            self._open(setup)
+        except BaseException:  # a signal or a failure while opening: nothing is left behind
+            self.abort()
+            raise
+
+    def _open(self, setup: TelemetrySetup) -> None:
+        sc, p = setup.scenario, setup.plan
+        names, smin = self._meter.names, self._meter.min_snr_db
         t0 = time.perf_counter()
         if setup.mcap_path is not None:
             from telemetry.layout import write_layout
@@ -177,20 +196,16 @@ class RunTelemetry:
         if setup.rrd_path is not None:
             from telemetry.rerun_log import RecordingWriter
 
-            try:
-                self._rrd = RecordingWriter(
-                    setup.rrd_path,
-                    sc,
-                    p.waypoints_m,
-                    names,
-                    smin,
-                    max_disconnect_s=p.max_disconnect_s,
-                    recording_id=recording_id(sc.name, p.method, setup.airframe, sc.seed),
-                    properties=run_metadata(sc, p, setup.airframe),
-                )
-            except BaseException:
-                self.abort()
-                raise
+            self._rrd = RecordingWriter(
+                setup.rrd_path,
+                sc,
+                p.waypoints_m,
+                names,
+                smin,
+                max_disconnect_s=p.max_disconnect_s,
+                recording_id=recording_id(sc.name, p.method, setup.airframe, sc.seed),
+                properties=run_metadata(sc, p, setup.airframe),
+            )
         self._mcap_s += t1 - t0
         self._rrd_s += time.perf_counter() - t1
 
@@ -247,8 +262,7 @@ class RunTelemetry:
 
             try:
                 self._log.write(self._messages.end(summ))
-                flight = {"flight_status": end.status, "flight_reason": end.reason}
-                self._log.close({FLIGHT_METADATA: flight})
+                self._log.close({FLIGHT_METADATA: end.record()})
             except LogWriteError as exc:
                 self._lost_log(exc)
             assert self._setup.mcap_path is not None  # the log exists because of it
@@ -273,9 +287,11 @@ class RunTelemetry:
             self._log_error,
         )
 
-    def abort(self) -> None:
-        """Close the logs as they are (the run failed before its end): with what was flown,
-        or, if nothing was, not at all (the files opened are removed)."""
+    def abort(self, end: FlightEnd | None = None) -> None:
+        """Close the logs as they are (the run stopped before its end): with what was flown
+        and ``end`` as the ``tether.flight`` record (an :data:`INTERRUPTED` one, saying what
+        stopped the run; ``None``: no record), or, if nothing was flown, not at all (the
+        files opened are removed)."""
         opened = [
             Path(path)
             for sink, path in (
@@ -286,10 +302,11 @@ class RunTelemetry:
         ]
         try:
             if self._log is not None:
-                from telemetry.mcap_log import LogWriteError
+                from telemetry.mcap_log import FLIGHT_METADATA, LogWriteError
 
+                record = {FLIGHT_METADATA: end.record()} if end and self._meter.n else None
                 with contextlib.suppress(LogWriteError):  # the run's own error is the news
-                    self._log.close()
+                    self._log.close(record)
         finally:
             if self._rrd is not None:
                 self._rrd.close(None)

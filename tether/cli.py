@@ -69,7 +69,7 @@ class Terminated(BaseException):
 
 
 def _terminate(signum: int, frame: object) -> None:
-    raise Terminated
+    raise Terminated("terminated (SIGTERM)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

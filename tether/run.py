@@ -43,7 +43,13 @@ from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.records import LinkTrace, Verdict
-from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
+from telemetry.stream import (
+    INTERRUPTED,
+    FlightEnd,
+    RunTelemetry,
+    TelemetryResult,
+    TelemetrySetup,
+)
 from telemetry.summary import Summary, not_flown
 
 #: where a run's telemetry runs (see :class:`RunOptions`)
@@ -280,13 +286,17 @@ def _run(
                     f"{scenario.source}: the flight produced no samples "
                     f"({track.status}: {track.reason})"
                 )
-        except BaseException:
-            stream.abort()
+        except BaseException as exc:
+            stream.abort(stopped(exc, "during the flight"))
             raise
         t_fly = time.perf_counter() - t0
         t0 = time.perf_counter()
         end = FlightEnd(track.status, track.reason)
-        tel = stream.finish(track, end)
+        try:
+            tel = stream.finish(track, end)
+        except BaseException as exc:
+            stream.abort(stopped(exc, "while its logs were written"))
+            raise
         if tel is None:  # after the flight: the logs name the airframe the flyer says it flew
             airframe = track.airframe or airframe
             tel = measure_after(dataclasses.replace(setup, airframe=airframe), track, end)
@@ -348,14 +358,28 @@ def check_flight_size(plan: Plan, scenario: Scenario, ideal: bool = False) -> in
 
 
 def measure_after(setup: TelemetrySetup, track: FlownTrack, end: FlightEnd) -> TelemetryResult:
-    """The telemetry of a finished flight, in this process, in one block."""
-    sink = RunTelemetry(setup)
+    """The telemetry of a finished flight, in this process, in one block. Stopped on the way
+    (Ctrl-C, SIGTERM), the logs are closed with what they hold and an interrupted end."""
+    sink = RunTelemetry(setup)  # stopped while opening, it leaves nothing behind
     try:
         sink.add(track.block(0))
         return sink.finish(end)
-    except BaseException:
-        sink.abort()
+    except BaseException as exc:
+        sink.abort(stopped(exc, "while its logs were written"))
         raise
+
+
+def stopped(exc: BaseException, when: str) -> FlightEnd:
+    """The ``tether.flight`` record of a run stopped by ``exc`` ``when``: an
+    :data:`~telemetry.stream.INTERRUPTED` end naming what stopped it (Ctrl-C, SIGTERM, an
+    error)."""
+    if isinstance(exc, KeyboardInterrupt):
+        what = "interrupted (Ctrl-C)"
+    elif not isinstance(exc, Exception):  # SIGTERM (tether.cli.Terminated), SystemExit
+        what = str(exc) or type(exc).__name__
+    else:
+        what = f"stopped by an error ({type(exc).__name__}: {exc})".splitlines()[0]
+    return FlightEnd(INTERRUPTED, f"the run was {what} {when}")
 
 
 class _Stream:
@@ -383,10 +407,10 @@ class _Stream:
             self._guard(self._worker.add, block)
             self._sent = block.start + block.n
 
-    def abort(self) -> None:
+    def abort(self, end: FlightEnd) -> None:
         if self._worker is not None:
             with contextlib.suppress(Exception):
-                self._worker.abort()
+                self._worker.abort(end)
 
     def finish(self, track: FlownTrack, end: FlightEnd) -> TelemetryResult | None:
         if self._worker is None:

@@ -137,11 +137,12 @@ class TelemetryWorker:
             raise InputError(payload)
         raise WorkerError(f"the telemetry worker failed:\n{payload}")
 
-    def abort(self) -> None:
-        """Drop the run in progress (the worker closes its logs as they are)."""
+    def abort(self, end: FlightEnd | None = None) -> None:
+        """Drop the run in progress (the worker closes its logs as they are, with ``end`` as
+        their ``tether.flight`` record)."""
         run, self._run = self._run, None
         if run is not None and self.alive:
-            self._send(("abort", run, None))
+            self._send(("abort", run, end))
             self._answer(run, timeout_s=ABORT_TIMEOUT_S)
 
     def close(self) -> None:
@@ -278,7 +279,7 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
                     _abort(tel)
             run, tel, failed = None, None, None
         elif kind == "abort":
-            _abort(tel)
+            _abort(tel, payload)
             run, tel, failed = None, None, None
             answer = ("ok", None)
         if answer is not None:
@@ -288,11 +289,12 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
                 return  # the run's process is gone
 
 
-def _abort(tel: RunTelemetry | None) -> None:
-    """Close a run's logs as they are; already failing, so quietly."""
+def _abort(tel: RunTelemetry | None, end: FlightEnd | None = None) -> None:
+    """Close a run's logs as they are (``end``: their ``tether.flight`` record); already
+    failing, so quietly."""
     if tel is not None:
         with contextlib.suppress(Exception):
-            tel.abort()
+            tel.abort(end)
 
 
 def _failure(exc: BaseException) -> tuple[str, str]:

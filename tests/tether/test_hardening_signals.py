@@ -90,3 +90,77 @@ def test_main_restores_the_sigterm_handler() -> None:
     before = signal.getsignal(signal.SIGTERM)
     assert main(["airframes"]) == 0
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_log_closed_by_sigterm_mid_flight_reviews_as_incomplete(tmp_path: Path) -> None:
+    """With the telemetry worker, the log is written while the flight flies: SIGTERM closes it
+    with what was flown and an ``interrupted`` end, and ``tether review`` fails it as
+    incomplete, saying what it recovered (it used to need the missing record to tell)."""
+    from telemetry.mcap_log import FLIGHT_METADATA, read_log
+
+    for attempt in range(5):
+        out = tmp_path / f"o{attempt}"
+        proc = subprocess.Popen(
+            [TETHER, "run", "paper/map2", "--max-disconnect-s", "2", "--out", str(out)]
+            + ["--telemetry", "worker"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        deadline = time.monotonic() + 120
+        while not (out / "plan.json").exists() and proc.poll() is None:
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        time.sleep(0.5)  # into the flight (about 2 s of JSBSim here)
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+        if (out / "summary.json").exists() or not (out / "run.mcap").exists():
+            continue  # it ended before the signal, or was stopped before its first sample
+        assert (proc.returncode, err) == EXPECTED[signal.SIGTERM]
+        break
+    else:
+        pytest.fail("the run never had a log to cut: always ended first or stopped too soon")
+    meta = read_log(out / "run.mcap").metadata[FLIGHT_METADATA]
+    assert meta == {
+        "flight_status": "interrupted",
+        "flight_reason": "the run was terminated (SIGTERM) during the flight",
+    }
+    review = subprocess.run(
+        [TETHER, "review", str(out / "run.mcap")], capture_output=True, text=True, timeout=120
+    )
+    assert review.returncode == exits.FAILED, review.stderr
+    verdict = next(ln for ln in review.stdout.splitlines() if ln.startswith("verdict:"))
+    assert verdict.startswith("verdict: FAIL: incomplete: the run was terminated (SIGTERM)")
+    assert "recovered t = 0.0-" in verdict and "samples)" in verdict
+
+
+@pytest.mark.parametrize(
+    ("exc", "what"),
+    [(KeyboardInterrupt(), "interrupted (Ctrl-C)"), (RuntimeError("boom"), "RuntimeError: boom")],
+)
+def test_a_log_aborted_mid_flight_records_it_and_reviews_as_incomplete(
+    exc: BaseException, what: str, tmp_path: Path
+) -> None:
+    """In process: half a flight fed, then the run stops (Ctrl-C, or an error)."""
+    from planning import plan
+    from scenarios import library
+    from telemetry.review import review_log
+    from telemetry.stream import RunTelemetry, TelemetrySetup
+    from tether.run import ideal_flight, rng_streams, stopped
+
+    sc = library.load("paper/map1")
+    p = plan(sc, "exact")
+    track = ideal_flight(p, sc)
+    log = tmp_path / "run.mcap"
+    tel = RunTelemetry(TelemetrySetup(sc, p, "ideal", rng_streams(sc.seed)[1], log))
+    half = track.n // 2
+    tel.add(track.block(0, half))
+    tel.abort(stopped(exc, "during the flight"))
+    r = review_log(log)
+    assert not r.complete and r.summary.verdict == "fail"
+    assert r.incomplete.startswith("the run was ") and what in r.incomplete
+    # every sample but the newest is logged once the next is in: the log ends one before
+    last = track.t_s[half - 2]
+    assert r.track.t_s[-1] == pytest.approx(last, abs=1e-6)
+    assert f"recovered t = 0.0-{last:.1f} s ({half - 1} samples)" in r.summary.reason
