@@ -22,6 +22,7 @@ import contextlib
 import functools
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
@@ -158,6 +159,7 @@ class RunTelemetry:
         self._log = self._messages = self._rrd = None
         self._log_error = ""
         self._layout: Path | None = None
+        self._touched: list[Path] = []  # the files this run's writers created (or began to)
         try:
             self._open(setup)
         except BaseException:  # a signal or a failure while opening: nothing is left behind
@@ -169,9 +171,10 @@ class RunTelemetry:
         names, smin = self._meter.names, self._meter.min_snr_db
         t0 = time.perf_counter()
         if setup.mcap_path is not None:
-            from telemetry.layout import write_layout
+            from telemetry.layout import layout_path, write_layout
             from telemetry.mcap_log import LogWriteError, LogWriter
 
+            self._claim(Path(setup.mcap_path))
             try:
                 self._log = LogWriter(
                     setup.mcap_path,
@@ -184,6 +187,7 @@ class RunTelemetry:
                 self._messages = RunMessages(
                     sc, p.to_json(), names, smin, fix_every(sc), epoch_ns(sc.mission.start_time)
                 )
+                self._claim(layout_path(setup.mcap_path))
                 try:
                     self._layout = write_layout(setup.mcap_path, names)
                 except OSError as exc:
@@ -196,6 +200,7 @@ class RunTelemetry:
         if setup.rrd_path is not None:
             from telemetry.rerun_log import RecordingWriter
 
+            self._claim(Path(setup.rrd_path))
             self._rrd = RecordingWriter(
                 setup.rrd_path,
                 sc,
@@ -208,6 +213,12 @@ class RunTelemetry:
             )
         self._mcap_s += t1 - t0
         self._rrd_s += time.perf_counter() - t1
+
+    def _claim(self, path: Path) -> None:
+        """``path`` is about to be written: if nothing is there yet, whatever appears there
+        is this run's (:meth:`abort` removes it if nothing was flown)."""
+        if not os.path.lexists(path):
+            self._touched.append(path)
 
     def add(self, block: TrackBlock) -> None:
         """The next samples of the flight (``block.start`` = samples fed so far).
@@ -292,14 +303,6 @@ class RunTelemetry:
         and ``end`` as the ``tether.flight`` record (an :data:`INTERRUPTED` one, saying what
         stopped the run; ``None``: no record), or, if nothing was flown, not at all (the
         files opened are removed)."""
-        opened = [
-            Path(path)
-            for sink, path in (
-                (self._log, self._setup.mcap_path),
-                (self._rrd, self._setup.rrd_path),
-            )
-            if sink is not None and path is not None
-        ]
         try:
             if self._log is not None:
                 from telemetry.mcap_log import FLIGHT_METADATA, LogWriteError
@@ -311,8 +314,18 @@ class RunTelemetry:
             if self._rrd is not None:
                 self._rrd.close(None)
         if self._meter.n == 0:
-            for path in opened + ([self._layout] if self._layout is not None else []):
-                path.unlink(missing_ok=True)
+            opened = [
+                Path(path)
+                for sink, path in (
+                    (self._log, self._setup.mcap_path),
+                    (self._rrd, self._setup.rrd_path),
+                    (self._layout, self._layout),
+                )
+                if sink is not None and path is not None
+            ]
+            for path in self._touched + opened:
+                with contextlib.suppress(OSError):
+                    path.unlink(missing_ok=True)
 
     def _lost_log(self, exc: Exception) -> None:
         """The MCAP log failed (a full disk): keep what it holds, stop writing it, and let the

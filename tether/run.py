@@ -240,6 +240,8 @@ def _run(
     t_plan = time.perf_counter() - t0
 
     files: dict[str, Path] = {}
+    # the logs' files, settled (what exists of them; no earlier run's) however the run ends
+    logs = _Logs(out, options.write_mcap, options.write_rrd)
     t0 = time.perf_counter()
     if out is not None:
         files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
@@ -248,13 +250,18 @@ def _run(
         # one rule for run and fly: an infeasible plan is never flown (paper-dp's readout
         # can return a path that breaks its limit: it is reported, not flown)
         summ = not_flown(p, airframe=airframe, link_model=scenario.link.model, seed=scenario.seed)
+        logs.settle()  # nothing flown: no log, and no earlier run's beside this plan
         if out is not None:
             files["summary"] = _write_json(out / SUMMARY_FILE, summ.to_json())
         return RunResult(
             scenario, p, airframe, None, None, None, summ, files, Timings(t_plan, files_s=t_files)
         )
 
-    check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
+    try:
+        check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
+    except InputError:
+        logs.settle()  # refused before flying: no earlier run's log beside this plan
+        raise
     worker = None
     if flyer is None and airframe != IDEAL_AIRFRAME and _streams(options):
         from tether import worker as telemetry_worker
@@ -269,11 +276,6 @@ def _run(
             flyer, airframe = _jsbsim_flyer(
                 scenario, options.flight_options, options.airframe, on_samples
             )
-    # the logs' files, settled (what exists of them) however the run ends
-    logs = _Logs(
-        out / LOG_FILE if out is not None and options.write_mcap else None,
-        out / RRD_FILE if out is not None and options.write_rrd else None,
-    )
     setup = TelemetrySetup(scenario, p, airframe, link_rng, logs.mcap_tmp, logs.rrd_tmp)
 
     t0 = time.perf_counter()
@@ -300,9 +302,11 @@ def _run(
         if tel is None:  # after the flight: the logs name the airframe the flyer says it flew
             airframe = track.airframe or airframe
             tel = measure_after(dataclasses.replace(setup, airframe=airframe), track, end)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(Exception):  # the failure in flight is the one to report
             logs.settle()  # what could be written is kept, under its own name
+        if isinstance(exc, InputError):  # a log's error names the log, not its temporary name
+            raise InputError(logs.public(str(exc))) from None
         raise
     written = logs.settle()
     t_wait = time.perf_counter() - t0
@@ -313,7 +317,7 @@ def _run(
         files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
     if tel.log_error:  # the other outputs are written: now say what could not be
-        raise InputError(tel.log_error)
+        raise InputError(logs.public(tel.log_error))
     return RunResult(
         scenario=scenario,
         plan=p,
@@ -527,40 +531,69 @@ def output_lock(out: Path) -> Iterator[None]:
 
 class _Logs:
     """A run's log files (``run.mcap`` with ``run.layout.json``, ``run.rrd``; ``None``: not
-    written) and :meth:`settle`, the files of them that exist once the run ended however it
-    ended (what was written is kept). They are written under their final names: the log
-    writer owns what happens there (issue 16's disk-full rule); ``tmp`` and the rename are
-    the seam for writing them under temporary names."""
+    written), written under temporary names beside them (:func:`partial_name`), and
+    :meth:`settle`, which renames what was written into place once the run ended however it
+    ended: a reader of ``run.mcap`` or ``run.rrd`` sees a finished file (the last run's, or
+    this one's, closed with its end or an interrupted one), never one being written. A full
+    disk or a refused write while a log is written is the log writer's one line; what it
+    wrote is kept, under the final name."""
 
-    def __init__(self, mcap: Path | None, rrd: Path | None) -> None:
-        self.final = {"mcap": mcap, "rrd": rrd}
-        # written under their own names: the log writer owns what happens at them (a link
-        # to /dev/full there is its one-line disk-full error); see the report of issue 16
-        self.tmp = dict(self.final)
-        if mcap is not None:  # the Foxglove layout the log writer puts beside the log
-            from telemetry.layout import layout_path
+    def __init__(self, out: Path | None, mcap: bool, rrd: bool) -> None:
+        self.final: dict[str, Path] = {}
+        self.tmp: dict[str, Path | None] = {}  # None: not written (an earlier one is removed)
+        if out is None:
+            return
+        from telemetry.layout import layout_path  # the Foxglove layout beside the MCAP log
 
-            self.final["layout"] = self.tmp["layout"] = layout_path(mcap)
+        log, rec = out / LOG_FILE, out / RRD_FILE
+        for key, final, tmp, on in (
+            ("mcap", log, partial_name(log), mcap),
+            ("layout", layout_path(log), layout_path(partial_name(log)), mcap),
+            ("rrd", rec, partial_name(rec), rrd),
+        ):
+            self.final[key] = final
+            self.tmp[key] = tmp if on else None
+            if on:  # left by a killed process that had this pid
+                tmp.unlink(missing_ok=True)
 
     @property
     def mcap_tmp(self) -> Path | None:
-        return self.tmp["mcap"]
+        return self.tmp.get("mcap")
 
     @property
     def rrd_tmp(self) -> Path | None:
-        return self.tmp["rrd"]
+        return self.tmp.get("rrd")
+
+    def public(self, text: str) -> str:
+        """``text`` (a writer's error) naming the final files, not the temporary ones."""
+        for key, tmp in self.tmp.items():
+            if tmp is not None:
+                text = text.replace(str(tmp), str(self.final[key]))
+        return text
 
     def settle(self) -> dict[str, Path]:
-        """Rename what was written into place; the final paths of what exists."""
+        """Rename what was written into place, and remove an earlier run's log that this run
+        did not replace (it must not stand beside this run's plan); the final paths of what
+        exists."""
         done: dict[str, Path] = {}
         for key, tmp in self.tmp.items():
             final = self.final[key]
-            if tmp is None or final is None or not tmp.exists():
-                continue
             try:
-                if tmp != final:
-                    os.replace(tmp, final)
+                if tmp is None or not tmp.exists():
+                    final.unlink(missing_ok=True)
+                    continue
+                os.replace(tmp, final)
             except OSError as exc:
                 raise InputError(f"--out: cannot write {final}: {exc.strerror or exc}") from None
             done[key] = final
         return done
+
+
+#: The marker in the names of the files a run is still writing (``.run.partial.<pid>.mcap``).
+PARTIAL = ".partial."
+
+
+def partial_name(path: Path) -> Path:
+    """The temporary name ``path`` is written under: hidden, beside it (the same file system,
+    so the rename is atomic), with the writer's process id and ``path``'s suffix."""
+    return path.with_name(f".{path.stem}{PARTIAL}{os.getpid()}{path.suffix}")

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
+import resource
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -83,19 +87,73 @@ def test_log_times_follow_the_mission_start_time(tmp_path: Path) -> None:
     assert str(tmp_path) not in json.dumps(log.metadata)
 
 
+#: the largest file the disk-full runs may write (RLIMIT_FSIZE): above plan.json and
+#: summary.json (about 1 KiB), below the golden run's MCAP log (about 120 KiB)
+FILE_LIMIT = 64 * 1024
+
+
+def _run_with_file_limit(args: list[str]) -> subprocess.CompletedProcess[str]:
+    """``tether ARGS`` in a process whose files cannot grow past FILE_LIMIT: a write past it
+    fails with EFBIG, as on a full disk (Python ignores SIGXFSZ, so it is an OSError). The
+    log is written under a temporary name now, so a link to /dev/full at ``run.mcap`` is no
+    longer written through (it is replaced)."""
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (FILE_LIMIT, FILE_LIMIT))
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+    tether = str(Path(sys.executable).with_name("tether"))
+    return subprocess.run(
+        [tether, *args], preexec_fn=limit, capture_output=True, text=True, timeout=300
+    )
+
+
 @pytest.mark.parametrize("telemetry", ["inline", "worker"])
 def test_a_full_disk_under_the_log_is_one_line_and_the_rest_is_kept(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], telemetry: str
+    tmp_path: Path, telemetry: str
 ) -> None:
     out = tmp_path / "out"
-    out.mkdir()
-    os.symlink("/dev/full", out / "run.mcap")
-    args = ["run", str(GOLDEN), "--out", str(out), "--telemetry", telemetry]
+    args = ["run", str(GOLDEN), "--out", str(out), "--telemetry", telemetry, "--no-rrd"]
     if telemetry == "worker":
         args += ["--airframe", "c172x"]
-    assert main(args) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "run.mcap" in err and "full disk" in err, err
-    for name in ("plan.json", "summary.json", "run.rrd"):
+    r = _run_with_file_limit(args)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and "run.mcap" in r.stderr and "full disk" in r.stderr
+    assert ".partial." not in r.stderr  # the error names the log, not its temporary name
+    for name in ("plan.json", "summary.json"):
         assert (out / name).stat().st_size > 0, name
     assert json.loads((out / "summary.json").read_text())["verdict"] in ("pass", "fail")
+    # what could be written is kept, in place: the log up to the limit, readable as cut
+    assert (out / "run.mcap").stat().st_size == FILE_LIMIT
+    log = read_log(out / "run.mcap")
+    assert log.truncated and log.message_count > 0
+    assert not [p.name for p in out.iterdir() if ".partial." in p.name]
+
+
+def test_a_reader_never_sees_a_log_being_written(tmp_path: Path) -> None:
+    """While a run writes its logs, ``run.mcap`` and ``run.rrd`` are the last run's finished
+    files (the new ones are written under temporary names and renamed into place)."""
+    out = tmp_path / "out"
+    args = ["run", str(GOLDEN), "--out", str(out), "--airframe", "c172x"]
+    assert main([*args, "--telemetry", "inline"]) in (0, 4)
+    before = {n: (out / n).read_bytes() for n in ("run.mcap", "run.rrd")}
+    tether = str(Path(sys.executable).with_name("tether"))
+    proc = subprocess.Popen(
+        [tether, *args, "--telemetry", "worker", "--max-disconnect-s", "13"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    seen = 0
+    while proc.poll() is None:
+        if any(".partial." in p.name for p in out.iterdir()):
+            for name, data in before.items():
+                assert (out / name).read_bytes() == data, name  # not replaced, not torn
+            seen += 1
+        time.sleep(0.002)
+    _, err = proc.communicate()
+    assert proc.returncode in (0, 4), err
+    assert seen, "the run ended before it was seen writing (nothing tested)"
+    assert not read_log(out / "run.mcap").truncated
+    assert (out / "run.mcap").read_bytes() != before["run.mcap"]  # the new run's, in place
+    assert not [p.name for p in out.iterdir() if ".partial." in p.name]

@@ -92,6 +92,14 @@ def test_main_restores_the_sigterm_handler() -> None:
     assert signal.getsignal(signal.SIGTERM) is before
 
 
+def _partial_log_bytes(out: Path) -> int:
+    """The size of the MCAP log a run is writing in ``out`` (0: none yet)."""
+    try:
+        return max((p.stat().st_size for p in out.glob(".run.partial.*.mcap")), default=0)
+    except FileNotFoundError:  # renamed into place as we looked
+        return 0
+
+
 def test_a_log_closed_by_sigterm_mid_flight_reviews_as_incomplete(tmp_path: Path) -> None:
     """With the telemetry worker, the log is written while the flight flies: SIGTERM closes it
     with what was flown and an ``interrupted`` end, and ``tether review`` fails it as
@@ -108,10 +116,9 @@ def test_a_log_closed_by_sigterm_mid_flight_reviews_as_incomplete(tmp_path: Path
             text=True,
         )
         deadline = time.monotonic() + 120
-        while not (out / "plan.json").exists() and proc.poll() is None:
+        while proc.poll() is None and _partial_log_bytes(out) < 50_000:  # samples are in
             assert time.monotonic() < deadline
             time.sleep(0.005)
-        time.sleep(0.5)  # into the flight (about 2 s of JSBSim here)
         if proc.poll() is None:
             proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
