@@ -9,7 +9,8 @@ step logic (:mod:`planning._steps`):
   graph and its polish);
 * :func:`all_distances`: Dijkstra from one point without ``tau_min`` (the A* heuristic of the
   searches with ``tau_min``);
-* :func:`grid_search`: A* over the paper's grid and stencil (``grid-exact``).
+* :func:`grid_search_start` and :func:`grid_search_steps`: A* over the paper's grid and
+  stencil (``grid-exact``), in budgets of labels so that the caller sees Ctrl-C.
 """
 
 from __future__ import annotations
@@ -413,36 +414,63 @@ def all_distances(px, py, source, index, radius, d_max):
 
 
 @njit(cache=True)
-def grid_search(
+def grid_search_start(nx, cell, n, gs, gf, init_cov, init_c, init_run):
+    """The state of a :func:`grid_search_steps` search of ``n`` nodes before its first step:
+    the start label at ``gs`` (state ``init_*``) on the heap. ``(lab, head, count, hk, hv,
+    hn, nl)``; ``count[v]``: the labels ever made at node ``v`` (the length of its list)."""
+    lab = new_labels(4 * n + 16)
+    head = np.full(n, -1, dtype=np.int64)
+    count = np.zeros(n, dtype=np.int64)
+    hk, hv = new_heap(4 * n + 16)
+    lab, nl = add_label(lab, head, 0, gs, -1, 0.0, init_cov, init_c, init_run, 0.0)
+    count[gs] = 1
+    h0 = cell * math.sqrt((gs % nx - gf % nx) ** 2 + (gs // nx - gf // nx) ** 2)
+    hk, hv, hn = heap_push(hk, hv, 0, h0, 0)
+    return lab, head, count, hk, hv, hn, nl
+
+
+@njit(cache=True)
+def grid_search_steps(
     nx,
     cell,
     offsets,
     step,
     profile,
-    gs,
     gf,
     fx,
     fy,
-    init_cov,
-    init_c,
-    init_run,
     cx,
     cy,
     r,
     d_max,
     m_r,
     max_labels,
+    lab,
+    head,
+    count,
+    hk,
+    hv,
+    hn,
+    nl,
+    max_pops,
 ):
-    """Exact shortest walk on the grid from node ``gs`` to node ``gf`` then to ``(fx, fy)``.
+    """At most ``max_pops`` steps of the exact shortest walk on the grid to node ``gf`` then
+    to ``(fx, fy)``, from the state :func:`grid_search_start` made (or the last call left):
+    the search returns to its caller every ``max_pops`` labels, so that a long one can be
+    interrupted (Ctrl-C, SIGTERM are seen between calls) and resumed where it was.
 
     Labels are Pareto-optimal per node. With ``m_r = 0`` a label is ``(D, I)`` and steps use
     the grid's precomputed ``profile`` with the paper-dp step rule (:func:`step_run`), so any
     walk paper-dp accepts is a walk this search considers. With ``m_r > 0`` a label is
     ``(D, cov, c, run)`` carried with :func:`step_state`. A* on the distance to ``gf``.
 
-    ``init_*`` is the state after the attachment segment from the start point to ``gs``. The
-    attachment from ``gf`` to the finish point is checked when a label leaves the heap at
-    ``gf``. Returns ``(nodes, length_to_gf, labels)`` (``nodes`` empty when there is none).
+    The attachment from ``gf`` to the finish point is checked when a label leaves the heap at
+    ``gf``. Returns ``(status, nodes, length_to_gf, pops, work, *state)``, ``state`` as
+    :func:`grid_search_start` returns it; ``pops``: the labels taken off the heap in this
+    call, ``work`` the label comparisons its dominance tests made (each walks the node's
+    list: ``count[v]`` per test, the measure of the search's time). ``status``: 1 found
+    (``nodes`` the walk), 0 no walk, -1 over ``max_labels``, 2 not done yet (call again with
+    the state returned; ``nodes`` empty unless found).
     """
     n = profile.shape[0]
     ny = n // nx
@@ -452,13 +480,13 @@ def grid_search(
     gfi = gf % nx
     gfj = gf // nx
     tau = m_r > 0.0
-    lab = new_labels(4 * n + 16)
-    head = np.full(n, -1, dtype=np.int64)
-    hk, hv = new_heap(4 * n + 16)
-    lab, nl = add_label(lab, head, 0, gs, -1, 0.0, init_cov, init_c, init_run, 0.0)
-    h0 = cell * math.sqrt((gs % nx - gfi) ** 2 + (gs // nx - gfj) ** 2)
-    hk, hv, hn = heap_push(hk, hv, 0, h0, 0)
+    none = np.empty(0, dtype=np.int64)
+    pops = 0
+    work = 0
     while hn > 0:
+        if pops == max_pops:
+            return 2, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl
+        pops += 1
         _, li, hn = heap_pop(hk, hv, hn)
         if not lab[li].alive:
             continue
@@ -474,7 +502,7 @@ def grid_search(
             )
             if ok:
                 path, _ = path_of(lab, li)
-                return path, lab[li].d, nl
+                return 1, path, lab[li].d, pops, work, lab, head, count, hk, hv, hn, nl
         du = lab[li].d
         for o in range(n_off):
             vi = ui + offsets[o, 0]
@@ -509,11 +537,13 @@ def grid_search(
                     continue
                 ncov = nrun == 0.0
                 nc = 0.0
+            work += count[v] + 1
             lab, nl, ins = relax(lab, head, nl, v, nd, ncov, nc, nrun, 0.0, li, -1.0, 0.0)
             if not ins:
                 continue
+            count[v] += 1
             if nl > max_labels:
-                return np.empty(0, dtype=np.int64), np.inf, nl - 1
+                return -1, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl - 1
             h = cell * math.sqrt((vi - gfi) ** 2 + (vj - gfj) ** 2)
             hk, hv, hn = heap_push(hk, hv, hn, nd + h, nl - 1)
-    return np.empty(0, dtype=np.int64), np.inf, nl
+    return 0, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl

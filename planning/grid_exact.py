@@ -20,19 +20,33 @@ attachment segments are part of the checked path.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planning._kernels import buffers
-from planning._searches import grid_search
+from planning._searches import grid_search_start, grid_search_steps
 from planning._steps import point_covered, step_state
 from planning.grid import build_grid
 from planning.problem import Problem
+from scenarios.errors import PlanningError
 
-#: Label budget: a search that makes more labels than this gives up (reported, not silent).
+#: Label budget (memory: 64 bytes a label): a search that makes more labels is stopped with
+#: one line (``PlanningError``), never reported as "no path".
 MAX_LABELS = 50_000_000
+#: Work budget: the label comparisons of the dominance tests (each test walks its node's list
+#: of labels: mostly cache misses), the measure of the search's time: 7-40 ns each on this
+#: 2-core machine under load, so 3e8 is 2-12 s. Map 2 (tau_max = 12 s) needs 0.06e9 under
+#: tau_min = 20 s; under 25 s (0.4e9) and 60 s (it ran for minutes) it is stopped with one
+#: line. The label count alone cannot be the bound: 0.2 million labels made 1e9 comparisons.
+MAX_WORK = 300_000_000
+#: The search runs in calls of its kernel of about CALL_S seconds each (the labels taken off
+#: the heap per call, from FIRST_POPS on, follow the last call's time): between calls,
+#: Python sees a Ctrl-C or SIGTERM, which a numba kernel cannot.
+CALL_S = 0.1
+FIRST_POPS = 2_000
 
 
 def solve(
@@ -78,30 +92,47 @@ def solve(
         return None, stats, "grid-exact: the start's attachment to the grid breaks the limit"
     if m_r <= 0.0:
         c = 0.0
-    nodes, d, labels = grid_search(
-        grid.nx,
-        grid.cell_m,
-        grid.offsets,
-        grid.step_m,
-        grid.profile,
-        grid.start,
-        grid.finish,
-        fx,
-        fy,
-        cov,
-        c,
-        run,
-        cx,
-        cy,
-        r,
-        d_max,
-        m_r,
-        MAX_LABELS,
-    )
-    stats["labels"] = int(labels)
+    n = grid.nx * grid.ny
+    state = grid_search_start(grid.nx, grid.cell_m, n, grid.start, grid.finish, cov, c, run)
+    status, nodes, d = 2, np.empty(0, dtype=np.int64), np.inf
+    budget, pops, work, calls = FIRST_POPS, 0, 0, 0
+    while status == 2 and work < MAX_WORK:
+        # back in Python every call (a numba kernel cannot see Ctrl-C or SIGTERM), a call's
+        # budget sized from the last one's time to take about CALL_S
+        t0 = time.perf_counter()
+        status, nodes, d, call_pops, call_work, *state = grid_search_steps(
+            grid.nx,
+            grid.cell_m,
+            grid.offsets,
+            grid.step_m,
+            grid.profile,
+            grid.finish,
+            fx,
+            fy,
+            cx,
+            cy,
+            r,
+            d_max,
+            m_r,
+            MAX_LABELS,
+            *state,
+            budget,
+        )
+        took = time.perf_counter() - t0
+        pops, work, calls = pops + call_pops, work + call_work, calls + 1
+        budget = max(100, min(4 * budget, int(budget * CALL_S / max(took, 1e-6))))
+    labels = int(state[-1])
+    stats.update(labels=labels, expansions=pops, comparisons=work, kernel_calls=calls)
+    if status in (2, -1):
+        size = f"{labels} labels on {n} nodes and {work:,} label comparisons"
+        limit = f"{MAX_WORK:,} comparisons" if status == 2 else f"{MAX_LABELS:,} labels"
+        under = f" under tau_min = {m_r / problem.speed_mps:g} s" if m_r > 0 else ""
+        raise PlanningError(
+            f"grid-exact: the search{under} grew to {size}, over the limit of {limit}, and "
+            "was stopped (a smaller --min-reconnect-s or --neighbor-range, a larger --cell-m, "
+            "or --method exact)"
+        )
     if len(nodes) == 0:
-        if labels >= MAX_LABELS:
-            return None, stats, f"grid-exact: gave up after {MAX_LABELS} labels"
         return None, stats, "grid-exact: no feasible path on the grid"
     stats["grid_length_m"] = float(d) + float(attach)
     pts = [grid.xy(int(k)) for k in nodes]
