@@ -23,16 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from tether.sweep import Row
-from tether.verify import Z95, wilson_interval
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval for ``k`` successes in ``n`` trials (95% by default):
-    :func:`tether.verify.wilson_interval`, exactly 0 at ``k = 0`` and 1 at ``k = n`` (its
-    rounding leaves the bound 1e-16 short of the estimate there) and never off ``k / n``."""
-    lo, hi = wilson_interval(k, n, z)
-    p = k / n if n > 0 else 0.0
-    return (0.0 if k == 0 else min(p, lo)), (1.0 if k == n else max(p, hi))
+from tether.verify import wilson_interval
 
 
 def _plans(rows: Sequence[Row]) -> dict[tuple[str, float, str], Row]:
@@ -176,8 +167,8 @@ def pass_rate(rows: Sequence[Row], path: Path) -> Path | None:
             shift = (i - (len(methods) - 1) / 2) * 0.12
             xs = [t + shift for t, _ in pts]
             ys = [k / n for _, (k, n) in pts]
-            lo = [y - wilson(k, n)[0] for y, (_, (k, n)) in zip(ys, pts, strict=True)]
-            hi = [wilson(k, n)[1] - y for y, (_, (k, n)) in zip(ys, pts, strict=True)]
+            lo = [y - wilson_interval(k, n)[0] for y, (_, (k, n)) in zip(ys, pts, strict=True)]
+            hi = [wilson_interval(k, n)[1] - y for y, (_, (k, n)) in zip(ys, pts, strict=True)]
             ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", ms=3, capsize=2, label=m)
         ax.set_ylim(-0.05, 1.05)
         _label(ax, sc, "tau_max (s)", "flights that passed (95% Wilson interval)")

@@ -29,6 +29,7 @@ from tether import figures
 from tether.sweep import Conditions, Method, Row, ScenarioInput
 from tether.sweep_runner import SweepSpec, Tally, run_sweep
 from tether.sweep_store import read_rows
+from tether.verify import wilson_interval
 
 MAPS = ("paper/map1", "paper/map2")
 #: n_r = 3 is the paper's setting (Table I); 6 its Fig. 5's finer one
@@ -457,7 +458,7 @@ def report(
                     if n == 0:
                         cells.append("not flown (no path)")
                         continue
-                    lo, hi = figures.wilson(k, n)
+                    lo, hi = wilson_interval(k, n)
                     cells.append(f"{k}/{n} ({100 * lo:.0f}-{100 * hi:.0f}%)")
                 rows.append(cells)
         lines += [f"**{sc}**", "", *_table(["tau_max (s)", "method", *flown], rows), ""]

@@ -75,14 +75,17 @@ class Verification:
 
 def wilson_interval(passed: int, n: int, z: float = Z95) -> tuple[float, float]:
     """The Wilson score interval of a binomial proportion ``passed / n`` (``(0, 1)`` for
-    ``n = 0``)."""
+    ``n = 0``): exactly 0 at ``passed = 0`` and 1 at ``passed = n`` (the formula's rounding
+    leaves those bounds 1e-16 off), and never excluding ``passed / n``."""
     if n <= 0:
         return 0.0, 1.0
     p = passed / n
     den = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
+    lo = 0.0 if passed <= 0 else min(p, max(0.0, centre - half))
+    hi = 1.0 if passed >= n else max(p, min(1.0, centre + half))
+    return lo, hi
 
 
 def fly_once(

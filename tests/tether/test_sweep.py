@@ -28,7 +28,7 @@ from telemetry.mcap_log import read_log
 from telemetry.summary import Summary
 from tether import exits
 from tether.commands.sweep import parse_limits, parse_methods, parse_seeds
-from tether.figures import wilson, write_all
+from tether.figures import write_all
 from tether.sweep import (
     MAX_TASKS,
     SUMMARY_FIELDS,
@@ -42,6 +42,7 @@ from tether.sweep import (
 from tether.sweep_pool import Stats, run_here, run_local
 from tether.sweep_runner import SweepSpec, run_sweep
 from tether.sweep_store import CSV_FILE, PARQUET_FILE, iter_csv, read_rows
+from tether.verify import wilson_interval
 
 MAP1 = ScenarioInput.read("paper/map1")
 MAP2 = ScenarioInput.read("paper/map2")
@@ -553,21 +554,22 @@ def test_figures_need_what_they_draw(tmp_path: Path) -> None:
 
 def test_wilson_against_published_values() -> None:
     # Newcombe (1998), Table I: 0/10 -> 0 to 0.2775; 15/148 -> 0.0624 to 0.1605
-    lo, hi = wilson(0, 10)
+    lo, hi = wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
-    lo, hi = wilson(15, 148)
+    lo, hi = wilson_interval(15, 148)
     assert (lo, hi) == (pytest.approx(0.0624, abs=1e-4), pytest.approx(0.1605, abs=1e-4))
-    lo, hi = wilson(81, 263)
+    lo, hi = wilson_interval(81, 263)
     assert (lo, hi) == (pytest.approx(0.2553, abs=1e-4), pytest.approx(0.3662, abs=1e-4))
 
 
 @given(st.integers(1, 10_000), st.data())
 def test_wilson_holds_the_estimate(n: int, data: st.DataObject) -> None:
     k = data.draw(st.integers(0, n))
-    lo, hi = wilson(k, n)
+    lo, hi = wilson_interval(k, n)
     assert 0.0 <= lo <= k / n <= hi <= 1.0
+    assert (lo == 0.0) == (k == 0) and (hi == 1.0) == (k == n)  # exact ends, only there
     # symmetric under swapping successes and failures
-    lo2, hi2 = wilson(n - k, n)
+    lo2, hi2 = wilson_interval(n - k, n)
     assert math.isclose(lo, 1 - hi2, abs_tol=1e-12) and math.isclose(hi, 1 - lo2, abs_tol=1e-12)
 
 
