@@ -154,7 +154,12 @@ def run_sweep(
 
     ``on_start(skipped, total)`` once the folder is open; ``on_row(row)`` after each row is
     written; ``on_assign(task, pid)`` when a local worker starts a task; ``dask_hook(client)``
-    once a Dask client is connected (tests reach the cluster through it)."""
+    once a Dask client is connected (tests reach the cluster through it).
+
+    With ``workers > 1`` the local pool starts its processes with ``forkserver``, which
+    imports the calling script's ``__main__``: a script that calls this must do so under
+    ``if __name__ == "__main__":``, or each worker would start the sweep again (and
+    multiprocessing refuses that with a RuntimeError)."""
     from scenarios.errors import InputError
 
     if workers < 1:
