@@ -26,6 +26,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,6 +40,10 @@ from telemetry.messages import RunMessages, epoch_ns
 from telemetry.records import LinkTrace, Verdict
 from telemetry.summary import Summary, planned_outages, summarise
 from telemetry.verdict import judge_plan
+
+if TYPE_CHECKING:  # imported where used: a run without logs never loads them
+    from telemetry.mcap_log import LogWriter
+    from telemetry.rerun_log import RecordingWriter
 
 
 @dataclass(frozen=True)
@@ -156,7 +161,9 @@ class RunTelemetry:
         self._held: TrackBlock | None = None  # samples whose link rows are not final yet
         self._stopped = False  # a non-finite position came: the rest is not measured
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
-        self._log = self._messages = self._rrd = None
+        self._log: LogWriter | None = None
+        self._messages: RunMessages | None = None
+        self._rrd: RecordingWriter | None = None
         self._log_error = ""
         self._layout: Path | None = None
         self._touched: list[Path] = []  # the files this run's writers created (or began to)
