@@ -11,7 +11,9 @@ flight, so that a run's logs are done soon after its flight.
 
 The MCAP log's ``tether.run`` metadata record is written first, so it holds what is known
 before the flight ends; how the flight ended goes into the record ``tether.flight``, written
-last (a log cut short has none: its flight's end is unknown).
+last: the flight's status, or :data:`INTERRUPTED` when the run stopped before its logs were
+done (Ctrl-C, SIGTERM, a failure: :meth:`RunTelemetry.abort`). A log cut short has none (its
+flight's end is unknown); ``tether review`` fails both as incomplete.
 """
 
 from __future__ import annotations
@@ -20,13 +22,15 @@ import contextlib
 import functools
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from flightsim.track import TrackBlock
+from flightsim.track import TrackBlock, sample_hz
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
@@ -36,6 +40,10 @@ from telemetry.messages import RunMessages, epoch_ns
 from telemetry.records import LinkTrace, Verdict
 from telemetry.summary import Summary, planned_outages, summarise
 from telemetry.verdict import judge_plan
+
+if TYPE_CHECKING:  # imported where used: a run without logs never loads them
+    from telemetry.mcap_log import LogWriter
+    from telemetry.rerun_log import RecordingWriter
 
 
 @dataclass(frozen=True)
@@ -54,12 +62,22 @@ class TelemetrySetup:
     rrd_path: Path | None = None
 
 
+#: ``FlightEnd.status`` of a run stopped before its logs were done (Ctrl-C, SIGTERM, a failure
+#: during the flight or while the logs were written): its logs hold the flight up to there.
+INTERRUPTED = "interrupted"
+
+
 @dataclass(frozen=True)
 class FlightEnd:
-    """How the flight ended (``flightsim.track.FlightStatus`` and its reason)."""
+    """How the flight ended (``flightsim.track.FlightStatus`` and its reason, or
+    :data:`INTERRUPTED` and what stopped the run)."""
 
     status: str
     reason: str = ""
+
+    def record(self) -> dict[str, str]:
+        """The log's ``tether.flight`` metadata record."""
+        return {"flight_status": self.status, "flight_reason": self.reason}
 
 
 @dataclass(frozen=True)
@@ -120,9 +138,13 @@ def scenario_file_name(source: str) -> str:
 
 
 def fix_every(scenario: Scenario) -> int:
-    """Samples between two ``/uav/fix`` messages: the track's rate (``[flight] output_hz``)
-    over the GNSS rate (``[gnss] rate_hz``), at least 1."""
-    return max(1, round(scenario.flight.output_hz / scenario.gnss.rate_hz))
+    """Samples between two ``/uav/fix`` (and ``/uav/pose``, ``/flight/state``) messages: the
+    track's rate (``flightsim.track.sample_hz`` of ``[flight] output_hz``) over the output
+    rate or the GNSS rate (``[gnss] rate_hz``), whichever is lower, at least 1. The link's
+    channels (``/tf``, ``/link/snr``, ``/link/state``) carry every sample: the link is
+    measured on them (and ``tether review`` measures them again)."""
+    fl = scenario.flight
+    return max(1, round(sample_hz(fl.output_hz) / min(fl.output_hz, scenario.gnss.rate_hz)))
 
 
 def recording_id(scenario: str, method: str, airframe: str, seed: int | str) -> str:
@@ -134,21 +156,32 @@ class RunTelemetry:
     """One run's telemetry, fed its track block after block (see the module docstring)."""
 
     def __init__(self, setup: TelemetrySetup) -> None:
-        sc, p = setup.scenario, setup.plan
         self._setup = setup
-        self._meter = LinkMeter.for_scenario(sc, setup.link_rng)
-        names, smin = self._meter.names, self._meter.min_snr_db
+        self._meter = LinkMeter.for_scenario(setup.scenario, setup.link_rng)
         self._held: TrackBlock | None = None  # samples whose link rows are not final yet
         self._stopped = False  # a non-finite position came: the rest is not measured
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
-        self._log = self._messages = self._rrd = None
+        self._log: LogWriter | None = None
+        self._messages: RunMessages | None = None
+        self._rrd: RecordingWriter | None = None
         self._log_error = ""
         self._layout: Path | None = None
+        self._touched: list[Path] = []  # the files this run's writers created (or began to)
+        try:
+            self._open(setup)
+        except BaseException:  # a signal or a failure while opening: nothing is left behind
+            self.abort()
+            raise
+
+    def _open(self, setup: TelemetrySetup) -> None:
+        sc, p = setup.scenario, setup.plan
+        names, smin = self._meter.names, self._meter.min_snr_db
         t0 = time.perf_counter()
         if setup.mcap_path is not None:
-            from telemetry.layout import write_layout
+            from telemetry.layout import layout_path, write_layout
             from telemetry.mcap_log import LogWriteError, LogWriter
 
+            self._claim(Path(setup.mcap_path))
             try:
                 self._log = LogWriter(
                     setup.mcap_path,
@@ -161,6 +194,7 @@ class RunTelemetry:
                 self._messages = RunMessages(
                     sc, p.to_json(), names, smin, fix_every(sc), epoch_ns(sc.mission.start_time)
                 )
+                self._claim(layout_path(setup.mcap_path))
                 try:
                     self._layout = write_layout(setup.mcap_path, names)
                 except OSError as exc:
@@ -173,22 +207,25 @@ class RunTelemetry:
         if setup.rrd_path is not None:
             from telemetry.rerun_log import RecordingWriter
 
-            try:
-                self._rrd = RecordingWriter(
-                    setup.rrd_path,
-                    sc,
-                    p.waypoints_m,
-                    names,
-                    smin,
-                    max_disconnect_s=p.max_disconnect_s,
-                    recording_id=recording_id(sc.name, p.method, setup.airframe, sc.seed),
-                    properties=run_metadata(sc, p, setup.airframe),
-                )
-            except BaseException:
-                self.abort()
-                raise
+            self._claim(Path(setup.rrd_path))
+            self._rrd = RecordingWriter(
+                setup.rrd_path,
+                sc,
+                p.waypoints_m,
+                names,
+                smin,
+                max_disconnect_s=p.max_disconnect_s,
+                recording_id=recording_id(sc.name, p.method, setup.airframe, sc.seed),
+                properties=run_metadata(sc, p, setup.airframe),
+            )
         self._mcap_s += t1 - t0
         self._rrd_s += time.perf_counter() - t1
+
+    def _claim(self, path: Path) -> None:
+        """``path`` is about to be written: if nothing is there yet, whatever appears there
+        is this run's (:meth:`abort` removes it if nothing was flown)."""
+        if not os.path.lexists(path):
+            self._touched.append(path)
 
     def add(self, block: TrackBlock) -> None:
         """The next samples of the flight (``block.start`` = samples fed so far).
@@ -243,8 +280,7 @@ class RunTelemetry:
 
             try:
                 self._log.write(self._messages.end(summ))
-                flight = {"flight_status": end.status, "flight_reason": end.reason}
-                self._log.close({FLIGHT_METADATA: flight})
+                self._log.close({FLIGHT_METADATA: end.record()})
             except LogWriteError as exc:
                 self._lost_log(exc)
             assert self._setup.mcap_path is not None  # the log exists because of it
@@ -269,29 +305,34 @@ class RunTelemetry:
             self._log_error,
         )
 
-    def abort(self) -> None:
-        """Close the logs as they are (the run failed before its end): with what was flown,
-        or, if nothing was, not at all (the files opened are removed)."""
-        opened = [
-            Path(path)
-            for sink, path in (
-                (self._log, self._setup.mcap_path),
-                (self._rrd, self._setup.rrd_path),
-            )
-            if sink is not None and path is not None
-        ]
+    def abort(self, end: FlightEnd | None = None) -> None:
+        """Close the logs as they are (the run stopped before its end): with what was flown
+        and ``end`` as the ``tether.flight`` record (an :data:`INTERRUPTED` one, saying what
+        stopped the run; ``None``: no record), or, if nothing was flown, not at all (the
+        files opened are removed)."""
         try:
             if self._log is not None:
-                from telemetry.mcap_log import LogWriteError
+                from telemetry.mcap_log import FLIGHT_METADATA, LogWriteError
 
+                record = {FLIGHT_METADATA: end.record()} if end and self._meter.n else None
                 with contextlib.suppress(LogWriteError):  # the run's own error is the news
-                    self._log.close()
+                    self._log.close(record)
         finally:
             if self._rrd is not None:
                 self._rrd.close(None)
         if self._meter.n == 0:
-            for path in opened + ([self._layout] if self._layout is not None else []):
-                path.unlink(missing_ok=True)
+            opened = [
+                Path(path)
+                for sink, path in (
+                    (self._log, self._setup.mcap_path),
+                    (self._rrd, self._setup.rrd_path),
+                    (self._layout, self._layout),
+                )
+                if sink is not None and path is not None
+            ]
+            for path in self._touched + opened:
+                with contextlib.suppress(OSError):
+                    path.unlink(missing_ok=True)
 
     def _lost_log(self, exc: Exception) -> None:
         """The MCAP log failed (a full disk): keep what it holds, stop writing it, and let the
