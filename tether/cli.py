@@ -13,6 +13,7 @@ import importlib
 import importlib.util
 import signal
 import sys
+import threading
 import typing
 import warnings
 from collections.abc import Sequence
@@ -68,41 +69,95 @@ class Terminated(BaseException):
     unwinds: its logs are closed and its output folder unlocked."""
 
 
-def _terminate(signum: int, frame: object) -> None:
-    raise Terminated("terminated (SIGTERM)")
+#: how soon a signal whose exception a library swallowed is delivered again (s)
+REDELIVER_S = 0.05
+
+
+class _Signals:
+    """Ctrl-C and SIGTERM while :func:`main` runs: SIGTERM raises :class:`Terminated`, and
+    an interrupt that a library swallowed is not lost.
+
+    Python reports an exception it cannot raise (one in a ctypes callback such as
+    llvmlite's object-cache hook while numba compiles, or in a ``__del__``) through
+    ``sys.unraisablehook`` and goes on. For a Ctrl-C or SIGTERM that would mean a run that
+    ignores the signal and a traceback on stderr. Here the hook keeps quiet and sends the
+    same signal to the main thread again shortly, to be raised where it can be; should the
+    command still end first, :meth:`check` raises it then."""
+
+    def __init__(self) -> None:
+        self.swallowed: signal.Signals | None = None
+        self._timers: list[threading.Timer] = []
+
+    def __enter__(self) -> _Signals:
+        self._previous = signal.signal(signal.SIGTERM, self._terminate)
+        self._hook = sys.unraisablehook
+        sys.unraisablehook = self._unraisable
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for t in self._timers:
+            t.cancel()
+        sys.unraisablehook = self._hook
+        signal.signal(signal.SIGTERM, self._previous)
+
+    def _terminate(self, signum: int, frame: object) -> None:
+        self.swallowed = None
+        raise Terminated("terminated (SIGTERM)")
+
+    def _unraisable(self, unraisable: typing.Any) -> None:
+        exc = unraisable.exc_value
+        if not isinstance(exc, (KeyboardInterrupt, Terminated)):
+            self._hook(unraisable)
+            return
+        sig = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+        self.swallowed = sig
+        main_thread = threading.main_thread().ident
+        assert main_thread is not None
+        timer = threading.Timer(REDELIVER_S, signal.pthread_kill, (main_thread, sig))
+        timer.daemon = True
+        timer.start()
+        self._timers.append(timer)
+
+    def check(self) -> None:
+        """Raise a swallowed signal that was not delivered again before the command ended."""
+        if self.swallowed == signal.SIGTERM:
+            raise Terminated("terminated (SIGTERM)")
+        if self.swallowed == signal.SIGINT:
+            raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; its exit code (:mod:`tether.exits`).
 
     SIGTERM is handled like Ctrl-C for the duration (one line, logs closed; exit 143 rather
-    than 130), also while the commands are still importing, and warnings are held back: a
-    failing command prints its one error line alone, a succeeding one its warnings after
-    its output, one line each.
+    than 130), also while the commands are still importing, neither is lost when a library
+    swallows its exception (:class:`_Signals`), and warnings are held back: a failing
+    command prints its one error line alone, a succeeding one its warnings after its
+    output, one line each.
     """
-    previous = signal.signal(signal.SIGTERM, _terminate)
     args = list(sys.argv[1:] if argv is None else argv)
     command = f"tether {args[0]}" if args and args[0] in COMMANDS else "tether"
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("default")
-            code, command = _main(args)
-        if code == exits.OK or code in (exits.INFEASIBLE, exits.FAILED):
-            for w in caught:
-                print(f"{command}: warning: {_one_line(str(w.message))}", file=sys.stderr)
-        return code
-    except BaseException as exc:
-        if _caused_by(exc, Terminated):
-            print(f"{command}: terminated", file=sys.stderr)
-            return exits.TERMINATED
-        if _caused_by(exc, KeyboardInterrupt):
-            # also Ctrl-C inside a numba kernel ("returned a result with an exception set") or
-            # an import (whatever the importer wrapped it in)
-            print(f"{command}: interrupted", file=sys.stderr)
-            return exits.INTERRUPTED
-        raise
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    with _Signals() as signals:
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("default")
+                code, command = _main(args)
+            if code not in (exits.INTERRUPTED, exits.TERMINATED):
+                signals.check()
+            if code == exits.OK or code in (exits.INFEASIBLE, exits.FAILED):
+                for w in caught:
+                    print(f"{command}: warning: {_one_line(str(w.message))}", file=sys.stderr)
+            return code
+        except BaseException as exc:
+            if _caused_by(exc, Terminated):
+                print(f"{command}: terminated", file=sys.stderr)
+                return exits.TERMINATED
+            if _caused_by(exc, KeyboardInterrupt):
+                # also Ctrl-C inside a numba kernel ("returned a result with an exception
+                # set") or an import (whatever the importer wrapped it in)
+                print(f"{command}: interrupted", file=sys.stderr)
+                return exits.INTERRUPTED
+            raise
 
 
 def _main(argv: Sequence[str]) -> tuple[int, str]:

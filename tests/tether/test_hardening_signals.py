@@ -4,6 +4,7 @@ is left unlocked and without partial logs."""
 
 from __future__ import annotations
 
+import ctypes
 import signal
 import subprocess
 import sys
@@ -13,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from tether import exits
+from tether.cli import Terminated
 from tether.run import LOCK_FILE
 
 TETHER = str(Path(sys.executable).with_name("tether"))
@@ -90,6 +92,54 @@ def test_main_restores_the_sigterm_handler() -> None:
     before = signal.getsignal(signal.SIGTERM)
     assert main(["airframes"]) == 0
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def _swallowed(exc: BaseException) -> None:
+    """Raise ``exc`` where Python cannot raise it: in a ctypes callback, as llvmlite's
+    object-cache hook does when Ctrl-C lands in it while numba compiles (seen: a Ctrl-C
+    ignored, a traceback on stderr and the run going on to exit 4)."""
+
+    def callback() -> None:
+        raise exc
+
+    ctypes.CFUNCTYPE(None)(callback)()
+
+
+@pytest.mark.parametrize(
+    ("exc", "code", "line"),
+    [
+        (KeyboardInterrupt(), exits.INTERRUPTED, "tether plan: interrupted\n"),
+        (Terminated("terminated (SIGTERM)"), exits.TERMINATED, "tether plan: terminated\n"),
+    ],
+    ids=["INT", "TERM"],
+)
+@pytest.mark.parametrize("then", ["goes on", "ends at once"])
+def test_a_signal_a_library_swallowed_is_not_lost(
+    exc: BaseException,
+    code: int,
+    line: str,
+    then: str,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from tether import cli
+
+    went_on = []
+
+    def command(argv: list[str]) -> tuple[int, str]:
+        _swallowed(exc)
+        if then == "goes on":  # delivered again while it still runs: it stops there
+            time.sleep(20 * cli.REDELIVER_S)
+            went_on.append(True)
+        return exits.FAILED, "tether plan"
+
+    monkeypatch.setattr(cli, "_main", command)
+    hook = sys.unraisablehook
+    assert cli.main(["plan"]) == code
+    assert capsys.readouterr().err == line  # no "Exception ignored" traceback
+    assert not went_on
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert sys.unraisablehook is hook
 
 
 def _partial_log_bytes(out: Path) -> int:
