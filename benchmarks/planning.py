@@ -8,6 +8,7 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
     .venv/bin/python benchmarks/planning.py            # the full table
     .venv/bin/python benchmarks/planning.py --quick    # fewer rows and repeats
     .venv/bin/python benchmarks/planning.py --regional # only the regional-scale commands
+    .venv/bin/python benchmarks/planning.py --rows "map2 tau=2 " --no-regional  # some rows
 
 Regional scale (issue 15): seeded maps with one station per 1.4 km x 1.4 km (coverage radius
 494 m) on a square of ``sqrt(K) x 1.4`` km, corner to corner, the limit at 1.3x the smallest
@@ -347,6 +348,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=None, help="timed runs per row [5; quick 3]")
     ap.add_argument("--regional", action="store_true", help="only the regional-scale table")
     ap.add_argument(
+        "--rows", default="", help="only the rows whose label contains this text [every row]"
+    )
+    ap.add_argument("--no-regional", action="store_true", help="skip the regional-scale table")
+    ap.add_argument(
         "--stations",
         default=",".join(map(str, REGIONAL_STATIONS)),
         help="regional maps' station counts [%(default)s]",
@@ -369,6 +374,8 @@ def main(argv: list[str] | None = None) -> int:
     print(head)
     print("-" * len(head))
     for row in rows(args.quick):
+        if args.rows not in row.label:
+            continue
         r = run_row(row, repeat)
         results[row.label] = r
         length = "-" if r["length_m"] is None else f"{r['length_m']:.1f}"
@@ -401,8 +408,9 @@ def main(argv: list[str] | None = None) -> int:
     dp3 = results.get("paper/map2 paper-dp n_r=3")
     if dp3:
         print(f"Map 2: paper-dp n_r=3 {dp3['median_s']:.4f} s (issue-2 target < 0.5 s)")
-    print()
-    regional(args.repeat or (1 if args.quick else 3), stations, tau_mins)
+    if not args.no_regional:
+        print()
+        regional(args.repeat or (1 if args.quick else 3), stations, tau_mins)
     return 0
 
 

@@ -68,6 +68,11 @@ from planning.problem import Problem
 
 #: Default samples per circle under tau_min (and in its smallest-limit bisection).
 TAU_MIN_SAMPLES = 32
+#: Default samples per circle: about DEFAULT_NODES graph nodes in all, between MIN_SAMPLES
+#: and MAX_SAMPLES per circle.
+DEFAULT_NODES = 2000
+MIN_SAMPLES = 16
+MAX_SAMPLES = 64
 #: Epsilon-dominance (m) of the stage-1 labels under tau_min (the polish is exact).
 TAU_MIN_LABEL_EPS_M = 0.5
 
@@ -76,7 +81,7 @@ def default_samples(n_disks: int, tau_min: bool = False) -> int:
     """Samples per circle when the caller does not choose: about 2000 graph nodes in all,
     between 16 and 64 per circle (at most :data:`TAU_MIN_SAMPLES` under ``tau_min``, where
     each node holds many labels)."""
-    m = int(min(64, max(16, 2000 // max(n_disks, 1))))
+    m = int(min(MAX_SAMPLES, max(MIN_SAMPLES, DEFAULT_NODES // max(n_disks, 1))))
     return min(m, TAU_MIN_SAMPLES) if tau_min else m
 
 
@@ -217,16 +222,21 @@ def solve(
     if not polish:
         stats["polish_rounds"] = 0
         return coarse, stats, ""
-    pts, pads, rounds = polish_path(problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples)
-    stats["polish_rounds"] = rounds
-    if problem.min_reconnect_m <= 0.0 and len(pts) > 2:
-        # stage 2b: a dense graph in a tube around the polished path, on every circle
-        # (lets the route gain a bend on a circle it did not touch), polished again; kept
-        # if shorter. A feasible straight line is already optimal.
-        pts2, length2 = tube_pass(problem, nodes, pts, samples, complete_graph)
-        if pts2 is not None and length2 < float(np.sum(np.hypot(*np.diff(pts, axis=0).T))):
-            pts, pads = pts2, np.zeros(len(pts2))
+    pts: NDArray[np.float64] | None = None
+    if problem.min_reconnect_m <= 0.0 and len(path) > 2:
+        # stage 2 without tau_min: a dense graph in a tube around the graph path, on every
+        # circle (lets the route gain a bend on a circle it did not touch), then polished. A
+        # feasible straight line is already optimal.
+        gp = np.column_stack([x[path], y[path]])
+        pts, _, rounds = tube_pass(problem, nodes, gp, samples, complete_graph)
+        if pts is not None:
+            pads = np.zeros(len(pts))
             stats["tube_pass"] = True
+    if pts is None:
+        pts, pads, rounds = polish_path(
+            problem, nodes, [int(i) for i in path], 2.0 * math.pi / samples
+        )
+    stats["polish_rounds"] = rounds
     pts = with_detours(problem, pts, pads)
     area = (problem.width_m, problem.height_m)
     chk = check_path(pts, problem.disks_m, area)

@@ -7,7 +7,6 @@ with its angle and the window searched around it in the next round.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -16,7 +15,7 @@ from numpy.typing import NDArray
 
 from planning import bottleneck
 from planning._kernels import near_polyline
-from planning.exact_graph import Nodes, edge_radius_m, inside, search
+from planning.exact_graph import AREA_TOL_M, Nodes, edge_radius_m, inside, search
 from planning.problem import Problem
 
 #: Under tau_min, a search that makes more labels than this gives up (a polish round then
@@ -24,18 +23,30 @@ from planning.problem import Problem
 TAU_MIN_LABEL_BUDGET = 50_000
 #: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
 TUBE_REFINE = 8
-TUBE_M = 60.0
-#: ... searched for routes at most this many times the polished path's length.
+TUBE_M = 30.0
+#: ... searched for routes at most this many times the path's length.
 TUBE_BOUND = 1.001
 #: ... with edges up to this many times as long as stage 1's (their chains straighten in the
 #: polish that follows).
 TUBE_EDGE_RADII = 1.0
 #: Bend samples on each side of the current position in a polish round.
 POLISH_SIDE = 4
-#: Polish stops when every window is below this arc length (m).
-POLISH_TOL_M = 1e-7
+#: Polish stops when every window is below this arc length (m) and the last round shortened
+#: the path by less than POLISH_GAIN_M (m): moving each bend by at most its window changes
+#: the length by at most twice the window, so a path of ``n`` bends is then within about
+#: ``2 n`` tolerances of the optimum of its route (a few millimetres at most; the tests ask
+#: for 0.01%). Under tau_min, whose rounds prune labels within a tenth of the widest window,
+#: the tolerances are TAU_MIN_POLISH_TOL_M.
+POLISH_TOL_M = 1e-4
+POLISH_GAIN_M = 1e-4
+TAU_MIN_POLISH_TOL_M = 1e-7
+#: Once every window is below this arc length (m), the corridor's edges only join
+#: consecutive layers: a bend's two copies may still merge into one point, but no bend
+#: vanishes any more (which the earlier rounds, with windows a thousand times wider, allow).
+#: Not under tau_min.
+POLISH_FINE_M = 1.0
 POLISH_MAX_ROUNDS = 400
-#: ... or when this many rounds in a row shortened the path by less than 1e-7 m.
+#: ... or when this many rounds in a row shortened the path by less than the gain.
 POLISH_STALE_ROUNDS = 25
 
 
@@ -63,7 +74,7 @@ class Bend:
         return Bend(
             self.x,
             self.y,
-            tuple(dataclasses.replace(s, window_rad=s.window_rad * 0.5) for s in self.slides),
+            tuple(Slide(s.circle, s.angle_rad, 0.5 * s.window_rad) for s in self.slides),
         )
 
 
@@ -86,6 +97,10 @@ def polish(
         for i in path
     ]
     m = POLISH_SIDE
+    ks = np.array([k for k in range(-m, m + 1) if k != 0], dtype=np.float64)
+    tau_min = problem.min_reconnect_m > 0.0
+    tol = TAU_MIN_POLISH_TOL_M if tau_min else POLISH_TOL_M
+    gain = TAU_MIN_POLISH_TOL_M if tau_min else POLISH_GAIN_M
     rounds = 0
     best_len = math.inf
     best: tuple[list[Bend], NDArray[np.float64]] | None = None
@@ -93,45 +108,60 @@ def polish(
     widest = window0 * float(np.max(r)) if len(r) else 0.0
     stale = 0
     for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
-        xs: list[float] = []
-        ys: list[float] = []
-        ls: list[int] = []
-        src: list[tuple[int, int, int]] = []  # (bend, slide index or -1, k)
+        # every interior bend twice (entry and exit copies), so a touch can open into a
+        # chord; the corridor may skip either copy, or both (dropping the bend). Rows: the
+        # bend's own point per copy, then its window's samples on each circle
+        fine = not tau_min and widest <= POLISH_FINE_M
         nb = len(bends)
+        c_lay: list[int] = []
+        c_li: list[int] = []
+        s_lay: list[int] = []
+        s_li: list[int] = []
+        s_slot: list[int] = []
+        s_circ: list[int] = []
+        s_ang: list[float] = []
+        s_win: list[float] = []
         for li, b in enumerate(bends):
-            # every interior bend twice (entry and exit copies), so a touch can open into a
-            # chord; the corridor may skip either copy, or both (dropping the bend)
-            ends = li == 0 or li == nb - 1
-            copies = (0,) if li == 0 else (2 * nb - 3,) if li == nb - 1 else (2 * li - 1, 2 * li)
-            for lay in copies:
-                xs.append(b.x)
-                ys.append(b.y)
-                ls.append(lay)
-                src.append((li, -1, 0))
-                if ends:
-                    continue
+            if li == 0 or li == nb - 1:
+                c_lay.append(0 if li == 0 else 2 * nb - 3)
+                c_li.append(li)
+                continue
+            for lay in (2 * li - 1, 2 * li):
+                c_lay.append(lay)
+                c_li.append(li)
                 for slot, sl in enumerate(b.slides):
-                    c = sl.circle
-                    for k in range(-m, m + 1):
-                        if k == 0:
-                            continue
-                        t = sl.angle_rad + sl.window_rad * k / m
-                        px, py = cx[c] + r[c] * math.cos(t), cy[c] + r[c] * math.sin(t)
-                        if inside(px, py, w, h):
-                            xs.append(px)
-                            ys.append(py)
-                            ls.append(lay)
-                            src.append((li, slot, k))
+                    s_lay.append(lay)
+                    s_li.append(li)
+                    s_slot.append(slot)
+                    s_circ.append(sl.circle)
+                    s_ang.append(sl.angle_rad)
+                    s_win.append(sl.window_rad)
+        circ = np.array(s_circ, dtype=np.int64)
+        ang = np.array(s_ang)[:, None] + np.array(s_win)[:, None] * (ks / m)[None, :]
+        px = cx[circ][:, None] + r[circ][:, None] * np.cos(ang)
+        py = cy[circ][:, None] + r[circ][:, None] * np.sin(ang)
+        ok = (px >= -AREA_TOL_M) & (px <= w + AREA_TOL_M)
+        ok &= (py >= -AREA_TOL_M) & (py <= h + AREA_TOL_M)
+        rows, cols = np.nonzero(ok)
+        n_c = len(c_lay)
+        lay_all = np.concatenate([np.array(c_lay), np.array(s_lay, dtype=np.int64)[rows]])
+        # sorted by layer, a copy's own point first
+        order = np.argsort(lay_all, kind="stable")
+        xs = np.concatenate([np.array([bends[i].x for i in c_li]), px[rows, cols]])[order]
+        ys = np.concatenate([np.array([bends[i].y for i in c_li]), py[rows, cols]])[order]
+        src_li = np.concatenate([np.array(c_li), np.array(s_li, dtype=np.int64)[rows]])[order]
+        src_slot = np.concatenate([np.full(n_c, -1), np.array(s_slot, dtype=np.int64)[rows]])[order]
+        src_k = np.concatenate([np.zeros(n_c), ks[cols]])[order]
         finish = len(xs) - 1
         # under tau_min the corridor's labels are pruned within a tenth of the widest window
         # (exact in the limit: the windows shrink to micrometres)
-        eps = 0.1 * widest if problem.min_reconnect_m > 0.0 else 0.0
+        eps = 0.1 * widest if tau_min else 0.0
         p, pads_p, length, _, _ = search(
             problem,
-            np.array(xs),
-            np.array(ys),
-            np.array(ls, dtype=np.int64),
-            3,
+            xs,
+            ys,
+            np.ascontiguousarray(lay_all[order]),
+            1 if fine else 3,
             finish,
             eps,
             None,
@@ -142,13 +172,14 @@ def polish(
         new: list[Bend] = []
         new_pads: list[float] = []
         for q, pad in zip(p, pads_p, strict=True):
-            li, slot, k = src[int(q)]
-            b = bends[li]
+            b = bends[int(src_li[q])]
+            slot = int(src_slot[q])
             if slot >= 0:
                 sl = b.slides[slot]
+                k = float(src_k[q])
                 t = sl.angle_rad + sl.window_rad * k / m
-                win = sl.window_rad if abs(k) == m else sl.window_rad * 0.5
-                b = Bend(xs[int(q)], ys[int(q)], (Slide(sl.circle, t, win),))
+                win = sl.window_rad if abs(k) == m else 0.5 * sl.window_rad
+                b = Bend(float(xs[q]), float(ys[q]), (Slide(sl.circle, t, win),))
             else:
                 b = b.halved()
             if new and new[-1].x == b.x and new[-1].y == b.y:
@@ -158,7 +189,7 @@ def polish(
             new_pads.append(float(pad))
         pads = np.array(new_pads)
         bends = new
-        improved = length < best_len - 1e-7
+        improved = length < best_len - gain
         if length < best_len:
             # under tau_min a round's search is approximate (epsilon-dominance): keep the best
             best = (bends, pads)
@@ -168,7 +199,7 @@ def polish(
         for b in bends[1:-1]:
             for sl in b.slides:
                 widest = max(widest, sl.window_rad * r[sl.circle])
-        if (widest < POLISH_TOL_M and not improved) or stale >= POLISH_STALE_ROUNDS:
+        if (widest < tol and not improved) or stale >= POLISH_STALE_ROUNDS:
             break
     if best is not None:
         bends, pads = best
@@ -181,7 +212,7 @@ def tube_pass(
     pts: NDArray[np.float64],
     samples: int,
     complete_graph: bool = False,
-) -> tuple[NDArray[np.float64] | None, float]:
+) -> tuple[NDArray[np.float64] | None, float, int]:
     """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus samples
     :data:`TUBE_REFINE` times denser on every circle there, then polish the result. Returns
     the waypoints and their length (m), or ``(None, inf)``. The search keeps routes within
@@ -224,6 +255,6 @@ def tube_pass(
         bound = radius = math.inf
     path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
     if len(path) == 0:
-        return None, math.inf
-    out, _, _ = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
-    return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T)))
+        return None, math.inf, 0
+    out, _, rounds = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
+    return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T))), rounds
