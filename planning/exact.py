@@ -15,22 +15,27 @@ The planner works in three stages (the graph in :mod:`planning.exact_graph`, the
    has a feasible path whenever one exists), and
    :data:`planning.exact_graph.TIGHT_SAMPLES` extra samples on each
    short arc whose points lie within ``d_max`` of a neighbour (where outage chords are tight
-   and a coarse sampling would pick the wrong route). An edge is any straight segment whose
-   outage runs all fit ``d_max``, evaluated lazily with the checker's own coverage kernel.
-   A* over this graph gives an upper bound on the optimum that converges from above as
-   ``M`` grows.
-2. **Polish.** Each bend slides along its circle: a corridor graph with ``2 m + 1`` samples
-   per bend in a window around its current position (on both circles for an intersection
-   point), every bend twice (so a touch can open into a chord), edges between consecutive
-   layers or skipping up to two (so bends can vanish), searched exactly; each window halves
-   unless its bend moved to the window's edge, until all are below a micrometre. Each round's
-   path is feasible and no longer than the last. The polish finds the local optimum of the
-   route the graph chose; that the route is the right one is what the convergence tests show.
-   **2b.** Without ``tau_min``, a second graph search over the stage-1 nodes within
-   :data:`planning.polish.TUBE_M` of the polished path plus samples
-   :data:`planning.polish.TUBE_REFINE` times denser on
-   every circle there, polished again and kept if shorter: it lets the route gain a bend on
-   a circle it did not touch (Map 1 at small ``tau_max`` needs it to converge).
+   and a coarse sampling would pick the wrong route; without ``tau_min``, where stage 2a
+   samples densely near the path, :data:`planning.exact_graph.TIGHT_SAMPLES_TUBE`). An edge
+   is any straight segment whose outage runs all fit ``d_max``, evaluated lazily with the
+   checker's own coverage kernel. A* over this graph gives an upper bound on the optimum
+   that converges from above as ``M`` grows.
+2. **Tube and polish.** **2a.** Without ``tau_min``, a second graph search over the
+   stage-1 nodes within :data:`planning.polish.TUBE_M` of the graph path plus
+   :func:`tube_samples` samples per circle there (512 on the paper's maps): it lets the
+   route gain a bend on a circle it did not touch, and starts the polish from a path whose
+   bends are already within a few metres of their places. **2b.** The polish: each bend
+   slides along its circle, a corridor graph with ``2 m + 1`` samples per bend in a window
+   around its current position (on both circles for an intersection point), every bend
+   twice (so a touch can open into a chord), edges between consecutive layers or skipping
+   up to two (so bends can vanish), searched exactly; each window halves unless its bend
+   moved to the window's edge. Once every window is under a metre (without ``tau_min``),
+   edges join consecutive layers only and windows shrink fourfold, until all are below
+   :data:`planning.polish.POLISH_TOL_M` (0.1 mm; a micrometre's tenth under ``tau_min``).
+   Each round's path is feasible and no longer than the last. The polish finds the local
+   optimum of the route the graph chose; that the route is the right one is what the
+   convergence tests show (and ``tests/planning/test_exact_before.py`` that the answers
+   are those of the slower planner before issue 15).
 3. **Verify.** The result is checked with :func:`planning.checker.check_path`; if the polish
    ever produced something the checker refuses, the graph path is returned instead.
 
@@ -57,6 +62,8 @@ from planning import bottleneck
 from planning.checker import check_path
 from planning.exact_graph import (
     MAX_LABELS,
+    TIGHT_SAMPLES,
+    TIGHT_SAMPLES_TUBE,
     build_nodes,
     distances_to_finish,
     edge_radius_m,
@@ -72,17 +79,28 @@ TAU_MIN_SAMPLES = 32
 #: and MAX_SAMPLES per circle.
 DEFAULT_NODES = 2000
 MIN_SAMPLES = 16
-MAX_SAMPLES = 64
+MAX_SAMPLES = 24
+#: The tube pass samples TUBE_REFINE times as densely as stage 1, and at least as densely as
+#: TUBE_REFINE times a stage 1 of up to TUBE_BASE_SAMPLES per circle (the stage 1 of small
+#: maps had 64 samples per circle before issue 15, and its tube pass 512).
+TUBE_REFINE = 8
+TUBE_BASE_SAMPLES = 64
 #: Epsilon-dominance (m) of the stage-1 labels under tau_min (the polish is exact).
 TAU_MIN_LABEL_EPS_M = 0.5
 
 
 def default_samples(n_disks: int, tau_min: bool = False) -> int:
     """Samples per circle when the caller does not choose: about 2000 graph nodes in all,
-    between 16 and 64 per circle (at most :data:`TAU_MIN_SAMPLES` under ``tau_min``, where
-    each node holds many labels)."""
-    m = int(min(MAX_SAMPLES, max(MIN_SAMPLES, DEFAULT_NODES // max(n_disks, 1))))
-    return min(m, TAU_MIN_SAMPLES) if tau_min else m
+    between :data:`MIN_SAMPLES` and :data:`MAX_SAMPLES` per circle (:data:`TAU_MIN_SAMPLES`
+    under ``tau_min``, where each node holds many labels and no tube pass follows)."""
+    cap = TAU_MIN_SAMPLES if tau_min else MAX_SAMPLES
+    return int(min(cap, max(MIN_SAMPLES, DEFAULT_NODES // max(n_disks, 1))))
+
+
+def tube_samples(n_disks: int, samples: int) -> int:
+    """Samples per circle of the tube pass after a stage 1 of ``samples`` per circle."""
+    base = min(TUBE_BASE_SAMPLES, max(MIN_SAMPLES, DEFAULT_NODES // max(n_disks, 1)))
+    return TUBE_REFINE * max(samples, base)
 
 
 def detour(problem: Problem, x: float, y: float, pad_m: float) -> list[tuple[float, float]]:
@@ -193,7 +211,8 @@ def solve(
     label_eps = 0.0
     if problem.min_reconnect_m > 0.0:
         label_eps = TAU_MIN_LABEL_EPS_M if label_eps_m is None else label_eps_m
-    nodes = build_nodes(problem, samples, bn)
+    tight = TIGHT_SAMPLES if problem.min_reconnect_m > 0.0 else TIGHT_SAMPLES_TUBE
+    nodes = build_nodes(problem, samples, bn, tight)
     x, y = np.array(nodes.x), np.array(nodes.y)
     layer = np.full(len(x), -1, dtype=np.int64)
     radius = math.inf if complete_graph else edge_radius_m(problem)
@@ -228,7 +247,8 @@ def solve(
         # circle (lets the route gain a bend on a circle it did not touch), then polished. A
         # feasible straight line is already optimal.
         gp = np.column_stack([x[path], y[path]])
-        pts, _, rounds = tube_pass(problem, nodes, gp, samples, complete_graph)
+        fine = tube_samples(int(use.sum()), samples)
+        pts, _, rounds = tube_pass(problem, nodes, gp, fine, complete_graph)
         if pts is not None:
             pads = np.zeros(len(pts))
             stats["tube_pass"] = True

@@ -24,6 +24,9 @@ MAX_LABELS = 20_000_000
 EDGE_RUNS = 1.0
 #: Samples on each short arc where outage chords to a neighbour are tight (see build_nodes).
 TIGHT_SAMPLES = 24
+#: ... without tau_min, where the tube pass samples densely near the path (stage 1 only has
+#: to find the route).
+TIGHT_SAMPLES_TUBE = 8
 #: ... fewer per arc when there are many arcs (at least 6 each).
 TIGHT_BUDGET = 2000
 #: Area test slack (m), as in the checker.
@@ -52,14 +55,50 @@ class Nodes:
         self.cb.append(cb)
         self.tb.append(float(tb))
 
+    def extend(
+        self,
+        x: NDArray[np.float64],
+        y: NDArray[np.float64],
+        ca: NDArray[np.int64],
+        ta: NDArray[np.float64],
+    ) -> None:
+        """Add points that each lie on one circle (``ca``, at angle ``ta``)."""
+        self.x += x.tolist()
+        self.y += y.tolist()
+        self.ca += ca.tolist()
+        self.ta += ta.tolist()
+        self.cb += [-1] * len(x)
+        self.tb += [0.0] * len(x)
+
+    def subset(self, keep: NDArray[np.int64]) -> Nodes:
+        """The nodes at the indices ``keep``, in that order."""
+        return Nodes(
+            [self.x[i] for i in keep],
+            [self.y[i] for i in keep],
+            [self.ca[i] for i in keep],
+            [self.ta[i] for i in keep],
+            [self.cb[i] for i in keep],
+            [self.tb[i] for i in keep],
+        )
+
 
 def inside(x: float, y: float, w: float, h: float) -> bool:
     """Whether ``(x, y)`` lies in the area ``[0, w] x [0, h]`` (with :data:`AREA_TOL_M`)."""
     return -AREA_TOL_M <= x <= w + AREA_TOL_M and -AREA_TOL_M <= y <= h + AREA_TOL_M
 
 
-def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> Nodes:
-    """Nodes of the stage-1 graph (index 0 the start, 1 the finish)."""
+def inside_all(
+    x: NDArray[np.float64], y: NDArray[np.float64], w: float, h: float
+) -> NDArray[np.bool_]:
+    """:func:`inside` for arrays of points."""
+    return (x >= -AREA_TOL_M) & (x <= w + AREA_TOL_M) & (y >= -AREA_TOL_M) & (y <= h + AREA_TOL_M)
+
+
+def build_nodes(
+    problem: Problem, samples: int, bn: bottleneck.Bottleneck, tight: int = TIGHT_SAMPLES
+) -> Nodes:
+    """Nodes of the stage-1 graph (index 0 the start, 1 the finish), with at most ``tight``
+    samples on each short arc where outage chords are tight."""
     w, h = problem.width_m, problem.height_m
     cx, cy, r = problem.cx, problem.cy, problem.r
     use = bottleneck.usable_disks(problem)
@@ -68,12 +107,13 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> No
     nodes.add(*problem.finish_m)
     d_max = problem.max_disconnect_m
     idx = np.flatnonzero(use)
+    # samples on every usable circle, in the area
+    t = 2.0 * math.pi * np.arange(samples) / samples
+    sx = (cx[idx][:, None] + r[idx][:, None] * np.cos(t)[None, :]).ravel()
+    sy = (cy[idx][:, None] + r[idx][:, None] * np.sin(t)[None, :]).ravel()
+    sel = np.flatnonzero(inside_all(sx, sy, w, h))
+    nodes.extend(sx[sel], sy[sel], np.repeat(idx, samples)[sel], np.tile(t, len(idx))[sel])
     for k in idx:
-        for q in range(samples):
-            t = 2.0 * math.pi * q / samples
-            x, y = cx[k] + r[k] * math.cos(t), cy[k] + r[k] * math.sin(t)
-            if inside(x, y, w, h):
-                nodes.add(x, y, int(k), t)
         # circle-edge intersections
         for ex in (0.0, w):
             s2 = r[k] ** 2 - (ex - cx[k]) ** 2
@@ -137,15 +177,16 @@ def build_nodes(problem: Problem, samples: int, bn: bottleneck.Bottleneck) -> No
             continue
         arcs.append((int(k), math.atan2(ty - cy[k], tx - cx[k]), math.acos(min(cos_half, 1.0))))
     # at most about TIGHT_BUDGET such samples in all
-    per_arc = min(TIGHT_SAMPLES, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
-    for ka, mid, half in arcs:
-        if 2.0 * half / per_arc >= base:
-            continue
-        for q in range(per_arc + 1):
-            t = mid - half + 2.0 * half * q / per_arc
-            x, y = cx[ka] + r[ka] * math.cos(t), cy[ka] + r[ka] * math.sin(t)
-            if inside(x, y, w, h):
-                nodes.add(x, y, ka, t)
+    per_arc = min(tight, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
+    short = [(ka, mid, half) for ka, mid, half in arcs if 2.0 * half / per_arc < base]
+    if short:
+        ka_, mid_, half_ = (np.array(v) for v in zip(*short, strict=True))
+        q = np.arange(per_arc + 1) / per_arc
+        ta = ((mid_ - half_)[:, None] + (2.0 * half_)[:, None] * q[None, :]).ravel()
+        kq = np.repeat(ka_.astype(np.int64), per_arc + 1)
+        ax, ay = cx[kq] + r[kq] * np.cos(ta), cy[kq] + r[kq] * np.sin(ta)
+        sel = np.flatnonzero(inside_all(ax, ay, w, h))
+        nodes.extend(ax[sel], ay[sel], kq[sel], ta[sel])
     # nearest points of clipped disks within d_max (the bottleneck path's own points)
     kk = len(r)
     wt, pts = bn.weights_m, bn.points_m

@@ -1,5 +1,5 @@
-"""Stages 2 and 2b of ``exact`` (see :mod:`planning.exact`): slide the bends of a graph path
-along their circles, and search a denser graph in a tube around the result.
+"""Stage 2 of ``exact`` (see :mod:`planning.exact`): search a denser graph in a tube around
+the graph path, and slide the bends of a path along their circles.
 
 A bend is a small record (:class:`Bend`): its point and the circles it may slide on, each
 with its angle and the window searched around it in the next round.
@@ -15,14 +15,14 @@ from numpy.typing import NDArray
 
 from planning import bottleneck
 from planning._kernels import near_polyline
-from planning.exact_graph import AREA_TOL_M, Nodes, edge_radius_m, inside, search
+from planning.exact_graph import Nodes, edge_radius_m, inside_all, search
 from planning.problem import Problem
 
 #: Under tau_min, a search that makes more labels than this gives up (a polish round then
 #: stops; stage 1 retries with a coarser epsilon-dominance, ``label_eps_m`` in the stats).
 TAU_MIN_LABEL_BUDGET = 50_000
-#: Stage 2b: samples this many times denser than stage 1, within TUBE_M (m) of the path.
-TUBE_REFINE = 8
+#: Stage 2 without tau_min: samples within TUBE_M (m) of the path (how many per circle:
+#: :func:`planning.exact.tube_samples`).
 TUBE_M = 30.0
 #: ... searched for routes at most this many times the path's length.
 TUBE_BOUND = 1.001
@@ -45,6 +45,7 @@ TAU_MIN_POLISH_TOL_M = 1e-7
 #: vanishes any more (which the earlier rounds, with windows a thousand times wider, allow).
 #: Not under tau_min.
 POLISH_FINE_M = 1.0
+POLISH_FINE_SHRINK = 4.0
 POLISH_MAX_ROUNDS = 400
 #: ... or when this many rounds in a row shortened the path by less than the gain.
 POLISH_STALE_ROUNDS = 25
@@ -69,12 +70,12 @@ class Bend:
     y: float
     slides: tuple[Slide, ...]
 
-    def halved(self) -> Bend:
-        """The same bend with every window halved."""
+    def shrunk(self, factor: float) -> Bend:
+        """The same bend with every window ``factor`` times narrower."""
         return Bend(
             self.x,
             self.y,
-            tuple(Slide(s.circle, s.angle_rad, 0.5 * s.window_rad) for s in self.slides),
+            tuple(Slide(s.circle, s.angle_rad, s.window_rad / factor) for s in self.slides),
         )
 
 
@@ -112,6 +113,7 @@ def polish(
         # chord; the corridor may skip either copy, or both (dropping the bend). Rows: the
         # bend's own point per copy, then its window's samples on each circle
         fine = not tau_min and widest <= POLISH_FINE_M
+        shrink = POLISH_FINE_SHRINK if fine else 2.0
         nb = len(bends)
         c_lay: list[int] = []
         c_li: list[int] = []
@@ -140,8 +142,7 @@ def polish(
         ang = np.array(s_ang)[:, None] + np.array(s_win)[:, None] * (ks / m)[None, :]
         px = cx[circ][:, None] + r[circ][:, None] * np.cos(ang)
         py = cy[circ][:, None] + r[circ][:, None] * np.sin(ang)
-        ok = (px >= -AREA_TOL_M) & (px <= w + AREA_TOL_M)
-        ok &= (py >= -AREA_TOL_M) & (py <= h + AREA_TOL_M)
+        ok = inside_all(px, py, w, h)
         rows, cols = np.nonzero(ok)
         n_c = len(c_lay)
         lay_all = np.concatenate([np.array(c_lay), np.array(s_lay, dtype=np.int64)[rows]])
@@ -178,10 +179,10 @@ def polish(
                 sl = b.slides[slot]
                 k = float(src_k[q])
                 t = sl.angle_rad + sl.window_rad * k / m
-                win = sl.window_rad if abs(k) == m else 0.5 * sl.window_rad
+                win = sl.window_rad if abs(k) == m else sl.window_rad / shrink
                 b = Bend(float(xs[q]), float(ys[q]), (Slide(sl.circle, t, win),))
             else:
-                b = b.halved()
+                b = b.shrunk(shrink)
             if new and new[-1].x == b.x and new[-1].y == b.y:
                 new_pads[-1] += float(pad)  # both copies at one point: one bend
                 continue
@@ -210,17 +211,16 @@ def tube_pass(
     problem: Problem,
     nodes: Nodes,
     pts: NDArray[np.float64],
-    samples: int,
+    fine: int,
     complete_graph: bool = False,
 ) -> tuple[NDArray[np.float64] | None, float, int]:
-    """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus samples
-    :data:`TUBE_REFINE` times denser on every circle there, then polish the result. Returns
-    the waypoints and their length (m), or ``(None, inf)``. The search keeps routes within
+    """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus ``fine``
+    samples per circle there, then polish the result. Returns the waypoints, their length
+    (m) and the polish rounds, or ``(None, inf, 0)``. The search keeps routes within
     :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
     radii long, or (``complete_graph``) any route over every pair."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
-    fine = samples * TUBE_REFINE
     t = 2.0 * math.pi * np.arange(fine) / fine
     vx = np.ascontiguousarray(pts[:, 0])
     vy = np.ascontiguousarray(pts[:, 1])
@@ -234,20 +234,19 @@ def tube_pass(
     # the stage-1 nodes in the tube (start and finish always), then the dense samples
     keep = near_path(np.array(nodes.x), np.array(nodes.y))
     keep[:2] = True
-    tube = Nodes([], [], [], [], [], [])
-    for i in np.flatnonzero(keep):
-        tube.add(nodes.x[i], nodes.y[i], nodes.ca[i], nodes.ta[i], nodes.cb[i], nodes.tb[i])
+    tube = nodes.subset(np.flatnonzero(keep))
     # only circles that come within TUBE_M of the path can have samples in the tube
     use = bottleneck.usable_disks(problem)
     use &= near_path(cx, cy, r + TUBE_M)
-    for k in np.flatnonzero(use):
-        px = cx[k] + r[k] * np.cos(t)
-        py = cy[k] + r[k] * np.sin(t)
-        for i in np.flatnonzero(near_path(px, py)):
-            if inside(px[i], py[i], w, h):
-                tube.add(px[i], py[i], int(k), float(t[i]))
+    ks = np.flatnonzero(use)
+    px = (cx[ks][:, None] + r[ks][:, None] * np.cos(t)[None, :]).ravel()
+    py = (cy[ks][:, None] + r[ks][:, None] * np.sin(t)[None, :]).ravel()
+    ok = near_path(px, py)
+    ok &= inside_all(px, py, w, h)
+    sel = np.flatnonzero(ok)
+    tube.extend(px[sel], py[sel], np.repeat(ks, fine)[sel], np.tile(t, len(ks))[sel])
     x, y = np.array(tube.x), np.array(tube.y)
-    # only a route near the polished one's length can polish into a shorter one
+    # only a route near the path's length can polish into a shorter one
     bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     no_layers = np.full(len(x), -1, dtype=np.int64)
     radius = TUBE_EDGE_RADII * edge_radius_m(problem)
