@@ -75,11 +75,13 @@ from planning.problem import Problem
 
 #: Default samples per circle under tau_min (and in its smallest-limit bisection).
 TAU_MIN_SAMPLES = 32
-#: Default samples per circle: about DEFAULT_NODES graph nodes in all, between MIN_SAMPLES
-#: and MAX_SAMPLES per circle.
+#: Default samples per circle under tau_min: about DEFAULT_NODES graph nodes in all, between
+#: MIN_SAMPLES and TAU_MIN_SAMPLES per circle.
 DEFAULT_NODES = 2000
 MIN_SAMPLES = 16
-MAX_SAMPLES = 24
+#: Default samples per circle without tau_min, where stage 1 only has to find the route
+#: (the tube pass samples densely near it).
+SAMPLES = 16
 #: The tube pass samples TUBE_REFINE times as densely as stage 1, and at least as densely as
 #: TUBE_REFINE times a stage 1 of up to TUBE_BASE_SAMPLES per circle (the stage 1 of small
 #: maps had 64 samples per circle before issue 15, and its tube pass 512).
@@ -90,11 +92,13 @@ TAU_MIN_LABEL_EPS_M = 0.5
 
 
 def default_samples(n_disks: int, tau_min: bool = False) -> int:
-    """Samples per circle when the caller does not choose: about 2000 graph nodes in all,
-    between :data:`MIN_SAMPLES` and :data:`MAX_SAMPLES` per circle (:data:`TAU_MIN_SAMPLES`
-    under ``tau_min``, where each node holds many labels and no tube pass follows)."""
-    cap = TAU_MIN_SAMPLES if tau_min else MAX_SAMPLES
-    return int(min(cap, max(MIN_SAMPLES, DEFAULT_NODES // max(n_disks, 1))))
+    """Samples per circle when the caller does not choose: :data:`SAMPLES` without
+    ``tau_min``; under it about 2000 graph nodes in all, between :data:`MIN_SAMPLES` and
+    :data:`TAU_MIN_SAMPLES` per circle (each node holds many labels and no tube pass
+    follows)."""
+    if not tau_min:
+        return SAMPLES
+    return int(min(TAU_MIN_SAMPLES, max(MIN_SAMPLES, DEFAULT_NODES // max(n_disks, 1))))
 
 
 def tube_samples(n_disks: int, samples: int) -> int:

@@ -24,6 +24,8 @@ TAU_MIN_LABEL_BUDGET = 50_000
 #: Stage 2 without tau_min: samples within TUBE_M (m) of the path (how many per circle:
 #: :func:`planning.exact.tube_samples`).
 TUBE_M = 30.0
+#: ... tested first at every TUBE_STRIDE-th sample (and then only near those close enough).
+TUBE_STRIDE = 8
 #: ... searched for routes at most this many times the path's length.
 TUBE_BOUND = 1.001
 #: ... with edges up to this many times as long as stage 1's (their chains straighten in the
@@ -37,15 +39,19 @@ POLISH_SIDE = 4
 #: ``2 n`` tolerances of the optimum of its route (a few millimetres at most; the tests ask
 #: for 0.01%). Under tau_min, whose rounds prune labels within a tenth of the widest window,
 #: the tolerances are TAU_MIN_POLISH_TOL_M.
-POLISH_TOL_M = 1e-4
-POLISH_GAIN_M = 1e-4
+POLISH_TOL_M = 1e-3
+POLISH_GAIN_M = 1e-3
 TAU_MIN_POLISH_TOL_M = 1e-7
-#: Once every window is below this arc length (m), the corridor's edges only join
-#: consecutive layers: a bend's two copies may still merge into one point, but no bend
-#: vanishes any more (which the earlier rounds, with windows a thousand times wider, allow).
-#: Not under tau_min.
-POLISH_FINE_M = 1.0
+#: Without tau_min, after this many rounds the corridor's edges only join consecutive
+#: layers (a bend's two copies may still merge into one point, but no bend vanishes any
+#: more: the tube pass hands over a path whose every skippable bend is dropped, see
+#: :func:`pulled`), each bend has POLISH_FINE_SIDE samples a side, and windows shrink by
+#: POLISH_FINE_SHRINK when their bend stays inside (by 2 in the first rounds); before, every
+#: bend has POLISH_COARSE_SIDE samples a side. Under tau_min every round is as the first.
+POLISH_COARSE_ROUNDS = 1
 POLISH_FINE_SHRINK = 4.0
+POLISH_FINE_SIDE = 4
+POLISH_COARSE_SIDE = 4
 POLISH_MAX_ROUNDS = 400
 #: ... or when this many rounds in a row shortened the path by less than the gain.
 POLISH_STALE_ROUNDS = 25
@@ -79,6 +85,24 @@ class Bend:
         )
 
 
+def pulled(
+    problem: Problem, x: NDArray[np.float64], y: NDArray[np.float64], path: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """The shortest feasible path through a subsequence of ``path``'s points (a bend that a
+    straight segment from an earlier point to a later one can skip is dropped)."""
+    sub = np.asarray(path, dtype=np.int64)
+    n = len(sub)
+    keep, _, _, _, _ = search(
+        problem,
+        np.ascontiguousarray(x[sub]),
+        np.ascontiguousarray(y[sub]),
+        np.arange(n, dtype=np.int64),
+        n,
+        n - 1,
+    )
+    return sub[keep] if len(keep) else sub
+
+
 def polish(
     problem: Problem, nodes: Nodes, path: list[int], window0: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
@@ -97,8 +121,6 @@ def polish(
         )
         for i in path
     ]
-    m = POLISH_SIDE
-    ks = np.array([k for k in range(-m, m + 1) if k != 0], dtype=np.float64)
     tau_min = problem.min_reconnect_m > 0.0
     tol = TAU_MIN_POLISH_TOL_M if tau_min else POLISH_TOL_M
     gain = TAU_MIN_POLISH_TOL_M if tau_min else POLISH_GAIN_M
@@ -112,8 +134,10 @@ def polish(
         # every interior bend twice (entry and exit copies), so a touch can open into a
         # chord; the corridor may skip either copy, or both (dropping the bend). Rows: the
         # bend's own point per copy, then its window's samples on each circle
-        fine = not tau_min and widest <= POLISH_FINE_M
+        fine = not tau_min and rounds > POLISH_COARSE_ROUNDS
         shrink = POLISH_FINE_SHRINK if fine else 2.0
+        m = POLISH_SIDE if tau_min else POLISH_FINE_SIDE if fine else POLISH_COARSE_SIDE
+        ks = np.array([k for k in range(-m, m + 1) if k != 0], dtype=np.float64)
         nb = len(bends)
         c_lay: list[int] = []
         c_li: list[int] = []
@@ -207,18 +231,16 @@ def polish(
     return np.array([[b.x, b.y] for b in bends], dtype=np.float64), pads, rounds
 
 
-def tube_pass(
+def tube_nodes(
     problem: Problem,
     nodes: Nodes,
     pts: NDArray[np.float64],
     fine: int,
-    complete_graph: bool = False,
-) -> tuple[NDArray[np.float64] | None, float, int]:
-    """Search the stage-1 nodes within :data:`TUBE_M` of the path ``pts`` plus ``fine``
-    samples per circle there, then polish the result. Returns the waypoints, their length
-    (m) and the polish rounds, or ``(None, inf, 0)``. The search keeps routes within
-    :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
-    radii long, or (``complete_graph``) any route over every pair."""
+    stride: int = TUBE_STRIDE,
+) -> Nodes:
+    """The stage-1 nodes within :data:`TUBE_M` of the path ``pts`` (the start and finish
+    always), then the samples of ``fine`` per circle there, circle by circle. ``stride``:
+    test every ``stride``-th sample first (1: test every sample)."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
     t = 2.0 * math.pi * np.arange(fine) / fine
@@ -231,7 +253,6 @@ def tube_pass(
         tols = np.broadcast_to(np.asarray(tol, dtype=np.float64), qx.shape)
         return np.asarray(near_polyline(qx, qy, vx, vy, np.ascontiguousarray(tols)))
 
-    # the stage-1 nodes in the tube (start and finish always), then the dense samples
     keep = near_path(np.array(nodes.x), np.array(nodes.y))
     keep[:2] = True
     tube = nodes.subset(np.flatnonzero(keep))
@@ -239,12 +260,39 @@ def tube_pass(
     use = bottleneck.usable_disks(problem)
     use &= near_path(cx, cy, r + TUBE_M)
     ks = np.flatnonzero(use)
-    px = (cx[ks][:, None] + r[ks][:, None] * np.cos(t)[None, :]).ravel()
-    py = (cy[ks][:, None] + r[ks][:, None] * np.sin(t)[None, :]).ravel()
-    ok = near_path(px, py)
-    ok &= inside_all(px, py, w, h)
-    sel = np.flatnonzero(ok)
-    tube.extend(px[sel], py[sel], np.repeat(ks, fine)[sel], np.tile(t, len(ks))[sel])
+    # first every stride-th sample, with room for the arc to its neighbours: a sample within
+    # TUBE_M of the path is at most r pi stride / fine (an arc) from the nearest of them,
+    # which is then within TUBE_M plus that of the path
+    stride = stride if fine % stride == 0 else 1
+    tc = t[::stride]
+    qx = (cx[ks][:, None] + r[ks][:, None] * np.cos(tc)[None, :]).ravel()
+    qy = (cy[ks][:, None] + r[ks][:, None] * np.sin(tc)[None, :]).ravel()
+    slack = np.repeat(r[ks] * math.pi * stride / fine, len(tc))
+    near_c = near_path(qx, qy, TUBE_M + slack).reshape(len(ks), len(tc))
+    # fine sample j's nearest coarse sample is round(j / stride), cyclically
+    nearest = ((np.arange(fine) + stride // 2) // stride) % len(tc)
+    row, col = np.nonzero(near_c[:, nearest])
+    kk = ks[row]
+    px = cx[kk] + r[kk] * np.cos(t[col])
+    py = cy[kk] + r[kk] * np.sin(t[col])
+    sel = np.flatnonzero(near_path(px, py) & inside_all(px, py, w, h))
+    tube.extend(px[sel], py[sel], kk[sel], t[col][sel])
+    return tube
+
+
+def tube_pass(
+    problem: Problem,
+    nodes: Nodes,
+    pts: NDArray[np.float64],
+    fine: int,
+    complete_graph: bool = False,
+) -> tuple[NDArray[np.float64] | None, float, int]:
+    """Search :func:`tube_nodes` round the path ``pts``, drop the bends a straight segment can
+    skip (:func:`pulled`), then polish. Returns the waypoints, their length (m) and the
+    polish rounds, or ``(None, inf, 0)``. The search keeps routes within
+    :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
+    radii long, or (``complete_graph``) any route over every pair."""
+    tube = tube_nodes(problem, nodes, pts, fine)
     x, y = np.array(tube.x), np.array(tube.y)
     # only a route near the path's length can polish into a shorter one
     bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
@@ -255,5 +303,6 @@ def tube_pass(
     path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
     if len(path) == 0:
         return None, math.inf, 0
+    path = pulled(problem, x, y, path)
     out, _, rounds = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
     return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T))), rounds

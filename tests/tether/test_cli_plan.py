@@ -117,9 +117,10 @@ def test_samples_per_circle_help_states_the_default(capsys: pytest.CaptureFixtur
 
     assert main(["plan", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
-    fewest, most = default_samples(10_000), default_samples(1)
-    assert f"within {fewest}-{most} per circle" in text
-    assert f"at most {default_samples(1, tau_min=True)} with tau_min" in text
+    assert f"default: {default_samples(1)} per circle" in text
+    assert default_samples(1) == default_samples(10_000)
+    fewest, most = default_samples(10_000, tau_min=True), default_samples(1, tau_min=True)
+    assert f"with tau_min 2000 / circles, within {fewest}-{most} per circle" in text
 
 
 def test_cli_names_the_smallest_limit_when_infeasible(capsys: pytest.CaptureFixture[str]) -> None:

@@ -65,7 +65,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         type=int,
         metavar="M",
         help="exact: samples on each coverage circle in its graph "
-        "[default: 2000 / circles, within 16-24 per circle; at most 32 with tau_min]",
+        "[default: 16 per circle; with tau_min 2000 / circles, within 16-32 per circle]",
     )
     p.add_argument(
         "--no-polish",
