@@ -11,11 +11,11 @@ from planning import bottleneck
 from planning.checker import check_path
 from planning.exact_graph import build_nodes
 from planning.polish import TUBE_M, pulled, tube_nodes
-from planning.problem import problem_from
+from planning.problem import Problem, problem_from
 from tests.planning.scenario_factory import random_scenario
 
 
-def _problem(seed: int, k: int):  # type: ignore[no-untyped-def]
+def _problem(seed: int, k: int) -> tuple[Problem, np.random.Generator]:
     rng = np.random.default_rng(seed)
     sc = random_scenario(rng, k, width=4000.0, height=3000.0)
     return problem_from(sc.with_mission(max_disconnect_s=30.0)), rng
