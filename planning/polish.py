@@ -106,78 +106,64 @@ def pulled(
 def polish(
     problem: Problem, nodes: Nodes, path: list[int], window0: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
-    """Stage 2: slide the bends along their circles. Returns waypoints and rounds used."""
+    """Stage 2: slide the bends along their circles. Returns waypoints, the padding (m) at
+    each and the rounds used.
+
+    The bends are arrays: points ``bx, by`` and slide rows (``s_bend`` the bend, sorted;
+    ``s_circ``, ``s_ang`` its circle and angle there, ``s_win`` the window either side), one
+    row per circle a bend may slide on (none for the start, the finish and points that
+    cannot slide; two for an intersection point)."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
-    bends = [
-        Bend(
-            nodes.x[i],
-            nodes.y[i],
-            tuple(
-                Slide(c, t, window0)
-                for c, t in ((nodes.ca[i], nodes.ta[i]), (nodes.cb[i], nodes.tb[i]))
-                if c >= 0
-            ),
-        )
-        for i in path
-    ]
+    idx = np.asarray(path, dtype=np.int64)
+    bx = np.array(nodes.x)[idx]
+    by = np.array(nodes.y)[idx]
+    ca, ta = np.array(nodes.ca)[idx], np.array(nodes.ta)[idx]
+    cb, tb = np.array(nodes.cb)[idx], np.array(nodes.tb)[idx]
+    s_bend = np.concatenate([np.flatnonzero(ca >= 0), np.flatnonzero(cb >= 0)])
+    s_circ = np.concatenate([ca[ca >= 0], cb[cb >= 0]])
+    s_ang = np.concatenate([ta[ca >= 0], tb[cb >= 0]])
+    o = np.argsort(s_bend, kind="stable")
+    s_bend, s_circ, s_ang = s_bend[o], s_circ[o], s_ang[o]
+    s_win = np.full(len(s_bend), window0)
+    m = POLISH_SIDE
+    ks = np.array([k for k in range(-m, m + 1) if k != 0], dtype=np.float64)
     tau_min = problem.min_reconnect_m > 0.0
     tol = TAU_MIN_POLISH_TOL_M if tau_min else POLISH_TOL_M
     gain = TAU_MIN_POLISH_TOL_M if tau_min else POLISH_GAIN_M
     rounds = 0
     best_len = math.inf
-    best: tuple[list[Bend], NDArray[np.float64]] | None = None
-    pads = np.zeros(len(bends))
+    pads = np.zeros(len(bx))
+    best = (bx, by, pads)
     widest = window0 * float(np.max(r)) if len(r) else 0.0
     stale = 0
     for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
-        # every interior bend twice (entry and exit copies), so a touch can open into a
-        # chord; the corridor may skip either copy, or both (dropping the bend). Rows: the
-        # bend's own point per copy, then its window's samples on each circle
         fine = not tau_min and rounds > POLISH_COARSE_ROUNDS
         shrink = POLISH_FINE_SHRINK if fine else 2.0
-        m = POLISH_SIDE if tau_min else POLISH_FINE_SIDE if fine else POLISH_COARSE_SIDE
-        ks = np.array([k for k in range(-m, m + 1) if k != 0], dtype=np.float64)
-        nb = len(bends)
-        c_lay: list[int] = []
-        c_li: list[int] = []
-        s_lay: list[int] = []
-        s_li: list[int] = []
-        s_slot: list[int] = []
-        s_circ: list[int] = []
-        s_ang: list[float] = []
-        s_win: list[float] = []
-        for li, b in enumerate(bends):
-            if li == 0 or li == nb - 1:
-                c_lay.append(0 if li == 0 else 2 * nb - 3)
-                c_li.append(li)
-                continue
-            for lay in (2 * li - 1, 2 * li):
-                c_lay.append(lay)
-                c_li.append(li)
-                for slot, sl in enumerate(b.slides):
-                    s_lay.append(lay)
-                    s_li.append(li)
-                    s_slot.append(slot)
-                    s_circ.append(sl.circle)
-                    s_ang.append(sl.angle_rad)
-                    s_win.append(sl.window_rad)
-        circ = np.array(s_circ, dtype=np.int64)
-        ang = np.array(s_ang)[:, None] + np.array(s_win)[:, None] * (ks / m)[None, :]
+        # every interior bend twice (entry and exit copies, layers 2 i - 1 and 2 i), so a
+        # touch can open into a chord; the corridor may skip either copy, or both (dropping
+        # the bend). Points: each copy's own, then its window's samples on each circle
+        nb = len(bx)
+        inner = np.arange(1, nb - 1)
+        c_bend = np.concatenate([[0], np.repeat(inner, 2), [nb - 1]]).astype(np.int64)
+        c_lay = np.concatenate([[0], np.arange(1, 2 * nb - 3), [2 * nb - 3]]).astype(np.int64)
+        live = np.flatnonzero((s_bend > 0) & (s_bend < nb - 1))
+        row = np.repeat(live, 2)  # slide row of each copy's samples
+        r_lay = 2 * s_bend[row] - 1 + np.tile([0, 1], len(live))
+        ang = s_ang[row][:, None] + s_win[row][:, None] * (ks / m)[None, :]
+        circ = s_circ[row]
         px = cx[circ][:, None] + r[circ][:, None] * np.cos(ang)
         py = cy[circ][:, None] + r[circ][:, None] * np.sin(ang)
-        ok = inside_all(px, py, w, h)
-        rows, cols = np.nonzero(ok)
-        n_c = len(c_lay)
-        lay_all = np.concatenate([np.array(c_lay), np.array(s_lay, dtype=np.int64)[rows]])
+        rr, kk = np.nonzero(inside_all(px, py, w, h))
+        lay_all = np.concatenate([c_lay, r_lay[rr]])
         # sorted by layer, a copy's own point first
         order = np.argsort(lay_all, kind="stable")
-        xs = np.concatenate([np.array([bends[i].x for i in c_li]), px[rows, cols]])[order]
-        ys = np.concatenate([np.array([bends[i].y for i in c_li]), py[rows, cols]])[order]
-        src_li = np.concatenate([np.array(c_li), np.array(s_li, dtype=np.int64)[rows]])[order]
-        src_slot = np.concatenate([np.full(n_c, -1), np.array(s_slot, dtype=np.int64)[rows]])[order]
-        src_k = np.concatenate([np.zeros(n_c), ks[cols]])[order]
-        finish = len(xs) - 1
+        xs = np.concatenate([bx[c_bend], px[rr, kk]])[order]
+        ys = np.concatenate([by[c_bend], py[rr, kk]])[order]
+        src_bend = np.concatenate([c_bend, s_bend[row[rr]]])[order]
+        src_row = np.concatenate([np.full(len(c_bend), -1), row[rr]])[order]
+        src_k = np.concatenate([np.zeros(len(c_bend), dtype=np.int64), kk])[order]
+        src_ang = np.concatenate([np.zeros(len(c_bend)), ang[rr, kk]])[order]
         # under tau_min the corridor's labels are pruned within a tenth of the widest window
         # (exact in the limit: the windows shrink to micrometres)
         eps = 0.1 * widest if tau_min else 0.0
@@ -187,48 +173,54 @@ def polish(
             ys,
             np.ascontiguousarray(lay_all[order]),
             1 if fine else 3,
-            finish,
+            len(xs) - 1,
             eps,
             None,
             TAU_MIN_LABEL_BUDGET,
         )
         if len(p) == 0:  # the current path is in the corridor: only a spent label budget
             break
-        new: list[Bend] = []
-        new_pads: list[float] = []
-        for q, pad in zip(p, pads_p, strict=True):
-            b = bends[int(src_li[q])]
-            slot = int(src_slot[q])
-            if slot >= 0:
-                sl = b.slides[slot]
-                k = float(src_k[q])
-                t = sl.angle_rad + sl.window_rad * k / m
-                win = sl.window_rad if abs(k) == m else sl.window_rad / shrink
-                b = Bend(float(xs[q]), float(ys[q]), (Slide(sl.circle, t, win),))
-            else:
-                b = b.shrunk(shrink)
-            if new and new[-1].x == b.x and new[-1].y == b.y:
-                new_pads[-1] += float(pad)  # both copies at one point: one bend
-                continue
-            new.append(b)
-            new_pads.append(float(pad))
-        pads = np.array(new_pads)
-        bends = new
+        # both copies of a bend at one point: one bend (the first copy's)
+        first = np.ones(len(p), dtype=np.bool_)
+        first[1:] = (xs[p[1:]] != xs[p[:-1]]) | (ys[p[1:]] != ys[p[:-1]])
+        group = np.cumsum(first) - 1
+        pads = np.zeros(int(group[-1]) + 1)
+        np.add.at(pads, group, pads_p)
+        q = p[first]
+        # a bend that moved keeps the one circle it moved on, its window halved (quartered
+        # in the fine rounds) unless it moved to the window's edge; a bend that stayed keeps
+        # its circles, every window narrowed
+        moved = src_row[q] >= 0
+        j = src_row[q[moved]]
+        edge = np.abs(ks[src_k[q[moved]]]) == m
+        m_bend = np.flatnonzero(moved)
+        m_circ, m_ang = s_circ[j], src_ang[q[moved]]
+        m_win = np.where(edge, s_win[j], s_win[j] / shrink)
+        stay = np.flatnonzero(~moved)
+        s_first = np.searchsorted(s_bend, src_bend[q[stay]], side="left")
+        s_last = np.searchsorted(s_bend, src_bend[q[stay]], side="right")
+        cnt = s_last - s_first
+        offs = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        k_rows = np.repeat(s_first, cnt) + offs
+        new_bend = np.concatenate([m_bend, np.repeat(stay, cnt)])
+        o = np.argsort(new_bend, kind="stable")
+        s_bend = new_bend[o]
+        s_circ = np.concatenate([m_circ, s_circ[k_rows]])[o]
+        s_ang = np.concatenate([m_ang, s_ang[k_rows]])[o]
+        s_win = np.concatenate([m_win, s_win[k_rows] / shrink])[o]
+        bx, by = xs[q], ys[q]
         improved = length < best_len - gain
         if length < best_len:
             # under tau_min a round's search is approximate (epsilon-dominance): keep the best
-            best = (bends, pads)
+            best = (bx, by, pads)
         stale = 0 if improved else stale + 1
         best_len = min(best_len, length)
-        widest = 0.0
-        for b in bends[1:-1]:
-            for sl in b.slides:
-                widest = max(widest, sl.window_rad * r[sl.circle])
+        inside_rows = (s_bend > 0) & (s_bend < len(bx) - 1)
+        widest = float(np.max(s_win[inside_rows] * r[s_circ[inside_rows]], initial=0.0))
         if (widest < tol and not improved) or stale >= POLISH_STALE_ROUNDS:
             break
-    if best is not None:
-        bends, pads = best
-    return np.array([[b.x, b.y] for b in bends], dtype=np.float64), pads, rounds
+    bx, by, pads = best
+    return np.column_stack([bx, by]).astype(np.float64), pads, rounds
 
 
 def tube_nodes(
