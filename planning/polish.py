@@ -1,14 +1,14 @@
 """Stage 2 of ``exact`` (see :mod:`planning.exact`): search a denser graph in a tube around
 the graph path, and slide the bends of a path along their circles.
 
-A bend is a small record (:class:`Bend`): its point and the circles it may slide on, each
-with its angle and the window searched around it in the next round.
+The bends being polished are arrays (see :func:`polish`): their points, and a row per
+circle a bend may slide on, with its angle there and the window searched around it in the
+next round.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,34 +55,6 @@ POLISH_COARSE_SIDE = 4
 POLISH_MAX_ROUNDS = 400
 #: ... or when this many rounds in a row shortened the path by less than the gain.
 POLISH_STALE_ROUNDS = 25
-
-
-@dataclass(frozen=True)
-class Slide:
-    """Where a bend may slide: circle ``circle`` at angle ``angle_rad``, within
-    ``window_rad`` either side in the next polish round."""
-
-    circle: int
-    angle_rad: float
-    window_rad: float
-
-
-@dataclass(frozen=True)
-class Bend:
-    """A vertex of the path being polished and the circles it lies on (none for the start,
-    the finish and points that cannot slide; two for an intersection point)."""
-
-    x: float
-    y: float
-    slides: tuple[Slide, ...]
-
-    def shrunk(self, factor: float) -> Bend:
-        """The same bend with every window ``factor`` times narrower."""
-        return Bend(
-            self.x,
-            self.y,
-            tuple(Slide(s.circle, s.angle_rad, s.window_rad / factor) for s in self.slides),
-        )
 
 
 def pulled(
