@@ -2,7 +2,8 @@
 
 Each row runs in a fresh process: the kernels are loaded and warmed on a tiny problem, the
 resident set is read, the row's planner runs once untimed (warm-up) and then ``--repeat``
-times timed; the row reports the median wall time and the peak resident memory above that
+times timed; the row reports the median wall time, the median CPU time of the process (what
+the other work on a shared machine inflates least) and the peak resident memory above that
 baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is used).
 
     .venv/bin/python benchmarks/planning.py            # the full table
@@ -233,15 +234,17 @@ def _measure(row: Row, repeat: int, out: Any) -> None:
         polish=row.polish,
     )
     p = plan(sc, row.method, opts)  # warm-up, untimed
-    times = []
+    times, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         p = plan(sc, row.method, opts)
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     out.put(
         {
             "median_s": statistics.median(times),
+            "cpu_s": statistics.median(cpus),
             "plan_s": p.plan_time_s,
             "length_m": p.length_m,
             "feasible": p.feasible,
@@ -369,7 +372,9 @@ def main(argv: list[str] | None = None) -> int:
         regional(args.repeat or 3, stations, tau_mins)
         return 0
     results: dict[str, dict[str, Any]] = {}
-    head = f"{'row':<44} {'tau_s':>6} {'median_s':>9} {'length_m':>10} {'feasible':>8} "
+    head = (
+        f"{'row':<44} {'tau_s':>6} {'median_s':>9} {'cpu_s':>8} {'length_m':>10} {'feasible':>8} "
+    )
     head += f"{'min_lim_s':>9} {'peak_MB':>8}  notes"
     print(head)
     print("-" * len(head))
@@ -385,8 +390,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         lim = "-" if r["min_limit_s"] is None else f"{r['min_limit_s']:.3f}"
         print(
-            f"{row.label:<44} {r['tau_s']:>6g} {r['median_s']:>9.4f} {length:>10} "
-            f"{str(r['feasible']):>8} {lim:>9} {r['peak_mb']:>8.1f}  {notes}",
+            f"{row.label:<44} {r['tau_s']:>6g} {r['median_s']:>9.4f} {r['cpu_s']:>8.4f} "
+            f"{length:>10} {str(r['feasible']):>8} {lim:>9} {r['peak_mb']:>8.1f}  {notes}",
             flush=True,
         )
     print()
@@ -395,12 +400,14 @@ def main(argv: list[str] | None = None) -> int:
         dp = results.get(f"paper/map2{tau} paper-dp n_r=6")
         if ex and dp:
             speed = dp["median_s"] / ex["median_s"]
+            cpu = dp["cpu_s"] / ex["cpu_s"]
             shorter = dp["length_m"] is None or (
                 ex["length_m"] is not None and ex["length_m"] < dp["length_m"]
             )
             print(
                 f"Map 2{tau}: exact {ex['median_s']:.4f} s (target < 0.2 s), "
-                f"{speed:.1f}x faster than paper-dp n_r=6 (target >= 10x), shorter: {shorter}"
+                f"{speed:.1f}x faster than paper-dp n_r=6 (CPU time: {cpu:.1f}x; target >= 10x), "
+                f"shorter: {shorter}"
             )
     big = results.get("10x10 km, 50 stations, exact")
     if big:
