@@ -16,6 +16,7 @@ rounding included.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -24,7 +25,7 @@ from numba import njit
 MARGIN_M = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _cells(x, y, r, x0, y0, cell, nx, ny):
     """The cell range ``(i0, i1, j0, j1)`` under the disk's bounding box grown by MARGIN_M."""
     i0 = max(0, int((x - r - MARGIN_M - x0) / cell))
@@ -92,7 +93,7 @@ def build_index(cx, cy, r, cell):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _clip(ax, ay, bx, by, x0, y0, x1, y1):
     """The parameter range ``[t0, t1]`` of A->B inside the rectangle (t0 > t1: none)."""
     t0 = 0.0
@@ -180,3 +181,25 @@ def gather(index, ax, ay, bx, by):
                 tmy += tdy
                 j += sj
     return n
+
+
+def index_of_no_disks(cell: float = 1.0) -> tuple[Any, ...]:
+    """An index holding no disk, built in Python (compiling nothing), whose numba type is that
+    of every :func:`build_index` result: a search compiled on it is compiled for real indexes
+    (:mod:`planning.warm` uses it to compile the searches apart from :func:`build_index`)."""
+    return (
+        np.empty(0),
+        np.empty(0),
+        np.empty(0),
+        0.0,
+        0.0,
+        float(cell),
+        1,
+        1,
+        np.zeros(2, dtype=np.int64),
+        np.empty(0, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+        np.empty(1),
+        np.empty(1),
+        np.empty(1),
+    )

@@ -2,6 +2,10 @@
 
 The heap is two arrays, ``keys`` (float64) and ``vals`` (int64), and a size ``n`` the caller
 keeps; :func:`heap_push` grows the arrays when they are full and returns them.
+
+The three are inlined into each caller (``inline="always"``): compiled apart, each was compiled,
+optimised and linked into every search on a first run, ``heap_push`` twice (once for the
+literal ``0`` of a search's first push, once for ``int64``).
 """
 
 from __future__ import annotations
@@ -10,13 +14,13 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def new_heap(cap):
     """Empty heap arrays with room for ``cap`` entries: ``(keys, vals)``."""
     return np.empty(max(cap, 1)), np.empty(max(cap, 1), dtype=np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_push(keys, vals, n, key, val):
     """Push ``(key, val)`` onto the heap of size ``n``: ``(keys, vals, n + 1)`` (the arrays
     are new, twice as large, when they were full)."""
@@ -41,7 +45,7 @@ def heap_push(keys, vals, n, key, val):
     return keys, vals, n + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_pop(keys, vals, n):
     """Pop the smallest key from a heap of size ``n >= 1``: ``(key, val, new_size)``."""
     key = keys[0]

@@ -26,7 +26,7 @@ from planning._steps import apply_profile, point_covered, step_profile, step_run
 from scenarios.coverage import COVER_TOL_M
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _near(index, ax, ay, bx, by):
     """The disks near segment A->B (a superset of those it meets): ``(cx, cy, r)`` views."""
     n = gather(index, ax, ay, bx, by)
@@ -55,7 +55,7 @@ def _point_grid(px, py, cell):
     return x0, y0, cell, nx, ny, start, items
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _candidates(u, px, py, layer, lstart, max_skip, radius, grid, out):
     """The candidate ends of edges from ``u`` into ``out``; returns their number. A corridor
     (``layer[u] >= 0``: the points of the next ``max_skip`` layers), the points within
@@ -89,7 +89,7 @@ def _candidates(u, px, py, layer, lstart, max_skip, radius, grid, out):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _layer_starts(layer):
     """``lstart[L]``: the first index whose layer is at least ``L`` (layers sorted; empty
     when there are no layers)."""
@@ -105,7 +105,7 @@ def _layer_starts(layer):
     return lstart
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _holds(cx, cy, r, x, y):
     """Whether disk ``(cx, cy, r)`` holds the point with room to spare for rounding (half the
     coverage tolerance): the coverage kernel then covers any segment between two such points
@@ -114,7 +114,7 @@ def _holds(cx, cy, r, x, y):
     return r > 0.0 and (x - cx) ** 2 + (y - cy) ** 2 <= rr * rr
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _points(px, py, finish, index, h_in):
     """Per point: the A* heuristic (``h_in`` when it has a value a point, else the
     straight-line distance to ``finish``), whether it is covered, and a disk holding it

@@ -73,7 +73,7 @@ def step_state(ax, ay, bx, by, cx, cy, r, lo, hi, in_cover, c, run, d_max, m_r):
     return True, in_cover, c, run, seg
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def point_covered(x, y, cx, cy, r, lo, hi):
     """True when the point is covered (the checker's zero-length-segment rule)."""
     return segment_cover(x, y, x, y, cx, cy, r, lo, hi) > 0

@@ -21,7 +21,9 @@ from numpy.typing import NDArray
 from scenarios.coverage import COVER_TOL_M
 
 
-@njit(cache=True)
+# the two helpers are inlined where called: compiled apart, each was compiled twice on a first
+# run (for the literal 0 of a fresh count, then for int64)
+@njit(cache=True, inline="always")
 def _append(lo, hi, m, a, b):
     """Append ``[a, b]`` to the merged list ``lo[:m], hi[:m]`` (inputs sorted by ``a``)."""
     if m > 0 and a <= hi[m - 1]:
@@ -33,7 +35,7 @@ def _append(lo, hi, m, a, b):
     return m + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sort_pairs(a, b, n):
     for i in range(1, n):
         x = a[i]
