@@ -25,7 +25,7 @@ from numba import njit
 MARGIN_M = 1.0
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, inline="always")
 def _cells(x, y, r, x0, y0, cell, nx, ny):
     """The cell range ``(i0, i1, j0, j1)`` under the disk's bounding box grown by MARGIN_M."""
     i0 = max(0, int((x - r - MARGIN_M - x0) / cell))
@@ -93,7 +93,7 @@ def build_index(cx, cy, r, cell):
     )
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, inline="always")
 def _clip(ax, ay, bx, by, x0, y0, x1, y1):
     """The parameter range ``[t0, t1]`` of A->B inside the rectangle (t0 > t1: none)."""
     t0 = 0.0

@@ -40,6 +40,7 @@ from flightsim.track import FlownTrack, TrackBlock, ideal_track
 from planning import PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.records import Plan
+from planning.warm import uses_search, warm_search
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.records import LinkTrace, Verdict
@@ -229,6 +230,10 @@ def _run(
 
     where = "--airframe" if options.airframe is not None else f"{scenario.source}: uav.airframe"
     plan_options = with_flight(options.plan_options, scenario, airframe, where)
+    streams = flyer is None and airframe != IDEAL_AIRFRAME and _streams(options)
+    if streams and uses_search(options.method, scenario.min_reconnect_m):
+        plan_options.validate()  # bad input first, before a first run's compilation
+        warm_search()  # while the worker compiles (or loads) the plan's other kernels
     p = plan(scenario, options.method, plan_options)
     t_plan = time.perf_counter() - t0
 
@@ -249,7 +254,7 @@ def _run(
 
     check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
     worker = None
-    if flyer is None and airframe != IDEAL_AIRFRAME and _streams(options):
+    if streams:
         from tether import worker as telemetry_worker
 
         worker = telemetry_worker.shared()

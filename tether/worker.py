@@ -228,6 +228,12 @@ def shutdown() -> None:
 def _serve(conn: multiprocessing.connection.Connection) -> None:
     """The worker's loop: one :class:`RunTelemetry` at a time, one answer to each ``finish``
     and ``abort``."""
+    # First the plan's kernels that the run's own process leaves to this one, at the run's
+    # priority: on a fresh install the run compiles exact's search meanwhile, then loads these
+    # from numba's cache (planning.warm); the flight starts after both.
+    from planning.warm import warm_setup
+
+    warm_setup()
     # Lower priority than the flight: where the two share a core, the flight goes first (the
     # worker catches up while the run waits for it at the end, when nothing competes).
     with contextlib.suppress(OSError):

@@ -7,6 +7,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 HEAVY = ("jsbsim", "filterpy", "scipy.stats", "rerun", "mcap", "foxglove", "pyarrow", "telemetry")
 
 PROBE = """
@@ -31,3 +33,20 @@ def test_tether_plan_imports_no_flight_or_log_library() -> None:
     loaded = set(out["modules"])
     assert "planning.exact" in loaded  # the probe did plan
     assert not [m for m in HEAVY if m in loaded]
+
+
+@pytest.mark.parametrize(
+    "argv", [["scenario", "list"], ["scenario", "check", "paper/map2"], ["airframes"]]
+)
+def test_commands_that_plan_nothing_import_no_kernels(argv: list[str]) -> None:
+    """Listing and checking scenarios or airframes loads no numba (so no kernel is loaded or
+    compiled), no planner and none of the heavy libraries."""
+    r = subprocess.run(
+        [sys.executable, "-c", PROBE, *argv], capture_output=True, text=True, timeout=300
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.splitlines()[-1])
+    assert out["rc"] == 0
+    loaded = set(out["modules"])
+    assert "scenarios.library" in loaded  # the probe did run the command
+    assert not [m for m in (*HEAVY, "numba", "planning") if m in loaded]

@@ -1,0 +1,118 @@
+"""The first run's compilation: the warm-ups of :mod:`planning.warm` compile exactly what the
+planner then calls (a plan after them compiles nothing), and on an empty numba cache no kernel
+is compiled twice (no second specialisation for a literal or another integer type)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planning._disk_index import build_index, index_of_no_disks
+from planning.warm import uses_search
+
+PLAN_AFTER_WARM_UPS = """
+import json
+from planning import bottleneck, plan
+from planning import _disk_index, _searches
+from planning.warm import warm_search, warm_setup
+from scenarios import library
+
+kernels = {
+    "shortest_path": _searches.shortest_path,
+    "build_index": _disk_index.build_index,
+    "_weights": bottleneck._weights,
+    "_minimax": bottleneck._minimax,
+}
+warm_setup()
+warm_search()
+before = {k: len(d.signatures) for k, d in kernels.items()}
+p = plan(library.load("paper/map2"), "exact")
+after = {k: len(d.signatures) for k, d in kernels.items()}
+print(json.dumps({"before": before, "after": after, "feasible": p.feasible}))
+"""
+
+COMPILES_ON_AN_EMPTY_CACHE = """
+import collections, json
+from numba.core import event
+
+seen = collections.Counter()
+
+class Count(event.Listener):
+    def on_start(self, ev):
+        pass
+
+    def on_end(self, ev):
+        f = ev.data["dispatcher"].py_func
+        if f.__module__.split(".")[0] in ("planning", "telemetry"):
+            seen[f"{f.__module__}.{f.__qualname__}"] += 1
+
+event.register("numba:compile", Count())
+from planning.warm import warm_search, warm_setup
+from telemetry.link import warm_up
+
+warm_setup()
+warm_search()
+warm_up()
+print(json.dumps(seen))
+"""
+
+
+def _python(code: str, env: dict[str, str] | None = None) -> dict:
+    r = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env
+    )
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.splitlines()[-1])
+
+
+def test_a_plan_after_the_warm_ups_compiles_nothing() -> None:
+    out = _python(PLAN_AFTER_WARM_UPS)
+    assert out["feasible"]
+    assert out["before"] == {k: 1 for k in out["before"]}
+    assert out["after"] == out["before"]
+
+
+def test_no_kernel_is_compiled_twice_on_an_empty_cache(tmp_path: Path) -> None:
+    """The kernels of exact's plan and of the link measurement, compiled from nothing: each
+    once (numba compiled ``heap_push`` for ``Literal[int](0)`` and again for ``int64``, and
+    telemetry's ``_append`` and ``_sort_pairs`` twice, before they were inlined)."""
+    import os
+
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    seen = _python(COMPILES_ON_AN_EMPTY_CACHE, dict(os.environ, NUMBA_CACHE_DIR=str(cache)))
+    assert "planning._searches.shortest_path" in seen  # it did compile, from nothing
+    assert "telemetry._kernels.sphere_cover" in seen
+    assert any(cache.rglob("*.nbi"))
+    assert {k: n for k, n in seen.items() if n > 1} == {}
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(-1e4, 1e4), st.floats(-1e4, 1e4), st.floats(0.0, 2e3, allow_subnormal=False)
+        ),
+        max_size=6,
+    ),
+    st.floats(1.0, 5e3),
+)
+def test_the_index_of_no_disks_has_the_numba_type_of_every_index(
+    disks: list[tuple[float, float, float]], cell: float
+) -> None:
+    d = np.array(disks, dtype=np.float64).reshape(-1, 3)
+    cx, cy, r = (np.ascontiguousarray(d[:, i]) for i in range(3))
+    assert numba.typeof(index_of_no_disks(cell)) == numba.typeof(build_index(cx, cy, r, cell))
+
+
+def test_only_exact_without_tau_min_runs_the_warmed_search() -> None:
+    assert uses_search("exact", 0.0)
+    assert not uses_search("exact", 30.0)
+    assert not [m for m in ("flyable", "grid-exact", "paper-dp") if uses_search(m, 0.0)]
