@@ -36,7 +36,7 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from flightsim.track import FlownTrack, TrackBlock, ideal_track
+from flightsim.track import FlownTrack, TrackBlock, ideal_track, sample_hz
 from planning import PlanOptions, plan
 from planning.api import DEFAULT_METHOD
 from planning.records import Plan
@@ -44,7 +44,13 @@ from planning.warm import uses_search, warm_search
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from telemetry.records import LinkTrace, Verdict
-from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
+from telemetry.stream import (
+    INTERRUPTED,
+    FlightEnd,
+    RunTelemetry,
+    TelemetryResult,
+    TelemetrySetup,
+)
 from telemetry.summary import Summary, not_flown
 
 #: where a run's telemetry runs (see :class:`RunOptions`)
@@ -135,7 +141,8 @@ def ideal_flight(
     plan: Plan, scenario: Scenario, rng: np.random.Generator | None = None
 ) -> FlownTrack:
     """The perfect flyer: along ``plan.waypoints_m`` at ``V`` and ``H``, sampled at
-    ``[flight] output_hz`` plus one sample on every waypoint (so the chords are the plan)."""
+    ``[flight] output_hz`` (at least every 0.1 s, as a flight: ``flightsim.track.sample_hz``)
+    plus one sample on every waypoint (so the chords are the plan)."""
     del rng  # a perfect flyer draws nothing
     return ideal_track(
         plan.waypoints_m, scenario.uav.speed_mps, scenario.uav.altitude_m, scenario.flight.output_hz
@@ -238,6 +245,8 @@ def _run(
     t_plan = time.perf_counter() - t0
 
     files: dict[str, Path] = {}
+    # the logs' files, settled (what exists of them; no earlier run's) however the run ends
+    logs = _Logs(out, options.write_mcap, options.write_rrd)
     t0 = time.perf_counter()
     if out is not None:
         files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
@@ -246,13 +255,18 @@ def _run(
         # one rule for run and fly: an infeasible plan is never flown (paper-dp's readout
         # can return a path that breaks its limit: it is reported, not flown)
         summ = not_flown(p, airframe=airframe, link_model=scenario.link.model, seed=scenario.seed)
+        logs.settle()  # nothing flown: no log, and no earlier run's beside this plan
         if out is not None:
             files["summary"] = _write_json(out / SUMMARY_FILE, summ.to_json())
         return RunResult(
             scenario, p, airframe, None, None, None, summ, files, Timings(t_plan, files_s=t_files)
         )
 
-    check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
+    try:
+        check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
+    except InputError:
+        logs.settle()  # refused before flying: no earlier run's log beside this plan
+        raise
     worker = None
     if streams:
         from tether import worker as telemetry_worker
@@ -267,11 +281,6 @@ def _run(
             flyer, airframe = _jsbsim_flyer(
                 scenario, options.flight_options, options.airframe, on_samples
             )
-    # the logs' files, settled (what exists of them) however the run ends
-    logs = _Logs(
-        out / LOG_FILE if out is not None and options.write_mcap else None,
-        out / RRD_FILE if out is not None and options.write_rrd else None,
-    )
     setup = TelemetrySetup(scenario, p, airframe, link_rng, logs.mcap_tmp, logs.rrd_tmp)
 
     t0 = time.perf_counter()
@@ -284,19 +293,25 @@ def _run(
                     f"{scenario.source}: the flight produced no samples "
                     f"({track.status}: {track.reason})"
                 )
-        except BaseException:
-            stream.abort()
+        except BaseException as exc:
+            stream.abort(stopped(exc, "during the flight"))
             raise
         t_fly = time.perf_counter() - t0
         t0 = time.perf_counter()
         end = FlightEnd(track.status, track.reason)
-        tel = stream.finish(track, end)
+        try:
+            tel = stream.finish(track, end)
+        except BaseException as exc:
+            stream.abort(stopped(exc, "while its logs were written"))
+            raise
         if tel is None:  # after the flight: the logs name the airframe the flyer says it flew
             airframe = track.airframe or airframe
             tel = measure_after(dataclasses.replace(setup, airframe=airframe), track, end)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(Exception):  # the failure in flight is the one to report
             logs.settle()  # what could be written is kept, under its own name
+        if isinstance(exc, InputError):  # a log's error names the log, not its temporary name
+            raise InputError(logs.public(str(exc))) from None
         raise
     written = logs.settle()
     t_wait = time.perf_counter() - t0
@@ -307,7 +322,7 @@ def _run(
         files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
     if tel.log_error:  # the other outputs are written: now say what could not be
-        raise InputError(tel.log_error)
+        raise InputError(logs.public(tel.log_error))
     return RunResult(
         scenario=scenario,
         plan=p,
@@ -335,30 +350,45 @@ def check_flight_size(plan: Plan, scenario: Scenario, ideal: bool = False) -> in
     length = plan.length_m or 0.0
     speed = scenario.uav.speed_mps
     fl = scenario.flight
+    hz = sample_hz(fl.output_hz)
     if ideal:
         duration = length / speed
-        samples = math.ceil(duration * fl.output_hz) + len(plan.waypoints_m) + 1
+        samples = math.ceil(duration * hz) + len(plan.waypoints_m) + 1
     else:
         duration = fl.time_limit_s if fl.time_limit_s > 0 else 2.5 * length / speed + 120.0
-        samples = math.ceil(duration * fl.output_hz) + 1
+        samples = math.ceil(duration * hz) + 1
     if samples > MAX_FLIGHT_SAMPLES:
         raise InputError(
             f"{scenario.source}: the flight of the {length / 1000:.6g} km plan would record up "
-            f"to {samples} samples ({duration:.0f} s at {fl.output_hz:g} Hz), over the limit of "
+            f"to {samples} samples ({duration:.0f} s at {hz:g} Hz), over the limit of "
             f"{MAX_FLIGHT_SAMPLES} (a lower flight.output_hz, time_limit_s or a shorter plan)"
         )
     return samples
 
 
 def measure_after(setup: TelemetrySetup, track: FlownTrack, end: FlightEnd) -> TelemetryResult:
-    """The telemetry of a finished flight, in this process, in one block."""
-    sink = RunTelemetry(setup)
+    """The telemetry of a finished flight, in this process, in one block. Stopped on the way
+    (Ctrl-C, SIGTERM), the logs are closed with what they hold and an interrupted end."""
+    sink = RunTelemetry(setup)  # stopped while opening, it leaves nothing behind
     try:
         sink.add(track.block(0))
         return sink.finish(end)
-    except BaseException:
-        sink.abort()
+    except BaseException as exc:
+        sink.abort(stopped(exc, "while its logs were written"))
         raise
+
+
+def stopped(exc: BaseException, when: str) -> FlightEnd:
+    """The ``tether.flight`` record of a run stopped by ``exc`` ``when``: an
+    :data:`~telemetry.stream.INTERRUPTED` end naming what stopped it (Ctrl-C, SIGTERM, an
+    error)."""
+    if isinstance(exc, KeyboardInterrupt):
+        what = "interrupted (Ctrl-C)"
+    elif not isinstance(exc, Exception):  # SIGTERM (tether.cli.Terminated), SystemExit
+        what = str(exc) or type(exc).__name__
+    else:
+        what = f"stopped by an error ({type(exc).__name__}: {exc})".splitlines()[0]
+    return FlightEnd(INTERRUPTED, f"the run was {what} {when}")
 
 
 class _Stream:
@@ -386,10 +416,10 @@ class _Stream:
             self._guard(self._worker.add, block)
             self._sent = block.start + block.n
 
-    def abort(self) -> None:
+    def abort(self, end: FlightEnd) -> None:
         if self._worker is not None:
             with contextlib.suppress(Exception):
-                self._worker.abort()
+                self._worker.abort(end)
 
     def finish(self, track: FlownTrack, end: FlightEnd) -> TelemetryResult | None:
         if self._worker is None:
@@ -506,40 +536,69 @@ def output_lock(out: Path) -> Iterator[None]:
 
 class _Logs:
     """A run's log files (``run.mcap`` with ``run.layout.json``, ``run.rrd``; ``None``: not
-    written) and :meth:`settle`, the files of them that exist once the run ended however it
-    ended (what was written is kept). They are written under their final names: the log
-    writer owns what happens there (issue 16's disk-full rule); ``tmp`` and the rename are
-    the seam for writing them under temporary names."""
+    written), written under temporary names beside them (:func:`partial_name`), and
+    :meth:`settle`, which renames what was written into place once the run ended however it
+    ended: a reader of ``run.mcap`` or ``run.rrd`` sees a finished file (the last run's, or
+    this one's, closed with its end or an interrupted one), never one being written. A full
+    disk or a refused write while a log is written is the log writer's one line; what it
+    wrote is kept, under the final name."""
 
-    def __init__(self, mcap: Path | None, rrd: Path | None) -> None:
-        self.final = {"mcap": mcap, "rrd": rrd}
-        # written under their own names: the log writer owns what happens at them (a link
-        # to /dev/full there is its one-line disk-full error); see the report of issue 16
-        self.tmp = dict(self.final)
-        if mcap is not None:  # the Foxglove layout the log writer puts beside the log
-            from telemetry.layout import layout_path
+    def __init__(self, out: Path | None, mcap: bool, rrd: bool) -> None:
+        self.final: dict[str, Path] = {}
+        self.tmp: dict[str, Path | None] = {}  # None: not written (an earlier one is removed)
+        if out is None:
+            return
+        from telemetry.layout import layout_path  # the Foxglove layout beside the MCAP log
 
-            self.final["layout"] = self.tmp["layout"] = layout_path(mcap)
+        log, rec = out / LOG_FILE, out / RRD_FILE
+        for key, final, tmp, on in (
+            ("mcap", log, partial_name(log), mcap),
+            ("layout", layout_path(log), layout_path(partial_name(log)), mcap),
+            ("rrd", rec, partial_name(rec), rrd),
+        ):
+            self.final[key] = final
+            self.tmp[key] = tmp if on else None
+            if on:  # left by a killed process that had this pid
+                tmp.unlink(missing_ok=True)
 
     @property
     def mcap_tmp(self) -> Path | None:
-        return self.tmp["mcap"]
+        return self.tmp.get("mcap")
 
     @property
     def rrd_tmp(self) -> Path | None:
-        return self.tmp["rrd"]
+        return self.tmp.get("rrd")
+
+    def public(self, text: str) -> str:
+        """``text`` (a writer's error) naming the final files, not the temporary ones."""
+        for key, tmp in self.tmp.items():
+            if tmp is not None:
+                text = text.replace(str(tmp), str(self.final[key]))
+        return text
 
     def settle(self) -> dict[str, Path]:
-        """Rename what was written into place; the final paths of what exists."""
+        """Rename what was written into place, and remove an earlier run's log that this run
+        did not replace (it must not stand beside this run's plan); the final paths of what
+        exists."""
         done: dict[str, Path] = {}
         for key, tmp in self.tmp.items():
             final = self.final[key]
-            if tmp is None or final is None or not tmp.exists():
-                continue
             try:
-                if tmp != final:
-                    os.replace(tmp, final)
+                if tmp is None or not tmp.exists():
+                    final.unlink(missing_ok=True)
+                    continue
+                os.replace(tmp, final)
             except OSError as exc:
                 raise InputError(f"--out: cannot write {final}: {exc.strerror or exc}") from None
             done[key] = final
         return done
+
+
+#: The marker in the names of the files a run is still writing (``.run.partial.<pid>.mcap``).
+PARTIAL = ".partial."
+
+
+def partial_name(path: Path) -> Path:
+    """The temporary name ``path`` is written under: hidden, beside it (the same file system,
+    so the rename is atomic), with the writer's process id and ``path``'s suffix."""
+    return path.with_name(f".{path.stem}{PARTIAL}{os.getpid()}{path.suffix}")
