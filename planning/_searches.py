@@ -453,11 +453,14 @@ def grid_search_steps(
     hn,
     nl,
     max_pops,
+    max_work,
 ):
     """At most ``max_pops`` steps of the exact shortest walk on the grid to node ``gf`` then
     to ``(fx, fy)``, from the state :func:`grid_search_start` made (or the last call left):
-    the search returns to its caller every ``max_pops`` labels, so that a long one can be
-    interrupted (Ctrl-C, SIGTERM are seen between calls) and resumed where it was.
+    the search returns to its caller every ``max_pops`` labels, or once it made ``max_work``
+    label comparisons, so that a long one can be interrupted (Ctrl-C, SIGTERM are seen
+    between calls) and resumed where it was, and a work budget holds exactly: where the
+    search stops does not depend on how the calls were sized.
 
     Labels are Pareto-optimal per node. With ``m_r = 0`` a label is ``(D, I)`` and steps use
     the grid's precomputed ``profile`` with the paper-dp step rule (:func:`step_run`), so any
@@ -484,7 +487,7 @@ def grid_search_steps(
     pops = 0
     work = 0
     while hn > 0:
-        if pops == max_pops:
+        if pops == max_pops or work >= max_work:
             return 2, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl
         pops += 1
         _, li, hn = heap_pop(hk, hv, hn)

@@ -37,11 +37,14 @@ from scenarios.errors import PlanningError
 #: one line (``PlanningError``), never reported as "no path".
 MAX_LABELS = 50_000_000
 #: Work budget: the label comparisons of the dominance tests (each test walks its node's list
-#: of labels: mostly cache misses), the measure of the search's time: 7-40 ns each on this
-#: 2-core machine under load, so 3e8 is 2-12 s. Map 2 (tau_max = 12 s) needs 0.06e9 under
-#: tau_min = 20 s; under 25 s (0.4e9) and 60 s (it ran for minutes) it is stopped with one
-#: line. The label count alone cannot be the bound: 0.2 million labels made 1e9 comparisons.
-MAX_WORK = 300_000_000
+#: of labels: mostly cache misses), the measure of the search's time: 6-40 ns each on this
+#: 2-core machine, quiet to loaded, so 1e9 is about 6-40 s. The kernel stops at the budget
+#: itself, so whether a search is refused depends on the problem only, never on the load.
+#: Needs: 3.0e8 for a 10 m grid with n_r = 8 over a 2 km x 1.2 km map (2 s); Map 2
+#: (tau_max = 12 s) 0.06e9 under tau_min = 20 s and 0.4e9 under 25 s; under 60 s it is
+#: stopped with one line. The label count alone cannot be the bound: 0.2 million labels
+#: made 1e9 comparisons.
+MAX_WORK = 1_000_000_000
 #: The search runs in calls of its kernel of about CALL_S seconds each (the labels taken off
 #: the heap per call, from FIRST_POPS on, follow the last call's time): between calls,
 #: Python sees a Ctrl-C or SIGTERM, which a numba kernel cannot.
@@ -126,6 +129,7 @@ def solve(
                 hn,
                 nl,
                 budget,
+                MAX_WORK - work,
             )
         )
         took = time.perf_counter() - t0
