@@ -178,3 +178,9 @@ class NavFilter:
     def x(self) -> NDArray[np.float64]:
         """State estimate ``(9,)``."""
         return self._kf.x[:, 0]
+
+    @property
+    def pos_cov(self) -> NDArray[np.float64]:
+        """Covariance of the position estimate ``(3, 3)`` (east, north, up; m^2): the
+        filter's ``P[:3, :3]`` (a view: copy to keep it)."""
+        return self._kf.P[:3, :3]

@@ -132,9 +132,12 @@ class FlyOptions:
 
 #: One recorded sample, as :meth:`_Flight._row` builds it: the fields of :data:`ROW_DTYPE`.
 _Row = tuple[Any, ...]
+#: One GNSS fix the filter took: ``(t_s, east_m, north_m, up_m)`` (JSBSim's clock).
+_Fix = tuple[float, float, float, float]
 
 #: The named columns of the flight's recorded rows (JSBSim's truth in its frame, the
-#: navigation estimate, the active leg); :func:`_rows_array` turns rows into this.
+#: navigation estimate and its covariance, the leg guidance was flying);
+#: :func:`_rows_array` turns rows into this.
 ROW_DTYPE = np.dtype(
     [
         ("t_s", np.float64),
@@ -147,7 +150,8 @@ ROW_DTYPE = np.dtype(
         ("airspeed_mps", np.float64),
         ("attitude_rad", np.float64, (3,)),  # roll, pitch, heading
         ("nav_pos_enu_m", np.float64, (3,)),  # the estimate, local ENU from the area's corner
-        ("leg", np.int64),
+        ("nav_cov_enu_m2", np.float64, (3, 3)),  # its covariance (the filter's P[:3, :3])
+        ("leg", np.int64),  # the plan's number of the leg guidance was flying
     ]
 )
 
@@ -266,6 +270,8 @@ class _Flight:
         self.gusts = _gust_schedule(fl.gust_mps, fl.gust_interval_s, gust_rng, self.time_limit_s)
         self.accept = options.acceptance_m or (30.0 if airframe.kind == "fixed-wing" else 3.0)
         self.block_rows = max(1, round(BLOCK_S * fl.output_hz))
+        self._fixes_converted = 0  # fixes handed on in blocks so far
+        self._waypoints = np.asarray(plan.waypoints_m, dtype=np.float64)
         self.jsb_seed = jsb_seed
 
     # ------------------------------------------------------------------ run
@@ -328,7 +334,7 @@ class _Flight:
             )
         fault = self.opt.fault
         rows: list[_Row] = []
-        fixes: list[tuple[float, float, float, float]] = []
+        fixes: list[_Fix] = []
         status: FlightStatus | None = None
         reason = ""
         stall_s = 0.0
@@ -345,7 +351,7 @@ class _Flight:
                 # ---- failure checks, on the truth
                 status, reason, stall_s = self._check(st, t, stall_s)
                 if status is not None:
-                    rows.append(self._row(st, nav.x, pilot.plan_leg))
+                    rows.append(self._row(st, nav, pilot.plan_leg))
                     break
                 # ---- navigation: accelerometer every interval, GNSS when a fix is due
                 if ticks > 1:
@@ -361,7 +367,8 @@ class _Flight:
                     z = self.gnss.fix(t, (e0 + st.east_m, n0 + st.north_m, st.h_agl_m))
                     if z is not None:
                         nav.update(z)
-                        fixes.append((t, float(z[0]), float(z[1]), float(z[2])))
+                        # on the rows' clock (JSBSim's), so a fix and a row at once tie
+                        fixes.append((st.t_s, float(z[0]), float(z[1]), float(z[2])))
                 # ---- disturbances that start now
                 while gust_i < len(self.gusts) and self.gusts[gust_i][0] <= t:
                     _, ge, gn = self.gusts[gust_i]
@@ -375,7 +382,7 @@ class _Flight:
                 cmd = pilot.update(sensed, Nav(*nav.x[:6].tolist()))
                 if cmd is None:
                     status, reason = "completed", ""
-                    rows.append(self._row(st, nav.x, pilot.plan_leg))
+                    rows.append(self._row(st, nav, pilot.plan_leg))
                     break
                 active = fault is not None and t >= fault.at_s
                 if pilot.kind == "fixed-wing":
@@ -399,9 +406,9 @@ class _Flight:
                     self.progress(t, self.time_limit_s)
             if i == next_o:
                 next_o += self.k_out
-                rows.append(self._row(st, nav.x, pilot.plan_leg))
+                rows.append(self._row(st, nav, pilot.plan_leg))
                 if len(rows) - self._converted() >= self.block_rows:
-                    block = self._convert(rows)
+                    block = self._convert(rows, fixes)
                     if self.on_samples is not None:
                         self.on_samples(block)
             nxt = min(next_g, next_o)
@@ -472,82 +479,96 @@ class _Flight:
             return "timeout", f"time limit of {self.time_limit_s:.0f} s reached", stall_s
         return None, "", stall_s
 
-    def _row(self, st: State, x: NDArray[np.float64], leg: int) -> _Row:
+    def _row(self, st: State, nav: NavFilter, leg: int) -> _Row:
+        x = nav.x
         return (
             st.t_s, st.lat_deg, st.lon_deg, st.alt_m, st.h_agl_m,
             (st.v_east_mps, st.v_north_mps, st.v_up_mps),
             (st.w_east_mps, st.w_north_mps, st.w_up_mps), st.airspeed_mps,
             (st.roll_rad, st.pitch_rad, st.heading_rad),
-            (float(x[0]), float(x[1]), float(x[2])), leg,
+            (float(x[0]), float(x[1]), float(x[2])), nav.pos_cov.tolist(), leg,
         )  # fmt: skip
 
     def _converted(self) -> int:
         """Rows converted to blocks so far."""
         return self.blocks[-1].start + self.blocks[-1].n if self.blocks else 0
 
-    def _convert(self, rows: list[_Row]) -> TrackBlock:
-        """The rows not converted yet as a block (what ``on_samples`` is handed). The
-        returned track is made of these blocks, so what was handed on is what it holds, bit
-        for bit."""
+    def _convert(self, rows: list[_Row], fixes: list[_Fix]) -> TrackBlock:
+        """The rows not converted yet as a block (what ``on_samples`` is handed), with the
+        fixes taken since the last block. The returned track is made of these blocks, so
+        what was handed on is what it holds, bit for bit."""
         start = self._converted()
         a = _rows_array(rows[start:])
         lat, lon, alt = a["lat_deg"].copy(), a["lon_deg"].copy(), a["alt_m"].copy()
         e, n, _ = geodesy.geodetic_to_enu(self.sc.area, lat, lon, alt)
+        pos = np.column_stack([e, n, a["h_agl_m"]])
+        leg = a["leg"].copy()
+        fx = np.asarray(fixes[self._fixes_converted :], dtype=np.float64).reshape(-1, 4)
+        self._fixes_converted = len(fixes)
+        t0 = rows[0][0]
         block = TrackBlock(
             start,
-            a["t_s"] - rows[0][0],
-            np.column_stack([e, n, a["h_agl_m"]]),
+            a["t_s"] - t0,
+            pos,
             lat,
             lon,
             alt,
             a["vel_enu_mps"].copy(),
             a["attitude_rad"].copy(),
+            a["airspeed_mps"].copy(),
+            leg,
+            self._cross_track(pos, leg),
+            a["nav_pos_enu_m"].copy(),
+            a["nav_cov_enu_m2"].copy(),
+            fx[:, 0] - t0,
+            fx[:, 1:4].copy(),
         )
         self.blocks.append(block)
         return block
+
+    def _cross_track(self, pos: NDArray[np.float64], leg: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Signed distance of ``pos`` from the leg guidance was flying (+ right of travel)."""
+        pts = self._waypoints
+        d = pts[leg + 1] - pts[leg]
+        norm = np.hypot(d[:, 0], d[:, 1])
+        norm = np.where(norm > 0, norm, 1.0)
+        rel = pos[:, :2] - pts[leg]
+        return (rel[:, 0] * d[:, 1] - rel[:, 1] * d[:, 0]) / norm
 
     def _track(
         self,
         rows: list[_Row],
         status: FlightStatus | None,
         reason: str,
-        fixes: list[tuple[float, float, float, float]],
+        fixes: list[_Fix],
     ) -> FlownTrack:
         if self._converted() < len(rows):  # the last rows: the caller takes them from the track
-            self._convert(rows)
+            self._convert(rows, fixes)
         whole = TrackBlock.concat(self.blocks)  # a flight has a row at least: where it ended
-        t, pos, vel = whole.t_s, whole.pos_enu_m, whole.vel_enu_mps
-        a = _rows_array(rows)
-        wind = a["wind_enu_mps"]
-        leg = a["leg"].copy()
-        pts = np.asarray(self.plan.waypoints_m, dtype=np.float64)
-        d = pts[leg + 1] - pts[leg]
-        norm = np.hypot(d[:, 0], d[:, 1])
-        norm = np.where(norm > 0, norm, 1.0)
-        rel = pos[:, :2] - pts[leg]
-        cross = (rel[:, 0] * d[:, 1] - rel[:, 1] * d[:, 0]) / norm
-        fx = np.asarray(fixes, dtype=np.float64).reshape(-1, 4)
+        vel = whole.vel_enu_mps
+        wind = _rows_array(rows)["wind_enu_mps"]
         return FlownTrack(
-            t_s=t,
-            pos_enu_m=pos,
+            t_s=whole.t_s,
+            pos_enu_m=whole.pos_enu_m,
             lat_deg=whole.lat_deg,
             lon_deg=whole.lon_deg,
             alt_m=whole.alt_m,
             vel_enu_mps=vel,
             air_vel_enu_mps=vel - wind,
-            airspeed_mps=a["airspeed_mps"].copy(),
+            airspeed_mps=whole.airspeed_mps,
             attitude_rad=whole.attitude_rad,
-            nav_pos_enu_m=a["nav_pos_enu_m"].copy(),
-            leg=leg,
-            cross_track_m=cross,
+            nav_pos_enu_m=whole.nav_pos_enu_m,
+            leg=whole.leg,
+            cross_track_m=whole.cross_track_m,
             status=status or "timeout",
             reason=reason,
             airframe=self.af.name,
             output_hz=self.sc.flight.output_hz,
-            waypoints_m=pts.copy(),
-            wind_enu_mps=wind.copy(),
-            gnss_t_s=fx[:, 0] - a["t_s"][0],
-            gnss_enu_m=fx[:, 1:4].copy(),
+            waypoints_m=self._waypoints.copy(),
+            wind_enu_mps=wind,
+            gnss_t_s=whole.gnss_t_s,
+            gnss_enu_m=whole.gnss_enu_m,
+            nav_cov_enu_m2=whole.nav_cov_enu_m2,
             speed_mps=self.speed,
             altitude_m=self.alt,
         )

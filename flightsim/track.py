@@ -34,8 +34,10 @@ class FlownTrack:
 
     Optional extras (empty when a producer does not supply them): ``wind_enu_mps`` ``(N, 3)``
     the total wind (steady + turbulence + gusts) at each sample; ``gnss_t_s`` ``(M,)`` and
-    ``gnss_enu_m`` ``(M, 3)`` the raw GNSS fixes the navigation filter received (time and
-    ENU position, up above the ground); ``speed_mps`` and ``altitude_m`` the commanded
+    ``gnss_enu_m`` ``(M, 3)`` the raw GNSS fixes the navigation filter received (time on the
+    ``t_s`` clock and ENU position, up above the ground); ``nav_cov_enu_m2`` ``(N, 3, 3)``
+    the covariance of the filter's position estimate ``nav_pos_enu_m`` (east, north, up;
+    m^2, from its ``P``) at each sample; ``speed_mps`` and ``altitude_m`` the commanded
     ``V`` and ``H``.
     """
 
@@ -59,6 +61,7 @@ class FlownTrack:
     wind_enu_mps: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
     gnss_t_s: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     gnss_enu_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    nav_cov_enu_m2: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3, 3)))
     speed_mps: float = float("nan")
     altitude_m: float = float("nan")
 
@@ -80,6 +83,8 @@ class FlownTrack:
                 raise ValueError(f"FlownTrack.{name}: shape {a.shape}, expected ({n},)")
         if self.wind_enu_mps.shape not in ((n, 3), (0, 3)):
             raise ValueError(f"FlownTrack.wind_enu_mps: shape {self.wind_enu_mps.shape}")
+        if self.nav_cov_enu_m2.shape not in ((n, 3, 3), (0, 3, 3)):
+            raise ValueError(f"FlownTrack.nav_cov_enu_m2: shape {self.nav_cov_enu_m2.shape}")
         m = len(self.gnss_t_s)
         if self.gnss_enu_m.shape != (m, 3):
             raise ValueError(
@@ -91,18 +96,29 @@ class FlownTrack:
         return len(self.t_s)
 
     def block(self, start: int, stop: int | None = None) -> TrackBlock:
-        """Samples ``start:stop`` as a :class:`TrackBlock` (views)."""
-        sl = slice(start, stop)
-        return TrackBlock(
-            start,
-            self.t_s[sl],
-            self.pos_enu_m[sl],
-            self.lat_deg[sl],
-            self.lon_deg[sl],
-            self.alt_m[sl],
-            self.vel_enu_mps[sl],
-            self.attitude_rad[sl],
+        """Samples ``start:stop`` as a :class:`TrackBlock` (views), with the GNSS fixes taken
+        after sample ``start - 1`` and up to sample ``stop - 1`` (all before or after, at the
+        ends); a missing covariance is NaN."""
+        cov = self.nav_cov_enu_m2 if len(self.nav_cov_enu_m2) else np.full((self.n, 3, 3), np.nan)
+        whole = TrackBlock(
+            0,
+            self.t_s,
+            self.pos_enu_m,
+            self.lat_deg,
+            self.lon_deg,
+            self.alt_m,
+            self.vel_enu_mps,
+            self.attitude_rad,
+            self.airspeed_mps,
+            self.leg,
+            self.cross_track_m,
+            self.nav_pos_enu_m,
+            cov,
+            self.gnss_t_s,
+            self.gnss_enu_m,
         )
+        first, last, _ = slice(start, stop).indices(self.n)
+        return whole.rows(first, last)
 
     @property
     def duration_s(self) -> float:
@@ -120,9 +136,11 @@ class FlownTrack:
 @dataclass(frozen=True)
 class TrackBlock:
     """Samples ``start:start + n`` of a flight: the :class:`FlownTrack` arrays of the same
-    names for those rows. What a flight hands on while it flies (``flightsim.fly``'s
-    ``on_samples``), and what telemetry's sinks take (``lat_deg``/``lon_deg``/``alt_m``
-    filled in where a flyer left NaN)."""
+    names for those rows (``nav_cov_enu_m2`` NaN where the flyer has no filter), and the GNSS
+    fixes ``gnss_t_s`` ``(M,)``, ``gnss_enu_m`` ``(M, 3)`` taken after the block's previous
+    sample and up to its last (on the first block: from the start). What a flight hands on
+    while it flies (``flightsim.fly``'s ``on_samples``), and what telemetry's sinks take
+    (``lat_deg``/``lon_deg``/``alt_m`` filled in where a flyer left NaN)."""
 
     start: int
     t_s: NDArray[np.float64]
@@ -132,14 +150,32 @@ class TrackBlock:
     alt_m: NDArray[np.float64]
     vel_enu_mps: NDArray[np.float64]
     attitude_rad: NDArray[np.float64]
+    airspeed_mps: NDArray[np.float64]
+    leg: NDArray[np.int64]
+    cross_track_m: NDArray[np.float64]
+    nav_pos_enu_m: NDArray[np.float64]
+    nav_cov_enu_m2: NDArray[np.float64]
+    gnss_t_s: NDArray[np.float64]
+    gnss_enu_m: NDArray[np.float64]
 
     @property
     def n(self) -> int:
         return len(self.t_s)
 
+    def _bound(self, k: int) -> float:
+        """Where the fixes of rows ``k:`` begin: after sample ``k - 1``'s time (all at the
+        ends)."""
+        if k <= 0:
+            return -np.inf
+        return np.inf if k >= self.n else float(self.t_s[k - 1])
+
     def rows(self, a: int, b: int) -> TrackBlock:
-        """Its rows ``a:b`` (views), samples ``start + a`` on."""
-        arrays = (getattr(self, f.name)[a:b] for f in fields(TrackBlock)[1:])
+        """Its rows ``a:b`` (views), samples ``start + a`` on, with the fixes taken after
+        sample ``a - 1`` and up to sample ``b - 1`` (so the pieces of a split share them
+        out)."""
+        lo, hi = np.searchsorted(self.gnss_t_s, [self._bound(a), self._bound(b)], side="right")
+        arrays = [getattr(self, name)[a:b] for name in _PER_ROW]
+        arrays += [self.gnss_t_s[lo:hi], self.gnss_enu_m[lo:hi]]
         return TrackBlock(self.start + a, *arrays)
 
     @staticmethod
@@ -149,6 +185,10 @@ class TrackBlock:
             np.concatenate([getattr(b, f.name) for b in blocks]) for f in fields(TrackBlock)[1:]
         )
         return TrackBlock(blocks[0].start, *arrays)
+
+
+#: The fields of :class:`TrackBlock` with a row a sample.
+_PER_ROW = tuple(f.name for f in fields(TrackBlock)[1:] if not f.name.startswith("gnss_"))
 
 
 def ideal_track(

@@ -1,10 +1,12 @@
 """``run.layout.json``: the Foxglove layout a run's log opens with, made with the SDK's layout
 types (``foxglove.layouts``; part of the Foxglove seam with :mod:`telemetry.mcap_log`).
 
-Left: the Map panel (``/uav/fix`` and the ``/map`` layer) over the 3-D panel, which follows
-frame ``uav`` in frame ``enu`` and draws ``/scene/*``. Right, top to bottom: SNR to each
-station with ``S_min``; the current outage against ``tau_max``; the link state and the serving
-station; altitude and cross-track error; the event log (``/events``).
+Left: the Map panel (the true position ``/uav/fix``, the GNSS fixes ``/gnss/fix`` and the
+filter's estimate ``/nav/estimate`` in their own colours, and the ``/map`` layer) over the
+3-D panel, which follows frame ``uav`` in frame ``enu`` and draws ``/scene/*``. Right, top to
+bottom: SNR to each station with ``S_min``; the current outage against ``tau_max``; the link
+state, the serving station and the active leg; airspeed and ground speed; altitude and
+cross-track error; the event log (``/events``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
-from telemetry.scene import BLUE, COVER, FRAME, GREEN, RED, UAV_FRAME
+from telemetry.scene import BLUE, COVER, FRAME, GREEN, GREY, ORANGE, RED, UAV_FRAME
 
 #: The layout file beside a log ``run.mcap``.
 LAYOUT_SUFFIX = ".layout.json"
@@ -37,6 +39,10 @@ def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
         series("/link/state.outage_s", "current outage (s)", _hex(RED)),
         series("/link/state.max_disconnect_s", "tau_max (s)", _hex(BLUE), line_style="dashed"),
     ]
+    speeds = [
+        series("/flight/state.airspeed_mps", "airspeed (m/s)", _hex(BLUE)),
+        series("/flight/state.ground_speed_mps", "ground speed (m/s)", _hex(GREEN)),
+    ]
     flight = [
         series("/flight/state.altitude_m", "altitude (m)", _hex(COVER)),
         series("/flight/state.cross_track_m", "cross-track error (m)", _hex(GREEN)),
@@ -49,6 +55,7 @@ def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
                 fl.StateTransitionsSeries(
                     value="/link/state.serving_name", label="serving station"
                 ),
+                fl.StateTransitionsSeries(value="/flight/state.active_leg", label="active leg"),
             ]
         ),
     )
@@ -58,7 +65,15 @@ def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
             fl.SplitItem(
                 content=fl.MapPanel(
                     title="map",
-                    config=fl.MapConfig(follow_topic="/uav/fix", zoom_level=14.0),
+                    config=fl.MapConfig(
+                        follow_topic="/uav/fix",
+                        zoom_level=14.0,
+                        topic_colors={
+                            "/uav/fix": _hex(GREY),
+                            "/gnss/fix": _hex(ORANGE),
+                            "/nav/estimate": _hex(BLUE),
+                        },
+                    ),
                 )
             ),
             fl.SplitItem(
@@ -86,6 +101,12 @@ def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
                 )
             ),
             fl.SplitItem(proportion=0.6, content=states),
+            fl.SplitItem(
+                content=fl.PlotPanel(
+                    title="airspeed and ground speed",
+                    config=fl.PlotConfig(paths=speeds, show_legend=True),
+                )
+            ),
             fl.SplitItem(
                 content=fl.PlotPanel(
                     title="flight", config=fl.PlotConfig(paths=flight, show_legend=True)

@@ -51,6 +51,8 @@ FLIGHT_METADATA = "tether.flight"  # how the flight ended, written last
 #: Foxglove topic -> the SDK's typed channel.
 FOXGLOVE_CHANNELS: dict[str, Callable[..., Any]] = {
     "/uav/fix": fc.LocationFixChannel,
+    "/gnss/fix": fc.LocationFixChannel,
+    "/nav/estimate": fc.LocationFixChannel,
     "/uav/pose": fc.PoseInFrameChannel,
     "/tf": fc.FrameTransformsChannel,
     "/scene/static": fc.SceneUpdateChannel,

@@ -32,12 +32,15 @@ from numpy.typing import NDArray
 
 from flightsim.track import TrackBlock
 from scenarios.model import Scenario
-from telemetry.geo import quaternion_enu
+from telemetry.geo import geodetic, quaternion_enu
 from telemetry.records import FlownOutage
 from telemetry.scene import (
+    BLUE,
     FRAME,
+    ORANGE,
     UAV_FRAME,
     FlownPath,
+    fox_color,
     geojson_layer,
     static_scene,
     timestamp,
@@ -45,6 +48,9 @@ from telemetry.scene import (
 )
 from telemetry.schemas import NULLABLE_SUMMARY
 from telemetry.summary import Summary
+
+#: The frame of ``/gnss/fix`` (the receiver's antenna, on the UAV).
+GNSS_FRAME = "gnss"
 
 #: A message: an SDK typed message, or a project channel's JSON text.
 Message = Any
@@ -194,8 +200,11 @@ class RunMessages:
     First: ``/plan``, ``/scene/static``, ``/map`` (without the flown path) and ``/events``
     (the flight's start). Per sample: ``/tf`` (``enu`` ->
     ``uav``: the true pose), ``/link/snr``, ``/link/state``; ``/uav/fix`` (the true position,
-    geodetic), ``/uav/pose`` (the true pose in ``enu``) and ``/flight/state`` on every
-    ``fix_every``-th sample and the last. ``/scene/uav`` at the
+    geodetic), ``/uav/pose`` (the true pose in ``enu``), ``/nav/estimate`` (the navigation
+    filter's position with its covariance) and ``/flight/state`` (airspeed, ground speed,
+    attitude, the leg guidance was flying and the cross-track error from it) on every
+    ``fix_every``-th sample and the last. ``/gnss/fix``: every GNSS fix the filter took, at
+    its own time, with the receiver's noise as its covariance. ``/scene/uav`` at the
     first sample and whenever the link state changes; ``/events`` at an outage's start, at
     the sample where it passes ``tau_max`` and at its end (with ``/link/outage``), and at a
     handover. Per simulated second: ``/scene/flown``, the whole path so far. Last: ``/map``
@@ -237,6 +246,10 @@ class RunMessages:
         self._serving = -1
         self._over = False  # the current outage has passed the limit
         self._ended = False
+        g = scenario.gnss
+        # the fixes' covariance: the receiver's noise (its bias is not in it), ENU row-major
+        h, v = g.sigma_h_m**2, g.sigma_v_m**2
+        self._fix_cov = [h, 0.0, 0.0, 0.0, h, 0.0, 0.0, 0.0, v]
 
     def rows(
         self, track: TrackBlock, link: SampleLink, last: bool = False
@@ -272,6 +285,9 @@ class RunMessages:
         flight = dict(zip(fix_rows, flight_texts, strict=True))
         tfs, poses = self._poses(track, t_ns, fix_rows)
         fixes = dict(self._fixes(track, t_ns, fix_rows))
+        estimates = dict(self._estimates(track, t_ns, fix_rows))
+        gnss = self._gnss(track)
+        g = 0
         pending, limit = self._pending, self._limit
         names = self._names
         connected = link.connected.tolist()
@@ -281,10 +297,16 @@ class RunMessages:
         for r, t in enumerate(t_ns):
             while pending and ns(pending[0].end_s) + epoch < t:
                 yield from self._outage(pending.popleft())
+            while g < len(gnss) and gnss[g][0] <= t:
+                yield gnss[g]
+                g += 1
             fix = fixes.get(r)
             if fix is not None:
                 yield t, "/uav/fix", fix
                 yield t, "/uav/pose", poses[r]
+            estimate = estimates.get(r)
+            if estimate is not None:
+                yield t, "/nav/estimate", estimate
             yield t, "/tf", tfs[r]
             yield t, "/link/snr", snr[r]
             yield t, "/link/state", state[r]
@@ -317,8 +339,9 @@ class RunMessages:
             if sec != self._second or (last and r == m - 1) or n0 + r == 0:
                 yield t, "/scene/flown", self._flown.scene(t, n0 + r + 1)
                 self._second = sec
+        yield from gnss[g:]  # none: a block's fixes are up to its last sample
         self._n = n0 + m
-        self._last_ns = t_ns[-1]
+        self._last_ns = max(t_ns[-1], gnss[-1][0]) if gnss else t_ns[-1]
 
     def end(self, summary: Summary | None) -> Iterator[tuple[int, str, Message]]:
         """The outages still to log, then the final ``/map``, ``/summary`` and the verdict
@@ -396,18 +419,18 @@ class RunMessages:
         rows = np.asarray(flight_rows, dtype=np.intp)
         pos, vel = track.pos_enu_m[rows], track.vel_enu_mps[rows]
         att = np.degrees(track.attitude_rad[rows])
-        cross, leg = cross_track(self._waypoints, pos[:, :2])
         flight = json_rows(
             [
                 ("t_s", [t_s[i] for i in flight_rows]),
                 ("altitude_m", column(pos[:, 2], b"%.2f")),
+                ("airspeed_mps", column(track.airspeed_mps[rows], b"%.2f")),
                 ("ground_speed_mps", column(np.hypot(vel[:, 0], vel[:, 1]), b"%.2f")),
                 ("climb_mps", column(vel[:, 2], b"%.2f")),
                 ("roll_deg", column(att[:, 0], b"%.2f")),
                 ("pitch_deg", column(att[:, 1], b"%.2f")),
                 ("heading_deg", column(np.mod(att[:, 2], 360.0), b"%.2f")),
-                ("cross_track_m", column(cross, b"%.2f")),
-                ("active_leg", [b"%d" % k for k in leg.tolist()]),
+                ("cross_track_m", column(track.cross_track_m[rows], b"%.2f")),
+                ("active_leg", [b"%d" % k for k in track.leg[rows].tolist()]),
             ]
         )
         return snr, state, flight
@@ -476,28 +499,64 @@ class RunMessages:
                 ),
             )
 
+    def _gnss(self, track: TrackBlock) -> list[tuple[int, str, fm.LocationFix]]:
+        """``/gnss/fix``: every GNSS fix the filter took in these rows, at its own time, with
+        the receiver's noise as a diagonal covariance."""
+        if not len(track.gnss_t_s):
+            return []
+        t_ns = np.maximum(np.round(track.gnss_t_s * 1e9), 0).astype(np.int64) + self._epoch
+        lat, lon, alt = geodetic(self._scenario.area, track.gnss_enu_m)
+        orange, known = fox_color(ORANGE), fm.LocationFixPositionCovarianceType.DiagonalKnown
+        out = []
+        values = zip(t_ns.tolist(), lat.tolist(), lon.tolist(), alt.tolist(), strict=True)
+        for t, la, lo, al in values:
+            msg = fm.LocationFix(
+                timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
+                frame_id=GNSS_FRAME,
+                latitude=la,
+                longitude=lo,
+                altitude=al,
+                position_covariance=self._fix_cov,
+                position_covariance_type=known,
+                color=orange,
+            )
+            out.append((t, "/gnss/fix", msg))
+        return out
 
-def cross_track(
-    waypoints_m: NDArray[np.float64], xy: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Signed distance of each point ``(N, 2)`` from the polyline (positive to the right of
-    the nearest leg's direction) and that leg's index; zeros without a leg."""
-    wp = np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2)
-    n = len(xy)
-    if len(wp) < 2 or n == 0:
-        return np.zeros(n), np.zeros(n, dtype=np.int64)
-    a, b = wp[:-1], wp[1:]
-    d = b - a
-    L2 = np.maximum((d**2).sum(axis=1), 1e-12)
-    rel = xy[:, None, :] - a[None, :, :]
-    u = np.clip((rel * d[None]).sum(axis=2) / L2[None], 0.0, 1.0)
-    near = a[None] + u[..., None] * d[None]
-    dist = np.hypot(*(xy[:, None, :] - near).transpose(2, 0, 1))
-    leg = np.argmin(dist, axis=1)
-    rows = np.arange(n)
-    dl = d[leg]
-    side = dl[:, 0] * rel[rows, leg, 1] - dl[:, 1] * rel[rows, leg, 0]  # > 0: left
-    return np.where(side > 0, -1.0, 1.0) * dist[rows, leg], leg.astype(np.int64)
+    def _estimates(
+        self, track: TrackBlock, t_ns: list[int], rows: list[int]
+    ) -> Iterator[tuple[int, fm.LocationFix]]:
+        """``/nav/estimate`` of ``rows``: the filter's position with the covariance of its
+        ``P`` (ENU, row-major, as ``foxglove.LocationFix`` defines it; the area's ENU axes
+        differ from the tangent plane at the estimate by well under a milliradian). Rows
+        without a finite estimate and covariance (a flyer without a filter) have none."""
+        idx = np.asarray(rows, dtype=np.intp)
+        pos = track.nav_pos_enu_m[idx]
+        cov = track.nav_cov_enu_m2[idx].reshape(-1, 9)
+        ok = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(cov), axis=1)
+        if not ok.any():
+            return
+        keep = np.flatnonzero(ok)
+        lat, lon, alt = geodetic(self._scenario.area, pos[keep])
+        blue, known = fox_color(BLUE), fm.LocationFixPositionCovarianceType.Known
+        values = zip(
+            keep.tolist(), lat.tolist(), lon.tolist(), alt.tolist(), cov[keep].tolist(), strict=True
+        )
+        for j, la, lo, al, c in values:
+            t = t_ns[rows[j]]
+            yield (
+                rows[j],
+                fm.LocationFix(
+                    timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
+                    frame_id=UAV_FRAME,
+                    latitude=la,
+                    longitude=lo,
+                    altitude=al,
+                    position_covariance=c,
+                    position_covariance_type=known,
+                    color=blue,
+                ),
+            )
 
 
 def run_messages(

@@ -302,7 +302,13 @@ def review_content(content: LogContent) -> Review:
             lat[index[t]], lon[index[t]], alt[index[t]] = lla
     if scenario is not None and not np.all(np.isfinite(lat)):
         lat, lon, alt = geodetic(scenario.area, pos)
-    track = TrackBlock(0, t_s, pos, lat, lon, alt, np.zeros_like(pos), np.zeros_like(pos))
+    n = len(t_s)
+    nan = np.full(n, np.nan)
+    track = TrackBlock(
+        0, t_s, pos, lat, lon, alt, np.zeros_like(pos), np.zeros_like(pos), nan,
+        np.zeros(n, dtype=np.int64), nan, np.full_like(pos, np.nan), np.full((n, 3, 3), np.nan),
+        np.zeros(0), np.zeros((0, 3)),
+    )  # fmt: skip
 
     plan = None
     for _, msg in content.messages.get("/plan", [])[:1]:

@@ -30,6 +30,7 @@ BLUE = (0.20, 0.45, 0.95, 1.0)
 GREY = (0.55, 0.55, 0.55, 1.0)
 COVER = (0.20, 0.75, 0.95, 0.8)
 WHITE = (1.0, 1.0, 1.0, 1.0)
+ORANGE = (0.95, 0.55, 0.10, 1.0)  # the GNSS fixes
 
 #: The UAV's marker in the 3-D scene: an arrow along the body's x axis (m).
 UAV_LENGTH_M = 30.0
@@ -38,7 +39,7 @@ UAV_LENGTH_M = 30.0
 FLOWN_MAX_POINTS = 150
 
 
-def _color(c: tuple[float, float, float, float]) -> fm.Color:
+def fox_color(c: tuple[float, float, float, float]) -> fm.Color:
     return fm.Color(r=c[0], g=c[1], b=c[2], a=c[3])
 
 
@@ -71,7 +72,7 @@ def _line_of(
         thickness=thickness,
         scale_invariant=True,
         points=points,
-        color=_color(color),
+        color=fox_color(color),
     )
 
 
@@ -102,7 +103,7 @@ def static_scene(
                 size=fm.Vector3(x=30.0, y=30.0, z=height),
                 bottom_scale=1.0,
                 top_scale=0.4,
-                color=_color(GREY),
+                color=fox_color(GREY),
             )
         )
         texts.append(_text(st.x_m, st.y_m, height + 25.0, name))
@@ -124,7 +125,7 @@ def static_scene(
         ("finish", scenario.mission.finish_m, RED),
     ):
         size = fm.Vector3(x=25.0, y=25.0, z=25.0)
-        ends.append(fm.SpherePrimitive(pose=_pose(x, y, h), size=size, color=_color(color)))
+        ends.append(fm.SpherePrimitive(pose=_pose(x, y, h), size=size, color=fox_color(color)))
         labels.append(_text(x, y, h + 30.0, label))
     entities.append(_entity(t_ns, "start-finish", spheres=ends, texts=labels))
     if len(waypoints_m):
@@ -139,7 +140,7 @@ def _text(x: float, y: float, z: float, text: str) -> fm.TextPrimitive:
         billboard=True,
         font_size=14.0,
         scale_invariant=True,
-        color=_color(WHITE),
+        color=fox_color(WHITE),
         text=text,
     )
 
@@ -148,7 +149,7 @@ def uav_scene(t_ns: int, connected: bool) -> fm.SceneUpdate:
     """``/scene/uav``: the UAV, an arrow :data:`UAV_LENGTH_M` long along the body's x axis
     with a wing across it, in frame ``uav`` (it moves with ``/tf``), green when connected and
     red in an outage."""
-    color = _color(GREEN if connected else RED)
+    color = fox_color(GREEN if connected else RED)
     shaft = UAV_LENGTH_M * 0.7
     arrow = fm.ArrowPrimitive(
         pose=_pose(-UAV_LENGTH_M / 2.0),

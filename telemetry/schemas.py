@@ -132,15 +132,18 @@ FLIGHT_STATE = obj(
     {
         "t_s": T_S,
         "altitude_m": number("height above the area's ground (m); H is planned"),
+        "airspeed_mps": number("true airspeed, the speed relative to the air mass (m/s)"),
         "ground_speed_mps": number("horizontal speed over the ground (m/s)"),
         "climb_mps": number("vertical speed, up positive (m/s)"),
         "roll_deg": number("roll, right wing down positive (deg)"),
         "pitch_deg": number("pitch, nose up positive (deg)"),
         "heading_deg": number("true heading, clockwise from north, 0-360 (deg)"),
         "cross_track_m": number(
-            "distance from the plan's polyline, positive to the right of the active leg (m)"
+            "signed distance from the active leg's line, positive to its right (m)"
         ),
-        "active_leg": integer("index of the nearest leg of the plan, from 0", 0),
+        "active_leg": integer(
+            "the plan's leg guidance was flying, from 0 (leg i joins waypoints i and i + 1)", 0
+        ),
     },
     title="tether.FlightState",
 )

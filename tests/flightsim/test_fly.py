@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -266,10 +267,13 @@ def test_samples_handed_on_during_the_flight_are_the_tracks() -> None:
     assert len(blocks) == (track.n - 1) // per >= 5
     assert [b.start for b in blocks] == [i * per for i in range(len(blocks))]
     assert all(b.n == per for b in blocks)
+    names = [f.name for f in dataclasses.fields(TrackBlock)[1:]]
+    assert "nav_cov_enu_m2" in names and "gnss_t_s" in names
     for b in blocks:
         whole = track.block(b.start, b.start + b.n)
-        for f in ("t_s", "pos_enu_m", "lat_deg", "lon_deg", "alt_m", "vel_enu_mps", "attitude_rad"):
+        for f in names:  # every column, and the fixes taken since the block before
             np.testing.assert_array_equal(getattr(b, f), getattr(whole, f), err_msg=f)
+    assert sum(len(b.gnss_t_s) for b in blocks) <= len(track.gnss_t_s)
 
 
 def test_a_missed_finish_is_flown_again() -> None:

@@ -31,6 +31,8 @@ from .viewer_rules import problems
 #: topic -> the SDK's message type written there.
 FOXGLOVE = {
     "/uav/fix": fm.LocationFix,
+    "/gnss/fix": fm.LocationFix,  # JSBSim flights only (tests/telemetry/test_flight_review.py)
+    "/nav/estimate": fm.LocationFix,
     "/uav/pose": fm.PoseInFrame,
     "/tf": fm.FrameTransforms,
     "/scene/static": fm.SceneUpdate,
@@ -98,7 +100,8 @@ def test_channels_schemas_and_counts(run_dir) -> None:
     summary, msgs, attachments, metadata = _read_all(out / "run.mcap")
     assert summary is not None and summary.statistics is not None
     topics = {ch.topic: ch for ch in summary.channels.values()}
-    assert set(topics) == set(FOXGLOVE) | set(JSON_TOPICS)
+    # an ideal flight has no GNSS and no filter: no /gnss/fix, no /nav/estimate
+    assert set(topics) == set(FOXGLOVE) - {"/gnss/fix", "/nav/estimate"} | set(JSON_TOPICS)
     for topic, ch in topics.items():
         schema = summary.schemas[ch.schema_id]
         if topic in FOXGLOVE:  # the SDK's own type, schema and descriptors
@@ -364,24 +367,6 @@ def test_flight_state_channel(run_dir) -> None:
     assert max(abs(r["cross_track_m"]) for r in rows) < 1e-2
     legs = [r["active_leg"] for r in rows]
     assert legs == sorted(legs)
-
-
-def test_cross_track_against_a_brute_force() -> None:
-    from telemetry.messages import cross_track
-
-    rng = np.random.default_rng(5)
-    wp = rng.uniform(0, 1000, (6, 2))
-    xy = rng.uniform(-100, 1100, (200, 2))
-    got, leg = cross_track(wp, xy)
-    for i, p in enumerate(xy):
-        best = np.inf
-        for a, b in zip(wp[:-1], wp[1:], strict=True):
-            for u in np.linspace(0, 1, 4001):
-                best = min(best, float(np.hypot(*(p - (a + u * (b - a))))))
-        assert abs(got[i]) == pytest.approx(best, abs=0.3)
-        a, b = wp[leg[i]], wp[leg[i] + 1]
-        left = (b - a)[0] * (p - a)[1] - (b - a)[1] * (p - a)[0] > 0
-        assert (got[i] < 0) == left or abs(got[i]) < 1e-9
 
 
 def test_chunks_close_every_simulated_second(run_dir) -> None:
