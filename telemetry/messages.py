@@ -42,12 +42,17 @@ from telemetry.scene import (
     FlownPath,
     fox_color,
     geojson_layer,
+    map_features,
     static_scene,
     timestamp,
     uav_scene,
 )
 from telemetry.schemas import NULLABLE_SUMMARY
 from telemetry.summary import Summary
+
+#: Simulated seconds between two ``/scene/flown`` messages (each the whole path so far, so
+#: their bytes grow with the flight: every second they were half of a long flight's log).
+FLOWN_EVERY_S = 2.0
 
 #: The frame of ``/gnss/fix`` (the receiver's antenna, on the UAV).
 GNSS_FRAME = "gnss"
@@ -207,7 +212,8 @@ class RunMessages:
     its own time, with the receiver's noise as its covariance. ``/scene/uav`` at the
     first sample and whenever the link state changes; ``/events`` at an outage's start, at
     the sample where it passes ``tau_max`` and at its end (with ``/link/outage``), and at a
-    handover. Per simulated second: ``/scene/flown``, the whole path so far. Last: ``/map``
+    handover. Every :data:`FLOWN_EVERY_S` simulated seconds: ``/scene/flown``, the whole path
+    so far. Last: ``/map``
     with the flown path, ``/summary`` and the verdict on ``/events``.
 
     :meth:`rows` takes the next samples (their track and link rows, with the outages that
@@ -246,6 +252,7 @@ class RunMessages:
         self._serving = -1
         self._over = False  # the current outage has passed the limit
         self._ended = False
+        self._map: list[dict[str, Any]] | None = None  # /map's static features, made once
         g = scenario.gnss
         # the fixes' covariance: the receiver's noise (its bias is not in it), ENU row-major
         h, v = g.sigma_h_m**2, g.sigma_v_m**2
@@ -268,14 +275,19 @@ class RunMessages:
         if not self._started:
             self._started = True
             t0 = t_ns[0]
-            self._second = int(track.t_s[0])
+            self._second = int(track.t_s[0] // FLOWN_EVERY_S)
             yield t0, "/plan", to_json(plan_message(self._plan))
             yield (
                 t0,
                 "/scene/static",
                 static_scene(t0, self._scenario, self._waypoints, self._names),
             )
-            yield t0, "/map", geojson_layer(self._scenario, self._waypoints, self._names)
+            self._map = map_features(self._scenario, self._waypoints, self._names)
+            yield (
+                t0,
+                "/map",
+                geojson_layer(self._scenario, self._waypoints, self._names, None, self._map),
+            )
             yield t0, "/events", event(t0, "info", "flight started")
         n0 = self._n
         self._flown.extend(track.pos_enu_m, link.connected)
@@ -293,7 +305,7 @@ class RunMessages:
         connected = link.connected.tolist()
         serving = link.serving_station.tolist()
         outage_s = link.outage_s.tolist()
-        seconds = track.t_s.astype(np.int64).tolist()
+        seconds = (track.t_s // FLOWN_EVERY_S).astype(np.int64).tolist()
         for r, t in enumerate(t_ns):
             while pending and ns(pending[0].end_s) + epoch < t:
                 yield from self._outage(pending.popleft())
@@ -334,7 +346,7 @@ class RunMessages:
                     event(t, "info", f"handover {names[self._serving]} -> {names[k]}"),
                 )
             self._serving = k
-            # the flown path grows in the 3-D scene one simulated second at a time
+            # the flown path grows in the 3-D scene FLOWN_EVERY_S simulated seconds at a time
             sec = seconds[r]
             if sec != self._second or (last and r == m - 1) or n0 + r == 0:
                 yield t, "/scene/flown", self._flown.scene(t, n0 + r + 1)
@@ -354,7 +366,7 @@ class RunMessages:
             yield (
                 t,
                 "/map",
-                geojson_layer(self._scenario, self._waypoints, self._names, self._flown),
+                geojson_layer(self._scenario, self._waypoints, self._names, self._flown, self._map),
             )
         if summary is not None:
             yield t, "/summary", to_json(summary_message(summary))

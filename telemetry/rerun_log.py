@@ -14,6 +14,7 @@ airframe, seed), the run's properties (``/__properties/run``; the verdict in
   by link state and logged at its last sample's time, so at any time the views show the track
   flown so far, up to a piece behind the UAV (a piece joins the one before it);
 - ``map/`` the same from latitude/longitude (``GeoPoints``, ``GeoLineStrings``);
+- ``flight/speed``: airspeed and ground speed (m/s), two series;
 - ``snr/stations`` (one series a station, named after it, in the colours of
   :mod:`telemetry.palette`), ``snr/best``, ``snr/min`` (``S_min``), ``outage/current_s``
   against ``outage/limit_s`` (``tau_max``; the two limits are constant lines of two points,
@@ -56,6 +57,8 @@ APPLICATION_ID = "tether"
 UAV_HALF_SIZE_M = (20.0, 12.0, 3.0)
 #: simulated seconds of flown track a piece (``world/track/NNNN``)
 PIECE_S = 2.5
+#: the shortest batch of time series sent (simulated seconds; see :class:`RecordingWriter`)
+MIN_BATCH_S = 1.0
 
 
 def _rgba8(color: tuple[float, ...]) -> tuple[int, ...]:
@@ -91,8 +94,9 @@ def blueprint() -> rrb.Blueprint:
                 rrb.MapView(origin="map", name="Map"),
                 rrb.TimeSeriesView(origin="snr", name="SNR (dB)"),
                 rrb.TimeSeriesView(origin="outage", name="Outage (s)"),
+                rrb.TimeSeriesView(origin="flight", name="Speed (m/s)"),
                 rrb.TextLogView(origin="events", name="Events"),
-                row_shares=[3, 2, 2, 1],
+                row_shares=[3, 2, 2, 2, 1],
             ),
             column_shares=[3, 2],
         ),
@@ -158,7 +162,9 @@ class RecordingWriter:
     The static scene goes out first; the time series and the flown track's completed pieces
     every ``send_every_s`` simulated seconds (a batch: each ``send_columns`` call costs about
     0.1-0.3 ms whatever its rows, so fewer, longer batches cost less; the pieces' times do not
-    depend on it); the text log of outages and handovers and the verdict at :meth:`close`.
+    depend on it), but in batches of at most a fifth of the flight so far (at least
+    :data:`MIN_BATCH_S`), so that what is left for :meth:`close` stays a small part of a short
+    flight; the text log of outages and handovers and the verdict at :meth:`close`.
 
     Parameters
     ----------
@@ -227,7 +233,11 @@ class RecordingWriter:
         """The next samples' track and link rows (the same number)."""
         if len(track.t_s):
             self._pending.append((track, link))
-            if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
+            t0 = self._t_first_s if self._t_first_s is not None else track.t_s[0]
+            # batches of up to send_every_s, but at most a fifth of the flight so far: what is
+            # left to send when it ends (its close, which the run waits for) stays small
+            every = min(self._every, max(MIN_BATCH_S, 0.2 * (track.t_s[-1] - t0)))
+            if track.t_s[-1] - self._pending[0][0].t_s[0] >= every:
                 self._send_series()
 
     def close(self, trace: LinkTrace | None, summary: Summary | None = None) -> None:
@@ -291,6 +301,13 @@ class RecordingWriter:
         if k:  # one series a station, in one entity: one call, not one each
             snr = cat("snr_db").reshape(len(t), k)
             rec.send_columns("snr/stations", indexes=times, columns=rr.Scalars.columns(scalars=snr))
+        speeds = np.column_stack(
+            [
+                np.concatenate([b.airspeed_mps for b in tracks]),
+                np.hypot(*np.concatenate([b.vel_enu_mps[:, :2] for b in tracks]).T),
+            ]
+        )
+        rec.send_columns("flight/speed", indexes=times, columns=rr.Scalars.columns(scalars=speeds))
         best = cat("best_snr_db")
         best = np.where(np.isfinite(best), best, np.nan)
         for entity, values in (("snr/best", best), ("outage/current_s", cat("outage_s"))):
@@ -444,6 +461,7 @@ def _static(
         lat, lon, _ = geodetic(area, np.column_stack([wp, np.zeros(len(wp))]))
         log("map/plan", rr.GeoLineStrings(lat_lon=[np.column_stack([lat, lon])], colors=[_BLUE]))
     log("snr/best", rr.SeriesLines(colors=[_INK], names="best", widths=2.5))
+    log("flight/speed", rr.SeriesLines(colors=[_BLUE, _GREEN], names=["airspeed", "ground speed"]))
     log("snr/min", rr.SeriesLines(colors=[_RED], names="S_min", widths=1.5))
     log("outage/current_s", rr.SeriesLines(colors=[_RED], names="current outage"))
     log("outage/limit_s", rr.SeriesLines(colors=[_INK], names="tau_max"))

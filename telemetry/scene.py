@@ -238,16 +238,15 @@ class FlownPath:
         return fm.SceneUpdate(entities=[_entity(t_ns, "flown", lines=lines)])
 
 
-def geojson_layer(
-    scenario: Scenario,
-    waypoints_m: NDArray[np.float64],
-    names: tuple[str, ...],
-    flown: FlownPath | None = None,
-) -> fm.GeoJson:
-    """``/map``: coverage circles, stations, the plan and (at the end) the flown path by link
-    state, WGS84, for the Map panel (one geodetic conversion for all of their points)."""
+_Shape = tuple[str, NDArray[np.float64], float, str, tuple[float, ...]]
+
+
+def map_features(
+    scenario: Scenario, waypoints_m: NDArray[np.float64], names: tuple[str, ...]
+) -> list[dict[str, Any]]:
+    """The static features of ``/map``: stations, coverage circles and the plan."""
     h = scenario.uav.altitude_m
-    shapes: list[tuple[str, NDArray[np.float64], float, str, tuple[float, ...]]] = []
+    shapes: list[_Shape] = []
     for st, name, (cx, cy, r) in zip(
         scenario.stations, names, coverage_disks(scenario), strict=True
     ):
@@ -258,14 +257,11 @@ def geojson_layer(
             shapes.append(("Polygon", ring, h, f"{name} coverage at {h:g} m", COVER))
     if len(waypoints_m):
         shapes.append(("LineString", np.asarray(waypoints_m), h, "plan", BLUE))
-    if flown is not None:
-        pos, conn = flown.points()
-        bounds = [0, *(np.flatnonzero(conn[1:] != conn[:-1]) + 1).tolist(), len(pos)]
-        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
-            seg = pos[lo : min(hi + 1, len(pos)), :2]
-            if len(seg) >= 2:
-                label = "flown, connected" if conn[lo] else "flown, outage"
-                shapes.append(("LineString", seg, h, label, GREEN if conn[lo] else RED))
+    return _features(scenario, shapes)
+
+
+def _features(scenario: Scenario, shapes: list[_Shape]) -> list[dict[str, Any]]:
+    """GeoJSON features of ``shapes`` (one geodetic conversion for all of their points)."""
     feats: list[dict[str, Any]] = []
     if shapes:
         xyz = np.vstack([np.column_stack([xy, np.full(len(xy), z)]) for _, xy, z, _, _ in shapes])
@@ -284,4 +280,29 @@ def geojson_layer(
                     "properties": {"name": name, "style": {"color": rgb, "weight": 3}},
                 }
             )
+    return feats
+
+
+def geojson_layer(
+    scenario: Scenario,
+    waypoints_m: NDArray[np.float64],
+    names: tuple[str, ...],
+    flown: FlownPath | None = None,
+    static: list[dict[str, Any]] | None = None,
+) -> fm.GeoJson:
+    """``/map``: coverage circles, stations, the plan (``static``: their features made before
+    by :func:`map_features`) and (at the end) the flown path by link state, WGS84, for the
+    Map panel."""
+    feats = list(static if static is not None else map_features(scenario, waypoints_m, names))
+    if flown is not None:
+        h = scenario.uav.altitude_m
+        shapes: list[_Shape] = []
+        pos, conn = flown.points()
+        bounds = [0, *(np.flatnonzero(conn[1:] != conn[:-1]) + 1).tolist(), len(pos)]
+        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+            seg = pos[lo : min(hi + 1, len(pos)), :2]
+            if len(seg) >= 2:
+                label = "flown, connected" if conn[lo] else "flown, outage"
+                shapes.append(("LineString", seg, h, label, GREEN if conn[lo] else RED))
+        feats += _features(scenario, shapes)
     return fm.GeoJson(geojson=json.dumps({"type": "FeatureCollection", "features": feats}))

@@ -23,6 +23,7 @@ from mcap.writer import Writer
 
 from scenarios.errors import InputError
 from telemetry.mcap_log import read_log
+from telemetry.messages import FLOWN_EVERY_S
 from telemetry.review import review_log
 from tether.cli import main
 
@@ -124,8 +125,8 @@ def test_channels_schemas_and_counts(run_dir) -> None:
         assert counts[topics[topic].id] == 1
     assert counts[topics["/map"].id] == 2  # without, then with the flown path
     assert counts[topics["/link/outage"].id] == len(result.trace.outages)
-    # the flown path is sent again at each new simulated second, and with the last sample
-    sec = result.track.t_s.astype(int)
+    # the flown path is sent again every FLOWN_EVERY_S simulated seconds, and with the last
+    sec = (result.track.t_s // FLOWN_EVERY_S).astype(int)
     new = np.flatnonzero(sec[1:] != sec[:-1]) + 1
     assert counts[topics["/scene/flown"].id] == 1 + len(new) + (new[-1] != n - 1)
     assert summary.statistics.message_count == len(msgs)
@@ -296,7 +297,8 @@ def test_a_seek_draws_the_whole_static_scene_and_the_path_so_far(run_dir) -> Non
         (ent,) = flown.entities
         pts = [(p.x, p.y, p.z) for line in ent.lines for p in line.points]
         stamp = _t(ent.timestamp)
-        assert stamp <= t and t - stamp < 10**9 + 1  # a second at most behind the seek
+        # FLOWN_EVERY_S at most behind the seek
+        assert stamp <= t and t - stamp < FLOWN_EVERY_S * 10**9 + 1
         upto = [(s, p) for s, p in poses if s <= stamp]
         first, last = upto[0][1], upto[-1][1]
         # the whole path so far: from the first sample to the newest, nothing later

@@ -29,6 +29,7 @@ TIMED = {
     "/outage/current_s",
     "/outage/limit_s",
     "/events/link",
+    "/flight/speed",
 }
 STATIC = {
     "/world",
@@ -48,6 +49,7 @@ STATIC = {
     "/snr/min",
     "/outage/current_s",
     "/outage/limit_s",
+    "/flight/speed",
     "/events/summary",
     "/__properties",
     "/__properties/run",
@@ -162,6 +164,7 @@ def test_the_default_blueprint_is_stored(recording: Recording) -> None:
         ("Map", "map"),
         ("TimeSeries", "snr"),
         ("TimeSeries", "outage"),
+        ("TimeSeries", "flight"),
         ("TextLog", "events"),
     }
 
@@ -197,6 +200,9 @@ def test_timed_values_are_the_runs(run_dir, recording: Recording) -> None:
     np.testing.assert_array_equal(
         rec.column("/outage/current_s", "Scalars:scalars"), trace.outage_s
     )
+    speed = np.array(rec.timed["/flight/speed"][1]["Scalars:scalars"], dtype=np.float64)
+    np.testing.assert_array_equal(speed[:, 0], track.airspeed_mps)
+    np.testing.assert_allclose(speed[:, 1], np.hypot(*track.vel_enu_mps[:, :2].T), rtol=1e-12)
     # the limits: constant lines from the first sample to the last
     for entity, value in (
         ("/snr/min", trace.min_snr_db),
