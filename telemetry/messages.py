@@ -203,8 +203,10 @@ class RunMessages:
     the order listed here).
 
     First: ``/plan``, ``/scene/static``, ``/map`` (without the flown path) and ``/events``
-    (the flight's start). Per sample: ``/tf`` (``enu`` ->
-    ``uav``: the true pose), ``/link/snr``, ``/link/state``; ``/uav/fix`` (the true position,
+    (the flight's start). Per sample: ``/tf`` (``enu`` -> ``uav``: the true pose) and
+    ``/link/snr`` (the measurement); ``/link/state`` at the GNSS rate and at both samples
+    around each change of link state or serving station (see :meth:`_state_rows`);
+    ``/uav/fix`` (the true position,
     geodetic), ``/uav/pose`` (the true pose in ``enu``), ``/nav/estimate`` (the navigation
     filter's position with its covariance) and ``/flight/state`` (airspeed, ground speed,
     attitude, the leg guidance was flying and the cross-track error from it) on every
@@ -253,6 +255,11 @@ class RunMessages:
         self._over = False  # the current outage has passed the limit
         self._ended = False
         self._map: list[dict[str, Any]] | None = None  # /map's static features, made once
+        # /link/state: the newest sample's (time, text, kept whatever comes next), held until
+        # the next sample is known; the link state (connected, serving) of the newest sample
+        self._held_state: tuple[int, bytes, bool] | None = None
+        self._state_key: tuple[bool, int] | None = None
+        self._state_must = np.zeros(0, dtype=np.bool_)
         g = scenario.gnss
         # the fixes' covariance: the receiver's noise (its bias is not in it), ENU row-major
         h, v = g.sigma_h_m**2, g.sigma_v_m**2
@@ -293,8 +300,14 @@ class RunMessages:
         self._flown.extend(track.pos_enu_m, link.connected)
         every = self._fix_every
         fix_rows = [r for r in range(m) if (n0 + r) % every == 0 or (last and r == m - 1)]
-        snr, state, flight_texts = self._json(track, link, t_ns, fix_rows)
+        state_rows, changed = self._state_rows(link, n0, last)
+        snr, state_texts, flight_texts = self._json(track, link, t_ns, fix_rows, state_rows)
         flight = dict(zip(fix_rows, flight_texts, strict=True))
+        state = dict(zip(state_rows, state_texts, strict=True))
+        held = self._held_state  # the newest sample's /link/state, before this block
+        if held is not None and (held[2] or changed):
+            yield held[0], "/link/state", held[1]  # the sample before a change is kept
+        self._held_state = None
         tfs, poses = self._poses(track, t_ns, fix_rows)
         fixes = dict(self._fixes(track, t_ns, fix_rows))
         estimates = dict(self._estimates(track, t_ns, fix_rows))
@@ -321,7 +334,6 @@ class RunMessages:
                 yield t, "/nav/estimate", estimate
             yield t, "/tf", tfs[r]
             yield t, "/link/snr", snr[r]
-            yield t, "/link/state", state[r]
             if fix is not None:
                 yield t, "/flight/state", flight[r]
             c = connected[r]
@@ -351,6 +363,14 @@ class RunMessages:
             if sec != self._second or (last and r == m - 1) or n0 + r == 0:
                 yield t, "/scene/flown", self._flown.scene(t, n0 + r + 1)
                 self._second = sec
+            # a sample's /link/state comes last of its messages, so that the last sample's,
+            # held until the next block, is in the same place however the rows come in
+            text = state.get(r)
+            if text is not None:
+                if r < m - 1 or last:
+                    yield t, "/link/state", text
+                else:  # written once the next sample says whether its state changes
+                    self._held_state = (t, text, bool(self._state_must[-1]))
         yield from gnss[g:]  # none: a block's fixes are up to its last sample
         self._n = n0 + m
         self._last_ns = max(t_ns[-1], gnss[-1][0]) if gnss else t_ns[-1]
@@ -359,6 +379,9 @@ class RunMessages:
         """The outages still to log, then the final ``/map``, ``/summary`` and the verdict
         (when given) at the last sample."""
         self._ended = True
+        if self._held_state is not None:  # the rows ended without their last: keep it
+            yield self._held_state[0], "/link/state", self._held_state[1]
+            self._held_state = None
         while self._pending:
             yield from self._outage(self._pending.popleft())
         t = self._last_ns
@@ -391,10 +414,38 @@ class RunMessages:
             event(t, level, f"outage ended: {o.duration_s:.2f} s, {o.length_m:.0f} m"),
         )
 
+    def _state_rows(self, link: SampleLink, n0: int, last: bool) -> tuple[list[int], bool]:
+        """The rows whose ``/link/state`` is written (or held, the block's last), and whether
+        the first row's link state differs from the sample before it.
+
+        ``/link/state`` is written at the GNSS rate (every ``fix_every``-th sample, like
+        ``/flight/state``), at the first and the last sample, and at both samples around each
+        change of the link state or the serving station: the transitions are exact, and so is
+        an outage's longest ``outage_s`` (at its last sample)."""
+        conn = np.asarray(link.connected, dtype=np.bool_)
+        serving = np.asarray(link.serving_station, dtype=np.int64)
+        m = len(conn)
+        change = np.empty(m, dtype=np.bool_)
+        first = (bool(conn[0]), int(serving[0]))
+        change[0] = self._state_key is None or first != self._state_key
+        change[1:] = (conn[1:] != conn[:-1]) | (serving[1:] != serving[:-1])
+        self._state_key = (bool(conn[-1]), int(serving[-1]))
+        must = change | ((n0 + np.arange(m)) % self._fix_every == 0)
+        must[:-1] |= change[1:]  # the sample before a change
+        self._state_must = must
+        keep = must.copy()
+        keep[-1] = True  # written when last, else held until the next sample is known
+        return np.flatnonzero(keep).tolist(), bool(change[0])
+
     def _json(
-        self, track: TrackBlock, link: SampleLink, t_ns: list[int], flight_rows: list[int]
+        self,
+        track: TrackBlock,
+        link: SampleLink,
+        t_ns: list[int],
+        flight_rows: list[int],
+        state_rows: list[int],
     ) -> tuple[list[bytes], list[bytes], list[bytes]]:
-        """``/link/snr`` and ``/link/state`` of every row, ``/flight/state`` of
+        """``/link/snr`` of every row, ``/link/state`` of ``state_rows``, ``/flight/state`` of
         ``flight_rows`` (decimal places: 4 for dB and outage seconds, 3 for distances, 2 for
         the flight state, 6 for t_s)."""
         m = len(t_ns)
@@ -416,16 +467,20 @@ class RunMessages:
             ]
         )
         names = [json.dumps(nm).encode() for nm in self._names]
-        serving = link.serving_station.tolist()
+        srows = np.asarray(state_rows, dtype=np.intp)
+        serving = link.serving_station[srows].tolist()
         state = json_rows(
             [
-                ("t_s", t_s),
-                ("connected", [b"true" if c else b"false" for c in link.connected.tolist()]),
+                ("t_s", [t_s[i] for i in state_rows]),
+                (
+                    "connected",
+                    [b"true" if c else b"false" for c in link.connected[srows].tolist()],
+                ),
                 ("serving_station", [b"%d" % k for k in serving]),
                 ("serving_name", [names[k] if k >= 0 else b'""' for k in serving]),
-                ("outage_s", column(link.outage_s, b"%.4f")),
-                ("max_disconnect_s", [b"%r" % self._limit] * m),
-                ("s_m", column(link.s_m, b"%.3f")),
+                ("outage_s", column(link.outage_s[srows], b"%.4f")),
+                ("max_disconnect_s", [b"%r" % self._limit] * len(state_rows)),
+                ("s_m", column(link.s_m[srows], b"%.3f")),
             ]
         )
         rows = np.asarray(flight_rows, dtype=np.intp)

@@ -43,7 +43,7 @@ FOXGLOVE = {
     "/map": fm.GeoJson,
 }
 JSON_TOPICS = ("/plan", "/link/snr", "/link/state", "/link/outage", "/flight/state", "/summary")
-PER_SAMPLE = ("/tf", "/link/snr", "/link/state")
+PER_SAMPLE = ("/tf", "/link/snr")
 EPOCH_NS = int(datetime.fromisoformat("2025-06-01T09:00:00+00:00").timestamp()) * 10**9
 
 
@@ -266,6 +266,30 @@ def test_the_frame_tree_resolves_the_uav_at_every_pose(run_dir) -> None:
     for t, m in log["/scene/uav"]:
         red = m.entities[0].arrows[0].color.r > 0.5  # type: ignore[attr-defined]
         assert red == (not states[t])
+
+
+def test_link_state_at_the_gnss_rate_and_around_every_change(run_dir) -> None:
+    """/link/state at every 4th sample, the first and the last, and at both samples around
+    each change of (connected, serving station), brute force from the trace; each the
+    trace's values, so every outage's longest outage_s is logged."""
+    result, out = run_dir
+    tr = result.trace
+    log = _decoded(out / "run.mcap")
+    key = list(zip(tr.connected.tolist(), tr.serving_station.tolist(), strict=True))
+    n = len(key)
+    want = set(_fix_indices(result)) | {0, n - 1}
+    for i in range(1, n):
+        if key[i] != key[i - 1]:
+            want |= {i - 1, i}
+    assert any(key[i] != key[i - 1] for i in range(1, n))  # the run has changes to keep
+    times = [EPOCH_NS + round(t * 1e9) for t in result.track.t_s]
+    got = [(t, m) for t, m in log["/link/state"]]
+    assert [t for t, _ in got] == [times[i] for i in sorted(want)]
+    for i, (_, m) in zip(sorted(want), got, strict=True):
+        assert (m["connected"], m["serving_station"]) == key[i]  # type: ignore[index]
+        assert m["outage_s"] == pytest.approx(tr.outage_s[i], abs=1e-4)  # type: ignore[index]
+    logged = max(m["outage_s"] for _, m in got)  # type: ignore[index]
+    assert logged == pytest.approx(tr.outage_s.max(), abs=1e-4) and logged > 0
 
 
 def prev(states: dict[int, bool], t: int) -> bool:
