@@ -315,8 +315,10 @@ def main(argv: list[str] | None = None) -> int:
         f"us/message ({writers['python'] / writers['sdk']:.1f}x)"
     )
     print(
-        "MCAP/min of the previous log format (all JSON, no /tf, /flight/state, /events, /map; "
-        "the flown path in pieces): 240-290 kB on these cases"
+        "MCAP/min of earlier log formats on these cases: 240-290 kB all JSON (no /tf, "
+        "/flight/state, /events, /map; the flown path in pieces); 381-428 kB the typed Foxglove "
+        "log before\n/gnss/fix and /nav/estimate (/link/state at every sample, /scene/flown every "
+        "simulated second)"
     )
     print(
         "one-time costs per process (not in the overhead): "

@@ -310,8 +310,7 @@ class RunMessages:
         self._held_state = None
         tfs, poses = self._poses(track, t_ns, fix_rows)
         fixes = dict(self._fixes(track, t_ns, fix_rows))
-        estimates = dict(self._estimates(track, t_ns, fix_rows))
-        gnss = self._gnss(track)
+        estimates, gnss = self._located(track, t_ns, fix_rows)
         g = 0
         pending, limit = self._pending, self._limit
         names = self._names
@@ -566,17 +565,35 @@ class RunMessages:
                 ),
             )
 
-    def _gnss(self, track: TrackBlock) -> list[tuple[int, str, fm.LocationFix]]:
-        """``/gnss/fix``: every GNSS fix the filter took in these rows, at its own time, with
-        the receiver's noise as a diagonal covariance."""
-        if not len(track.gnss_t_s):
-            return []
-        t_ns = np.maximum(np.round(track.gnss_t_s * 1e9), 0).astype(np.int64) + self._epoch
-        lat, lon, alt = geodetic(self._scenario.area, track.gnss_enu_m)
+    def _located(
+        self, track: TrackBlock, t_ns: list[int], rows: list[int]
+    ) -> tuple[dict[int, fm.LocationFix], list[tuple[int, str, fm.LocationFix]]]:
+        """``/nav/estimate`` of ``rows`` and ``/gnss/fix`` of the block's fixes (one geodetic
+        conversion for both)."""
+        idx = np.asarray(rows, dtype=np.intp)
+        pos = track.nav_pos_enu_m[idx]
+        cov = track.nav_cov_enu_m2[idx].reshape(-1, 9)
+        ok = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(cov), axis=1)
+        keep = np.flatnonzero(ok)
+        n_fix = len(track.gnss_t_s)
+        if not n_fix and not len(keep):
+            return {}, []
+        lat, lon, alt = geodetic(self._scenario.area, np.vstack([track.gnss_enu_m, pos[keep]]))
+        lla = np.column_stack([lat, lon, alt]).tolist()
+        fix_ns = np.maximum(np.round(track.gnss_t_s * 1e9), 0).astype(np.int64) + self._epoch
+        return (
+            self._estimates([rows[j] for j in keep.tolist()], t_ns, lla[n_fix:], cov[keep]),
+            self._gnss(fix_ns.tolist(), lla[:n_fix]),
+        )
+
+    def _gnss(
+        self, t_ns: list[int], lla: list[list[float]]
+    ) -> list[tuple[int, str, fm.LocationFix]]:
+        """``/gnss/fix``: the GNSS fixes the filter took, at their own times, with the
+        receiver's noise as a diagonal covariance."""
         orange, known = fox_color(ORANGE), fm.LocationFixPositionCovarianceType.DiagonalKnown
         out = []
-        values = zip(t_ns.tolist(), lat.tolist(), lon.tolist(), alt.tolist(), strict=True)
-        for t, la, lo, al in values:
+        for t, (la, lo, al) in zip(t_ns, lla, strict=True):
             msg = fm.LocationFix(
                 timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
                 frame_id=GNSS_FRAME,
@@ -591,39 +608,27 @@ class RunMessages:
         return out
 
     def _estimates(
-        self, track: TrackBlock, t_ns: list[int], rows: list[int]
-    ) -> Iterator[tuple[int, fm.LocationFix]]:
+        self, rows: list[int], t_ns: list[int], lla: list[list[float]], cov: NDArray[np.float64]
+    ) -> dict[int, fm.LocationFix]:
         """``/nav/estimate`` of ``rows``: the filter's position with the covariance of its
         ``P`` (ENU, row-major, as ``foxglove.LocationFix`` defines it; the area's ENU axes
         differ from the tangent plane at the estimate by well under a milliradian). Rows
         without a finite estimate and covariance (a flyer without a filter) have none."""
-        idx = np.asarray(rows, dtype=np.intp)
-        pos = track.nav_pos_enu_m[idx]
-        cov = track.nav_cov_enu_m2[idx].reshape(-1, 9)
-        ok = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(cov), axis=1)
-        if not ok.any():
-            return
-        keep = np.flatnonzero(ok)
-        lat, lon, alt = geodetic(self._scenario.area, pos[keep])
         blue, known = fox_color(BLUE), fm.LocationFixPositionCovarianceType.Known
-        values = zip(
-            keep.tolist(), lat.tolist(), lon.tolist(), alt.tolist(), cov[keep].tolist(), strict=True
-        )
-        for j, la, lo, al, c in values:
-            t = t_ns[rows[j]]
-            yield (
-                rows[j],
-                fm.LocationFix(
-                    timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
-                    frame_id=UAV_FRAME,
-                    latitude=la,
-                    longitude=lo,
-                    altitude=al,
-                    position_covariance=c,
-                    position_covariance_type=known,
-                    color=blue,
-                ),
+        out = {}
+        for r, (la, lo, al), c in zip(rows, lla, cov.tolist(), strict=True):
+            t = t_ns[r]
+            out[r] = fm.LocationFix(
+                timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
+                frame_id=UAV_FRAME,
+                latitude=la,
+                longitude=lo,
+                altitude=al,
+                position_covariance=c,
+                position_covariance_type=known,
+                color=blue,
             )
+        return out
 
 
 def run_messages(

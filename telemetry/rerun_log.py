@@ -55,10 +55,10 @@ TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
 #: the UAV's box: half its length (forward), span (left) and height, m
 UAV_HALF_SIZE_M = (20.0, 12.0, 3.0)
-#: simulated seconds of flown track a piece (``world/track/NNNN``)
-PIECE_S = 2.5
-#: the shortest batch of time series sent (simulated seconds; see :class:`RecordingWriter`)
-MIN_BATCH_S = 1.0
+#: simulated seconds of flown track a piece (``world/track/NNNN``): each costs two
+#: ``send_columns`` calls (about 1 ms together), so pieces of 2.5 s cost more than the rest of
+#: the recording on a fast multirotor's flight
+PIECE_S = 5.0
 
 
 def _rgba8(color: tuple[float, ...]) -> tuple[int, ...]:
@@ -162,9 +162,7 @@ class RecordingWriter:
     The static scene goes out first; the time series and the flown track's completed pieces
     every ``send_every_s`` simulated seconds (a batch: each ``send_columns`` call costs about
     0.1-0.3 ms whatever its rows, so fewer, longer batches cost less; the pieces' times do not
-    depend on it), but in batches of at most a fifth of the flight so far (at least
-    :data:`MIN_BATCH_S`), so that what is left for :meth:`close` stays a small part of a short
-    flight; the text log of outages and handovers and the verdict at :meth:`close`.
+    depend on it); the text log of outages and handovers and the verdict at :meth:`close`.
 
     Parameters
     ----------
@@ -233,11 +231,7 @@ class RecordingWriter:
         """The next samples' track and link rows (the same number)."""
         if len(track.t_s):
             self._pending.append((track, link))
-            t0 = self._t_first_s if self._t_first_s is not None else track.t_s[0]
-            # batches of up to send_every_s, but at most a fifth of the flight so far: what is
-            # left to send when it ends (its close, which the run waits for) stays small
-            every = min(self._every, max(MIN_BATCH_S, 0.2 * (track.t_s[-1] - t0)))
-            if track.t_s[-1] - self._pending[0][0].t_s[0] >= every:
+            if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
                 self._send_series()
 
     def close(self, trace: LinkTrace | None, summary: Summary | None = None) -> None:
