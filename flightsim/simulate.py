@@ -4,8 +4,9 @@ The loop: JSBSim integrates at ``sim_hz`` (about 120 Hz); every ``1 / guidance_h
 for a fixed-wing, 10 Hz for the multirotor's outer loops) the flight is checked for failures
 on the *truth*, the navigation filter takes the accelerometer and any GNSS fix that is due,
 and the pilot (:mod:`flightsim.pilots`) picks the active leg and computes the inputs on the
-*estimate*. Every ``1 / output_hz`` s the truth and
-the estimate are recorded. All randomness (GNSS noise and dropouts, accelerometer errors,
+*estimate*. Every ``1 / output_hz`` s the truth, the
+estimate with its covariance and the leg guidance is flying are recorded, and every GNSS fix
+the filter takes is kept with its time. All randomness (GNSS noise and dropouts, accelerometer errors,
 gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
 gives the same track, sample for sample.
 

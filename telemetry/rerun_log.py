@@ -295,13 +295,11 @@ class RecordingWriter:
         if k:  # one series a station, in one entity: one call, not one each
             snr = cat("snr_db").reshape(len(t), k)
             rec.send_columns("snr/stations", indexes=times, columns=rr.Scalars.columns(scalars=snr))
-        speeds = np.column_stack(
-            [
-                np.concatenate([b.airspeed_mps for b in tracks]),
-                np.hypot(*np.concatenate([b.vel_enu_mps[:, :2] for b in tracks]).T),
-            ]
-        )
-        rec.send_columns("flight/speed", indexes=times, columns=rr.Scalars.columns(scalars=speeds))
+        airspeed = np.concatenate([b.airspeed_mps for b in tracks])
+        if np.isfinite(airspeed).any():  # a track read back from a log has no speeds
+            ground = np.hypot(*np.concatenate([b.vel_enu_mps[:, :2] for b in tracks]).T)
+            speeds = rr.Scalars.columns(scalars=np.column_stack([airspeed, ground]))
+            rec.send_columns("flight/speed", indexes=times, columns=speeds)
         best = cat("best_snr_db")
         best = np.where(np.isfinite(best), best, np.nan)
         for entity, values in (("snr/best", best), ("outage/current_s", cat("outage_s"))):

@@ -459,8 +459,9 @@ def test_replay_rebuilds_the_recording_from_the_log(
     assert main(["replay", str(out / "run.mcap"), "--rrd", str(rrd)]) == 0
     again = Recording.read(rrd)
     assert set(again.static) == set(recording.static)
-    assert set(again.timed) == set(recording.timed)
-    for p in TIMED:
+    # the track rebuilt from the log has positions and link rows, not the flight's speeds
+    assert set(again.timed) == set(recording.timed) - {"/flight/speed"}
+    for p in TIMED - {"/flight/speed"}:
         assert len(again.timed[p][0]) == len(recording.timed[p][0]), p
     assert again.static["/__properties"] == recording.static["/__properties"]
 
