@@ -6,9 +6,9 @@ on the *truth*, the navigation filter takes the accelerometer and any GNSS fix t
 and the pilot (:mod:`flightsim.pilots`) picks the active leg and computes the inputs on the
 *estimate*. Every ``1 / output_hz`` s the truth, the
 estimate with its covariance and the leg guidance is flying are recorded, and every GNSS fix
-the filter takes is kept with its time. All randomness (GNSS noise and dropouts, accelerometer errors,
-gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed in, so the same seed
-gives the same track, sample for sample.
+the filter takes is kept with its time. All randomness (GNSS noise and dropouts,
+accelerometer errors, gust arrivals, JSBSim's turbulence seed) comes from the ``rng`` handed
+in, so the same seed gives the same track, sample for sample.
 
 ``V`` is the airspeed a fixed-wing holds and the ground speed along the legs a multirotor
 flies. Release: airborne at ``H``, wings level on the first leg's heading at ``V`` (a

@@ -592,20 +592,10 @@ class RunMessages:
         """``/gnss/fix``: the GNSS fixes the filter took, at their own times, with the
         receiver's noise as a diagonal covariance."""
         orange, known = fox_color(ORANGE), fm.LocationFixPositionCovarianceType.DiagonalKnown
-        out = []
-        for t, (la, lo, al) in zip(t_ns, lla, strict=True):
-            msg = fm.LocationFix(
-                timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
-                frame_id=GNSS_FRAME,
-                latitude=la,
-                longitude=lo,
-                altitude=al,
-                position_covariance=self._fix_cov,
-                position_covariance_type=known,
-                color=orange,
-            )
-            out.append((t, "/gnss/fix", msg))
-        return out
+        return [
+            (t, "/gnss/fix", _location(t, GNSS_FRAME, p, self._fix_cov, known, orange))
+            for t, p in zip(t_ns, lla, strict=True)
+        ]
 
     def _estimates(
         self, rows: list[int], t_ns: list[int], lla: list[list[float]], cov: NDArray[np.float64]
@@ -615,20 +605,31 @@ class RunMessages:
         differ from the tangent plane at the estimate by well under a milliradian). Rows
         without a finite estimate and covariance (a flyer without a filter) have none."""
         blue, known = fox_color(BLUE), fm.LocationFixPositionCovarianceType.Known
-        out = {}
-        for r, (la, lo, al), c in zip(rows, lla, cov.tolist(), strict=True):
-            t = t_ns[r]
-            out[r] = fm.LocationFix(
-                timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
-                frame_id=UAV_FRAME,
-                latitude=la,
-                longitude=lo,
-                altitude=al,
-                position_covariance=c,
-                position_covariance_type=known,
-                color=blue,
-            )
-        return out
+        return {
+            r: _location(t_ns[r], UAV_FRAME, p, c, known, blue)
+            for r, p, c in zip(rows, lla, cov.tolist(), strict=True)
+        }
+
+
+def _location(
+    t: int,
+    frame: str,
+    lla: list[float],
+    cov: list[float],
+    kind: fm.LocationFixPositionCovarianceType,
+    color: fm.Color,
+) -> fm.LocationFix:
+    """A ``foxglove.LocationFix`` at log time ``t`` (ns) with an ENU covariance ``cov``."""
+    return fm.LocationFix(
+        timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
+        frame_id=frame,
+        latitude=lla[0],
+        longitude=lla[1],
+        altitude=lla[2],
+        position_covariance=cov,
+        position_covariance_type=kind,
+        color=color,
+    )
 
 
 def run_messages(

@@ -18,33 +18,10 @@ from mcap.reader import make_reader
 from flightsim.geodesy import geodetic_to_enu
 from flightsim.simulate import FlyOptions, fly
 from flightsim.track import FlownTrack, TrackBlock
-from planning.records import Plan
-from scenarios.model import Scenario, load_text
+from scenarios.model import Scenario
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
+from tests.flightsim.conftest import plan, scenario
 
-TOML = """
-name = "review-test"
-seed = 3
-[area]
-width_m = 4000.0
-height_m = 3000.0
-[link]
-ref_snr_db = 80.0
-min_snr_db = 26.02
-[uav]
-altitude_m = 90.0
-speed_mps = 50.0
-[mission]
-start_m = [500.0, 500.0]
-finish_m = [1000.0, 2200.0]
-max_disconnect_s = 10.0
-[flight]
-wind_mps = [3.0, -4.0]
-[[stations]]
-x_m = 2000.0
-y_m = 1500.0
-height_m = 30.0
-"""
 WAYPOINTS = [[500.0, 500.0], [3000.0, 500.0], [3000.0, 2200.0], [1000.0, 2200.0]]
 WIND = np.array([3.0, -4.0])
 
@@ -60,20 +37,11 @@ def _decoder(cls: Any) -> Any:
 
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory: pytest.TempPathFactory) -> tuple[Scenario, FlownTrack, Path]:
-    """A c172x flight of three legs in a steady wind, its log written from the blocks the
+    """A c172x flight of three legs in a steady wind (no stations: the link is not under test
+    here), its log written from the blocks the
     flight handed on (as the worker gets them): ``(scenario, track, log)``."""
-    sc = load_text(TOML, "review-test")
-    p = Plan(
-        scenario=sc.name,
-        method="hand",
-        feasible=True,
-        waypoints_m=np.asarray(WAYPOINTS),
-        check=None,
-        max_disconnect_s=10.0,
-        min_reconnect_s=0.0,
-        speed_mps=50.0,
-        plan_time_s=0.0,
-    )
+    sc = scenario(flight={"wind_mps": tuple(WIND)})
+    p = plan(WAYPOINTS, sc.uav.speed_mps)
     blocks: list[TrackBlock] = []
     track = fly(p, sc, FlyOptions(), np.random.default_rng(4), on_samples=blocks.append)
     assert track.status == "completed", track.reason
