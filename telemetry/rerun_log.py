@@ -159,10 +159,11 @@ def write_recording(
 class RecordingWriter:
     """One run's recording, sent as its samples come in (see the module docstring).
 
-    The static scene goes out first; the time series and the flown track's completed pieces
-    every ``send_every_s`` simulated seconds (a batch: each ``send_columns`` call costs about
-    0.1-0.3 ms whatever its rows, so fewer, longer batches cost less; the pieces' times do not
-    depend on it); the text log of outages and handovers and the verdict at :meth:`close`.
+    The static scene goes out first; the flown track's pieces as soon as they are complete
+    (so the close has only the last to send); the time series every ``send_every_s``
+    simulated seconds (a batch: each ``send_columns`` call costs about 0.1-0.3 ms whatever
+    its rows, so fewer, longer batches cost less); the text log of outages and handovers and
+    the verdict at :meth:`close`.
 
     Parameters
     ----------
@@ -231,6 +232,11 @@ class RecordingWriter:
         """The next samples' track and link rows (the same number)."""
         if len(track.t_s):
             self._pending.append((track, link))
+            # the track's pieces go out as soon as they are complete (each once, whenever it
+            # is sent), so that the close, which the run waits for, has only the last to send
+            latlon = np.column_stack([track.lat_deg, track.lon_deg])
+            connected = np.asarray(link.connected).astype(bool)
+            self._send_pieces(_TrackRows(track.t_s, track.pos_enu_m, latlon, connected))
             if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
                 self._send_series()
 
@@ -307,7 +313,6 @@ class RecordingWriter:
         if self._t_first_s is None:
             self._t_first_s = float(t[0])
         self._t_last_s = float(t[-1])
-        self._send_pieces(_TrackRows(t, pos, latlon, connected))
 
     def _send_limits(self) -> None:
         """``S_min`` and ``tau_max``: constant lines, two points each (the first and the last
