@@ -49,6 +49,48 @@ def with_geodetic(area: Area, block: TrackBlock) -> TrackBlock:
     return dataclasses.replace(block, lat_deg=lat, lon_deg=lon, alt_m=alt)
 
 
+class NearGeodetic:
+    """Geodetic coordinates of points a few metres from points whose geodetic coordinates are
+    known (a GNSS fix or the filter's estimate beside the true position JSBSim gives): the
+    known point's plus the ENU offset through the Jacobian of :func:`geodetic` (pymap3d,
+    by finite differences), taken again whenever the points are ``refresh_m`` from where it
+    was last taken. One exact conversion costs about 0.35 ms however few its points (a
+    sixth of what a fast multirotor's log costs a sample); this one a few microseconds.
+
+    Error: the Jacobian's change over ``refresh_m``, about ``offset * refresh_m / R * (1 +
+    |tan lat|)`` with ``R`` the Earth's radius (the local vertical turns, the longitude scale
+    changes), plus the second-order ``offset^2 / R``: 4-11 mm for an offset of 50 m up to 60
+    degrees latitude, against a GNSS noise of metres. The altitude is the known point's plus
+    the offset up, so a fix ``u`` metres above the true position is ``u`` metres above its
+    altitude (an exact conversion of the area's ENU frame bends it with the Earth's
+    curvature: 2 cm at 500 m from the area's corner)."""
+
+    def __init__(self, area: Area, refresh_m: float = 500.0) -> None:
+        self._area = area
+        self._refresh_m = refresh_m
+        self._at: NDArray[np.float64] | None = None
+        self._jac = np.zeros((3, 3))
+
+    def __call__(
+        self,
+        base_enu_m: NDArray[np.float64],
+        base_lla: NDArray[np.float64],
+        enu_m: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """``(N, 3)`` latitude, longitude (deg) and altitude (m) of ``enu_m`` ``(N, 3)``, each
+        near the point of the same row of ``base_enu_m`` whose ``base_lla`` is known."""
+        if not len(enu_m):
+            return np.zeros((0, 3))
+        here = base_enu_m[0]
+        if self._at is None or float(np.hypot(*(here - self._at)[:2])) > self._refresh_m:
+            pts = np.vstack([here, here + np.eye(3)])  # 1 m steps east, north, up
+            lat, lon, alt = geodetic(self._area, pts)
+            lla = np.column_stack([lat, lon, alt])
+            self._jac = (lla[1:] - lla[0]).T  # d(lat, lon, alt) / d(east, north, up)
+            self._at = here.copy()
+        return base_lla + (enu_m - base_enu_m) @ self._jac.T
+
+
 def circle_xy(cx: float, cy: float, radius_m: float, n: int = 72) -> NDArray[np.float64]:
     """``(n, 2)`` points on a circle (first point not repeated)."""
     a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from flightsim.track import TrackBlock
 from scenarios.model import Scenario
-from telemetry.geo import geodetic, quaternion_enu
+from telemetry.geo import NearGeodetic, quaternion_enu
 from telemetry.records import FlownOutage
 from telemetry.scene import (
     BLUE,
@@ -264,6 +264,7 @@ class RunMessages:
         # the fixes' covariance: the receiver's noise (its bias is not in it), ENU row-major
         h, v = g.sigma_h_m**2, g.sigma_v_m**2
         self._fix_cov = [h, 0.0, 0.0, 0.0, h, 0.0, 0.0, 0.0, v]
+        self._near = NearGeodetic(scenario.area)  # the fixes' and estimates' lat/lon
 
     def rows(
         self, track: TrackBlock, link: SampleLink, last: bool = False
@@ -568,8 +569,8 @@ class RunMessages:
     def _located(
         self, track: TrackBlock, t_ns: list[int], rows: list[int]
     ) -> tuple[dict[int, fm.LocationFix], list[tuple[int, str, fm.LocationFix]]]:
-        """``/nav/estimate`` of ``rows`` and ``/gnss/fix`` of the block's fixes (one geodetic
-        conversion for both)."""
+        """``/nav/estimate`` of ``rows`` and ``/gnss/fix`` of the block's fixes, placed on
+        WGS84 beside the true position's geodetic coordinates (:class:`NearGeodetic`)."""
         idx = np.asarray(rows, dtype=np.intp)
         pos = track.nav_pos_enu_m[idx]
         cov = track.nav_cov_enu_m2[idx].reshape(-1, 9)
@@ -578,8 +579,12 @@ class RunMessages:
         n_fix = len(track.gnss_t_s)
         if not n_fix and not len(keep):
             return {}, []
-        lat, lon, alt = geodetic(self._scenario.area, np.vstack([track.gnss_enu_m, pos[keep]]))
-        lla = np.column_stack([lat, lon, alt]).tolist()
+        # each fix beside the first sample at or after it, each estimate beside its own
+        near = np.searchsorted(track.t_s, track.gnss_t_s, side="left").clip(0, track.n - 1)
+        base = np.concatenate([near, idx[keep]])
+        truth = np.column_stack([track.lat_deg, track.lon_deg, track.alt_m])
+        enu = np.vstack([track.gnss_enu_m, pos[keep]])
+        lla = self._near(track.pos_enu_m[base], truth[base], enu).tolist()
         fix_ns = np.maximum(np.round(track.gnss_t_s * 1e9), 0).astype(np.int64) + self._epoch
         return (
             self._estimates([rows[j] for j in keep.tolist()], t_ns, lla[n_fix:], cov[keep]),

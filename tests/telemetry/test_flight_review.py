@@ -19,6 +19,7 @@ from flightsim.geodesy import geodetic_to_enu
 from flightsim.simulate import FlyOptions, fly
 from flightsim.track import FlownTrack, TrackBlock
 from scenarios.model import Scenario
+from telemetry.messages import epoch_ns
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
 from tests.flightsim.conftest import plan, scenario
 
@@ -67,11 +68,18 @@ def _messages(path: Path, topic: str) -> list[tuple[int, Any]]:
     return out
 
 
-def _enu(sc: Scenario, fixes: list[tuple[int, Any]]) -> np.ndarray:
+def _enu(sc: Scenario, track: FlownTrack, fixes: list[tuple[int, Any]]) -> np.ndarray:
+    """The messages' positions in the area's frame: east and north from their latitude and
+    longitude, up as the track's (its height above the ground) plus their altitude over the
+    true position's at the first sample at or after each (what a fix's altitude means)."""
     lat = np.array([m.latitude for _, m in fixes])
     lon = np.array([m.longitude for _, m in fixes])
     alt = np.array([m.altitude for _, m in fixes])
-    return np.column_stack(geodetic_to_enu(sc.area, lat, lon, alt))
+    e, n, _ = geodetic_to_enu(sc.area, lat, lon, alt)
+    t_s = (np.array([t for t, _ in fixes]) - epoch_ns(sc.mission.start_time)) / 1e9
+    near = np.searchsorted(track.t_s, t_s - 1e-6, side="left")
+    up = track.pos_enu_m[near, 2] + alt - track.alt_m[near]
+    return np.column_stack([e, n, up])
 
 
 def test_blocks_carry_the_fixes_and_the_new_columns(flown) -> None:
@@ -98,8 +106,8 @@ def test_gnss_fixes_at_the_gnss_rate_with_the_receivers_noise(flown) -> None:
     t = np.array([t for t, _ in fixes], dtype=np.int64)
     epoch = t[0]
     np.testing.assert_allclose((t - epoch) / 1e9, np.arange(len(t)) / rate, atol=1e-6)
-    enu = _enu(sc, fixes)
-    np.testing.assert_allclose(enu, track.gnss_enu_m, atol=1e-3)
+    enu = _enu(sc, track, fixes)
+    np.testing.assert_allclose(enu, track.gnss_enu_m, atol=5e-3)  # telemetry.geo.NearGeodetic
     # noisy measurements of the truth: the horizontal error is the receiver's sigma
     truth = np.column_stack(
         [np.interp(track.gnss_t_s, track.t_s, track.pos_enu_m[:, k]) for k in range(3)]
@@ -119,7 +127,7 @@ def test_the_estimate_carries_the_filters_covariance(flown) -> None:
     step = round(sc.flight.output_hz / sc.gnss.rate_hz)
     rows = sorted(set(range(0, track.n, step)) | {track.n - 1})
     assert len(est) == len(rows)
-    np.testing.assert_allclose(_enu(sc, est), track.nav_pos_enu_m[rows], atol=1e-3)
+    np.testing.assert_allclose(_enu(sc, track, est), track.nav_pos_enu_m[rows], atol=5e-3)
     cov = np.array([list(m.position_covariance) for _, m in est]).reshape(-1, 3, 3)
     for _, m in est:
         assert m.position_covariance_type == fm.LocationFixPositionCovarianceType.Known.value

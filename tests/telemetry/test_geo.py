@@ -6,9 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from flightsim.geodesy import geodetic_to_enu
 from scenarios.model import Area
-from telemetry.geo import circle_xy, geodetic, quaternion_enu, track_geodetic
+from telemetry.geo import NearGeodetic, circle_xy, geodetic, quaternion_enu, track_geodetic
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -54,3 +57,34 @@ def test_circle() -> None:
     xy = circle_xy(10.0, -5.0, 3.0, n=12)
     assert xy.shape == (12, 2)
     assert np.allclose(np.hypot(xy[:, 0] - 10.0, xy[:, 1] + 5.0), 3.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.floats(-60.0, 60.0),
+    st.floats(-170.0, 170.0),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+)
+def test_near_geodetic_is_the_exact_conversion_to_millimetres(
+    lat0: float, lon0: float, fx: float, fy: float
+) -> None:
+    """Points up to 30 m a side from a flown track's samples, placed by the Jacobian beside
+    the samples' exact geodetic coordinates: the exact conversion (pymap3d) to within the
+    offset times the 500 m between Jacobians over the Earth's radius, times 1 + |tan lat| (the
+    turn of the local vertical, the change of the longitude scale), along a track crossing a
+    10 km area."""
+    area = Area(width_m=10_000.0, height_m=10_000.0, origin_lat_deg=lat0, origin_lon_deg=lon0)
+    near = NearGeodetic(area)
+    rng = np.random.default_rng(int(1e6 * (fx + fy)))
+    start, end = np.array([fx, fy, 0.0]) * 10_000.0, np.array([1 - fx, 1 - fy, 0.0]) * 10_000.0
+    for k in np.linspace(0.0, 1.0, 40):  # blocks of samples along the track
+        base = start + k * (end - start) + np.array([0.0, 0.0, 90.0]) + rng.normal(0, 5, (8, 3))
+        lla = np.column_stack(geodetic(area, base))
+        pts = base + rng.uniform(-30.0, 30.0, (8, 3))
+        got = near(base, lla, pts)
+        e, n, u = geodetic_to_enu(area, got[:, 0], got[:, 1], got[:, 2])
+        err = np.hypot.reduce(np.column_stack([e, n, u]) - pts, axis=1)
+        scale = 520.0 / 6.371e6 * (1.0 + abs(math.tan(math.radians(lat0))))
+        bound = np.hypot.reduce(pts - base, axis=1) * scale + 1e-5
+        assert (err < bound).all(), (err.max(), bound.max())
