@@ -53,23 +53,38 @@ class NearGeodetic:
     """Geodetic coordinates of points a few metres from points whose geodetic coordinates are
     known (a GNSS fix or the filter's estimate beside the true position JSBSim gives): the
     known point's plus the ENU offset through the Jacobian of :func:`geodetic` (pymap3d,
-    by finite differences), taken again whenever the points are ``refresh_m`` from where it
-    was last taken. One exact conversion costs about 0.35 ms however few its points (a
-    sixth of what a fast multirotor's log costs a sample); this one a few microseconds.
+    by finite differences) at the centre of the ``cell_m`` square of the area the known point
+    is in, ``up_m`` above the ground (one conversion a square, kept: the result does not
+    depend on how the points come in). One exact conversion costs about 0.35 ms however few
+    its points (a tenth of what a fast multirotor's log costs a sample); this one a few
+    microseconds.
 
-    Error: the Jacobian's change over ``refresh_m``, about ``offset * refresh_m / R * (1 +
-    |tan lat|)`` with ``R`` the Earth's radius (the local vertical turns, the longitude scale
-    changes), plus the second-order ``offset^2 / R``: 4-11 mm for an offset of 50 m up to 60
-    degrees latitude, against a GNSS noise of metres. The altitude is the known point's plus
-    the offset up, so a fix ``u`` metres above the true position is ``u`` metres above its
-    altitude (an exact conversion of the area's ENU frame bends it with the Earth's
-    curvature: 2 cm at 500 m from the area's corner)."""
+    Error: the Jacobian's change from the square's centre (up to ``0.71 cell_m`` away), about
+    ``offset * 0.71 cell_m / R * (1 + |tan lat|)`` with ``R`` the Earth's radius (the local
+    vertical turns, the longitude scale changes), plus the second-order ``offset^2 / R``:
+    3-8 mm for an offset of 50 m up to 60 degrees latitude (and ``offset * dh / R`` for a
+    height ``dh`` away from ``up_m``), against a GNSS noise of metres.
+    The altitude is the known point's plus the offset up, so a fix ``u`` metres above the true
+    position is ``u`` metres above its altitude (an exact conversion of the area's ENU frame
+    bends it with the Earth's curvature: 2 cm at 500 m from the area's corner)."""
 
-    def __init__(self, area: Area, refresh_m: float = 500.0) -> None:
+    def __init__(self, area: Area, up_m: float = 0.0, cell_m: float = 500.0) -> None:
         self._area = area
-        self._refresh_m = refresh_m
-        self._at: NDArray[np.float64] | None = None
-        self._jac = np.zeros((3, 3))
+        self._up_m = up_m  # the height the Jacobians are taken at (the flight's: H)
+        self._cell_m = cell_m
+        self._jac: dict[tuple[int, int], NDArray[np.float64]] = {}
+
+    def _jacobian(self, cell: tuple[int, int]) -> NDArray[np.float64]:
+        """d(lat, lon, alt) / d(east, north, up) at the centre of ``cell``, ``up_m`` high."""
+        jac = self._jac.get(cell)
+        if jac is None:
+            here = (np.array(cell, dtype=np.float64) + 0.5) * self._cell_m
+            at = np.array([*here, self._up_m])
+            pts = np.vstack([at, at + np.eye(3)])  # 1 m steps east, north, up
+            lat, lon, alt = geodetic(self._area, pts)
+            lla = np.column_stack([lat, lon, alt])
+            jac = self._jac[cell] = (lla[1:] - lla[0]).T
+        return jac
 
     def __call__(
         self,
@@ -79,16 +94,15 @@ class NearGeodetic:
     ) -> NDArray[np.float64]:
         """``(N, 3)`` latitude, longitude (deg) and altitude (m) of ``enu_m`` ``(N, 3)``, each
         near the point of the same row of ``base_enu_m`` whose ``base_lla`` is known."""
-        if not len(enu_m):
-            return np.zeros((0, 3))
-        here = base_enu_m[0]
-        if self._at is None or float(np.hypot(*(here - self._at)[:2])) > self._refresh_m:
-            pts = np.vstack([here, here + np.eye(3)])  # 1 m steps east, north, up
-            lat, lon, alt = geodetic(self._area, pts)
-            lla = np.column_stack([lat, lon, alt])
-            self._jac = (lla[1:] - lla[0]).T  # d(lat, lon, alt) / d(east, north, up)
-            self._at = here.copy()
-        return base_lla + (enu_m - base_enu_m) @ self._jac.T
+        out = np.array(base_lla, dtype=np.float64).reshape(-1, 3)
+        if not len(out):
+            return out
+        d = enu_m - base_enu_m
+        cells = np.floor(base_enu_m[:, :2] / self._cell_m).astype(np.int64)
+        for cell in {(int(a), int(b)) for a, b in cells.tolist()}:
+            rows = np.flatnonzero((cells[:, 0] == cell[0]) & (cells[:, 1] == cell[1]))
+            out[rows] += d[rows] @ self._jacobian(cell).T
+        return out
 
 
 def circle_xy(cx: float, cy: float, radius_m: float, n: int = 72) -> NDArray[np.float64]:

@@ -264,7 +264,8 @@ class RunMessages:
         # the fixes' covariance: the receiver's noise (its bias is not in it), ENU row-major
         h, v = g.sigma_h_m**2, g.sigma_v_m**2
         self._fix_cov = [h, 0.0, 0.0, 0.0, h, 0.0, 0.0, 0.0, v]
-        self._near = NearGeodetic(scenario.area)  # the fixes' and estimates' lat/lon
+        # the fixes' and estimates' latitude and longitude
+        self._near = NearGeodetic(scenario.area, scenario.uav.altitude_m)
 
     def rows(
         self, track: TrackBlock, link: SampleLink, last: bool = False

@@ -71,11 +71,12 @@ def test_near_geodetic_is_the_exact_conversion_to_millimetres(
 ) -> None:
     """Points up to 30 m a side from a flown track's samples, placed by the Jacobian beside
     the samples' exact geodetic coordinates: the exact conversion (pymap3d) to within the
-    offset times the 500 m between Jacobians over the Earth's radius, times 1 + |tan lat| (the
-    turn of the local vertical, the change of the longitude scale), along a track crossing a
-    10 km area."""
+    offset times the distance to the Jacobian's point (the centre of a 500 m square) over the
+    Earth's radius, times 1 + |tan lat| (the turn of the local vertical, the change of the
+    longitude scale), along a track crossing a 10 km area; however the points are cut into
+    calls, the same figures."""
     area = Area(width_m=10_000.0, height_m=10_000.0, origin_lat_deg=lat0, origin_lon_deg=lon0)
-    near = NearGeodetic(area)
+    near = NearGeodetic(area, up_m=90.0)
     rng = np.random.default_rng(int(1e6 * (fx + fy)))
     start, end = np.array([fx, fy, 0.0]) * 10_000.0, np.array([1 - fx, 1 - fy, 0.0]) * 10_000.0
     for k in np.linspace(0.0, 1.0, 40):  # blocks of samples along the track
@@ -85,6 +86,13 @@ def test_near_geodetic_is_the_exact_conversion_to_millimetres(
         got = near(base, lla, pts)
         e, n, u = geodetic_to_enu(area, got[:, 0], got[:, 1], got[:, 2])
         err = np.hypot.reduce(np.column_stack([e, n, u]) - pts, axis=1)
-        scale = 520.0 / 6.371e6 * (1.0 + abs(math.tan(math.radians(lat0))))
+        scale = 370.0 / 6.371e6 * (1.0 + abs(math.tan(math.radians(lat0))))
         bound = np.hypot.reduce(pts - base, axis=1) * scale + 1e-5
         assert (err < bound).all(), (err.max(), bound.max())
+        halves = np.vstack(
+            [
+                NearGeodetic(area, up_m=90.0)(base[:3], lla[:3], pts[:3]),
+                near(base[3:], lla[3:], pts[3:]),
+            ]
+        )
+        np.testing.assert_array_equal(halves, got)
