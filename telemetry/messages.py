@@ -32,19 +32,30 @@ from numpy.typing import NDArray
 
 from flightsim.track import TrackBlock, sample_hz
 from scenarios.model import Scenario
-from telemetry.geo import quaternion_enu
+from telemetry.geo import NearGeodetic, quaternion_enu
 from telemetry.records import FlownOutage
 from telemetry.scene import (
+    BLUE,
     FRAME,
+    ORANGE,
     UAV_FRAME,
     FlownPath,
+    fox_color,
     geojson_layer,
+    map_features,
     static_scene,
     timestamp,
     uav_scene,
 )
 from telemetry.schemas import NULLABLE_SUMMARY
 from telemetry.summary import Summary
+
+#: Simulated seconds between two ``/scene/flown`` messages (each the whole path so far, so
+#: their bytes grow with the flight: every second they were half of a long flight's log).
+FLOWN_EVERY_S = 2.0
+
+#: The frame of ``/gnss/fix`` (the receiver's antenna, on the UAV).
+GNSS_FRAME = "gnss"
 
 #: A message: an SDK typed message, or a project channel's JSON text.
 Message = Any
@@ -192,13 +203,19 @@ class RunMessages:
     the order listed here).
 
     First: ``/plan``, ``/scene/static``, ``/map`` (without the flown path) and ``/events``
-    (the flight's start). Per sample: ``/tf`` (``enu`` ->
-    ``uav``: the true pose), ``/link/snr``, ``/link/state``; ``/uav/fix`` (the true position,
-    geodetic), ``/uav/pose`` (the true pose in ``enu``) and ``/flight/state`` on every
-    ``fix_every``-th sample and the last. ``/scene/uav`` at the
+    (the flight's start). Per sample: ``/tf`` (``enu`` -> ``uav``: the true pose) and
+    ``/link/snr`` (the measurement); ``/link/state`` at the GNSS rate and at both samples
+    around each change of link state or serving station (see :meth:`_state_rows`);
+    ``/uav/fix`` (the true position,
+    geodetic), ``/uav/pose`` (the true pose in ``enu``), ``/nav/estimate`` (the navigation
+    filter's position with its covariance) and ``/flight/state`` (airspeed, ground speed,
+    attitude, the leg guidance was flying and the cross-track error from it) on every
+    ``fix_every``-th sample and the last. ``/gnss/fix``: every GNSS fix the filter took, at
+    its own time, with the receiver's noise as its covariance. ``/scene/uav`` at the
     first sample and whenever the link state changes; ``/events`` at an outage's start, at
     the sample where it passes ``tau_max`` and at its end (with ``/link/outage``), and at a
-    handover. Per simulated second: ``/scene/flown``, the whole path so far. Last: ``/map``
+    handover. Every :data:`FLOWN_EVERY_S` simulated seconds: ``/scene/flown``, the whole path
+    so far. Last: ``/map``
     with the flown path, ``/summary`` and the verdict on ``/events``.
 
     :meth:`rows` takes the next samples (their track and link rows, with the outages that
@@ -237,6 +254,18 @@ class RunMessages:
         self._serving = -1
         self._over = False  # the current outage has passed the limit
         self._ended = False
+        self._map: list[dict[str, Any]] | None = None  # /map's static features, made once
+        # /link/state: the newest sample's (time, text, kept whatever comes next), held until
+        # the next sample is known; the link state (connected, serving) of the newest sample
+        self._held_state: tuple[int, bytes, bool] | None = None
+        self._state_key: tuple[bool, int] | None = None
+        self._state_must = np.zeros(0, dtype=np.bool_)
+        g = scenario.gnss
+        # the fixes' covariance: the receiver's noise (its bias is not in it), ENU row-major
+        h, v = g.sigma_h_m**2, g.sigma_v_m**2
+        self._fix_cov = [h, 0.0, 0.0, 0.0, h, 0.0, 0.0, 0.0, v]
+        # the fixes' and estimates' latitude and longitude
+        self._near = NearGeodetic(scenario.area, scenario.uav.altitude_m)
 
     def rows(
         self, track: TrackBlock, link: SampleLink, last: bool = False
@@ -255,39 +284,57 @@ class RunMessages:
         if not self._started:
             self._started = True
             t0 = t_ns[0]
-            self._second = int(track.t_s[0])
+            self._second = int(track.t_s[0] // FLOWN_EVERY_S)
             yield t0, "/plan", to_json(plan_message(self._plan))
             yield (
                 t0,
                 "/scene/static",
                 static_scene(t0, self._scenario, self._waypoints, self._names),
             )
-            yield t0, "/map", geojson_layer(self._scenario, self._waypoints, self._names)
+            self._map = map_features(self._scenario, self._waypoints, self._names)
+            yield (
+                t0,
+                "/map",
+                geojson_layer(self._scenario, self._waypoints, self._names, None, self._map),
+            )
             yield t0, "/events", event(t0, "info", "flight started")
         n0 = self._n
         self._flown.extend(track.pos_enu_m, link.connected)
         every = self._fix_every
         fix_rows = [r for r in range(m) if (n0 + r) % every == 0 or (last and r == m - 1)]
-        snr, state, flight_texts = self._json(track, link, t_ns, fix_rows)
+        state_rows, changed = self._state_rows(link, n0, last)
+        snr, state_texts, flight_texts = self._json(track, link, t_ns, fix_rows, state_rows)
         flight = dict(zip(fix_rows, flight_texts, strict=True))
+        state = dict(zip(state_rows, state_texts, strict=True))
+        held = self._held_state  # the newest sample's /link/state, before this block
+        if held is not None and (held[2] or changed):
+            yield held[0], "/link/state", held[1]  # the sample before a change is kept
+        self._held_state = None
         tfs, poses = self._poses(track, t_ns, fix_rows)
         fixes = dict(self._fixes(track, t_ns, fix_rows))
+        estimates, gnss = self._located(track, t_ns, fix_rows)
+        g = 0
         pending, limit = self._pending, self._limit
         names = self._names
         connected = link.connected.tolist()
         serving = link.serving_station.tolist()
         outage_s = link.outage_s.tolist()
-        seconds = track.t_s.astype(np.int64).tolist()
+        seconds = (track.t_s // FLOWN_EVERY_S).astype(np.int64).tolist()
         for r, t in enumerate(t_ns):
             while pending and ns(pending[0].end_s) + epoch < t:
                 yield from self._outage(pending.popleft())
+            while g < len(gnss) and gnss[g][0] <= t:
+                yield gnss[g]
+                g += 1
             fix = fixes.get(r)
             if fix is not None:
                 yield t, "/uav/fix", fix
                 yield t, "/uav/pose", poses[r]
+            estimate = estimates.get(r)
+            if estimate is not None:
+                yield t, "/nav/estimate", estimate
             yield t, "/tf", tfs[r]
             yield t, "/link/snr", snr[r]
-            yield t, "/link/state", state[r]
             if fix is not None:
                 yield t, "/flight/state", flight[r]
             c = connected[r]
@@ -312,18 +359,30 @@ class RunMessages:
                     event(t, "info", f"handover {names[self._serving]} -> {names[k]}"),
                 )
             self._serving = k
-            # the flown path grows in the 3-D scene one simulated second at a time
+            # the flown path grows in the 3-D scene FLOWN_EVERY_S simulated seconds at a time
             sec = seconds[r]
             if sec != self._second or (last and r == m - 1) or n0 + r == 0:
                 yield t, "/scene/flown", self._flown.scene(t, n0 + r + 1)
                 self._second = sec
+            # a sample's /link/state comes last of its messages, so that the last sample's,
+            # held until the next block, is in the same place however the rows come in
+            text = state.get(r)
+            if text is not None:
+                if r < m - 1 or last:
+                    yield t, "/link/state", text
+                else:  # written once the next sample says whether its state changes
+                    self._held_state = (t, text, bool(self._state_must[-1]))
+        yield from gnss[g:]  # none: a block's fixes are up to its last sample
         self._n = n0 + m
-        self._last_ns = t_ns[-1]
+        self._last_ns = max(t_ns[-1], gnss[-1][0]) if gnss else t_ns[-1]
 
     def end(self, summary: Summary | None) -> Iterator[tuple[int, str, Message]]:
         """The outages still to log, then the final ``/map``, ``/summary`` and the verdict
         (when given) at the last sample."""
         self._ended = True
+        if self._held_state is not None:  # the rows ended without their last: keep it
+            yield self._held_state[0], "/link/state", self._held_state[1]
+            self._held_state = None
         while self._pending:
             yield from self._outage(self._pending.popleft())
         t = self._last_ns
@@ -331,7 +390,7 @@ class RunMessages:
             yield (
                 t,
                 "/map",
-                geojson_layer(self._scenario, self._waypoints, self._names, self._flown),
+                geojson_layer(self._scenario, self._waypoints, self._names, self._flown, self._map),
             )
         if summary is not None:
             yield t, "/summary", to_json(summary_message(summary))
@@ -356,10 +415,38 @@ class RunMessages:
             event(t, level, f"outage ended: {o.duration_s:.2f} s, {o.length_m:.0f} m"),
         )
 
+    def _state_rows(self, link: SampleLink, n0: int, last: bool) -> tuple[list[int], bool]:
+        """The rows whose ``/link/state`` is written (or held, the block's last), and whether
+        the first row's link state differs from the sample before it.
+
+        ``/link/state`` is written at the GNSS rate (every ``fix_every``-th sample, like
+        ``/flight/state``), at the first and the last sample, and at both samples around each
+        change of the link state or the serving station: the transitions are exact, and so is
+        an outage's longest ``outage_s`` (at its last sample)."""
+        conn = np.asarray(link.connected, dtype=np.bool_)
+        serving = np.asarray(link.serving_station, dtype=np.int64)
+        m = len(conn)
+        change = np.empty(m, dtype=np.bool_)
+        first = (bool(conn[0]), int(serving[0]))
+        change[0] = self._state_key is None or first != self._state_key
+        change[1:] = (conn[1:] != conn[:-1]) | (serving[1:] != serving[:-1])
+        self._state_key = (bool(conn[-1]), int(serving[-1]))
+        must = change | ((n0 + np.arange(m)) % self._fix_every == 0)
+        must[:-1] |= change[1:]  # the sample before a change
+        self._state_must = must
+        keep = must.copy()
+        keep[-1] = True  # written when last, else held until the next sample is known
+        return np.flatnonzero(keep).tolist(), bool(change[0])
+
     def _json(
-        self, track: TrackBlock, link: SampleLink, t_ns: list[int], flight_rows: list[int]
+        self,
+        track: TrackBlock,
+        link: SampleLink,
+        t_ns: list[int],
+        flight_rows: list[int],
+        state_rows: list[int],
     ) -> tuple[list[bytes], list[bytes], list[bytes]]:
-        """``/link/snr`` and ``/link/state`` of every row, ``/flight/state`` of
+        """``/link/snr`` of every row, ``/link/state`` of ``state_rows``, ``/flight/state`` of
         ``flight_rows`` (decimal places: 4 for dB and outage seconds, 3 for distances, 2 for
         the flight state, 6 for t_s)."""
         m = len(t_ns)
@@ -381,33 +468,37 @@ class RunMessages:
             ]
         )
         names = [json.dumps(nm).encode() for nm in self._names]
-        serving = link.serving_station.tolist()
+        srows = np.asarray(state_rows, dtype=np.intp)
+        serving = link.serving_station[srows].tolist()
         state = json_rows(
             [
-                ("t_s", t_s),
-                ("connected", [b"true" if c else b"false" for c in link.connected.tolist()]),
+                ("t_s", [t_s[i] for i in state_rows]),
+                (
+                    "connected",
+                    [b"true" if c else b"false" for c in link.connected[srows].tolist()],
+                ),
                 ("serving_station", [b"%d" % k for k in serving]),
                 ("serving_name", [names[k] if k >= 0 else b'""' for k in serving]),
-                ("outage_s", column(link.outage_s, b"%.4f")),
-                ("max_disconnect_s", [b"%r" % self._limit] * m),
-                ("s_m", column(link.s_m, b"%.3f")),
+                ("outage_s", column(link.outage_s[srows], b"%.4f")),
+                ("max_disconnect_s", [b"%r" % self._limit] * len(state_rows)),
+                ("s_m", column(link.s_m[srows], b"%.3f")),
             ]
         )
         rows = np.asarray(flight_rows, dtype=np.intp)
         pos, vel = track.pos_enu_m[rows], track.vel_enu_mps[rows]
         att = np.degrees(track.attitude_rad[rows])
-        cross, leg = cross_track(self._waypoints, pos[:, :2])
         flight = json_rows(
             [
                 ("t_s", [t_s[i] for i in flight_rows]),
                 ("altitude_m", column(pos[:, 2], b"%.2f")),
+                ("airspeed_mps", column(track.airspeed_mps[rows], b"%.2f")),
                 ("ground_speed_mps", column(np.hypot(vel[:, 0], vel[:, 1]), b"%.2f")),
                 ("climb_mps", column(vel[:, 2], b"%.2f")),
                 ("roll_deg", column(att[:, 0], b"%.2f")),
                 ("pitch_deg", column(att[:, 1], b"%.2f")),
                 ("heading_deg", column(np.mod(att[:, 2], 360.0), b"%.2f")),
-                ("cross_track_m", column(cross, b"%.2f")),
-                ("active_leg", [b"%d" % k for k in leg.tolist()]),
+                ("cross_track_m", column(track.cross_track_m[rows], b"%.2f")),
+                ("active_leg", [b"%d" % k for k in track.leg[rows].tolist()]),
             ]
         )
         return snr, state, flight
@@ -476,28 +567,75 @@ class RunMessages:
                 ),
             )
 
+    def _located(
+        self, track: TrackBlock, t_ns: list[int], rows: list[int]
+    ) -> tuple[dict[int, fm.LocationFix], list[tuple[int, str, fm.LocationFix]]]:
+        """``/nav/estimate`` of ``rows`` and ``/gnss/fix`` of the block's fixes, placed on
+        WGS84 beside the true position's geodetic coordinates (:class:`NearGeodetic`)."""
+        idx = np.asarray(rows, dtype=np.intp)
+        pos = track.nav_pos_enu_m[idx]
+        cov = track.nav_cov_enu_m2[idx].reshape(-1, 9)
+        ok = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(cov), axis=1)
+        keep = np.flatnonzero(ok)
+        n_fix = len(track.gnss_t_s)
+        if not n_fix and not len(keep):
+            return {}, []
+        # each fix beside the first sample at or after it, each estimate beside its own
+        near = np.searchsorted(track.t_s, track.gnss_t_s, side="left").clip(0, track.n - 1)
+        base = np.concatenate([near, idx[keep]])
+        truth = np.column_stack([track.lat_deg, track.lon_deg, track.alt_m])
+        enu = np.vstack([track.gnss_enu_m, pos[keep]])
+        lla = self._near(track.pos_enu_m[base], truth[base], enu).tolist()
+        fix_ns = np.maximum(np.round(track.gnss_t_s * 1e9), 0).astype(np.int64) + self._epoch
+        return (
+            self._estimates([rows[j] for j in keep.tolist()], t_ns, lla[n_fix:], cov[keep]),
+            self._gnss(fix_ns.tolist(), lla[:n_fix]),
+        )
 
-def cross_track(
-    waypoints_m: NDArray[np.float64], xy: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Signed distance of each point ``(N, 2)`` from the polyline (positive to the right of
-    the nearest leg's direction) and that leg's index; zeros without a leg."""
-    wp = np.asarray(waypoints_m, dtype=np.float64).reshape(-1, 2)
-    n = len(xy)
-    if len(wp) < 2 or n == 0:
-        return np.zeros(n), np.zeros(n, dtype=np.int64)
-    a, b = wp[:-1], wp[1:]
-    d = b - a
-    L2 = np.maximum((d**2).sum(axis=1), 1e-12)
-    rel = xy[:, None, :] - a[None, :, :]
-    u = np.clip((rel * d[None]).sum(axis=2) / L2[None], 0.0, 1.0)
-    near = a[None] + u[..., None] * d[None]
-    dist = np.hypot(*(xy[:, None, :] - near).transpose(2, 0, 1))
-    leg = np.argmin(dist, axis=1)
-    rows = np.arange(n)
-    dl = d[leg]
-    side = dl[:, 0] * rel[rows, leg, 1] - dl[:, 1] * rel[rows, leg, 0]  # > 0: left
-    return np.where(side > 0, -1.0, 1.0) * dist[rows, leg], leg.astype(np.int64)
+    def _gnss(
+        self, t_ns: list[int], lla: list[list[float]]
+    ) -> list[tuple[int, str, fm.LocationFix]]:
+        """``/gnss/fix``: the GNSS fixes the filter took, at their own times, with the
+        receiver's noise as a diagonal covariance."""
+        orange, known = fox_color(ORANGE), fm.LocationFixPositionCovarianceType.DiagonalKnown
+        return [
+            (t, "/gnss/fix", _location(t, GNSS_FRAME, p, self._fix_cov, known, orange))
+            for t, p in zip(t_ns, lla, strict=True)
+        ]
+
+    def _estimates(
+        self, rows: list[int], t_ns: list[int], lla: list[list[float]], cov: NDArray[np.float64]
+    ) -> dict[int, fm.LocationFix]:
+        """``/nav/estimate`` of ``rows``: the filter's position with the covariance of its
+        ``P`` (ENU, row-major, as ``foxglove.LocationFix`` defines it; the area's ENU axes
+        differ from the tangent plane at the estimate by well under a milliradian). Rows
+        without a finite estimate and covariance (a flyer without a filter) have none."""
+        blue, known = fox_color(BLUE), fm.LocationFixPositionCovarianceType.Known
+        return {
+            r: _location(t_ns[r], UAV_FRAME, p, c, known, blue)
+            for r, p, c in zip(rows, lla, cov.tolist(), strict=True)
+        }
+
+
+def _location(
+    t: int,
+    frame: str,
+    lla: list[float],
+    cov: list[float],
+    kind: fm.LocationFixPositionCovarianceType,
+    color: fm.Color,
+) -> fm.LocationFix:
+    """A ``foxglove.LocationFix`` at log time ``t`` (ns) with an ENU covariance ``cov``."""
+    return fm.LocationFix(
+        timestamp=fm.Timestamp(t // 1_000_000_000, t % 1_000_000_000),
+        frame_id=frame,
+        latitude=lla[0],
+        longitude=lla[1],
+        altitude=lla[2],
+        position_covariance=cov,
+        position_covariance_type=kind,
+        color=color,
+    )
 
 
 def run_messages(

@@ -14,6 +14,7 @@ airframe, seed), the run's properties (``/__properties/run``; the verdict in
   by link state and logged at its last sample's time, so at any time the views show the track
   flown so far, up to a piece behind the UAV (a piece joins the one before it);
 - ``map/`` the same from latitude/longitude (``GeoPoints``, ``GeoLineStrings``);
+- ``flight/speed``: airspeed and ground speed (m/s), two series;
 - ``snr/stations`` (one series a station, named after it, in the colours of
   :mod:`telemetry.palette`), ``snr/best``, ``snr/min`` (``S_min``), ``outage/current_s``
   against ``outage/limit_s`` (``tau_max``; the two limits are constant lines of two points,
@@ -54,8 +55,10 @@ TIMELINE = "sim_time"
 APPLICATION_ID = "tether"
 #: the UAV's box: half its length (forward), span (left) and height, m
 UAV_HALF_SIZE_M = (20.0, 12.0, 3.0)
-#: simulated seconds of flown track a piece (``world/track/NNNN``)
-PIECE_S = 2.5
+#: simulated seconds of flown track a piece (``world/track/NNNN``): each costs two
+#: ``send_columns`` calls (about 1 ms together), so pieces of 2.5 s cost more than the rest of
+#: the recording on a fast multirotor's flight
+PIECE_S = 5.0
 
 
 def _rgba8(color: tuple[float, ...]) -> tuple[int, ...]:
@@ -91,8 +94,9 @@ def blueprint() -> rrb.Blueprint:
                 rrb.MapView(origin="map", name="Map"),
                 rrb.TimeSeriesView(origin="snr", name="SNR (dB)"),
                 rrb.TimeSeriesView(origin="outage", name="Outage (s)"),
+                rrb.TimeSeriesView(origin="flight", name="Speed (m/s)"),
                 rrb.TextLogView(origin="events", name="Events"),
-                row_shares=[3, 2, 2, 1],
+                row_shares=[3, 2, 2, 2, 1],
             ),
             column_shares=[3, 2],
         ),
@@ -155,10 +159,11 @@ def write_recording(
 class RecordingWriter:
     """One run's recording, sent as its samples come in (see the module docstring).
 
-    The static scene goes out first; the time series and the flown track's completed pieces
-    every ``send_every_s`` simulated seconds (a batch: each ``send_columns`` call costs about
-    0.1-0.3 ms whatever its rows, so fewer, longer batches cost less; the pieces' times do not
-    depend on it); the text log of outages and handovers and the verdict at :meth:`close`.
+    The static scene goes out first; the flown track's pieces as soon as they are complete
+    (so the close has only the last to send); the time series every ``send_every_s``
+    simulated seconds (a batch: each ``send_columns`` call costs about 0.1-0.3 ms whatever
+    its rows, so fewer, longer batches cost less); the text log of outages and handovers and
+    the verdict at :meth:`close`.
 
     Parameters
     ----------
@@ -227,6 +232,11 @@ class RecordingWriter:
         """The next samples' track and link rows (the same number)."""
         if len(track.t_s):
             self._pending.append((track, link))
+            # the track's pieces go out as soon as they are complete (each once, whenever it
+            # is sent), so that the close, which the run waits for, has only the last to send
+            latlon = np.column_stack([track.lat_deg, track.lon_deg])
+            connected = np.asarray(link.connected).astype(bool)
+            self._send_pieces(_TrackRows(track.t_s, track.pos_enu_m, latlon, connected))
             if track.t_s[-1] - self._pending[0][0].t_s[0] >= self._every:
                 self._send_series()
 
@@ -291,6 +301,11 @@ class RecordingWriter:
         if k:  # one series a station, in one entity: one call, not one each
             snr = cat("snr_db").reshape(len(t), k)
             rec.send_columns("snr/stations", indexes=times, columns=rr.Scalars.columns(scalars=snr))
+        airspeed = np.concatenate([b.airspeed_mps for b in tracks])
+        if np.isfinite(airspeed).any():  # a track read back from a log has no speeds
+            ground = np.hypot(*np.concatenate([b.vel_enu_mps[:, :2] for b in tracks]).T)
+            speeds = rr.Scalars.columns(scalars=np.column_stack([airspeed, ground]))
+            rec.send_columns("flight/speed", indexes=times, columns=speeds)
         best = cat("best_snr_db")
         best = np.where(np.isfinite(best), best, np.nan)
         for entity, values in (("snr/best", best), ("outage/current_s", cat("outage_s"))):
@@ -298,7 +313,6 @@ class RecordingWriter:
         if self._t_first_s is None:
             self._t_first_s = float(t[0])
         self._t_last_s = float(t[-1])
-        self._send_pieces(_TrackRows(t, pos, latlon, connected))
 
     def _send_limits(self) -> None:
         """``S_min`` and ``tau_max``: constant lines, two points each (the first and the last
@@ -444,6 +458,7 @@ def _static(
         lat, lon, _ = geodetic(area, np.column_stack([wp, np.zeros(len(wp))]))
         log("map/plan", rr.GeoLineStrings(lat_lon=[np.column_stack([lat, lon])], colors=[_BLUE]))
     log("snr/best", rr.SeriesLines(colors=[_INK], names="best", widths=2.5))
+    log("flight/speed", rr.SeriesLines(colors=[_BLUE, _GREEN], names=["airspeed", "ground speed"]))
     log("snr/min", rr.SeriesLines(colors=[_RED], names="S_min", widths=1.5))
     log("outage/current_s", rr.SeriesLines(colors=[_RED], names="current outage"))
     log("outage/limit_s", rr.SeriesLines(colors=[_INK], names="tau_max"))

@@ -23,6 +23,7 @@ from mcap.writer import Writer
 
 from scenarios.errors import InputError
 from telemetry.mcap_log import read_log
+from telemetry.messages import FLOWN_EVERY_S
 from telemetry.review import review_log
 from tether.cli import main
 
@@ -31,6 +32,8 @@ from .viewer_rules import problems
 #: topic -> the SDK's message type written there.
 FOXGLOVE = {
     "/uav/fix": fm.LocationFix,
+    "/gnss/fix": fm.LocationFix,  # JSBSim flights only (tests/telemetry/test_flight_review.py)
+    "/nav/estimate": fm.LocationFix,
     "/uav/pose": fm.PoseInFrame,
     "/tf": fm.FrameTransforms,
     "/scene/static": fm.SceneUpdate,
@@ -40,7 +43,7 @@ FOXGLOVE = {
     "/map": fm.GeoJson,
 }
 JSON_TOPICS = ("/plan", "/link/snr", "/link/state", "/link/outage", "/flight/state", "/summary")
-PER_SAMPLE = ("/tf", "/link/snr", "/link/state")
+PER_SAMPLE = ("/tf", "/link/snr")
 EPOCH_NS = int(datetime.fromisoformat("2025-06-01T09:00:00+00:00").timestamp()) * 10**9
 
 
@@ -98,7 +101,8 @@ def test_channels_schemas_and_counts(run_dir) -> None:
     summary, msgs, attachments, metadata = _read_all(out / "run.mcap")
     assert summary is not None and summary.statistics is not None
     topics = {ch.topic: ch for ch in summary.channels.values()}
-    assert set(topics) == set(FOXGLOVE) | set(JSON_TOPICS)
+    # an ideal flight has no GNSS and no filter: no /gnss/fix, no /nav/estimate
+    assert set(topics) == set(FOXGLOVE) - {"/gnss/fix", "/nav/estimate"} | set(JSON_TOPICS)
     for topic, ch in topics.items():
         schema = summary.schemas[ch.schema_id]
         if topic in FOXGLOVE:  # the SDK's own type, schema and descriptors
@@ -121,8 +125,8 @@ def test_channels_schemas_and_counts(run_dir) -> None:
         assert counts[topics[topic].id] == 1
     assert counts[topics["/map"].id] == 2  # without, then with the flown path
     assert counts[topics["/link/outage"].id] == len(result.trace.outages)
-    # the flown path is sent again at each new simulated second, and with the last sample
-    sec = result.track.t_s.astype(int)
+    # the flown path is sent again every FLOWN_EVERY_S simulated seconds, and with the last
+    sec = (result.track.t_s // FLOWN_EVERY_S).astype(int)
     new = np.flatnonzero(sec[1:] != sec[:-1]) + 1
     assert counts[topics["/scene/flown"].id] == 1 + len(new) + (new[-1] != n - 1)
     assert summary.statistics.message_count == len(msgs)
@@ -264,6 +268,30 @@ def test_the_frame_tree_resolves_the_uav_at_every_pose(run_dir) -> None:
         assert red == (not states[t])
 
 
+def test_link_state_at_the_gnss_rate_and_around_every_change(run_dir) -> None:
+    """/link/state at every 4th sample, the first and the last, and at both samples around
+    each change of (connected, serving station), brute force from the trace; each the
+    trace's values, so every outage's longest outage_s is logged."""
+    result, out = run_dir
+    tr = result.trace
+    log = _decoded(out / "run.mcap")
+    key = list(zip(tr.connected.tolist(), tr.serving_station.tolist(), strict=True))
+    n = len(key)
+    want = set(_fix_indices(result)) | {0, n - 1}
+    for i in range(1, n):
+        if key[i] != key[i - 1]:
+            want |= {i - 1, i}
+    assert any(key[i] != key[i - 1] for i in range(1, n))  # the run has changes to keep
+    times = [EPOCH_NS + round(t * 1e9) for t in result.track.t_s]
+    got = [(t, m) for t, m in log["/link/state"]]
+    assert [t for t, _ in got] == [times[i] for i in sorted(want)]
+    for i, (_, m) in zip(sorted(want), got, strict=True):
+        assert (m["connected"], m["serving_station"]) == key[i]  # type: ignore[index]
+        assert m["outage_s"] == pytest.approx(tr.outage_s[i], abs=1e-4)  # type: ignore[index]
+    logged = max(m["outage_s"] for _, m in got)  # type: ignore[index]
+    assert logged == pytest.approx(tr.outage_s.max(), abs=1e-4) and logged > 0
+
+
 def prev(states: dict[int, bool], t: int) -> bool:
     keys = list(states)
     return states[keys[keys.index(t) - 1]]
@@ -293,7 +321,8 @@ def test_a_seek_draws_the_whole_static_scene_and_the_path_so_far(run_dir) -> Non
         (ent,) = flown.entities
         pts = [(p.x, p.y, p.z) for line in ent.lines for p in line.points]
         stamp = _t(ent.timestamp)
-        assert stamp <= t and t - stamp < 10**9 + 1  # a second at most behind the seek
+        # FLOWN_EVERY_S at most behind the seek
+        assert stamp <= t and t - stamp < FLOWN_EVERY_S * 10**9 + 1
         upto = [(s, p) for s, p in poses if s <= stamp]
         first, last = upto[0][1], upto[-1][1]
         # the whole path so far: from the first sample to the newest, nothing later
@@ -364,24 +393,6 @@ def test_flight_state_channel(run_dir) -> None:
     assert max(abs(r["cross_track_m"]) for r in rows) < 1e-2
     legs = [r["active_leg"] for r in rows]
     assert legs == sorted(legs)
-
-
-def test_cross_track_against_a_brute_force() -> None:
-    from telemetry.messages import cross_track
-
-    rng = np.random.default_rng(5)
-    wp = rng.uniform(0, 1000, (6, 2))
-    xy = rng.uniform(-100, 1100, (200, 2))
-    got, leg = cross_track(wp, xy)
-    for i, p in enumerate(xy):
-        best = np.inf
-        for a, b in zip(wp[:-1], wp[1:], strict=True):
-            for u in np.linspace(0, 1, 4001):
-                best = min(best, float(np.hypot(*(p - (a + u * (b - a))))))
-        assert abs(got[i]) == pytest.approx(best, abs=0.3)
-        a, b = wp[leg[i]], wp[leg[i] + 1]
-        left = (b - a)[0] * (p - a)[1] - (b - a)[1] * (p - a)[0] > 0
-        assert (got[i] < 0) == left or abs(got[i]) < 1e-9
 
 
 def test_chunks_close_every_simulated_second(run_dir) -> None:
