@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import struct
 from datetime import datetime
 from pathlib import Path
 
@@ -426,7 +427,9 @@ def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) 
     data = (out / "run.mcap").read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) // 2])
-    with cut.open("rb") as f, pytest.raises(McapError):  # the seeking reader cannot
+    # the seeking reader cannot (McapError, or struct.error when the cut leaves less than a
+    # record's length field where it looks for the footer: which depends on where it falls)
+    with cut.open("rb") as f, pytest.raises((McapError, struct.error)):
         make_reader(f).get_summary()
     recovered = 0
     with cut.open("rb") as f:

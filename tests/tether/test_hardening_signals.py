@@ -83,7 +83,9 @@ def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_
             continue
         _check_ended(proc.returncode, err, sig, out)
         return
-    pytest.fail("the run always ended before it could be signalled")
+    status = Path("/proc/self/status").read_text().splitlines()
+    masks = [ln for ln in status if ln.startswith(("SigBlk", "SigIgn"))]
+    pytest.fail(f"the run always ended before it could be signalled (this process: {masks})")
 
 
 def test_main_restores_the_sigterm_handler() -> None:
