@@ -62,7 +62,8 @@ def test_a_signal_while_importing_is_one_line(
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
 def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_path: Path) -> None:
-    for attempt in range(5):
+    ended = []  # attempts whose run ended before it was signalled
+    for attempt in range(8):
         out = tmp_path / f"o{attempt}"
         proc = _start(out)
         deadline = time.monotonic() + 120
@@ -73,6 +74,7 @@ def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_
             # the run ended before this process got the core back to signal it (seen once in
             # CI on 2 busy cores): nothing was tested, so try again
             proc.communicate()
+            ended.append(f"ended before the signal, exit {proc.returncode}")
             continue
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
@@ -80,12 +82,13 @@ def test_a_signal_once_planned_is_one_line_and_unlocks(sig: signal.Signals, tmp_
             # it ended between the poll above and the signal (seen in CI on 2 busy cores: the
             # signal reached a finished process); a run that ignored signals would end so on
             # every attempt and fail below
+            ended.append(f"signalled, then exit {proc.returncode} with {err!r}")
             continue
         _check_ended(proc.returncode, err, sig, out)
         return
     status = Path("/proc/self/status").read_text().splitlines()
     masks = [ln for ln in status if ln.startswith(("SigBlk", "SigIgn"))]
-    pytest.fail(f"the run always ended before it could be signalled (this process: {masks})")
+    pytest.fail(f"the run always ended before it could be signalled: {ended}; this process {masks}")
 
 
 def test_main_restores_the_sigterm_handler() -> None:
