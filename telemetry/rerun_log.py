@@ -29,6 +29,7 @@ recording's content depends on the run alone.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -156,6 +157,11 @@ def write_recording(
         rec.close(trace, summary)
 
 
+class RecordingWriteError(InputError):
+    """The recording, once opened, could not be written on (a full disk, an I/O error); what
+    was written before stays in the file."""
+
+
 class RecordingWriter:
     """One run's recording, sent as its samples come in (see the module docstring).
 
@@ -214,11 +220,19 @@ class RecordingWriter:
             APPLICATION_ID, recording_id=recording_id, send_properties=False
         )
         self._closed = False
+        self.path = p
         try:
             p.parent.mkdir(parents=True, exist_ok=True)
-            self._rec.save(p, default_blueprint=blueprint())
-        except (OSError, RuntimeError) as exc:
+            self._file = p.open("wb")
+        except OSError as exc:
             raise InputError(f"{p}: cannot write the rerun recording: {exc}") from None
+        # the bytes come back to this module, which writes them at the close (rerun's own
+        # file sink only prints a failed write, e.g. a full disk, and goes on). One read:
+        # rerun 0.41's reads of a binary stream are not files to concatenate (each read
+        # starts a new stream, and the first's footer CRC then fails); so the recording is
+        # held in memory until its close (about 0.4-0.8 MB a simulated minute)
+        self._stream = rr.binary_stream(recording=self._rec)
+        self._rec.send_blueprint(blueprint(), make_active=False, make_default=True)
         self._rec.set_log_time_enabled(False)
         self._rec.set_log_tick_enabled(False)
         props: dict[str, Any] = dict(properties or {})
@@ -265,7 +279,28 @@ class RecordingWriter:
                 )
                 self._rec.send_property("verdict", rr.AnyValues(verdict=verdict, reason=reason))
         finally:
-            self._rec.disconnect()  # flushes and closes the file
+            try:
+                self._drain()
+            finally:
+                with contextlib.suppress(OSError):  # a failed write was raised above
+                    self._file.close()
+                self._rec.disconnect()
+
+    def _drain(self) -> None:
+        """Write the recording's bytes, waiting for rerun's encoder; raises
+        :class:`RecordingWriteError` if the file cannot take them."""
+        self._rec.flush()
+        data = self._stream.read(flush=True)
+        if not data:
+            return
+        try:
+            self._file.write(data)
+            self._file.flush()
+        except OSError as exc:
+            raise RecordingWriteError(
+                f"{self.path}: writing the rerun recording failed (a full disk or an I/O "
+                f"error), what was written before is kept ({exc.strerror or exc})"
+            ) from None
 
     def _send_series(self) -> None:
         if not self._pending:

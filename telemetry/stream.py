@@ -289,7 +289,12 @@ class RunTelemetry:
             files["layout"] = self._layout
         t1 = time.perf_counter()
         if self._rrd is not None:
-            self._rrd.close(trace, summ)
+            from telemetry.rerun_log import RecordingWriteError
+
+            try:
+                self._rrd.close(trace, summ)
+            except RecordingWriteError as exc:
+                self._log_error = self._log_error or str(exc)
             assert self._setup.rrd_path is not None
             files["rrd"] = Path(self._setup.rrd_path)
         self._mcap_s += t1 - t0
@@ -319,7 +324,10 @@ class RunTelemetry:
                     self._log.close(record)
         finally:
             if self._rrd is not None:
-                self._rrd.close(None)
+                from telemetry.rerun_log import RecordingWriteError
+
+                with contextlib.suppress(RecordingWriteError):  # the run's own error is the news
+                    self._rrd.close(None)
         if self._meter.n == 0:
             opened = [
                 Path(path)

@@ -6,6 +6,7 @@ link-state colours, the track's pieces growing with time)."""
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -449,6 +450,27 @@ def test_an_unwritable_recording_is_an_input_error(run_dir, tmp_path: Path) -> N
     (tmp_path / "file").write_text("")
     with pytest.raises(InputError, match="cannot write the rerun recording"):
         _write(tmp_path / "file" / "run.rrd", run_dir[0])
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_full_disk_under_the_recording_is_one_error(run_dir) -> None:
+    """rerun's own file sink only printed a failed write (its ERROR lines on stderr) and the
+    run said nothing; the recording's bytes are now written here, and a failure is the one
+    RecordingWriteError, which the run's telemetry reports like the MCAP log's."""
+    from telemetry.rerun_log import RecordingWriteError
+    from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
+
+    result = run_dir[0]
+    with pytest.raises(RecordingWriteError, match="/dev/full: writing the rerun recording"):
+        _write(Path("/dev/full"), result)
+    setup = TelemetrySetup(
+        result.scenario, result.plan, "c172x", np.random.default_rng(0), rrd_path=Path("/dev/full")
+    )
+    tel = RunTelemetry(setup)
+    tel.add(result.track.block(0))
+    got = tel.finish(FlightEnd(result.track.status, result.track.reason))
+    assert got.log_error.startswith("/dev/full: writing the rerun recording failed")
+    assert got.summary.verdict == result.summary.verdict  # the rest of the run goes on
 
 
 def test_replay_rebuilds_the_recording_from_the_log(
