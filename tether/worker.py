@@ -34,6 +34,8 @@ from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, Telemetry
 NICE = 10
 #: How long a run waits for the worker to close an aborted run's logs before killing it (s).
 ABORT_TIMEOUT_S = 10.0
+#: how long an interrupted run waits for the worker to close its logs before it kills it (s)
+END_GRACE_S = 2.0
 
 
 #: The worker's bootstrap: ``python -I`` (no current folder, no ``PYTHON*`` variables, no
@@ -186,6 +188,12 @@ class TelemetryWorker:
             self._kill()
             raise WorkerError(self._death()) from None
         except BaseException:
+            # interrupted (Ctrl-C, SIGTERM) while the worker ends or drops its run: let it
+            # close the logs whole first (a log cut mid-write would be renamed into place),
+            # for at most END_GRACE_S; a second interrupt cuts that short
+            with contextlib.suppress(BaseException):
+                if self._conn.poll(END_GRACE_S):
+                    self._conn.recv()
             self._kill()
             raise
 

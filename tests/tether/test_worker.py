@@ -127,6 +127,38 @@ def test_the_logs_of_a_run_whose_process_dies_keep_what_was_flown(
     assert recording_rows(rrd)[("/world/uav", False)]
 
 
+def test_a_run_interrupted_while_the_worker_ends_it_gets_whole_logs(
+    scenario: Scenario, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A Ctrl-C while the run waits for the worker to finish: the worker is given the time
+    to close the logs (it used to be killed at once, leaving a cut log to be renamed into
+    place), then stopped; the interrupt goes on."""
+    from tether.worker import TelemetryWorker
+
+    p = plan(scenario)
+    track = ideal_flight(p, scenario)
+    mcap, rrd = tmp_path / "run.mcap", tmp_path / "run.rrd"
+    w = TelemetryWorker()
+    w.begin(TelemetrySetup(scenario, p, "ideal", rng_streams(0)[1], mcap, rrd))
+    w.add(track.block(0))
+    poll = w._conn.poll
+    calls = []
+
+    def interrupted_once(timeout: float = 0.0) -> bool:
+        calls.append(timeout)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        return poll(timeout)
+
+    monkeypatch.setattr(w._conn, "poll", interrupted_once)
+    with pytest.raises(KeyboardInterrupt):
+        w.finish(FlightEnd(track.status, track.reason))
+    assert not w.alive
+    log = read_log(mcap)
+    assert not log.truncated and "/summary" in log.messages
+    assert recording_rows(rrd)[("/world/uav", False)]
+
+
 def test_the_worker_stays_in_step_after_a_failed_run_and_a_run_given_up_on(
     scenario: Scenario, tmp_path: Path
 ) -> None:
