@@ -29,8 +29,8 @@ recording's content depends on the run alone.
 
 from __future__ import annotations
 
-import contextlib
 import itertools
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -40,6 +40,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
+from rerun.chunk import RrdReader
 
 from flightsim.track import TrackBlock
 from scenarios.coverage import coverage_disks
@@ -223,16 +224,9 @@ class RecordingWriter:
         self.path = p
         try:
             p.parent.mkdir(parents=True, exist_ok=True)
-            self._file = p.open("wb")
-        except OSError as exc:
+            self._rec.save(p, default_blueprint=blueprint())
+        except (OSError, RuntimeError) as exc:
             raise InputError(f"{p}: cannot write the rerun recording: {exc}") from None
-        # the bytes come back to this module, which writes them at the close (rerun's own
-        # file sink only prints a failed write, e.g. a full disk, and goes on). One read:
-        # rerun 0.41's reads of a binary stream are not files to concatenate (each read
-        # starts a new stream, and the first's footer CRC then fails); so the recording is
-        # held in memory until its close (about 0.4-0.8 MB a simulated minute)
-        self._stream = rr.binary_stream(recording=self._rec)
-        self._rec.send_blueprint(blueprint(), make_active=False, make_default=True)
         self._rec.set_log_time_enabled(False)
         self._rec.set_log_tick_enabled(False)
         props: dict[str, Any] = dict(properties or {})
@@ -279,28 +273,29 @@ class RecordingWriter:
                 )
                 self._rec.send_property("verdict", rr.AnyValues(verdict=verdict, reason=reason))
         finally:
-            try:
-                self._drain()
-            finally:
-                with contextlib.suppress(OSError):  # a failed write was raised above
-                    self._file.close()
-                self._rec.disconnect()
+            self._rec.disconnect()  # flushes and closes the file
+        self._check_whole()
 
-    def _drain(self) -> None:
-        """Write the recording's bytes, waiting for rerun's encoder; raises
-        :class:`RecordingWriteError` if the file cannot take them."""
-        self._rec.flush()
-        data = self._stream.read(flush=True)
-        if not data:
-            return
+    def _check_whole(self) -> None:
+        """Raise :class:`RecordingWriteError` unless the file closed whole: rerun's file sink
+        only prints a failed write (a full disk) and goes on, leaving a file without its
+        footer, which rerun's own reader then reads with a warning (or not at all). About
+        1 ms; a recording written whole reads back without a warning."""
         try:
-            self._file.write(data)
-            self._file.flush()
-        except OSError as exc:
-            raise RecordingWriteError(
-                f"{self.path}: writing the rerun recording failed (a full disk or an I/O "
-                f"error), what was written before is kept ({exc.strerror or exc})"
-            ) from None
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                RrdReader(str(self.path))
+        except (OSError, RuntimeError) as exc:
+            problem = str(exc)
+        else:
+            if not caught:
+                return
+            problem = str(caught[0].message)
+        first = problem.splitlines()[0] if problem else "unreadable"
+        raise RecordingWriteError(
+            f"{self.path}: writing the rerun recording failed (a full disk or an I/O error), "
+            f"what was written before is kept ({first})"
+        )
 
     def _send_series(self) -> None:
         if not self._pending:

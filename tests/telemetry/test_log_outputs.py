@@ -146,10 +146,17 @@ def test_a_reader_never_sees_a_log_being_written(tmp_path: Path) -> None:
     )
     seen = 0
     while proc.poll() is None:
-        if any(".partial." in p.name for p in out.iterdir()):
-            for name, data in before.items():
-                assert (out / name).read_bytes() == data, name  # not replaced, not torn
-            seen += 1
+        for name, data in before.items():
+            suffix = Path(name).suffix
+            partial = [p for p in out.glob(f".run.partial.*{suffix}")]
+            if not partial:
+                continue
+            now = (out / name).read_bytes()
+            # the rename is atomic: if the temporary file is still there after the read,
+            # what was read is the file from before the rename
+            if partial[0].exists():
+                assert now == data, name  # not replaced, not torn
+                seen += 1
         time.sleep(0.002)
     _, err = proc.communicate()
     assert proc.returncode in (0, 4), err

@@ -6,7 +6,9 @@ link-state colours, the track's pieces growing with time)."""
 from __future__ import annotations
 
 import dataclasses
-import os
+import subprocess
+import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -452,25 +454,50 @@ def test_an_unwritable_recording_is_an_input_error(run_dir, tmp_path: Path) -> N
         _write(tmp_path / "file" / "run.rrd", run_dir[0])
 
 
-@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
-def test_a_full_disk_under_the_recording_is_one_error(run_dir) -> None:
-    """rerun's own file sink only printed a failed write (its ERROR lines on stderr) and the
-    run said nothing; the recording's bytes are now written here, and a failure is the one
-    RecordingWriteError, which the run's telemetry reports like the MCAP log's."""
-    from telemetry.rerun_log import RecordingWriteError
-    from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
+#: a file-size limit above plan.json and summary.json, below the run's recording
+RRD_LIMIT = 64 * 1024
+_FULL_DISK_RUN = f"""
+import resource, signal, sys
+from pathlib import Path
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit is then EFBIG
+resource.setrlimit(resource.RLIMIT_FSIZE, ({RRD_LIMIT}, {RRD_LIMIT}))
+from scenarios.errors import InputError
+from scenarios.model import load_file
+from tether.run import RunOptions, run
+opts = RunOptions(airframe="ideal", out_dir=Path(sys.argv[2]), write_mcap=False)
+try:
+    run(load_file(sys.argv[1]), opts)
+except InputError as exc:
+    print(exc)
+    sys.exit(2)
+"""
 
-    result = run_dir[0]
-    with pytest.raises(RecordingWriteError, match="/dev/full: writing the rerun recording"):
-        _write(Path("/dev/full"), result)
-    setup = TelemetrySetup(
-        result.scenario, result.plan, "c172x", np.random.default_rng(0), rrd_path=Path("/dev/full")
+
+def test_a_full_disk_under_the_recording_is_one_error(scenario_file: Path, tmp_path: Path) -> None:
+    """rerun's file sink only prints a failed write (its own ERROR lines on stderr) and goes
+    on: the run said nothing and kept a cut run.rrd. The recording is now read back when it
+    is closed, and one without its footer is the run's one error, naming run.rrd."""
+    out = tmp_path / "out"
+    r = subprocess.run(
+        [sys.executable, "-c", _FULL_DISK_RUN, str(scenario_file), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
-    tel = RunTelemetry(setup)
-    tel.add(result.track.block(0))
-    got = tel.finish(FlightEnd(result.track.status, result.track.reason))
-    assert got.log_error.startswith("/dev/full: writing the rerun recording failed")
-    assert got.summary.verdict == result.summary.verdict  # the rest of the run goes on
+    assert r.returncode == 2, r.stderr
+    assert "run.rrd: writing the rerun recording failed" in r.stdout, r.stdout
+    assert ".partial." not in r.stdout  # it names the file, not its temporary name
+    assert (out / "summary.json").stat().st_size > 0
+    assert (out / "run.rrd").stat().st_size == RRD_LIMIT  # what could be written is kept
+
+
+def test_a_recording_written_whole_passes_its_check(run_dir) -> None:
+    """The check that catches a cut recording passes every whole one (the run's, here)."""
+    from telemetry.rerun_log import RrdReader
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        RrdReader(str(run_dir[1] / "run.rrd"))
 
 
 def test_replay_rebuilds_the_recording_from_the_log(
