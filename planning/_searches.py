@@ -445,13 +445,7 @@ def grid_search_steps(
     d_max,
     m_r,
     max_labels,
-    lab,
-    head,
-    count,
-    hk,
-    hv,
-    hn,
-    nl,
+    state,
     max_pops,
     max_work,
 ):
@@ -468,13 +462,15 @@ def grid_search_steps(
     ``(D, cov, c, run)`` carried with :func:`step_state`. A* on the distance to ``gf``.
 
     The attachment from ``gf`` to the finish point is checked when a label leaves the heap at
-    ``gf``. Returns ``(status, nodes, length_to_gf, pops, work, *state)``, ``state`` as
+    ``gf``. Returns ``(status, nodes, length_to_gf, pops, work, state)``, ``state`` (the
+    search to resume: ``(lab, head, count, hk, hv, hn, nl)``) as
     :func:`grid_search_start` returns it; ``pops``: the labels taken off the heap in this
     call, ``work`` the label comparisons its dominance tests made (each walks the node's
     list: ``count[v]`` per test, the measure of the search's time). ``status``: 1 found
     (``nodes`` the walk), 0 no walk, -1 over ``max_labels``, 2 not done yet (call again with
     the state returned; ``nodes`` empty unless found).
     """
+    lab, head, count, hk, hv, hn, nl = state
     n = profile.shape[0]
     ny = n // nx
     n_off = offsets.shape[0]
@@ -488,7 +484,7 @@ def grid_search_steps(
     work = 0
     while hn > 0:
         if pops == max_pops or work >= max_work:
-            return 2, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl
+            return 2, none, np.inf, pops, work, (lab, head, count, hk, hv, hn, nl)
         pops += 1
         _, li, hn = heap_pop(hk, hv, hn)
         if not lab[li].alive:
@@ -505,7 +501,7 @@ def grid_search_steps(
             )
             if ok:
                 path, _ = path_of(lab, li)
-                return 1, path, lab[li].d, pops, work, lab, head, count, hk, hv, hn, nl
+                return 1, path, lab[li].d, pops, work, (lab, head, count, hk, hv, hn, nl)
         du = lab[li].d
         for o in range(n_off):
             vi = ui + offsets[o, 0]
@@ -546,7 +542,7 @@ def grid_search_steps(
                 continue
             count[v] += 1
             if nl > max_labels:
-                return -1, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl - 1
+                return -1, none, np.inf, pops, work, (lab, head, count, hk, hv, hn, nl - 1)
             h = cell * math.sqrt((vi - gfi) ** 2 + (vj - gfj) ** 2)
             hk, hv, hn = heap_push(hk, hv, hn, nd + h, nl - 1)
-    return 0, none, np.inf, pops, work, lab, head, count, hk, hv, hn, nl
+    return 0, none, np.inf, pops, work, (lab, head, count, hk, hv, hn, nl)

@@ -96,46 +96,36 @@ def solve(
     if m_r <= 0.0:
         c = 0.0
     n = grid.nx * grid.ny
-    lab, head, count, hk, hv, hn, nl = grid_search_start(
-        grid.nx, grid.cell_m, n, grid.start, grid.finish, cov, c, run
-    )
+    state = grid_search_start(grid.nx, grid.cell_m, n, grid.start, grid.finish, cov, c, run)
     status, nodes, d = 2, np.empty(0, dtype=np.int64), np.inf
     budget, pops, work, calls = FIRST_POPS, 0, 0, 0
     while status == 2 and work < MAX_WORK:
         # back in Python every call (a numba kernel cannot see Ctrl-C or SIGTERM), a call's
         # budget sized from the last one's time to take about CALL_S
         t0 = time.perf_counter()
-        status, nodes, d, call_pops, call_work, lab, head, count, hk, hv, hn, nl = (
-            grid_search_steps(
-                grid.nx,
-                grid.cell_m,
-                grid.offsets,
-                grid.step_m,
-                grid.profile,
-                grid.finish,
-                fx,
-                fy,
-                cx,
-                cy,
-                r,
-                d_max,
-                m_r,
-                MAX_LABELS,
-                lab,
-                head,
-                count,
-                hk,
-                hv,
-                hn,
-                nl,
-                budget,
-                MAX_WORK - work,
-            )
+        status, nodes, d, call_pops, call_work, state = grid_search_steps(
+            grid.nx,
+            grid.cell_m,
+            grid.offsets,
+            grid.step_m,
+            grid.profile,
+            grid.finish,
+            fx,
+            fy,
+            cx,
+            cy,
+            r,
+            d_max,
+            m_r,
+            MAX_LABELS,
+            state,
+            budget,
+            MAX_WORK - work,
         )
         took = time.perf_counter() - t0
         pops, work, calls = pops + call_pops, work + call_work, calls + 1
         budget = max(100, min(4 * budget, int(budget * CALL_S / max(took, 1e-6))))
-    labels = int(nl)
+    labels = int(state[-1])
     stats.update(labels=labels, expansions=pops, comparisons=work, kernel_calls=calls)
     if status in (2, -1):
         size = f"{labels} labels on {n} nodes and {work:,} label comparisons"
