@@ -28,14 +28,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from flightsim.airframes import AIRFRAMES, get_airframe  # noqa: E402
-from flightsim.geodesy import enu_to_geodetic  # noqa: E402
-from flightsim.jsbsim_backend import JsbsimAircraft  # noqa: E402
-from flightsim.simulate import FlyOptions, fly  # noqa: E402
-from planning import plan  # noqa: E402
-from planning.records import Plan  # noqa: E402
-from scenarios import library  # noqa: E402
-from scenarios.model import Scenario  # noqa: E402
+from flightsim.airframes import AIRFRAMES, get_airframe
+from flightsim.geodesy import enu_to_geodetic
+from flightsim.jsbsim_backend import JsbsimAircraft
+from flightsim.simulate import FlyOptions, fly
+from planning import plan
+from planning.records import Plan
+from scenarios import library
+from scenarios.model import Scenario
 
 
 @dataclass(frozen=True)

@@ -109,7 +109,7 @@ def polish(
     best = (bx, by, pads)
     widest = window0 * float(np.max(r)) if len(r) else 0.0
     stale = 0
-    for rounds in range(1, POLISH_MAX_ROUNDS + 1):  # noqa: B007
+    for rounds in range(1, POLISH_MAX_ROUNDS + 1):
         fine = not tau_min and rounds > POLISH_COARSE_ROUNDS
         shrink = POLISH_FINE_SHRINK if fine else 2.0
         # every interior bend twice (entry and exit copies, layers 2 i - 1 and 2 i), so a

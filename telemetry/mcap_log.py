@@ -363,7 +363,7 @@ def read_log(path: str | Path, topics: Iterable[str] | None = None) -> LogConten
         if ch.message_encoding == "protobuf" and schema is not None:
             try:
                 return protobuf_decoder(schema)
-            except Exception:  # noqa: BLE001 - a broken descriptor set: its messages are bad
+            except Exception:  # a broken descriptor set: its messages are bad
                 return None
         return None
 
@@ -388,7 +388,7 @@ def read_log(path: str | Path, topics: Iterable[str] | None = None) -> LogConten
                         if decode is None:
                             raise ValueError("unknown encoding")
                         msg = decode(rec.data)
-                    except Exception as exc:  # noqa: BLE001 - any decoding failure: counted
+                    except Exception as exc:  # any decoding failure: counted
                         undecodable[ch.topic] = undecodable.get(ch.topic, 0) + 1
                         msg = Undecodable(f"{type(exc).__name__}: {exc}"[:200])
                     messages.setdefault(ch.topic, []).append((rec.log_time, msg))

@@ -247,7 +247,7 @@ def _serve(conn: multiprocessing.connection.Connection) -> None:
     # worker catches up while the run waits for it at the end, when nothing competes).
     with contextlib.suppress(OSError):
         os.nice(NICE)
-    import telemetry.mcap_log  # noqa: F401 - the imports a run needs, before the first one
+    import telemetry.mcap_log  # the imports a run needs, before the first one
     import telemetry.rerun_log  # noqa: F401
     from telemetry.link import warm_up
 

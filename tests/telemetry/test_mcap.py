@@ -436,7 +436,7 @@ def test_stream_reader_of_mcap_library_reads_a_cut_log(run_dir, tmp_path: Path) 
         try:
             for _ in NonSeekingReader(f).iter_messages(log_time_order=False):
                 recovered += 1
-        except Exception:  # noqa: BLE001 - EndOfFile at the cut
+        except Exception:  # EndOfFile at the cut
             pass
     assert recovered > 0
 

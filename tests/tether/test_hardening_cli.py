@@ -190,7 +190,7 @@ def test_a_failing_command_prints_its_error_line_alone(
     """RuntimeWarnings used to print before the one error line."""
     import tether.commands.plan as plan_cmd
 
-    def noisy(args):  # noqa: ANN001, ANN202
+    def noisy(args):
         warnings.warn("overflow encountered in square", RuntimeWarning, stacklevel=1)
         raise ScenarioError("s.toml", "uav.speed_mps", "must be finite")
 
@@ -206,7 +206,7 @@ def test_a_succeeding_command_prints_warnings_after_as_one_line_each(
 
     real = cmd.run
 
-    def noisy(args):  # noqa: ANN001, ANN202
+    def noisy(args):
         warnings.warn("first\nsecond", UserWarning, stacklevel=1)
         return real(args)
 

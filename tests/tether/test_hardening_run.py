@@ -128,7 +128,7 @@ def test_a_full_disk_on_summary_json_is_one_line_and_keeps_the_plan(
     out = tmp_path / "out"
     real_replace = os.replace
 
-    def replace(src, dst):  # noqa: ANN001 - os.replace's own
+    def replace(src, dst):  # os.replace's own
         if Path(dst).name == "summary.json":
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real_replace(src, dst)
