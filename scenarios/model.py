@@ -5,81 +5,36 @@ a frozen dataclass below, each field's type and range are checked, unknown keys 
 and every problem is one line ``FILE: KEY: problem`` (a :class:`ScenarioError`).
 
 Fields are declared once, here; the reader derives its checks from the dataclass fields
-(type annotation + ``check`` metadata), so adding a field with a default is all it takes to
-extend the format. Units are SI and in the field names. Positions are local east/north metres
-from the area's south-west corner.
+(type annotation + ``check`` metadata; :mod:`scenarios.fields` reads a table by them), so
+adding a field with a default is all it takes to extend the format. Units are SI and in the
+field names. Positions are local east/north metres from the area's south-west corner.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import errno
-import math
 import os
 import stat
 import tomllib
-import types
-import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Any, Literal
 
 from scenarios.errors import ScenarioError
-
-Check = Callable[[Any], str | None]
-
-# ---------------------------------------------------------------------------------------------
-# value checks (return a problem string, or None when fine)
-
-
-def positive(v: Any) -> str | None:
-    return None if v > 0 else f"must be > 0, got {v!r}"
-
-
-def non_negative(v: Any) -> str | None:
-    return None if v >= 0 else f"must be >= 0, got {v!r}"
-
-
-def in_range(lo: float, hi: float) -> Check:
-    def check(v: Any) -> str | None:
-        return None if lo <= v <= hi else f"must be in [{lo}, {hi}], got {v!r}"
-
-    return check
-
-
-def non_empty(v: Any) -> str | None:
-    return None if str(v).strip() else "must not be empty"
-
-
-def between(
-    lo: float, hi: float, unit: str = "", *, lo_open: bool = False, hi_open: bool = False
-) -> Check:
-    """A physical bound: ``lo <= v <= hi`` (``<`` on an open side). The message names the
-    interval and the unit, e.g. ``must be > 0 and <= 100000 m, got 1e+308``."""
-    lo_ok = (lambda v: v > lo) if lo_open else (lambda v: v >= lo)
-    hi_ok = (lambda v: v < hi) if hi_open else (lambda v: v <= hi)
-    text = f"must be {'>' if lo_open else '>='} {lo:g} and {'<' if hi_open else '<='} {hi:g}"
-    text += f" {unit}" if unit else ""
-
-    def check(v: Any) -> str | None:
-        return None if lo_ok(v) and hi_ok(v) else f"{text}, got {v!r}"
-
-    return check
-
-
-def each(check: Check) -> Check:
-    """``check`` applied to every element of a tuple (the first problem, naming its index)."""
-
-    def check_all(v: Any) -> str | None:
-        for i, x in enumerate(v):
-            problem = check(x)
-            if problem:
-                return f"[{i}] {problem}"
-        return None
-
-    return check_all
-
+from scenarios.fields import (
+    between,
+    build,
+    each,
+    expected,
+    in_range,
+    non_empty,
+    scalar,
+    short,
+    type_name,
+)
+from scenarios.fields import checked_field as _field
 
 # Physical bounds (SI). Whatever the reader lets through, every stage computes with finite
 # numbers and bounded work: no square of a coordinate overflows, no rate asks for unbounded
@@ -118,13 +73,6 @@ MAX_GNSS_ERROR_M = 1_000.0
 MAX_NAME_CHARS = 200
 #: Seeds: what numpy's generators take as one 64-bit word.
 MAX_SEED = 2**64 - 1
-
-
-def _field(default: Any = dataclasses.MISSING, check: Check | None = None, doc: str = "") -> Any:
-    meta = {"check": check, "doc": doc}
-    if default is dataclasses.MISSING:
-        return field(metadata=meta)
-    return field(default=default, metadata=meta)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -320,7 +268,7 @@ class Scenario:
     def with_mission(self, **changes: float) -> Scenario:
         """A copy with mission fields replaced (validated like the file's values)."""
         values = dataclasses.asdict(self.mission) | changes
-        mission = _build(Mission, values, self.source, "mission")
+        mission = build(Mission, values, self.source, "mission")
         new = dataclasses.replace(self, mission=mission)
         _check_cross(new)
         return new
@@ -329,7 +277,7 @@ class Scenario:
         """A copy with fields of one table (``uav``, ``flight``, ``gnss``, ``link``) replaced."""
         cls = _TABLES[section][0]
         values = dataclasses.asdict(getattr(self, section)) | changes
-        new = dataclasses.replace(self, **{section: _build(cls, values, self.source, section)})
+        new = dataclasses.replace(self, **{section: build(cls, values, self.source, section)})
         _check_cross(new)
         return new
 
@@ -429,13 +377,13 @@ def load_file(path: str | Path) -> Scenario:
 def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenario:
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
-        raise ScenarioError(source, unknown[0], f"unknown key (expected {_expected(_TOP_KEYS)})")
-    name = _scalar(data, "name", str, source, required=True)
+        raise ScenarioError(source, unknown[0], f"unknown key (expected {expected(_TOP_KEYS)})")
+    name = scalar(data, "name", str, source, required=True)
     problem = name_problem(name)
     if problem:
         raise ScenarioError(source, "name", problem)
-    description = _scalar(data, "description", str, source, default="")
-    seed = _scalar(data, "seed", int, source, default=0)
+    description = scalar(data, "description", str, source, default="")
+    seed = scalar(data, "seed", int, source, default=0)
     problem = seed_problem(seed)
     if problem:
         raise ScenarioError(source, "seed", problem)
@@ -444,11 +392,11 @@ def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenar
         if key not in data:
             if required:
                 raise ScenarioError(source, key, "missing table")
-            tables[key] = _build(cls, {}, source, key)
+            tables[key] = build(cls, {}, source, key)
             continue
         if not isinstance(data[key], dict):
-            raise ScenarioError(source, key, f"must be a table, got {_tname(data[key])}")
-        tables[key] = _build(cls, data[key], source, key)
+            raise ScenarioError(source, key, f"must be a table, got {type_name(data[key])}")
+        tables[key] = build(cls, data[key], source, key)
     raw_stations = data.get("stations", [])
     if not isinstance(raw_stations, list):
         raise ScenarioError(source, "stations", "must be an array of tables ([[stations]])")
@@ -456,8 +404,8 @@ def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenar
     for i, st in enumerate(raw_stations):
         where = f"stations[{i}]"
         if not isinstance(st, dict):
-            raise ScenarioError(source, where, f"must be a table, got {_tname(st)}")
-        stations.append(_build(Station, st, source, where))
+            raise ScenarioError(source, where, f"must be a table, got {type_name(st)}")
+        stations.append(build(Station, st, source, where))
     scenario = Scenario(
         name=name,
         description=description,
@@ -489,7 +437,7 @@ def seed_problem(seed: int) -> str | None:
     """What is wrong with a seed (``None``: nothing): outside ``[0, 2**64 - 1]``."""
     if 0 <= seed <= MAX_SEED:
         return None
-    return f"must be >= 0 and <= 2**64 - 1, got {_short(seed)}"
+    return f"must be >= 0 and <= 2**64 - 1, got {short(seed)}"
 
 
 def _check_cross(s: Scenario) -> None:
@@ -521,126 +469,3 @@ def _check_cross(s: Scenario) -> None:
                 f"({x:g}, {y:g}) lies outside the area [0, {s.area.width_m:g}] x "
                 f"[0, {s.area.height_m:g}]",
             )
-
-
-def _build(cls: type, table: Mapping[str, Any], source: str, prefix: str) -> Any:
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    hints = typing.get_type_hints(cls)
-    unknown = sorted(set(table) - set(fields))
-    if unknown:
-        raise ScenarioError(
-            source, f"{prefix}.{unknown[0]}", f"unknown key (expected {_expected(fields)})"
-        )
-    values: dict[str, Any] = {}
-    for name, f in fields.items():
-        key = f"{prefix}.{name}"
-        if name not in table:
-            if f.default is dataclasses.MISSING:
-                raise ScenarioError(source, key, "missing key")
-            continue
-        value = _coerce(table[name], hints[name], source, key)
-        check = f.metadata.get("check")
-        if check is not None:
-            problem = check(value)
-            if problem:
-                raise ScenarioError(source, key, problem)
-        values[name] = value
-    return cls(**values)
-
-
-def _coerce(value: Any, tp: Any, source: str, key: str) -> Any:
-    origin = get_origin(tp)
-    if origin is Literal:
-        choices = get_args(tp)
-        if value not in choices:
-            raise ScenarioError(
-                source, key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}"
-            )
-        return value
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in get_args(tp) if a is not type(None)]
-        return _coerce(value, args[0], source, key)
-    if origin is tuple:
-        parts = get_args(tp)
-        if not isinstance(value, list | tuple) or len(value) != len(parts):
-            raise ScenarioError(
-                source, key, f"must be an array of {len(parts)} numbers, got {value!r}"
-            )
-        return tuple(
-            _coerce(v, a, source, f"{key}[{i}]")
-            for i, (v, a) in enumerate(zip(value, parts, strict=True))
-        )
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(
-                source, key, f"must be a number, got {_tname(value)} {_short(value)}"
-            )
-        try:
-            number = float(value)
-        except OverflowError:  # an integer of hundreds of digits
-            raise ScenarioError(
-                source,
-                key,
-                f"must be a finite number, got an integer of {_digits(int(value))} digits",
-            ) from None
-        if not math.isfinite(number):
-            raise ScenarioError(source, key, f"must be finite, got {value!r}")
-        return number
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(
-                source, key, f"must be an integer, got {_tname(value)} {_short(value)}"
-            )
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ScenarioError(source, key, f"must be true or false, got {value!r}")
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ScenarioError(
-                source, key, f"must be a string, got {_tname(value)} {_short(value)}"
-            )
-        return value
-    raise TypeError(f"unsupported field type {tp!r} for {key}")  # a programming error
-
-
-def _scalar(
-    data: Mapping[str, Any],
-    key: str,
-    tp: type,
-    source: str,
-    *,
-    required: bool = False,
-    default: Any = None,
-) -> Any:
-    if key not in data:
-        if required:
-            raise ScenarioError(source, key, "missing key")
-        return default
-    return _coerce(data[key], tp, source, key)
-
-
-def _short(v: Any, limit: int = 60) -> str:
-    """``repr(v)``, cut to ``limit`` characters (an error line stays one short line)."""
-    if isinstance(v, int) and not isinstance(v, bool) and _digits(v) > limit:
-        return f"(an integer of {_digits(v)} digits)"
-    text = repr(v)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _digits(v: int) -> int:
-    """Decimal digits of ``|v|`` (without converting a huge integer to text)."""
-    v = abs(v)
-    d = max(1, math.floor((v.bit_length() - 1) * math.log10(2)) + 1) if v else 1
-    return d + 1 if v >= 10**d else d
-
-
-def _tname(v: Any) -> str:
-    return {dict: "table", list: "array", str: "string", bool: "boolean"}.get(
-        type(v), type(v).__name__
-    )
-
-
-def _expected(keys: Any) -> str:
-    return ", ".join(sorted(keys))
