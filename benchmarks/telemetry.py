@@ -172,8 +172,9 @@ def compare_writers(run: Flown, repeat: int, folder: Path) -> dict[str, float]:
     alternating runs; us per message, medians."""
     from mcap.writer import CompressionType, Writer
 
+    from telemetry.encoding import epoch_ns
     from telemetry.mcap_log import write_log
-    from telemetry.messages import epoch_ns, run_messages
+    from telemetry.messages import run_messages
     from telemetry.stream import fix_every, run_metadata
 
     sc, p, track, trace = run

@@ -14,13 +14,14 @@ Public API
     ``3gpp-rma-av``, ``3gpp-uma-av`` (TR 36.777), optional 3GPP sector antennas.
 :func:`telemetry.verdict.judge`, :func:`~telemetry.verdict.judge_run`
     The verdict: ``tau_max``, ``tau_min``, planned beside flown.
-:func:`telemetry.verdict.summary`
-    The ``summary.json`` object.
+:class:`telemetry.summary.Summary` (:func:`~telemetry.summary.summarise`)
+    The run's last record, typed: ``summary.json`` is ``Summary.to_json()``,
+    ``Summary.from_json`` reads it back (one list of keys, ``SUMMARY_KEYS``).
 :class:`telemetry.mcap_log.LogWriter` / :func:`~telemetry.mcap_log.read_log`
     The MCAP seam (with :mod:`telemetry.messages`, :mod:`~telemetry.scene` and
     :mod:`~telemetry.layout`, the only modules importing ``foxglove``; the only one importing
-    ``mcap`` and ``google.protobuf``); the reader survives truncation and undecodable
-    messages.
+    ``mcap`` and ``google.protobuf``; the project channels' JSON is encoded and read back in
+    :mod:`~telemetry.encoding`); the reader survives truncation and undecodable messages.
 :func:`telemetry.rerun_log.write_recording`
     The rerun seam (the only module importing ``rerun``).
 :func:`telemetry.review.review_log`, :func:`telemetry.replay.replay`

@@ -40,7 +40,7 @@ from mcap.stream_reader import StreamReader
 from numpy.typing import NDArray
 
 from scenarios.errors import InputError
-from telemetry.messages import to_json
+from telemetry.encoding import to_json
 from telemetry.schemas import JSON_CHANNELS
 
 PROFILE = ""  # no ROS profile

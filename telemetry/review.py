@@ -22,10 +22,10 @@ from flightsim.track import TrackBlock
 from planning.records import Plan
 from scenarios.errors import InputError, TetherError
 from scenarios.model import HANDOVER_HYSTERESIS_DB, HANDOVER_TTT_S, Scenario, load_text
+from telemetry.encoding import plan_json_from_message, summary_json_from_message
 from telemetry.geo import geodetic
 from telemetry.link import measure_samples
 from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_log
-from telemetry.messages import plan_json_from_message, summary_json_from_message
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import INTERRUPTED
 from telemetry.summary import Summary, planned_outages, summarise

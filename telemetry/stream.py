@@ -34,9 +34,10 @@ from flightsim.track import TrackBlock, sample_hz
 from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
+from telemetry.encoding import epoch_ns
 from telemetry.geo import with_geodetic
 from telemetry.link import LinkMeter, LinkRows
-from telemetry.messages import RunMessages, epoch_ns
+from telemetry.messages import RunMessages
 from telemetry.records import LinkTrace, Verdict
 from telemetry.summary import Summary, planned_outages, summarise
 from telemetry.verdict import judge_plan

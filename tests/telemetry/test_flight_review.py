@@ -19,7 +19,7 @@ from flightsim.geodesy import geodetic_to_enu
 from flightsim.simulate import FlyOptions, fly
 from flightsim.track import FlownTrack, TrackBlock
 from scenarios.model import Scenario
-from telemetry.messages import epoch_ns
+from telemetry.encoding import epoch_ns
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetrySetup
 from tests.flightsim.conftest import plan, scenario
 

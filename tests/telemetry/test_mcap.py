@@ -409,7 +409,7 @@ def test_chunks_close_every_simulated_second(run_dir) -> None:
 
 def test_plan_and_summary_messages_read_back_as_the_files(run_dir) -> None:
     from planning.records import Plan
-    from telemetry.messages import plan_json_from_message, summary_json_from_message
+    from telemetry.encoding import plan_json_from_message, summary_json_from_message
     from telemetry.summary import Summary
 
     _, out = run_dir
@@ -557,8 +557,8 @@ def test_a_log_cut_anywhere_still_reads(run_dir, tmp_path: Path) -> None:
 def test_writing_logs_makes_no_new_json_channels_after_the_first(tmp_path: Path) -> None:
     """The SDK keeps every JSON channel ever made; a sweep writes thousands of logs, so the
     project channels are reused from log to log (counted with the SDK's public ids)."""
+    from telemetry.encoding import to_json
     from telemetry.mcap_log import write_log
-    from telemetry.messages import to_json
 
     ids = set()
     for k in range(4):
@@ -596,7 +596,7 @@ def test_writing_logs_makes_no_new_json_channels_after_the_first(tmp_path: Path)
 def test_json_rows_are_the_json_of_the_finite_values(rows: list[tuple[float, float]]) -> None:
     """The per-sample encoder against json.loads: every finite value at its precision, a
     non-finite one left out of its row (both with and without one in the block)."""
-    from telemetry.messages import column, json_rows
+    from telemetry.encoding import column, json_rows
 
     a = np.array([r[0] for r in rows])
     b = np.array([r[1] for r in rows])
