@@ -422,7 +422,7 @@ def from_mapping(data: Mapping[str, Any], source: str, text: str = "") -> Scenar
 def name_problem(name: str) -> str | None:
     """What is wrong with a scenario name (``None``: nothing): empty, too long, or holding a
     control character (a NUL, a newline). Names are text for people; the default output
-    folder is a slug made from one (``tether.run.output_folder``), never the name itself."""
+    folder is a slug made from one (``tether.outputs.output_folder``), never the name itself."""
     if not name.strip():
         return "must not be empty"
     if len(name) > MAX_NAME_CHARS:

@@ -22,14 +22,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import fcntl
-import json
 import math
-import os
-import re
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, get_args
@@ -52,15 +48,21 @@ from telemetry.stream import (
     TelemetrySetup,
 )
 from telemetry.summary import Summary, not_flown
+from tether.outputs import (
+    LOG_FILE,
+    PLAN_FILE,
+    RRD_FILE,
+    SUMMARY_FILE,
+    RunLogs,
+    check_writable,
+    output_lock,
+    write_json,
+)
 
 #: where a run's telemetry runs (see :class:`RunOptions`)
 TelemetryMode = Literal["inline", "worker", "auto"]
 
 IDEAL_AIRFRAME = "ideal"
-PLAN_FILE = "plan.json"
-LOG_FILE = "run.mcap"
-RRD_FILE = "run.rrd"
-SUMMARY_FILE = "summary.json"
 
 #: ``(plan, scenario, rng) -> FlownTrack``
 Flyer = Callable[[Plan, Scenario, np.random.Generator], FlownTrack]
@@ -220,7 +222,7 @@ def run(
     with output_lock(out):
         logs = [(LOG_FILE, options.write_mcap), (RRD_FILE, options.write_rrd)]
         for name in [PLAN_FILE, SUMMARY_FILE] + [n for n, on in logs if on]:
-            _check_writable(out / name)  # before planning and flying, not after
+            check_writable(out / name)  # before planning and flying, not after
         # an earlier run's verdict must not stand beside this run's plan if this one fails
         (out / SUMMARY_FILE).unlink(missing_ok=True)
         return _run(scenario, options, flyer, out)
@@ -246,10 +248,10 @@ def _run(
 
     files: dict[str, Path] = {}
     # the logs' files, settled (what exists of them; no earlier run's) however the run ends
-    logs = _Logs(out, options.write_mcap, options.write_rrd)
+    logs = RunLogs(out, options.write_mcap, options.write_rrd)
     t0 = time.perf_counter()
     if out is not None:
-        files["plan"] = _write_json(out / PLAN_FILE, p.to_json())
+        files["plan"] = write_json(out / PLAN_FILE, p.to_json())
     t_files = time.perf_counter() - t0
     if not p.feasible or len(p.waypoints_m) < 2:
         # one rule for run and fly: an infeasible plan is never flown (paper-dp's readout
@@ -257,7 +259,7 @@ def _run(
         summ = not_flown(p, airframe=airframe, link_model=scenario.link.model, seed=scenario.seed)
         logs.settle()  # nothing flown: no log, and no earlier run's beside this plan
         if out is not None:
-            files["summary"] = _write_json(out / SUMMARY_FILE, summ.to_json())
+            files["summary"] = write_json(out / SUMMARY_FILE, summ.to_json())
         return RunResult(
             scenario, p, airframe, None, None, None, summ, files, Timings(t_plan, files_s=t_files)
         )
@@ -319,7 +321,7 @@ def _run(
     files.update(written)
     t0 = time.perf_counter()
     if out is not None:
-        files["summary"] = _write_json(out / SUMMARY_FILE, tel.summary.to_json())
+        files["summary"] = write_json(out / SUMMARY_FILE, tel.summary.to_json())
     t_files += time.perf_counter() - t0
     if tel.log_error:  # the other outputs are written: now say what could not be
         raise InputError(logs.public(tel.log_error))
@@ -448,157 +450,3 @@ def _streams(options: RunOptions) -> bool:
     from tether import worker as telemetry_worker
 
     return options.telemetry == "worker" or telemetry_worker.can_stream()
-
-
-def _check_writable(path: Path) -> None:
-    """One line naming ``path`` if it cannot be written (a folder there, no permission);
-    creates nothing."""
-    if path.is_dir():
-        raise InputError(f"--out: cannot write {path}: a folder is in the way")
-    real = Path(os.path.realpath(path))  # through a link, to where the file would be
-    if not real.exists() and not real.parent.is_dir():
-        raise InputError(f"--out: cannot write {path}: {real.parent} is not a folder")
-    if not os.access(real if real.exists() else real.parent, os.W_OK):
-        raise InputError(f"--out: cannot write {path}: permission denied")
-
-
-def _write_json(path: Path, obj: Any) -> Path:
-    """Write ``obj`` to ``path`` through a temporary file renamed into place (a reader sees
-    the old file or the new one, never half of one); a full disk or a refused write is one
-    line, and the old file stays."""
-    text = json.dumps(obj, indent=2, allow_nan=False) + "\n"
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
-    return path
-
-
-def output_folder(name: str, root: Path = Path("out")) -> Path:
-    """The default output folder of a scenario named ``name``: ``root/<slug>``. The slug keeps
-    letters, digits, ``.``, ``_`` and ``-`` (anything else becomes ``-``), drops leading dots
-    and dashes and is at most 64 characters, so a name can never leave ``root`` (``..``,
-    ``/abs/path``, ``../../x``) or hold a NUL; an empty slug is ``scenario``."""
-    slug = re.sub(r"[^A-Za-z0-9._-]+", "-", name).lstrip(".-")[:64].rstrip(".-")
-    return root / (slug or "scenario")
-
-
-#: The output folder's lock file (held while a run writes there).
-LOCK_FILE = ".tether-run.lock"
-
-
-@contextlib.contextmanager
-def output_lock(out: Path) -> Iterator[None]:
-    """Hold ``out``'s lock for the run: a second run into the same folder is refused with one
-    line (two used to mix: one's plan beside the other's summary, a torn log). The lock is
-    ``flock`` on :data:`LOCK_FILE`, which exists only while a run holds it (the kernel drops
-    the lock with the process, so a killed run leaves at most an unlocked file behind, which
-    the next run takes over)."""
-    path = out / LOCK_FILE
-    while True:
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-        except OSError as exc:
-            raise InputError(f"--out: cannot lock {out}: {exc.strerror or exc}") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
-            os.close(fd)
-            who = f" (process {holder})" if holder.isdigit() else ""
-            raise InputError(
-                f"--out: {out} is in use by another tether run{who}; "
-                "wait for it to finish or choose another folder"
-            ) from None
-        try:
-            same = os.stat(path).st_ino == os.fstat(fd).st_ino
-        except FileNotFoundError:
-            same = False
-        if same:
-            break
-        os.close(fd)  # the holder removed the file as we opened it: take the new one
-    try:
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        yield
-    finally:
-        with contextlib.suppress(OSError):
-            path.unlink()  # while still held: whoever opened it sees a removed file
-        os.close(fd)
-
-
-class _Logs:
-    """A run's log files (``run.mcap`` with ``run.layout.json``, ``run.rrd``; ``None``: not
-    written), written under temporary names beside them (:func:`partial_name`), and
-    :meth:`settle`, which renames what was written into place once the run ended however it
-    ended: a reader of ``run.mcap`` or ``run.rrd`` sees a finished file (the last run's, or
-    this one's, closed with its end or an interrupted one), never one being written. A full
-    disk or a refused write while a log is written is the log writer's one line; what it
-    wrote is kept, under the final name."""
-
-    def __init__(self, out: Path | None, mcap: bool, rrd: bool) -> None:
-        self.final: dict[str, Path] = {}
-        self.tmp: dict[str, Path | None] = {}  # None: not written (an earlier one is removed)
-        if out is None:
-            return
-        from telemetry.layout import layout_path  # the Foxglove layout beside the MCAP log
-
-        log, rec = out / LOG_FILE, out / RRD_FILE
-        for key, final, tmp, on in (
-            ("mcap", log, partial_name(log), mcap),
-            ("layout", layout_path(log), layout_path(partial_name(log)), mcap),
-            ("rrd", rec, partial_name(rec), rrd),
-        ):
-            self.final[key] = final
-            self.tmp[key] = tmp if on else None
-            if on:  # left by a killed process that had this pid
-                tmp.unlink(missing_ok=True)
-
-    @property
-    def mcap_tmp(self) -> Path | None:
-        return self.tmp.get("mcap")
-
-    @property
-    def rrd_tmp(self) -> Path | None:
-        return self.tmp.get("rrd")
-
-    def public(self, text: str) -> str:
-        """``text`` (a writer's error) naming the final files, not the temporary ones."""
-        for key, tmp in self.tmp.items():
-            if tmp is not None:
-                text = text.replace(str(tmp), str(self.final[key]))
-        return text
-
-    def settle(self) -> dict[str, Path]:
-        """Rename what was written into place, and remove an earlier run's log that this run
-        did not replace (it must not stand beside this run's plan); the final paths of what
-        exists."""
-        done: dict[str, Path] = {}
-        for key, tmp in self.tmp.items():
-            final = self.final[key]
-            try:
-                if tmp is None or not tmp.exists():
-                    final.unlink(missing_ok=True)
-                    continue
-                os.replace(tmp, final)
-            except OSError as exc:
-                raise InputError(f"--out: cannot write {final}: {exc.strerror or exc}") from None
-            done[key] = final
-        return done
-
-
-#: The marker in the names of the files a run is still writing (``.run.partial.<pid>.mcap``).
-PARTIAL = ".partial."
-
-
-def partial_name(path: Path) -> Path:
-    """The temporary name ``path`` is written under: hidden, beside it (the same file system,
-    so the rename is atomic), with the writer's process id and ``path``'s suffix."""
-    return path.with_name(f".{path.stem}{PARTIAL}{os.getpid()}{path.suffix}")

@@ -13,7 +13,7 @@ import pytest
 
 from tests.helpers import SCENARIO_TOML
 from tether.cli import main
-from tether.run import LOCK_FILE, output_folder, output_lock
+from tether.outputs import LOCK_FILE, output_folder, output_lock
 
 #: What a run with both logs leaves in its folder.
 RUN_FILES = ["plan.json", "run.layout.json", "run.mcap", "run.rrd", "summary.json"]
@@ -94,7 +94,7 @@ def test_the_lock_holds_across_processes(
     out = tmp_path / "out"
     out.mkdir()
     code = (
-        "import sys, pathlib; from tether.run import output_lock\n"
+        "import sys, pathlib; from tether.outputs import output_lock\n"
         "with output_lock(pathlib.Path(sys.argv[1])):\n"
         "    print('locked', flush=True); sys.stdin.readline()\n"
     )
@@ -133,7 +133,7 @@ def test_a_full_disk_on_summary_json_is_one_line_and_keeps_the_plan(
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real_replace(src, dst)
 
-    monkeypatch.setattr("tether.run.os.replace", replace)
+    monkeypatch.setattr("tether.outputs.os.replace", replace)
     assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     where = out / "summary.json"

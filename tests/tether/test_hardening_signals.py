@@ -15,7 +15,7 @@ import pytest
 
 from tether import exits
 from tether.cli import Terminated
-from tether.run import LOCK_FILE
+from tether.outputs import LOCK_FILE
 
 TETHER = str(Path(sys.executable).with_name("tether"))
 EXPECTED = {

@@ -19,7 +19,8 @@ from tether.commands._common import (
     with_flight_overrides,
 )
 from tether.commands.plan import add_plan_options, plan_options_from_args
-from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult, output_folder
+from tether.outputs import output_folder
+from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult
 from tether.run import run as run_job
 from tether.verify import Flight, Verification, verify
 
