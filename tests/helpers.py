@@ -120,7 +120,7 @@ def write_scenario(folder: Path, text: str = SCENARIO_TOML, name: str = "s.toml"
     return path
 
 
-def tether(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+def tether(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
     """``tether ARGS...`` in a fresh interpreter (``python -m tether.cli``), output captured."""
     return subprocess.run(
         [sys.executable, "-m", "tether.cli", *args],

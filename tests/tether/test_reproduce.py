@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+
+from tests.helpers import tether
 
 #: The paper's claims (docs/problem.md, "What the paper reports", and eq. 6), each by words
 #: its row must hold, written here independently of tether/reproduce.py.
@@ -32,12 +33,7 @@ def quick(
     tmp_path_factory: pytest.TempPathFactory,
 ) -> tuple[Path, subprocess.CompletedProcess[str]]:
     out = tmp_path_factory.mktemp("reproduce")
-    r = subprocess.run(
-        [sys.executable, "-m", "tether.cli", "reproduce", "--quick", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
+    r = tether("reproduce", "--quick", "--out", str(out), timeout=900)
     return out, r
 
 

@@ -26,6 +26,7 @@ from scenarios import library
 from scenarios.errors import InputError
 from telemetry.mcap_log import read_log
 from telemetry.summary import Summary
+from tests.helpers import tether
 from tether import exits
 from tether.commands.sweep import parse_limits, parse_methods, parse_seeds
 from tether.figures import write_all
@@ -55,16 +56,6 @@ FLIGHTS = SweepSpec(
     range(2),
     Conditions(airframe="c172x"),
 )
-
-
-def tether(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "tether.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=cwd,
-    )
 
 
 def ids(folder: Path) -> list[str]:
