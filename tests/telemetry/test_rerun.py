@@ -125,7 +125,7 @@ def test_recording_layout(run_dir, recording: Recording) -> None:
     pieces = _pieces(set(rec.timed), "/world/track")
     assert set(rec.static) == STATIC
     assert set(rec.timed) - set(pieces) - set(_pieces(set(rec.timed), "/map/track")) == TIMED
-    assert len(pieces) >= 3  # the flight is 20+ s; a piece every PIECE_S = 2.5 s
+    assert len(pieces) >= 3  # the flight is 20+ s; a piece every PIECE_S = 5 s
     assert [p.replace("world", "map") for p in pieces] == _pieces(set(rec.timed), "/map/track")
     n = result.track.n
     for entity in TIMED - {"/snr/min", "/outage/limit_s", "/events/link"}:
