@@ -111,7 +111,8 @@ def test_map1_very_high_tolerance_is_close_to_the_straight_line(map1: Scenario) 
     assert walk < 40 * unit
     excess = dp_length(map1, 40) / straight(map1) - 1
     assert excess == pytest.approx(walk / straight(map1) - 1, rel=1e-9)
-    # the paper reports 1.1% (its own DP, whose details it does not give); this walk is 1.3%
+    # the paper reports 1.1% (its own DP, whose details it does not give); this walk is 1.3%.
+    # A regression pin, not a paper fact: the derived walk above is the check.
     assert 0.009 < excess < 0.015
 
 
@@ -208,6 +209,7 @@ def test_exact_map1_flat_from_7_to_10_and_straight_when_unconstrained(map1: Scen
     ref = reference_shortest_m(map1.with_mission(max_disconnect_s=7 * UNIT_S), 180)
     assert lengths[0] <= ref + 1e-6
     assert ref <= lengths[0] * (1 + 1e-4)
+    # a regression pin of the reference's own figure (the paper gives none for the optimum)
     assert ref / straight(map1) - 1 == pytest.approx(0.008, abs=0.001)
     assert exact_length(map1, 40) == pytest.approx(straight(map1), rel=1e-6)
 
