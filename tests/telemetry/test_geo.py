@@ -73,8 +73,9 @@ def test_near_geodetic_is_the_exact_conversion_to_millimetres(
     the samples' exact geodetic coordinates: the exact conversion (pymap3d) to within the
     offset times the distance to the Jacobian's point (the centre of a 500 m square) over the
     Earth's radius, times 1 + |tan lat| (the turn of the local vertical, the change of the
-    longitude scale), along a track crossing a 10 km area; however the points are cut into
-    calls, the same figures."""
+    longitude scale), plus the second-order terms (offset squared, and offset times the
+    height off the Jacobian's, over the radius), along a track crossing a 10 km area; however
+    the points are cut into calls, the same figures."""
     area = Area(width_m=10_000.0, height_m=10_000.0, origin_lat_deg=lat0, origin_lon_deg=lon0)
     near = NearGeodetic(area, up_m=90.0)
     rng = np.random.default_rng(int(1e6 * (fx + fy)))
@@ -87,7 +88,11 @@ def test_near_geodetic_is_the_exact_conversion_to_millimetres(
         e, n, u = geodetic_to_enu(area, got[:, 0], got[:, 1], got[:, 2])
         err = np.hypot.reduce(np.column_stack([e, n, u]) - pts, axis=1)
         scale = 370.0 / 6.371e6 * (1.0 + abs(math.tan(math.radians(lat0))))
-        bound = np.hypot.reduce(pts - base, axis=1) * scale + 1e-5
+        offset = np.hypot.reduce(pts - base, axis=1)
+        # the docstring's terms: the Jacobian's change, the second order offset^2 / R and the
+        # height off the Jacobian's (base heights are H +- noise) times the offset over R
+        dh = np.abs(base[:, 2] - 90.0)
+        bound = offset * scale + offset * (offset + dh) / 6.371e6 + 1e-5
         assert (err < bound).all(), (err.max(), bound.max())
         halves = np.vstack(
             [
