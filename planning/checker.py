@@ -197,11 +197,22 @@ class Clock:
         return np.asarray(self.t_s[i] + dt, dtype=np.float64)
 
     def duration_s(self, start_m: float, length_m: float) -> float:
-        """Time (s) to fly ``[start_m, start_m + length_m]``."""
+        """Time (s) to fly ``[start_m, start_m + length_m]``: ``inf`` when it covers part of
+        a leg that cannot be flown, finite on flyable legs however many endless legs come
+        before them (where ``time_at`` is ``inf`` at both ends)."""
         if self.constant:
             return length_m / self.speed_mps
         a, b = self.time_at([start_m, start_m + length_m])
-        return float(b - a)
+        if math.isfinite(b):
+            return float(b - a)
+        # an endless leg on the way: time the span's own legs alone
+        lo_m, hi_m = np.clip([start_m, start_m + length_m], 0.0, self.s_m[-1])
+        inside = (self.s_m[1:] > lo_m) & (self.s_m[:-1] < hi_m)
+        if np.any(self.v_mps[inside] <= 0.0):
+            return math.inf
+        lo = np.maximum(self.s_m[:-1][inside], lo_m)
+        hi = np.minimum(self.s_m[1:][inside], hi_m)
+        return float(np.sum((hi - lo) / self.v_mps[inside]))
 
     @property
     def total_s(self) -> float:
@@ -228,7 +239,12 @@ class TimedCheck:
         tol = LENGTH_TOL_M / self.speed_mps
         out: list[str] = []
         for o, d in zip(self.check.outages, self.outage_s, strict=True):
-            if not d <= max_disconnect_s + tol:
+            if math.isinf(d):
+                out.append(
+                    f"outage at {o.start_m:.1f} m ({o.length_m:.1f} m) cannot be flown: the "
+                    "wind stops the aircraft on it (as fast as the airspeed against the leg)"
+                )
+            elif not d <= max_disconnect_s + tol:
                 out.append(
                     f"outage at {o.start_m:.1f} m lasts {d:.2f} s ({o.length_m:.1f} m) > limit "
                     f"{max_disconnect_s:.2f} s"

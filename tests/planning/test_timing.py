@@ -37,6 +37,24 @@ def test_a_wind_the_aircraft_cannot_beat_makes_the_leg_endless() -> None:
     assert clock.total_s == math.inf
 
 
+def test_legs_after_an_endless_one_keep_their_own_durations() -> None:
+    """West (tailwind: 22 m/s), back east (the 12 m/s wind beats the 10 m/s airspeed: the
+    leg never ends), west again: the outages on the western legs last their length over
+    22 m/s, the stretch over the endless leg forever, and nothing is ``nan``."""
+    m = SpeedModel(10.0, (-12.0, 0.0), airspeed_hold=True)
+    pts = np.array([[1000.0, 0.0], [0.0, 0.0], [500.0, 0.0], [-1000.0, 0.0]])
+    tc = timed_check(pts, np.array([[250.0, 0.0, 400.0]]), m)  # covers x from -150 to 650
+    assert [o.length_m for o in tc.check.outages] == pytest.approx([350.0, 850.0])
+    assert tc.outage_s == pytest.approx((350.0 / 22.0, 850.0 / 22.0))
+    assert tc.connected_s == (math.inf,) and tc.duration_s == math.inf
+    assert not tc.violations(40.0) and tc.violations(38.0)
+    # one outage over the endless leg: it cannot be flown, and the reason says so
+    blind = timed_check(pts, np.zeros((0, 3)), m)
+    assert blind.outage_s == (math.inf,)
+    (why,) = blind.violations(1e9)
+    assert "cannot be flown" in why and "nan" not in why and "inf" not in why
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     st.floats(5.0, 80.0),
