@@ -398,11 +398,18 @@ def solve(
         if not low.ok:
             stats = _stats(options, low, None, speed, problem, tau_max)
             tau = smallest_limit_s(problem, options, base, speed, disks_at)
+            # printed rounded up: the limit named is one at which a path was found
+            tau = math.ceil(tau * 100.0 - 1e-6) / 100.0 if math.isfinite(tau) else tau
             where = (
                 f"flyable would find one from tau_max = {tau:.2f} s"
                 if math.isfinite(tau)
                 else "no limit up to four times the area's perimeter helps"
             )
+            if np.any(speed.ground_speed_mps(*_directions(64)) <= 0.0):
+                where += (
+                    f" (the {math.hypot(*speed.wind_mps):g} m/s wind is as fast as the "
+                    f"{speed.speed_mps:g} m/s airspeed: legs against it cannot be flown)"
+                )
             stats["smallest_flyable_disconnect_s"] = tau if math.isfinite(tau) else None
             return (
                 None,

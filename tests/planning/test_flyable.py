@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planning import exact, flyable
-from planning.checker import check_path
+from planning.checker import SpeedModel, check_path
 from planning.flyable import FlyableOptions, round_corners
 from planning.problem import problem_from
 from scenarios import library
@@ -111,12 +111,23 @@ def test_no_plan_names_the_smallest_limit_that_has_one() -> None:
     assert tau > 1.502  # the mission's own smallest limit, with no margins at all
     at = dataclasses.replace(pr, max_disconnect_m=tau * pr.speed_mps)
     assert flyable.solve(at, opts, lambda p: exact.solve(p))[0] is not None
-    below = dataclasses.replace(pr, max_disconnect_m=0.97 * tau * pr.speed_mps)
-    low = dataclasses.replace(opts, min_scale=opts.min_scale)
-    assert (
-        flyable.solve(below, dataclasses.replace(low, min_scale=1.0), lambda p: exact.solve(p))[0]
-        is None
-    )
+    # the bisection's 1% (and the rounding up to 0.01 s) below it, none even at 25%
+    below = dataclasses.replace(pr, max_disconnect_m=0.98 * tau * pr.speed_mps)
+    assert flyable.solve(below, opts, lambda p: exact.solve(p))[0] is None
+
+
+def test_no_plan_in_a_wind_faster_than_the_airspeed_says_why() -> None:
+    """Finish west of the start, a 60 m/s wind blowing east, a 50 m/s airspeed: no heading
+    makes way west, and the one line says the wind is the cause."""
+    s = library.load("paper/map2")
+    pr = problem_from(s)
+    pr = dataclasses.replace(pr, start_m=pr.finish_m, finish_m=pr.start_m)
+    opts = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, reserve_s=0.5)
+    speed = SpeedModel(50.0, (60.0, 0.0), airspeed_hold=True)
+    pts, stats, reason = flyable.solve(pr, opts, lambda p: exact.solve(p), speed)
+    assert pts is None and reason.count("\n") == 0
+    assert "60 m/s wind is as fast as the 50 m/s airspeed" in reason
+    assert stats["smallest_flyable_disconnect_s"] is None
 
 
 def test_pass_probability_by_hand() -> None:
