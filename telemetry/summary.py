@@ -282,7 +282,14 @@ def summarise(
 
 
 def not_flown(plan: Plan, *, airframe: str, link_model: str, seed: int) -> Summary:
-    """The summary of a run whose plan had no path to fly: a fail, nothing flown."""
+    """The summary of a run whose plan was not flown (no path, or a path that breaks the
+    mission, in seconds along it): a fail, with the outages planned on its path. An outage
+    the wind makes endless has no number to give (JSON has no infinity): then none are
+    given, and the plan's reason says which one cannot be flown."""
+    planned = planned_outages(plan)
+    if not all(math.isfinite(o.duration_s) for o in planned):
+        planned = ()
+    longest = max((o.duration_s for o in planned), default=None)
     return Summary(
         scenario=plan.scenario,
         method=plan.method,
@@ -293,15 +300,15 @@ def not_flown(plan: Plan, *, airframe: str, link_model: str, seed: int) -> Summa
         planned_length_m=plan.length_m,
         flown_length_m=0.0,
         flight_status="not-flown",
-        flight_reason="the plan has no path",
+        flight_reason="the plan has no path" if plan.check is None else "the plan is infeasible",
         duration_s=0.0,
         max_disconnect_s=plan.max_disconnect_s,
         min_reconnect_s=plan.min_reconnect_s,
-        planned_longest_outage_s=None,
+        planned_longest_outage_s=longest,
         flown_longest_outage_s=0.0,
         flown_longest_outage_m=0.0,
         time_over_limit_s=0.0,
-        planned_outages=(),
+        planned_outages=planned,
         outages=(),
         handover_events=(),
         short_reconnects=(),
