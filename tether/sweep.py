@@ -362,7 +362,7 @@ def run_task(task: Task) -> Row:
             task, str(exc), wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0
         )
     stats = plan_.stats
-    planned_out = plan_.longest_outage_m
+    planned_out = plan_.longest_outage_s  # the plan's time rule: in the wind, for a fixed-wing
     fields: dict[str, Any] = _EMPTY | {
         "task_id": task.task_id,
         "scenario": task.scenario.name,
@@ -373,7 +373,9 @@ def run_task(task: Task) -> Row:
         "scenario_name": s.name,
         "feasible": plan_.feasible,
         "planned_length_m": plan_.length_m,
-        "planned_longest_outage_s": None if planned_out is None else planned_out / plan_.speed_mps,
+        "planned_longest_outage_s": planned_out
+        if planned_out is None or math.isfinite(planned_out)
+        else None,
         "min_feasible_disconnect_s": plan_.min_feasible_disconnect_s,
         "plan_time_s": plan_.plan_time_s,
         "plan_reason": _clean(plan_.reason),
@@ -393,15 +395,14 @@ def run_task(task: Task) -> Row:
 
 
 def _plan_only(s: Scenario, options: Any) -> Any:
-    """The plan ``run`` would fly (the flyable planner's turn radius from the airframe)."""
+    """The plan ``run`` would fly: what ``V`` means, the flyable turn radius and margins
+    from the airframe (``tether.options.with_flight``, as ``run`` has them)."""
     from planning import plan
-    from tether.options import with_corner_radius
+    from tether.options import with_flight
 
-    plan_options = options.plan_options
-    if options.method == "flyable":
-        airframe = options.airframe or s.uav.airframe
-        plan_options = with_corner_radius(plan_options, airframe, s.uav.speed_mps)
-    p = plan(s, options.method, plan_options)
+    airframe = options.airframe or s.uav.airframe
+    where = "--airframe" if options.airframe is not None else f"{s.source}: uav.airframe"
+    p = plan(s, options.method, with_flight(options.plan_options, s, airframe, where))
     if options.out_dir is not None:
         from tether.run import PLAN_FILE
 

@@ -226,6 +226,24 @@ def test_plan_only_rows_have_no_flight() -> None:
     assert row.dp_iteration_bound_x < row.dp_sweeps  # eq. (6) does not bound the sweeps
 
 
+def test_plan_only_rows_are_the_plans_run_would_fly() -> None:
+    """A c172x into an 8 m/s headwind on Map 1 at 6 s: the plan-only row is ``tether
+    plan``'s (and ``run``'s) plan, timed with the airspeed and the wind, not length / V."""
+    from planning import PlanOptions
+    from tether.options import with_flight
+
+    wind = Conditions(wind_mps=(-8.0, 0.0), plan_only=True)
+    s = wind.apply(library.load("paper/map1").with_mission(max_disconnect_s=6.0))
+    for method in ("exact", "flyable"):
+        row = run_task(Task(MAP1, 6.0, Method(method), None, wind))
+        p = plan(s, method, with_flight(PlanOptions(), s))
+        assert p.airspeed_hold and row.error == ""
+        assert row.feasible == p.feasible and row.planned_length_m == p.length_m
+        assert row.planned_longest_outage_s == pytest.approx(p.longest_outage_s)
+        assert p.longest_outage_m is not None
+        assert abs(p.longest_outage_m / 50.0 - p.longest_outage_s) > 0.05  # the wind's seconds
+
+
 def test_a_bad_scenario_is_a_row_with_its_error(tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text(MAP1.text.replace("speed_mps = 50.0", "speed_mps = -5.0"))
