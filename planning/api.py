@@ -273,7 +273,16 @@ def _finish(
     )
     reason = result.reason
     if problems:
-        reason = f"{method} returned a path that breaks the mission: " + "; ".join(problems[:3])
+        what = f"{method} returned a path that breaks the mission"
+        if not speed.constant and check.feasible(
+            problem.max_disconnect_m, problem.min_reconnect_m
+        ):  # within the limits in metres at V: the wind's seconds break them
+            what = (
+                f"{method} plans in metres at V; timed in the forecast wind "
+                f"({math.hypot(*speed.wind_mps):g} m/s, V = {speed.speed_mps:g} m/s the "
+                "airspeed) its path breaks the mission"
+            )
+        reason = f"{what}: " + "; ".join(problems[:3])
     return Plan(
         feasible=not problems,
         waypoints_m=np.asarray(result.waypoints_m, dtype=np.float64),

@@ -130,3 +130,5 @@ def test_every_plan_reports_seconds_in_its_json() -> None:
     # 806 m: 16.1 s at 50 m/s, 19.2 s into the headwind: over the 18 s limit
     assert ground["feasible"] and not air["feasible"]
     assert "19.19 s" in air["reason"] and "limit 18.00 s" in air["reason"]
+    # within the limit in metres: the reason says the seconds are the wind's
+    assert air["reason"].startswith("exact plans in metres at V; timed in the forecast wind")

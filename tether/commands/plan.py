@@ -177,8 +177,10 @@ def human(p: Plan) -> str:
         ]
         if p.check.grazing_m:
             rows.append(("grazing contacts", str(len(p.check.grazing_m))))
+    # the smallest limit is length / V: in a wind a fixed-wing's seconds differ from it
+    still = " in still air" if p.airspeed_hold and any(p.wind_mps) else ""
     if p.min_feasible_disconnect_s is not None:
-        rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s"))
+        rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s{still}"))
     if p.method == "flyable" and "margin_scale" in p.stats:
         st = p.stats
         rows.append(
@@ -199,7 +201,7 @@ def human(p: Plan) -> str:
     if not p.feasible:
         line = p.reason or "no feasible path"
         if p.min_feasible_disconnect_s is not None:
-            line += f"; the smallest feasible limit is {p.min_feasible_disconnect_s:.3f} s"
+            line += f"; the smallest feasible limit{still} is {p.min_feasible_disconnect_s:.3f} s"
         out += "\n" + f"infeasible: {line}"
     return out
 
