@@ -21,6 +21,9 @@ from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import FlightEnd, TelemetrySetup
 from telemetry.summary import Summary
 
+#: The most flights ``--verify`` flies (a c172x flight of a few km takes about a second, so
+#: this is hours; a mistyped count beyond it is refused rather than flown for days).
+MAX_VERIFY = 10_000
 #: z for a two-sided 95% interval
 Z95 = 1.959963984540054
 

@@ -142,8 +142,14 @@ def test_cli_verify_json() -> None:
         "--out", "/dev/null/x",
     )  # fmt: skip
     assert r.returncode == 2 and "--out" in r.stderr  # bad input first, nothing flown
-    r = tether("run", "paper/map2", "--method", "flyable", "--verify", "0")
-    assert r.returncode == 2 and "--verify" in r.stderr
+    for bad in ("0", "-1", "2.5", "10001", "9" * 40):  # none, a fraction, days of flying
+        r = tether("run", "paper/map2", "--method", "flyable", "--verify", bad)
+        assert r.returncode == 2 and "--verify" in r.stderr, (bad, r.stderr)
+        assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert "<= 10000 flights, got an integer of 40 digits" in r.stderr
+    last = str(2**64 - 1)  # a legal seed, but the second flight's would not be
+    r = tether("run", "paper/map2", "--seed", last, "--verify", "2", "--out", "/dev/null/x")
+    assert r.returncode == 2 and "--verify: 2 flights from seed" in r.stderr
 
 
 def test_calibration_fills_the_margins() -> None:

@@ -27,16 +27,19 @@ def add_scenario_argument(p: argparse.ArgumentParser, optional: bool = False) ->
 
 
 def finite_float(option: str) -> Any:
-    """argparse ``type=`` for a finite float; the error names the option."""
+    """argparse ``type=`` for a finite float (argparse's error line names ``option``: the
+    message does not repeat it)."""
 
     def parse(text: str) -> float:
         try:
             v = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{option}: not a number: {text!r}") from None
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
         if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{option}: must be finite, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
         return v
+
+    parse.__name__ = option  # what argparse calls the type in its own messages
 
     return parse
 
@@ -102,17 +105,19 @@ def _wind(text: str) -> tuple[float, float]:
     return e, n
 
 
-def int_at_least(low: int, unit: str = "") -> Any:
-    """argparse ``type=`` for an integer of at least ``low`` (``unit`` names what it counts
-    in the message)."""
+def int_at_least(low: int, unit: str = "", high: int | None = None) -> Any:
+    """argparse ``type=`` for an integer of at least ``low`` (and at most ``high``, if
+    given; ``unit`` names what it counts in the message)."""
 
     def parse(text: str) -> int:
         try:
             v = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-        if v < low:
-            raise argparse.ArgumentTypeError(f"must be >= {low}{unit}, got {v}")
+        if v < low or (high is not None and v > high):
+            bound = f">= {low}" if high is None else f">= {low} and <= {high}"
+            shown = v if len(text) < 30 else f"an integer of {len(text.strip())} digits"
+            raise argparse.ArgumentTypeError(f"must be {bound}{unit}, got {shown}")
         return v
 
     return parse

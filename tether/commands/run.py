@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 from typing import get_args
 
-from scenarios.model import LinkModel, Scenario
+from scenarios.errors import InputError
+from scenarios.model import LinkModel, Scenario, seed_problem
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from tether import exits
 from tether.commands._common import (
@@ -21,7 +22,7 @@ from tether.commands._common import (
 from tether.commands.plan import add_plan_options, plan_options_from_args
 from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult, output_folder
 from tether.run import run as run_job
-from tether.verify import Flight, Verification, verify
+from tether.verify import MAX_VERIFY, Flight, Verification, verify
 
 HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, summary.json"
 
@@ -59,10 +60,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--verify",
-        type=int_at_least(1, " flight"),
+        type=int_at_least(1, " flights", MAX_VERIFY),
         metavar="N",
         help="also fly the plan with seeds SEED..SEED+N-1 (the first is this run's flight) "
-        "and report the pass rate, its 95%% Wilson interval and the worst flown outage",
+        "and report the pass rate, its 95%% Wilson interval and the worst flown outage "
+        f"(at most {MAX_VERIFY})",
     )
     p.epilog = (
         f"exit status: 0 pass, {exits.INFEASIBLE} the plan is infeasible (nothing flown), "
@@ -91,6 +93,11 @@ def options_from_args(args: argparse.Namespace, out_dir: Path) -> RunOptions:
 
 def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
+    if args.verify and seed_problem(scenario.seed + args.verify - 1):
+        raise InputError(
+            f"--verify: {args.verify} flights from seed {scenario.seed} go past the last "
+            "seed, 2**64 - 1 (a smaller N or --seed)"
+        )
     if args.telemetry != "inline" and (args.airframe or scenario.uav.airframe) != IDEAL_AIRFRAME:
         from tether import worker as telemetry_worker
 
