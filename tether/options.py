@@ -80,6 +80,9 @@ def calibrated(fl: FlyableOptions, scenario: Scenario, airframe: str) -> Flyable
     m = margins(airframe, scenario.flight.turbulence)
     if m is None:
         return fl  # the planner's own defaults
+    source = m.source
+    if scenario.link.model != "free-space":  # the prediction knows the flight, not the channel
+        source += f"; the pass prediction leaves out {scenario.link.model}'s shadowing and NLoS"
     return dataclasses.replace(
         fl,
         margin_m=m.margin_m if fl.margin_m is None else fl.margin_m,
@@ -87,5 +90,5 @@ def calibrated(fl: FlyableOptions, scenario: Scenario, airframe: str) -> Flyable
         margin_db=link_margin_db(scenario.link.model) if fl.margin_db is None else fl.margin_db,
         excess_mean_s=m.excess_mean_s,
         excess_sd_s=m.excess_sd_s,
-        source=m.source,
+        source=source,
     )

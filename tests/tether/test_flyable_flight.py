@@ -166,3 +166,7 @@ def test_calibration_fills_the_margins() -> None:
     ideal = with_flight(PlanOptions(), s, "ideal")
     assert not ideal.airspeed_hold and ideal.flyable.margin_m == 0.0
     assert with_flight(PlanOptions(), s, "quad").flyable.turn_radius_m == 0.0
+    # on a 3GPP channel the prediction says what it leaves out
+    rma = with_flight(PlanOptions(), s.with_changes("link", model="3gpp-rma-av"), "c172x")
+    assert rma.flyable.source.startswith("calibration: c172x, turbulence moderate")
+    assert "leaves out 3gpp-rma-av's shadowing" in rma.flyable.source
