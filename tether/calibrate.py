@@ -22,7 +22,7 @@ import sys
 import time
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,8 +34,17 @@ from planning.checker import Clock, SpeedModel
 from planning.problem import problem_from
 from planning.records import Plan
 from scenarios.model import Scenario, from_mapping
+from tether.commands._common import int_at_least
 from tether.options import with_flight
 from tether.verify import Flight, fly_once
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage dump), exit 2, as ``tether``'s own."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
 
 #: The seeds of the calibration maps start here (the fidelity benchmark's start at 0).
 CALIBRATION_SEED = 10_000
@@ -293,19 +302,26 @@ def build_table(results: list[dict[str, Any]], maps: int, flights: int) -> dict[
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m tether.calibrate", description=__doc__.split("\n")[0]
-    )
-    ap.add_argument("--maps", type=int, default=8, help="random maps per airframe and level")
-    ap.add_argument("--flights", type=int, default=5, help="seeded flights per map")
-    ap.add_argument("--workers", type=int, default=2, help="processes [default: 2]")
+    ap = _Parser(prog="python -m tether.calibrate", description=__doc__.split("\n")[0])
+    count = int_at_least(1)
+    ap.add_argument("--maps", type=count, default=8, help="random maps per airframe and level")
+    ap.add_argument("--flights", type=count, default=5, help="seeded flights per map")
+    ap.add_argument("--workers", type=count, default=2, help="processes [default: 2]")
     ap.add_argument("--airframes", default=",".join(SPEEDS), help="comma-separated")
     ap.add_argument("--turbulence", default=",".join(TURBULENCE), help="comma-separated")
     ap.add_argument("--out", default=str(TABLE_PATH), help=f"[default: {TABLE_PATH}]")
     a = ap.parse_args(argv)
+    airframes, levels = a.airframes.split(","), a.turbulence.split(",")
+    for option, names, known, what in (
+        ("--airframes", airframes, SPEEDS, "airframe"),
+        ("--turbulence", levels, TURBULENCE, "level"),
+    ):
+        for name in names:
+            if name not in known:
+                ap.error(f"{option}: unknown {what} {name!r} (choose from {', '.join(known)})")
     jobs = []
-    for af in a.airframes.split(","):
-        for turb in a.turbulence.split(","):
+    for af in airframes:
+        for turb in levels:
             for sc in scenarios_for(af, turb, a.maps, CALIBRATION_SEED):
                 jobs.append((af, turb, sc, a.flights))
     results = []

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from flightsim.calibration import margins
+from planning.api import min_feasible_disconnect_s
+from planning.problem import problem_from
 from tether.calibrate import main, project, random_scenario
 
 
@@ -26,6 +28,33 @@ def test_random_maps_are_seeded_and_keep_the_limit_in_range() -> None:
     assert a is not None and a == b
     assert a.flight.turbulence == "moderate"
     assert np.hypot(*a.flight.wind_mps) == pytest.approx(5.0)
+    for seed in range(10_000, 10_006):
+        sc = random_scenario(seed, "c172x", 50.0)
+        if sc is None:
+            continue
+        smallest = min_feasible_disconnect_s(problem_from(sc))
+        # 1.2-2x the smallest feasible limit, rounded to 0.01 s
+        assert 1.2 * smallest - 0.005 <= sc.mission.max_disconnect_s <= 2.0 * smallest + 0.005
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--maps", "0"], "--maps: must be >= 1"),
+        (["--flights", "-2"], "--flights: must be >= 1"),
+        (["--workers", "0"], "--workers: must be >= 1"),
+        (["--airframes", "c172x,cesna"], "--airframes: unknown airframe 'cesna'"),
+        (["--turbulence", "strong"], "--turbulence: unknown level 'strong'"),
+    ],
+)
+def test_bad_options_are_one_line_and_exit_2(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
 
 
 def test_the_command_writes_a_table_the_planner_reads(tmp_path: Path) -> None:
