@@ -393,6 +393,7 @@ def solve(
     tau_max = problem.max_disconnect_m / problem.speed_mps
     first = _attempt(problem, options, base, speed, disks_at, 1.0, tau_max)
     best = first
+    refused: float | None = None  # the smallest scale tried that admitted no path
     if not first.ok:
         low = _attempt(problem, options, base, speed, disks_at, options.min_scale, tau_max)
         if not low.ok:
@@ -425,6 +426,7 @@ def solve(
                 best, lo = a, mid
             else:
                 hi = mid
+        refused = hi
     # the plan's own outages, timed on the real disks: what the pass probability is about
     assert best.waypoints_m is not None
     real = time_check(
@@ -432,6 +434,7 @@ def solve(
         Clock.along(best.waypoints_m, speed),
     )
     stats = _stats(options, best, real, speed, problem, tau_max)
+    stats["margin_scale_refused"] = refused
     return best.waypoints_m, stats, ""
 
 

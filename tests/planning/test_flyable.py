@@ -90,6 +90,14 @@ def test_margins_shrink_rather_than_refuse() -> None:
     assert pts is not None and reason == ""
     k = stats["margin_scale"]
     assert full.min_scale <= k < 1.0
+    # the largest that admits one, to the bisection's precision: a scale tried above it, and
+    # within one step of it, admits none
+    above = stats["margin_scale_refused"]
+    assert k < above <= k + (1.0 - full.min_scale) / 2**flyable.SCALE_STEPS + 1e-12
+    at_above = dataclasses.replace(
+        full, margin_m=15.0 * above, reserve_s=0.5 * above, min_scale=1.0
+    )
+    assert flyable.solve(pr, at_above, lambda p: exact.solve(p))[0] is None
     assert stats["margin_m"] == pytest.approx(15.0 * k) and stats["reserve_s"] == pytest.approx(
         0.5 * k
     )

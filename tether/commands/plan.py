@@ -187,7 +187,12 @@ def human(p: Plan) -> str:
             (
                 "margins kept",
                 f"{st['margin_scale']:.0%}: {st['margin_m']:.1f} m, {st['margin_db']:.1f} dB, "
-                f"{st['reserve_s']:.2f} s ({st['margins_from']})",
+                f"{st['reserve_s']:.2f} s ({st['margins_from']})"
+                + (
+                    f"; {st['margin_scale_refused']:.0%} admits none"
+                    if st.get("margin_scale_refused") is not None
+                    else ""
+                ),
             )
         )
         if "predicted_pass_probability" in st:
