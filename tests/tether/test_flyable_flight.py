@@ -108,15 +108,16 @@ def test_a_headwind_breaks_the_distance_budget_and_not_the_time_budget() -> None
 
 
 def test_verify_counts_are_the_flights_verdicts() -> None:
-    """``--verify 3`` = the run's own flight and the runs of the next two seeds."""
-    s = library.load("paper/map1").with_changes("flight", turbulence="severe", wind_mps=(6.0, 0.0))
-    # 8 s: at 6 s exact's plan breaks its limit in this wind, and no infeasible plan is flown
-    s = s.with_mission(max_disconnect_s=8.0)
-    opts = RunOptions(method="exact", write_mcap=False, write_rrd=False)
+    """``--verify 3`` = the run's own flight and the runs of the next two seeds. On the UMa
+    sectors the c172x's flyable plan passes with some seeds' link draws and fails with
+    others, so the counts are tested on both words."""
+    s = library.load("examples/map2-uma-sectors")
+    opts = RunOptions(method="flyable", write_mcap=False, write_rrd=False)
     runs = [run(dataclasses.replace(s, seed=s.seed + i), opts) for i in range(3)]
     first = Flight(s.seed, runs[0].track, runs[0].trace, runs[0].verdict, runs[0].summary)  # type: ignore[arg-type]
     v = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe, first=first)
     words = [r.summary.verdict for r in runs]
+    assert set(words) == {"pass", "fail"}, words  # else the counts prove nothing
     assert list(v.verdicts) == words and v.seeds == (s.seed, s.seed + 1, s.seed + 2)
     assert v.passed == words.count("pass") and v.flights == 3
     assert v.worst_outage_s == max(r.summary.flown_longest_outage_s for r in runs)
@@ -150,6 +151,30 @@ def test_cli_verify_json() -> None:
     last = str(2**64 - 1)  # a legal seed, but the second flight's would not be
     r = tether("run", "paper/map2", "--seed", last, "--verify", "2", "--out", "/dev/null/x")
     assert r.returncode == 2 and "--verify: 2 flights from seed" in r.stderr
+
+
+def test_cli_verify_reports_the_flights(tmp_path) -> None:
+    """``tether run --verify 4 --json``'s verify object is the four seeded runs' verdicts
+    (the ideal flyer on the UMa sectors: the link's draws make some pass, some fail), and
+    the exit status stays the run's own flight's."""
+    name = "examples/map2-uma-sectors"
+    common = ("--method", "exact", "--airframe", "ideal", "--no-rrd", "--telemetry", "inline")
+    r = tether("run", name, *common, "--verify", "4", "--json", "--out", str(tmp_path / "v"))
+    out = json.loads(r.stdout)
+    v = out["verify"]
+    s = library.load(name)
+    opts = RunOptions(method="exact", airframe="ideal", write_mcap=False, write_rrd=False)
+    words = [run(dataclasses.replace(s, seed=s.seed + i), opts).summary.verdict for i in range(4)]
+    assert set(words) == {"pass", "fail"}, words
+    assert v["verdicts"] == words and v["seeds"] == [s.seed + i for i in range(4)]
+    assert v["flights"] == 4 and v["passed"] == words.count("pass")
+    assert v["pass_rate"] == words.count("pass") / 4
+    assert v["wilson_95"] == list(wilson_interval(words.count("pass"), 4))
+    assert v["worst_outage_s"] >= out["flown_longest_outage_s"]
+    assert r.returncode == (0 if words[0] == "pass" else 4)
+    r = tether("run", name, *common, "--verify", "4", "--out", str(tmp_path / "t"))
+    n = words.count("pass")
+    assert f"verify: {n} of 4 seeded flights passed ({n / 4:.1%}" in r.stdout
 
 
 def test_calibration_fills_the_margins() -> None:
