@@ -212,6 +212,24 @@ def test_multirotor_slows_for_corners_and_cruises_at_v(square: FlownTrack) -> No
     assert gs[mid].min() > 14.0
 
 
+@pytest.mark.parametrize(
+    "wind", [(5.0, 0.0), (-5.0, 0.0), (0.0, 5.0)], ids=["tail", "head", "cross"]
+)
+def test_multirotor_holds_v_over_the_ground_in_wind(wind: tuple[float, float]) -> None:
+    """What ``V`` means for the quad, as the plan's time rule has it: its ground speed along
+    the leg, whatever the wind (the fixed-wing's is the wind triangle's, above)."""
+    leg = [[500.0, 500.0], [1300.0, 500.0]]
+    tr = flight(
+        leg, scenario(uav={"airframe": "quad", "speed_mps": 15.0}, flight={"wind_mps": wind})
+    )
+    assert tr.status == "completed", tr.reason
+    x = tr.pos_enu_m[:, 0]
+    mid = (x > 700.0) & (x < 1100.0)  # away from the start and the finish's slowing down
+    assert tr.vel_enu_mps[mid, 0].mean() == pytest.approx(15.0, abs=0.3)
+    assert np.abs(tr.vel_enu_mps[mid, 1]).max() < 1.0
+    np.testing.assert_allclose(tr.wind_enu_mps[mid, :2].mean(axis=0), wind, atol=0.01)
+
+
 def test_multirotor_refuses_a_speed_above_its_top_speed() -> None:
     with pytest.raises(InputError, match="top speed"):
         flight(SQUARE, scenario(uav={"airframe": "quad", "speed_mps": 30.0}))
