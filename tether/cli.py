@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import re
 import signal
 import sys
 import threading
@@ -39,11 +40,34 @@ def _available() -> list[str]:
     return [name for name in COMMANDS if importlib.util.find_spec(f"tether.commands.{name}")]
 
 
+#: A value argparse would take for an option: a list starting with a negative number
+#: (``--wind-mps -8,0``; it only knows a lone ``-8`` as a number).
+_NEGATIVE_LIST = re.compile(r"-[0-9.][0-9.eE+-]*(\s*,\s*[-+]?[0-9.][0-9.eE+-]*)+")
+
+
+def join_negative_values(argv: Sequence[str]) -> list[str]:
+    """``argv`` with every ``--option -8,0`` written ``--option=-8,0``."""
+    out: list[str] = []
+    for tok in argv:
+        prev = out[-1] if out else ""
+        if _NEGATIVE_LIST.fullmatch(tok) and prev.startswith("--") and "=" not in prev:
+            out[-1] = f"{prev}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (no usage dump) and exit code 2."""
+    """argparse with a one-line error (no usage dump) and exit code 2, which reads
+    ``--wind-mps -8,0`` as the value it is (:func:`join_negative_values`)."""
 
     def error(self, message: str) -> typing.NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def parse_known_args(self, args: typing.Any = None, namespace: typing.Any = None) -> typing.Any:
+        if args is not None:
+            args = join_negative_values(args)
+        return super().parse_known_args(args, namespace)
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:

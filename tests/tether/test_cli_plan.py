@@ -142,3 +142,26 @@ def test_cli_json_carries_the_smallest_limit(
         smallest_limit_s(library.load("paper/map2")), rel=1e-9
     )
     assert all({"start_m", "length_m"} <= set(o) for o in out["outages"])
+
+
+def test_cli_plans_for_the_forecast_given_on_the_command_line(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``--wind-mps`` and ``--turbulence`` as run takes them: the seconds are the wind's
+    (Map 1's c172x holds its airspeed), the flyable margins the turbulence's."""
+    assert main(["plan", "paper/map1", "--json", "--wind-mps=-8,0"]) in (0, 3)
+    js = json.loads(capsys.readouterr().out)
+    assert js["wind_mps"] == [-8.0, 0.0] and js["speed_is"] == "airspeed"
+    assert main(["plan", "paper/map1", "--json"]) in (0, 3)
+    calm = json.loads(capsys.readouterr().out)
+    assert calm["wind_mps"] == [0.0, 0.0]
+    assert js["waypoints_m"] == calm["waypoints_m"]  # exact plans in metres either way
+    assert abs(js["longest_outage_s"] - calm["longest_outage_s"]) > 0.1
+    main(["plan", "paper/map1", "--json", "--method", "flyable", "--turbulence", "severe"])
+    fly = json.loads(capsys.readouterr().out)
+    assert "turbulence severe" in fly["stats"]["margins_from"]
+    assert main(["plan", "paper/map1", "--wind-mps", "5"]) == 2
+    assert "--wind-mps" in capsys.readouterr().err
+    # a negative first component is the option's value, not another option
+    assert main(["plan", "paper/map1", "--json", "--wind-mps", "-8,0"]) in (0, 3)
+    assert json.loads(capsys.readouterr().out)["wind_mps"] == [-8.0, 0.0]

@@ -16,11 +16,12 @@ from scenarios.errors import InputError
 from scenarios.model import Scenario
 from tether import exits
 from tether.commands._common import (
+    add_disturbance_options,
     add_scenario_argument,
     finite_float,
     load_scenario,
     table,
-    with_mission_overrides,
+    with_flight_overrides,
 )
 from tether.options import with_flight
 
@@ -130,6 +131,9 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_scenario_argument(p)
     add_plan_options(p)
+    # the forecast the plan budgets for (wind: the time rule; turbulence, GNSS: flyable's
+    # calibrated margins), as run and fly take them
+    add_disturbance_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object (= --format json)")
     p.add_argument(
         "--format",
@@ -146,7 +150,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
-    scenario = with_mission_overrides(load_scenario(args.scenario), args)
+    scenario = with_flight_overrides(load_scenario(args.scenario), args)
     where = f"{scenario.source}: uav.airframe"
     options = with_flight(plan_options_from_args(args), scenario, where=where)
     return scenario, plan(scenario, args.method, options)
