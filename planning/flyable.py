@@ -406,10 +406,13 @@ def solve(
                 if math.isfinite(tau)
                 else "no limit up to four times the area's perimeter helps"
             )
-            if np.any(speed.ground_speed_mps(*_directions(64)) <= 0.0):
+            slowest = float(np.min(speed.ground_speed_mps(*_directions(360))))
+            if slowest < 0.1 * speed.speed_mps:  # the wind, not the map, is the obstacle
+                against = "cannot be flown" if slowest <= 0.0 else f"make {slowest:.2g} m/s"
                 where += (
-                    f" (the {math.hypot(*speed.wind_mps):g} m/s wind is as fast as the "
-                    f"{speed.speed_mps:g} m/s airspeed: legs against it cannot be flown)"
+                    f" (the {math.hypot(*speed.wind_mps):g} m/s wind is "
+                    f"{'as fast as' if slowest <= 0.0 else 'nearly'} the "
+                    f"{speed.speed_mps:g} m/s airspeed: legs against it {against})"
                 )
             stats["smallest_flyable_disconnect_s"] = tau if math.isfinite(tau) else None
             return (
@@ -523,7 +526,8 @@ def _attempt(
             min_reconnect_m=reconnect_m,
         )
         pts, base_stats, why = base(inner)
-        if pts is None:
+        if pts is None:  # the base's reason is in its own terms: metres, on the shrunk disks
+            why = f"the base plan, in metres on the shrunk disks: {why}"
             return _Attempt(scale, None, None, rnd, base_stats, why)
         # the rounded path through the base's bends, else the plain fillets: the shorter
         # that passes, else the first for the diagnosis
