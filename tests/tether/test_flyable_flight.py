@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import warnings
 
 import pytest
 
@@ -175,6 +176,16 @@ def test_cli_verify_reports_the_flights(tmp_path) -> None:
     r = tether("run", name, *common, "--verify", "4", "--out", str(tmp_path / "t"))
     n = words.count("pass")
     assert f"verify: {n} of 4 seeded flights passed ({n / 4:.1%}" in r.stdout
+
+
+def test_a_multirotor_in_a_wind_beyond_its_top_speed_is_warned_of() -> None:
+    s = library.load("paper/map2").with_changes("uav", speed_mps=15.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with_flight(PlanOptions(), s.with_changes("flight", wind_mps=(-5.0, 0.0)), "quad")
+        with_flight(PlanOptions(), s.with_changes("flight", wind_mps=(-12.0, 0.0)), "c172x")
+    with pytest.warns(UserWarning, match="takes up to 27 m/s of airspeed, over its 22 m/s"):
+        with_flight(PlanOptions(), s.with_changes("flight", wind_mps=(-12.0, 0.0)), "quad")
 
 
 def test_calibration_fills_the_margins() -> None:
