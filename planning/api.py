@@ -66,6 +66,9 @@ class PlanOptions:
     #: The forecast wind ``(east, north)`` (m/s) the durations assume; ``None``: the
     #: scenario's ``[flight] wind_mps``.
     wind_mps: tuple[float, float] | None = None
+    #: With ``V`` the ground speed: the most airspeed the aircraft has to hold it into the
+    #: wind (a multirotor's top speed; the application sets it), ``None``: no ceiling.
+    max_airspeed_mps: float | None = None
 
     def validate(self) -> None:
         """Reject bad values whichever method will use them (the message names the option)."""
@@ -88,6 +91,9 @@ class PlanOptions:
                 raise InputError(f"{flag}: must be <= {hi:g} {unit}, got {v:g}")
         if self.wind_mps is not None and not all(math.isfinite(w) for w in self.wind_mps):
             raise InputError(f"--wind-mps: must be finite, got {self.wind_mps!r}")
+        cap = self.max_airspeed_mps
+        if cap is not None and not (math.isfinite(cap) and cap > 0):
+            raise InputError(f"max_airspeed_mps: must be finite and > 0, got {cap!r}")
 
 
 @dataclass(frozen=True)
@@ -104,7 +110,10 @@ def speed_model(scenario: Scenario, options: PlanOptions) -> SpeedModel:
     ``V`` is the airspeed."""
     wind = options.wind_mps if options.wind_mps is not None else scenario.flight.wind_mps
     return SpeedModel(
-        scenario.uav.speed_mps, (float(wind[0]), float(wind[1])), options.airspeed_hold
+        scenario.uav.speed_mps,
+        (float(wind[0]), float(wind[1])),
+        options.airspeed_hold,
+        None if options.airspeed_hold else options.max_airspeed_mps,
     )
 
 
@@ -256,6 +265,7 @@ def _finish(
         stats=result.stats,
         wind_mps=speed.wind_mps,
         airspeed_hold=speed.airspeed_hold,
+        max_airspeed_mps=speed.max_airspeed_mps,
     )
     if result.waypoints_m is None:
         return Plan(

@@ -124,21 +124,36 @@ class SpeedModel:
     """How fast the aircraft moves over the ground along a leg: the time budget's rule.
 
     ``airspeed_hold`` ``False``: ``V`` is the ground speed along every leg (a multirotor's
-    speed plan, the ideal flyer) and the wind changes no time. ``True``: ``V`` is the
-    airspeed the aircraft holds (a fixed-wing's speed loop) and it crabs into the wind
-    ``w`` to stay on a leg of unit direction ``u``, so its ground speed is the wind
-    triangle's ``w.u + sqrt(V**2 - (w x u)**2)``; 0 (the leg takes forever) where the
-    crosswind reaches ``V`` or a headwind stops it.
+    speed plan, the ideal flyer) and the wind changes no time, as long as the airspeed that
+    takes, ``|V u - w|``, is within ``max_airspeed_mps`` (a multirotor's top speed; ``None``:
+    no ceiling); beyond it the aircraft flies the leg at that airspeed, its ground speed the
+    wind triangle's at it. ``True``: ``V`` is the airspeed the aircraft holds (a fixed-wing's
+    speed loop) and it crabs into the wind ``w`` to stay on a leg of unit direction ``u``, so
+    its ground speed is the wind triangle's ``w.u + sqrt(V**2 - (w x u)**2)``; 0 (the leg
+    takes forever) where the crosswind reaches ``V`` or a headwind stops it.
     """
 
     speed_mps: float
     wind_mps: tuple[float, float] = (0.0, 0.0)
     airspeed_hold: bool = False
+    max_airspeed_mps: float | None = None
+
+    @property
+    def ceiling_binds(self) -> bool:
+        """Holding ``V`` over the ground takes more than ``max_airspeed_mps`` on some leg
+        (not for ``V`` itself over it: that speed cannot be flown at all, and the flight
+        says so)."""
+        cap = self.max_airspeed_mps
+        if self.airspeed_hold or cap is None or self.speed_mps > cap:
+            return False
+        return self.speed_mps + math.hypot(*self.wind_mps) > cap
 
     @property
     def constant(self) -> bool:
         """Every leg is flown at ``V`` over the ground."""
-        return not self.airspeed_hold or (self.wind_mps[0] == 0.0 and self.wind_mps[1] == 0.0)
+        if not self.airspeed_hold:
+            return not self.ceiling_binds
+        return self.wind_mps[0] == 0.0 and self.wind_mps[1] == 0.0
 
     def ground_speed_mps(self, dx: ArrayLike, dy: ArrayLike) -> NDArray[np.float64]:
         """Ground speed (m/s) along legs of direction ``(dx, dy)`` (any length, any shape)."""
@@ -153,9 +168,14 @@ class SpeedModel:
         we, wn = self.wind_mps
         along = we * ux + wn * uy
         cross = we * uy - wn * ux
-        disc = v * v - cross * cross
+        air = v if self.airspeed_hold else float(self.max_airspeed_mps or v)
+        disc = air * air - cross * cross
         gs = along + np.sqrt(np.maximum(disc, 0.0))
-        return np.where((disc > 0.0) & (gs > 0.0), gs, 0.0)
+        gs = np.where((disc > 0.0) & (gs > 0.0), gs, 0.0)
+        if not self.airspeed_hold:  # V over the ground, where the ceiling allows it
+            need = np.hypot(v * ux - we, v * uy - wn)
+            gs = np.where(need <= air, v, np.minimum(gs, v))
+        return np.asarray(gs, dtype=np.float64)
 
 
 @dataclass(frozen=True)

@@ -51,6 +51,8 @@ class Plan:
     timing: TimedCheck | None = None
     wind_mps: tuple[float, float] = (0.0, 0.0)
     airspeed_hold: bool = False
+    #: with ``V`` the ground speed, the airspeed ceiling of holding it (``SpeedModel``)
+    max_airspeed_mps: float | None = None
 
     @property
     def longest_outage_s(self) -> float | None:
@@ -99,6 +101,8 @@ class Plan:
             "reason": self.reason,
             "stats": {k: _finite(v) for k, v in self.stats.items()},
         }
+        if self.max_airspeed_mps is not None:  # written only when set: older plans stay
+            out["max_airspeed_mps"] = self.max_airspeed_mps
         if self.min_feasible_disconnect_s is not None:
             out["min_feasible_disconnect_s"] = self.min_feasible_disconnect_s
         if self.check is not None and not self.check.inside_area:
@@ -168,7 +172,15 @@ class Plan:
         if speed_is not in ("airspeed", "ground speed"):
             raise InputError(f"{where}: speed_is: expected 'airspeed' or 'ground speed'")
         speed = float(get("speed_mps", num))
-        rule = SpeedModel(speed, (float(wind[0]), float(wind[1])), speed_is == "airspeed")
+        cap = get("max_airspeed_mps", num) if "max_airspeed_mps" in d else None
+        if cap is not None and not (np.isfinite(cap) and cap > 0):
+            raise InputError(f"{where}: max_airspeed_mps: expected a positive number")
+        rule = SpeedModel(
+            speed,
+            (float(wind[0]), float(wind[1])),
+            speed_is == "airspeed",
+            None if cap is None else float(cap),
+        )
         timing = None
         if check is not None and len(wp) >= 1:
             timing = time_check(check, Clock.along(wp, rule))
@@ -190,6 +202,7 @@ class Plan:
             timing=timing,
             wind_mps=rule.wind_mps,
             airspeed_hold=rule.airspeed_hold,
+            max_airspeed_mps=rule.max_airspeed_mps,
         )
 
 

@@ -158,6 +158,17 @@ PLAN = obj(
         "max_disconnect_s": number("tau_max (s)"),
         "min_reconnect_s": number("tau_min (s)"),
         "speed_mps": number("planned speed V (m/s)"),
+        "speed_is": string(
+            "what V is: the airspeed a fixed-wing holds, or the ground speed",
+            enum=["airspeed", "ground speed"],
+        ),
+        "wind_mps": array(
+            "the forecast wind the seconds assume, [east, north] (m/s)", number("m/s")
+        ),
+        "max_airspeed_mps": number(
+            "with V the ground speed, the most airspeed holding it may take (m/s); optional"
+        ),
+        "longest_outage_s": number("longest planned outage (s), timed in the forecast wind"),
         "waypoints": array(
             "the path's vertices in the area's east/north frame",
             obj(
@@ -175,6 +186,7 @@ PLAN = obj(
                 {
                     "start_m": number("distance along the path where it begins (m)"),
                     "length_m": number("its length (m)"),
+                    "duration_s": number("its duration in the forecast wind (s)"),
                 },
             ),
         ),

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from flightsim.calibration import TABLE_PATH
 from planning import PlanOptions, plan
-from planning.api import min_feasible_disconnect_s
+from planning.api import min_feasible_disconnect_s, speed_model
 from planning.checker import Clock, SpeedModel
 from planning.problem import problem_from
 from planning.records import Plan
@@ -207,7 +207,7 @@ def _job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
     p = plan(sc, "flyable", options)
     if len(p.waypoints_m) < 2:
         return {"airframe": airframe, "turbulence": turbulence, "flights": []}
-    speed = SpeedModel(sc.uav.speed_mps, sc.flight.wind_mps, options.airspeed_hold)
+    speed = speed_model(sc, options)
     rows = []
     db: dict[str, list[float]] = {m: [] for m in LINK_MODELS}
     for i in range(flights):

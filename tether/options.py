@@ -5,7 +5,9 @@ application joins them here:
 
 - what ``V`` means (:func:`with_flight`): a fixed-wing holds ``V`` as its airspeed, so its
   ground speed along a leg comes from the wind triangle; a multirotor and the ideal flyer
-  hold ``V`` over the ground along the legs. Every planner's outage durations use it.
+  hold ``V`` over the ground along the legs, a multirotor only while the airspeed that takes
+  is within its top speed (beyond it, the wind triangle at that speed). Every planner's
+  outage durations use it.
 - the ``flyable`` planner's turn radius: the fillet a fixed-wing's guidance flies at its
   highest ground speed (``V`` + the wind's speed, as the pilot plans its turns); 0 for a
   multirotor, which slows and turns on the spot, and for the ideal flyer;
@@ -19,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 
 from flightsim.airframes import get_airframe
 from flightsim.calibration import link_margin_db, margins
@@ -61,27 +62,11 @@ def with_flight(
     fixed_wing = name != IDEAL and get_airframe(name, where).kind == "fixed-wing"
     options = dataclasses.replace(options, airspeed_hold=fixed_wing)
     wind = options.wind_mps if options.wind_mps is not None else scenario.flight.wind_mps
-    if name != IDEAL and not fixed_wing:
-        _warn_beyond_top_speed(name, scenario.uav.speed_mps, wind)
+    if name != IDEAL and not fixed_wing:  # V over the ground, within its top airspeed
+        options = dataclasses.replace(options, max_airspeed_mps=get_airframe(name).max_speed_mps)
     gust = math.hypot(*wind) if fixed_wing else 0.0
     options = with_corner_radius(options, name, scenario.uav.speed_mps + gust, where)
     return dataclasses.replace(options, flyable=calibrated(options.flyable, scenario, name))
-
-
-def _warn_beyond_top_speed(name: str, speed_mps: float, wind_mps: tuple[float, float]) -> None:
-    """A multirotor holds ``V`` over the ground only while the airspeed that takes is within
-    its top speed: into a stronger wind it falls behind the plan's seconds (the quad held
-    15 m/s into a 10 m/s headwind, 13.2 m/s into 12)."""
-    top = get_airframe(name).max_speed_mps
-    need = speed_mps + math.hypot(*wind_mps)
-    if speed_mps <= top < need:  # V alone over the top speed: the flight refuses it
-        warnings.warn(
-            f"{name}: holding V = {speed_mps:g} m/s over the ground into the "
-            f"{math.hypot(*wind_mps):g} m/s wind takes up to {need:g} m/s of airspeed, over "
-            f"its {top:g} m/s top speed: the plan's seconds assume it holds V, a flight may "
-            "fall behind them",
-            stacklevel=3,
-        )
 
 
 def calibrated(fl: FlyableOptions, scenario: Scenario, airframe: str) -> FlyableOptions:

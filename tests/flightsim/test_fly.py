@@ -230,6 +230,21 @@ def test_multirotor_holds_v_over_the_ground_in_wind(wind: tuple[float, float]) -
     np.testing.assert_allclose(tr.wind_enu_mps[mid, :2].mean(axis=0), wind, atol=0.01)
 
 
+def test_multirotor_beyond_its_top_airspeed_is_no_slower_than_the_plan_says() -> None:
+    """Into a 12 m/s headwind, 15 m/s over the ground takes 27 m/s of air: the plan's rule
+    times the leg at the 22 m/s top speed's triangle (10 m/s); the quad makes more."""
+    from planning.checker import SpeedModel
+
+    leg = [[500.0, 500.0], [1700.0, 500.0]]
+    sc = scenario(uav={"airframe": "quad", "speed_mps": 15.0}, flight={"wind_mps": (-12.0, 0.0)})
+    tr = flight(leg, sc)
+    assert tr.status == "completed", tr.reason
+    x = tr.pos_enu_m[:, 0]
+    flown = tr.vel_enu_mps[(x > 900.0) & (x < 1500.0), 0].mean()
+    planned = float(SpeedModel(15.0, (-12.0, 0.0), False, 22.0).ground_speed_mps(1.0, 0.0))
+    assert planned == pytest.approx(10.0) and planned <= flown < 15.0 - 0.5
+
+
 def test_multirotor_refuses_a_speed_above_its_top_speed() -> None:
     with pytest.raises(InputError, match="top speed"):
         flight(SQUARE, scenario(uav={"airframe": "quad", "speed_mps": 30.0}))

@@ -30,6 +30,23 @@ def test_wind_triangle_by_hand() -> None:
     )
 
 
+def test_v_over_the_ground_within_a_ceiling_of_airspeed_by_hand() -> None:
+    # the quad at 15 m/s over the ground, 22 m/s of airspeed at most, a 12 m/s wind blowing
+    # west: east takes 27 m/s of air (the ceiling's triangle: -12 + 22 = 10 m/s), west 3,
+    # north sqrt(12^2 + 15^2) = 19.2 (both at V)
+    m = SpeedModel(15.0, (-12.0, 0.0), airspeed_hold=False, max_airspeed_mps=22.0)
+    assert not m.constant and m.ceiling_binds
+    gs = m.ground_speed_mps([1.0, -1.0, 0.0], [0.0, 0.0, 1.0])
+    assert gs == pytest.approx([10.0, 15.0, 15.0])
+    # north-east: 27/sqrt2 east and 15/sqrt2 north... over 22 m/s: the triangle at 22
+    r2 = math.sqrt(0.5)
+    along, cross = -12.0 * r2, 12.0 * r2  # w.u and |w x u| for u = (r2, r2)
+    assert float(m.ground_speed_mps(r2, r2)) == pytest.approx(along + math.sqrt(22**2 - cross**2))
+    # within the ceiling everywhere (V + |w| = 20 <= 22), or no ceiling: V on every leg
+    assert SpeedModel(15.0, (-5.0, 0.0), False, 22.0).constant
+    assert SpeedModel(15.0, (-12.0, 0.0)).constant
+
+
 def test_a_wind_the_aircraft_cannot_beat_makes_the_leg_endless() -> None:
     m = SpeedModel(10.0, (-12.0, 0.0), airspeed_hold=True)  # 12 m/s from the east
     assert m.ground_speed_mps([1.0, 0.0], [0.0, 1.0]).tolist() == [0.0, 0.0]  # east, north

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import warnings
 
 import pytest
 
@@ -14,6 +13,7 @@ from flightsim.pilots import corner_radius_m
 from planning import PlanOptions, plan
 from planning.checker import Clock, SpeedModel, time_check
 from planning.flyable import FlyableOptions
+from planning.records import Plan
 from scenarios import library
 from scenarios.errors import PlanningError
 from scenarios.model import Scenario
@@ -178,14 +178,18 @@ def test_cli_verify_reports_the_flights(tmp_path) -> None:
     assert f"verify: {n} of 4 seeded flights passed ({n / 4:.1%}" in r.stdout
 
 
-def test_a_multirotor_in_a_wind_beyond_its_top_speed_is_warned_of() -> None:
+def test_a_multirotor_plans_within_its_top_airspeed() -> None:
     s = library.load("paper/map2").with_changes("uav", speed_mps=15.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        with_flight(PlanOptions(), s.with_changes("flight", wind_mps=(-5.0, 0.0)), "quad")
-        with_flight(PlanOptions(), s.with_changes("flight", wind_mps=(-12.0, 0.0)), "c172x")
-    with pytest.warns(UserWarning, match="takes up to 27 m/s of airspeed, over its 22 m/s"):
-        with_flight(PlanOptions(), s.with_changes("flight", wind_mps=(-12.0, 0.0)), "quad")
+    gale = s.with_changes("flight", wind_mps=(-12.0, 0.0))
+    quad = with_flight(PlanOptions(), gale, "quad")
+    assert not quad.airspeed_hold and quad.max_airspeed_mps == get_airframe("quad").max_speed_mps
+    assert with_flight(PlanOptions(), gale, "c172x").max_airspeed_mps is None
+    p = plan(gale, "exact", quad)
+    assert p.max_airspeed_mps == 22.0 and p.to_json()["max_airspeed_mps"] == 22.0
+    again = Plan.from_json(json.loads(json.dumps(p.to_json())))
+    assert again.outage_durations_s() == pytest.approx(p.outage_durations_s())
+    # Map 2's path runs east into the wind: slower than length / V
+    assert p.longest_outage_s > p.longest_outage_m / 15.0 + 1.0  # type: ignore[operator]
 
 
 def test_calibration_fills_the_margins() -> None:

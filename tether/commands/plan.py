@@ -176,6 +176,11 @@ def human(p: Plan) -> str:
             (
                 "V is",
                 ("airspeed" if p.airspeed_hold else "ground speed")
+                + (
+                    f" (within {p.max_airspeed_mps:g} m/s of airspeed)"
+                    if p.max_airspeed_mps is not None
+                    else ""
+                )
                 + (f", wind {p.wind_mps[0]:g},{p.wind_mps[1]:g} m/s" if any(p.wind_mps) else ""),
             ),
         ]
