@@ -160,6 +160,10 @@ def test_cli_plans_for_the_forecast_given_on_the_command_line(
     main(["plan", "paper/map1", "--json", "--method", "flyable", "--turbulence", "severe"])
     fly = json.loads(capsys.readouterr().out)
     assert "turbulence severe" in fly["stats"]["margins_from"]
+    # the table's flight time is the wind's too
+    assert main(["plan", "paper/map1", "--wind-mps=-8,0"]) in (0, 3)
+    row = next(ln for ln in capsys.readouterr().out.splitlines() if "length" in ln)
+    assert f"({js['length_m'] / 50.0:.1f} s)" not in row and " s)" in row
     assert main(["plan", "paper/map1", "--wind-mps", "5"]) == 2
     assert "--wind-mps" in capsys.readouterr().err
     # a negative first component is the option's value, not another option

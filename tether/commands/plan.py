@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import cast
@@ -166,7 +167,7 @@ def human(p: Plan) -> str:
     rows.append(("feasible", "yes" if p.feasible else "NO"))
     if p.check is not None:
         rows += [
-            ("length", f"{p.check.length_m:.1f} m ({p.check.length_m / p.speed_mps:.1f} s)"),
+            ("length", f"{p.check.length_m:.1f} m ({_flight_time(p)})"),
             ("waypoints", str(len(p.waypoints_m))),
             ("outages", str(len(p.check.outages))),
             (
@@ -218,6 +219,12 @@ def human(p: Plan) -> str:
             line += f"; the smallest feasible limit{still} is {p.min_feasible_disconnect_s:.3f} s"
         out += "\n" + f"infeasible: {line}"
     return out
+
+
+def _flight_time(p: Plan) -> str:
+    """The path's duration under the plan's time rule (in the wind, for a fixed-wing)."""
+    t = p.timing.duration_s if p.timing is not None else p.length_m / p.speed_mps  # type: ignore[operator]
+    return f"{t:.1f} s" if math.isfinite(t) else "cannot be flown in this wind"
 
 
 def export_format(args: argparse.Namespace) -> ExportFormat | None:
