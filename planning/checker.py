@@ -124,21 +124,36 @@ class SpeedModel:
     """How fast the aircraft moves over the ground along a leg: the time budget's rule.
 
     ``airspeed_hold`` ``False``: ``V`` is the ground speed along every leg (a multirotor's
-    speed plan, the ideal flyer) and the wind changes no time. ``True``: ``V`` is the
-    airspeed the aircraft holds (a fixed-wing's speed loop) and it crabs into the wind
-    ``w`` to stay on a leg of unit direction ``u``, so its ground speed is the wind
-    triangle's ``w.u + sqrt(V**2 - (w x u)**2)``; 0 (the leg takes forever) where the
-    crosswind reaches ``V`` or a headwind stops it.
+    speed plan, the ideal flyer) and the wind changes no time, as long as the airspeed that
+    takes, ``|V u - w|``, is within ``max_airspeed_mps`` (a multirotor's top speed; ``None``:
+    no ceiling); beyond it the aircraft flies the leg at that airspeed, its ground speed the
+    wind triangle's at it. ``True``: ``V`` is the airspeed the aircraft holds (a fixed-wing's
+    speed loop) and it crabs into the wind ``w`` to stay on a leg of unit direction ``u``, so
+    its ground speed is the wind triangle's ``w.u + sqrt(V**2 - (w x u)**2)``; 0 (the leg
+    takes forever) where the crosswind reaches ``V`` or a headwind stops it.
     """
 
     speed_mps: float
     wind_mps: tuple[float, float] = (0.0, 0.0)
     airspeed_hold: bool = False
+    max_airspeed_mps: float | None = None
+
+    @property
+    def ceiling_binds(self) -> bool:
+        """Holding ``V`` over the ground takes more than ``max_airspeed_mps`` on some leg
+        (not for ``V`` itself over it: that speed cannot be flown at all, and the flight
+        says so)."""
+        cap = self.max_airspeed_mps
+        if self.airspeed_hold or cap is None or self.speed_mps > cap:
+            return False
+        return self.speed_mps + math.hypot(*self.wind_mps) > cap
 
     @property
     def constant(self) -> bool:
         """Every leg is flown at ``V`` over the ground."""
-        return not self.airspeed_hold or (self.wind_mps[0] == 0.0 and self.wind_mps[1] == 0.0)
+        if not self.airspeed_hold:
+            return not self.ceiling_binds
+        return self.wind_mps[0] == 0.0 and self.wind_mps[1] == 0.0
 
     def ground_speed_mps(self, dx: ArrayLike, dy: ArrayLike) -> NDArray[np.float64]:
         """Ground speed (m/s) along legs of direction ``(dx, dy)`` (any length, any shape)."""
@@ -153,9 +168,14 @@ class SpeedModel:
         we, wn = self.wind_mps
         along = we * ux + wn * uy
         cross = we * uy - wn * ux
-        disc = v * v - cross * cross
+        air = v if self.airspeed_hold else float(self.max_airspeed_mps or v)
+        disc = air * air - cross * cross
         gs = along + np.sqrt(np.maximum(disc, 0.0))
-        return np.where((disc > 0.0) & (gs > 0.0), gs, 0.0)
+        gs = np.where((disc > 0.0) & (gs > 0.0), gs, 0.0)
+        if not self.airspeed_hold:  # V over the ground, where the ceiling allows it
+            need = np.hypot(v * ux - we, v * uy - wn)
+            gs = np.where(need <= air, v, np.minimum(gs, v))
+        return np.asarray(gs, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -197,11 +217,22 @@ class Clock:
         return np.asarray(self.t_s[i] + dt, dtype=np.float64)
 
     def duration_s(self, start_m: float, length_m: float) -> float:
-        """Time (s) to fly ``[start_m, start_m + length_m]``."""
+        """Time (s) to fly ``[start_m, start_m + length_m]``: ``inf`` when it covers part of
+        a leg that cannot be flown, finite on flyable legs however many endless legs come
+        before them (where ``time_at`` is ``inf`` at both ends)."""
         if self.constant:
             return length_m / self.speed_mps
         a, b = self.time_at([start_m, start_m + length_m])
-        return float(b - a)
+        if math.isfinite(b):
+            return float(b - a)
+        # an endless leg on the way: time the span's own legs alone
+        lo_m, hi_m = np.clip([start_m, start_m + length_m], 0.0, self.s_m[-1])
+        inside = (self.s_m[1:] > lo_m) & (self.s_m[:-1] < hi_m)
+        if np.any(self.v_mps[inside] <= 0.0):
+            return math.inf
+        lo = np.maximum(self.s_m[:-1][inside], lo_m)
+        hi = np.minimum(self.s_m[1:][inside], hi_m)
+        return float(np.sum((hi - lo) / self.v_mps[inside]))
 
     @property
     def total_s(self) -> float:
@@ -228,7 +259,12 @@ class TimedCheck:
         tol = LENGTH_TOL_M / self.speed_mps
         out: list[str] = []
         for o, d in zip(self.check.outages, self.outage_s, strict=True):
-            if not d <= max_disconnect_s + tol:
+            if math.isinf(d):
+                out.append(
+                    f"outage at {o.start_m:.1f} m ({o.length_m:.1f} m) cannot be flown: the "
+                    "wind stops the aircraft on it (as fast as the airspeed against the leg)"
+                )
+            elif not d <= max_disconnect_s + tol:
                 out.append(
                     f"outage at {o.start_m:.1f} m lasts {d:.2f} s ({o.length_m:.1f} m) > limit "
                     f"{max_disconnect_s:.2f} s"

@@ -393,16 +393,27 @@ def solve(
     tau_max = problem.max_disconnect_m / problem.speed_mps
     first = _attempt(problem, options, base, speed, disks_at, 1.0, tau_max)
     best = first
+    refused: float | None = None  # the smallest scale tried that admitted no path
     if not first.ok:
         low = _attempt(problem, options, base, speed, disks_at, options.min_scale, tau_max)
         if not low.ok:
             stats = _stats(options, low, None, speed, problem, tau_max)
             tau = smallest_limit_s(problem, options, base, speed, disks_at)
+            # printed rounded up: the limit named is one at which a path was found
+            tau = math.ceil(tau * 100.0 - 1e-6) / 100.0 if math.isfinite(tau) else tau
             where = (
                 f"flyable would find one from tau_max = {tau:.2f} s"
                 if math.isfinite(tau)
                 else "no limit up to four times the area's perimeter helps"
             )
+            slowest = float(np.min(speed.ground_speed_mps(*_directions(360))))
+            if slowest < 0.1 * speed.speed_mps:  # the wind, not the map, is the obstacle
+                against = "cannot be flown" if slowest <= 0.0 else f"make {slowest:.2g} m/s"
+                where += (
+                    f" (the {math.hypot(*speed.wind_mps):g} m/s wind is "
+                    f"{'as fast as' if slowest <= 0.0 else 'nearly'} the "
+                    f"{speed.speed_mps:g} m/s airspeed: legs against it {against})"
+                )
             stats["smallest_flyable_disconnect_s"] = tau if math.isfinite(tau) else None
             return (
                 None,
@@ -418,6 +429,7 @@ def solve(
                 best, lo = a, mid
             else:
                 hi = mid
+        refused = hi
     # the plan's own outages, timed on the real disks: what the pass probability is about
     assert best.waypoints_m is not None
     real = time_check(
@@ -425,6 +437,7 @@ def solve(
         Clock.along(best.waypoints_m, speed),
     )
     stats = _stats(options, best, real, speed, problem, tau_max)
+    stats["margin_scale_refused"] = refused
     return best.waypoints_m, stats, ""
 
 
@@ -513,7 +526,8 @@ def _attempt(
             min_reconnect_m=reconnect_m,
         )
         pts, base_stats, why = base(inner)
-        if pts is None:
+        if pts is None:  # the base's reason is in its own terms: metres, on the shrunk disks
+            why = f"the base plan, in metres on the shrunk disks: {why}"
             return _Attempt(scale, None, None, rnd, base_stats, why)
         # the rounded path through the base's bends, else the plain fillets: the shorter
         # that passes, else the first for the diagnosis

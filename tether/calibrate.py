@@ -22,20 +22,29 @@ import sys
 import time
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
 
 from flightsim.calibration import TABLE_PATH
 from planning import PlanOptions, plan
-from planning.api import min_feasible_disconnect_s
+from planning.api import min_feasible_disconnect_s, speed_model
 from planning.checker import Clock, SpeedModel
 from planning.problem import problem_from
 from planning.records import Plan
 from scenarios.model import Scenario, from_mapping
+from tether.commands._common import int_at_least
 from tether.options import with_flight
 from tether.verify import Flight, fly_once
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage dump), exit 2, as ``tether``'s own."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
 
 #: The seeds of the calibration maps start here (the fidelity benchmark's start at 0).
 CALIBRATION_SEED = 10_000
@@ -198,7 +207,7 @@ def _job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
     p = plan(sc, "flyable", options)
     if len(p.waypoints_m) < 2:
         return {"airframe": airframe, "turbulence": turbulence, "flights": []}
-    speed = SpeedModel(sc.uav.speed_mps, sc.flight.wind_mps, options.airspeed_hold)
+    speed = speed_model(sc, options)
     rows = []
     db: dict[str, list[float]] = {m: [] for m in LINK_MODELS}
     for i in range(flights):
@@ -293,19 +302,26 @@ def build_table(results: list[dict[str, Any]], maps: int, flights: int) -> dict[
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m tether.calibrate", description=__doc__.split("\n")[0]
-    )
-    ap.add_argument("--maps", type=int, default=8, help="random maps per airframe and level")
-    ap.add_argument("--flights", type=int, default=5, help="seeded flights per map")
-    ap.add_argument("--workers", type=int, default=2, help="processes [default: 2]")
+    ap = _Parser(prog="python -m tether.calibrate", description=__doc__.split("\n")[0])
+    count = int_at_least(1)
+    ap.add_argument("--maps", type=count, default=8, help="random maps per airframe and level")
+    ap.add_argument("--flights", type=count, default=5, help="seeded flights per map")
+    ap.add_argument("--workers", type=count, default=2, help="processes [default: 2]")
     ap.add_argument("--airframes", default=",".join(SPEEDS), help="comma-separated")
     ap.add_argument("--turbulence", default=",".join(TURBULENCE), help="comma-separated")
     ap.add_argument("--out", default=str(TABLE_PATH), help=f"[default: {TABLE_PATH}]")
     a = ap.parse_args(argv)
+    airframes, levels = a.airframes.split(","), a.turbulence.split(",")
+    for option, names, known, what in (
+        ("--airframes", airframes, SPEEDS, "airframe"),
+        ("--turbulence", levels, TURBULENCE, "level"),
+    ):
+        for name in names:
+            if name not in known:
+                ap.error(f"{option}: unknown {what} {name!r} (choose from {', '.join(known)})")
     jobs = []
-    for af in a.airframes.split(","):
-        for turb in a.turbulence.split(","):
+    for af in airframes:
+        for turb in levels:
             for sc in scenarios_for(af, turb, a.maps, CALIBRATION_SEED):
                 jobs.append((af, turb, sc, a.flights))
     results = []

@@ -5,7 +5,9 @@ application joins them here:
 
 - what ``V`` means (:func:`with_flight`): a fixed-wing holds ``V`` as its airspeed, so its
   ground speed along a leg comes from the wind triangle; a multirotor and the ideal flyer
-  hold ``V`` over the ground along the legs. Every planner's outage durations use it.
+  hold ``V`` over the ground along the legs, a multirotor only while the airspeed that takes
+  is within its top speed (beyond it, the wind triangle at that speed). Every planner's
+  outage durations use it.
 - the ``flyable`` planner's turn radius: the fillet a fixed-wing's guidance flies at its
   highest ground speed (``V`` + the wind's speed, as the pilot plans its turns); 0 for a
   multirotor, which slows and turns on the spot, and for the ideal flyer;
@@ -60,6 +62,8 @@ def with_flight(
     fixed_wing = name != IDEAL and get_airframe(name, where).kind == "fixed-wing"
     options = dataclasses.replace(options, airspeed_hold=fixed_wing)
     wind = options.wind_mps if options.wind_mps is not None else scenario.flight.wind_mps
+    if name != IDEAL and not fixed_wing:  # V over the ground, within its top airspeed
+        options = dataclasses.replace(options, max_airspeed_mps=get_airframe(name).max_speed_mps)
     gust = math.hypot(*wind) if fixed_wing else 0.0
     options = with_corner_radius(options, name, scenario.uav.speed_mps + gust, where)
     return dataclasses.replace(options, flyable=calibrated(options.flyable, scenario, name))
@@ -80,6 +84,9 @@ def calibrated(fl: FlyableOptions, scenario: Scenario, airframe: str) -> Flyable
     m = margins(airframe, scenario.flight.turbulence)
     if m is None:
         return fl  # the planner's own defaults
+    source = m.source
+    if scenario.link.model != "free-space":  # the prediction knows the flight, not the channel
+        source += f"; the pass prediction leaves out {scenario.link.model}'s shadowing and NLoS"
     return dataclasses.replace(
         fl,
         margin_m=m.margin_m if fl.margin_m is None else fl.margin_m,
@@ -87,5 +94,5 @@ def calibrated(fl: FlyableOptions, scenario: Scenario, airframe: str) -> Flyable
         margin_db=link_margin_db(scenario.link.model) if fl.margin_db is None else fl.margin_db,
         excess_mean_s=m.excess_mean_s,
         excess_sd_s=m.excess_sd_s,
-        source=m.source,
+        source=source,
     )

@@ -30,11 +30,46 @@ def test_wind_triangle_by_hand() -> None:
     )
 
 
+def test_v_over_the_ground_within_a_ceiling_of_airspeed_by_hand() -> None:
+    # the quad at 15 m/s over the ground, 22 m/s of airspeed at most, a 12 m/s wind blowing
+    # west: east takes 27 m/s of air (the ceiling's triangle: -12 + 22 = 10 m/s), west 3,
+    # north sqrt(12^2 + 15^2) = 19.2 (both at V)
+    m = SpeedModel(15.0, (-12.0, 0.0), airspeed_hold=False, max_airspeed_mps=22.0)
+    assert not m.constant and m.ceiling_binds
+    gs = m.ground_speed_mps([1.0, -1.0, 0.0], [0.0, 0.0, 1.0])
+    assert gs == pytest.approx([10.0, 15.0, 15.0])
+    # north-east: 27/sqrt2 east and 15/sqrt2 north... over 22 m/s: the triangle at 22
+    r2 = math.sqrt(0.5)
+    along, cross = -12.0 * r2, 12.0 * r2  # w.u and |w x u| for u = (r2, r2)
+    assert float(m.ground_speed_mps(r2, r2)) == pytest.approx(along + math.sqrt(22**2 - cross**2))
+    # within the ceiling everywhere (V + |w| = 20 <= 22), or no ceiling: V on every leg
+    assert SpeedModel(15.0, (-5.0, 0.0), False, 22.0).constant
+    assert SpeedModel(15.0, (-12.0, 0.0)).constant
+
+
 def test_a_wind_the_aircraft_cannot_beat_makes_the_leg_endless() -> None:
     m = SpeedModel(10.0, (-12.0, 0.0), airspeed_hold=True)  # 12 m/s from the east
     assert m.ground_speed_mps([1.0, 0.0], [0.0, 1.0]).tolist() == [0.0, 0.0]  # east, north
     clock = Clock.along(np.array([[0.0, 0.0], [100.0, 0.0]]), m)
     assert clock.total_s == math.inf
+
+
+def test_legs_after_an_endless_one_keep_their_own_durations() -> None:
+    """West (tailwind: 22 m/s), back east (the 12 m/s wind beats the 10 m/s airspeed: the
+    leg never ends), west again: the outages on the western legs last their length over
+    22 m/s, the stretch over the endless leg forever, and nothing is ``nan``."""
+    m = SpeedModel(10.0, (-12.0, 0.0), airspeed_hold=True)
+    pts = np.array([[1000.0, 0.0], [0.0, 0.0], [500.0, 0.0], [-1000.0, 0.0]])
+    tc = timed_check(pts, np.array([[250.0, 0.0, 400.0]]), m)  # covers x from -150 to 650
+    assert [o.length_m for o in tc.check.outages] == pytest.approx([350.0, 850.0])
+    assert tc.outage_s == pytest.approx((350.0 / 22.0, 850.0 / 22.0))
+    assert tc.connected_s == (math.inf,) and tc.duration_s == math.inf
+    assert not tc.violations(40.0) and tc.violations(38.0)
+    # one outage over the endless leg: it cannot be flown, and the reason says so
+    blind = timed_check(pts, np.zeros((0, 3)), m)
+    assert blind.outage_s == (math.inf,)
+    (why,) = blind.violations(1e9)
+    assert "cannot be flown" in why and "nan" not in why and "inf" not in why
 
 
 @settings(max_examples=200, deadline=None)
@@ -112,3 +147,5 @@ def test_every_plan_reports_seconds_in_its_json() -> None:
     # 806 m: 16.1 s at 50 m/s, 19.2 s into the headwind: over the 18 s limit
     assert ground["feasible"] and not air["feasible"]
     assert "19.19 s" in air["reason"] and "limit 18.00 s" in air["reason"]
+    # within the limit in metres: the reason says the seconds are the wind's
+    assert air["reason"].startswith("exact plans in metres at V; timed in the forecast wind")

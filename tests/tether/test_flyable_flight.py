@@ -13,6 +13,7 @@ from flightsim.pilots import corner_radius_m
 from planning import PlanOptions, plan
 from planning.checker import Clock, SpeedModel, time_check
 from planning.flyable import FlyableOptions
+from planning.records import Plan
 from scenarios import library
 from scenarios.errors import PlanningError
 from scenarios.model import Scenario
@@ -108,15 +109,16 @@ def test_a_headwind_breaks_the_distance_budget_and_not_the_time_budget() -> None
 
 
 def test_verify_counts_are_the_flights_verdicts() -> None:
-    """``--verify 3`` = the run's own flight and the runs of the next two seeds."""
-    s = library.load("paper/map1").with_changes("flight", turbulence="severe", wind_mps=(6.0, 0.0))
-    # 8 s: at 6 s exact's plan breaks its limit in this wind, and no infeasible plan is flown
-    s = s.with_mission(max_disconnect_s=8.0)
-    opts = RunOptions(method="exact", write_mcap=False, write_rrd=False)
+    """``--verify 3`` = the run's own flight and the runs of the next two seeds. On the UMa
+    sectors the c172x's flyable plan passes with some seeds' link draws and fails with
+    others, so the counts are tested on both words."""
+    s = library.load("examples/map2-uma-sectors")
+    opts = RunOptions(method="flyable", write_mcap=False, write_rrd=False)
     runs = [run(dataclasses.replace(s, seed=s.seed + i), opts) for i in range(3)]
     first = Flight(s.seed, runs[0].track, runs[0].trace, runs[0].verdict, runs[0].summary)  # type: ignore[arg-type]
     v = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe, first=first)
     words = [r.summary.verdict for r in runs]
+    assert set(words) == {"pass", "fail"}, words  # else the counts prove nothing
     assert list(v.verdicts) == words and v.seeds == (s.seed, s.seed + 1, s.seed + 2)
     assert v.passed == words.count("pass") and v.flights == 3
     assert v.worst_outage_s == max(r.summary.flown_longest_outage_s for r in runs)
@@ -142,8 +144,52 @@ def test_cli_verify_json() -> None:
         "--out", "/dev/null/x",
     )  # fmt: skip
     assert r.returncode == 2 and "--out" in r.stderr  # bad input first, nothing flown
-    r = tether("run", "paper/map2", "--method", "flyable", "--verify", "0")
-    assert r.returncode == 2 and "--verify" in r.stderr
+    for bad in ("0", "-1", "2.5", "10001", "9" * 40):  # none, a fraction, days of flying
+        r = tether("run", "paper/map2", "--method", "flyable", "--verify", bad)
+        assert r.returncode == 2 and "--verify" in r.stderr, (bad, r.stderr)
+        assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert "<= 10000 flights, got an integer of 40 digits" in r.stderr
+    last = str(2**64 - 1)  # a legal seed, but the second flight's would not be
+    r = tether("run", "paper/map2", "--seed", last, "--verify", "2", "--out", "/dev/null/x")
+    assert r.returncode == 2 and "--verify: 2 flights from seed" in r.stderr
+
+
+def test_cli_verify_reports_the_flights(tmp_path) -> None:
+    """``tether run --verify 4 --json``'s verify object is the four seeded runs' verdicts
+    (the ideal flyer on the UMa sectors: the link's draws make some pass, some fail), and
+    the exit status stays the run's own flight's."""
+    name = "examples/map2-uma-sectors"
+    common = ("--method", "exact", "--airframe", "ideal", "--no-rrd", "--telemetry", "inline")
+    r = tether("run", name, *common, "--verify", "4", "--json", "--out", str(tmp_path / "v"))
+    out = json.loads(r.stdout)
+    v = out["verify"]
+    s = library.load(name)
+    opts = RunOptions(method="exact", airframe="ideal", write_mcap=False, write_rrd=False)
+    words = [run(dataclasses.replace(s, seed=s.seed + i), opts).summary.verdict for i in range(4)]
+    assert set(words) == {"pass", "fail"}, words
+    assert v["verdicts"] == words and v["seeds"] == [s.seed + i for i in range(4)]
+    assert v["flights"] == 4 and v["passed"] == words.count("pass")
+    assert v["pass_rate"] == words.count("pass") / 4
+    assert v["wilson_95"] == list(wilson_interval(words.count("pass"), 4))
+    assert v["worst_outage_s"] >= out["flown_longest_outage_s"]
+    assert r.returncode == (0 if words[0] == "pass" else 4)
+    r = tether("run", name, *common, "--verify", "4", "--out", str(tmp_path / "t"))
+    n = words.count("pass")
+    assert f"verify: {n} of 4 seeded flights passed ({n / 4:.1%}" in r.stdout
+
+
+def test_a_multirotor_plans_within_its_top_airspeed() -> None:
+    s = library.load("paper/map2").with_changes("uav", speed_mps=15.0)
+    gale = s.with_changes("flight", wind_mps=(-12.0, 0.0))
+    quad = with_flight(PlanOptions(), gale, "quad")
+    assert not quad.airspeed_hold and quad.max_airspeed_mps == get_airframe("quad").max_speed_mps
+    assert with_flight(PlanOptions(), gale, "c172x").max_airspeed_mps is None
+    p = plan(gale, "exact", quad)
+    assert p.max_airspeed_mps == 22.0 and p.to_json()["max_airspeed_mps"] == 22.0
+    again = Plan.from_json(json.loads(json.dumps(p.to_json())))
+    assert again.outage_durations_s() == pytest.approx(p.outage_durations_s())
+    # Map 2's path runs east into the wind: slower than length / V
+    assert p.longest_outage_s > p.longest_outage_m / 15.0 + 1.0  # type: ignore[operator]
 
 
 def test_calibration_fills_the_margins() -> None:
@@ -160,3 +206,7 @@ def test_calibration_fills_the_margins() -> None:
     ideal = with_flight(PlanOptions(), s, "ideal")
     assert not ideal.airspeed_hold and ideal.flyable.margin_m == 0.0
     assert with_flight(PlanOptions(), s, "quad").flyable.turn_radius_m == 0.0
+    # on a 3GPP channel the prediction says what it leaves out
+    rma = with_flight(PlanOptions(), s.with_changes("link", model="3gpp-rma-av"), "c172x")
+    assert rma.flyable.source.startswith("calibration: c172x, turbulence moderate")
+    assert "leaves out 3gpp-rma-av's shadowing" in rma.flyable.source

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import cast
@@ -16,11 +17,12 @@ from scenarios.errors import InputError
 from scenarios.model import Scenario
 from tether import exits
 from tether.commands._common import (
+    add_disturbance_options,
     add_scenario_argument,
     finite_float,
     load_scenario,
     table,
-    with_mission_overrides,
+    with_flight_overrides,
 )
 from tether.options import with_flight
 
@@ -130,6 +132,9 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_scenario_argument(p)
     add_plan_options(p)
+    # the forecast the plan budgets for (wind: the time rule; turbulence, GNSS: flyable's
+    # calibrated margins), as run and fly take them
+    add_disturbance_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object (= --format json)")
     p.add_argument(
         "--format",
@@ -146,7 +151,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
-    scenario = with_mission_overrides(load_scenario(args.scenario), args)
+    scenario = with_flight_overrides(load_scenario(args.scenario), args)
     where = f"{scenario.source}: uav.airframe"
     options = with_flight(plan_options_from_args(args), scenario, where=where)
     return scenario, plan(scenario, args.method, options)
@@ -162,7 +167,7 @@ def human(p: Plan) -> str:
     rows.append(("feasible", "yes" if p.feasible else "NO"))
     if p.check is not None:
         rows += [
-            ("length", f"{p.check.length_m:.1f} m ({p.check.length_m / p.speed_mps:.1f} s)"),
+            ("length", f"{p.check.length_m:.1f} m ({_flight_time(p)})"),
             ("waypoints", str(len(p.waypoints_m))),
             ("outages", str(len(p.check.outages))),
             (
@@ -172,20 +177,32 @@ def human(p: Plan) -> str:
             (
                 "V is",
                 ("airspeed" if p.airspeed_hold else "ground speed")
+                + (
+                    f" (within {p.max_airspeed_mps:g} m/s of airspeed)"
+                    if p.max_airspeed_mps is not None
+                    else ""
+                )
                 + (f", wind {p.wind_mps[0]:g},{p.wind_mps[1]:g} m/s" if any(p.wind_mps) else ""),
             ),
         ]
         if p.check.grazing_m:
             rows.append(("grazing contacts", str(len(p.check.grazing_m))))
+    # the smallest limit is length / V: in a wind a fixed-wing's seconds differ from it
+    still = " in still air" if p.airspeed_hold and any(p.wind_mps) else ""
     if p.min_feasible_disconnect_s is not None:
-        rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s"))
+        rows.append(("smallest feasible limit", f"{p.min_feasible_disconnect_s:.3f} s{still}"))
     if p.method == "flyable" and "margin_scale" in p.stats:
         st = p.stats
         rows.append(
             (
                 "margins kept",
                 f"{st['margin_scale']:.0%}: {st['margin_m']:.1f} m, {st['margin_db']:.1f} dB, "
-                f"{st['reserve_s']:.2f} s ({st['margins_from']})",
+                f"{st['reserve_s']:.2f} s ({st['margins_from']})"
+                + (
+                    f"; {st['margin_scale_refused']:.0%} admits none"
+                    if st.get("margin_scale_refused") is not None
+                    else ""
+                ),
             )
         )
         if "predicted_pass_probability" in st:
@@ -199,9 +216,15 @@ def human(p: Plan) -> str:
     if not p.feasible:
         line = p.reason or "no feasible path"
         if p.min_feasible_disconnect_s is not None:
-            line += f"; the smallest feasible limit is {p.min_feasible_disconnect_s:.3f} s"
+            line += f"; the smallest feasible limit{still} is {p.min_feasible_disconnect_s:.3f} s"
         out += "\n" + f"infeasible: {line}"
     return out
+
+
+def _flight_time(p: Plan) -> str:
+    """The path's duration under the plan's time rule (in the wind, for a fixed-wing)."""
+    t = p.timing.duration_s if p.timing is not None else p.length_m / p.speed_mps  # type: ignore[operator]
+    return f"{t:.1f} s" if math.isfinite(t) else "cannot be flown in this wind"
 
 
 def export_format(args: argparse.Namespace) -> ExportFormat | None:
