@@ -57,10 +57,11 @@ spot twice draws new values.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -198,6 +199,10 @@ class FreeSpace:
             )
         return LinkSample(snr, np.ones(snr.shape, dtype=np.bool_))
 
+    def coverage_probability(self, pos_enu_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """1 where the SNR reaches ``S_min``, else 0 (``(N, K)``: free space draws nothing)."""
+        return (self._sample(pos_enu_m).snr_db >= self.min_snr_db).astype(np.float64)
+
     def cover(
         self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64], first: int = 0
     ) -> NDArray[np.float64]:
@@ -326,6 +331,79 @@ class Aerial3gpp:
         self, pos_enu_m: NDArray[np.float64], snr_db: NDArray[np.float64], first: int = 0
     ) -> NDArray[np.float64]:
         return margin_intervals(snr_db, self.min_snr_db, first)
+
+    def coverage_probability(self, pos_enu_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``P(SNR >= S_min)`` ``(N, K)`` from each station at each of ``pos_enu_m``: the
+        marginal of the sampler's draws at one point, the LoS/NLoS mixture
+        ``P_LoS Phi(m_LoS / sigma_LoS) + (1 - P_LoS) Phi(m_NLoS / sigma_NLoS)`` with ``m`` the
+        median SNR's excess over ``S_min`` in that state (:meth:`snr_db` with the shadowing
+        process at 0) and ``sigma`` the state's shadow spread (a step without shadowing)."""
+        n, k = len(pos_enu_m), len(self.stations)
+        d2, _ = _distances(pos_enu_m, self.stations)
+        h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
+        p_los = los_probability(self.env, d2, h)
+        zero = np.zeros((n, k))
+        out = np.zeros((n, k))
+        for los, weight in ((True, p_los), (False, 1.0 - p_los)):
+            # Phi(-inf) = 0 < P_LoS: the LoS state wherever it has any probability; +inf: NLoS
+            z_los = np.full((n, k), -np.inf if los else np.inf)
+            excess = self.snr_db(pos_enu_m, z_los, zero).snr_db - self.min_snr_db
+            if self.link.shadowing:
+                sigma = shadow_sigma_db(self.env, los, h)
+                covered = _kernels.std_normal_cdf(np.ascontiguousarray(excess / sigma))
+            else:
+                covered = (excess >= 0.0).astype(np.float64)
+            out += weight * covered
+        return np.clip(out, 0.0, 1.0)
+
+
+def reach_m(
+    model: FreeSpace | Aerial3gpp,
+    altitude_m: float,
+    quantile: float,
+    max_range_m: float = 100_000.0,
+    tol_m: float = 0.01,
+) -> NDArray[np.float64]:
+    """Per station, the largest horizontal distance (m) at which a UAV at ``altitude_m``
+    is connected to it with probability at least ``quantile`` (``coverage_probability``),
+    along the station's best direction: its ``azimuth_deg`` (the sector's boresight; any
+    direction for an omni antenna). 0 where no distance up to ``max_range_m`` reaches the
+    quantile. The outer edge of coverage: a nearer hole (a downtilted sector right above
+    its mast) is not looked for. Scanned at 1 m to 5 km (geometrically beyond), then
+    bisected to ``tol_m``."""
+    if not 0.0 < quantile < 1.0:
+        raise ValueError(f"quantile must be in (0, 1), got {quantile!r}")
+    near = np.arange(0.0, min(5000.0, max_range_m) + 1.0, 1.0)
+    far = np.geomspace(5000.0, max_range_m, 400) if max_range_m > 5000.0 else np.zeros(0)
+    grid = np.concatenate([near, far[1:]])
+    out = np.zeros(len(model.stations))
+    for j, st in enumerate(model.stations):
+        one = dataclasses.replace(model, stations=(st,))
+        direction = (math.sin(math.radians(st.azimuth_deg)), math.cos(math.radians(st.azimuth_deg)))
+
+        def p(d: NDArray[np.float64], one: FreeSpace | Aerial3gpp = one, u: Any = direction) -> Any:
+            s0 = one.stations[0]
+            pos = np.column_stack(
+                [s0.x_m + d * u[0], s0.y_m + d * u[1], np.full(len(d), altitude_m)]
+            )
+            return one.coverage_probability(pos)[:, 0]
+
+        ok = np.flatnonzero(p(grid) >= quantile)
+        if not len(ok):
+            continue
+        i = int(ok[-1])
+        if i == len(grid) - 1:
+            out[j] = grid[i]
+            continue
+        lo, hi = float(grid[i]), float(grid[i + 1])
+        while hi - lo > tol_m:
+            mid = 0.5 * (lo + hi)
+            if p(np.array([mid]))[0] >= quantile:
+                lo = mid
+            else:
+                hi = mid
+        out[j] = lo
+    return out
 
 
 @dataclass
