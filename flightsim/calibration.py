@@ -14,8 +14,11 @@ again and rewrites the file (see README, *Calibration*). Per entry:
 - ``pace_excess_s`` (for information): for stretches of the path planned to take
   ``window_s`` seconds, the 99th percentile of the time the flight took beyond the plan
   (turbulence varies the pace; the multirotor slows to turn its corners, so its figure is
-  dominated by stretches with a corner, which outages seldom hold);
-- ``link_margin_db`` (one table): per link model, the SNR margin (dB) the plan keeps.
+  dominated by stretches with a corner, which outages seldom hold).
+
+The SNR margins in dB are not measured here: they depend on each station's distance budget
+on the scenario at hand, and ``tether/options.py`` computes them per station from the link
+model.
 
 This module only reads the table: the numbers go to the planner through the application
 (``tether/options.py``), as plain numbers.
@@ -24,7 +27,6 @@ This module only reads the table: the numbers go to the planner through the appl
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -75,9 +77,3 @@ def margins(airframe: str, turbulence: str, path: Path = TABLE_PATH) -> Margins 
         excess_sd_s=float(e["outage_excess_s"]["sd"]),
         flights=int(e["flights"]),
     )
-
-
-def link_margin_db(model: str, path: Path = TABLE_PATH) -> float:
-    """The SNR margin (dB) the table keeps for ``model`` (0 when it has none)."""
-    v = table(path).get("link_margin_db", {}).get(model, 0.0)
-    return float(v) if math.isfinite(float(v)) else 0.0

@@ -17,7 +17,7 @@ from planning.checker import Clock, SpeedModel, check_path, time_check
 from planning.flyable import DisksAt, FlyableOptions
 from planning.problem import Problem, problem_from
 from planning.records import Plan
-from scenarios.coverage import coverage_disks
+from scenarios.coverage import coverage_disks, coverage_radius_m
 from scenarios.errors import InputError, PlanningError
 from scenarios.model import Scenario
 
@@ -118,13 +118,19 @@ def speed_model(scenario: Scenario, options: PlanOptions) -> SpeedModel:
 
 
 def disks_at(scenario: Scenario) -> DisksAt:
-    """``margin_db -> disks``: every station's coverage disk at ``S_min + margin_db``."""
+    """``margin_db -> disks``: every station's coverage disk at ``S_min + margin_db`` (one
+    margin for all, or an array of one per station)."""
+    link, uav = scenario.link, scenario.uav
 
-    def at(margin_db: float) -> NDArray[np.float64]:
-        if margin_db == 0.0:
-            return coverage_disks(scenario)
-        raised = scenario.with_changes("link", min_snr_db=scenario.link.min_snr_db + margin_db)
-        return coverage_disks(raised)
+    def at(margin_db: float | NDArray[np.float64]) -> NDArray[np.float64]:
+        disks = coverage_disks(scenario)
+        db = np.broadcast_to(np.asarray(margin_db, dtype=np.float64), (len(disks),))
+        for j, (st, m) in enumerate(zip(scenario.stations, db, strict=True)):
+            if m != 0.0:
+                disks[j, 2] = coverage_radius_m(
+                    link.ref_snr_db, link.min_snr_db + float(m), uav.altitude_m, st.height_m
+                )
+        return disks
 
     return at
 

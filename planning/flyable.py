@@ -10,16 +10,19 @@ lasts longer in seconds. This planner budgets for what the aircraft will really 
   path, at the ground speed the :class:`~planning.checker.SpeedModel` gives each leg (the
   forecast wind and ``V`` as airspeed or ground speed);
 - **margins**, each given as plain numbers (the application fills them from the airframe's
-  calibration, see ``tether/options.py``): a lateral margin and an SNR margin in dB that
-  together shrink every station's coverage radius, and a time reserve taken off the limit
-  of every outage;
+  calibration and the link model, see ``tether/options.py``): a lateral margin and an SNR
+  margin in dB (one number, or one per station) that together shrink every station's
+  coverage radius, and a time reserve taken off the limit of every outage;
 - **adaptive**: the margins are scaled by ``k`` in ``[min_scale, 1]`` and the largest ``k``
   that still admits a path is kept (bisection); the plan reports the margins kept and a
   predicted pass probability. When even ``k = min_scale`` admits none, the reason names the
   smallest ``tau_max`` at which this planner would find a path.
 
-At one scale ``k``, with disks ``D_k`` (radius at ``S_min + k margin_db``, less
-``k margin_m``) and limit ``T_k = tau_max - k reserve_s``:
+At one scale ``k``, with disks ``D_k`` (station ``j``'s radius at ``S_min + k' margin_db_j``,
+less ``k margin_m``; the dB margins' own scale ``k' = (k - min_scale) / (1 - min_scale)``
+runs from 1 to 0 over the bisection's range, so that the smallest scale plans on the
+free-space disks, as without a dB margin: a link margin never makes this planner refuse a
+mission it would plan without one) and limit ``T_k = tau_max - k reserve_s``:
 
 1. plan with a base method (``exact``) on ``D_k`` with a distance limit ``d`` (first
    ``V T_k``) and every reconnection at least ``max(tau_min, min_contact_s)``;
@@ -74,6 +77,11 @@ class FlyableOptions:
     margin_db : float or None
         SNR margin (dB): every coverage radius is the one at ``S_min + margin_db``
         (``None``: as ``margin_m``, default :data:`DEFAULT_MARGIN_DB`).
+    station_margin_db : tuple of float or None
+        SNR margins (dB) per station, in the scenario's order, used instead of
+        ``margin_db`` when set and ``margin_db`` is not (the application fills them from a
+        3GPP link model: each station's radius at a stated coverage probability, see
+        ``tether/options.py``). Scaled by ``k`` like the other margins.
     reserve_s : float or None
         Time reserve: every outage must end this much before the limit (the aircraft's pace
         along the path varies in turbulence); ``None``: default :data:`DEFAULT_RESERVE_S`.
@@ -101,6 +109,7 @@ class FlyableOptions:
     turn_radius_m: float | None = None
     margin_m: float | None = None
     margin_db: float | None = None
+    station_margin_db: tuple[float, ...] | None = None
     reserve_s: float | None = None
     min_contact_s: float = 0.0
     min_scale: float = 0.25
@@ -115,7 +124,11 @@ class FlyableOptions:
         return dataclasses.replace(
             self,
             margin_m=DEFAULT_MARGIN_M if self.margin_m is None else self.margin_m,
-            margin_db=DEFAULT_MARGIN_DB if self.margin_db is None else self.margin_db,
+            margin_db=(
+                DEFAULT_MARGIN_DB
+                if self.margin_db is None and self.station_margin_db is None
+                else self.margin_db
+            ),
             reserve_s=DEFAULT_RESERVE_S if self.reserve_s is None else self.reserve_s,
         )
 
@@ -133,6 +146,9 @@ class FlyableOptions:
                 continue
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(f"--{name.replace('_', '-')}: must be finite and >= 0, got {v!r}")
+        for i, v in enumerate(self.station_margin_db or ()):
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"station_margin_db[{i}]: must be finite and >= 0, got {v!r}")
         if not math.isfinite(self.excess_mean_s):
             raise InputError(f"excess_mean_s: must be finite, got {self.excess_mean_s!r}")
         if not (0.0 < self.min_scale <= 1.0):
@@ -345,8 +361,9 @@ def _dedup(pts: NDArray[np.float64]) -> NDArray[np.float64]:
 
 #: ``(problem) -> (waypoints or None, stats, reason)``: the base planner, on a given problem.
 BasePlanner = Callable[[Problem], tuple[NDArray[np.float64] | None, dict[str, Any], str]]
-#: ``(margin_db) -> disks (K, 3)``: the coverage disks at ``S_min + margin_db``.
-DisksAt = Callable[[float], NDArray[np.float64]]
+#: ``(margin_db) -> disks (K, 3)``: the coverage disks at ``S_min + margin_db``, one margin
+#: for every station or an array ``(K,)`` of one each.
+DisksAt = Callable[[float | NDArray[np.float64]], NDArray[np.float64]]
 
 #: How much deeper inside the disks the base plans, each time the rounded path lost what
 #: the base path had (m).
@@ -388,6 +405,11 @@ def solve(
     """
     options.validate()
     options = options.resolved()
+    per_station = options.station_margin_db
+    if per_station is not None and len(per_station) != len(problem.disks_m):
+        raise InputError(
+            f"station_margin_db: {len(per_station)} margins for {len(problem.disks_m)} stations"
+        )
     speed = speed or SpeedModel(problem.speed_mps)
     disks_at = disks_at or (lambda _db: problem.disks_m)
     tau_max = problem.max_disconnect_m / problem.speed_mps
@@ -505,7 +527,7 @@ def _attempt(
     reconnect_s = max(problem.min_reconnect_m / v, options.min_contact_s)
     if limit_s <= 0.0:
         return _Attempt(scale, None, None, 0, {}, "the time reserve takes the whole limit")
-    disks = _shrunk(disks_at(scale * margin_db), scale * margin_m)
+    disks = _shrunk(disks_at(db_scale(scale, options.min_scale) * margin_db), scale * margin_m)
     area = (problem.width_m, problem.height_m)
     # the base plans in metres: start from V x the time limits, tighten on what the timing says
     d_max = limit_s * v
@@ -582,14 +604,21 @@ def _stats(
     tau_max: float,
 ) -> dict[str, Any]:
     k = a.scale
+    kdb = db_scale(k, options.min_scale)
     margin_m, margin_db, reserve_s = _full(options)
+    db = np.atleast_1d(margin_db)
+    db_lo, db_hi = (float(db.min()), float(db.max())) if len(db) else (0.0, 0.0)
     stats: dict[str, Any] = {
         "margin_scale": k,
         "margin_m": k * margin_m,
-        "margin_db": k * margin_db,
+        # one number: that; per station: the largest and the smallest
+        "margin_db": kdb * db_hi,
+        "margin_db_min": kdb * db_lo,
         "reserve_s": k * reserve_s,
         "full_margin_m": margin_m,
-        "full_margin_db": margin_db,
+        "full_margin_db": db_hi,
+        "full_margin_db_min": db_lo,
+        "station_margin_db": None if np.ndim(margin_db) == 0 else [float(x) for x in db],
         "full_reserve_s": reserve_s,
         "margins_from": options.source,
         "turn_radius_m": options.turn_radius_m,
@@ -609,10 +638,21 @@ def _stats(
     return stats
 
 
-def _full(options: FlyableOptions) -> tuple[float, float, float]:
-    """The full margins ``(m, dB, s)`` of resolved options."""
+def db_scale(scale: float, min_scale: float) -> float:
+    """The dB margins' fraction at margin scale ``scale``: 1 at 1, 0 at ``min_scale``."""
+    if min_scale >= 1.0:
+        return 1.0
+    return min(1.0, max(0.0, (scale - min_scale) / (1.0 - min_scale)))
+
+
+def _full(options: FlyableOptions) -> tuple[float, float | NDArray[np.float64], float]:
+    """The full margins ``(m, dB, s)`` of resolved options; the dB margin an array ``(K,)``
+    when given per station (and no single ``margin_db`` overrides it)."""
     o = options.resolved()
-    return float(o.margin_m or 0.0), float(o.margin_db or 0.0), float(o.reserve_s or 0.0)
+    db: float | NDArray[np.float64] = float(o.margin_db or 0.0)
+    if o.margin_db is None and o.station_margin_db is not None:
+        db = np.asarray(o.station_margin_db, dtype=np.float64)
+    return float(o.margin_m or 0.0), db, float(o.reserve_s or 0.0)
 
 
 def _directions(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

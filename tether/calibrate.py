@@ -55,8 +55,6 @@ WIND_MPS = 5.0
 GNSS_SIGMA_M = 1.5
 #: Window lengths of the pace figure (s of planned flight).
 WINDOWS_S = (5.0, 10.0, 20.0, 40.0)
-#: Link models whose dB margin is measured (against free space) on the c172x's tracks.
-LINK_MODELS = ("3gpp-rma-av", "3gpp-uma-av")
 
 
 def random_scenario(
@@ -209,27 +207,10 @@ def _job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
         return {"airframe": airframe, "turbulence": turbulence, "flights": []}
     speed = speed_model(sc, options)
     rows = []
-    db: dict[str, list[float]] = {m: [] for m in LINK_MODELS}
     for i in range(flights):
         f = fly_once(p, sc, sc.seed * 100 + i, airframe)
         rows.append(measure(f, p, speed))
-        if airframe == "c172x" and turbulence == "moderate":
-            _link_deficit(f, sc, db)
-    return {"airframe": airframe, "turbulence": turbulence, "flights": rows, "db": db}
-
-
-def _link_deficit(f: Flight, sc: Scenario, db: dict[str, list[float]]) -> None:
-    """How far below free space each 3GPP model's best SNR falls near the coverage edge."""
-    from telemetry.link import evaluate
-
-    fs = f.trace
-    edge = (fs.best_snr_db >= fs.min_snr_db) & (fs.best_snr_db <= fs.min_snr_db + 3.0)
-    if not edge.any():
-        return
-    for m in LINK_MODELS:
-        other = evaluate(f.track, sc.with_changes("link", model=m), np.random.default_rng(f.seed))
-        gap = (other.best_snr_db - other.min_snr_db) - (fs.best_snr_db - fs.min_snr_db)
-        db[m].extend(gap[edge].tolist())
+    return {"airframe": airframe, "turbulence": turbulence, "flights": rows}
 
 
 def _quantiles(x: Iterable[float], qs: tuple[float, ...]) -> dict[str, float]:
@@ -242,10 +223,6 @@ def _quantiles(x: Iterable[float], qs: tuple[float, ...]) -> dict[str, float]:
 def build_table(results: list[dict[str, Any]], maps: int, flights: int) -> dict[str, Any]:
     """The calibration table from the jobs' figures."""
     airframes: dict[str, Any] = {}
-    db: dict[str, list[float]] = {m: [] for m in LINK_MODELS}
-    for r in results:
-        for m, v in r.get("db", {}).items():
-            db[m].extend(v)
     keys = sorted({(r["airframe"], r["turbulence"]) for r in results})
     for af, turb in keys:
         rows = [
@@ -278,9 +255,6 @@ def build_table(results: list[dict[str, Any]], maps: int, flights: int) -> dict[
         }
         airframes.setdefault(af, {"speed_mps": SPEEDS[af], "turbulence": {}})
         airframes[af]["turbulence"][turb] = entry
-    link = {"free-space": 0.0}
-    for m, v in db.items():
-        link[m] = round(max(0.0, -float(np.quantile(v, 0.05))), 2) if v else 0.0
     return {
         "about": (
             "flyable margins measured by flying; regenerate with python -m tether.calibrate "
@@ -295,9 +269,6 @@ def build_table(results: list[dict[str, Any]], maps: int, flights: int) -> dict[
             "first_map_seed": CALIBRATION_SEED,
         },
         "airframes": airframes,
-        "link_margin_db": link,
-        "link_margin_rule": "5th percentile of (model SNR - free-space SNR) above S_min where "
-        "the free-space SNR is within 3 dB of S_min, c172x tracks, moderate turbulence",
     }
 
 

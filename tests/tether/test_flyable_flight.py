@@ -110,10 +110,11 @@ def test_a_headwind_breaks_the_distance_budget_and_not_the_time_budget() -> None
 
 def test_verify_counts_are_the_flights_verdicts() -> None:
     """``--verify 3`` = the run's own flight and the runs of the next two seeds. On the UMa
-    sectors the c172x's flyable plan passes with some seeds' link draws and fails with
-    others, so the counts are tested on both words."""
+    sectors the c172x's flyable plan without a dB margin passes with some seeds' link draws
+    and fails with others, so the counts are tested on both words."""
     s = library.load("examples/map2-uma-sectors")
-    opts = RunOptions(method="flyable", write_mcap=False, write_rrd=False)
+    no_db = PlanOptions(flyable=FlyableOptions(margin_db=0.0))
+    opts = RunOptions(method="flyable", write_mcap=False, write_rrd=False, plan_options=no_db)
     runs = [run(dataclasses.replace(s, seed=s.seed + i), opts) for i in range(3)]
     first = Flight(s.seed, runs[0].track, runs[0].trace, runs[0].verdict, runs[0].summary)  # type: ignore[arg-type]
     v = verify(runs[0].plan, runs[0].scenario, 3, runs[0].airframe, first=first)

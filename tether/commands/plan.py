@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path
-from typing import cast
+from typing import Any, cast
 
 from flightsim.mission_export import FORMATS, SUFFIXES, ExportFormat, export_text
 from planning import PLANNERS, PlanOptions, plan
@@ -92,8 +93,9 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         "--margin-db",
         type=finite_float("--margin-db"),
         metavar="DB",
-        help="flyable: full SNR margin (dB): disks at S_min + DB [default: the calibration's "
-        "for the link model]",
+        help="flyable: full SNR margin (dB), one for every station: disks at S_min + DB "
+        "[default: 0 for free space; for a 3GPP model, per station, the margin that keeps "
+        "its disk where the link holds with 95%% probability]",
     )
     p.add_argument(
         "--reserve-s",
@@ -196,7 +198,7 @@ def human(p: Plan) -> str:
         rows.append(
             (
                 "margins kept",
-                f"{st['margin_scale']:.0%}: {st['margin_m']:.1f} m, {st['margin_db']:.1f} dB, "
+                f"{st['margin_scale']:.0%}: {st['margin_m']:.1f} m, {_db(st)}, "
                 f"{st['reserve_s']:.2f} s ({st['margins_from']})"
                 + (
                     f"; {st['margin_scale_refused']:.0%} admits none"
@@ -219,6 +221,14 @@ def human(p: Plan) -> str:
             line += f"; the smallest feasible limit{still} is {p.min_feasible_disconnect_s:.3f} s"
         out += "\n" + f"infeasible: {line}"
     return out
+
+
+def _db(st: Mapping[str, Any]) -> str:
+    """The dB margin kept: one number, or the stations' range."""
+    if st.get("station_margin_db") is None:
+        return f"{st['margin_db']:.1f} dB"
+    lo, hi = f"{st['margin_db_min']:.1f}", f"{st['margin_db']:.1f}"
+    return f"{hi} dB at every station" if lo == hi else f"{lo}-{hi} dB by station"
 
 
 def _flight_time(p: Plan) -> str:
