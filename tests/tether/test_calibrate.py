@@ -68,3 +68,5 @@ def test_the_command_writes_a_table_the_planner_reads(tmp_path: Path) -> None:
     m = margins("quad", "none", out)
     assert m is not None and m.margin_m == entry["margin_m"] and m.reserve_s == entry["reserve_s"]
     assert margins("quad", "severe", out) is None
+    # no dB margin in the table: those are computed per station from the link model
+    assert "link_margin_db" not in table
