@@ -11,7 +11,9 @@ is complete when the sweep ends, and rebuilt from the journal when a sweep resum
 crash.
 
 Resume: :meth:`RowStore.open` reads the task ids already done; a folder holding a sweep
-with other options is refused with one line.
+with other options is refused with one line, and so is a folder another sweep (or run) is
+writing: the store holds the folder's lock (:func:`tether.run.output_lock`) until it is
+closed, so two sweeps started with the same ``--out`` cannot both append every row.
 """
 
 from __future__ import annotations
@@ -86,8 +88,11 @@ def table_rows(table: pa.Table) -> list[Row]:
 class RowStore:
     """Rows of one sweep folder, appended as they come; :meth:`done` says which tasks are."""
 
-    def __init__(self, folder: Path, done: set[str], fresh_parquet: bool) -> None:
+    def __init__(
+        self, folder: Path, done: set[str], fresh_parquet: bool, lock: contextlib.ExitStack
+    ) -> None:
         self.folder = folder
+        self._lock = lock
         self._done = done
         self._pending: list[Row] = []
         self._csv = (folder / CSV_FILE).open("a", newline="", encoding="utf-8")
@@ -109,31 +114,16 @@ class RowStore:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise InputError(f"--out: cannot create {folder}: {exc.strerror or exc}") from None
-        manifest = folder / MANIFEST
-        csv_path = folder / CSV_FILE
-        if manifest.exists():
-            try:
-                old = json.loads(manifest.read_text(encoding="utf-8"))["options"]
-            except (OSError, ValueError, KeyError, TypeError):
-                raise InputError(f"--out: {manifest} is not a sweep's manifest") from None
-            diff = first_difference(old, dict(options))
-            if diff:
-                raise InputError(
-                    f"--out: {folder} holds a sweep with other options ({diff}); "
-                    "use another --out or remove the folder"
-                )
-        elif csv_path.exists() and csv_path.stat().st_size > 0:
-            raise InputError(f"--out: {folder} has {CSV_FILE} but no {MANIFEST}")
-        else:
-            _atomic_write(
-                manifest,
-                (json.dumps({"version": 1, "options": options}, indent=2) + "\n").encode(),
-            )
-        done = _repair_journal(csv_path)
-        if not done and not csv_path.exists():
-            csv_path.write_text(",".join(NAMES) + "\n", encoding="utf-8")
-        parquet_ids = _parquet_ids(folder / PARQUET_FILE)
-        return cls(folder, done, fresh_parquet=parquet_ids != done)
+        from tether.run import output_lock
+
+        lock = contextlib.ExitStack()  # the store holds it until close()
+        try:
+            lock.enter_context(output_lock(folder))  # refused (one line) while another holds it
+            done, fresh = _prepare(folder, options)
+            return cls(folder, done, fresh_parquet=fresh, lock=lock)
+        except BaseException:
+            lock.close()
+            raise
 
     # -- rows ----------------------------------------------------------------------------
 
@@ -191,6 +181,7 @@ class RowStore:
             with contextlib.suppress(OSError):
                 os.fsync(self._csv.fileno())
             self._csv.close()
+            self._lock.close()
         self.write_s += time.perf_counter() - t0
 
     def _rebuild_parquet(self) -> None:
@@ -292,3 +283,32 @@ def _atomic_write(path: Path, data: bytes) -> None:
         os.replace(tmp, path)
     except OSError as exc:
         raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _prepare(folder: Path, options: Mapping[str, Any]) -> tuple[set[str], bool]:
+    """Check or write ``folder``'s manifest and repair its journal: the task ids done, and
+    whether ``rows.parquet`` must be rebuilt from the journal."""
+    manifest = folder / MANIFEST
+    csv_path = folder / CSV_FILE
+    if manifest.exists():
+        try:
+            old = json.loads(manifest.read_text(encoding="utf-8"))["options"]
+        except (OSError, ValueError, KeyError, TypeError):
+            raise InputError(f"--out: {manifest} is not a sweep's manifest") from None
+        diff = first_difference(old, dict(options))
+        if diff:
+            raise InputError(
+                f"--out: {folder} holds a sweep with other options ({diff}); "
+                "use another --out or remove the folder"
+            )
+    elif csv_path.exists() and csv_path.stat().st_size > 0:
+        raise InputError(f"--out: {folder} has {CSV_FILE} but no {MANIFEST}")
+    else:
+        _atomic_write(
+            manifest,
+            (json.dumps({"version": 1, "options": options}, indent=2) + "\n").encode(),
+        )
+    done = _repair_journal(csv_path)
+    if not done and not csv_path.exists():
+        csv_path.write_text(",".join(NAMES) + "\n", encoding="utf-8")
+    return done, _parquet_ids(folder / PARQUET_FILE) != done
