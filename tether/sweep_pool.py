@@ -312,6 +312,11 @@ def run_dask(
             client = Client(scheduler, timeout=f"{connect_timeout_s}s")
         except (OSError, TimeoutError) as exc:
             raise InputError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
+        except ValueError as exc:  # "missing port number in address 'host'"...
+            raise InputError(
+                f"--scheduler: {scheduler!r} is not a scheduler address ({exc}); "
+                "give tcp://HOST:PORT or 'local'"
+            ) from None
     try:
         try:
             versions = set(client.run(_warm).values())

@@ -287,6 +287,22 @@ def test_resume_skips_done_tasks_and_refuses_other_options(tmp_path: Path) -> No
     assert len(ids(tmp_path)) == 6
 
 
+def test_a_folder_another_sweep_is_writing_is_refused(tmp_path: Path) -> None:
+    """Two sweeps started with the same --out once both ran every task and appended every
+    row (325 lines for 180 tasks): the second is refused with one line, and the lock goes
+    with the store, also when opening it was refused."""
+    from tether.run import output_lock
+
+    spec = SweepSpec((MAP1,), (12.0,), (Method("exact"),), range(2), IDEAL)
+    with output_lock(tmp_path), pytest.raises(InputError, match=r"is in use by another"):
+        run_sweep(spec, tmp_path)
+    assert not (tmp_path / CSV_FILE).exists()  # nothing written by the refused one
+    run_sweep(spec, tmp_path)
+    with pytest.raises(InputError, match="other options"):
+        run_sweep(dataclasses.replace(spec, seeds=range(3)), tmp_path)
+    assert (run_sweep(spec, tmp_path).skipped, len(ids(tmp_path))) == (2, 2)  # not left locked
+
+
 def test_a_torn_journal_line_is_cut_and_its_task_redone(tmp_path: Path) -> None:
     spec = SweepSpec((MAP1,), (4.0, 12.0), (Method("exact"),), range(2), IDEAL)
     run_sweep(spec, tmp_path)
@@ -498,6 +514,39 @@ def test_cli_exit_codes_follow_the_runs(tmp_path: Path) -> None:
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "reversed range" in r.stderr
 
 
+CARELESS = [
+    (["nosuch/map"], "nosuch/map: no such file or bundled scenario"),
+    (["nosuch.toml"], "nosuch.toml: no such file"),
+    (["paper/map1", "--seeds", "3-1"], "'3-1' is a reversed range"),
+    (["paper/map1", "--max-disconnect-s", "0:12:0"], "start:stop:step with step > 0"),
+    (["paper/map1", "--methods", "bogus"], "unknown method 'bogus'"),
+    (["paper/map1", "--workers", "0"], "--workers: must be >= 1, got 0"),
+    (["paper/map1", "--airframe", "nope"], "--airframe: unknown airframe 'nope'"),
+    (["paper/map1", "--scheduler", "nowhere"], "--scheduler: 'nowhere' is not a scheduler"),
+    (["paper/map1", "--scheduler", "tcp://:x"], "is not a scheduler address"),
+    (["paper/map1", "--out", "{file}"], "--out: cannot create"),
+]
+
+
+@pytest.mark.parametrize(("argv", "fragment"), CARELESS, ids=[" ".join(a) for a, _ in CARELESS])
+def test_careless_input_is_one_line(
+    argv: list[str], fragment: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each once a silent wrong answer (an unknown airframe recorded in every row of a
+    plan-only sweep) or a traceback (a scheduler address without a port), or checked here."""
+    from tether.cli import main
+
+    (tmp_path / "file").write_text("not a folder")
+    out = ["--out", str(tmp_path / "s")] if "--out" not in argv else []
+    argv = ["sweep", *(a.format(file=tmp_path / "file") for a in argv), *out, "--plan-only"]
+    assert main(argv) == exits.BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("tether sweep: error: "), err
+    assert fragment in err, err
+    if "--scheduler" not in argv:  # an address is only found bad by connecting
+        assert not (tmp_path / "s").exists()  # refused before anything was written
+
+
 def test_cli_logs_and_figures(tmp_path: Path) -> None:
     out = tmp_path / "s"
     r = tether(
@@ -573,15 +622,19 @@ def test_wilson_holds_the_estimate(n: int, data: st.DataObject) -> None:
     assert math.isclose(lo, 1 - hi2, abs_tol=1e-12) and math.isclose(hi, 1 - lo2, abs_tol=1e-12)
 
 
-def test_a_terminal_gets_a_progress_bar(tmp_path: Path) -> None:
-    """On a terminal: done/total, rate and ETA (tqdm's bar); elsewhere one summary line."""
+@pytest.mark.parametrize("columns", [100, 0])
+def test_a_terminal_gets_a_progress_bar(tmp_path: Path, columns: int) -> None:
+    """On a terminal: done/total, rate and ETA (tqdm's bar); elsewhere one summary line.
+    A terminal that reports no size (``script``, some CI ptys) once got an empty bar."""
     import fcntl
     import pty
     import struct
     import termios
 
     leader, follower = pty.openpty()
-    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # 100 wide
+    fcntl.ioctl(
+        follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24 if columns else 0, columns, 0, 0)
+    )
     proc = subprocess.Popen(
         [
             sys.executable,

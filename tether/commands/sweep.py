@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
+from flightsim.airframes import get_airframe
 from scenarios.errors import InputError
 from tether import exits
 from tether.commands._common import add_disturbance_options, print_json
+from tether.options import IDEAL
 from tether.sweep import MAX_TASKS, Conditions, Method, ScenarioInput
 from tether.sweep_pool import cpu_count
 from tether.sweep_runner import SweepSpec, Tally, run_sweep
@@ -163,6 +166,8 @@ def spec_from_args(args: argparse.Namespace) -> SweepSpec:
     scenarios = tuple(dict.fromkeys(ScenarioInput.read(n) for n in args.scenarios))
     if args.gnss_sigma_m is not None and args.gnss_sigma_m < 0:
         raise InputError(f"--gnss-sigma-m: must be >= 0, got {args.gnss_sigma_m:g}")
+    if args.airframe is not None and args.airframe != IDEAL:
+        get_airframe(args.airframe, "--airframe")  # one line now, not a row per task
     conditions = Conditions(
         airframe=args.airframe,
         wind_mps=args.wind_mps,
@@ -188,7 +193,12 @@ def progress(total: int, skipped: int) -> Any:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=skipped, desc="sweep", unit="task", file=sys.stderr)
+    try:  # a terminal that reports no size (some ptys: script, CI) gets an empty bar
+        sized = os.get_terminal_size(sys.stderr.fileno()).columns > 0
+    except OSError:
+        sized = False
+    shape = {} if sized else {"ncols": 80, "nrows": 24}
+    return tqdm(total=total, initial=skipped, desc="sweep", unit="task", file=sys.stderr, **shape)
 
 
 def run(args: argparse.Namespace) -> int:
