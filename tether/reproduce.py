@@ -73,6 +73,10 @@ class Claim:
     criterion: str  # what "held" means here
     measured: str
     held: bool
+    #: a fact about a map the reconstruction's stations were placed to honour (the paper's
+    #: figures with the positions did not survive): it checks the map and the planners
+    #: together, not the paper's method alone
+    built: bool = False
 
 
 @dataclass(frozen=True)
@@ -123,9 +127,16 @@ def reproduce(
         rows[name] = read_rows(folder)
     flown = {k.removeprefix("flown-"): v for k, v in rows.items() if k.startswith("flown-")}
     found = claims(rows["plans"])
-    figs = figures.write_all(rows["plans"], out, prefix="plans-")
+    figs = figures.write_all(rows["plans"], out, prefix="plans-", note="plans, not flown")
     for cond, rs in flown.items():
-        figs += figures.write_all(rs, out, f"{cond}-", ("flown_vs_planned.png", "pass_rate.png"))
+        air = "calm air" if cond == "calm" else f"{cond} turbulence"
+        figs += figures.write_all(
+            rs,
+            out,
+            f"{cond}-",
+            ("flown_vs_planned.png", "pass_rate.png"),
+            note=f"{AIRFRAME}, {air}, {len(setup.seeds)} seeds",
+        )
     wall = time.perf_counter() - t0
     path = report(out, setup, rows["plans"], flown, found, figs, wall)
     return Result(rows["plans"], flown, found, path, wall, tallies)
@@ -178,6 +189,36 @@ def _crossings(values: np.ndarray, line: float) -> int:
     return int(np.count_nonzero(np.diff(side)))
 
 
+def _point_at(waypoints: np.ndarray, s_m: float) -> np.ndarray:
+    """The point at arclength ``s_m`` along a polyline."""
+    seg = np.hypot(*np.diff(waypoints, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    return np.array([np.interp(s_m, cum, waypoints[:, k]) for k in (0, 1)])
+
+
+def _brief_visits(s: Scenario, tau_s: float, method: str) -> tuple[list[tuple[float, str]], str]:
+    """The connected stretches between two outages of ``method``'s plan at ``tau_s`` (length,
+    the station covering its middle), and the name of the finish station's nearest
+    neighbour."""
+    p = plan(s.with_mission(max_disconnect_s=tau_s), method)
+    disks = coverage_disks(s)
+    names = [st.name for st in s.stations]
+
+    def station(xy: np.ndarray) -> int:
+        return int(np.argmin(np.hypot(*(disks[:, :2] - xy).T) - disks[:, 2]))
+
+    fin = station(np.asarray(s.mission.finish_m, dtype=float))
+    others = [k for k in range(len(disks)) if k != fin]
+    near = min(others, key=lambda k: math.dist(disks[k, :2], disks[fin, :2]))
+    visits = []
+    if p.feasible and p.check is not None:
+        for c in p.check.connected:
+            if c.after_outage and not c.at_finish:
+                mid = _point_at(np.asarray(p.waypoints_m, dtype=float), c.start_m + c.length_m / 2)
+                visits.append((c.length_m, names[station(mid)]))
+    return visits, names[near]
+
+
 def claims(plans: Sequence[Row]) -> list[Claim]:
     """Every claim of the paper's text, checked against the plan rows (and, for the shape of
     two paths, the plans themselves)."""
@@ -186,14 +227,26 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
     unit = m1.uav.speed_mps * 1.0  # one time unit of flight, in metres
     out: list[Claim] = []
 
+    radii = sorted({round(float(r), 1) for m in (m1, m2) for r in coverage_disks(m)[:, 2]})
+    out.append(
+        Claim(
+            "Sec. V, Table I",
+            "Table I's link budget gives a coverage radius R of 10 time units = 500 m",
+            "R from gamma_0, S_min, H and H_G within 2% of 500 m",
+            " / ".join(f"{r:.1f} m ({r / unit:.2f} units)" for r in radii)
+            + " on every station of both maps",
+            all(abs(r - 500.0) <= 10.0 for r in radii),
+        )
+    )
     n1 = _overlapping_pairs(m1)
     out.append(
         Claim(
             "Sec. V, Map 1",
             "Map 1: the coverage areas of some stations overlap",
-            "at least two overlapping pairs (a fact Tether's reconstruction was built to hold)",
+            "at least two overlapping pairs",
             f"{n1} overlapping pairs of {len(m1.stations)} stations",
             n1 >= 2,
+            built=True,
         )
     )
     zero = [_length(ix, MAPS[0], 0.0, m) for m in ("paper-dp", "exact")]
@@ -204,6 +257,18 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
             "paper-dp and exact feasible at tau_max = 0",
             "paper-dp {}, exact {}".format(*(f"{v:.0f} m" if v else "infeasible" for v in zero)),
             all(zero),
+            built=True,
+        )
+    )
+    gap0 = None if not all(zero) else 100.0 * (zero[0] / zero[1] - 1.0)  # type: ignore[operator]
+    out.append(
+        Claim(
+            "Sec. V, Map 1",
+            "Map 1: the grid's granularity makes the continuous-connectivity path divert "
+            "slightly, by less than 1%",
+            "paper-dp at tau_max = 0 under 1% longer than the exact optimum at 0",
+            "no path at 0" if gap0 is None else f"paper-dp {_pct(gap0)} over exact",
+            gap0 is not None and gap0 < 1.0,
         )
     )
     dp_hi = _length(ix, MAPS[0], HIGH_TOLERANCE_S, "paper-dp")
@@ -224,14 +289,34 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
             excess is not None and abs(excess - 1.1) <= 0.5,
         )
     )
+    ends = (_length(ix, MAPS[0], 0.0, "paper-dp"), dp_hi)
+    between = [
+        v
+        for t in PLAN_LIMITS
+        if 0.0 < t < HIGH_TOLERANCE_S
+        and (v := _length(ix, MAPS[0], t, "paper-dp")) is not None
+        and all(e is None or abs(v / e - 1.0) > 1e-3 for e in ends)
+    ]
+    out.append(
+        Claim(
+            "Sec. V, Map 1",
+            "Map 1: for the tolerances in between these two, a different path is obtained",
+            "paper-dp's length at some limit between 0 and "
+            f"{HIGH_TOLERANCE_S:g} units differs from both ends' by over 0.1%",
+            f"{len({round(v, 1) for v in between})} lengths other than both ends' "
+            f"({len(between)} of {sum(0 < t < HIGH_TOLERANCE_S for t in PLAN_LIMITS)} limits)",
+            bool(between),
+        )
+    )
     n2 = _overlapping_pairs(m2)
     out.append(
         Claim(
             "Sec. V, Map 2",
             "Map 2: nine stations, no two coverage areas overlap",
-            "9 stations, 0 overlapping pairs (built into the reconstruction)",
+            "9 stations, 0 overlapping pairs",
             f"{len(m2.stations)} stations, {n2} overlapping pairs",
             len(m2.stations) == 9 and n2 == 0,
+            built=True,
         )
     )
     low = {
@@ -239,18 +324,28 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
         for tau in (0.0, 1.0)
         for m in ("exact", "grid-exact", "paper-dp", "paper-dp:6")
     }
+    at2 = {m: _length(ix, MAPS[1], 2.0, m) for m in ("exact", "grid-exact", "paper-dp")}
     r2 = ix.get((MAPS[1], 12.0, "exact"))
     smallest = None if r2 is None else r2.min_feasible_disconnect_s
     out.append(
         Claim(
             "Sec. V, Map 2",
-            "Map 2: no feasible path for tau_max = 0 and 1 units",
-            "no method finds a path at 0 or 1, and the smallest feasible tau_max is over 1",
-            f"{sum(v is not None for v in low.values())} feasible plans of {len(low)}; "
-            f"smallest feasible tau_max {smallest:.3f} s"
-            if smallest is not None
-            else "no exact row",
-            all(v is None for v in low.values()) and smallest is not None and smallest > 1.0,
+            "Map 2: no feasible path for tau_max = 0 and 1 units; 2 units is the minimum "
+            "possible disconnectivity",
+            "no method finds a path at 0 or 1, each of exact, grid-exact and paper-dp one at "
+            "2, and the smallest feasible tau_max is over 1 and at most 2",
+            f"{sum(v is not None for v in low.values())} feasible plans of {len(low)} at 0-1; "
+            f"{sum(v is not None for v in at2.values())} of {len(at2)} at 2; "
+            + (
+                "no exact row"
+                if smallest is None
+                else f"smallest feasible tau_max {smallest:.3f} s (exact bottleneck path)"
+            ),
+            all(v is None for v in low.values())
+            and all(v is not None for v in at2.values())
+            and smallest is not None
+            and 1.0 < smallest <= 2.0,
+            built=True,
         )
     )
     sides = m2.area.width_m + m2.area.height_m
@@ -275,27 +370,52 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
             )
             + ("" if ex2 is None else f"; exact {ex2:.0f} m"),
             bool(p2.feasible and p2.length_m and p2.length_m > sides and cross >= 4),
+            built=True,
         )
     )
-    p12 = plan(m2.with_mission(max_disconnect_s=12.0), "paper-dp")
-    middle = (
-        [c for c in p12.check.connected if c.after_outage and not c.at_finish]
-        if p12.check is not None
-        else []
+    g2, d2 = at2["grid-exact"], at2["paper-dp"]
+    dp2 = ix.get((MAPS[1], 2.0, "paper-dp"))
+    out.append(
+        Claim(
+            "Sec. V, Map 2",
+            "Map 2, tau_max = 2 units: with the iteration count X set appropriately the DP "
+            "obtains the optimal path",
+            "paper-dp's length equals (within 0.01%) the optimum on its own grid (grid-exact, "
+            "the same n_r)",
+            (
+                "no path"
+                if not (g2 and d2 and at2["exact"])
+                else f"paper-dp {d2:.0f} m, grid-exact {g2:.0f} m ({_pct(100 * (d2 / g2 - 1))}), "
+                f"exact {at2['exact']:.0f} m ({_pct(100 * (d2 / at2['exact'] - 1))})"
+            )
+            + (
+                ""
+                if dp2 is None or dp2.dp_sweeps is None or dp2.dp_iteration_bound_x is None
+                else f"; paper-dp ran {dp2.dp_sweeps} sweeps until nothing changed "
+                f"(X = {dp2.dp_iteration_bound_x:.2f})"
+            ),
+            bool(g2 and d2 and abs(d2 / g2 - 1.0) <= 1e-4),
+        )
     )
+    visits: dict[str, list[tuple[float, str]]] = {}
+    for m in ("paper-dp", "exact"):
+        visits[m], neighbour = _brief_visits(m2, 12.0, m)
+    dp12 = visits["paper-dp"]
     out.append(
         Claim(
             "Sec. V, Map 2",
             "Map 2, tau_max = 12 units: the path visits the finish station's neighbour only "
-            "briefly, to break an outage",
-            "paper-dp: one connected stretch between two outages, shorter than 3 units",
-            f"{len(middle)} such stretch(es)"
-            + (
-                f", {middle[0].length_m:.0f} m ({middle[0].length_m / unit:.1f} units)"
-                if middle
-                else ""
+            "briefly (a time unit), to break an outage",
+            f"paper-dp: one connected stretch between two outages, on {neighbour} (the station "
+            "nearest the finish's), shorter than 3 units",
+            "; ".join(
+                f"{m} " + ", ".join(f"{v:.0f} m ({v / unit:.1f} units) on {st}" for v, st in vs)
+                if vs
+                else f"{m} no such stretch"
+                for m, vs in visits.items()
             ),
-            p12.feasible and len(middle) == 1 and middle[0].length_m < 3 * unit,
+            len(dp12) == 1 and dp12[0][1] == neighbour and dp12[0][0] < 3 * unit,
+            built=True,
         )
     )
     flat = []
@@ -313,26 +433,36 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
             "paper-dp's lengths at 7-10 units within 0.5% of each other on each map",
             "; ".join(f"{sc.split('/')[1]} {m} spread {s:.2f}%" for sc, m, s in flat),
             all(s <= 0.5 for _, m, s in flat if m == "paper-dp"),
+            built=True,
         )
     )
-    for method, statement, criterion, test in (
+    for where, method, statement, criterion, test in (
         (
+            "Fig. 5",
             "paper-dp",
             "Fig. 5: the DP with n_r = 3 is about 2% longer than the optimum",
             "mean gap to exact over the limits where both have a path, 1-3%, on each map",
             lambda g: 1.0 <= statistics.fmean(g) <= 3.0,
         ),
         (
+            "Fig. 5",
             "paper-dp:6",
             "Fig. 5: with n_r = 6 the DP is under 1% longer than the optimum",
             "mean gap to exact under 1% on each map",
+            lambda g: statistics.fmean(g) < 1.0,
+        ),
+        (
+            "Sec. I",
+            "paper-dp",
+            "Sec. I: the approximation gives results within 1% error of the optimal ones",
+            "paper-dp with Table I's n_r (3): mean gap to exact under 1% on each map",
             lambda g: statistics.fmean(g) < 1.0,
         ),
     ):
         per = {sc: _gaps(ix, sc, method) for sc in MAPS}
         out.append(
             Claim(
-                "Fig. 5",
+                where,
                 statement,
                 criterion,
                 "; ".join(
@@ -345,6 +475,25 @@ def claims(plans: Sequence[Row]) -> list[Claim]:
                 all(g and test(g) for g in per.values()),
             )
         )
+    means = {
+        sc: [
+            statistics.fmean(g) if (g := _gaps(ix, sc, m)) else math.inf
+            for m in ("paper-dp", "paper-dp:6")
+        ]
+        for sc in MAPS
+    }
+    out.append(
+        Claim(
+            "Abstract, Sec. VI",
+            "The DP's accuracy increases with more granularity added to the approximation",
+            "mean gap to exact with n_r = 6 below that with n_r = 3, on each map",
+            "; ".join(
+                f"{sc.split('/')[1]} n_r = 3 {_pct(a)}, n_r = 6 {_pct(b)}"
+                for sc, (a, b) in means.items()
+            ),
+            all(b < a for a, b in means.values()),
+        )
+    )
     bound = []
     for sc in MAPS:
         rs = [r for k, r in ix.items() if k[0] == sc and k[2] == "paper-dp"]
@@ -377,7 +526,14 @@ def claims_table(found: Sequence[Claim]) -> list[str]:
     return _table(
         ["#", "where", "the paper says", "held if", "Tether measures", "held"],
         [
-            [str(i), c.source, c.statement, c.criterion, c.measured, "yes" if c.held else "**no**"]
+            [
+                str(i),
+                c.source,
+                c.statement,
+                c.criterion,
+                c.measured,
+                ("yes" if c.held else "**no**") + (" (map built for it)" if c.built else ""),
+            ]
             for i, c in enumerate(found, 1)
         ],
     )
@@ -407,7 +563,11 @@ def report(
         "",
         *claims_table(found),
         "",
-        f"{sum(c.held for c in found)} of {len(found)} held.",
+        f"{sum(c.held for c in found)} of {len(found)} held. The paper's figures with the "
+        "station positions did not survive, so the maps are Tether's reconstructions: their "
+        "stations were placed so that the facts the text states about each map hold (rows "
+        "marked *map built for it*; each scenario file says how). Those rows check the "
+        "reconstruction and the planners together; the others measure the paper's method.",
         "",
         "## What the paper could not show",
         "",

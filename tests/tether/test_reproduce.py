@@ -13,18 +13,26 @@ import pytest
 #: The paper's claims (docs/problem.md, "What the paper reports", and eq. 6), each by words
 #: its row must hold, written here independently of tether/reproduce.py.
 CLAIMS = [
+    ("Table I", "500 m"),
     ("Map 1", "stations overlap"),
-    ("Map 1", "continuous connectivity"),
+    ("Map 1", "continuous connectivity exists"),
+    ("Map 1", "less than 1%"),
     ("Map 1", "1.1%"),
+    ("Map 1", "in between"),
     ("Map 2", "no two coverage areas overlap"),
     ("Map 2", "0 and 1 units"),
     ("Map 2", "sum of the area's sides"),
+    ("Map 2", "obtains the optimal path"),
     ("Map 2", "neighbour only briefly"),
     ("Both maps", "7 to 10 units"),
     ("n_r = 3", "2%"),
     ("n_r = 6", "1%"),
+    ("Sec. I", "within 1%"),
+    ("Sec. VI", "more granularity"),
     ("eq. (6)", "X ="),
 ]
+#: the claims the bundled maps were built to honour (the scenario files say how)
+BUILT = {"stations overlap", "continuous connectivity exists", "no two coverage areas overlap"}
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +67,16 @@ def test_the_report_has_a_row_per_claim(
         hits = [row for row in rows if where in (row[1] + row[2]) and words in row[2]]
         assert len(hits) == 1, (where, words)
     for row in rows:
-        assert row[5] in ("yes", "**no**") and re.search(r"\d", row[4]), row  # numbers measured
+        assert re.fullmatch(r"(yes|\*\*no\*\*)( \(map built for it\))?", row[5]), row
+        assert re.search(r"\d", row[4]), row  # numbers measured
+    for where, words in CLAIMS:
+        if words in BUILT:
+            row = next(r for r in rows if where in (r[1] + r[2]) and words in r[2])
+            assert row[5] == "yes (map built for it)", row
+    # measured against the maps' own figures (scenarios/paper/*.toml): 494 m coverage;
+    # Map 1's continuous path is 3% over exact on the n_r = 3 grid, not under 1%
+    assert "494.0 m" in next(r for r in rows if "500 m" in r[2])[4]
+    assert next(r for r in rows if "less than 1%" in r[2])[5] == "**no**"
     # eq. (6) is the one the paper gets wrong: X ~ 1.2-1.4 sweeps, the DP needs tens
     eq6 = next(row for row in rows if "X =" in row[2])
     assert eq6[5] == "**no**"

@@ -187,6 +187,21 @@ def spec_from_args(args: argparse.Namespace) -> SweepSpec:
     return spec
 
 
+def describe(spec: SweepSpec) -> str:
+    """The sweep's shared conditions in a few words, for the figures' titles."""
+    c = spec.conditions
+    if c.plan_only:
+        return "plans only"
+    parts = [c.airframe or "each scenario's airframe"]
+    if c.turbulence is not None:
+        parts.append("calm air" if c.turbulence == "none" else f"{c.turbulence} turbulence")
+    if c.wind_mps is not None:
+        parts.append(f"wind {c.wind_mps[0]:g},{c.wind_mps[1]:g} m/s (E,N)")
+    if c.gnss_sigma_m is not None:
+        parts.append(f"GNSS sigma {c.gnss_sigma_m:g} m")
+    return ", ".join(parts)
+
+
 def progress(total: int, skipped: int) -> Any:
     """A tqdm bar on a terminal (done/total, rate, ETA); ``None`` elsewhere."""
     if not sys.stderr.isatty():
@@ -234,7 +249,7 @@ def run(args: argparse.Namespace) -> int:
         from tether import figures
         from tether.sweep_store import read_rows
 
-        written = figures.write_all(read_rows(args.out), args.out)
+        written = figures.write_all(read_rows(args.out), args.out, note=describe(spec))
     print(
         f"wrote {args.out}/rows.parquet, rows.csv" + "".join(f", {p.name}" for p in written),
         file=sys.stderr,
