@@ -409,6 +409,29 @@ def test_a_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
     assert {r.task_id: r.attempts for r in rows}[killed[0]] == 2
 
 
+def test_a_task_whose_worker_dies_twice_is_a_row_with_its_error(tmp_path: Path) -> None:
+    """The local pool's side of 'a task that fails twice is a row with its error': each
+    worker that takes the task is SIGKILLed; the sweep goes on and every other row is there."""
+    spec = FLIGHTS
+    target = next(iter(spec.tasks())).task_id
+    kills: list[int] = []
+
+    def assigned(task: Task, pid: int) -> None:
+        if task.task_id == target and len(kills) < 5:
+            os.kill(pid, signal.SIGKILL)
+            kills.append(pid)
+
+    tally = run_sweep(spec, tmp_path, workers=2, on_assign=assigned)
+    rows = {r.task_id: r for r in read_rows(tmp_path)}
+    assert len(rows) == 8 and len(ids(tmp_path)) == 8
+    assert len(kills) == 2 and len(set(kills)) == 2  # two workers, one attempt each
+    bad = rows.pop(target)
+    assert bad.attempts == 2
+    assert bad.error == "failed 2 times; last: its worker process died (signal 9)"
+    assert all(r.error == "" for r in rows.values())
+    assert (tally.stats.workers_lost, tally.stats.failed) == (2, 1)
+
+
 def test_a_dask_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
     spec = FLIGHTS
     clients: list[object] = []
