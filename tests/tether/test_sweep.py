@@ -247,6 +247,8 @@ def test_a_bad_scenario_is_a_row_with_its_error(tmp_path: Path) -> None:
     assert "malformed TOML" in by[(str(worse), 12.0)].error
     assert "--max-disconnect-s: must be >= 0" in by[("paper/map1", -1.0)].error
     assert by[("paper/map1", 12.0)].error == "" and by[("paper/map1", 12.0)].verdict == "pass"
+    for r in rows:  # bad input is its row at once, not a bug retried
+        assert r.attempts == 1 and not r.error.startswith("failed"), r
     assert tally.exit_code() == exits.BAD_INPUT
 
 
