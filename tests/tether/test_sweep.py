@@ -366,6 +366,45 @@ def test_a_sweep_killed_midway_and_resumed_has_every_row_once(tmp_path: Path) ->
     assert all(r.error == "" for r in read_rows(tmp_path))
 
 
+def test_ctrl_c_stops_the_sweep_its_workers_and_keeps_its_rows(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it): one line, exit 130, no
+    worker left behind, the Parquet file holding what the journal holds; resumed, every row
+    once."""
+    args = ["sweep", "paper/map2", "--max-disconnect-s", "2,3,4", "--methods", "exact,paper-dp"]
+    args += ["--seeds", "0-2", "--airframe", "c172x", "--workers", "2", "--out", str(tmp_path)]
+    args += ["--no-figures"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tether.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (tmp_path / CSV_FILE).exists() and len(ids(tmp_path)) >= 2:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep ended before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == exits.INTERRUPTED, err
+    assert err == "tether sweep: interrupted\n", err
+    gone = time.monotonic() + 20  # the workers and the fork server end (and are reaped)
+    with pytest.raises(ProcessLookupError):
+        while time.monotonic() < gone:
+            os.killpg(proc.pid, 0)
+            time.sleep(0.1)
+    done = ids(tmp_path)
+    assert 2 <= len(done) < 18
+    assert sorted(done) == sorted(pq.read_table(tmp_path / PARQUET_FILE).column(0).to_pylist())
+    r = tether(*args)
+    assert f"{len(done)} of 18 tasks done before, skipped" in r.stderr, r.stderr
+    got = ids(tmp_path)
+    assert len(got) == len(set(got)) == 18
+
+
 # ------------------------------------------------------------------------------ executors
 
 
