@@ -323,6 +323,26 @@ def test_a_torn_journal_line_is_cut_and_its_task_redone(tmp_path: Path) -> None:
     ]  # the Parquet holds what the journal holds, value for value
 
 
+def started(args: list[str], out: Path, rows: int) -> subprocess.Popen[str]:
+    """``tether ARGS`` in its own process group (SIGINT as a terminal leaves it), once it
+    has written ``rows`` rows to ``out``; its stderr is piped."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tether.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / CSV_FILE).exists() and len(ids(out)) >= rows:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep ended before it could be stopped"
+    return proc
+
+
 def test_a_sweep_killed_midway_and_resumed_has_every_row_once(tmp_path: Path) -> None:
     args = [
         "sweep",
@@ -341,20 +361,9 @@ def test_a_sweep_killed_midway_and_resumed_has_every_row_once(tmp_path: Path) ->
         str(tmp_path),
         "--no-figures",
     ]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether.cli", *args],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (tmp_path / CSV_FILE).exists() and len(ids(tmp_path)) >= 4:
-            break
-        time.sleep(0.02)
-    assert proc.poll() is None, "the sweep ended before it could be killed"
+    proc = started(args, tmp_path, rows=4)
     os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, mid-task
-    proc.wait()
+    proc.communicate()
     done = len(ids(tmp_path))
     assert 4 <= done < 18
     r = tether(*args)
@@ -373,20 +382,7 @@ def test_ctrl_c_stops_the_sweep_its_workers_and_keeps_its_rows(tmp_path: Path) -
     args = ["sweep", "paper/map2", "--max-disconnect-s", "2,3,4", "--methods", "exact,paper-dp"]
     args += ["--seeds", "0-2", "--airframe", "c172x", "--workers", "2", "--out", str(tmp_path)]
     args += ["--no-figures"]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether.cli", *args],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (tmp_path / CSV_FILE).exists() and len(ids(tmp_path)) >= 2:
-            break
-        time.sleep(0.02)
-    assert proc.poll() is None, "the sweep ended before it could be interrupted"
+    proc = started(args, tmp_path, rows=2)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == exits.INTERRUPTED, err
