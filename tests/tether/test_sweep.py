@@ -256,6 +256,8 @@ def test_a_bad_scenario_is_a_row_with_its_error(tmp_path: Path) -> None:
     assert "malformed TOML" in by[(str(worse), 12.0)].error
     assert "--max-disconnect-s: must be >= 0" in by[("paper/map1", -1.0)].error
     assert by[("paper/map1", 12.0)].error == "" and by[("paper/map1", 12.0)].verdict == "pass"
+    for r in rows:  # bad input is its row at once, not a bug retried
+        assert r.attempts == 1 and not r.error.startswith("failed"), r
     assert tally.exit_code() == exits.BAD_INPUT
 
 
@@ -296,6 +298,22 @@ def test_resume_skips_done_tasks_and_refuses_other_options(tmp_path: Path) -> No
     assert len(ids(tmp_path)) == 6
 
 
+def test_a_folder_another_sweep_is_writing_is_refused(tmp_path: Path) -> None:
+    """Two sweeps started with the same --out once both ran every task and appended every
+    row (325 lines for 180 tasks): the second is refused with one line, and the lock goes
+    with the store, also when opening it was refused."""
+    from tether.run import output_lock
+
+    spec = SweepSpec((MAP1,), (12.0,), (Method("exact"),), range(2), IDEAL)
+    with output_lock(tmp_path), pytest.raises(InputError, match=r"is in use by another"):
+        run_sweep(spec, tmp_path)
+    assert not (tmp_path / CSV_FILE).exists()  # nothing written by the refused one
+    run_sweep(spec, tmp_path)
+    with pytest.raises(InputError, match="other options"):
+        run_sweep(dataclasses.replace(spec, seeds=range(3)), tmp_path)
+    assert (run_sweep(spec, tmp_path).skipped, len(ids(tmp_path))) == (2, 2)  # not left locked
+
+
 def test_a_torn_journal_line_is_cut_and_its_task_redone(tmp_path: Path) -> None:
     spec = SweepSpec((MAP1,), (4.0, 12.0), (Method("exact"),), range(2), IDEAL)
     run_sweep(spec, tmp_path)
@@ -312,6 +330,26 @@ def test_a_torn_journal_line_is_cut_and_its_task_redone(tmp_path: Path) -> None:
     assert [r.result() for r in read_rows(tmp_path)] == [
         r.result() for r in iter_csv(path)
     ]  # the Parquet holds what the journal holds, value for value
+
+
+def started(args: list[str], out: Path, rows: int) -> subprocess.Popen[str]:
+    """``tether ARGS`` in its own process group (SIGINT as a terminal leaves it), once it
+    has written ``rows`` rows to ``out``; its stderr is piped."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tether.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / CSV_FILE).exists() and len(ids(out)) >= rows:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep ended before it could be stopped"
+    return proc
 
 
 def test_a_sweep_killed_midway_and_resumed_has_every_row_once(tmp_path: Path) -> None:
@@ -332,20 +370,9 @@ def test_a_sweep_killed_midway_and_resumed_has_every_row_once(tmp_path: Path) ->
         str(tmp_path),
         "--no-figures",
     ]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether.cli", *args],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (tmp_path / CSV_FILE).exists() and len(ids(tmp_path)) >= 4:
-            break
-        time.sleep(0.02)
-    assert proc.poll() is None, "the sweep ended before it could be killed"
+    proc = started(args, tmp_path, rows=4)
     os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, mid-task
-    proc.wait()
+    proc.communicate()
     done = len(ids(tmp_path))
     assert 4 <= done < 18
     r = tether(*args)
@@ -355,6 +382,32 @@ def test_a_sweep_killed_midway_and_resumed_has_every_row_once(tmp_path: Path) ->
     assert len(got) == len(set(got)) == 18
     assert sorted(got) == sorted(pq.read_table(tmp_path / PARQUET_FILE).column(0).to_pylist())
     assert all(r.error == "" for r in read_rows(tmp_path))
+
+
+def test_ctrl_c_stops_the_sweep_its_workers_and_keeps_its_rows(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it): one line, exit 130, no
+    worker left behind, the Parquet file holding what the journal holds; resumed, every row
+    once."""
+    args = ["sweep", "paper/map2", "--max-disconnect-s", "2,3,4", "--methods", "exact,paper-dp"]
+    args += ["--seeds", "0-2", "--airframe", "c172x", "--workers", "2", "--out", str(tmp_path)]
+    args += ["--no-figures"]
+    proc = started(args, tmp_path, rows=2)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == exits.INTERRUPTED, err
+    assert err == "tether sweep: interrupted\n", err
+    gone = time.monotonic() + 20  # the workers and the fork server end (and are reaped)
+    with pytest.raises(ProcessLookupError):
+        while time.monotonic() < gone:
+            os.killpg(proc.pid, 0)
+            time.sleep(0.1)
+    done = ids(tmp_path)
+    assert 2 <= len(done) < 18
+    assert sorted(done) == sorted(pq.read_table(tmp_path / PARQUET_FILE).column(0).to_pylist())
+    r = tether(*args)
+    assert f"{len(done)} of 18 tasks done before, skipped" in r.stderr, r.stderr
+    got = ids(tmp_path)
+    assert len(got) == len(set(got)) == 18
 
 
 # ------------------------------------------------------------------------------ executors
@@ -400,6 +453,29 @@ def test_a_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
     assert all(r.error == "" for r in rows)
     assert tally.stats.workers_lost == 1 and tally.stats.retried == 1
     assert {r.task_id: r.attempts for r in rows}[killed[0]] == 2
+
+
+def test_a_task_whose_worker_dies_twice_is_a_row_with_its_error(tmp_path: Path) -> None:
+    """The local pool's side of 'a task that fails twice is a row with its error': each
+    worker that takes the task is SIGKILLed; the sweep goes on and every other row is there."""
+    spec = FLIGHTS
+    target = next(iter(spec.tasks())).task_id
+    kills: list[int] = []
+
+    def assigned(task: Task, pid: int) -> None:
+        if task.task_id == target and len(kills) < 5:
+            os.kill(pid, signal.SIGKILL)
+            kills.append(pid)
+
+    tally = run_sweep(spec, tmp_path, workers=2, on_assign=assigned)
+    rows = {r.task_id: r for r in read_rows(tmp_path)}
+    assert len(rows) == 8 and len(ids(tmp_path)) == 8
+    assert len(kills) == 2 and len(set(kills)) == 2  # two workers, one attempt each
+    bad = rows.pop(target)
+    assert bad.attempts == 2
+    assert bad.error == "failed 2 times; last: its worker process died (signal 9)"
+    assert all(r.error == "" for r in rows.values())
+    assert (tally.stats.workers_lost, tally.stats.failed) == (2, 1)
 
 
 def test_a_dask_worker_killed_mid_task_costs_no_row(tmp_path: Path) -> None:
@@ -507,6 +583,39 @@ def test_cli_exit_codes_follow_the_runs(tmp_path: Path) -> None:
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "reversed range" in r.stderr
 
 
+CARELESS = [
+    (["nosuch/map"], "nosuch/map: no such file or bundled scenario"),
+    (["nosuch.toml"], "nosuch.toml: no such file"),
+    (["paper/map1", "--seeds", "3-1"], "'3-1' is a reversed range"),
+    (["paper/map1", "--max-disconnect-s", "0:12:0"], "start:stop:step with step > 0"),
+    (["paper/map1", "--methods", "bogus"], "unknown method 'bogus'"),
+    (["paper/map1", "--workers", "0"], "--workers: must be >= 1, got 0"),
+    (["paper/map1", "--airframe", "nope"], "--airframe: unknown airframe 'nope'"),
+    (["paper/map1", "--scheduler", "nowhere"], "--scheduler: 'nowhere' is not a scheduler"),
+    (["paper/map1", "--scheduler", "tcp://:x"], "is not a scheduler address"),
+    (["paper/map1", "--out", "{file}"], "--out: cannot create"),
+]
+
+
+@pytest.mark.parametrize(("argv", "fragment"), CARELESS, ids=[" ".join(a) for a, _ in CARELESS])
+def test_careless_input_is_one_line(
+    argv: list[str], fragment: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each once a silent wrong answer (an unknown airframe recorded in every row of a
+    plan-only sweep) or a traceback (a scheduler address without a port), or checked here."""
+    from tether.cli import main
+
+    (tmp_path / "file").write_text("not a folder")
+    out = ["--out", str(tmp_path / "s")] if "--out" not in argv else []
+    argv = ["sweep", *(a.format(file=tmp_path / "file") for a in argv), *out, "--plan-only"]
+    assert main(argv) == exits.BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("tether sweep: error: "), err
+    assert fragment in err, err
+    if "--scheduler" not in argv:  # an address is only found bad by connecting
+        assert not (tmp_path / "s").exists()  # refused before anything was written
+
+
 def test_cli_logs_and_figures(tmp_path: Path) -> None:
     out = tmp_path / "s"
     r = tether(
@@ -582,15 +691,19 @@ def test_wilson_holds_the_estimate(n: int, data: st.DataObject) -> None:
     assert math.isclose(lo, 1 - hi2, abs_tol=1e-12) and math.isclose(hi, 1 - lo2, abs_tol=1e-12)
 
 
-def test_a_terminal_gets_a_progress_bar(tmp_path: Path) -> None:
-    """On a terminal: done/total, rate and ETA (tqdm's bar); elsewhere one summary line."""
+@pytest.mark.parametrize("columns", [100, 0])
+def test_a_terminal_gets_a_progress_bar(tmp_path: Path, columns: int) -> None:
+    """On a terminal: done/total, rate and ETA (tqdm's bar); elsewhere one summary line.
+    A terminal that reports no size (``script``, some CI ptys) once got an empty bar."""
     import fcntl
     import pty
     import struct
     import termios
 
     leader, follower = pty.openpty()
-    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # 100 wide
+    fcntl.ioctl(
+        follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24 if columns else 0, columns, 0, 0)
+    )
     proc = subprocess.Popen(
         [
             sys.executable,
