@@ -91,7 +91,7 @@ def output_lock(out: Path) -> Iterator[None]:
             os.close(fd)
             who = f" (process {holder})" if holder.isdigit() else ""
             raise InputError(
-                f"--out: {out} is in use by another tether run{who}; "
+                f"--out: {out} is in use by another tether run or sweep{who}; "
                 "wait for it to finish or choose another folder"
             ) from None
         try:

@@ -12,7 +12,7 @@ crash.
 
 Resume: :meth:`RowStore.open` reads the task ids already done; a folder holding a sweep
 with other options is refused with one line, and so is a folder another sweep (or run) is
-writing: the store holds the folder's lock (:func:`tether.run.output_lock`) until it is
+writing: the store holds the folder's lock (:func:`tether.outputs.output_lock`) until it is
 closed, so two sweeps started with the same ``--out`` cannot both append every row.
 """
 
@@ -114,7 +114,7 @@ class RowStore:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise InputError(f"--out: cannot create {folder}: {exc.strerror or exc}") from None
-        from tether.run import output_lock
+        from tether.outputs import output_lock
 
         lock = contextlib.ExitStack()  # the store holds it until close()
         try:

@@ -81,7 +81,8 @@ def test_a_second_run_into_a_locked_folder_is_one_line(
         assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1
-        assert f"--out: {out} is in use by another tether run (process {os.getpid()})" in err
+        who = f"(process {os.getpid()})"
+        assert f"--out: {out} is in use by another tether run or sweep {who}" in err
         assert sorted(p.name for p in out.iterdir()) == [LOCK_FILE]  # nothing touched
     assert main(["run", str(scenario_file), "--airframe", "ideal", "--out", str(out)]) == 0
     assert LOCK_FILE not in [p.name for p in out.iterdir()]  # released and removed

@@ -302,7 +302,7 @@ def test_a_folder_another_sweep_is_writing_is_refused(tmp_path: Path) -> None:
     """Two sweeps started with the same --out once both ran every task and appended every
     row (325 lines for 180 tasks): the second is refused with one line, and the lock goes
     with the store, also when opening it was refused."""
-    from tether.run import output_lock
+    from tether.outputs import output_lock
 
     spec = SweepSpec((MAP1,), (12.0,), (Method("exact"),), range(2), IDEAL)
     with output_lock(tmp_path), pytest.raises(InputError, match=r"is in use by another"):
