@@ -13,9 +13,10 @@ default: every station's radius at 95% coverage), and each plan is flown with th
 
 Per map and variant it prints the plan (or why none), the dB margins kept, the length, the
 flights that pass, how the others fail (an outage over ``tau_max``, a reconnection under
-``tau_min``), the flown outages per flight, and the flown SNR of the planned reconnections (per connected
-stretch planned after an outage, the highest best-station SNR flown along it, less
-``S_min``): its 5th percentile, median and the share at or above ``S_min``.
+``tau_min``) and the worst flown outage, the flown outages per flight, and the flown SNR of
+the planned reconnections (per connected stretch planned after an outage, the highest
+best-station SNR flown along it, less ``S_min``): its 5th percentile, median and the share
+at or above ``S_min``.
 
 Usage: ``python benchmarks/link_margins.py [--maps 6] [--flights 10] [--workers 2]
 [--json FILE]``; progress on stderr.
@@ -183,8 +184,9 @@ def main() -> int:
             )
     print(file=sys.stderr)
     print(
-        "| map | model | tau_max (s) | variant | margins kept | length (vs 0 dB) | pass | failures; worst outage "
-        "| outages/flight | reconnection SNR - S_min: q5 / median, share >= 0 |"
+        "| map | model | tau_max (s) | variant | margins kept | length (vs 0 dB) | pass "
+        "| failures; worst outage | outages/flight "
+        "| reconnection SNR - S_min: q5 / median, share >= 0 |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     base: dict[str, float | None] = {}
