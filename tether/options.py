@@ -41,7 +41,6 @@ from planning.api import PlanOptions
 from planning.flyable import FlyableOptions
 from scenarios.coverage import coverage_disks, free_space_snr_db
 from scenarios.model import Scenario
-from telemetry.channel import Aerial3gpp, model_for, reach_m
 
 IDEAL = "ideal"
 #: The coverage probability a 3GPP station's planning radius keeps (:func:`link_margins_db`).
@@ -92,6 +91,10 @@ def link_margins_db(scenario: Scenario, quantile: float = LINK_QUANTILE) -> tupl
     k = len(scenario.stations)
     if scenario.link.model == "free-space":
         return (0.0,) * k
+    # the link's formulas are telemetry's: loaded only for a 3GPP map (``tether plan`` on free
+    # space loads no telemetry)
+    from telemetry.channel import Aerial3gpp, model_for, reach_m
+
     link, uav = scenario.link, scenario.uav
     model = model_for(scenario)
     assert isinstance(model, Aerial3gpp), model
