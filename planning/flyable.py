@@ -34,6 +34,12 @@ mission it would plan without one) and limit ``T_k = tau_max - k reserve_s``:
    corner cut), shrink ``d`` by the ratio and plan again; a short reconnection lengthens the
    reconnection asked of the base the same way.
 
+A dB margin can make the path jump (disks of 290 m instead of 494 m may leave no way
+between two sites but a long weave through others): where the path kept is more than
+``max_db_extra_length`` longer than the one at the same scale without the dB margins, the
+dB margins' fraction alone is bisected down to the largest that keeps within it (the plan
+reports ``db_fraction`` and ``db_capped_by_length``).
+
 The returned waypoints are the rounded path, so the flight follows what was checked. Margins
 are not proofs: the flight and its measured link (``tether run``, ``--verify N``) remain the
 verdict.
@@ -102,6 +108,9 @@ class FlyableOptions:
         Where the margins come from (shown in the plan's stats).
     max_rounds : int
         How many times one scale may re-plan with a tighter distance limit.
+    max_db_extra_length : float
+        The most a dB margin may lengthen the path, as a fraction of the path at the same
+        scale without it (default 10%, the issue's worst-case length over the optimum).
     arc_step_deg : float
         Largest angle one chord of a rounded bend spans.
     """
@@ -118,6 +127,7 @@ class FlyableOptions:
     source: str = "defaults"
     max_rounds: int = 6
     arc_step_deg: float = 5.0
+    max_db_extra_length: float = 0.10
 
     def resolved(self) -> FlyableOptions:
         """These options with every unset margin at its default."""
@@ -157,6 +167,9 @@ class FlyableOptions:
             raise InputError(f"max_rounds: must be >= 1, got {self.max_rounds}")
         if not (0 < self.arc_step_deg <= 45):
             raise InputError(f"arc_step_deg: must be in (0, 45], got {self.arc_step_deg}")
+        x = self.max_db_extra_length
+        if not (math.isfinite(x) and x >= 0):
+            raise InputError(f"max_db_extra_length: must be finite and >= 0, got {x!r}")
 
 
 #: A bend whose arc must be tighter than this fraction of the turn radius counts as tight:
@@ -384,6 +397,7 @@ class _Attempt:
     reason: str
     tight_bends: int = 0
     extra_shrink_m: float = 0.0
+    db_fraction: float = 1.0
 
     @property
     def ok(self) -> bool:
@@ -452,6 +466,7 @@ def solve(
             else:
                 hi = mid
         refused = hi
+    best, capped = _length_capped(problem, options, base, speed, disks_at, best, tau_max)
     # the plan's own outages, timed on the real disks: what the pass probability is about
     assert best.waypoints_m is not None
     real = time_check(
@@ -460,7 +475,44 @@ def solve(
     )
     stats = _stats(options, best, real, speed, problem, tau_max)
     stats["margin_scale_refused"] = refused
+    stats["db_capped_by_length"] = capped
     return best.waypoints_m, stats, ""
+
+
+def _length(a: _Attempt) -> float:
+    return a.timing.check.length_m if a.timing is not None else math.inf
+
+
+def _length_capped(
+    problem: Problem,
+    options: FlyableOptions,
+    base: BasePlanner,
+    speed: SpeedModel,
+    disks_at: DisksAt,
+    best: _Attempt,
+    tau_max: float,
+) -> tuple[_Attempt, bool]:
+    """``best``, or where its dB margins lengthen the path by more than
+    ``max_db_extra_length`` over the path at its scale without them, the plan at that scale
+    with the largest fraction of the dB margins that keeps within it (bisection)."""
+    _, margin_db, _ = _full(options)
+    if best.db_fraction <= 0.0 or not np.any(np.atleast_1d(margin_db) > 0.0):
+        return best, False
+    ref = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, 0.0)
+    if not ref.ok:
+        return best, False
+    cap = (1.0 + options.max_db_extra_length) * _length(ref)
+    if _length(best) <= cap:
+        return best, False
+    kept, lo, hi = ref, 0.0, best.db_fraction
+    for _ in range(SCALE_STEPS):
+        mid = 0.5 * (lo + hi)
+        a = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, mid)
+        if a.ok and _length(a) <= cap:
+            kept, lo = a, mid
+        else:
+            hi = mid
+    return kept, True
 
 
 def pass_probability(
@@ -519,6 +571,24 @@ def _attempt(
     disks_at: DisksAt,
     scale: float,
     tau_max: float,
+    db_fraction: float | None = None,
+) -> _Attempt:
+    """The plan at margin scale ``scale``, the dB margins at ``db_fraction`` of theirs
+    (default :func:`db_scale` of ``scale``)."""
+    a = _attempt_at(problem, options, base, speed, disks_at, scale, tau_max, db_fraction)
+    frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
+    return dataclasses.replace(a, db_fraction=frac)
+
+
+def _attempt_at(
+    problem: Problem,
+    options: FlyableOptions,
+    base: BasePlanner,
+    speed: SpeedModel,
+    disks_at: DisksAt,
+    scale: float,
+    tau_max: float,
+    db_fraction: float | None,
 ) -> _Attempt:
     radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps
@@ -527,7 +597,8 @@ def _attempt(
     reconnect_s = max(problem.min_reconnect_m / v, options.min_contact_s)
     if limit_s <= 0.0:
         return _Attempt(scale, None, None, 0, {}, "the time reserve takes the whole limit")
-    disks = _shrunk(disks_at(db_scale(scale, options.min_scale) * margin_db), scale * margin_m)
+    frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
+    disks = _shrunk(disks_at(frac * margin_db), scale * margin_m)
     area = (problem.width_m, problem.height_m)
     # the base plans in metres: start from V x the time limits, tighten on what the timing says
     d_max = limit_s * v
@@ -604,12 +675,13 @@ def _stats(
     tau_max: float,
 ) -> dict[str, Any]:
     k = a.scale
-    kdb = db_scale(k, options.min_scale)
+    kdb = a.db_fraction
     margin_m, margin_db, reserve_s = _full(options)
     db = np.atleast_1d(margin_db)
     db_lo, db_hi = (float(db.min()), float(db.max())) if len(db) else (0.0, 0.0)
     stats: dict[str, Any] = {
         "margin_scale": k,
+        "db_fraction": kdb,
         "margin_m": k * margin_m,
         # one number: that; per station: the largest and the smallest
         "margin_db": kdb * db_hi,

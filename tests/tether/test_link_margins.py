@@ -13,6 +13,7 @@ from planning import PlanOptions, plan
 from planning.api import disks_at
 from planning.flyable import FlyableOptions, db_scale
 from planning.records import Plan
+from scenarios import library
 from scenarios.model import Scenario
 from telemetry.channel import model_for, noise_dbm, reach_m
 from tests.helpers import tether
@@ -114,3 +115,25 @@ def test_plan_reports_the_stations_margins() -> None:
     assert r.returncode == 0 and re.search(r"dB (by|at every) station", r.stdout)
     r = tether("plan", "examples/rural-corridor", "--method", "flyable", "--margin-db", "1")
     assert r.returncode == 0 and "station" not in r.stdout.split("margins kept")[1]
+
+
+def test_a_db_margin_that_makes_the_path_jump_is_cut() -> None:
+    """map2-uma-sectors' full 4.4 dB (290 m disks) leaves no way from gbs-1 to gbs-8 within
+    12 s but a 7.6 km weave through other sites; the planner keeps the largest fraction of
+    the dB margins whose path is within 10% of the one without them."""
+    sc = library.load("examples/map2-uma-sectors")
+
+    def flyable(fl: FlyableOptions) -> Plan:
+        p = plan(sc, "flyable", with_flight(PlanOptions(flyable=fl), sc))
+        assert p.feasible and p.stats["margin_scale"] == 1.0
+        return p
+
+    none = flyable(FlyableOptions(margin_db=0.0))
+    full = flyable(FlyableOptions(max_db_extra_length=100.0))
+    cut = flyable(FlyableOptions())
+    assert full.length_m > 3.0 * none.length_m and not full.stats["db_capped_by_length"]
+    assert cut.stats["db_capped_by_length"] and 0.0 < cut.stats["db_fraction"] < 1.0
+    assert none.length_m <= cut.length_m <= 1.10 * none.length_m
+    full_db = full.stats["full_margin_db"]
+    assert cut.stats["margin_db"] == pytest.approx(cut.stats["db_fraction"] * full_db)
+    assert cut.stats["margin_db"] > 2.0  # most of the margin is kept

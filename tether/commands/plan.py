@@ -226,9 +226,14 @@ def human(p: Plan) -> str:
 def _db(st: Mapping[str, Any]) -> str:
     """The dB margin kept: one number, or the stations' range."""
     if st.get("station_margin_db") is None:
-        return f"{st['margin_db']:.1f} dB"
+        return f"{st['margin_db']:.1f} dB" + (
+            " (cut: it lengthens the path)" if st.get("db_capped_by_length") else ""
+        )
     lo, hi = f"{st['margin_db_min']:.1f}", f"{st['margin_db']:.1f}"
-    return f"{hi} dB at every station" if lo == hi else f"{lo}-{hi} dB by station"
+    text = f"{hi} dB at every station" if lo == hi else f"{lo}-{hi} dB by station"
+    if st.get("db_capped_by_length"):
+        text += f" (cut to {st['db_fraction']:.0%} of theirs: the full ones lengthen the path)"
+    return text
 
 
 def _flight_time(p: Plan) -> str:
