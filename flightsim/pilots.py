@@ -4,13 +4,15 @@ A pilot turns the navigation estimate (and the measured attitude and air data) i
 airframe's inputs once per guidance interval. Both kinds share one small interface:
 
 - ``update(st, nav) -> Command | None``: the inputs for this interval, or ``None`` once the
-  finish is reached (within the acceptance radius, on the estimate);
+  finish is reached (within the acceptance radius, on the estimate; a fixed-wing also once
+  it passes the finish line within 90 m of the finish);
 - ``plan_leg``: the plan's number of the leg being flown (for the track).
 
 :class:`FixedWingPilot` follows each leg with L1 guidance, flies a fillet circle of the
-planned turn radius at every bend (turn anticipation), and goes round again if it misses
-the finish. :class:`MultirotorPilot` flies a velocity command along the leg, with a speed
-plan that brakes for each corner and stops at the finish, and a cross-track correction.
+planned turn radius at every bend (turn anticipation), and goes round again, on a circuit
+that lines it up with the final leg, if it passes the finish line more than 90 m away.
+:class:`MultirotorPilot` flies a velocity command along the leg, with a speed plan that
+brakes for each corner and stops at the finish, and a cross-track correction.
 """
 
 from __future__ import annotations
@@ -71,8 +73,11 @@ _ARC_EXIT_RAD = math.radians(10.0)
 _XTRACK_I_GAIN = 0.02
 _XTRACK_I_MAX = 0.1
 _XTRACK_I_ZONE_M = 30.0
+#: a fixed-wing has reached the finish once it passes the line through the finish square to
+#: the final leg within this distance of it (ArduPlane's rule, with its default WP_RADIUS)
+_FINISH_LINE_M = 90.0
 #: a missed finish is approached again from this many turn radii back along the final leg
-_GO_AROUND_RADII = 3.0
+_GO_AROUND_RADII = 2.0
 # multirotor: brake for corners at this fraction of the airframe's acceleration budget;
 # on the last leg, close on the finish at this gain (1/s)
 _BRAKE_FRACTION = 0.7
@@ -159,8 +164,6 @@ class FixedWingPilot:
             else 0.0
             for i in range(geo.n_legs)
         ]
-        if going_around:  # the reversal at the far point: turn within a radius of it
-            antic[0] = min(antic[0], self.radius_m)
         self._antic = tuple(antic)
         self._lead = tuple(
             self._lead_m if geo.turn_rad[i] > _ARC_MIN_TURN_RAD else 0.0 for i in range(geo.n_legs)
@@ -200,8 +203,10 @@ class FixedWingPilot:
             fe, fn = geo.points[-1]
             if math.hypot(pe - fe, pn - fn) <= self.accept:
                 return None
-            if along >= geo.length_m[self.leg]:  # missed the finish: come round again
-                self._go_around(pe, pn)
+            if along >= geo.length_m[self.leg]:  # past the finish line
+                if abs(cross) <= _FINISH_LINE_M:
+                    return None
+                self._go_around(pe, pn)  # missed it: come round again
                 along, cross = leg_frame(self.geo, 0, pe, pn)
                 ux, uy = self.geo.unit[0]
         if self.arc is not None:
@@ -228,13 +233,33 @@ class FixedWingPilot:
         )
 
     def _go_around(self, pe: float, pn: float) -> None:
-        """Re-fly the final leg from far enough back to line up: from here to a point
-        ``3 R`` behind the finish on the final's extension, then along it to the finish."""
+        """Come round again on a circuit that lines up with the final leg: abeam the
+        finish ``2 R`` to the side the aircraft passed on, downwind to ``D = 3 R`` behind
+        the finish, across on a base leg and ``D`` straight along the final to the finish.
+
+        Every bend of the circuit is one a fillet of radius ``R`` can fly within its legs
+        (the base leg is ``2 R``, two quarter turns), so the aircraft joins the final lined
+        up. (A single point ``D`` behind the finish asked for a reversal at that point: the
+        aircraft came out of it ``2 R`` beside the final and could miss the finish again and
+        again, 2 km a time, until the time limit.)"""
         geo = self.plan_geo
         fe, fn = geo.points[-1]
         ux, uy = geo.unit[-1]
-        back = _GO_AROUND_RADII * self.radius_m
-        pts = np.array([[pe, pn], [fe - back * ux, fn - back * uy], [fe, fn]])
+        r = self.radius_m
+        along = (pe - fe) * ux + (pn - fn) * uy  # past the finish (>= 0 here)
+        cross = (pe - fe) * uy - (pn - fn) * ux  # positive to the right of the final
+        nx, ny = (uy, -ux) if cross >= 0.0 else (-uy, ux)
+        back = _GO_AROUND_RADII * r
+        ahead = max(along, 0.0) + r
+        pts = np.array(
+            [
+                [pe, pn],
+                [fe + ahead * ux + 2.0 * r * nx, fn + ahead * uy + 2.0 * r * ny],
+                [fe - back * ux + 2.0 * r * nx, fn - back * uy + 2.0 * r * ny],
+                [fe - back * ux, fn - back * uy],
+                [fe, fn],
+            ]
+        )
         self._set_path(PathGeometry.from_waypoints(pts), going_around=True)
 
 

@@ -100,7 +100,8 @@ class FlyOptions:
         Fixed-wing L1 guidance period (s) and damping.
     acceptance_m : float or None
         Radius around the finish that ends the flight (m); default 30 m for a fixed-wing
-        and 3 m for a multirotor.
+        and 3 m for a multirotor. A fixed-wing also arrives when it passes the finish line
+        (square to the final leg) within 90 m of the finish, and goes round again beyond.
     corner_tolerance_m : float
         Multirotor: the overshoot its corner speeds are planned for (m).
     time_limit_s : float or None

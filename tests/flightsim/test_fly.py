@@ -10,10 +10,11 @@ import pytest
 
 from flightsim import geodesy
 from flightsim.airframes import AIRFRAMES, G_MPS2
-from flightsim.pilots import planned_turn_radius_m
+from flightsim.pilots import FixedWingPilot, planned_turn_radius_m
 from flightsim.simulate import FlyOptions, fly
 from flightsim.track import FlownTrack
 from scenarios.errors import InputError
+from scenarios.library import load
 from tests.flightsim.conftest import distance_to_polyline, flight, plan, scenario
 
 FIXED_WING = [name for name, a in AIRFRAMES.items() if a.kind == "fixed-wing"]
@@ -309,8 +310,22 @@ def test_samples_handed_on_during_the_flight_are_the_tracks() -> None:
     assert sum(len(b.gnss_t_s) for b in blocks) <= len(track.gnss_t_s)
 
 
-def test_a_missed_finish_is_flown_again() -> None:
+def _count_go_arounds(monkeypatch: pytest.MonkeyPatch) -> list[tuple[float, float]]:
+    """Where each fixed-wing go-around began (the pilot's own call, spied on)."""
+    calls: list[tuple[float, float]] = []
+    go_around = FixedWingPilot._go_around
+
+    def spy(self: FixedWingPilot, pe: float, pn: float) -> None:
+        calls.append((pe, pn))
+        go_around(self, pe, pn)
+
+    monkeypatch.setattr(FixedWingPilot, "_go_around", spy)
+    return calls
+
+
+def test_a_missed_finish_is_flown_again_once(monkeypatch: pytest.MonkeyPatch) -> None:
     # a 60 m final leg after a 90-degree bend: no fixed-wing lines up in that space
+    calls = _count_go_arounds(monkeypatch)
     wp = [[500.0, 500.0], [3500.0, 500.0], [3500.0, 560.0]]
     tr = flight(wp)
     assert tr.status == "completed", tr.reason
@@ -320,6 +335,39 @@ def test_a_missed_finish_is_flown_again() -> None:
     assert tr.duration_s > (3000.0 + 4 * r) / 50.0  # it went round: out and back again
     assert (tr.leg[tr.t_s > 80.0] == 1).all()  # reported on the plan's last leg meanwhile
     assert np.abs(tr.pos_enu_m[:, 2] - 90.0).max() <= 5.0
+    # one circuit lines it up: abeam 2R, downwind, a 2R base, 2R of final (R: the planned
+    # fillet radius), under 10 R of extra flight
+    assert len(calls) == 1, calls
+    flown_m = np.hypot(*np.diff(tr.pos_enu_m[:, :2], axis=0).T).sum()
+    assert flown_m - 3060.0 < 10.0 * planned_turn_radius_m(AIRFRAMES["c172x"], 50.0)
+
+
+# grid-exact's path on Map 2 at 12 s: 50-150 m legs bending by 27 degrees, far tighter than a
+# c172x turns at 50 m/s; in moderate turbulence it passed 30-60 m beside the finish
+GRID_PATH_M = [
+    [2300.0, 2300.0], [2400.0, 2350.0], [2500.0, 2350.0], [2600.0, 2400.0],
+    [2700.0, 2450.0], [2750.0, 2450.0], [2850.0, 2500.0], [3000.0, 2500.0],
+    [3100.0, 2550.0], [3200.0, 2550.0], [3300.0, 2600.0], [3400.0, 2650.0],
+    [3500.0, 2700.0], [3600.0, 2700.0], [3700.0, 2750.0], [3750.0, 2750.0],
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [0, 1, 4])
+def test_passing_the_finish_line_beside_the_finish_ends_the_flight(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # these seeds pass the finish line 40-62 m beside the finish; each used to go round (a
+    # 5 km circuit and a 100 s outage, or the time limit), like ArduPlane they now arrive
+    calls = _count_go_arounds(monkeypatch)
+    sc = load("paper/map2")
+    sc = dataclasses.replace(sc, flight=dataclasses.replace(sc.flight, turbulence="moderate"))
+    tr = fly(plan(GRID_PATH_M), sc, FlyOptions(airframe="c172x"), np.random.default_rng(seed))
+    assert tr.status == "completed", tr.reason
+    assert calls == []
+    length_m = np.hypot(*np.diff(np.asarray(GRID_PATH_M), axis=0).T).sum()
+    assert tr.duration_s < 1.1 * length_m / 50.0
+    miss = np.hypot(*(tr.nav_pos_enu_m[-1, :2] - GRID_PATH_M[-1]))
+    assert 30.0 < miss <= 90.0  # beyond the acceptance radius, within the finish line's
 
 
 def test_multirotor_flies_a_planned_path_within_5_m() -> None:
