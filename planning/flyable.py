@@ -575,29 +575,16 @@ def _attempt(
 ) -> _Attempt:
     """The plan at margin scale ``scale``, the dB margins at ``db_fraction`` of theirs
     (default :func:`db_scale` of ``scale``)."""
-    a = _attempt_at(problem, options, base, speed, disks_at, scale, tau_max, db_fraction)
     frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
-    return dataclasses.replace(a, db_fraction=frac)
-
-
-def _attempt_at(
-    problem: Problem,
-    options: FlyableOptions,
-    base: BasePlanner,
-    speed: SpeedModel,
-    disks_at: DisksAt,
-    scale: float,
-    tau_max: float,
-    db_fraction: float | None,
-) -> _Attempt:
     radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps
     margin_m, margin_db, reserve_s = _full(options)
     limit_s = tau_max - scale * reserve_s
     reconnect_s = max(problem.min_reconnect_m / v, options.min_contact_s)
     if limit_s <= 0.0:
-        return _Attempt(scale, None, None, 0, {}, "the time reserve takes the whole limit")
-    frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
+        return _Attempt(
+            scale, None, None, 0, {}, "the time reserve takes the whole limit", 0, 0.0, frac
+        )
     disks = _shrunk(disks_at(frac * margin_db), scale * margin_m)
     area = (problem.width_m, problem.height_m)
     # the base plans in metres: start from V x the time limits, tighten on what the timing says
@@ -621,7 +608,7 @@ def _attempt_at(
         pts, base_stats, why = base(inner)
         if pts is None:  # the base's reason is in its own terms: metres, on the shrunk disks
             why = f"the base plan, in metres on the shrunk disks: {why}"
-            return _Attempt(scale, None, None, rnd, base_stats, why)
+            return _Attempt(scale, None, None, rnd, base_stats, why, 0, 0.0, frac)
         # the rounded path through the base's bends, else the plain fillets: the shorter
         # that passes, else the first for the diagnosis
         tried = []
@@ -643,7 +630,7 @@ def _attempt_at(
         passing = sorted((t for t in tried if not t[0]), key=lambda t: t[1])
         if passing:
             _, _, rounded, tight, timing, _ = passing[0]
-            return _Attempt(scale, rounded, timing, rnd, base_stats, "", tight, extra)
+            return _Attempt(scale, rounded, timing, rnd, base_stats, "", tight, extra, frac)
         _, _, rounded, tight, timing, problems = tried[0]
         reason = problems[0]
         if not timing.check.inside_area:
@@ -663,7 +650,7 @@ def _attempt_at(
         ]
         if short:
             reconnect_m *= 1.005 * reconnect_s / max(min(short), 1e-3 * reconnect_s)
-    return _Attempt(scale, None, None, options.max_rounds, base_stats, reason)
+    return _Attempt(scale, None, None, options.max_rounds, base_stats, reason, 0, 0.0, frac)
 
 
 def _stats(
