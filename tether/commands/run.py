@@ -45,7 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=LINK_MODELS,
         metavar="MODEL",
         help="link model along the flown track, overriding the scenario "
-        f"({', '.join(LINK_MODELS)}); planning always uses free-space disks",
+        f"({', '.join(LINK_MODELS)}); planning uses free-space disks, which flyable shrinks "
+        "per station on a 3GPP model",
     )
     p.add_argument(
         "--out", metavar="DIR", help="output folder [default: out/<the scenario's name as a slug>]"
