@@ -10,16 +10,19 @@ lasts longer in seconds. This planner budgets for what the aircraft will really 
   path, at the ground speed the :class:`~planning.checker.SpeedModel` gives each leg (the
   forecast wind and ``V`` as airspeed or ground speed);
 - **margins**, each given as plain numbers (the application fills them from the airframe's
-  calibration, see ``tether/options.py``): a lateral margin and an SNR margin in dB that
-  together shrink every station's coverage radius, and a time reserve taken off the limit
-  of every outage;
+  calibration and the link model, see ``tether/options.py``): a lateral margin and an SNR
+  margin in dB (one number, or one per station) that together shrink every station's
+  coverage radius, and a time reserve taken off the limit of every outage;
 - **adaptive**: the margins are scaled by ``k`` in ``[min_scale, 1]`` and the largest ``k``
   that still admits a path is kept (bisection); the plan reports the margins kept and a
   predicted pass probability. When even ``k = min_scale`` admits none, the reason names the
   smallest ``tau_max`` at which this planner would find a path.
 
-At one scale ``k``, with disks ``D_k`` (radius at ``S_min + k margin_db``, less
-``k margin_m``) and limit ``T_k = tau_max - k reserve_s``:
+At one scale ``k``, with disks ``D_k`` (station ``j``'s radius at ``S_min + k' margin_db_j``,
+less ``k margin_m``; the dB margins' own scale ``k' = (k - min_scale) / (1 - min_scale)``
+runs from 1 to 0 over the bisection's range, so that the smallest scale plans on the
+free-space disks, as without a dB margin: a link margin never makes this planner refuse a
+mission it would plan without one) and limit ``T_k = tau_max - k reserve_s``:
 
 1. plan with a base method (``exact``) on ``D_k`` with a distance limit ``d`` (first
    ``V T_k``) and every reconnection at least ``max(tau_min, min_contact_s)``;
@@ -30,6 +33,12 @@ At one scale ``k``, with disks ``D_k`` (radius at ``S_min + k margin_db``, less
 3. time the rounded path on ``D_k``: if an outage lasts longer than ``T_k`` (a headwind, a
    corner cut), shrink ``d`` by the ratio and plan again; a short reconnection lengthens the
    reconnection asked of the base the same way.
+
+A dB margin can make the path jump (disks of 290 m instead of 494 m may leave no way
+between two sites but a long weave through others): where the path kept is more than
+``max_db_extra_length`` longer than the one at the same scale without the dB margins, the
+dB margins' fraction alone is bisected down to the largest that keeps within it (the plan
+reports ``db_fraction`` and ``db_capped_by_length``).
 
 The returned waypoints are the rounded path, so the flight follows what was checked. Margins
 are not proofs: the flight and its measured link (``tether run``, ``--verify N``) remain the
@@ -74,6 +83,11 @@ class FlyableOptions:
     margin_db : float or None
         SNR margin (dB): every coverage radius is the one at ``S_min + margin_db``
         (``None``: as ``margin_m``, default :data:`DEFAULT_MARGIN_DB`).
+    station_margin_db : tuple of float or None
+        SNR margins (dB) per station, in the scenario's order, used instead of
+        ``margin_db`` when set and ``margin_db`` is not (the application fills them from a
+        3GPP link model: each station's radius at a stated coverage probability, see
+        ``tether/options.py``). Scaled by ``k`` like the other margins.
     reserve_s : float or None
         Time reserve: every outage must end this much before the limit (the aircraft's pace
         along the path varies in turbulence); ``None``: default :data:`DEFAULT_RESERVE_S`.
@@ -94,6 +108,9 @@ class FlyableOptions:
         Where the margins come from (shown in the plan's stats).
     max_rounds : int
         How many times one scale may re-plan with a tighter distance limit.
+    max_db_extra_length : float
+        The most a dB margin may lengthen the path, as a fraction of the path at the same
+        scale without it (default 10%, the issue's worst-case length over the optimum).
     arc_step_deg : float
         Largest angle one chord of a rounded bend spans.
     """
@@ -101,6 +118,7 @@ class FlyableOptions:
     turn_radius_m: float | None = None
     margin_m: float | None = None
     margin_db: float | None = None
+    station_margin_db: tuple[float, ...] | None = None
     reserve_s: float | None = None
     min_contact_s: float = 0.0
     min_scale: float = 0.25
@@ -109,13 +127,18 @@ class FlyableOptions:
     source: str = "defaults"
     max_rounds: int = 6
     arc_step_deg: float = 5.0
+    max_db_extra_length: float = 0.10
 
     def resolved(self) -> FlyableOptions:
         """These options with every unset margin at its default."""
         return dataclasses.replace(
             self,
             margin_m=DEFAULT_MARGIN_M if self.margin_m is None else self.margin_m,
-            margin_db=DEFAULT_MARGIN_DB if self.margin_db is None else self.margin_db,
+            margin_db=(
+                DEFAULT_MARGIN_DB
+                if self.margin_db is None and self.station_margin_db is None
+                else self.margin_db
+            ),
             reserve_s=DEFAULT_RESERVE_S if self.reserve_s is None else self.reserve_s,
         )
 
@@ -133,6 +156,9 @@ class FlyableOptions:
                 continue
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(f"--{name.replace('_', '-')}: must be finite and >= 0, got {v!r}")
+        for i, v in enumerate(self.station_margin_db or ()):
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"station_margin_db[{i}]: must be finite and >= 0, got {v!r}")
         if not math.isfinite(self.excess_mean_s):
             raise InputError(f"excess_mean_s: must be finite, got {self.excess_mean_s!r}")
         if not (0.0 < self.min_scale <= 1.0):
@@ -141,6 +167,9 @@ class FlyableOptions:
             raise InputError(f"max_rounds: must be >= 1, got {self.max_rounds}")
         if not (0 < self.arc_step_deg <= 45):
             raise InputError(f"arc_step_deg: must be in (0, 45], got {self.arc_step_deg}")
+        x = self.max_db_extra_length
+        if not (math.isfinite(x) and x >= 0):
+            raise InputError(f"max_db_extra_length: must be finite and >= 0, got {x!r}")
 
 
 #: A bend whose arc must be tighter than this fraction of the turn radius counts as tight:
@@ -345,8 +374,9 @@ def _dedup(pts: NDArray[np.float64]) -> NDArray[np.float64]:
 
 #: ``(problem) -> (waypoints or None, stats, reason)``: the base planner, on a given problem.
 BasePlanner = Callable[[Problem], tuple[NDArray[np.float64] | None, dict[str, Any], str]]
-#: ``(margin_db) -> disks (K, 3)``: the coverage disks at ``S_min + margin_db``.
-DisksAt = Callable[[float], NDArray[np.float64]]
+#: ``(margin_db) -> disks (K, 3)``: the coverage disks at ``S_min + margin_db``, one margin
+#: for every station or an array ``(K,)`` of one each.
+DisksAt = Callable[[float | NDArray[np.float64]], NDArray[np.float64]]
 
 #: How much deeper inside the disks the base plans, each time the rounded path lost what
 #: the base path had (m).
@@ -367,6 +397,7 @@ class _Attempt:
     reason: str
     tight_bends: int = 0
     extra_shrink_m: float = 0.0
+    db_fraction: float = 1.0
 
     @property
     def ok(self) -> bool:
@@ -388,6 +419,11 @@ def solve(
     """
     options.validate()
     options = options.resolved()
+    per_station = options.station_margin_db
+    if per_station is not None and len(per_station) != len(problem.disks_m):
+        raise InputError(
+            f"station_margin_db: {len(per_station)} margins for {len(problem.disks_m)} stations"
+        )
     speed = speed or SpeedModel(problem.speed_mps)
     disks_at = disks_at or (lambda _db: problem.disks_m)
     tau_max = problem.max_disconnect_m / problem.speed_mps
@@ -430,6 +466,7 @@ def solve(
             else:
                 hi = mid
         refused = hi
+    best, capped = _length_capped(problem, options, base, speed, disks_at, best, tau_max)
     # the plan's own outages, timed on the real disks: what the pass probability is about
     assert best.waypoints_m is not None
     real = time_check(
@@ -438,7 +475,44 @@ def solve(
     )
     stats = _stats(options, best, real, speed, problem, tau_max)
     stats["margin_scale_refused"] = refused
+    stats["db_capped_by_length"] = capped
     return best.waypoints_m, stats, ""
+
+
+def _length(a: _Attempt) -> float:
+    return a.timing.check.length_m if a.timing is not None else math.inf
+
+
+def _length_capped(
+    problem: Problem,
+    options: FlyableOptions,
+    base: BasePlanner,
+    speed: SpeedModel,
+    disks_at: DisksAt,
+    best: _Attempt,
+    tau_max: float,
+) -> tuple[_Attempt, bool]:
+    """``best``, or where its dB margins lengthen the path by more than
+    ``max_db_extra_length`` over the path at its scale without them, the plan at that scale
+    with the largest fraction of the dB margins that keeps within it (bisection)."""
+    _, margin_db, _ = _full(options)
+    if best.db_fraction <= 0.0 or not np.any(np.atleast_1d(margin_db) > 0.0):
+        return best, False
+    ref = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, 0.0)
+    if not ref.ok:
+        return best, False
+    cap = (1.0 + options.max_db_extra_length) * _length(ref)
+    if _length(best) <= cap:
+        return best, False
+    kept, lo, hi = ref, 0.0, best.db_fraction
+    for _ in range(SCALE_STEPS):
+        mid = 0.5 * (lo + hi)
+        a = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, mid)
+        if a.ok and _length(a) <= cap:
+            kept, lo = a, mid
+        else:
+            hi = mid
+    return kept, True
 
 
 def pass_probability(
@@ -497,15 +571,21 @@ def _attempt(
     disks_at: DisksAt,
     scale: float,
     tau_max: float,
+    db_fraction: float | None = None,
 ) -> _Attempt:
+    """The plan at margin scale ``scale``, the dB margins at ``db_fraction`` of theirs
+    (default :func:`db_scale` of ``scale``)."""
+    frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
     radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps
     margin_m, margin_db, reserve_s = _full(options)
     limit_s = tau_max - scale * reserve_s
     reconnect_s = max(problem.min_reconnect_m / v, options.min_contact_s)
     if limit_s <= 0.0:
-        return _Attempt(scale, None, None, 0, {}, "the time reserve takes the whole limit")
-    disks = _shrunk(disks_at(scale * margin_db), scale * margin_m)
+        return _Attempt(
+            scale, None, None, 0, {}, "the time reserve takes the whole limit", 0, 0.0, frac
+        )
+    disks = _shrunk(disks_at(frac * margin_db), scale * margin_m)
     area = (problem.width_m, problem.height_m)
     # the base plans in metres: start from V x the time limits, tighten on what the timing says
     d_max = limit_s * v
@@ -528,7 +608,7 @@ def _attempt(
         pts, base_stats, why = base(inner)
         if pts is None:  # the base's reason is in its own terms: metres, on the shrunk disks
             why = f"the base plan, in metres on the shrunk disks: {why}"
-            return _Attempt(scale, None, None, rnd, base_stats, why)
+            return _Attempt(scale, None, None, rnd, base_stats, why, 0, 0.0, frac)
         # the rounded path through the base's bends, else the plain fillets: the shorter
         # that passes, else the first for the diagnosis
         tried = []
@@ -550,7 +630,7 @@ def _attempt(
         passing = sorted((t for t in tried if not t[0]), key=lambda t: t[1])
         if passing:
             _, _, rounded, tight, timing, _ = passing[0]
-            return _Attempt(scale, rounded, timing, rnd, base_stats, "", tight, extra)
+            return _Attempt(scale, rounded, timing, rnd, base_stats, "", tight, extra, frac)
         _, _, rounded, tight, timing, problems = tried[0]
         reason = problems[0]
         if not timing.check.inside_area:
@@ -570,7 +650,7 @@ def _attempt(
         ]
         if short:
             reconnect_m *= 1.005 * reconnect_s / max(min(short), 1e-3 * reconnect_s)
-    return _Attempt(scale, None, None, options.max_rounds, base_stats, reason)
+    return _Attempt(scale, None, None, options.max_rounds, base_stats, reason, 0, 0.0, frac)
 
 
 def _stats(
@@ -582,14 +662,22 @@ def _stats(
     tau_max: float,
 ) -> dict[str, Any]:
     k = a.scale
+    kdb = a.db_fraction
     margin_m, margin_db, reserve_s = _full(options)
+    db = np.atleast_1d(margin_db)
+    db_lo, db_hi = (float(db.min()), float(db.max())) if len(db) else (0.0, 0.0)
     stats: dict[str, Any] = {
         "margin_scale": k,
+        "db_fraction": kdb,
         "margin_m": k * margin_m,
-        "margin_db": k * margin_db,
+        # one number: that; per station: the largest and the smallest
+        "margin_db": kdb * db_hi,
+        "margin_db_min": kdb * db_lo,
         "reserve_s": k * reserve_s,
         "full_margin_m": margin_m,
-        "full_margin_db": margin_db,
+        "full_margin_db": db_hi,
+        "full_margin_db_min": db_lo,
+        "station_margin_db": None if np.ndim(margin_db) == 0 else [float(x) for x in db],
         "full_reserve_s": reserve_s,
         "margins_from": options.source,
         "turn_radius_m": options.turn_radius_m,
@@ -609,10 +697,21 @@ def _stats(
     return stats
 
 
-def _full(options: FlyableOptions) -> tuple[float, float, float]:
-    """The full margins ``(m, dB, s)`` of resolved options."""
+def db_scale(scale: float, min_scale: float) -> float:
+    """The dB margins' fraction at margin scale ``scale``: 1 at 1, 0 at ``min_scale``."""
+    if min_scale >= 1.0:
+        return 1.0
+    return min(1.0, max(0.0, (scale - min_scale) / (1.0 - min_scale)))
+
+
+def _full(options: FlyableOptions) -> tuple[float, float | NDArray[np.float64], float]:
+    """The full margins ``(m, dB, s)`` of resolved options; the dB margin an array ``(K,)``
+    when given per station (and no single ``margin_db`` overrides it)."""
     o = options.resolved()
-    return float(o.margin_m or 0.0), float(o.margin_db or 0.0), float(o.reserve_s or 0.0)
+    db: float | NDArray[np.float64] = float(o.margin_db or 0.0)
+    if o.margin_db is None and o.station_margin_db is not None:
+        db = np.asarray(o.station_margin_db, dtype=np.float64)
+    return float(o.margin_m or 0.0), db, float(o.reserve_s or 0.0)
 
 
 def _directions(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
