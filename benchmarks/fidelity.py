@@ -5,15 +5,15 @@ calibration's maps start at 10000), each flown by the c172x (50 m/s) and the qua
 the limit a random 1.2-2x above the map's smallest feasible one. Every method plans each map
 once and the plan is flown with 30 seeds (``tether run --seed``'s flights), in a 5 m/s wind
 in a random direction with moderate turbulence and 1.5 m GNSS noise (``disturbed``; the
-baselines ``exact`` and ``paper-dp`` with ``--baseline-flights``, 10 by default, to keep
-the run short: their rates are far from 99% and need fewer flights to show it), and with 3
+baselines ``exact`` and ``paper-dp`` too, 30 by default: ``--baseline-flights 10`` shortens
+the run, their rates being far from 99%), and with 3
 seeds in calm air (``calm``: no wind, no turbulence, the same GNSS). Per condition,
 airframe and method it prints the flown pass rate (with its 95% Wilson interval), the plans
 returned, and the length over ``exact``'s on the maps where both returned one.
 
-Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--baseline-flights 10]
-[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 30 minutes on
-2 cores (1784 s measured; a flight costs about 1.5 s of CPU: 4 km at 15-50 m/s).
+Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--baseline-flights 30]
+[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 15-25 minutes
+on 2 cores (3960 flights; 926 s measured with a second job on the machine).
 """
 
 from __future__ import annotations
@@ -181,7 +181,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--maps", type=int, default=20)
     ap.add_argument("--flights", type=int, default=30)
-    ap.add_argument("--baseline-flights", type=int, default=10, help="exact, paper-dp")
+    ap.add_argument("--baseline-flights", type=int, default=30, help="exact, paper-dp")
     ap.add_argument("--calm-flights", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", metavar="FILE", help="also write every row")
