@@ -3,12 +3,20 @@ run of it."""
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import pytest
 
 from scenarios.model import Scenario
 from tests.helpers import small_scenario, write_scenario
+
+# The signal tests interrupt tether as a terminal's Ctrl-C would. A suite started in the
+# background by a non-interactive shell (`make test &`, nohup) inherits SIGINT ignored, and so
+# would every tether it starts (an ignored signal stays ignored across exec; Python then
+# installs no KeyboardInterrupt): give the suite the default Ctrl-C, as a terminal does.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
