@@ -182,7 +182,7 @@ def measure(flight: Flight, p: Plan, speed: SpeedModel) -> dict[str, Any]:
         took = np.interp(s1[keep], pf, tf) - np.interp(starts[keep], pf, tf)
         pace[str(w)] = (took - w).tolist()
     out["pace_excess_s"] = pace
-    # outages: each planned one against the flown ones it overlaps (in planned arclength)
+    # outages: each planned one against the flown ones that belong to it (in planned arclength)
     excess: list[float] = []
     if p.check is not None:
         spans = []
@@ -190,13 +190,43 @@ def measure(flight: Flight, p: Plan, speed: SpeedModel) -> dict[str, Any]:
         for fo in flight.trace.outages:
             i0 = min(int(np.searchsorted(track.t_s, fo.start_s)), last)
             i1 = min(int(np.searchsorted(track.t_s, fo.end_s)), last)
-            spans.append((prog[i0], prog[i1], fo.duration_s))
-        for o, d in zip(p.check.outages, p.outage_durations_s(), strict=True):
-            near = [fd for a, b, fd in spans if a <= o.end_m + 20.0 and b >= o.start_m - 20.0]
-            if near:
-                excess.append(max(near) - d)
+            spans.append((float(prog[i0]), float(prog[i1]), fo.duration_s))
+        planned = [(o.start_m, o.end_m) for o in p.check.outages]
+        excess = outage_excess_s(planned, p.outage_durations_s(), spans)
     out["outage_excess_s"] = excess
     return out
+
+
+#: How far (m of planned arclength) a flown outage may lie outside the planned one it belongs to.
+MATCH_TOLERANCE_M = 20.0
+
+
+def outage_excess_s(
+    planned_m: list[tuple[float, float]],
+    planned_s: list[float],
+    flown: list[tuple[float, float, float]],
+) -> list[float]:
+    """Per planned outage ``(start_m, end_m)`` lasting ``planned_s``, the longest flown outage
+    ``(start_m, end_m, duration_s)`` that belongs to it, less its planned duration (planned
+    outages no flown one belongs to give nothing).
+
+    A flown outage belongs to the planned one it overlaps most, each widened by
+    :data:`MATCH_TOLERANCE_M`: never to two. (Matching every planned outage within the
+    tolerance counted a long flown outage against a short planned neighbour across a
+    reconnection under 20 m: a quad's calibration saw a 56.6 s outage as 48.7 s late for
+    the 7.9 s one beyond a 13 m reconnection, and its time reserve came out 48 s.) A flown
+    outage that swallows a missed reconnection belongs to the planned one it overlaps most,
+    and counts its whole length against it."""
+    longest: dict[int, float] = {}
+    for a, b, d in flown:
+        best, best_overlap = -1, 0.0
+        for j, (s0, s1) in enumerate(planned_m):
+            overlap = min(b, s1 + MATCH_TOLERANCE_M) - max(a, s0 - MATCH_TOLERANCE_M)
+            if overlap > best_overlap:
+                best, best_overlap = j, overlap
+        if best >= 0:
+            longest[best] = max(longest.get(best, 0.0), d)
+    return [longest[j] - planned_s[j] for j in sorted(longest)]
 
 
 def _job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:

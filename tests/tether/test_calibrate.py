@@ -11,7 +11,7 @@ import pytest
 from flightsim.calibration import margins
 from planning.api import min_feasible_disconnect_s
 from planning.problem import problem_from
-from tether.calibrate import main, project, random_scenario
+from tether.calibrate import main, outage_excess_s, project, random_scenario
 
 
 def test_projection_onto_a_polyline_by_hand() -> None:
@@ -20,6 +20,22 @@ def test_projection_onto_a_polyline_by_hand() -> None:
     dist, s = project(pts, path)
     assert dist == pytest.approx([3.0, 4.0, np.hypot(20.0, 20.0), 5.0])
     assert s == pytest.approx([50.0, 140.0, 100.0, 0.0])
+
+
+def test_flown_outages_count_against_the_planned_one_they_belong_to() -> None:
+    # the quad calibration map (seed 10015) that gave a 48 s reserve: a 13 m reconnection
+    # between a 55.8 s and a 7.9 s outage; each flown outage is its planned one's, not both
+    planned_m = [(697.0, 917.0), (2638.0, 3474.0), (3487.0, 3605.0)]
+    planned_s = [14.7, 55.8, 7.9]
+    flown = [(697.0, 917.0, 14.6), (2638.0, 3474.0, 56.6), (3490.0, 3602.0, 10.1)]
+    assert outage_excess_s(planned_m, planned_s, flown) == pytest.approx([-0.1, 0.8, 2.2])
+    # a missed reconnection: one flown outage over both counts against the one it covers most
+    merged = [(697.0, 917.0, 14.6), (2638.0, 3605.0, 66.0)]
+    assert outage_excess_s(planned_m, planned_s, merged) == pytest.approx([-0.1, 10.2])
+    # a flown outage far from every planned one (a flicker elsewhere) counts against none
+    assert outage_excess_s(planned_m, planned_s, [(1500.0, 1510.0, 0.7)]) == []
+    # within the tolerance of a planned one it is that one's
+    assert outage_excess_s(planned_m, planned_s, [(930.0, 935.0, 0.3)]) == pytest.approx([-14.4])
 
 
 def test_random_maps_are_seeded_and_keep_the_limit_in_range() -> None:
