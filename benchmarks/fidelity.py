@@ -12,8 +12,8 @@ airframe and method it prints the flown pass rate (with its 95% Wilson interval)
 returned, and the length over ``exact``'s on the maps where both returned one.
 
 Usage: ``python benchmarks/fidelity.py [--maps 20] [--flights 30] [--baseline-flights 30]
-[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 15-25 minutes
-on 2 cores (3960 flights; 926 s measured with a second job on the machine).
+[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. About 10-15 minutes
+on 2 cores (3960 flights; 558 s measured on a quiet machine).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ one): run the command twice after a change to the flight or the planner so that 
 run measures plans made with the first's margins.
 
 Usage: ``python -m tether.calibrate [--maps 8] [--flights 5] [--workers 2] [--out FILE]``;
-progress goes to stderr. About 15 minutes on 2 cores with the defaults.
+progress goes to stderr. About a minute on 2 cores with the defaults (55 s measured).
 """
 
 from __future__ import annotations
