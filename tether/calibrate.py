@@ -20,7 +20,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, NoReturn
 
@@ -202,9 +202,9 @@ MATCH_TOLERANCE_M = 20.0
 
 
 def outage_excess_s(
-    planned_m: list[tuple[float, float]],
-    planned_s: list[float],
-    flown: list[tuple[float, float, float]],
+    planned_m: Sequence[tuple[float, float]],
+    planned_s: Sequence[float],
+    flown: Sequence[tuple[float, float, float]],
 ) -> list[float]:
     """Per planned outage ``(start_m, end_m)`` lasting ``planned_s``, the longest flown outage
     ``(start_m, end_m, duration_s)`` that belongs to it, less its planned duration (planned
