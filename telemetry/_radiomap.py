@@ -223,10 +223,17 @@ def medians(
             out_p[i, j] = p_a[a]
 
 
+# the side neighbours first, then the corner ones
+_NEIGHBOUR_DI = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
+_NEIGHBOUR_DJ = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
+
+
 @njit(cache=True)
-def label_regions(mask):
-    """``(labels, count)``: the 4-connected regions of ``mask`` ``(ny, nx)`` numbered
-    ``0 .. count - 1`` (``-1`` outside ``mask``), by a breadth-first flood fill."""
+def label_regions(mask, diagonal=False):
+    """``(labels, count)``: the connected regions of ``mask`` ``(ny, nx)`` numbered
+    ``0 .. count - 1`` (``-1`` outside ``mask``), by a breadth-first flood fill. Cells join
+    across their sides (4-connected), and across their corners too where ``diagonal``
+    (8-connected)."""
     ny, nx = mask.shape
     labels = np.full((ny, nx), -1, dtype=np.int64)
     queue = np.empty(ny * nx, dtype=np.int64)
@@ -244,9 +251,9 @@ def label_regions(mask):
                 head += 1
                 i = c // nx
                 j = c - i * nx
-                for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-                    a = i + di
-                    b = j + dj
+                for k in range(8 if diagonal else 4):
+                    a = i + _NEIGHBOUR_DI[k]
+                    b = j + _NEIGHBOUR_DJ[k]
                     if 0 <= a < ny and 0 <= b < nx and mask[a, b] and labels[a, b] < 0:
                         labels[a, b] = count
                         queue[tail] = a * nx + b

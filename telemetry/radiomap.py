@@ -474,7 +474,8 @@ class Gap:
 class CoverageStats:
     """A map's coverage at confidence ``q``: ``covered_fraction`` of its cells; ``gaps`` the
     largest uncovered regions, largest first (at most the number asked), of ``gap_count``;
-    ``island_count`` the covered regions (4-connected); along the straight line from the
+    ``island_count`` the covered regions (8-connected: covered cells are closed, so two that
+    touch at a corner join there, as the planners join them); along the straight line from the
     start to the finish (sampled at a quarter cell), ``line_m`` its length,
     ``line_uncovered_m`` the uncovered total and ``line_longest_gap_m`` the longest
     uncovered stretch."""
@@ -499,7 +500,7 @@ def coverage_stats(
     """The coverage statistics of ``rmap`` at confidence ``q`` (see :class:`CoverageStats`)."""
     covered = rmap.covered(q)
     labels, count = _radiomap.label_regions(np.ascontiguousarray(~covered))
-    islands = int(_radiomap.label_regions(np.ascontiguousarray(covered))[1])
+    islands = int(_radiomap.label_regions(np.ascontiguousarray(covered), True)[1])
     gaps: list[Gap] = []
     if count:
         depth = _radiomap.distance_to(np.ascontiguousarray(covered)) * rmap.cell_m

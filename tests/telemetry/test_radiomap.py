@@ -294,6 +294,20 @@ def test_a_coarsened_map_keeps_cells_at_their_centres() -> None:
     assert rm.coarsened(fine, 10**6) is fine
 
 
+def test_covered_cells_that_touch_at_a_corner_are_one_island() -> None:
+    """Covered cells are closed: two blocks meeting at one corner are one covered region (a
+    path through the corner point stays covered, as the planners' 8-connected components
+    have it), while the two uncovered cells between them stay two gaps."""
+    from scenarios.radiomap import RadioMap
+
+    p = np.zeros((4, 4))
+    p[0:2, 0:2] = 1.0
+    p[2:4, 2:4] = 1.0
+    st = rm.coverage_stats(RadioMap(0.0, 0.0, 10.0, p), 0.5, (5.0, 5.0), (35.0, 35.0))
+    assert st.island_count == 1
+    assert st.gap_count == 2 and [g.cells for g in st.gaps] == [4, 4]
+
+
 def test_coverage_stats_on_a_hand_made_map() -> None:
     """Two uncovered regions (4-connected: the diagonal touch does not join them) and a
     start-finish line across the lower one."""

@@ -126,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
         ("covered", f"{stats.covered_fraction:.1%} of the area at p_up >= {q:g}"),
         (
             "regions",
-            f"{stats.island_count} covered, {stats.gap_count} uncovered (4-connected cells)",
+            f"{stats.island_count} covered (8-connected cells), {stats.gap_count} uncovered"
+            " (4-connected)",
         ),
     ]
     for i, g in enumerate(stats.gaps, start=1):
