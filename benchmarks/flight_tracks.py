@@ -185,6 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         args.save.write_text(json.dumps(new, indent=1, sort_keys=True), encoding="utf-8")
         return 0
     assert ref is not None
+    if args.only:  # the flights of the cases asked for
+        ref = {k: v for k, v in ref.items() if args.only in k.rsplit(" / ", 1)[0]}
     diffs = compare(ref, new)
     for line in diffs:
         print(f"DIFFERENT: {line}")

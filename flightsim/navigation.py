@@ -10,6 +10,8 @@ take their randomness from a ``numpy.random.Generator`` handed in by the caller.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
 from numpy.typing import NDArray
@@ -188,6 +190,10 @@ class NavFilter:
                 [np.maximum(r, 1.0), [1.0, 1.0, 1.0], [(3 * IMU_BIAS_SIGMA_MPS2) ** 2] * 3]
             )
         )
+        #: ``step(do_predict, ae, an, au, do_fix, ze, zn, zu)``: :meth:`advance` on plain
+        #: floats and flags, the kernel bound to the packed array (no Python frame between
+        #: the flight loop and the kernel)
+        self.step = functools.partial(_navkernels.step, m)
 
     def predict(self, accel_enu_mps2: NDArray[np.float64]) -> None:
         """Propagate one step with the measured acceleration, ``(3, 1)`` (or ``(3,)``)."""

@@ -435,22 +435,24 @@ class _Flight:
         """The filter's step at a guidance instant: the accelerometer over the last interval
         (``predict``: from the second instant on), then the GNSS fix if one is due; the
         estimate after it (:meth:`NavFilter.estimate`)."""
-        accel = None
+        ae = an = au = 0.0
         ve, vn, vu = st.v_east_mps, st.v_north_mps, st.v_up_mps
         if predict:
             pve, pvn, pvu = self._prev_vel
             inv_dt = self._inv_dt_g
-            accel = self.imu.sample((ve - pve) * inv_dt, (vn - pvn) * inv_dt, (vu - pvu) * inv_dt)
+            ae, an, au = self.imu.sample(
+                (ve - pve) * inv_dt, (vn - pvn) * inv_dt, (vu - pvu) * inv_dt
+            )
         self._prev_vel = (ve, vn, vu)
         gnss = self.gnss
-        z = None
         if t + 1e-9 >= gnss.next_fix_s:  # gnss.due(t)
             e0, n0 = self._start
             z = gnss.fix(t, (e0 + st.east_m, n0 + st.north_m, st.h_agl_m))
             if z is not None:
                 # on the rows' clock (JSBSim's), so a fix and a row at once tie
                 self._fixes.append((st.t_s, *z))
-        return nav.advance(accel, z)
+                return nav.step(predict, ae, an, au, True, *z)
+        return nav.step(predict, ae, an, au, False, 0.0, 0.0, 0.0)  # nav.advance, inlined
 
     def _start_gusts(self, ac: JsbsimAircraft, t: float) -> None:
         """Start the gusts whose onset has come."""
