@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from flightsim.airframes import G_MPS2, Airframe
 
 _TWO_PI = 2.0 * math.pi
+_MIN_LIFT_MPS2 = 0.2 * G_MPS2
 
 
 def _clip(x: float, lo: float, hi: float) -> float:
@@ -219,10 +220,12 @@ class MultirotorController:
         s, c = math.sin(heading_rad), math.cos(heading_rad)
         a_fwd = ae * s + an * c
         a_right = ae * c - an * s
-        lift = max(G_MPS2 + au, 0.2 * G_MPS2)
+        lift = G_MPS2 + au  # max(G + au, 0.2 G), written out
+        lift = _MIN_LIFT_MPS2 if lift < _MIN_LIFT_MPS2 else lift
         pitch = -math.atan2(a_fwd, lift)
         roll = math.atan2(a_right * math.cos(pitch), lift)
-        thrust = self.mass_kg * lift / max(math.cos(roll) * math.cos(pitch), 0.3)
+        tilt = math.cos(roll) * math.cos(pitch)  # max(tilt, 0.3), written out
+        thrust = self.mass_kg * lift / (0.3 if tilt < 0.3 else tilt)
         yaw_rate = g.yaw_p * ((heading_cmd_rad - heading_rad + math.pi) % _TWO_PI - math.pi)
         ymax = g.max_yaw_rate_rps
         yaw_rate = -ymax if yaw_rate < -ymax else ymax if yaw_rate > ymax else yaw_rate

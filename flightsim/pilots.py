@@ -375,18 +375,30 @@ class MultirotorPilot:
             fe, fn = geo.points[-1]
             if math.hypot(pe - fe, pn - fn) <= self.accept:
                 return None
-        v_brake = math.sqrt(self.corner[self.leg] ** 2 + 2.0 * self.decel * max(remaining, 0.0))
+        # (max and min written out as what they return, the first argument on a tie or a
+        # NaN: this runs at every guidance step)
+        decel, speed = self.decel, self.speed
+        v_brake = math.sqrt(
+            self.corner[self.leg] ** 2 + 2.0 * decel * (0.0 if remaining < 0.0 else remaining)
+        )
         # speed up no faster than the braking rate, so that the cross-track loop keeps its
-        # share of the tilt after a corner
-        v_along = min(self.speed, v_brake, self._v_along + self.decel * self.dt)
-        a_ff = -self.decel if v_brake < self.speed else 0.0
+        # share of the tilt after a corner: min(speed, v_brake, v_along + decel * dt)
+        v_along = speed if not v_brake < speed else v_brake
+        v_up = self._v_along + decel * self.dt
+        v_along = v_up if v_up < v_along else v_along
+        a_ff = -decel if v_brake < speed else 0.0
         if self.leg == last:  # close on the finish from either side (it may overshoot)
-            v_along = max(-v_brake, min(v_along, _FINISH_GAIN * remaining))
+            v_close = _FINISH_GAIN * remaining  # max(-v_brake, min(v_along, v_close))
+            v_along = v_close if v_close < v_along else v_along
+            v_along = v_along if v_along > -v_brake else -v_brake
             if v_along < v_brake:
                 a_ff = 0.0
         self._v_along = v_along
         g = self.ctl.g
-        v_cross = max(-g.max_cross_mps, min(g.max_cross_mps, -g.cross_p * cross))
+        lim = g.max_cross_mps  # max(-lim, min(lim, -cross_p * cross))
+        v_cross = -g.cross_p * cross
+        v_cross = v_cross if v_cross < lim else lim
+        v_cross = v_cross if v_cross > -lim else -lim
         return self.ctl.update(
             v_along * ux + v_cross * uy,
             v_along * uy - v_cross * ux,

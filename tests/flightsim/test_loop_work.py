@@ -14,9 +14,10 @@ from hypothesis import strategies as st
 
 from flightsim.airframes import AIRFRAMES, G_MPS2
 from flightsim.control import FixedWingAutopilot, MultirotorController, _clip
-from flightsim.guidance import l1_lateral_accel, wrap_pi
+from flightsim.guidance import PathGeometry, l1_lateral_accel, leg_frame, wrap_pi
 from flightsim.jsbsim_backend import JsbsimAircraft
 from flightsim.navigation import Accelerometer, GnssReceiver, NavFilter, _dropout_schedule
+from flightsim.pilots import MultirotorPilot, Nav, Sensed
 from scenarios.model import Gnss
 
 
@@ -367,3 +368,85 @@ def test_a_guidance_step_in_one_call_equals_its_parts() -> None:
         np.testing.assert_array_equal(a.x, b.x)
         np.testing.assert_array_equal(a.P, b.P)
         assert got == b.estimate()
+
+
+def _reference_mr_pilot_update(pilot: MultirotorPilot, st: Any, nav: Nav) -> Any:
+    """The multirotor pilot's speed plan with ``min`` and ``max`` (the reference the
+    written-out limits must equal); the controller is the pilot's own."""
+    geo = pilot.geo
+    pe, pn = nav.e_m, nav.n_m
+    along, cross = leg_frame(geo, pilot.leg, pe, pn)
+    while pilot.leg < pilot._last and along >= geo.length_m[pilot.leg]:
+        pilot.leg += 1
+        along, cross = leg_frame(geo, pilot.leg, pe, pn)
+    ux, uy = geo.unit[pilot.leg]
+    remaining = geo.length_m[pilot.leg] - along
+    last = pilot.leg == pilot._last
+    fe, fn = geo.points[-1]
+    if last and math.hypot(pe - fe, pn - fn) <= pilot.accept:
+        return None
+    v_brake = math.sqrt(pilot.corner[pilot.leg] ** 2 + 2.0 * pilot.decel * max(remaining, 0.0))
+    v_along = min(pilot.speed, v_brake, pilot._v_along + pilot.decel * pilot.dt)
+    a_ff = -pilot.decel if v_brake < pilot.speed else 0.0
+    if last:
+        v_along = max(-v_brake, min(v_along, 0.8 * remaining))
+        if v_along < v_brake:
+            a_ff = 0.0
+    pilot._v_along = v_along
+    g = pilot.ctl.g
+    v_cross = max(-g.max_cross_mps, min(g.max_cross_mps, -g.cross_p * cross))
+    return pilot.ctl.update(
+        v_along * ux + v_cross * uy,
+        v_along * uy - v_cross * ux,
+        nav.u_m,
+        nav.ve_mps,
+        nav.vn_mps,
+        nav.vu_mps,
+        math.atan2(ux, uy),
+        st.heading_rad,
+        a_ff * ux,
+        a_ff * uy,
+    )
+
+
+_WAYPOINTS = np.array([[0.0, 0.0], [120.0, 0.0], [120.0, 80.0], [40.0, 160.0]])
+_mr_states = st.lists(
+    st.tuples(
+        _f(-50.0, 250.0),  # east: before the start, past the bends and the finish
+        _f(-50.0, 250.0),  # north
+        _f(-25.0, 25.0),  # east velocity
+        _f(-25.0, 25.0),  # north velocity
+        _f(-7.0, 7.0),  # heading
+    ),
+    min_size=1,
+    max_size=40,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_mr_states)
+def test_multirotor_pilot_equals_its_min_max_reference(steps: list[tuple[float, ...]]) -> None:
+    """The speed plan's limits written out return what ``min`` and ``max`` return, leg
+    switches, braking, the finish and the speed-up limit included (a long interval, 0.5 s)."""
+    geo = PathGeometry.from_waypoints(_WAYPOINTS)
+    args = (AIRFRAMES["quad"], geo, 15.0, 90.0, 0.5, 18.0, 3.0, 1.5)
+    a, b = MultirotorPilot(*args), MultirotorPilot(*args)
+    for e, n, ve, vn, heading in steps:
+        nav = Nav(e, n, 90.0, ve, vn, 0.0)
+        sensed = Sensed(15.0, 0.0, 0.0, heading, 0.0, 0.0, 0.0)
+        assert a.update(sensed, nav) == _reference_mr_pilot_update(b, sensed, nav)
+        assert (a.leg, a._v_along) == (b.leg, b._v_along)
+
+
+def test_filter_step_equals_advance() -> None:
+    """The flight's bound kernel (``NavFilter.step``) and ``advance`` step alike."""
+    gnss = Gnss(sigma_h_m=1.5, sigma_v_m=3.0)
+    x0 = np.array([10.0, -20.0, 90.0, 50.0, 1.0, 0.0])
+    a, b = NavFilter(0.05, gnss, x0), NavFilter(0.05, gnss, x0)
+    rng = np.random.default_rng(5)
+    for i in range(300):
+        u = tuple(rng.normal(size=3).tolist()) if i else None
+        z = tuple((rng.normal(size=3) * 5.0).tolist()) if i % 3 == 0 else None
+        got = a.step(u is not None, *(u or (0.0, 0.0, 0.0)), z is not None, *(z or (0.0,) * 3))
+        assert got == b.advance(u, z)
+    np.testing.assert_array_equal(a.P, b.P)
