@@ -27,19 +27,18 @@ loop. The steps inside ``fly`` cost more than the same steps bare (``steps/bare`
 Python work between two guidance steps and JSBSim's stepping evict each other from the
 processor's caches; ``over bare`` splits what ``fly`` costs beyond bare into the two: the
 Python work and JSBSim's steps run slower between it. The breakdown table (one more flight
-under ``cProfile``, on a CPU clock) splits the flight's time by what spends it: JSBSim's
-own stepping, its model load and trim, the reads of its state and writes of its inputs,
-guidance and control, the navigation filter, the recording (rows, blocks, geodesy, the
-track) and the loop itself.
-cProfile charges every Python call, so the Python parts' shares are inflated against
-JSBSim's.
+a run, medians) splits a flight's wall time by what spends it: JSBSim's own stepping, its
+model load and trim, the reads of its state, the writes of its inputs, the failure checks,
+the navigation filter, guidance and control, the recording (blocks, geodesy, the track)
+and the loop itself, each part's methods wrapped in ``time.perf_counter`` (a clock cheap
+enough for calls of a few microseconds; a process's CPU clock is a system call); the
+timers' own cost lands in ``loop`` and is shown as the timed flight over a plain one.
+Flights are compared byte for byte across revisions by ``benchmarks/flight_tracks.py``.
 """
 
 from __future__ import annotations
 
 import argparse
-import cProfile
-import pstats
 import statistics
 import sys
 import time
@@ -55,7 +54,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from flightsim.airframes import AIRFRAMES, get_airframe
 from flightsim.geodesy import enu_to_geodetic
 from flightsim.jsbsim_backend import JsbsimAircraft
-from flightsim.simulate import FlyOptions, fly
+from flightsim.pilots import FixedWingPilot, MultirotorPilot
+from flightsim.simulate import FlyOptions, _Flight, fly
 from planning import plan
 from planning.records import Plan
 from scenarios import library
@@ -119,38 +119,21 @@ def time_bare(
         ac.close()
 
 
-#: breakdown categories: (label, test on a profiled function's (file, name))
-CATEGORIES: list[tuple[str, Callable[[str, str], bool]]] = [
-    ("JSBSim steps", lambda f, n: f.endswith("jsbsim_backend.py") and n == "step"),
-    (
-        "JSBSim load+trim",
-        lambda f, n: (
-            f.endswith("jsbsim_backend.py")
-            and n
-            in ("_load", "_bind", "initialize", "_set_ic", "_start_engines", "_refresh", "__init__")
-        ),
-    ),
-    ("JSBSim state+inputs", lambda f, n: f.endswith("jsbsim_backend.py")),
-    (
-        "guidance+control",
-        lambda f, n: f.endswith(("pilots.py", "guidance.py", "control.py")),
-    ),
-    (
-        "navigation",
-        lambda f, n: (
-            f.endswith(("navigation.py", "_navkernels.py"))
-            or (f.endswith("simulate.py") and n == "_navigate")
-        ),
-    ),
-    (
-        "recording",
-        lambda f, n: (
-            f.endswith(("geodesy.py", "track.py")) or (f.endswith("simulate.py") and n in RECORDING)
-        ),
-    ),
-    ("loop+checks", lambda f, n: f.endswith("simulate.py")),
+#: the parts of a flight :func:`breakdown` times: (label, class, method names); a part's
+#: time is its calls' wall time outside any other part's (a timed call inside another timed
+#: call counts for the outer one)
+PARTS: list[tuple[str, type, tuple[str, ...]]] = [
+    ("JSBSim steps", JsbsimAircraft, ("step",)),
+    ("JSBSim load+trim", JsbsimAircraft, ("__init__", "initialize", "set_turbulence")),
+    ("state read", JsbsimAircraft, ("state",)),
+    ("inputs", JsbsimAircraft, ("set_surfaces", "set_attitude_command", "start_gust")),
+    ("checks", _Flight, ("_check",)),
+    ("navigation", _Flight, ("_navigate",)),
+    ("guidance+control", FixedWingPilot, ("update",)),
+    ("guidance+control", MultirotorPilot, ("update",)),
+    ("recording", _Flight, ("_hand_on", "_track")),
 ]
-RECORDING = {"_lerp_state", "_convert", "_cross_track", "_track", "_hand_on"}
+PART_LABELS = list(dict.fromkeys(label for label, _, _ in PARTS)) + ["loop"]
 
 
 def cpu_split(p: Plan, sc: Scenario) -> tuple[float, float, float]:
@@ -182,36 +165,56 @@ def cpu_split(p: Plan, sc: Scenario) -> tuple[float, float, float]:
     return total, spent["step"], spent["load"]
 
 
-def breakdown(p: Plan, sc: Scenario) -> dict[str, float]:
-    """Shares of one profiled flight's time by :data:`CATEGORIES` (and ``other``)."""
-    prof = cProfile.Profile(time.process_time)
-    prof.enable()
-    fly(p, sc, FlyOptions(), np.random.default_rng(sc.seed))
-    prof.disable()
-    st = pstats.Stats(prof)
-    shares = {label: 0.0 for label, _ in CATEGORIES} | {"other": 0.0}
-    total = 0.0
-    for (file, _line, name), row in st.stats.items():  # type: ignore[attr-defined]
-        tottime = row[2]
-        total += tottime
-        for label, test in CATEGORIES:
-            if test(file, name):
-                shares[label] += tottime
-                break
-        else:
-            shares["other"] += tottime
-    return {k: v / total for k, v in shares.items()}
+def breakdown(p: Plan, sc: Scenario) -> tuple[dict[str, float], float]:
+    """Shares of one flight's wall time by :data:`PARTS` (``loop``: the rest, the loop's
+    own bookkeeping, the rows and the timers' own calls), timed with
+    ``time.perf_counter`` around each part's methods, and that flight's wall time."""
+    spent = dict.fromkeys(PART_LABELS, 0.0)
+    depth = [0]
+    clock = time.perf_counter
+    saved: list[tuple[type, str, Any]] = []
+
+    def timed(fn: Callable[..., Any], label: str) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            if depth[0]:
+                return fn(*args, **kwargs)
+            depth[0] = 1
+            c = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[label] += clock() - c
+                depth[0] = 0
+
+        return wrapper
+
+    for label, cls, names in PARTS:
+        for name in names:
+            fn = cls.__dict__[name]
+            saved.append((cls, name, fn))
+            setattr(cls, name, timed(fn, label))
+    try:
+        c0 = clock()
+        fly(p, sc, FlyOptions(), np.random.default_rng(sc.seed))
+        total = clock() - c0
+    finally:
+        for cls, name, fn in saved:
+            setattr(cls, name, fn)
+    spent["loop"] = total - sum(spent.values())
+    return {k: v / total for k, v in spent.items()}, total
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="runs per case; the median is kept")
-    ap.add_argument("--no-breakdown", action="store_true", help="skip the profiled flights")
+    ap.add_argument(
+        "--no-breakdown", action="store_true", help="skip the timed flights (where the time goes)"
+    )
     args = ap.parse_args(argv)
     sim_hz = FlyOptions().sim_hz
     rates = ", ".join(f"{a.name} {a.guidance_hz:g} Hz" for a in AIRFRAMES.values())
     rows = []
-    shares: dict[str, dict[str, float]] = {}
+    shares: dict[str, tuple[dict[str, float], float]] = {}
     splits: dict[str, tuple[tuple[float, ...], float]] = {}
     warm = True
     for case in cases():
@@ -226,6 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         bare_runs: list[tuple[float, float]] = []
         out_runs: list[float] = []
         split_runs: list[tuple[float, float, float]] = []
+        part_runs: list[tuple[dict[str, float], float]] = []
         for _ in range(max(1, args.repeat)):
             cpu, wall, sim, _, status = time_fly(p, case.scenario)
             fly_runs.append((cpu, wall))
@@ -233,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
             bare_runs.append(time_bare(case.scenario, steps, sim_hz))
             out_runs.append(time_bare(case.scenario, steps, sim_hz, model_outputs=True)[0])
             split_runs.append(cpu_split(p, case.scenario))
+            if not args.no_breakdown:
+                part_runs.append(breakdown(p, case.scenario))
         fly_cpu = statistics.median(r[0] for r in fly_runs)
         bare_cpu = statistics.median(r[0] for r in bare_runs)
         kind = get_airframe(case.scenario.uav.airframe).kind
@@ -249,8 +255,12 @@ def main(argv: list[str] | None = None) -> int:
             tuple(statistics.median(r[k] for r in split_runs) for k in range(3)),
             bare_cpu,
         )
-        if not args.no_breakdown:
-            shares[case.label] = breakdown(p, case.scenario)
+        if part_runs:
+            timed_wall = statistics.median(r[1] for r in part_runs)
+            shares[case.label] = (
+                {k: statistics.median(r[0][k] for r in part_runs) for k in PART_LABELS},
+                timed_wall / statistics.median(r[1] for r in fly_runs),
+            )
 
     print(
         f"flight simulation speed (one core, JSBSim at {sim_hz:g} Hz, guidance at {rates}; "
@@ -299,17 +309,32 @@ def main(argv: list[str] | None = None) -> int:
         "(the two evict each other from the processor's caches)"
     )
     if shares:
-        labels = [label for label, _ in CATEGORIES] + ["other"]
         print()
-        print("where a flight's time goes (share of one profiled flight, cProfile on CPU time)")
-        head = f"{'case':<20} " + " ".join(f"{lab:>{max(9, len(lab))}}" for lab in labels)
+        print(
+            "where a flight's time goes (shares of one timed flight's wall time, medians; "
+            "each part's calls timed with perf_counter)"
+        )
+        head = (
+            f"{'case':<20} "
+            + " ".join(f"{lab:>{max(8, len(lab))}}" for lab in PART_LABELS)
+            + f" {'timed/plain':>11}"
+        )
         print(head)
         print("-" * len(head))
-        for case_label, sh in shares.items():
+        for case_label, (sh, slowdown) in shares.items():
             print(
                 f"{case_label:<20} "
-                + " ".join(f"{sh[lab]:>{max(9, len(lab))}.1%}" for lab in labels)
+                + " ".join(f"{sh[lab]:>{max(8, len(lab))}.1%}" for lab in PART_LABELS)
+                + f" {slowdown:>10.2f}x"
             )
+        print(
+            "JSBSim steps: FGFDMExec.run; state read: the 21 properties a guidance or sample "
+            "step reads; inputs: the surfaces or attitude command, gusts; checks: the failure "
+            "tests; navigation: accelerometer, GNSS and the Kalman step; guidance+control: the "
+            "pilot (L1 or speed plan, autopilot); recording: the blocks, geodesy, the track; "
+            "loop: the rest (the loop's bookkeeping, the rows, the timers' own calls); "
+            "timed/plain: the timed flight's wall time over a plain one's (the timers' cost)"
+        )
     return 0
 
 
