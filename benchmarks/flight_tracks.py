@@ -137,7 +137,9 @@ def compare(ref: dict[str, dict[str, str]], new: dict[str, dict[str, str]]) -> l
         if key not in ref or key not in new:
             diffs.append(f"{key}: flown in one run only")
             continue
-        bad = [f for f in sorted(set(ref[key]) | set(new[key])) if ref[key].get(f) != new[key].get(f)]
+        bad = [
+            f for f in sorted(set(ref[key]) | set(new[key])) if ref[key].get(f) != new[key].get(f)
+        ]
         if bad:
             diffs.append(f"{key}: differs in {', '.join(bad)}")
     return diffs

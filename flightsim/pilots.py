@@ -354,6 +354,8 @@ class MultirotorPilot:
             geo, speed_mps, airframe.max_accel_mps2, self.decel, corner_tolerance_m
         )
         self._v_along = multirotor_release_speed_mps(airframe, geo, speed_mps, corner_tolerance_m)
+        #: each leg's heading (rad, clockwise from north), the yaw the controller holds
+        self._heading = tuple(math.atan2(ux, uy) for ux, uy in geo.unit)
 
     @property
     def plan_leg(self) -> int:
@@ -364,7 +366,11 @@ class MultirotorPilot:
         or ``None`` once the estimate is within the acceptance radius of the finish."""
         geo = self.geo
         pe, pn = nav.e_m, nav.n_m
-        along, cross = leg_frame(geo, self.leg, pe, pn)
+        # leg_frame, written out (this runs at every guidance step)
+        ax, ay = geo.points[self.leg]
+        ux, uy = geo.unit[self.leg]
+        dx, dy = pe - ax, pn - ay
+        along, cross = dx * ux + dy * uy, dx * uy - dy * ux
         last = self._last
         while self.leg < last and along >= geo.length_m[self.leg]:
             self.leg += 1
@@ -406,7 +412,7 @@ class MultirotorPilot:
             nav.ve_mps,
             nav.vn_mps,
             nav.vu_mps,
-            math.atan2(ux, uy),
+            self._heading[self.leg],
             st.heading_rad,
             a_ff * ux,
             a_ff * uy,
