@@ -11,6 +11,7 @@ take their randomness from a ``numpy.random.Generator`` handed in by the caller.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
@@ -193,7 +194,7 @@ class NavFilter:
         #: ``step(do_predict, ae, an, au, do_fix, ze, zn, zu)``: :meth:`advance` on plain
         #: floats and flags, the kernel bound to the packed array (no Python frame between
         #: the flight loop and the kernel)
-        self.step = functools.partial(_navkernels.step, m)
+        self.step: Callable[..., tuple[float, ...]] = functools.partial(_navkernels.step, m)
 
     def predict(self, accel_enu_mps2: NDArray[np.float64]) -> None:
         """Propagate one step with the measured acceleration, ``(3, 1)`` (or ``(3,)``)."""
