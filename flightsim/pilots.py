@@ -354,6 +354,8 @@ class MultirotorPilot:
             geo, speed_mps, airframe.max_accel_mps2, self.decel, corner_tolerance_m
         )
         self._v_along = multirotor_release_speed_mps(airframe, geo, speed_mps, corner_tolerance_m)
+        #: each leg's heading (rad, clockwise from north), the yaw the controller holds
+        self._heading = tuple(math.atan2(ux, uy) for ux, uy in geo.unit)
 
     @property
     def plan_leg(self) -> int:
@@ -364,7 +366,11 @@ class MultirotorPilot:
         or ``None`` once the estimate is within the acceptance radius of the finish."""
         geo = self.geo
         pe, pn = nav.e_m, nav.n_m
-        along, cross = leg_frame(geo, self.leg, pe, pn)
+        # leg_frame, written out (this runs at every guidance step)
+        ax, ay = geo.points[self.leg]
+        ux, uy = geo.unit[self.leg]
+        dx, dy = pe - ax, pn - ay
+        along, cross = dx * ux + dy * uy, dx * uy - dy * ux
         last = self._last
         while self.leg < last and along >= geo.length_m[self.leg]:
             self.leg += 1
@@ -375,18 +381,30 @@ class MultirotorPilot:
             fe, fn = geo.points[-1]
             if math.hypot(pe - fe, pn - fn) <= self.accept:
                 return None
-        v_brake = math.sqrt(self.corner[self.leg] ** 2 + 2.0 * self.decel * max(remaining, 0.0))
+        # (max and min written out as what they return, the first argument on a tie or a
+        # NaN: this runs at every guidance step)
+        decel, speed = self.decel, self.speed
+        v_brake = math.sqrt(
+            self.corner[self.leg] ** 2 + 2.0 * decel * (0.0 if remaining < 0.0 else remaining)
+        )
         # speed up no faster than the braking rate, so that the cross-track loop keeps its
-        # share of the tilt after a corner
-        v_along = min(self.speed, v_brake, self._v_along + self.decel * self.dt)
-        a_ff = -self.decel if v_brake < self.speed else 0.0
+        # share of the tilt after a corner: min(speed, v_brake, v_along + decel * dt)
+        v_along = speed if not v_brake < speed else v_brake
+        v_up = self._v_along + decel * self.dt
+        v_along = v_up if v_up < v_along else v_along
+        a_ff = -decel if v_brake < speed else 0.0
         if self.leg == last:  # close on the finish from either side (it may overshoot)
-            v_along = max(-v_brake, min(v_along, _FINISH_GAIN * remaining))
+            v_close = _FINISH_GAIN * remaining  # max(-v_brake, min(v_along, v_close))
+            v_along = v_close if v_close < v_along else v_along
+            v_along = v_along if v_along > -v_brake else -v_brake
             if v_along < v_brake:
                 a_ff = 0.0
         self._v_along = v_along
         g = self.ctl.g
-        v_cross = max(-g.max_cross_mps, min(g.max_cross_mps, -g.cross_p * cross))
+        lim = g.max_cross_mps  # max(-lim, min(lim, -cross_p * cross))
+        v_cross = -g.cross_p * cross
+        v_cross = v_cross if v_cross < lim else lim
+        v_cross = v_cross if v_cross > -lim else -lim
         return self.ctl.update(
             v_along * ux + v_cross * uy,
             v_along * uy - v_cross * ux,
@@ -394,7 +412,7 @@ class MultirotorPilot:
             nav.ve_mps,
             nav.vn_mps,
             nav.vu_mps,
-            math.atan2(ux, uy),
+            self._heading[self.leg],
             st.heading_rad,
             a_ff * ux,
             a_ff * uy,
