@@ -69,6 +69,8 @@ TelemetryMode = Literal["inline", "worker", "auto"]
 
 #: ``(plan, scenario, rng) -> FlownTrack``
 Flyer = Callable[[Plan, Scenario, np.random.Generator], FlownTrack]
+#: ``(plan, scenario, airframe) -> flyer or None``: see :func:`run`
+OnPlan = Callable[[Plan, Scenario, str], "Flyer | None"]
 
 
 @dataclass(frozen=True)
@@ -185,7 +187,10 @@ def _jsbsim_flyer(
 
 
 def run(
-    scenario: Scenario, options: RunOptions | None = None, flyer: Flyer | None = None
+    scenario: Scenario,
+    options: RunOptions | None = None,
+    flyer: Flyer | None = None,
+    on_plan: OnPlan | None = None,
 ) -> RunResult:
     """Plan, fly, measure, judge and (with ``options.out_dir``) log one run.
 
@@ -198,6 +203,12 @@ def run(
     flyer : callable, optional
         ``(plan, scenario, rng) -> FlownTrack`` replacing the flight (tests); by default the
         airframe decides: ``ideal`` is :func:`ideal_flight`, anything else ``flightsim.fly``.
+    on_plan : callable, optional
+        ``(plan, scenario, airframe)``, called once the plan is known to be flown (feasible,
+        of a size to fly) with the scenario and airframe it is flown with; a flyer it
+        returns flies the run instead (``--verify`` flies the run's own flight in its pool,
+        beside its other seeds: :class:`tether.verify.SeedPool`). Bad input it raises stops
+        the run before the flight.
 
     Returns
     -------
@@ -219,7 +230,7 @@ def run(
     if flyer is None:  # before a folder is made for the run
         check_run_speed(scenario, scenario.uav.airframe or DEFAULT_AIRFRAME, options)
     if out is None:
-        return _run(scenario, options, flyer, None)
+        return _run(scenario, options, flyer, None, on_plan)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -236,11 +247,15 @@ def run(
             check_writable(out / name)  # before planning and flying, not after
         # an earlier run's verdict must not stand beside this run's plan if this one fails
         (out / SUMMARY_FILE).unlink(missing_ok=True)
-        return _run(scenario, options, flyer, out)
+        return _run(scenario, options, flyer, out, on_plan)
 
 
 def _run(
-    scenario: Scenario, options: RunOptions, flyer: Flyer | None, out: Path | None
+    scenario: Scenario,
+    options: RunOptions,
+    flyer: Flyer | None,
+    out: Path | None,
+    on_plan: OnPlan | None = None,
 ) -> RunResult:
     """:func:`run` once the output folder (if any) is locked."""
     airframe = scenario.uav.airframe
@@ -269,6 +284,10 @@ def _run(
 
     try:
         check_flight_size(p, scenario, ideal=airframe == IDEAL_AIRFRAME)
+        if on_plan is not None and flyer is None:
+            name = flown_airframe(scenario, options)
+            if (elsewhere := on_plan(p, scenario, name)) is not None:
+                flyer, airframe = elsewhere, name
     except InputError:
         logs.settle()  # refused before flying: no earlier run's log beside this plan
         raise
@@ -309,6 +328,20 @@ def _run(
             stream.used,
         ),
     )
+
+
+def flown_airframe(scenario: Scenario, options: RunOptions) -> str:
+    """The name of the airframe the run flies (``ideal``, or the one ``flightsim.fly`` would
+    resolve from the flight options and the scenario), without loading JSBSim."""
+    af = scenario.uav.airframe or DEFAULT_AIRFRAME
+    if af == IDEAL_AIRFRAME:
+        return af
+    from flightsim.airframes import get_airframe
+
+    chosen = getattr(options.flight_options, "airframe", None) or options.airframe
+    if chosen is not None:
+        return str(get_airframe(chosen, "--airframe").name)
+    return str(get_airframe(af, "uav.airframe").name)
 
 
 def _plan_run(

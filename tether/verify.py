@@ -167,21 +167,32 @@ def wilson_interval(passed: int, n: int, z: float = Z95) -> tuple[float, float]:
     return lo, hi
 
 
+def fly_track(
+    plan: Plan, scenario: Scenario, seed: int, airframe: str, flight_options: Any = None
+) -> FlownTrack:
+    """The track ``tether run --seed seed`` flies along ``plan`` (no telemetry)."""
+    from tether.run import IDEAL_AIRFRAME, ideal_flight, rng_streams
+
+    sc = dataclasses.replace(scenario, seed=seed).with_changes("uav", airframe=airframe)
+    fly_rng, _ = rng_streams(seed)
+    if airframe == IDEAL_AIRFRAME:
+        return ideal_flight(plan, sc, fly_rng)
+    from flightsim.simulate import FlyOptions, fly
+
+    options = flight_options if flight_options is not None else FlyOptions()
+    track: FlownTrack = fly(plan, sc, options, fly_rng)
+    return track
+
+
 def fly_once(
     plan: Plan, scenario: Scenario, seed: int, airframe: str, flight_options: Any = None
 ) -> Flight:
     """Fly ``plan`` as ``tether run --seed seed`` would (inline telemetry, no files)."""
-    from tether.run import IDEAL_AIRFRAME, ideal_flight, measure_after, rng_streams
+    from tether.run import measure_after, rng_streams
 
     sc = dataclasses.replace(scenario, seed=seed).with_changes("uav", airframe=airframe)
-    fly_rng, link_rng = rng_streams(seed)
-    if airframe == IDEAL_AIRFRAME:
-        track = ideal_flight(plan, sc, fly_rng)
-    else:
-        from flightsim.simulate import FlyOptions, fly
-
-        options = flight_options if flight_options is not None else FlyOptions()
-        track = fly(plan, sc, options, fly_rng)
+    _, link_rng = rng_streams(seed)
+    track = fly_track(plan, scenario, seed, airframe, flight_options)
     setup = TelemetrySetup(sc, plan, track.airframe or airframe, link_rng)
     tel = measure_after(setup, track, FlightEnd(track.status, track.reason))
     return Flight(seed, track, tel.trace, tel.verdict, tel.summary)
@@ -190,30 +201,51 @@ def fly_once(
 @dataclass(frozen=True)
 class SeedTask:
     """One seeded flight of ``--verify``, a pure task for the sweeps' pool
-    (:func:`tether.sweep.pool.run_local`): :func:`attempt_seed` flies it anywhere."""
+    (:func:`tether.sweep.pool.run_local`): :func:`attempt_seed` flies it anywhere.
+    ``track``: hand back the flown track itself (:class:`KeptTrack`: the run's own flight,
+    which the run then measures and logs) instead of its :class:`SeedResult`."""
 
     plan: Plan
     scenario: Scenario
     seed: int
     airframe: str
     flight_options: Any = None
+    track: bool = False
 
     @property
     def task_id(self) -> str:
         return f"verify-seed-{self.seed}"
 
 
-def fly_seed(task: SeedTask) -> SeedResult:
+@dataclass(frozen=True)
+class KeptTrack:
+    """The track of a :class:`SeedTask` with ``track`` set, or the bad input met flying it
+    (one line in ``error``; ``track`` then ``None``)."""
+
+    seed: int
+    track: FlownTrack | None
+    error: str = ""
+
+
+def fly_seed(task: SeedTask) -> Any:
     """The flight of ``task``, reduced to what verification keeps (with its CPU cost); bad
-    input is a result with its ``error``."""
+    input is a result with its ``error``. A ``task.track`` task: its :class:`KeptTrack`."""
+    if task.track:
+        try:
+            return KeptTrack(task.seed, fly_track(*_flight_args(task)))
+        except TetherError as exc:
+            return KeptTrack(task.seed, None, str(exc))
     t0 = time.process_time()
     try:
-        f = fly_once(task.plan, task.scenario, task.seed, task.airframe, task.flight_options)
-        r = SeedResult.of(f)
+        r = SeedResult.of(fly_once(*_flight_args(task)))
     except TetherError as exc:
         r = SeedResult(task.seed, "fail", "", (), 0.0, str(exc))
     t1 = time.process_time()
     return dataclasses.replace(r, cpu_s=t1 - t0, pid=os.getpid(), process_cpu_s=t1)
+
+
+def _flight_args(task: SeedTask) -> tuple[Plan, Scenario, int, str, Any]:
+    return task.plan, task.scenario, task.seed, task.airframe, task.flight_options
 
 
 def attempt_seed(task: SeedTask) -> Any:
@@ -304,6 +336,128 @@ def seed_results(
     )
 
 
+class SeedPool:
+    """``--verify``'s flights flown in the background while the run measures and logs its
+    own: seeds ``scenario.seed .. scenario.seed + n - 1`` as tasks of the sweeps' pool in
+    ``workers`` processes, driven from a thread of this process, started as soon as the
+    plan is known (:meth:`start`). The first seed is the run's own flight: its task hands
+    back the track (:meth:`own_track`), which the run measures and logs as it would have
+    flown it; the others' :class:`SeedResult` come from :meth:`results`. Each flight is the
+    same pure function of its seed wherever it is flown, so the results are the same as
+    flying the run here and the seeds one after another.
+
+    Used as a context manager: leaving it (the verification done, or stopped by Ctrl-C,
+    SIGTERM or an error) kills the workers still flying and joins the thread."""
+
+    def __init__(self, n: int, workers: int, flight_options: Any = None) -> None:
+        import queue
+        import threading
+
+        self.n = n
+        self.workers = workers
+        self.flight_options = flight_options
+        self.seed = 0
+        self._queue: queue.Queue[Any] = queue.Queue()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._waiting: list[SeedResult] = []  # results that came before the run's own track
+
+    def __enter__(self) -> SeedPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def started(self) -> bool:
+        return self._thread is not None
+
+    def start(self, plan: Plan, scenario: Scenario, airframe: str) -> None:
+        """Fly the seeds of ``plan`` (``scenario``'s first) by ``airframe``, in the
+        background."""
+        import threading
+
+        if self._thread is not None:
+            raise RuntimeError("SeedPool.start: already started")
+        self.seed = scenario.seed
+        fo = self.flight_options
+        tasks = [SeedTask(plan, scenario, self.seed, airframe, fo, track=True)] + [
+            SeedTask(plan, scenario, s, airframe, fo)
+            for s in range(self.seed + 1, self.seed + self.n)
+        ]
+        self._thread = threading.Thread(
+            target=self._drive, args=(tasks,), name="tether-verify-pool", daemon=True
+        )
+        self._thread.start()
+
+    def _drive(self, tasks: list[SeedTask]) -> None:
+        from tether.sweep.pool import Stats, run_local
+
+        try:
+            for r in run_local(
+                tasks,
+                min(self.workers, len(tasks)),
+                Stats(),
+                depth=QUEUE,
+                work=attempt_seed,
+                give_up=_give_up,
+                preload=PRELOAD,
+                stop=self._stop,
+            ):
+                self._queue.put(r)
+        except BaseException as exc:  # handed to the main thread, raised there
+            self._queue.put(_Raised(exc))
+        self._queue.put(_DONE)
+
+    def _next(self) -> Any:
+        item = self._queue.get()
+        if isinstance(item, _Raised):
+            raise item.exc
+        return item
+
+    def own_track(self) -> FlownTrack:
+        """The run's own flight (its seed's track), once flown; bad input met flying it is
+        raised here, as the flight here would have raised it."""
+        while True:
+            item = self._next()
+            if item is _DONE:
+                raise RuntimeError("--verify: the pool ended without the run's own flight")
+            if isinstance(item, KeptTrack):
+                if item.track is None:
+                    raise InputError(item.error)
+                return item.track
+            self._waiting.append(item)
+
+    def results(self) -> Iterator[SeedResult]:
+        """Every other seed's result, in completion order (those that came while the run
+        waited for its own track first)."""
+        while self._waiting:
+            yield self._waiting.pop(0)
+        while (item := self._next()) is not _DONE:
+            if not isinstance(item, KeptTrack):
+                yield item
+
+    def flyer(self, plan: Plan, scenario: Scenario, rng: Any) -> FlownTrack:
+        """A ``tether.run`` flyer: the run's own track from the pool (``rng`` unused: the
+        worker draws the same streams from the seed)."""
+        del plan, scenario, rng
+        return self.own_track()
+
+    def close(self) -> None:
+        """Stop the workers still flying and join the thread."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+
+
+@dataclass(frozen=True)
+class _Raised:
+    exc: BaseException
+
+
+_DONE = object()
+
+
 #: ``progress(flights_done, passed_so_far)``
 ProgressFn = Callable[[int, int], None]
 #: ``on_stop(result_so_far)``
@@ -320,6 +474,7 @@ def verify(
     workers: int = 1,
     progress: ProgressFn | None = None,
     on_stop: StopFn | None = None,
+    results: Iterable[SeedResult] | None = None,
 ) -> Verification:
     """Fly ``plan`` with seeds ``scenario.seed + i`` for ``i < n`` and count the passes;
     ``first``: the flight of seed ``scenario.seed`` if it was flown already (the run's).
@@ -328,7 +483,9 @@ def verify(
     local processes (the sweeps' pool); the result is the same either way (each seed's
     flight is a pure function of the seed; results are kept in seed order). Only each
     seed's :class:`SeedResult` is kept. ``progress(done, passed)`` after each flight;
-    ``on_stop(so_far)`` when Ctrl-C or SIGTERM stops it (then re-raised).
+    ``on_stop(so_far)`` when Ctrl-C or SIGTERM stops it (then re-raised). ``results``: the
+    other seeds' results flown elsewhere already (:meth:`SeedPool.results`), in place of
+    flying them here.
     """
     done: list[SeedResult] = [] if first is None else [SeedResult.of(first)]
     seeds = range(scenario.seed + len(done), scenario.seed + n)
@@ -344,7 +501,9 @@ def verify(
             progress(len(done), passed)
 
     try:
-        for r in seed_results(plan, scenario, seeds, airframe, flight_options, workers):
+        if results is None:
+            results = seed_results(plan, scenario, seeds, airframe, flight_options, workers)
+        for r in results:
             add(r)
     except BaseException as exc:
         if on_stop is not None and not isinstance(exc, Exception):

@@ -187,3 +187,62 @@ def test_pool_results_are_the_ones_flown_here_with_their_cost() -> None:
     assert os.getpid() not in {r.pid for r in pool}
     for r in here + pool:
         assert 0.0 < r.cpu_s <= r.process_cpu_s
+
+
+def test_the_run_on_two_workers_is_the_run_on_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``tether run --verify`` on 2 workers flies the run's own flight in the pool beside
+    the other seeds: the same verification (pass count, interval, every flown outage), the
+    same summary and the same logs, message for message, as on 1 worker."""
+    import json
+
+    from telemetry.mcap_log import read_log
+    from tests.helpers import log_messages, recording_rows
+
+    taken: list[int] = []
+    real = verify_mod.SeedPool.own_track
+
+    def spy(self: verify_mod.SeedPool) -> object:
+        track = real(self)
+        taken.append(self.seed)
+        return track
+
+    monkeypatch.setattr(verify_mod.SeedPool, "own_track", spy)
+    runs = {}
+    for w in (1, 2):
+        out = tmp_path / f"w{w}"
+        argv = ["run", _write(tmp_path, C172X_TOML), "--out", str(out), "--json", "--no-progress"]
+        code = main([*argv, "--verify", "4", "--workers", str(w)])
+        printed = json.loads(capsys.readouterr().out)
+        runs[w] = (code, printed, out)
+    assert taken == [load_text(C172X_TOML, "x").seed]  # the 2-worker run's own flight: pooled
+    (c1, j1, o1), (c2, j2, o2) = runs[1], runs[2]
+    assert c1 == c2 and c1 in (0, exits.FAILED)
+    assert j1["verify"] == j2["verify"] and j1["verify"]["flights"] == 4
+    assert any(j1["verify"]["flown_outages_s"])  # outages to compare
+    assert j1 == j2  # the run's own summary, and the verification
+    assert json.loads((o1 / "summary.json").read_text()) == json.loads(
+        (o2 / "summary.json").read_text()
+    )
+    assert log_messages(o1 / "run.mcap") == log_messages(o2 / "run.mcap")
+    assert read_log(o1 / "run.mcap").metadata == read_log(o2 / "run.mcap").metadata
+    assert recording_rows(o1 / "run.rrd") == recording_rows(o2 / "run.rrd")
+
+
+def test_a_pool_closed_while_it_flies_stops_its_workers() -> None:
+    """Leaving the pool early (Ctrl-C, SIGTERM or an error in the run) kills the workers
+    still flying and ends its thread, without waiting for the seeds left."""
+    sc = _scenario()
+    p = plan(sc)
+    with verify_mod.SeedPool(200, 2) as pool:
+        pool.start(p, sc, "c172x")
+        track = pool.own_track()
+        assert track.n > 0
+        first = next(pool.results())
+        assert first.seed > sc.seed
+        pids = {first.pid}
+    assert pool._thread is not None and not pool._thread.is_alive()
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):  # killed and reaped
+            os.kill(pid, 0)

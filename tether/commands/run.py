@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 from pathlib import Path
 from typing import get_args
 
+from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import LinkModel, Scenario, seed_problem
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
@@ -24,9 +26,9 @@ from tether.commands._common import (
 )
 from tether.commands.plan import add_plan_options, plan_options_from_args
 from tether.outputs import output_folder
-from tether.run import IDEAL_AIRFRAME, RunOptions, RunResult
+from tether.run import IDEAL_AIRFRAME, Flyer, RunOptions, RunResult
 from tether.run import run as run_job
-from tether.verify import MAX_VERIFY, Flight, Verification, verify
+from tether.verify import MAX_VERIFY, Flight, SeedPool, Verification, verify
 
 HELP = "plan, fly and measure a mission; write plan.json, run.mcap, run.rrd, summary.json"
 
@@ -119,26 +121,33 @@ def run(args: argparse.Namespace) -> int:
             f"--verify: {args.verify} flights from seed {scenario.seed} go past the last "
             "seed, 2**64 - 1 (a smaller N or --seed)"
         )
+    pooled = bool(args.verify) and args.verify > 1 and args.workers > 1
+    if pooled and args.telemetry == "auto":
+        args.telemetry = "inline"  # no core to spare: the pool's workers fill them
     if args.telemetry != "inline" and (args.airframe or scenario.uav.airframe) != IDEAL_AIRFRAME:
         from tether import worker as telemetry_worker
 
         telemetry_worker.prestart()  # its imports overlap planning
-    if args.verify and args.verify > 2 and args.workers > 1:
+    if pooled:
         from tether.sweep.pool import prestart
         from tether.verify import PRELOAD
 
-        prestart(PRELOAD)  # its imports overlap this run's planning and flight
+        prestart(PRELOAD)  # its imports overlap this run's planning
     out = Path(args.out) if args.out else output_folder(scenario.name)
-    result = run_job(scenario, options_from_args(args, out))
-    checked = None
-    if args.verify and not result.flown:
-        print(
-            f"tether run: --verify {args.verify}: nothing verified: the plan is infeasible, "
-            "so no seeded flight is flown",
-            file=sys.stderr,
-        )
-    elif args.verify:
-        checked = verify_run(result, args.verify, args.workers, not args.no_progress)
+    with SeedPool(args.verify or 1, min(args.workers, args.verify or 1)) as pool:
+        on_plan = functools.partial(_start_pool, pool) if pooled else None
+        result = run_job(scenario, options_from_args(args, out), on_plan=on_plan)
+        checked = None
+        if args.verify and not result.flown:
+            print(
+                f"tether run: --verify {args.verify}: nothing verified: the plan is "
+                "infeasible, so no seeded flight is flown",
+                file=sys.stderr,
+            )
+        elif args.verify:
+            checked = verify_run(
+                result, args.verify, args.workers, not args.no_progress, pool if pooled else None
+            )
     if args.json:
         print_json(result.summary.to_json() | ({"verify": checked.to_json()} if checked else {}))
     else:
@@ -148,18 +157,40 @@ def run(args: argparse.Namespace) -> int:
     return 0 if result.summary.passed else exits.FAILED
 
 
-def verify_run(result: RunResult, n: int, workers: int = 1, progress: bool = False) -> Verification:
-    """``--verify N``: the run's flight and N - 1 more seeded flights of its plan, on
-    ``workers`` processes, refused up front when they would not fit in memory. A progress
-    bar on a terminal; stopped (Ctrl-C, SIGTERM), the result so far is printed."""
+def _start_pool(pool: SeedPool, plan: Plan, scenario: Scenario, airframe: str) -> Flyer:
+    """``run``'s ``on_plan`` for ``--verify`` on several workers: refused up front when the
+    flights would not fit in memory, else the pool started on every seed, the run's own
+    flight among them (its flyer: the one handed back)."""
+    _check_memory(plan, scenario, airframe, pool.n, pool.workers + 1)
+    pool.start(plan, scenario, airframe)
+    return pool.flyer
+
+
+def _check_memory(plan: Plan, scenario: Scenario, airframe: str, n: int, flights: int) -> None:
+    """One line when ``n`` kept results and ``flights`` flights at once would not fit."""
     from tether.run import check_flight_size
     from tether.verify import available_memory_bytes, check_verify_memory
 
+    samples = check_flight_size(plan, scenario, ideal=airframe == IDEAL_AIRFRAME)
+    check_verify_memory(n, samples, flights, available_memory_bytes())
+
+
+def verify_run(
+    result: RunResult,
+    n: int,
+    workers: int = 1,
+    progress: bool = False,
+    pool: SeedPool | None = None,
+) -> Verification:
+    """``--verify N``: the run's flight and N - 1 more seeded flights of its plan, on
+    ``workers`` processes, refused up front when they would not fit in memory. ``pool``:
+    the seeds flying already (the run's own flight among them: :class:`SeedPool`), whose
+    results are collected. A progress bar on a terminal; stopped (Ctrl-C, SIGTERM), the
+    result so far is printed."""
     assert result.track is not None and result.trace is not None and result.verdict is not None
-    ideal = result.airframe == IDEAL_AIRFRAME
-    samples = check_flight_size(result.plan, result.scenario, ideal=ideal)
     workers = min(workers, max(1, n - 1))
-    check_verify_memory(n, samples, workers, available_memory_bytes())
+    if pool is None:
+        _check_memory(result.plan, result.scenario, result.airframe, n, workers)
     first = Flight(result.scenario.seed, result.track, result.trace, result.verdict, result.summary)
     bar = FlightsBar(n, "verify", enabled=progress)
     bar.set(1, int(result.verdict.passed))
@@ -178,6 +209,7 @@ def verify_run(result: RunResult, n: int, workers: int = 1, progress: bool = Fal
             workers=workers,
             progress=bar.set,
             on_stop=stopped,
+            results=pool.results() if pool is not None else None,
         )
     finally:
         bar.close()

@@ -26,6 +26,7 @@ import logging
 import multiprocessing as mp
 import os
 import signal
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -133,6 +134,8 @@ class _Slot:
 
 
 _CTX: Any = None
+#: how often a pool given a ``stop`` event looks at it while its workers fly (s)
+STOP_POLL_S = 0.05
 
 
 def _context(preload: Sequence[str] = PRELOAD) -> Any:
@@ -163,11 +166,14 @@ def run_local(
     work: Work = attempt,
     give_up: GiveUp | None = None,
     preload: Sequence[str] = PRELOAD,
+    stop: threading.Event | None = None,
 ) -> Iterator[Any]:
     """In ``workers`` local processes; rows as they complete. ``work`` and ``give_up``:
     what a worker does with a task and the result of one that failed every attempt (a
     sweep's rows by default); ``preload``: the modules the fork server imports, if this is
-    the process's first pool (a sweep's warm every planner; seeded flights need less)."""
+    the process's first pool (a sweep's warm every planner; seeded flights need less).
+    ``stop``: set from another thread, the workers are killed and nothing more is yielded
+    (within :data:`STOP_POLL_S`), for a pool driven from a thread of its own."""
     settle = functools.partial(_settle, give_up=give_up or _failed_row)
     source = iter(tasks)
     first = next(source, None)
@@ -204,7 +210,12 @@ def run_local(
                         on_assign(job.task, slot.proc.pid)
             if exhausted and not retry and not any(s.queue for s in slots):
                 break
-            ready = wait([s.conn for s in slots] + [s.proc.sentinel for s in slots])
+            timeout = None if stop is None else STOP_POLL_S
+            ready = wait([s.conn for s in slots] + [s.proc.sentinel for s in slots], timeout)
+            if stop is not None and stop.is_set():
+                for slot in slots:
+                    slot.stop(kill=True)
+                return
             for i, slot in enumerate(list(slots)):
                 if slot.conn in ready:
                     yield from _drain(slot, retry, stats, on_assign, settle)
