@@ -4,11 +4,14 @@ numba's kernels loaded from their on-disk cache (compiled, the first time on a m
 Local sweeps name it in the fork server's preload list, so the warm-up happens once and
 every worker forked from the server starts with the kernels loaded (about 1.5 s saved per
 worker, and per replacement of a dead one); Dask workers run :func:`warm_up` before their
-first task (``tether.sweep.pool``).
+first task (``tether.sweep.pool``). The warmed objects are then frozen out of the garbage
+collector (:func:`gc.freeze`, as :mod:`tether.sweep.warm_flight` does), so that a forked
+worker's collections do not walk, and copy, the pages it shares with the server.
 """
 
 from __future__ import annotations
 
+import gc
 import time
 
 
@@ -31,3 +34,5 @@ def warm_up() -> float:
 
 
 WARM_S = warm_up()
+gc.collect()
+gc.freeze()
