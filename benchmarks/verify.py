@@ -1,13 +1,14 @@
 """``--verify`` on every core: its seeds flown on 1 worker beside 2 (or more).
 
-Usage: ``.venv/bin/python benchmarks/verify.py [--flights 20] [--workers 2] [--repeat 3]``
+Usage: ``.venv/bin/python benchmarks/verify.py [--flights 20] [--workers 2] [--repeat 3]
+[--end-to-end 3]``
 
 Map 2 as bundled (the c172x at 50 m/s): its plan is made once, then the seeds
 ``S .. S + N - 1`` are flown as ``tether run --verify N`` flies them
 (:func:`tether.verify.seed_results`, every seed: no run's own flight is handed in), in this
 process (``workers`` 1: one flight after another) and through the sweeps' pool (seeds as
 tasks), alternating the two, after a warm-up that also starts the pool's fork server
-(``tether run --verify`` starts it while it plans and flies the run's own flight). Each
+(``tether run --verify`` starts it while it plans). Each
 run's result (pass count, Wilson interval, every flown outage of every seed) is compared with
 the first one's: a difference is reported as an error. Target: at least 1.8x on 2 cores for
 ``--flights 20``.
@@ -31,14 +32,27 @@ for separately (medians of ``--repeat``):
   N times the pool's median flight CPU in place of the 1-worker CPU (on a loaded machine the
   same flights' CPU differs from one run to the next by 10-30%, so this one shows the pool's
   overheads alone, a worker's costlier first flight among them).
+
+End to end (``--end-to-end R``, the rows a user sees): ``tether run paper/map2 --verify N
+--workers W`` as a subprocess, ``W`` 1 and the pool's alternating, ``R`` times each, wall
+medians; the same accounting per process, read as each command exits (:data:`_CLI`): the
+command's own CPU (its imports, the plan, the run's logs, driving the pool), the fork
+server's own (its warm-up, forking), the pool workers' (reaped by the fork server) and the
+telemetry worker's (a child of the command). Its *implied wall s* is the least wall time that
+CPU allows on ``W`` idle cores: the longer of the command's own CPU and all of it shared out
+evenly (the serial start, imports and plan before any flight, makes the real critical path
+longer than either).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -118,12 +132,141 @@ def pool_run(
     )
 
 
+#: The CLI as the end-to-end rows run it: ``tether.cli.main``, and at its exit (the last exit
+#: handler, after the pool's and the telemetry worker's) its CPU accounting written as JSON to
+#: the file named by ``argv[1]``: its own, its reaped children's (the telemetry worker; the
+#: fork server is never reaped before the command exits) and the fork server's own and its
+#: reaped children's (the pool's workers), from ``/proc``.
+_CLI = """
+import atexit, json, os, resource, sys
+def _account(path=sys.argv[1]):
+    from multiprocessing import forkserver
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = {"self_s": own.ru_utime + own.ru_stime, "children_s": kids.ru_utime + kids.ru_stime,
+           "server_s": 0.0, "pool_s": 0.0}
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if pid:
+        tick = 1.0 / os.sysconf("SC_CLK_TCK")
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            f = fh.read().rsplit(")", 1)[1].split()
+        out["server_s"] = (int(f[11]) + int(f[12])) * tick
+        out["pool_s"] = (int(f[13]) + int(f[14])) * tick
+    with open(path, "w", encoding="ascii") as fh:
+        json.dump(out, fh)
+atexit.register(_account)
+from tether.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@dataclass(frozen=True)
+class CliRun:
+    """One ``tether run --verify`` end to end, its CPU accounted for per process (s)."""
+
+    wall_s: float
+    self_s: float  # the command's own
+    telemetry_s: float  # its reaped children's: the telemetry worker
+    server_s: float  # the fork server's own
+    pool_s: float  # the pool's workers'
+    verify: dict[str, object]
+
+    @property
+    def total_s(self) -> float:
+        return self.self_s + self.telemetry_s + self.server_s + self.pool_s
+
+    def implied_wall_s(self, cores: int) -> float:
+        return max(self.self_s, self.total_s / max(1, cores))
+
+
+def cli_run(flights: int, workers: int, where: Path) -> CliRun:
+    """``tether run paper/map2 --verify flights --workers workers`` in a subprocess."""
+    acct = where / f"cpu-{workers}.json"
+    argv = ["run", "paper/map2", "--verify", str(flights), "--workers", str(workers)]
+    argv += ["--out", str(where / f"out-{workers}"), "--json", "--no-progress"]
+    root = Path(__file__).resolve().parent.parent
+    t0 = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-c", _CLI, str(acct), *argv], capture_output=True, text=True, cwd=root
+    )
+    wall = time.perf_counter() - t0
+    if done.returncode not in (0, 4):
+        raise RuntimeError(f"tether run failed ({done.returncode}): {done.stderr}")
+    cpu = json.loads(acct.read_text())
+    return CliRun(
+        wall,
+        cpu["self_s"],
+        cpu["children_s"],
+        cpu["server_s"],
+        cpu["pool_s"],
+        json.loads(done.stdout)["verify"],
+    )
+
+
+def end_to_end(flights: int, workers: int, repeat: int) -> bool:
+    """The end-to-end rows; whether every run's verification was the first one's."""
+    runs: dict[int, list[CliRun]] = {1: [], workers: []}
+    with tempfile.TemporaryDirectory() as tmp:
+        cli_run(flights, workers, Path(tmp))  # warm-up: the file cache, numba's cache
+        load0 = os.getloadavg()
+        for _ in range(max(1, repeat)):
+            for w in runs:
+                runs[w].append(cli_run(flights, w, Path(tmp)))
+        load1 = os.getloadavg()
+    med = statistics.median
+    first = runs[1][0].verify
+    same = all(r.verify == first for rs in runs.values() for r in rs)
+    print(
+        f"\nend to end: tether run paper/map2 --verify {flights} --workers 1 | {workers}, a "
+        f"subprocess each, alternating, median of {repeat} (load average {load0[0]:.1f} "
+        f"before, {load1[0]:.1f} after)"
+    )
+    print(
+        f"{'workers':>8} {'wall s':>8} {'wall speed-up':>14} {'CPU s':>7} {'command':>8} "
+        f"{'telemetry':>10} {'server':>7} {'pool':>7} {'implied wall s':>15} "
+        f"{'CPU-bound speed-up':>19}"
+    )
+    base_wall = med(r.wall_s for r in runs[1])
+    base_implied = med(r.implied_wall_s(2) for r in runs[1])
+    for w, rs in runs.items():
+        wall = med(r.wall_s for r in rs)
+        implied = med(r.implied_wall_s(max(2, w)) for r in rs)
+        print(
+            f"{w:>8} {wall:>8.2f} {base_wall / wall:>13.2f}x {med(r.total_s for r in rs):>7.2f} "
+            f"{med(r.self_s for r in rs):>8.2f} {med(r.telemetry_s for r in rs):>10.2f} "
+            f"{med(r.server_s for r in rs):>7.2f} {med(r.pool_s for r in rs):>7.2f} "
+            f"{implied:>15.2f} {base_implied / implied:>18.2f}x"
+        )
+    print(
+        "CPU s per process: the command's own (imports, plan, the run's logs, driving the "
+        "pool; on 1 worker every flight too), the telemetry worker's, the fork server's own "
+        "(warm-up, forking) and the pool's workers'; implied wall s: the longer of the "
+        "command's own CPU and all of it over the cores (2 for 1 worker: its telemetry "
+        "worker has the second); target: at least 1.8x on 2 cores"
+    )
+    print(f"end-to-end results identical across worker counts: {'yes' if same else 'NO'}")
+    return same
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=20)
     ap.add_argument("--workers", type=int, default=max(2, cpu_count()))
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--end-to-end",
+        type=int,
+        default=3,
+        metavar="R",
+        help="tether run end to end, R times per worker count (0: not run) [default: 3]",
+    )
+    ap.add_argument("--no-step", action="store_true", help="only the end-to-end rows")
     args = ap.parse_args(argv)
+    same_e2e = True
+    if args.end_to_end > 0:
+        same_e2e = end_to_end(args.flights, args.workers, args.end_to_end)
+    if args.no_step:
+        return 0 if same_e2e else 1
     sc = library.load("paper/map2")
     p = plan(sc)
     airframe = sc.uav.airframe
@@ -220,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         f"({first.passed} of {first.flights} passed, interval {first.interval[0]:.3f}-"
         f"{first.interval[1]:.3f})"
     )
-    return 0 if same else 1
+    return 0 if same and same_e2e else 1
 
 
 if __name__ == "__main__":

@@ -270,6 +270,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str]) -> tuple[int, str]:
     """``(exit code, "tether COMMAND")``; interrupts propagate to :func:`main`."""
+    from tether.prestart import early
+
+    early(argv)  # --verify's fork server warms while the command imports and plans
     parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     try:
         args = parser.parse_args(argv)

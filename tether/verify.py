@@ -24,6 +24,7 @@ from scenarios.model import Scenario
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import FlightEnd, TelemetrySetup
 from telemetry.summary import Summary
+from tether.prestart import FLIGHT_PRELOAD
 
 #: The most flights ``--verify`` flies (a c172x flight of a few km takes about a second, so
 #: this is hours; a mistyped count beyond it is refused rather than flown for days).
@@ -264,7 +265,7 @@ def _give_up(task: SeedTask, error: str, attempts: int) -> SeedResult:
 
 #: What the pool's fork server imports for seeded flights: the flight's modules and kernels
 #: (not the sweeps' planner warm-up, which would cost seconds before the first flight)
-PRELOAD = ("tether.sweep.warm_flight",)
+PRELOAD = FLIGHT_PRELOAD
 
 #: Seeds a pool worker holds at a time, the one it flies included: one, so that the last
 #: seeds go to whichever worker is free first (a second one queued, as the sweeps' short
@@ -347,15 +348,23 @@ class SeedPool:
     flying the run here and the seeds one after another.
 
     Used as a context manager: leaving it (the verification done, or stopped by Ctrl-C,
-    SIGTERM or an error) kills the workers still flying and joins the thread."""
+    SIGTERM or an error) kills the workers still flying and joins the thread.
+    ``while_waiting``: what the run does before it waits for its own track."""
 
-    def __init__(self, n: int, workers: int, flight_options: Any = None) -> None:
+    def __init__(
+        self,
+        n: int,
+        workers: int,
+        flight_options: Any = None,
+        while_waiting: Callable[[], None] | None = None,
+    ) -> None:
         import queue
         import threading
 
         self.n = n
         self.workers = workers
         self.flight_options = flight_options
+        self.while_waiting = while_waiting
         self.seed = 0
         self._queue: queue.Queue[Any] = queue.Queue()
         self._stop = threading.Event()
@@ -439,8 +448,11 @@ class SeedPool:
 
     def flyer(self, plan: Plan, scenario: Scenario, rng: Any) -> FlownTrack:
         """A ``tether.run`` flyer: the run's own track from the pool (``rng`` unused: the
-        worker draws the same streams from the seed)."""
+        worker draws the same streams from the seed), ``while_waiting()`` called first (the
+        run's log libraries imported while the workers start and fly)."""
         del plan, scenario, rng
+        if self.while_waiting is not None:
+            self.while_waiting()
         return self.own_track()
 
     def close(self) -> None:

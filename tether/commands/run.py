@@ -134,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
 
         prestart(PRELOAD)  # its imports overlap this run's planning
     out = Path(args.out) if args.out else output_folder(scenario.name)
-    with SeedPool(args.verify or 1, min(args.workers, args.verify or 1)) as pool:
+    warm = functools.partial(_import_logs, not args.no_rrd)
+    with SeedPool(args.verify or 1, min(args.workers, args.verify or 1), None, warm) as pool:
         on_plan = functools.partial(_start_pool, pool) if pooled else None
         result = run_job(scenario, options_from_args(args, out), on_plan=on_plan)
         checked = None
@@ -155,6 +156,15 @@ def run(args: argparse.Namespace) -> int:
     if not result.flown:
         return exits.INFEASIBLE
     return 0 if result.summary.passed else exits.FAILED
+
+
+def _import_logs(rrd: bool) -> None:
+    """Import the run's log libraries (MCAP; rerun with ``rrd``) before they are needed."""
+    import telemetry.layout
+    import telemetry.mcap_log
+
+    if rrd:
+        import telemetry.rerun_log  # noqa: F401
 
 
 def _start_pool(pool: SeedPool, plan: Plan, scenario: Scenario, airframe: str) -> Flyer:
