@@ -1,11 +1,12 @@
 """The pool's fork server started as the command line is read, before the command's imports.
 
-``tether run --verify N --workers W`` (``N``, ``W`` > 1) flies its seeds in processes forked
-from a server warmed for flights (:mod:`tether.sweep.warm_flight`: JSBSim, filterpy and its
-SciPy, numba and the flight's kernels, about 2 s of CPU). Nothing can fly before the plan,
-and the plan comes after the command's own imports (numpy, numba, the planners), so the
-server is started here, from a glance at the arguments (:func:`pool_wanted`, without
-importing them), and warms on the second core while this process imports and plans.
+``tether run --verify N --workers W`` (``N``, ``W`` > 1) and ``tether calibrate`` fly their
+seeds in processes forked from a server warmed for flights (:mod:`tether.sweep.warm_flight`:
+JSBSim, filterpy and its SciPy, numba and the flight's kernels, about 2 s of CPU). Nothing
+can fly before the plan, and the plan comes after the command's own imports (numpy, numba,
+the planners), so the server is started here, from a glance at the arguments
+(:func:`pool_wanted`, without importing them), and warms on the second core while this
+process imports and plans.
 
 A glance that is wrong costs a server started for nothing (it ends with the command), or one
 started later by the command itself (``tether.sweep.pool.prestart``).
@@ -31,9 +32,10 @@ def cpus() -> int:
 
 def pool_wanted(argv: Sequence[str]) -> bool:
     """Whether ``argv`` (after ``tether``) reads as ``run ... --verify N --workers W`` with
-    ``N`` and ``W`` (default: :func:`cpus`) above 1; anything unreadable is ``False`` (the
-    command's own parser then says what is wrong)."""
-    if not argv or argv[0] != "run":
+    ``N`` and ``W`` (default: :func:`cpus`) above 1, or as ``calibrate`` on ``W`` above 1
+    (its maps and flights are always several); anything unreadable, and ``--help``, is
+    ``False`` (the command's own parser then says what is wrong)."""
+    if not argv or argv[0] not in ("run", "calibrate") or {"-h", "--help"} & set(argv):
         return False
     ap = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     ap.add_argument("--verify", type=int, default=0)
@@ -42,7 +44,8 @@ def pool_wanted(argv: Sequence[str]) -> bool:
         known, _ = ap.parse_known_args(list(argv[1:]))
     except (SystemExit, ValueError):  # a value that is no number: the parser says so
         return False
-    return bool(known.verify > 1 and known.workers > 1)
+    several = argv[0] == "calibrate" or known.verify > 1
+    return bool(several and known.workers > 1)
 
 
 def start_flight_server(preload: Sequence[str] = FLIGHT_PRELOAD) -> None:

@@ -1,5 +1,6 @@
-"""``tether run --verify N --workers W`` starts its fork server from a glance at the command
-line, before the command imports: only for a run whose seeds go to a pool."""
+"""``tether run --verify N --workers W`` and ``tether calibrate`` start their fork server from
+a glance at the command line, before the command imports: only when their flights go to a
+pool."""
 
 from __future__ import annotations
 
@@ -19,6 +20,9 @@ from tether.prestart import cpus, pool_wanted
         (["run", "paper/map2", "--verify", "many"], False),  # the parser's to refuse
         (["plan", "paper/map2", "--verify", "20", "--workers", "2"], False),
         (["sweep", "--workers", "2"], False),
+        (["calibrate", "--workers", "2", "--maps", "1"], True),
+        (["calibrate", "--workers", "1"], False),
+        (["run", "paper/map2", "--verify", "20", "--workers", "2", "--help"], False),
         ([], False),
     ],
 )
