@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import typing
 from collections.abc import Sequence
 
 #: What the fork server imports for seeded flights (``--verify``, calibration)
@@ -30,6 +31,13 @@ def cpus() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+class _Quiet(argparse.ArgumentParser):
+    """A parser that prints nothing: what it cannot read raises ``ValueError``."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        raise ValueError(message)
+
+
 def pool_wanted(argv: Sequence[str]) -> bool:
     """Whether ``argv`` (after ``tether``) reads as ``run ... --verify N --workers W`` with
     ``N`` and ``W`` (default: :func:`cpus`) above 1, or as ``calibrate`` on ``W`` above 1
@@ -37,7 +45,7 @@ def pool_wanted(argv: Sequence[str]) -> bool:
     ``False`` (the command's own parser then says what is wrong)."""
     if not argv or argv[0] not in ("run", "calibrate") or {"-h", "--help"} & set(argv):
         return False
-    ap = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    ap = _Quiet(add_help=False, allow_abbrev=False)
     ap.add_argument("--verify", type=int, default=0)
     ap.add_argument("--workers", type=int, default=cpus())
     try:

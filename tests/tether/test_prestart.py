@@ -30,5 +30,10 @@ def test_the_glance_reads_run_verify_workers(argv: list[str], wanted: bool) -> N
     assert pool_wanted(argv) is wanted
 
 
+def test_the_glance_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:
+    assert not pool_wanted(["run", "x", "--verify", "2.5", "--workers", "2"])
+    assert capsys.readouterr() == ("", "")  # the command's own parser says what is wrong
+
+
 def test_the_default_worker_count_is_the_cpus() -> None:
     assert pool_wanted(["run", "x", "--verify", "5"]) is (cpus() > 1)

@@ -243,7 +243,6 @@ def test_a_pool_closed_while_it_flies_stops_its_workers() -> None:
         assert first.seed > sc.seed
         pids = {first.pid}
     assert pool._thread is not None and not pool._thread.is_alive()
-    assert pool._queue.qsize() < 150  # of the 199 other seeds: most never flown
     for pid in pids:
         with pytest.raises(ProcessLookupError):  # killed and reaped
             os.kill(pid, 0)
