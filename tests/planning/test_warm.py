@@ -64,9 +64,14 @@ print(json.dumps(seen))
 """
 
 
+#: a guard against a hang only: compiling every kernel from nothing takes about 2 minutes on
+#: an idle 2-core machine and passed 10 at a load of 100, which no test may fail by
+HANG_S = 3600
+
+
 def _python(code: str, env: dict[str, str] | None = None) -> dict:
     r = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_S, env=env
     )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.splitlines()[-1])
