@@ -15,8 +15,10 @@ lasts longer in seconds. This planner budgets for what the aircraft will really 
   coverage radius, and a time reserve taken off the limit of every outage;
 - **adaptive**: the margins are scaled by ``k`` in ``[min_scale, 1]`` and the largest ``k``
   that still admits a path is kept (bisection); the plan reports the margins kept and a
-  predicted pass probability. When even ``k = min_scale`` admits none, the reason names the
-  smallest ``tau_max`` at which this planner would find a path.
+  predicted pass probability. When even ``k = min_scale`` admits none, the last resort is
+  ``k`` in ``[floor_scale, min_scale)`` (without the dB margins, the largest that admits a
+  path kept); when ``floor_scale`` admits none either, the reason names the smallest
+  ``tau_max`` at which this planner would find a path at that scale.
 
 At one scale ``k``, with disks ``D_k`` (station ``j``'s radius at ``S_min + k' margin_db_j``,
 less ``k margin_m``; the dB margins' own scale ``k' = (k - min_scale) / (1 - min_scale)``
@@ -174,7 +176,13 @@ def solve(
     refused: float | None = None  # the smallest scale tried that admitted no path
     if not first.ok:
         low = _attempt(problem, options, base, speed, disks_at, options.min_scale, tau_max)
+        lo, hi, db = options.min_scale, 1.0, None
+        if not low.ok and options.floor_scale < options.min_scale:
+            # the last resort: margins below min_scale (down to floor_scale, no dB margin)
+            lo, hi, db = options.floor_scale, options.min_scale, 0.0
+            low = _attempt(problem, options, base, speed, disks_at, lo, tau_max, db)
         if not low.ok:
+            options = dataclasses.replace(options, min_scale=lo)  # the refusal's margins
             stats = _stats(options, low, None, speed, problem, tau_max)
             tau = smallest_limit_s(problem, options, base, speed, disks_at, lower_bound=lower_bound)
             # printed rounded up: the limit named is one at which a path was found
@@ -199,10 +207,10 @@ def solve(
                 f"flyable: no path even with the margins at {options.min_scale:.0%} "
                 f"({low.reason}); {where}",
             )
-        best, lo, hi = low, options.min_scale, 1.0
+        best = low
         for _ in range(SCALE_STEPS):
             mid = 0.5 * (lo + hi)
-            a = _attempt(problem, options, base, speed, disks_at, mid, tau_max)
+            a = _attempt(problem, options, base, speed, disks_at, mid, tau_max, db)
             if a.ok:
                 best, lo = a, mid
             else:

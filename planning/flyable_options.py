@@ -46,8 +46,12 @@ class FlyableOptions:
         the c172x's 19.6 m), and the base planner meets a reconnection requirement with
         out-and-back detours that no aircraft flies (they count as tight bends).
     min_scale : float
-        The smallest useful fraction of the margins: below it the plan would be the optimum's
-        gamble again, and the planner says there is no plan instead.
+        The smallest fraction of the margins the bisection tries (the floor of ``k``).
+    floor_scale : float
+        The last resort when no scale from ``min_scale`` up admits a path: the margins
+        shrink to between this fraction and ``min_scale`` (largest kept, bisected) before
+        the planner says there is no plan; below it the plan would be the optimum's gamble
+        again. None at or above ``min_scale``.
     excess_mean_s, excess_sd_s : float
         The calibrated excess of a flown outage over its planned duration (s), a normal
         model: the plan's predicted pass probability is the product over its outages of
@@ -70,6 +74,7 @@ class FlyableOptions:
     reserve_s: float | None = None
     min_contact_s: float = 0.0
     min_scale: float = 0.25
+    floor_scale: float = 0.1
     excess_mean_s: float = 0.0
     excess_sd_s: float = 0.25
     source: str = "defaults"
@@ -111,6 +116,8 @@ class FlyableOptions:
             raise InputError(f"excess_mean_s: must be finite, got {self.excess_mean_s!r}")
         if not (0.0 < self.min_scale <= 1.0):
             raise InputError(f"--min-scale: must be in (0, 1], got {self.min_scale!r}")
+        if not (0.0 < self.floor_scale <= 1.0):
+            raise InputError(f"floor_scale: must be in (0, 1], got {self.floor_scale!r}")
         if self.max_rounds < 1:
             raise InputError(f"max_rounds: must be >= 1, got {self.max_rounds}")
         if not (0 < self.arc_step_deg <= 45):

@@ -83,7 +83,7 @@ def test_margins_shrink_rather_than_refuse() -> None:
     s = library.load("paper/map2").with_mission(max_disconnect_s=3.0)
     pr = problem_from(s)
     full = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, reserve_s=0.5)
-    refused = dataclasses.replace(full, min_scale=1.0)
+    refused = dataclasses.replace(full, min_scale=1.0, floor_scale=1.0)
     pts, stats, reason = flyable.solve(pr, refused, lambda p: exact.solve(p))
     assert pts is None and "margins at 100%" in reason
     pts, stats, reason = flyable.solve(pr, full, lambda p: exact.solve(p))
@@ -95,7 +95,7 @@ def test_margins_shrink_rather_than_refuse() -> None:
     above = stats["margin_scale_refused"]
     assert k < above <= k + (1.0 - full.min_scale) / 2**flyable.SCALE_STEPS + 1e-12
     at_above = dataclasses.replace(
-        full, margin_m=15.0 * above, reserve_s=0.5 * above, min_scale=1.0
+        full, margin_m=15.0 * above, reserve_s=0.5 * above, min_scale=1.0, floor_scale=1.0
     )
     assert flyable.solve(pr, at_above, lambda p: exact.solve(p))[0] is None
     assert stats["margin_m"] == pytest.approx(15.0 * k) and stats["reserve_s"] == pytest.approx(
@@ -106,6 +106,32 @@ def test_margins_shrink_rather_than_refuse() -> None:
     c = check_path(pts, shrunk, (pr.width_m, pr.height_m))
     assert c.feasible(pr.max_disconnect_m - 0.5 * k * pr.speed_mps + 1e-6, 2.0 * pr.speed_mps)
     assert 0.0 < stats["predicted_pass_probability"] <= 1.0
+
+
+def test_last_resort_margins_below_min_scale() -> None:
+    """Map 2 at 2.1 s: no path at 25% of 15 m and 0.5 s (the smallest limit there is 2.18 s),
+    one below it: the margins shrink to between ``floor_scale`` and ``min_scale`` before the
+    planner refuses, and the path keeps the margins it reports."""
+    s = library.load("paper/map2").with_mission(max_disconnect_s=2.1)
+    pr = problem_from(s)
+    full = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, reserve_s=0.5)
+    no_resort = dataclasses.replace(full, floor_scale=full.min_scale)
+    pts, stats, reason = flyable.solve(pr, no_resort, lambda p: exact.solve(p))
+    assert pts is None and "margins at 25%" in reason
+    pts, stats, reason = flyable.solve(pr, full, lambda p: exact.solve(p))
+    assert pts is not None and reason == ""
+    k = stats["margin_scale"]
+    assert full.floor_scale <= k < full.min_scale
+    assert k < stats["margin_scale_refused"] <= full.min_scale
+    shrunk = pr.disks_m.copy()
+    shrunk[:, 2] -= 15.0 * k
+    c = check_path(pts, shrunk, (pr.width_m, pr.height_m))
+    assert c.feasible(pr.max_disconnect_m - 0.5 * k * pr.speed_mps + 1e-6, 0.0)
+    # below the last resort's own smallest limit (2.02 s) it refuses and names that limit
+    low = dataclasses.replace(pr, max_disconnect_m=1.9 * pr.speed_mps)
+    pts, stats, reason = flyable.solve(low, full, lambda p: exact.solve(p))
+    assert pts is None and "margins at 10%" in reason
+    assert stats["smallest_flyable_disconnect_s"] < 2.18
 
 
 def test_no_plan_names_the_smallest_limit_that_has_one() -> None:
@@ -119,7 +145,7 @@ def test_no_plan_names_the_smallest_limit_that_has_one() -> None:
     assert tau > 1.502  # the mission's own smallest limit, with no margins at all
     at = dataclasses.replace(pr, max_disconnect_m=tau * pr.speed_mps)
     assert flyable.solve(at, opts, lambda p: exact.solve(p))[0] is not None
-    # the bisection's 1% (and the rounding up to 0.01 s) below it, none even at 25%
+    # the bisection's 1% (and the rounding up to 0.01 s) below it, none even at 10%
     below = dataclasses.replace(pr, max_disconnect_m=0.98 * tau * pr.speed_mps)
     assert flyable.solve(below, opts, lambda p: exact.solve(p))[0] is None
 
