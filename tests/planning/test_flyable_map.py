@@ -87,11 +87,13 @@ def _problem(sc, rm):
 
 def test_sharp_corners_name_the_bottleneck_on_the_shrunk_cover_plus_the_reserve():
     """Flown sharp, the smallest limit is the bound itself: the bottleneck of the covered
-    cells at 0.95 shrunk by a quarter of the 20 m margin, plus a quarter of the 0.4 s
-    reserve, rounded up to 0.01 s. The gap between the 360 m disks' rasters is a chord
-    between cell corners, computed here by brute force over the cells' corners."""
+    cells at 0.95 shrunk by the last resort's fraction (``floor_scale``) of the 20 m margin,
+    plus that fraction of the 0.4 s reserve, rounded up to 0.01 s. The gap between the 360 m
+    disks' rasters is a chord between cell corners, computed here by brute force over the
+    cells' corners."""
     p, sc, rm = _plan(1.0, 0.0, False)
-    cover = cover_of(rm, 0.95).shrunk(0.25 * 20.0)
+    k = FlyableOptions().floor_scale
+    cover = cover_of(rm, 0.95).shrunk(k * 20.0)
     mask = cover.mask.astype(bool)
     # components by x: the three disks' cells, left to right
     cols = np.nonzero(mask.any(axis=0))[0]
@@ -113,7 +115,7 @@ def test_sharp_corners_name_the_bottleneck_on_the_shrunk_cover_plus_the_reserve(
         return float(d.min())
 
     bottleneck_s = max(gap(pts[0], pts[1]), gap(pts[1], pts[2])) / 50.0
-    want = math.ceil((bottleneck_s + 0.25 * 0.4) * 100.0 - 1e-6) / 100.0
+    want = math.ceil((bottleneck_s + k * 0.4) * 100.0 - 1e-6) / 100.0
     assert p.stats["smallest_flyable_disconnect_s"] == pytest.approx(want, abs=1e-9)
 
 
@@ -140,7 +142,8 @@ def test_the_search_from_the_bound_agrees_with_the_search_from_the_refused_limit
     def bound(p):
         return min_feasible_disconnect_s(dataclasses.replace(p, min_reconnect_m=0.0))
 
-    full = opts.resolved()
+    # the margins a refusal names its limit at: the last resort's
+    full = dataclasses.replace(opts.resolved(), min_scale=opts.floor_scale)
     with_bound = flyable.smallest_limit_s(pr, full, base, speed, cover, lower_bound=bound)
     without = flyable.smallest_limit_s(pr, full, base, speed, cover)
     for tau in (with_bound, without):
