@@ -164,8 +164,11 @@ def _no_grid_tau_min(problem: Problem, method: str) -> None:
 
 def _paper_dp(problem: Problem, options: PlanOptions, ctx: Context) -> PlannerResult:
     if problem.min_reconnect_m > 0:
+        # the paper states tau_min (its eq. 7) as a possible extension but gives no algorithm
+        others = "exact" if problem.raster is not None else "exact or grid-exact"
         raise PlanningError(
-            "paper-dp does not support min_reconnect_s (tau_min); use --method exact or grid-exact"
+            "paper-dp does not support min_reconnect_s (tau_min): the paper's Algorithm 1 "
+            f"has none; use --method {others}"
         )
     cell = options.cell_m if options.cell_m is not None else problem.speed_mps * 1.0
     pts, stats, reason = paper_dp.solve(for_search(problem), cell, options.neighbor_range)
@@ -475,6 +478,12 @@ def _finish(
                 f"{method} plans in metres at V; timed in the forecast wind "
                 f"({math.hypot(*speed.wind_mps):g} m/s, V = {speed.speed_mps:g} m/s the "
                 "airspeed) its path breaks the mission"
+            )
+        if result.stats.get("readout_breaks_limit"):
+            what = (
+                f"{method}'s readout (the paper's Algorithm 2) returned a path that breaks the "
+                "mission though its labels keep the limit (single-label DP: a predecessor "
+                "relabelled later changed the path behind them; docs/problem.md)"
             )
         reason = f"{what}: " + "; ".join(problems[:3])
     return Plan(

@@ -93,6 +93,7 @@ def test_kernel_matches_the_literal_algorithm_and_brute_force(case) -> None:
         grid.step_m,
         grid.profile,
         grid.start,
+        0.0,
         d_max,
         grid.nx * grid.ny + 1,
     )
@@ -199,6 +200,101 @@ def test_single_label_flaw_is_reported_not_hidden() -> None:
     assert not p.feasible
     assert p.check is not None and p.check.longest_outage_m > 150.0
     assert "breaks the mission" in p.reason
+    # the cause named: the readout, replayed through the DP's own step rule, breaks the limit
+    assert p.stats["readout_breaks_limit"] and "readout" in p.reason
+    assert p.stats["readout_length_m"] != pytest.approx(p.stats["dp_length_m"])
     two = plan(s.with_mission(max_disconnect_s=2.0), "paper-dp")
     assert two.feasible and two.check is not None
+    assert not two.stats["readout_breaks_limit"]
+    assert two.stats["readout_length_m"] == pytest.approx(two.stats["dp_length_m"])
     assert two.check.feasible(150.0)  # a feasible path at 3 units exists
+
+
+def _raster_step(run: float, a, b, mask: np.ndarray, c: float, d_max: float) -> float | None:
+    """The outage run carried out of the straight leg a->b entered with ``run`` metres
+    uncovered, or ``None`` when some run on it exceeds ``d_max``: from every covered cell's
+    square clipped against the leg (``tests.planning.test_raster.clip_intervals``)."""
+    from tests.planning.test_raster import clip_intervals
+
+    seg = math.hypot(b[0] - a[0], b[1] - a[1])
+    pos = 0.0
+    for lo, hi in clip_intervals(a[0], a[1], b[0], b[1], mask, 0.0, 0.0, c):
+        if run + (lo - pos) > d_max + 1e-6:
+            return None
+        run, pos = 0.0, hi
+    run += seg - pos
+    return None if run > d_max + 1e-6 else run
+
+
+def _brute_force_raster(mask, c, n_r, start, finish, d_max) -> float:
+    """The shortest walk start -> grid node ... grid node -> finish (the grid of ``c``, the
+    nodes nearest the ends attached) within ``d_max``, by depth-first search over every
+    simple walk of the stencil (branch and bound on length)."""
+    ny, nx = mask.shape[0] + 1, mask.shape[1] + 1
+    near = lambda p: (min(max(round(p[0] / c), 0), nx - 1), min(max(round(p[1] / c), 0), ny - 1))  # noqa: E731
+    gs, gf = near(start), near(finish)
+    offs = [tuple(o) for o in stencil(n_r).tolist()]
+    best = math.inf
+    run0 = _raster_step(0.0, start, (gs[0] * c, gs[1] * c), mask, c, d_max)
+    if run0 is None:
+        return best
+    lead = math.hypot(gs[0] * c - start[0], gs[1] * c - start[1])
+
+    def walk(node, length, run, seen) -> None:
+        nonlocal best
+        xy = (node[0] * c, node[1] * c)
+        if length + math.dist(xy, finish) >= best - 1e-9:
+            return
+        if node == gf and _raster_step(run, xy, finish, mask, c, d_max) is not None:
+            best = length + math.dist(xy, finish)
+        for di, dj in offs:
+            q = (node[0] + di, node[1] + dj)
+            if not (0 <= q[0] < nx and 0 <= q[1] < ny) or q in seen:
+                continue
+            r = _raster_step(run, xy, (q[0] * c, q[1] * c), mask, c, d_max)
+            if r is not None:
+                seen.add(q)
+                walk(q, length + math.hypot(di, dj) * c, r, seen)
+                seen.remove(q)
+
+    walk(gs, lead, run0, {gs})
+    return best
+
+
+def test_on_a_raster_the_start_leg_s_outage_is_carried_into_the_dp() -> None:
+    """The start (15.6, 26) is off the 10 m grid and uncovered: its leg to the nearest node
+    is 6.3 m of outage the DP must carry (the limit is 17 m). Carried, paper-dp's plan keeps
+    the limit and is no shorter than the brute-force shortest walk; from I = 0 at the node its
+    path leaves with a 20 m outage."""
+    from tests.planning.test_raster import _scenario_on
+
+    mask = np.array([[0, 1, 1, 0, 1, 1], [1, 1, 1, 1, 1, 0], [0, 0, 0, 0, 0, 0]], dtype=np.uint8)
+    start, finish, tau = (15.6, 26.0), (59.8, 2.3), 1.7
+    sc, rm = _scenario_on(mask, 10.0, start, finish, tau)
+    p = plan(sc, "paper-dp", PlanOptions(neighbor_range=2), radio_map=rm)
+    assert p.feasible, p.reason
+    assert not p.stats["readout_breaks_limit"]
+    pts = p.waypoints_m
+    run: float | None = 0.0
+    for a, b in zip(pts[:-1], pts[1:], strict=True):  # independently within the limit
+        assert run is not None
+        run = _raster_step(run, tuple(a), tuple(b), mask, 10.0, 17.0)
+    assert run is not None
+    best = _brute_force_raster(mask, 10.0, 2, start, finish, 17.0)
+    assert math.isfinite(best)
+    assert p.check is not None and p.check.length_m >= best - 1e-6
+
+
+def test_tau_min_is_refused_as_the_paper_s_algorithm_and_names_what_plans_it() -> None:
+    """Algorithm 1 has no tau_min: refused on the disks and on a radio map, the line naming
+    the methods that take it there (on a radio map only ``exact``)."""
+    from tests.planning.test_raster import _scenario_on
+
+    mask = np.ones((3, 6), dtype=np.uint8)
+    sc, rm = _scenario_on(mask, 10.0, (5.0, 5.0), (55.0, 25.0), 2.0)
+    sc = sc.with_mission(min_reconnect_s=1.0)
+    with pytest.raises(PlanningError, match="Algorithm 1 has none; use --method exact or grid"):
+        plan(sc, "paper-dp")
+    with pytest.raises(PlanningError, match="Algorithm 1 has none; use --method exact$"):
+        plan(sc, "paper-dp", radio_map=rm)
+    assert plan(sc, "exact", radio_map=rm).feasible
