@@ -7,7 +7,13 @@ each cell size (``telemetry.radiomap.computed_map``), and their relative change 
 to the next finer one. The default cell (``telemetry.radiomap.DEFAULT_CELL_M``) is fine enough when
 halving it moves both by under 1%.
 
+``--regional`` measures instead where the automatic cell is coarser
+(``telemetry.radiomap.default_cell_m``: areas over 400 km2): the 1000-station regional map
+(``benchmarks/planning.py``'s, 1960 km2) on its free-space disks and on RMa-AV omni masts, each
+at its automatic cell and at half of it (``--cells`` does not apply).
+
     .venv/bin/python benchmarks/radiomap_cell.py [--cells 20,10,5] [--random 4]
+    .venv/bin/python benchmarks/radiomap_cell.py --regional
 """
 
 from __future__ import annotations
@@ -67,6 +73,27 @@ def random_map(seed: int) -> Scenario:
     )
 
 
+def regional_map(channel: str) -> Scenario:
+    """The 1000-station regional map of ``benchmarks/planning.py`` (its limit 1.3x the disks'
+    smallest), on its free-space link or (``rma``) on RMa-AV omni masts with
+    :func:`random_map`'s odd-seed link."""
+    from benchmarks.planning import regional_limit_s, regional_mapping
+
+    data = regional_mapping(1000, regional_limit_s(1000))
+    if channel == "rma":
+        data["name"] = "regional-1000-rma"
+        data["link"] = {
+            "model": "3gpp-rma-av",
+            "ref_snr_db": 80.0,
+            "min_snr_db": -3.0,
+            "tx_power_dbm": 0.0,
+            "antenna": "omni",
+        }
+        for st in data["stations"]:
+            st["height_m"] = 25.0
+    return from_mapping(data, f"<regional:{channel}>")
+
+
 def rel(a: float | None, b: float | None) -> str:
     if a is None or b is None:
         return "-"
@@ -78,20 +105,33 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cells", default="20,10,5", help="cell sizes (m), coarse to fine")
     ap.add_argument("--random", type=int, default=4, help="seeded random maps [4]")
     ap.add_argument("--method", default="exact", help="planner [exact]")
+    ap.add_argument(
+        "--regional",
+        action="store_true",
+        help="the 1000-station regional map at its automatic cell and half of it",
+    )
     args = ap.parse_args(argv)
     cells = [float(c) for c in args.cells.split(",")]
     cases: list[tuple[str, Any]] = [
         ("map2-uma-sectors", lambda: load("examples/map2-uma-sectors")),
         ("rural-corridor", lambda: load("examples/rural-corridor")),
     ] + [(f"random-{s}", lambda s=s: random_map(s)) for s in range(args.random)]
+    if args.regional:
+        cases = [
+            ("regional-1000", lambda: regional_map("free-space")),
+            ("regional-1000-rma", lambda: regional_map("rma")),
+        ]
     head = (
         f"{'case':<18} {'cell m':>6} {'covered':>8} {'length m':>10} {'min lim s':>9} "
-        f"{'d length':>9} {'d limit':>8} {'plan s':>7}"
+        f"{'d length':>9} {'d limit':>8} {'plan cpu s':>10}"
     )
     print(head)
     print("-" * len(head))
     for label, make in cases:
         sc = make()
+        if args.regional:
+            auto = radiomap.default_cell_m(sc)
+            cells = [auto, auto / 2.0]
         maps = [radiomap.computed_map(sc, cell) for cell in cells]
         limits = [plan(sc, args.method, radio_map=m).min_feasible_disconnect_s for m in maps]
         known = [v for v in limits if v is not None]
@@ -101,9 +141,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         prev: tuple[float | None, float | None] | None = None
         for cell, rmap, limit in zip(cells, maps, limits, strict=True):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             p = plan(feasible, args.method, radio_map=rmap)
-            dt = time.perf_counter() - t0
+            dt = time.process_time() - t0
             length = p.check.length_m if p.feasible and p.check else None
             d_len = rel(length, prev[0]) if prev else ""
             d_lim = rel(limit, prev[1]) if prev else ""
@@ -112,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
             lim = "-" if limit is None else f"{limit:.2f}"
             print(
                 f"{label:<18} {cell:>6.1f} {cov:>8.3f} {ls:>10} {lim:>9} {d_len:>9} "
-                f"{d_lim:>8} {dt:>7.2f}",
+                f"{d_lim:>8} {dt:>10.2f}",
                 flush=True,
             )
             prev = (length, limit)
