@@ -124,7 +124,11 @@ T310_DEFAULT_MS = 2000
 N310_DEFAULT = 10
 N311_DEFAULT = 1
 QIN_MARGIN_DB = 2.0
-REESTABLISH_S = 0.1
+#: Re-establishment on the cell the UE was measuring, from its return to connected: TS 38.133
+#: section 6.2.1.2.1 budgets 50 ms + cell identification + system information + T_PRACH;
+#: typical on a known intra-frequency cell with its SI re-read promptly ~0.15 s (its bound, SI
+#: read at the spec's worst case, ~1.5 s). docs/problem.md, "reestablish_s", derives both.
+REESTABLISH_S = 0.15
 #: TS 36.331 FilterCoefficient values (k of the layer-3 filter a = 1/2^(k/4)); default fc4.
 FILTER_COEFFICIENTS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 13, 15, 17, 19)
 L3_FILTER_DEFAULT = 4

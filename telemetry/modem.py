@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from scenarios.model import Link, OutageDefinition
+from scenarios.model import REESTABLISH_S, Link, OutageDefinition
 from telemetry import _rlm
 
 #: ``LinkTrace.link_state`` codes (the per-sample state ``/link/state`` carries).
@@ -40,7 +40,7 @@ class OutageRule:
     t310_s: float = 2.0
     n310: int = 10
     n311: int = 1
-    reestablish_s: float = 0.1
+    reestablish_s: float = REESTABLISH_S
     handover_interruption_s: float = 0.0
 
     @classmethod
