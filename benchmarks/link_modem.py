@@ -11,9 +11,11 @@ same track and the same shadowing world. Prints per example the limit and the pl
 outages, and per definition the median and range of the flown outages, the worst ratio to the
 planned count, the flights whose count is within 2x the planned one, the longest outage, the
 shortest reconnection of any flight, the median degraded time and the passes.
+``--reestablish-s 0.1,0.15,1.5`` measures ``modem`` once per value of ``[link]
+reestablish_s`` on the same tracks (the definition column then reads ``modem@0.15``).
 
     .venv/bin/python benchmarks/link_modem.py [--flights 10] [--slack 1.05]
-        [--max-disconnect-s S] [--case examples/rural-corridor]
+        [--max-disconnect-s S] [--case examples/rural-corridor] [--reestablish-s A,B,...]
 """
 
 from __future__ import annotations
@@ -43,7 +45,6 @@ from telemetry.records import LinkTrace  # noqa: E402
 from telemetry.verdict import judge_plan  # noqa: E402
 
 CASES = ["examples/rural-corridor", "examples/map2-uma-sectors"]
-DEFINITIONS = ("modem", "threshold")
 
 
 def plan_as_run(sc: Scenario, slack: float, limit_s: float | None) -> tuple[Scenario, Plan]:
@@ -82,7 +83,22 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     ap.add_argument("--max-disconnect-s", type=float, default=None, help="plan at this limit")
     ap.add_argument("--case", action="append", help="a scenario [default: the two examples]")
+    ap.add_argument(
+        "--reestablish-s", default=None,
+        help="comma-separated [link] reestablish_s values for modem [default: the scenario's]",
+    )  # fmt: skip
     args = ap.parse_args(argv)
+    try:
+        values = [float(x) for x in (args.reestablish_s or "").split(",") if x.strip()]
+    except ValueError:
+        ap.error(f"--reestablish-s: not a list of numbers: {args.reestablish_s!r}")
+    if any(not (0.0 <= v < 3600.0) for v in values):
+        ap.error("--reestablish-s: each value must be in [0, 3600) s")
+    #: (label, outage definition, reestablish_s or None for the scenario's)
+    variants: list[tuple[str, str, float | None]] = [
+        (f"modem@{v:g}", "modem", v) for v in values
+    ] or [("modem", "modem", None)]
+    variants.append(("threshold", "threshold", None))
     from flightsim.simulate import FlyOptions, fly
     from tether.run import rng_streams
 
@@ -100,18 +116,21 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{name.split('/')[-1]:<18} {sc.mission.max_disconnect_s:7.1f} infeasible")
                 continue
             planned = len(p.check.outages)
-            counts: dict[str, list[int]] = {d: [] for d in DEFINITIONS}
-            degraded: dict[str, list[float]] = {d: [] for d in DEFINITIONS}
-            longest: dict[str, list[float]] = {d: [] for d in DEFINITIONS}
-            recon: dict[str, list[float]] = {d: [] for d in DEFINITIONS}
-            passed = dict.fromkeys(DEFINITIONS, 0)
+            labels = [lab for lab, _, _ in variants]
+            counts: dict[str, list[int]] = {d: [] for d in labels}
+            degraded: dict[str, list[float]] = {d: [] for d in labels}
+            longest: dict[str, list[float]] = {d: [] for d in labels}
+            recon: dict[str, list[float]] = {d: [] for d in labels}
+            passed = dict.fromkeys(labels, 0)
             for i in range(args.flights):
                 seed = sc.seed + i
                 s = dataclasses.replace(sc, seed=seed)
                 fly_rng, _ = rng_streams(seed)
                 track = fly(p, s, FlyOptions(), fly_rng)
-                for d in DEFINITIONS:
-                    v = s.with_changes("link", outage=d)
+                for d, definition, reestablish in variants:
+                    v = s.with_changes("link", outage=definition)
+                    if reestablish is not None:
+                        v = v.with_changes("link", reestablish_s=reestablish)
                     trace = evaluate(track, v, rng_streams(seed)[1])
                     counts[d].append(len(trace.outages))
                     degraded[d].append(trace.degraded_s)

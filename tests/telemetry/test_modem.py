@@ -177,7 +177,7 @@ def test_the_defaults_are_threshold_on_free_space_and_modem_on_3gpp(scenario) ->
     assert scenario.link.model == "free-space" and scenario.link.outage_definition == "threshold"
     uma = scenario.with_changes("link", model="3gpp-uma-av")
     assert uma.link.outage_definition == "modem"
-    assert OutageRule.from_link(uma.link) == OutageRule("modem", 2.0, 2.0, 10, 1, 0.1)
+    assert OutageRule.from_link(uma.link) == OutageRule("modem", 2.0, 2.0, 10, 1, 0.15)
     assert uma.link.l3_filter_k == 4 and scenario.link.l3_filter_k == 0
 
 

@@ -23,8 +23,8 @@ OTHERS_DB = -40.0  # every other station, relative to S_min: never serving
 def _relative_db(t_s: float) -> float:
     """Station 0's SNR less S_min at a 20 Hz sample: good (+30) but in 2-10 s and from 10.20 to
     16 s (-12); the sample at 10.15 s is -70, so the quality falls from +30 at 10.10 s through
-    Qout (0) at 10.115 s exactly. With the defaults (N310 10, T310 2 s, N311 1, 0.1 s to
-    re-establish) the 100 ms in-sync mean passes Qin = +2 at 10.01 s (4.8 dB; 0.6 at 10.00 s),
+    Qout (0) at 10.115 s exactly. With the default timers (N310 10, T310 2 s, N311 1) and
+    ``[link] reestablish_s = 0.1`` (set by the test, not the default) the 100 ms in-sync mean passes Qin = +2 at 10.01 s (4.8 dB; 0.6 at 10.00 s),
     the link is back at 10.11 s on a good indication (+10), and the second gap, from 10.115
     s, outlasts T310: a reconnection of 5 ms."""
     t = round(t_s, 6)
@@ -39,7 +39,7 @@ def test_review_finds_a_5_ms_reconnection_after_a_re_establishment(
     from tether.run import RunOptions, run
 
     sc = scenario.with_changes("link", model="3gpp-uma-av").with_changes("plan", coverage="disks")
-    sc = sc.with_changes("mission", min_reconnect_s=1.0)
+    sc = sc.with_changes("mission", min_reconnect_s=1.0).with_changes("link", reestablish_s=0.1)
     run(sc, RunOptions(airframe="ideal", out_dir=tmp_path / "run"))
     times: list[float] = []
     snrs: list[list[float]] = []
