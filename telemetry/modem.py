@@ -169,7 +169,7 @@ class Monitor:
             best = best.copy()
             for a, b in self.interruptions:
                 if b > tau[0]:
-                    best[(tau >= a) & (tau < b)] = -math.inf
+                    best[(tau > a) & (tau < b)] = -math.inf
         return tau, best
 
     def _run(self, k0: int, k1: int) -> None:
@@ -197,7 +197,7 @@ class Monitor:
         self._k = self._c_k
 
     def interrupt(self, start_s: float, end_s: float) -> None:
-        """No signal over ``[start_s, end_s)`` (``start_s`` after the last commit); the
+        """No signal over ``(start_s, end_s)`` (indications after the handover's instant) (``start_s`` after the last commit); the
         indications from the commit point on are run again."""
         self.interruptions.append((start_s, end_s))
         k_end = self._k

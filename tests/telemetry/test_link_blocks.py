@@ -78,6 +78,23 @@ def test_single_samples_and_odd_blocks_give_the_whole_tracks_trace(
         assert_same_trace(_fed(sc, track, 1, sizes)[1], whole)
 
 
+def test_an_interruption_from_a_final_rows_time_leaves_its_state(scenario: Scenario) -> None:
+    """A handover the serving rule dates at the previous sample's time (the serving station
+    lost on the chord's first end) is found one row after that sample became final; its
+    interruption begins after that instant, so the final row's ``/link/state`` (here at
+    21.5 s, an indication's time, just after a re-establishment of 0.15 s) is what the whole
+    track gives too."""
+    name, extra = MODELS[8]
+    sc = scenario.with_changes(
+        "link", model=name, handover_hysteresis_db=0.0, handover_ttt_s=0.0, reestablish_s=0.15,
+        **extra,
+    )  # fmt: skip
+    track = _track(0, 0.0)
+    whole = evaluate(track, sc, np.random.default_rng(0))
+    assert any(o.start_s == pytest.approx(21.5) for o in whole.outages)  # the handover's
+    assert_same_trace(_fed(sc, track, 0, [1])[1], whole)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     model=st.sampled_from(range(len(MODELS))),
