@@ -197,8 +197,9 @@ class Monitor:
         self._k = self._c_k
 
     def interrupt(self, start_s: float, end_s: float) -> None:
-        """No signal over ``(start_s, end_s)`` (indications after the handover's instant) (``start_s`` after the last commit); the
-        indications from the commit point on are run again."""
+        """No signal over ``(start_s, end_s)``: the indications after the handover's instant
+        (``start_s`` after the last commit); the indications from the commit point on are run
+        again."""
         self.interruptions.append((start_s, end_s))
         k_end = self._k
         self._rewind()
