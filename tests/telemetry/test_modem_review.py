@@ -24,9 +24,10 @@ def _relative_db(t_s: float) -> float:
     """Station 0's SNR less S_min at a 20 Hz sample: good (+30) but in 2-10 s and from 10.20 to
     16 s (-12); the sample at 10.15 s is -70, so the quality falls from +30 at 10.10 s through
     Qout (0) at 10.115 s exactly. With the default timers (N310 10, T310 2 s, N311 1) and
-    ``[link] reestablish_s = 0.1`` (set by the test, not the default) the 100 ms in-sync mean passes Qin = +2 at 10.01 s (4.8 dB; 0.6 at 10.00 s),
-    the link is back at 10.11 s on a good indication (+10), and the second gap, from 10.115
-    s, outlasts T310: a reconnection of 5 ms."""
+    ``[link] reestablish_s = 0.1`` (set by the test, not the default) the 100 ms in-sync
+    mean passes Qin = +2 at 10.01 s (4.8 dB; 0.6 at 10.00 s), the link is back at 10.11 s on
+    a good indication (+10), and the second gap, from 10.115 s, outlasts T310: a
+    reconnection of 5 ms."""
     t = round(t_s, 6)
     if 2.0 <= t < 10.0 or 10.2 <= t < 16.0:
         return -12.0
