@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from scenarios.model import Link, OutageDefinition
+from scenarios.model import REESTABLISH_S, Link, OutageDefinition
 from telemetry import _rlm
 
 #: ``LinkTrace.link_state`` codes (the per-sample state ``/link/state`` carries).
@@ -40,7 +40,7 @@ class OutageRule:
     t310_s: float = 2.0
     n310: int = 10
     n311: int = 1
-    reestablish_s: float = 0.1
+    reestablish_s: float = REESTABLISH_S
     handover_interruption_s: float = 0.0
 
     @classmethod
@@ -169,7 +169,7 @@ class Monitor:
             best = best.copy()
             for a, b in self.interruptions:
                 if b > tau[0]:
-                    best[(tau >= a) & (tau < b)] = -math.inf
+                    best[(tau > a) & (tau < b)] = -math.inf
         return tau, best
 
     def _run(self, k0: int, k1: int) -> None:
@@ -197,8 +197,9 @@ class Monitor:
         self._k = self._c_k
 
     def interrupt(self, start_s: float, end_s: float) -> None:
-        """No signal over ``[start_s, end_s)`` (``start_s`` after the last commit); the
-        indications from the commit point on are run again."""
+        """No signal over ``(start_s, end_s)``: the indications after the handover's instant
+        (``start_s`` after the last commit); the indications from the commit point on are run
+        again."""
         self.interruptions.append((start_s, end_s))
         k_end = self._k
         self._rewind()
