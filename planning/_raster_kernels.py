@@ -61,7 +61,7 @@ def raster_cover(ax, ay, bx, by, mask, x0, y0, cell, lo, hi):
     covered corner or edge). The segment's length is ``sqrt(dx**2 + dy**2)``, the disk
     kernel's formula, so an interval reaching B ends at exactly that length.
     """
-    return _walk(ax, ay, bx, by, mask, x0, y0, cell, lo, hi, 1.0, np.inf)
+    return _walk(ax, ay, bx, by, mask, _NO_CLEARANCE, x0, y0, cell, lo, hi, 1.0, np.inf)
 
 
 @njit(cache=True)
@@ -70,13 +70,92 @@ def raster_cover_within(ax, ay, bx, by, mask, x0, y0, cell, lo, hi, rs, gap_max)
     covered intervals times ``rs`` exceeds ``gap_max``: when B is covered, an outage that
     has grown past the bound since the last covered interval will end as such a gap, so the
     rest of the segment is not walked. Otherwise exactly :func:`raster_cover`'s intervals."""
-    return _walk(ax, ay, bx, by, mask, x0, y0, cell, lo, hi, rs, gap_max)
+    return _walk(ax, ay, bx, by, mask, _NO_CLEARANCE, x0, y0, cell, lo, hi, rs, gap_max)
+
+
+@njit(cache=True)
+def raster_cover_clear(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi):
+    """:func:`raster_cover`'s intervals, bit for bit, striding over uniform blocks of cells
+    (``clear``: :func:`clearance` of ``mask``)."""
+    return _walk(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi, 1.0, np.inf)
+
+
+@njit(cache=True)
+def raster_cover_within_clear(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi, rs, gap_max):
+    """:func:`raster_cover_within`'s answer, bit for bit, striding over uniform blocks of
+    cells (``clear``: :func:`clearance` of ``mask``)."""
+    return _walk(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi, rs, gap_max)
+
+
+#: What the plain walks pass for ``clear``: no clearance, every cell walked.
+_NO_CLEARANCE = np.zeros((0, 0), dtype=np.int32)
+#: How far (in cells) a stride stays inside its uniform block: much more than
+#: :data:`EDGE_EPS` and the rounding of points along a segment, so that every breakpoint it
+#: skips touches only the block's cells.
+STRIDE_MARGIN = 1e-6
+
+
+@njit(cache=True)
+def clearance(mask):
+    """``(ny, nx)`` int32: per cell, the largest ``r`` such that every cell within Chebyshev
+    distance ``r`` of it lies in the raster and has its value (0: a neighbour differs, or it
+    is on the border). Exact chessboard distance transform, two passes over the 8-neighbours."""
+    ny, nx = mask.shape
+    big = ny + nx + 2
+    d = np.empty((ny, nx), dtype=np.int32)
+    for i in range(ny):
+        for j in range(nx):
+            v = mask[i, j] != 0
+            edge = i == 0 or j == 0 or i == ny - 1 or j == nx - 1
+            if not edge:
+                for di in range(-1, 2):
+                    for dj in range(-1, 2):
+                        if (mask[i + di, j + dj] != 0) != v:
+                            edge = True
+            d[i, j] = 1 if edge else big
+    for i in range(ny):
+        for j in range(nx):
+            best = d[i, j]
+            if i > 0:
+                best = min(best, d[i - 1, j] + 1)
+                if j > 0:
+                    best = min(best, d[i - 1, j - 1] + 1)
+                if j < nx - 1:
+                    best = min(best, d[i - 1, j + 1] + 1)
+            if j > 0:
+                best = min(best, d[i, j - 1] + 1)
+            d[i, j] = best
+    for i in range(ny - 1, -1, -1):
+        for j in range(nx - 1, -1, -1):
+            best = d[i, j]
+            if i < ny - 1:
+                best = min(best, d[i + 1, j] + 1)
+                if j > 0:
+                    best = min(best, d[i + 1, j - 1] + 1)
+                if j < nx - 1:
+                    best = min(best, d[i + 1, j + 1] + 1)
+            if j < nx - 1:
+                best = min(best, d[i, j + 1] + 1)
+            d[i, j] = best
+    for i in range(ny):
+        for j in range(nx):
+            d[i, j] -= 1
+    return d
 
 
 @njit(cache=True, inline="always")
-def _walk(ax, ay, bx, by, mask, x0, y0, cell, lo, hi, rs, gap_max):
-    """The walk of :func:`raster_cover` (``gap_max`` ``inf``) and :func:`raster_cover_within`."""
+def _walk(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi, rs, gap_max):
+    """The walk of :func:`raster_cover` (``gap_max`` ``inf``) and :func:`raster_cover_within`.
+
+    With a clearance raster (``clear`` the mask's shape), where the piece ahead lies in a
+    cell whose uniform block (its clearance ``r`` >= 1: the ``(2r + 1)`` squared cells
+    around it, all of its value) the segment stays in for more than a crossing, the
+    crossings inside the block (kept :data:`STRIDE_MARGIN` from its sides) are skipped in
+    one step: the walk's state after them is the state the cell-by-cell walk reaches (the
+    last skipped crossing's distance, computed by the same formula; a covered interval
+    grown to it; the bound checked there), so the intervals are the same to the bit."""
     ny, nx = mask.shape
+    use_clear = clear.shape[0] == ny and clear.shape[1] == nx and ny > 0
     dx = bx - ax
     dy = by - ay
     seg = math.sqrt(dx * dx + dy * dy)
@@ -119,7 +198,64 @@ def _walk(ax, ay, bx, by, mask, x0, y0, cell, lo, hi, rs, gap_max):
         lo[0] = 0.0
         hi[0] = 0.0
         n = 1
+    dfx = fbx - fax
+    dfy = fby - fay
+    # the column (row) of a segment along no vertical (horizontal) line: fixed, or -1 when
+    # it runs on a grid line
+    cj_fix = int(math.floor(fax)) if abs(fax - round(fax)) > STRIDE_MARGIN else -1
+    ci_fix = int(math.floor(fay)) if abs(fay - round(fay)) > STRIDE_MARGIN else -1
     while True:
+        if use_clear:
+            # the cell of the piece ahead
+            cj = (kx - 1 if sx > 0 else kx) if dx != 0.0 else cj_fix
+            ci = (ky - 1 if sy > 0 else ky) if dy != 0.0 else ci_fix
+            r = clear[ci, cj] if 0 <= ci < ny and 0 <= cj < nx else 0
+            if r >= 1:
+                # where the segment comes within the margin of the block's sides
+                t_safe = np.inf
+                if dfx > 0.0:
+                    t_safe = min(t_safe, (cj + r + 1 - STRIDE_MARGIN - fax) / dfx)
+                elif dfx < 0.0:
+                    t_safe = min(t_safe, (cj - r + STRIDE_MARGIN - fax) / dfx)
+                if dfy > 0.0:
+                    t_safe = min(t_safe, (ci + r + 1 - STRIDE_MARGIN - fay) / dfy)
+                elif dfy < 0.0:
+                    t_safe = min(t_safe, (ci - r + STRIDE_MARGIN - fay) / dfy)
+                t_last = -1.0
+                # the last vertical line crossed before then, by the walk's own formula
+                if dx != 0.0 and sx * (kx_end - kx) >= 0:
+                    if t_safe >= 1.0:
+                        lx = kx_end
+                    elif sx > 0:
+                        lx = min(int(math.floor(fax + t_safe * dfx)), kx_end)
+                    else:
+                        lx = max(int(math.ceil(fax + t_safe * dfx)), kx_end)
+                    while sx * (lx - kx) >= 0 and (x0 + lx * cell - ax) / dx >= 1.0:
+                        lx -= sx
+                    if sx * (lx - kx) >= 0:
+                        t_last = max(t_last, (x0 + lx * cell - ax) / dx)
+                        kx = lx + sx
+                if dy != 0.0 and sy * (ky_end - ky) >= 0:
+                    if t_safe >= 1.0:
+                        ly = ky_end
+                    elif sy > 0:
+                        ly = min(int(math.floor(fay + t_safe * dfy)), ky_end)
+                    else:
+                        ly = max(int(math.ceil(fay + t_safe * dfy)), ky_end)
+                    while sy * (ly - ky) >= 0 and (y0 + ly * cell - ay) / dy >= 1.0:
+                        ly -= sy
+                    if sy * (ly - ky) >= 0:
+                        t_last = max(t_last, (y0 + ly * cell - ay) / dy)
+                        ky = ly + sy
+                if t_last >= 0.0:
+                    s = t_last * seg
+                    if s < prev:
+                        s = prev
+                    if mask[ci, cj]:
+                        hi[n - 1] = s  # the piece ahead continues the open interval
+                    elif bound and n > 0 and s > hi[n - 1] and (s - hi[n - 1]) * rs > gap_max:
+                        return -1
+                    prev = s
         # the next breakpoint: the nearer of the next vertical and horizontal line crossings
         tx = np.inf
         if sx * (kx_end - kx) >= 0 and dx != 0.0:

@@ -15,7 +15,12 @@ import numpy as np
 from numba import njit
 
 from planning._heap import heap_pop, heap_push, new_heap
-from planning._raster_kernels import point_covered, raster_cover, raster_cover_within
+from planning._raster_kernels import (
+    point_covered,
+    raster_cover,
+    raster_cover_clear,
+    raster_cover_within_clear,
+)
 from planning._steps import apply_profile, fill_step_profile
 from planning._wind import leg_scale, min_scale, run_scale, scale_profile
 
@@ -27,6 +32,16 @@ def raster_step_profile(ax, ay, bx, by, mask, x0, y0, cell, lo, hi, out):
     dy = by - ay
     seg = math.sqrt(dx * dx + dy * dy)
     fill_step_profile(seg, raster_cover(ax, ay, bx, by, mask, x0, y0, cell, lo, hi), lo, hi, out)
+
+
+@njit(cache=True)
+def _clear_step_profile(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi, out):
+    """:func:`raster_step_profile` by the striding walk (``clear``: the mask's clearance)."""
+    dx = bx - ax
+    dy = by - ay
+    seg = math.sqrt(dx * dx + dy * dy)
+    k = raster_cover_clear(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi)
+    fill_step_profile(seg, k, lo, hi, out)
 
 
 @njit(cache=True)
@@ -150,9 +165,12 @@ def _add_label(
 
 
 @njit(cache=True)
-def search(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short):
+def search(
+    px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear
+):
     """Label-setting A* from node 0 to node 1, edges evaluated lazily: ``(status, path,
-    cost, labels)``.
+    cost, labels)``; the cells walked by the striding walk (``clear``: the mask's
+    :func:`planning._raster_kernels.clearance`, the same intervals to the bit).
 
     An edge's cost is its metres times its leg scale, known without walking its cells, so
     expanding a label pushes one heap entry per candidate edge keyed by the A* key its new
@@ -267,8 +285,8 @@ def search(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_la
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
                 rs = run_scale(gp, ddx, ddy)
-                k = raster_cover_within(
-                    px[u], py[u], px[v], py[v], mask, x0, y0, cell, lo, hi, rs, d_max
+                k = raster_cover_within_clear(
+                    px[u], py[u], px[v], py[v], mask, clear, x0, y0, cell, lo, hi, rs, d_max
                 )
                 if k >= 0:
                     fill_step_profile(math.sqrt(ddx * ddx + ddy * ddy), k, lo, hi, prof)
@@ -483,10 +501,10 @@ def bottleneck(px, py, mask, x0, y0, cell, gp, radius):
 
 
 @njit(cache=True)
-def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp):
+def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear):
     """``(ok, cost)`` of the polyline ``(px, py)`` on the mask: whether every outage run fits
     ``d_max`` and every reconnection ``m_r`` (the stretch at the finish exempt), and its cost
-    in metres at V."""
+    in metres at V (``clear``: the mask's clearance, for the striding walk)."""
     kb = mask.shape[0] + mask.shape[1] + 8
     lo = np.empty(kb)
     hi = np.empty(kb)
@@ -502,7 +520,9 @@ def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp):
         rs = run_scale(gp, ddx, ddy)
         if sc == np.inf or rs == np.inf:
             return False, np.inf
-        raster_step_profile(px[i], py[i], px[i + 1], py[i + 1], mask, x0, y0, cell, lo, hi, prof)
+        _clear_step_profile(
+            px[i], py[i], px[i + 1], py[i + 1], mask, clear, x0, y0, cell, lo, hi, prof
+        )
         scale_profile(prof, sc, rs)
         ok, cov, c, run, _ = apply_profile(prof, cov, c, run, d_max, m_r, False)
         if not ok:
@@ -512,14 +532,14 @@ def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp):
 
 
 @njit(cache=True)
-def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol):
+def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
     """Shorten a feasible polyline in place of its bends: drop a bend where the path stays
     feasible, else slide it along either axis (the boundary's edges are axis-aligned) by
     steps halving from one cell down to ``tol`` metres, keeping every move that is feasible
-    and cheaper. Returns ``(x, y, cost, rounds)``; the ends never move."""
+    and cheaper (``clear``: the mask's clearance, for the striding walk). Returns ``(x, y, cost, rounds)``; the ends never move."""
     x = px.copy()
     y = py.copy()
-    ok, best = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp)
+    ok, best = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
     if not ok:
         return x, y, np.inf, 0
     rounds = 0
@@ -534,7 +554,7 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol):
                 # drop bend i
                 xd = np.concatenate((x[:i], x[i + 1 :]))
                 yd = np.concatenate((y[:i], y[i + 1 :]))
-                ok, cst = path_cost(xd, yd, mask, x0, y0, cell, cov0, d_max, m_r, gp)
+                ok, cst = path_cost(xd, yd, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
                 if ok and cst <= best + 1e-12:
                     x, y, best = xd, yd, cst
                     improved = True
@@ -550,7 +570,7 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol):
                         y[i] = min(oy + step, h)
                     else:
                         y[i] = max(oy - step, 0.0)
-                    ok, cst = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp)
+                    ok, cst = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
                     if ok and cst < best - 1e-9:
                         best = cst
                         improved = True

@@ -10,6 +10,7 @@ map it came from and ``q``; every planner and the checker read it through
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -48,6 +49,13 @@ class RasterCover:
     def args(self) -> tuple[NDArray[np.uint8], float, float, float]:
         """``(mask, x0, y0, cell)``: the kernels' arguments."""
         return self.mask, self.x0_m, self.y0_m, self.cell_m
+
+    @functools.cached_property
+    def clearance(self) -> NDArray[np.int32]:
+        """``(ny, nx)``: each cell's uniform block radius
+        (:func:`planning._raster_kernels.clearance`), what the striding walk reads; computed
+        once per cover."""
+        return rk.clearance(self.mask)
 
     def point_covered(self, xy_m: NDArray[np.float64]) -> bool:
         """Whether the point ``xy_m`` ``(2,)`` is covered (a closed cell of the mask)."""

@@ -122,7 +122,10 @@ def solve(
     d_max, m_r = problem.max_disconnect_m, problem.min_reconnect_m
     stats: dict[str, Any] = {"radio_map_cell_m": cell, "coverage_confidence": cover.confidence}
     line = np.array([problem.start_m, problem.finish_m], dtype=np.float64)
-    ok, cost = rs.path_cost(line[:, 0].copy(), line[:, 1].copy(), *cover.args, cov0, d_max, m_r, gp)
+    clear = cover.clearance
+    ok, cost = rs.path_cost(
+        line[:, 0].copy(), line[:, 1].copy(), *cover.args, cov0, d_max, m_r, gp, clear
+    )
     if ok:
         stats.update(graph_nodes=0, graph_edges=0, labels=0, polish_rounds=0, straight=True)
         return line, stats, ""
@@ -141,8 +144,9 @@ def solve(
     eps = LABEL_EPS_M if m_r > 0.0 else 0.0
     short = math.inf if math.isinf(radius) else MIN_RADIUS_CELLS * cell
     status, path, length, labels = interrupt.call(
-        rs.search, px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, MAX_LABELS, short
-    )
+        rs.search,
+        px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, MAX_LABELS, short, clear,
+    )  # fmt: skip
     stats.update(
         graph_nodes=len(px),
         edge_radius_m=None if math.isinf(radius) else radius,
@@ -175,6 +179,7 @@ def solve(
         problem.width_m,
         problem.height_m,
         POLISH_TOL_M,
+        clear,
     )
     stats["polish_rounds"] = int(rounds)
     if not math.isfinite(best) or best > length + 1e-6:

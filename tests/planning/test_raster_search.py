@@ -1,5 +1,5 @@
 """The map's ``exact`` search: the lazy search against the eager one, the bounded walk
-against the full walk.
+against the full walk, the striding walk against the cell-by-cell one.
 
 References: :func:`planning._raster_search.search_eager` walks every candidate edge of a node
 on its first expansion (the search before edges were evaluated lazily); the full walk is
@@ -13,13 +13,95 @@ import math
 import numpy as np
 
 from planning import _raster_search as rs
-from planning._raster_kernels import buffers, point_covered, raster_cover, raster_cover_within
+from planning._raster_kernels import (
+    buffers,
+    clearance,
+    point_covered,
+    raster_cover,
+    raster_cover_clear,
+    raster_cover_within,
+    raster_cover_within_clear,
+)
 from planning.raster import boundary_nodes, cover_of
 from scenarios.radiomap import RadioMap
 
 
 def _random_mask(rng: np.random.Generator, ny: int, nx: int, p: float) -> np.ndarray:
     return (rng.random((ny, nx)) < p).astype(np.uint8)
+
+
+def _blob_mask(rng: np.random.Generator, ny: int, nx: int) -> np.ndarray:
+    """A few covered discs, sometimes with scattered cells flipped: wide uniform regions
+    (where the striding walk strides) and ragged boundaries."""
+    yy, xx = np.mgrid[0:ny, 0:nx]
+    m = np.zeros((ny, nx), dtype=np.uint8)
+    for _ in range(int(rng.integers(1, 5))):
+        cy, cx = rng.uniform(0, ny), rng.uniform(0, nx)
+        r = rng.uniform(1.0, max(ny, nx) / 2)
+        m |= ((yy + 0.5 - cy) ** 2 + (xx + 0.5 - cx) ** 2 < r * r).astype(np.uint8)
+    if rng.random() < 0.3:
+        m ^= (rng.random((ny, nx)) < 0.03).astype(np.uint8)
+    return m
+
+
+def test_clearance_is_the_largest_uniform_block_inside_the_raster():
+    """Against the definition, by brute force: the largest ``r`` such that every cell within
+    Chebyshev distance ``r`` lies in the raster and has the cell's value."""
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        ny, nx = (int(v) for v in rng.integers(1, 16, 2))
+        m = _blob_mask(rng, ny, nx) if trial % 2 else _random_mask(rng, ny, nx, 0.2)
+        got = clearance(m)
+        for i in range(ny):
+            for j in range(nx):
+                r = 0
+                while True:
+                    a, b, c, d = i - r - 1, i + r + 2, j - r - 1, j + r + 2
+                    if a < 0 or c < 0 or b > ny or d > nx or np.any(m[a:b, c:d] != m[i, j]):
+                        break
+                    r += 1
+                assert got[i, j] == r, (trial, i, j)
+
+
+def test_the_striding_walk_gives_the_cell_walks_intervals_to_the_bit():
+    """``raster_cover_clear`` and ``raster_cover_within_clear`` against the cell-by-cell
+    walks: the same count and the same interval ends, bit for bit, on segments between
+    random points, cell corners, along grid lines and off the raster; on maps with wide
+    uniform blocks (the strides are exercised)."""
+    rng = np.random.default_rng(11)
+    wide = 0
+    for _ in range(400):
+        ny, nx = (int(v) for v in rng.integers(3, 50, 2))
+        mask = _blob_mask(rng, ny, nx)
+        clear = clearance(mask)
+        wide += int(np.max(clear) >= 3)
+        c = float(rng.choice([1.0, 10.0, 7.3]))
+        x0, y0 = float(rng.choice([0.0, -13.7])), float(rng.choice([0.0, 5.1]))
+        for _ in range(25):
+            lo_xy = [x0 - 3 * c, y0 - 3 * c]
+            pts = rng.uniform(lo_xy, [x0 + (nx + 3) * c, y0 + (ny + 3) * c], (2, 2))
+            kind = rng.random()
+            if kind < 0.5:  # cell corners, as the graph's nodes are
+                pts = np.round((pts - [x0, y0]) / c) * c + [x0, y0]
+            if kind < 0.2:  # along a grid line, or axis-parallel
+                pts[1, 0 if kind < 0.1 else 1] = pts[0, 0 if kind < 0.1 else 1]
+            (ax, ay), (bx, by) = pts
+            lo, hi = buffers(mask)
+            lo2, hi2 = buffers(mask)
+            n = raster_cover(ax, ay, bx, by, mask, x0, y0, c, lo, hi)
+            k = raster_cover_clear(ax, ay, bx, by, mask, clear, x0, y0, c, lo2, hi2)
+            assert k == n
+            np.testing.assert_array_equal(lo2[:k], lo[:n])
+            np.testing.assert_array_equal(hi2[:k], hi[:n])
+            scale, bound = float(rng.choice([1.0, 1.3])), float(rng.uniform(0.0, 20.0 * c))
+            n = raster_cover_within(ax, ay, bx, by, mask, x0, y0, c, lo, hi, scale, bound)
+            k = raster_cover_within_clear(
+                ax, ay, bx, by, mask, clear, x0, y0, c, lo2, hi2, scale, bound
+            )
+            assert k == n
+            np.testing.assert_array_equal(lo2[: max(k, 0)], lo[: max(n, 0)])
+            np.testing.assert_array_equal(hi2[: max(k, 0)], hi[: max(n, 0)])
+    assert wide >= 200
 
 
 def test_the_bounded_walk_stops_only_on_a_gap_over_the_bound():
@@ -68,9 +150,9 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
     c = 10.0
     found = 0
     gp = np.zeros(0)
-    for trial in range(40):
-        mask = _random_mask(rng, 7, 9, 0.5)
-        start, finish = (0.0, 0.0), (90.0, 70.0)
+    for trial in range(60):
+        mask = _random_mask(rng, 7, 9, 0.5) if trial < 40 else _blob_mask(rng, 14, 18)
+        start, finish = (0.0, 0.0), (90.0, 70.0) if trial < 40 else (170.0, 130.0)
         px, py, cover = _graph(mask, c, start, finish)
         m, x0, y0, cell = cover.args
         cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
@@ -79,13 +161,15 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
         radius, short = (math.inf, math.inf) if trial % 3 else (45.0, 25.0)
         args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, 0.0, 10**6, short)
         s_e, path_e, cost_e, _ = rs.search_eager(*args)
-        s_l, path_l, cost_l, _ = rs.search(*args)
+        s_l, path_l, cost_l, _ = rs.search(*args, clearance(m))
         assert s_l == s_e
         if s_e != 1:
             continue
         found += 1
         assert math.isclose(cost_l, cost_e, rel_tol=1e-12, abs_tol=1e-9)
         assert path_l[0] == 0 and path_l[-1] == 1
-        ok, cost = rs.path_cost(px[path_l], py[path_l], m, x0, y0, cell, cov0, d_max, m_r, gp)
+        ok, cost = rs.path_cost(
+            px[path_l], py[path_l], m, x0, y0, cell, cov0, d_max, m_r, gp, clearance(m)
+        )
         assert ok and math.isclose(cost, cost_l, rel_tol=1e-12, abs_tol=1e-9)
     assert found >= 10
