@@ -67,11 +67,21 @@ class RasterCover:
 
     def shrunk(self, by_m: float) -> RasterCover:
         """The region shrunk by ``by_m`` metres more (:func:`planning._raster_kernels.erode`:
-        a cell stays when every cell centre within ``by_m`` of its own is covered)."""
+        a cell stays when every cell centre within ``by_m`` of its own is covered). The same
+        object for the same ``by_m`` (remembered per cover: what is known of a cover, its
+        clearance and bottlenecks, is then reused by every plan on it)."""
         if by_m <= 0.0:
             return self
-        mask = rk.erode(self.mask, by_m / self.cell_m)
-        return dataclasses.replace(self, mask=mask, shrink_m=self.shrink_m + by_m)
+        known = self._shrunk
+        key = float(by_m)
+        if key not in known:
+            mask = rk.erode(self.mask, by_m / self.cell_m)
+            known[key] = dataclasses.replace(self, mask=mask, shrink_m=self.shrink_m + by_m)
+        return known[key]
+
+    @functools.cached_property
+    def _shrunk(self) -> dict[float, RasterCover]:
+        return {}
 
     def covered_fraction(self) -> float:
         return float(np.mean(self.mask)) if self.mask.size else 0.0

@@ -86,11 +86,11 @@ def _lattice(cover: RasterCover, spacing_m: float) -> NDArray[np.float64]:
 def graph_nodes(problem: Problem, cover: RasterCover) -> tuple[NDArray[np.float64], float]:
     """The graph's nodes ``(N, 2)`` (start, finish, then the boundary and lattice points
     inside the area) and the edge radius (``inf``: every pair)."""
-    pts = boundary_nodes(cover, cover.cell_m / EDGE_SAMPLES)
+    pts = _boundary(cover)
     radius = math.inf
     if len(pts) > COMPLETE_NODES:
         radius = edge_radius_m(problem, cover)
-        pts = np.vstack([pts, _lattice(cover, MIN_RADIUS_CELLS * cover.cell_m / 3.0)])
+        pts = _with_lattice(cover)
     w, h = problem.width_m, problem.height_m
     inside = (pts[:, 0] >= 0.0) & (pts[:, 0] <= w) & (pts[:, 1] >= 0.0) & (pts[:, 1] <= h)
     pts = pts[inside]
@@ -101,6 +101,30 @@ def graph_nodes(problem: Problem, cover: RasterCover) -> tuple[NDArray[np.float6
         )
     ends = np.array([problem.start_m, problem.finish_m], dtype=np.float64)
     return np.ascontiguousarray(np.vstack([ends, pts])), radius
+
+
+#: Per cover, what its graph's nodes are made of (every attempt of ``flyable`` on the same
+#: cover, at whatever limit, reuses them).
+_NODES: weakref.WeakKeyDictionary[RasterCover, dict[str, NDArray[np.float64]]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _boundary(cover: RasterCover) -> NDArray[np.float64]:
+    """:func:`planning.raster.boundary_nodes` at :data:`EDGE_SAMPLES`, remembered per cover."""
+    known = _NODES.setdefault(cover, {})
+    if "boundary" not in known:
+        known["boundary"] = boundary_nodes(cover, cover.cell_m / EDGE_SAMPLES)
+    return known["boundary"]
+
+
+def _with_lattice(cover: RasterCover) -> NDArray[np.float64]:
+    """The boundary nodes and the lattice, remembered per cover."""
+    known = _NODES.setdefault(cover, {})
+    if "lattice" not in known:
+        lat = _lattice(cover, MIN_RADIUS_CELLS * cover.cell_m / 3.0)
+        known["lattice"] = np.vstack([_boundary(cover), lat])
+    return known["lattice"]
 
 
 def _cover(problem: Problem) -> RasterCover:
@@ -220,7 +244,7 @@ def min_feasible_disconnect_m(problem: Problem) -> float:
 def _min_feasible_disconnect_m(problem: Problem, cover: RasterCover) -> float:
     mask, x0, y0, cell = cover.args
     lab, k = rs.components(mask)
-    pts = boundary_nodes(cover, cell / EDGE_SAMPLES)
+    pts = _boundary(cover)
     ends = np.array([problem.start_m, problem.finish_m], dtype=np.float64)
     pts = np.ascontiguousarray(np.vstack([ends, pts]))
     px, py = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
