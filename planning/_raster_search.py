@@ -165,9 +165,7 @@ def _add_label(
 
 
 @njit(cache=True)
-def search(
-    px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear
-):
+def search(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear):
     """Label-setting A* from node 0 to node 1, edges evaluated lazily: ``(status, path,
     cost, labels)``; the cells walked by the striding walk (``clear``: the mask's
     :func:`planning._raster_kernels.clearance`, the same intervals to the bit).
@@ -536,7 +534,8 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
     """Shorten a feasible polyline in place of its bends: drop a bend where the path stays
     feasible, else slide it along either axis (the boundary's edges are axis-aligned) by
     steps halving from one cell down to ``tol`` metres, keeping every move that is feasible
-    and cheaper (``clear``: the mask's clearance, for the striding walk). Returns ``(x, y, cost, rounds)``; the ends never move."""
+    and cheaper (``clear``: the mask's clearance, for the striding walk). Returns
+    ``(x, y, cost, rounds)``; the ends never move."""
     x = px.copy()
     y = py.copy()
     ok, best = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
