@@ -125,6 +125,11 @@ def _path(li, l_par, l_node):
     return path
 
 
+#: The most entries :func:`search`'s queue may hold (16 bytes each: 1 GiB), so that a search
+#: that cannot finish stops with a message instead of filling the machine's memory (each
+#: label pushes one entry per candidate edge of its node).
+QUEUE_ENTRIES = 1 << 26
+
 #: what :func:`_add_label` says besides the new label's index
 DOMINATED = -1
 FULL = -2
@@ -165,7 +170,10 @@ def _add_label(
 
 
 @njit(cache=True)
-def search(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear):
+def search(
+    px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
+    max_entries=QUEUE_ENTRIES,
+):  # fmt: skip
     """Label-setting A* from node 0 to node 1, edges evaluated lazily: ``(status, path,
     cost, labels)``; the cells walked by the striding walk (``clear``: the mask's
     :func:`planning._raster_kernels.clearance`, the same intervals to the bit).
@@ -182,7 +190,9 @@ def search(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_la
 
     Labels ``(D, c)`` per node, Pareto-optimal (``D`` the cost in metres at V, ``c`` the
     connected length carried, saturated at ``m_r``; one label per node when ``m_r`` is 0),
-    ``eps`` the dominance slack (m). ``status``: 1 found, 0 no path, -1 label budget spent.
+    ``eps`` the dominance slack (m). ``status``: 1 found, 0 no path, -1 label budget spent,
+    -2 queue budget spent (an expansion would leave more than ``max_entries`` heap entries
+    waiting, 16 bytes each: the search's memory).
     """
     n = px.shape[0]
     size = radius if radius < np.inf else 1.0
@@ -265,6 +275,8 @@ def search(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_la
                 ne += 1
             e_count[u] = ne - e_first[u]
         base = e_first[u]
+        if hn + e_count[u] > max_entries:
+            return -2, np.empty(0, dtype=np.int64), np.inf, nl
         for q in range(e_count[u]):
             v = e_v[base + q]
             key = l_d[li] + e_cost[base + q] + math.hypot(fx - px[v], fy - py[v]) * ms

@@ -176,9 +176,10 @@ def solve(
         edge_radius_m=None if math.isinf(radius) else radius,
         labels=int(labels),
     )
-    if status == -1:
+    if status < 0:
+        grew = f"{MAX_LABELS} labels" if status == -1 else f"{rs.QUEUE_ENTRIES} queued edges"
         raise PlanningError(
-            f"exact on the radio map: the search grew to {MAX_LABELS} labels and was stopped "
+            f"exact on the radio map: the search grew to {grew} and was stopped "
             "(a smaller --min-reconnect-s, or a coarser map)"
         )
     if status == 0:

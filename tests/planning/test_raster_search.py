@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from planning import _raster_search as rs
 from planning._raster_kernels import (
@@ -173,3 +174,45 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
         )
         assert ok and math.isclose(cost, cost_l, rel_tol=1e-12, abs_tol=1e-9)
     assert found >= 10
+
+
+def test_a_search_whose_queue_outgrows_its_budget_stops_and_says_so():
+    """The lazy search holds at most ``max_entries`` queued edges (its memory): a search that
+    needs more stops with status -2, one that fits is untouched, and the planner turns the
+    stop into a one-line :class:`~scenarios.errors.PlanningError` naming the queue."""
+    rng = np.random.default_rng(5)
+    c = 10.0
+    mask = _blob_mask(rng, 14, 18)
+    px, py, cover = _graph(mask, c, (0.0, 0.0), (170.0, 130.0))
+    m, x0, y0, cell = cover.args
+    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
+    args = (px, py, m, x0, y0, cell, cov0, 1e9, 0.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
+    s_full, _, cost_full, _ = rs.search(*args, clearance(m))
+    assert s_full == 1
+    # every node but the two ends sees the others: one expansion queues ~n entries
+    s_small, *_ = rs.search(*args, clearance(m), len(px) // 2)
+    assert s_small == -2
+    s_fits, _, cost_fits, _ = rs.search(*args, clearance(m), 10**7)
+    assert s_fits == 1 and cost_fits == cost_full
+
+
+def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
+    """``exact`` on a map whose search outgrows a (shrunk) queue budget: one
+    :class:`~scenarios.errors.PlanningError` line that names the queue, not a memory error."""
+    import planning.raster_exact as rx
+    from planning.api import plan
+    from scenarios.errors import PlanningError
+    from tests.planning.test_raster import _scenario_on
+
+    rng = np.random.default_rng(11)
+    mask = _blob_mask(rng, 14, 18)
+    sc, rm = _scenario_on(mask, 10.0, (0.0, 0.0), (170.0, 130.0), 4.5)
+    assert plan(sc, "exact", radio_map=rm).feasible  # the map plans with the real budget
+    real = rs.search
+
+    def tiny(*args):
+        return real(*args, 4)
+
+    monkeypatch.setattr(rx.rs, "search", tiny)
+    with pytest.raises(PlanningError, match="queued edges"):
+        plan(sc, "exact", radio_map=rm)
