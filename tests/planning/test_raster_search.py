@@ -9,6 +9,7 @@ on its first expansion (the search before edges were evaluated lazily); the full
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -208,9 +209,9 @@ def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
     mask = _blob_mask(rng, 14, 18)
     sc, rm = _scenario_on(mask, 10.0, (0.0, 0.0), (170.0, 130.0), 4.5)
     assert plan(sc, "exact", radio_map=rm).feasible  # the map plans with the real budget
-    real = rs.search
+    real: Any = rs.search  # a numba dispatcher: its extra argument is the queue budget
 
-    def tiny(*args):
+    def tiny(*args: Any) -> Any:
         return real(*args, 4)
 
     monkeypatch.setattr(rx.rs, "search", tiny)
