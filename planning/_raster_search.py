@@ -109,6 +109,49 @@ def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
 
 
 @njit(cache=True)
+def _new_labels(cap, n, m_r, cov0):
+    """An empty label store for ``cap`` labels on ``n`` nodes, with label 0 at node 0 (the
+    start: length 0, ``m_r`` connected carried, covered ``cov0``): ``(l_node, l_d, l_c,
+    l_run, l_cov, l_par, l_next, l_dead, head)``, ``head[v]`` the newest label at node
+    ``v`` and ``l_next`` the older ones (``-1`` ends a list)."""
+    l_node = np.empty(cap, dtype=np.int64)
+    l_d = np.empty(cap)
+    l_c = np.empty(cap)
+    l_run = np.empty(cap)
+    l_cov = np.empty(cap, dtype=np.bool_)
+    l_par = np.empty(cap, dtype=np.int64)
+    l_next = np.empty(cap, dtype=np.int64)
+    l_dead = np.zeros(cap, dtype=np.bool_)
+    head = np.full(n, -1, dtype=np.int64)
+    l_node[0] = 0
+    l_d[0] = 0.0
+    l_c[0] = m_r
+    l_run[0] = 0.0
+    l_cov[0] = cov0
+    l_par[0] = -1
+    l_next[0] = -1
+    head[0] = 0
+    return l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head
+
+
+@njit(cache=True)
+def _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short):
+    """Edge u->v's leg and run scales, or ``(inf, inf)`` when it is no edge of the graph:
+    longer than ``short`` (m) without being an outage chord (see :func:`search`), or a leg
+    the wind makes impossible."""
+    ddx = px[v] - px[u]
+    ddy = py[v] - py[u]
+    long_edge = ddx * ddx + ddy * ddy > short * short and v != 1 and u != 0
+    if long_edge and not _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
+        return np.inf, np.inf
+    sc = leg_scale(gp, ddx, ddy)
+    rs = run_scale(gp, ddx, ddy)
+    if sc == np.inf or rs == np.inf:
+        return np.inf, np.inf
+    return sc, rs
+
+
+@njit(cache=True)
 def _path(li, l_par, l_node):
     """The nodes from the first label to label ``li``, back through the parents."""
     k = 0
@@ -201,15 +244,7 @@ def search(
     fx = px[1]
     fy = py[1]
     cap = max_labels
-    l_node = np.empty(cap, dtype=np.int64)
-    l_d = np.empty(cap)
-    l_c = np.empty(cap)
-    l_run = np.empty(cap)
-    l_cov = np.empty(cap, dtype=np.bool_)
-    l_par = np.empty(cap, dtype=np.int64)
-    l_next = np.empty(cap, dtype=np.int64)
-    l_dead = np.zeros(cap, dtype=np.bool_)
-    head = np.full(n, -1, dtype=np.int64)
+    l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     keys, vals = new_heap(1024)
     hn = 0
     cand = np.empty(n, dtype=np.int64)
@@ -230,14 +265,6 @@ def search(
     # label 0 at the start, expanded at once; an entry ``li * n + q``: label li along the
     # q-th candidate edge of its node
     nl = 1
-    l_node[0] = 0
-    l_d[0] = 0.0
-    l_c[0] = m_r
-    l_run[0] = 0.0
-    l_cov[0] = cov0
-    l_par[0] = -1
-    l_next[0] = -1
-    head[0] = 0
     li = 0
     while True:
         # expand label li: list its node's edges once, push one entry per edge
@@ -263,11 +290,8 @@ def search(
                     continue
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
-                long_edge = ddx * ddx + ddy * ddy > short * short and v != 1 and u != 0
-                if long_edge and not _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
-                    continue
-                sc = leg_scale(gp, ddx, ddy)
-                if sc == np.inf or run_scale(gp, ddx, ddy) == np.inf:
+                sc, _ = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
+                if sc == np.inf:
                     continue
                 e_v[ne] = v
                 e_cost[ne] = math.sqrt(ddx * ddx + ddy * ddy) * sc
@@ -363,26 +387,10 @@ def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 
     fx = px[1]
     fy = py[1]
     cap = max_labels
-    l_node = np.empty(cap, dtype=np.int64)
-    l_d = np.empty(cap)
-    l_c = np.empty(cap)
-    l_run = np.empty(cap)
-    l_cov = np.empty(cap, dtype=np.bool_)
-    l_par = np.empty(cap, dtype=np.int64)
-    l_next = np.empty(cap, dtype=np.int64)
-    l_dead = np.zeros(cap, dtype=np.bool_)
-    head = np.full(n, -1, dtype=np.int64)
+    l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     keys, vals = new_heap(1024)
     hn = 0
     nl = 1
-    l_node[0] = 0
-    l_d[0] = 0.0
-    l_c[0] = m_r
-    l_run[0] = 0.0
-    l_cov[0] = cov0
-    l_par[0] = -1
-    l_next[0] = -1
-    head[0] = 0
     keys, vals, hn = heap_push(keys, vals, hn, math.hypot(fx - px[0], fy - py[0]) * ms, 0)
     cand = np.empty(n, dtype=np.int64)
     kb = mask.shape[0] + mask.shape[1] + 8
@@ -417,14 +425,8 @@ def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 
                 v = cand[q]
                 if v == 0:
                     continue
-                ddx = px[v] - px[u]
-                ddy = py[v] - py[u]
-                long_edge = ddx * ddx + ddy * ddy > short * short and v != 1 and u != 0
-                if long_edge and not _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
-                    continue
-                sc = leg_scale(gp, ddx, ddy)
-                rs = run_scale(gp, ddx, ddy)
-                if sc == np.inf or rs == np.inf:
+                sc, rs = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
+                if sc == np.inf:
                     continue
                 raster_step_profile(px[u], py[u], px[v], py[v], mask, x0, y0, cell, lo, hi, prof)
                 scale_profile(prof, sc, rs)

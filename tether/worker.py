@@ -79,11 +79,9 @@ class WorkerError(RuntimeError):
 
 def can_stream() -> bool:
     """Whether a run here may use a worker: two CPUs or more, and allowed to have children."""
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cpus = os.cpu_count() or 1
-    return cpus >= 2 and not multiprocessing.current_process().daemon
+    from tether.prestart import cpus
+
+    return cpus() >= 2 and not multiprocessing.current_process().daemon
 
 
 class TelemetryWorker:

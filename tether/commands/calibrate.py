@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from collections.abc import Callable, Iterable
 
 from flightsim.calibration import TABLE_PATH
 from tether.commands._common import int_at_least
+from tether.prestart import cpus
 from tether.studies.calibrate import SPEEDS, TURBULENCE, calibrate
 
 HELP = "fly seeded flights on random maps and rewrite flyable's calibration table"
@@ -39,7 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
         type=count,
-        default=max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else 1,
+        default=cpus(),
         help="processes (the sweeps' pool) [default: the CPUs this process may use]",
     )
     p.add_argument(

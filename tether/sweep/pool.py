@@ -24,7 +24,6 @@ import functools
 import itertools
 import logging
 import multiprocessing as mp
-import os
 import signal
 import threading
 import time
@@ -36,6 +35,7 @@ from typing import Any
 
 from scenarios.errors import InputError
 from telemetry.version import tether_version
+from tether.prestart import cpus
 from tether.sweep.tasks import MAX_ATTEMPTS, Failure, Row, Task, attempt, error_row
 
 #: ``(task, pid_or_worker)`` when a task is handed to a worker (tests kill it by pid)
@@ -467,7 +467,5 @@ class _Batches:
 
 
 def cpu_count() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+    """The CPUs this process may use (:func:`tether.prestart.cpus`)."""
+    return cpus()
