@@ -227,3 +227,14 @@ def test_a_bom_is_accepted(tmp_path: Path, capsys) -> None:
     f.write_bytes(b"\xef\xbb\xbf" + MAP2.encode())
     assert main(["scenario", "check", str(f)]) == 0
     assert "valid scenario 'paper-map2'" in capsys.readouterr().out
+
+
+def test_a_refused_run_names_the_scenarios_outage_definition(tmp_path: Path, capsys) -> None:
+    """Nothing flown still says how the link would have been judged: the 3GPP example
+    declares outages as a modem does, not by the threshold a missing flight defaults to."""
+    argv = ["run", "examples/map2-uma-sectors", "--max-disconnect-s", "1"]
+    assert main([*argv, "--out", str(tmp_path / "o")]) == exits.INFEASIBLE
+    out = capsys.readouterr().out
+    assert "nothing flown" in out
+    row = next(line for line in out.splitlines() if "outages as" in line)
+    assert row.split("outages as")[1].strip() == "modem (radio link failure)", row

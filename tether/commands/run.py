@@ -225,9 +225,12 @@ def verify_run(
         bar.close()
 
 
-def _definition(name: str, degraded_s: float) -> str:
-    """The outage definition's line (docs/problem.md, "The link a modem sees")."""
+def _definition(name: str, degraded_s: float | None) -> str:
+    """The outage definition's line (docs/problem.md, "The link a modem sees");
+    ``degraded_s`` ``None``: nothing was flown."""
     if name == "modem":
+        if degraded_s is None:
+            return "modem (radio link failure)"
         return f"modem (radio link failure; {degraded_s:.2f} s degraded, not outages)"
     return "threshold (below S_min)"
 
@@ -239,7 +242,12 @@ def human(r: RunResult) -> str:
         ("method", r.plan.method),
         ("airframe", r.airframe),
         ("link model", s.link_model),
-        ("outages as", _definition(s.outage_definition, s.degraded_s)),
+        (
+            "outages as",
+            _definition(s.outage_definition, s.degraded_s)
+            if r.flown
+            else _definition(r.scenario.link.outage_definition, None),
+        ),
         (
             "outage limit",
             f"{r.plan.max_disconnect_s:g} s"
