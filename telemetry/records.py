@@ -218,15 +218,86 @@ class LinkTrace:
             if s.after_outage and not s.at_finish and s.duration_s < min_reconnect_s - TIME_TOL_S
         )
 
+    def merged(self, min_reconnect_s: float) -> MergedOutages:
+        """The outages under the merged reading of tau_min (:func:`merge_outages`)."""
+        return merge_outages(self.outages, self.short_reconnects(min_reconnect_s))
+
+
+@dataclass(frozen=True)
+class MergedOutages:
+    """The flown outages as the verdict judges them (:func:`merge_outages`).
+
+    ``outages``: in order, each short reconnection joined with the outages on either side;
+    ``merged``: the reconnections shorter than tau_min that were joined so (in order);
+    ``unmerged``: reconnections shorter than tau_min without an outage recorded on both
+    sides (only where a review cut the outages at a hole in a log's samples), which still
+    break the tau_min rule.
+    """
+
+    outages: tuple[FlownOutage, ...]
+    merged: tuple[FlownStretch, ...]
+    unmerged: tuple[FlownStretch, ...]
+
+
+def merge_outages(
+    outages: tuple[FlownOutage, ...], short: tuple[FlownStretch, ...]
+) -> MergedOutages:
+    """Join every outage to the next across a reconnection in ``short`` between them.
+
+    The merged reading of tau_min in flight (``docs/problem.md``): a reconnection shorter
+    than tau_min gives no communication opportunity, so it does not end the outage; the
+    outage before it, the reconnection and the outage after it are one outage, from the
+    start of the first to the end of the last. Every short reconnection is joined in one
+    pass, which is the fixed point of joining them one at a time (joining never changes
+    another reconnection's length), so merging a result again changes nothing.
+
+    ``outages`` in time order; ``short`` the connected stretches shorter than tau_min
+    (:meth:`LinkTrace.short_reconnects`). A reconnection is joined when an outage ends where
+    it begins and another begins where it ends (within :data:`TIME_TOL_S`).
+    """
+    if not short or not outages:
+        return MergedOutages(outages, (), short)
+    gaps = {round(s.start_s / TIME_TOL_S): s for s in short}
+
+    def between(a: FlownOutage, b: FlownOutage) -> FlownStretch | None:
+        for k in (-1, 0, 1):
+            s = gaps.get(round(a.end_s / TIME_TOL_S) + k)
+            if (
+                s is not None
+                and abs(s.start_s - a.end_s) <= TIME_TOL_S
+                and abs(s.end_s - b.start_s) <= TIME_TOL_S
+            ):
+                return s
+        return None
+
+    out: list[FlownOutage] = [outages[0]]
+    merged: list[FlownStretch] = []
+    for o in outages[1:]:
+        s = between(out[-1], o)
+        if s is None:
+            out.append(o)
+            continue
+        merged.append(s)
+        first = out[-1]
+        out[-1] = FlownOutage(
+            first.start_s, o.end_s, first.start_m, o.end_m, first.at_start, o.at_finish
+        )
+    used = {id(s) for s in merged}
+    return MergedOutages(tuple(out), tuple(merged), tuple(s for s in short if id(s) not in used))
+
 
 @dataclass(frozen=True)
 class Verdict:
     """Planned beside flown, and whether the flight kept the mission's rules.
 
-    ``passed`` when the plan was feasible, the flight completed, every flown outage lasted at
-    most ``max_disconnect_s`` and every connected stretch after an outage (but the last) lasted
-    at least ``min_reconnect_s``. ``reasons`` lists every broken rule (empty on a pass).
-    Planned figures are ``None`` when there was no planned path.
+    ``passed`` when the plan was feasible, the flight completed and every flown outage, as
+    judged (``outages``: a reconnection shorter than ``min_reconnect_s`` joined with the
+    outages on either side into one, the merged reading of tau_min), lasted at most
+    ``max_disconnect_s``. ``merged_reconnects``: the reconnections so joined;
+    ``short_reconnects``: short reconnections that could not be joined (no outage recorded
+    on one side: a hole in a reviewed log), which break the tau_min rule. ``reasons`` lists
+    every broken rule (empty on a pass). Planned figures are ``None`` when there was no
+    planned path.
     """
 
     passed: bool
@@ -243,6 +314,8 @@ class Verdict:
     short_reconnects: tuple[FlownStretch, ...]
     flight_status: str
     flight_reason: str
+    outages: tuple[FlownOutage, ...] = ()
+    merged_reconnects: tuple[FlownStretch, ...] = ()
 
     @property
     def word(self) -> VerdictWord:
@@ -253,6 +326,25 @@ class Verdict:
         if self.passed:
             return (
                 f"every outage within {self.max_disconnect_s:g} s "
-                f"(longest {self.flown_longest_outage_s:.2f} s)"
+                f"(longest {self.flown_longest_outage_s:.2f} s)" + merged_text(self)
             )
         return "; ".join(self.reasons)
+
+
+def merged_text(verdict: Verdict) -> str:
+    """What the verdict merged, as its reason states it (empty when nothing was merged):
+    ``"; 3 reconnection(s) shorter than 2 s merged into the outages around them (shortest
+    7.5 ms)"``."""
+    m = verdict.merged_reconnects
+    if not m:
+        return ""
+    return (
+        f"; {len(m)} reconnection(s) shorter than {verdict.min_reconnect_s:g} s merged into "
+        f"the outages around them (shortest {duration_text(min(s.duration_s for s in m))})"
+    )
+
+
+def duration_text(d_s: float) -> str:
+    """A reconnection's length as a verdict states it: in s to 10 ms, and in ms below
+    10 ms (a ``modem`` reconnection can be shorter than one 10 ms indication), never 0.00."""
+    return f"{d_s:.2f} s" if d_s >= 0.01 else f"{d_s * 1e3:.2g} ms"

@@ -5,6 +5,7 @@ Pure formatting; the commands print what these return.
 
 from __future__ import annotations
 
+from telemetry.records import duration_text
 from telemetry.summary import Summary
 
 
@@ -31,14 +32,24 @@ def planned_vs_flown(summary: Summary) -> str:
         ("time over limit", "-", _s(s.time_over_limit_s)),
         ("handovers", "-", str(s.handovers)),
     ]
+    if s.min_reconnect_s > 0:  # the reconnections the merged reading of tau_min joined
+        rows.append(("short reconnections merged", "-", _merged(s)))
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     w2 = max(len(r[2]) for r in rows)
     return "\n".join(f"  {a.ljust(w0)}  {b.rjust(w1)}  {c.rjust(w2)}" for a, b, c in rows)
 
 
+def _merged(summary: Summary) -> str:
+    """How many reconnections shorter than tau_min were merged, and the shortest."""
+    m = summary.merged_reconnects
+    if not m:
+        return "0"
+    return f"{len(m)} (shortest {duration_text(min(r.duration_s for r in m))})"
+
+
 def outage_rows(summary: Summary, limit: int = 12) -> str:
-    """One line per flown outage (the first ``limit``)."""
+    """One line per flown outage as judged (the first ``limit``)."""
     outs = summary.outages
     lines = []
     for i, o in enumerate(outs[:limit]):

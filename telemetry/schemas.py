@@ -239,6 +239,14 @@ PLAN = obj(
     ],
     title="tether.Plan",
 )
+_SHORT_RECONNECT = obj(
+    "a reconnection shorter than tau_min",
+    {
+        "start_s": number("simulation time it began (s)"),
+        "duration_s": number("its duration (s)"),
+        "start_m": number("distance flown when it began (m)"),
+    },
+)
 _SUMMARY_PROPS: dict[str, Schema] = {
     "scenario": string("the scenario's name"),
     "method": string("the planning method"),
@@ -268,7 +276,10 @@ _SUMMARY_PROPS: dict[str, Schema] = {
             },
         ),
     ),
-    "outages": array("flown outage runs", obj("a flown outage run", dict(_OUTAGE_PROPS))),
+    "outages": array(
+        "flown outage runs as judged (joined across reconnections shorter than tau_min)",
+        obj("a flown outage run", dict(_OUTAGE_PROPS)),
+    ),
     "handovers": integer("number of handovers", 0),
     "handover_events": array(
         "changes of serving station",
@@ -283,15 +294,9 @@ _SUMMARY_PROPS: dict[str, Schema] = {
         ),
     ),
     "short_reconnects": array(
-        "connected stretches after an outage shorter than tau_min",
-        obj(
-            "a short reconnection",
-            {
-                "start_s": number("simulation time it began (s)"),
-                "duration_s": number("its duration (s)"),
-                "start_m": number("distance flown when it began (m)"),
-            },
-        ),
+        "reconnections shorter than tau_min that break the rule: no outage recorded on one "
+        "side of them (a hole in a reviewed log's samples)",
+        _SHORT_RECONNECT,
     ),
     "verdict": string("pass or fail", enum=["pass", "fail"]),
     "reason": string("why the run failed, or a sum-up of the pass"),
@@ -300,6 +305,11 @@ _SUMMARY_PROPS: dict[str, Schema] = {
     ),
     "degraded_s": number(
         "time below S_min that the outage definition did not count as an outage (s)"
+    ),
+    "merged_reconnects": array(
+        "reconnections shorter than tau_min, each joined with the outages on either side "
+        "into one outage (the merged reading of tau_min)",
+        _SHORT_RECONNECT,
     ),
 }
 #: Summary figures that may have no value: left out of ``/summary`` then.

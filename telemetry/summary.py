@@ -69,7 +69,9 @@ class HandoverEvent:
 
 @dataclass(frozen=True)
 class ShortReconnect:
-    """A connected stretch after an outage shorter than ``tau_min`` (the tau_min rule)."""
+    """A connected stretch after an outage shorter than ``tau_min``: in ``merged_reconnects``
+    one the verdict joined with the outages around it, in ``short_reconnects`` one it could
+    not (no outage recorded on one side), which breaks the tau_min rule."""
 
     start_s: float
     duration_s: float
@@ -87,7 +89,9 @@ class Summary:
     (``completed``, a failure, ``not-flown`` when the plan had no path, ``unknown`` for a log
     cut before its end). ``planned_length_m`` and ``planned_longest_outage_s`` are ``None``
     when there was no planned path. ``verdict`` is ``"pass"`` only when every rule held;
-    ``reason`` says why not (or sums up the pass).
+    ``reason`` says why not (or sums up the pass). ``outages`` are the flown outages as
+    judged: joined across each reconnection shorter than ``tau_min``, which
+    ``merged_reconnects`` lists (the merged reading of tau_min, ``docs/problem.md``).
     """
 
     scenario: str
@@ -115,6 +119,7 @@ class Summary:
     reason: str
     outage_definition: str = "threshold"
     degraded_s: float = 0.0
+    merged_reconnects: tuple[ShortReconnect, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -177,6 +182,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "reason",
     "outage_definition",
     "degraded_s",
+    "merged_reconnects",
 )
 
 
@@ -212,7 +218,7 @@ def summarise(
         time_over_limit_s=verdict.time_over_limit_s,
         planned_outages=planned,
         outages=tuple(
-            read_record(OutageSummary, o.to_json(limit), "outage") for o in trace.outages
+            read_record(OutageSummary, o.to_json(limit), "outage") for o in verdict.outages
         ),
         handover_events=tuple(
             HandoverEvent(
@@ -229,6 +235,9 @@ def summarise(
             trace.outage_rule.definition if trace.outage_rule is not None else "threshold"
         ),
         degraded_s=trace.degraded_s,
+        merged_reconnects=tuple(
+            ShortReconnect(s.start_s, s.duration_s, s.start_m) for s in verdict.merged_reconnects
+        ),
     )
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from flightsim.track import FlownTrack
 from planning.records import Plan
-from telemetry.records import TIME_TOL_S, LinkTrace, Verdict
+from telemetry.records import TIME_TOL_S, LinkTrace, Verdict, duration_text
 
 
 def judge(
@@ -26,9 +26,13 @@ def judge(
 ) -> Verdict:
     """Judge the flown ``trace`` against the mission's rules.
 
-    A verdict fails for each of: an infeasible plan, a flight that did not complete, a flown
-    outage longer than ``max_disconnect_s`` (+ :data:`~telemetry.records.TIME_TOL_S`), a
-    connected stretch after an outage (not the last) shorter than ``min_reconnect_s``.
+    The flown outages are judged under the merged reading of tau_min
+    (:func:`~telemetry.records.merge_outages`): a reconnection shorter than
+    ``min_reconnect_s`` does not end an outage, the outages on either side of it and the
+    reconnection are one outage. A verdict fails for each of: an infeasible plan, a flight
+    that did not complete, a judged outage longer than ``max_disconnect_s`` (+
+    :data:`~telemetry.records.TIME_TOL_S`), a short reconnection that could not be joined (no
+    outage recorded on one side of it: a hole in a reviewed log's samples).
 
     Parameters
     ----------
@@ -50,19 +54,29 @@ def judge(
         reasons.append("the plan is infeasible" + (f": {plan_reason}" if plan_reason else ""))
     if flight_status != "completed":
         reasons.append(f"flight {flight_status}" + (f": {flight_reason}" if flight_reason else ""))
-    over = [o for o in trace.outages if o.duration_s > max_disconnect_s + TIME_TOL_S]
+    judged = trace.merged(min_reconnect_s)
+    over = [o for o in judged.outages if o.duration_s > max_disconnect_s + TIME_TOL_S]
     if over:
         worst = max(over, key=lambda o: o.duration_s)
+        joined = sum(worst.start_s <= s.start_s <= worst.end_s for s in judged.merged)
+        across = (
+            f", {joined + 1} outages joined across reconnection(s) shorter than "
+            f"{min_reconnect_s:g} s"
+            if joined
+            else ""
+        )
         reasons.append(
             f"{len(over)} outage(s) over the {max_disconnect_s:g} s limit; longest "
             f"{worst.duration_s:.2f} s ({worst.length_m:.0f} m) from t = {worst.start_s:.1f} s"
+            + across
         )
-    short = trace.short_reconnects(min_reconnect_s)
+    short = judged.unmerged
     if short:
         first = short[0]
         reasons.append(
-            f"{len(short)} reconnection(s) shorter than {min_reconnect_s:g} s; first "
-            f"{_duration(first.duration_s)} at t = {first.start_s:.1f} s"
+            f"{len(short)} reconnection(s) shorter than {min_reconnect_s:g} s without an "
+            f"outage recorded on both sides; first {duration_text(first.duration_s)} at "
+            f"t = {first.start_s:.1f} s"
         )
     return Verdict(
         passed=not reasons,
@@ -73,19 +87,17 @@ def judge(
         planned_length_m=planned_length_m,
         flown_length_m=trace.length_m,
         planned_longest_outage_s=planned_longest_outage_s,
-        flown_longest_outage_s=trace.longest_outage_s,
-        flown_longest_outage_m=trace.longest_outage_m,
-        time_over_limit_s=trace.time_over_limit_s(max_disconnect_s),
+        flown_longest_outage_s=max((o.duration_s for o in judged.outages), default=0.0),
+        flown_longest_outage_m=max((o.length_m for o in judged.outages), default=0.0),
+        time_over_limit_s=float(
+            sum(max(0.0, o.duration_s - max_disconnect_s) for o in judged.outages)
+        ),
         short_reconnects=short,
         flight_status=flight_status,
         flight_reason=flight_reason,
+        outages=judged.outages,
+        merged_reconnects=judged.merged,
     )
-
-
-def _duration(d_s: float) -> str:
-    """A reconnection's length as the verdict states it: in s to 10 ms, and in ms below
-    10 ms (a ``modem`` reconnection can be shorter than one 10 ms indication), never 0.00."""
-    return f"{d_s:.2f} s" if d_s >= 0.01 else f"{d_s * 1e3:.2g} ms"
 
 
 def judge_run(plan: Plan, track: FlownTrack, trace: LinkTrace) -> Verdict:

@@ -13,8 +13,9 @@ from tether.cli import main
 
 GOLDEN = Path(__file__).parent.parent / "fixtures" / "golden"
 #: Summary keys added after the golden logs were written, with the value each must have on
-#: them (the outage definitions: an older log was measured under the paper's threshold).
-ADDED_SINCE = {"outage_definition": "threshold", "degraded_s": 0.0}
+#: them (the outage definitions: an older log was measured under the paper's threshold; the
+#: merged reading of tau_min: its run had tau_min 0, so nothing to merge).
+ADDED_SINCE = {"outage_definition": "threshold", "degraded_s": 0.0, "merged_reconnects": []}
 
 
 def _close(got: object, want: object, where: str) -> None:

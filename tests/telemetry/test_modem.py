@@ -288,9 +288,9 @@ def test_a_link_back_for_a_moment_after_a_re_establishment_is_a_short_reconnecti
     """The link is back at 10.13 s, and the next bad stretch, which outlasts T310, begins
     7.5 ms later: two radio link failures and, between them, a real connected period of
     7.5 ms (shorter than one indication: the return is known on the 10 ms grid, the crossing
-    between samples). It is measured from the return to the crossing, not merged away and not
-    rounded, and tau_min counts it; the review of a log finds it too
-    (``tests/telemetry/test_modem_review.py``)."""
+    between samples). It is measured from the return to the crossing, not merged away by the
+    link and not rounded; the verdict's tau_min joins the outages across it; the review of a
+    log finds it too (``tests/telemetry/test_modem_review.py``)."""
     t, q = _island()
     modem = _measure(t, q, MODEM)
     assert len(modem.outages) == 2
@@ -312,8 +312,11 @@ def test_a_link_back_for_a_moment_after_a_re_establishment_is_a_short_reconnecti
         planned_longest_outage_s=None,
         flight_status="completed",
     )
-    assert not v.passed and v.short_reconnects == (recon,)
-    assert "first 7.5 ms at t = 10.1 s" in v.reasons[0]  # not "0.00 s"
+    # under the merged reading it gives no communication opportunity: the two failures and
+    # the 7.5 ms between them are one outage, within the 30 s limit
+    assert v.passed and v.merged_reconnects == (recon,) and v.short_reconnects == ()
+    assert [(o.start_s, o.end_s) for o in v.outages] == [(first.start_s, second.end_s)]
+    assert "shortest 7.5 ms" in v.reason  # not "0.00 s"
     # the paper's definition sees the whole island (9.9925-10.1375 s) as the reconnection
     thr = _measure(t, q, THRESHOLD)
     assert [round(o.end_s, 6) for o in thr.outages][:1] == [9.9925]

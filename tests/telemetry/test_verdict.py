@@ -1,4 +1,5 @@
-"""The verdict: tau_max on the flown outages, tau_min stretches, planned beside flown."""
+"""The verdict: tau_max on the flown outages (merged across reconnections shorter than tau_min),
+planned beside flown."""
 
 from __future__ import annotations
 
@@ -58,9 +59,20 @@ def test_tau_min_short_reconnect(scenario: Scenario) -> None:
     middle = [s for s in trace.stretches if s.after_outage and not s.at_finish]
     assert middle
     d = middle[0].duration_s
+    a, b = trace.outages  # the two gaps, around the middle stretch
     assert _judge(trace, 60.0, tau_min=d - 0.1).passed
-    v = _judge(trace, 60.0, tau_min=d + 0.1)
-    assert not v.passed and len(v.short_reconnects) == 1 and "reconnection" in v.reason
+    # the merged reading: the middle stretch, shorter than tau_min, does not end the first
+    # outage; one outage from the first gap's start to the second's end, judged on tau_max
+    joined = b.end_s - a.start_s
+    v = _judge(trace, joined + 0.01, tau_min=d + 0.1)
+    assert v.passed and v.merged_reconnects == (middle[0],) and v.short_reconnects == ()
+    assert [(o.start_s, o.end_s) for o in v.outages] == [(a.start_s, b.end_s)]
+    assert v.flown_longest_outage_s == pytest.approx(joined, abs=1e-12)
+    assert "1 reconnection(s) shorter than" in v.reason and "merged" in v.reason
+    bad = _judge(trace, joined - 0.5, tau_min=d + 0.1)  # each gap alone is well within it
+    assert max(a.duration_s, b.duration_s) < joined - 0.5
+    assert not bad.passed and "2 outages joined" in bad.reason
+    assert bad.time_over_limit_s == pytest.approx(0.5, abs=1e-9)
 
 
 def test_flight_status_and_infeasible_plan_fail(scenario: Scenario) -> None:
