@@ -47,9 +47,9 @@ class Flight:
 @dataclass(frozen=True)
 class SeedResult:
     """What ``--verify`` keeps of one seeded flight (never its track): its seed, verdict
-    word, how the flight ended and every flown outage's duration (s), in order; and, left
-    out of comparisons (they differ from one run to the next), what it cost where it was
-    flown."""
+    word, how the flight ended and every flown outage's duration (s) as the verdict judged
+    it, in order; and, left out of comparisons (they differ from one run to the next), what
+    it cost where it was flown."""
 
     seed: int
     verdict: str
@@ -75,8 +75,8 @@ class SeedResult:
             f.seed,
             f.verdict.word,
             f.track.status,
-            tuple(float(o.duration_s) for o in f.trace.outages),
-            float(f.trace.longest_outage_s),
+            tuple(float(o.duration_s) for o in f.verdict.outages),
+            float(f.verdict.flown_longest_outage_s),
         )
 
 

@@ -241,7 +241,7 @@ def measure(flight: Flight, p: Plan, speed: SpeedModel) -> dict[str, Any]:
     if p.check is not None:
         spans = []
         last = track.n - 1
-        for fo in flight.trace.outages:
+        for fo in flight.verdict.outages:  # as judged: joined across short reconnections
             i0 = min(int(np.searchsorted(track.t_s, fo.start_s)), last)
             i1 = min(int(np.searchsorted(track.t_s, fo.end_s)), last)
             spans.append((float(prog[i0]), float(prog[i1]), fo.duration_s))
