@@ -19,11 +19,15 @@ and UMa-AV with three 10-degree-downtilted sectors per site, shadowing on, 5 m/s
 moderate turbulence, ``tau_min`` 2 s on about half; ``tau_max`` 1.2-2x the smallest feasible
 limit on the radio map in the forecast wind. Every method plans as the application does (on
 the radio map, ``tether.coverage.planning_map``; the flown link declares outages as a modem
-does) and each plan is flown with ``tether run --verify``'s flights. It prints per channel
-the pass rates, and the targets: ``flyable``'s flown pass rate with its Wilson interval (at
-least 99%), a ``flyable`` plan on at least 95% of the maps on which some method's plan passes
-at least 90% of its flights, each refusal with the smallest limit that would plan, and the
-maps with failed flights (a seed to replay with ``tether run --seed``).
+does) and each plan is flown with ``tether run --verify``'s flights, each flight in its
+own world (its own shadowing/LoS field, ``[link] field_seed`` drawn from the flight seed:
+the plan, made once on the map's marginal, promises something about a world it does not
+know). It prints per channel the pass rates over flights and over maps (the share of maps
+whose flights all pass: the maps are the independent units), and the targets: ``flyable``'s
+flown pass rate with its Wilson interval (at least 99%), a ``flyable`` plan on at least 95%
+of the maps on which some method's plan passes at least 90% of its flights, each refusal
+with the smallest limit that would plan, and the maps with failed flights (a seed to replay
+with ``tether run --seed``).
 
 Usage: ``python benchmarks/fidelity.py [--channels both|free-space|3gpp] [--maps 20]
 [--maps-3gpp 20] [--airframes c172x,quad] [--flights 30] [--baseline-flights 30]
@@ -48,7 +52,10 @@ import json  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor, as_completed  # noqa: E402
+from statistics import median  # noqa: E402
 from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 from planning import PlanOptions, plan  # noqa: E402
 from scenarios.errors import TetherError  # noqa: E402
@@ -76,6 +83,8 @@ TARGET_WORST_EXTRA = 0.10
 TARGET_MEAN_TIME = 0.05
 TARGET_WORST_TIME = 0.10
 SLACK = 1.10
+#: the stream of the flights' worlds (:func:`world_seed`): ``SeedSequence([this, flight seed])``
+WORLD_STREAM = 0x3B0D
 
 
 def maps(n: int, airframe: str, calm: bool) -> list[Scenario]:
@@ -141,23 +150,57 @@ def job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
         "planned_outages": len(p.check.outages) if p.check is not None else 0,
         "failures": [],
     }
+    row["worlds"] = "per flight" if has_field(sc) else "none"
+    row["merged_reconnects"] = 0
+    row["shortest_merged_s"] = None
+    row["flight_passed"] = []
     if not row["returned"]:
         return row
     for i in range(flights):
-        f = fly_once(p, sc, sc.seed * 1000 + i, airframe)
+        seed = sc.seed * 1000 + i
+        f = fly_once(p, world(sc, seed), seed, airframe)
+        v = f.verdict
         row["flown"] += 1
-        row["passed"] += int(f.verdict.passed)
-        row["worst_outage_s"] = max(row["worst_outage_s"], f.trace.longest_outage_s)
-        if not f.verdict.passed:
+        row["passed"] += int(v.passed)
+        row["flight_passed"].append(bool(v.passed))
+        row["worst_outage_s"] = max(row["worst_outage_s"], v.flown_longest_outage_s)
+        if v.merged_reconnects:
+            row["merged_reconnects"] += len(v.merged_reconnects)
+            shortest = min(r.duration_s for r in v.merged_reconnects)
+            prev = row["shortest_merged_s"]
+            row["shortest_merged_s"] = shortest if prev is None else min(prev, shortest)
+        if not v.passed:
             row["failures"].append(
                 {
-                    "flight_seed": sc.seed * 1000 + i,
-                    "reason": f.verdict.reason,
-                    "outages": len(f.trace.outages),
-                    "longest_s": f.trace.longest_outage_s,
+                    "flight_seed": seed,
+                    "reason": v.reason,
+                    "outages": len(v.outages),
+                    "longest_s": v.flown_longest_outage_s,
                 }
             )
     return row
+
+
+def has_field(sc: Scenario) -> bool:
+    """Whether the flown link draws a world from ``[link] field_seed`` (the 3GPP channels'
+    shadowing and LoS fields); the free-space channel has none."""
+    return sc.link.model != "free-space"
+
+
+def world_seed(flight_seed: int) -> int:
+    """The ``[link] field_seed`` of the world flight ``flight_seed`` flies in: drawn from the
+    flight seed alone (:data:`WORLD_STREAM`), so a rerun flies the same worlds."""
+    return int(np.random.SeedSequence([WORLD_STREAM, flight_seed]).generate_state(1)[0])
+
+
+def world(sc: Scenario, flight_seed: int) -> Scenario:
+    """The map ``sc`` in the world of flight ``flight_seed``: the same stations, mission and
+    weather, its own shadowing/LoS field (:func:`world_seed`). The map's plan is made once on
+    ``sc``'s radio map, the ensemble's marginal, which promises something about a world it
+    does not know; the free-space channel has no field and flies ``sc`` itself."""
+    if not has_field(sc):
+        return sc
+    return sc.with_changes("link", field_seed=world_seed(flight_seed))
 
 
 def _channel(sc: Scenario) -> str:
@@ -188,6 +231,10 @@ def _unplanned(condition: str, method: str, sc: Scenario, reason: str) -> dict[s
         "worst_outage_s": 0.0,
         "planned_outages": 0,
         "failures": [],
+        "worlds": "per flight" if has_field(sc) else "none",
+        "merged_reconnects": 0,
+        "shortest_merged_s": None,
+        "flight_passed": [],
     }
 
 
@@ -302,9 +349,11 @@ def table_3gpp(rows: list[dict[str, Any]]) -> list[str]:
     sub = [r for r in rows if r["condition"] == "3gpp"]
     out = [
         "== 3gpp (planned on the radio map; outage = modem; 5 m/s wind, moderate turbulence) ==",
-        "| channel | airframe | method | flown plans that pass (95% Wilson) | plans returned "
-        f"| maps passing >= {PLANNABLE_PASS:.0%} |",
-        "|---|---|---|---|---|---|",
+        "| channel | airframe | method | flown plans that pass (95% Wilson over flights) "
+        f"| plans returned | maps passing >= {PLANNABLE_PASS:.0%} "
+        "| maps whose flights all pass (95% Wilson over maps) | per-map pass rate: min, median "
+        "| short reconnections merged (shortest) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for channel in sorted({r["channel"] for r in sub}):
         for airframe in AIRFRAMES:
@@ -337,7 +386,37 @@ def _tallies(mine: list[dict[str, Any]]) -> str:
     rate = f"{passed}/{flown} = {100 * passed / flown:.1f}% ({lo:.1%}-{hi:.1%})" if flown else "-"
     returned = sum(r["returned"] for r in mine)
     good = sum(_good(r) for r in mine)
-    return f"{rate} | {returned} of {len(mine)} | {good} of {len(mine)}"
+    return (
+        f"{rate} | {returned} of {len(mine)} | {good} of {len(mine)} | {_over_maps(mine)} "
+        f"| {_merged(mine)}"
+    )
+
+
+def over_maps(mine: list[dict[str, Any]]) -> tuple[int, int, list[float]]:
+    """The maps flown, as the unit of a world: how many had every flight pass, of how many,
+    and each map's pass rate. With a world per flight (:func:`world`) the flights of a map
+    are independent draws of the unknown world given the plan, but the maps are the
+    independent units of the promise: a plan that fails in some worlds fails on its map."""
+    flown = [r for r in mine if r["flown"]]
+    return (
+        sum(r["passed"] == r["flown"] for r in flown),
+        len(flown),
+        [r["passed"] / r["flown"] for r in flown],
+    )
+
+
+def _over_maps(mine: list[dict[str, Any]]) -> str:
+    k, n, rates = over_maps(mine)
+    if not n:
+        return "- | -"
+    lo, hi = wilson_interval(k, n)
+    return f"{k}/{n} = {k / n:.0%} ({lo:.0%}-{hi:.0%}) | {min(rates):.0%}, {median(rates):.0%}"
+
+
+def _merged(mine: list[dict[str, Any]]) -> str:
+    n = sum(r.get("merged_reconnects", 0) for r in mine)
+    short = [r["shortest_merged_s"] for r in mine if r.get("shortest_merged_s") is not None]
+    return f"{n} ({1e3 * min(short):.3g} ms)" if short else str(n)
 
 
 def targets_3gpp(rows: list[dict[str, Any]]) -> list[str]:
@@ -367,6 +446,13 @@ def targets_3gpp(rows: list[dict[str, Any]]) -> list[str]:
         f">= {PLANNABLE_PASS:.0%} of its flights = {share:.0%} (>= {TARGET_PLANNED:.0%}): "
         f"{met(share >= TARGET_PLANNED)}",
     ]
+    k, n, _ = over_maps(fl)
+    if n:
+        mlo, mhi = wilson_interval(k, n)
+        lines.append(
+            f"  over maps (the independent unit; a world per flight): every flight passes on {k} "
+            f"of the {n} maps flown = {k / n:.0%} (95% Wilson {mlo:.0%}-{mhi:.0%})"
+        )
     for r in fl:
         if not r["returned"]:
             tau = r["stats"].get("smallest_flyable_disconnect_s")
