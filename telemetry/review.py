@@ -32,7 +32,7 @@ from telemetry.mcap_log import FLIGHT_METADATA, RUN_METADATA, LogContent, read_l
 from telemetry.modem import OutageRule
 from telemetry.records import LinkTrace, Verdict
 from telemetry.stream import INTERRUPTED
-from telemetry.summary import Summary, planned_outages, summarise
+from telemetry.summary import OutageSummary, Summary, planned_outages, summarise
 from telemetry.verdict import judge, judge_plan
 
 #: Review and the run agree when their outage figures differ by at most this (s). The run
@@ -249,7 +249,7 @@ def review_content(content: LogContent) -> Review:
             reason=f"incomplete: {missing}; recovered t = {t_s[0]:.1f}-{t_s[-1]:.1f} s "
             f"({len(s.times)} samples): {recomputed.verdict} on that part ({recomputed.reason})",
         )
-    recomputed, disagreements = _against_logged(recomputed, logged)
+    recomputed, disagreements = _against_logged(recomputed, logged, trace)
     return Review(
         path=content.path,
         messages_recovered=content.message_count,
@@ -476,10 +476,34 @@ def _recompute(
     return trace, verdict, recomputed, gaps
 
 
-def _against_logged(recomputed: Summary, logged: Summary | None) -> tuple[Summary, tuple[str, ...]]:
+def _against_logged(
+    recomputed: Summary, logged: Summary | None, trace: LinkTrace
+) -> tuple[Summary, tuple[str, ...]]:
     """The figures where the log's own ``/summary`` disagrees with the recomputation; a
-    disagreement fails a passing verdict (the log is not consistent)."""
-    disagreements = tuple(compare(recomputed, logged)) if logged is not None else ()
+    disagreement fails a passing verdict (the log is not consistent). A ``/summary`` written
+    under the strict reading of tau_min (:func:`judged_strictly`) is compared on the link's
+    own outages (``trace``, the runs it judged) and its verdict word is not compared; the
+    recomputed reason says what it said."""
+    if logged is not None and judged_strictly(recomputed, logged):
+        strict = dataclasses.replace(
+            recomputed,
+            verdict=logged.verdict,
+            outages=tuple(
+                read_record(OutageSummary, o.to_json(recomputed.max_disconnect_s), "outage")
+                for o in trace.outages
+            ),
+            flown_longest_outage_s=trace.longest_outage_s,
+        )
+        disagreements = tuple(compare(strict, logged))
+        n = len(logged.short_reconnects)
+        recomputed = dataclasses.replace(
+            recomputed,
+            reason=f"{recomputed.reason}; the log's /summary, judged under the strict "
+            f"reading of tau_min, says {logged.verdict} on {n} reconnection(s) shorter than "
+            f"{logged.min_reconnect_s:g} s",
+        )
+    else:
+        disagreements = tuple(compare(recomputed, logged)) if logged is not None else ()
     if disagreements and recomputed.verdict == "pass":
         recomputed = dataclasses.replace(
             recomputed,
@@ -489,6 +513,18 @@ def _against_logged(recomputed: Summary, logged: Summary | None) -> tuple[Summar
             + f"): the log is not consistent; recomputed: {recomputed.reason}",
         )
     return recomputed, disagreements
+
+
+def judged_strictly(recomputed: Summary, logged: Summary) -> bool:
+    """Whether the log's ``/summary`` was judged under the strict reading of tau_min (written
+    before the merged one, ``docs/problem.md``): it lists short reconnections and merged
+    none, where the recomputation merged some. A ``/summary`` of this version lists a short
+    reconnection only beside a hole in the samples, which a flight's own record has not."""
+    return (
+        bool(logged.short_reconnects)
+        and not logged.merged_reconnects
+        and bool(recomputed.merged_reconnects)
+    )
 
 
 #: The last log time a sample may have (ns since 1970: the year 2262, what an int64 holds);

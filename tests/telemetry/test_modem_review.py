@@ -69,10 +69,15 @@ def test_review_finds_a_5_ms_reconnection_after_a_re_establishment(
     assert s.start_s == pytest.approx(10.11, abs=1e-9)  # the re-establishment's indication
     assert s.end_s == pytest.approx(10.115, abs=1e-9)  # the crossing below Qout
     assert s.duration_s == pytest.approx(0.005, abs=1e-9)
-    # judged against the logged plan's tau_min (1 s): the 5 ms, stated as such (the log's
-    # /summary, of the run's own link, disagrees: the samples were replaced)
+    # judged against the logged plan's tau_min (1 s), merged: the two failures and the 5 ms
+    # between them are one outage, from 2 s to the return after 16 s, over the 12 s limit
+    # (the log's /summary, of the run's own link, disagrees: the samples were replaced)
     assert review.summary.verdict == "fail"
-    assert "1 reconnection(s) shorter than 1 s; first 5 ms at t = 10.1 s" in review.summary.reason
+    (m,) = review.summary.merged_reconnects
+    assert (m.start_s, m.duration_s) == (s.start_s, s.duration_s)
+    assert "2 outages joined across reconnection(s) shorter than 1 s" in review.summary.reason
+    (o,) = [o for o in review.summary.outages if o.start_s < s.start_s < o.end_s]
+    assert o.start_s < 2.0 and o.end_s > 16.0 and o.over_limit
     # the review is the meter run on the logged samples with the logged rule
     t = np.asarray(times)
     direct = measure_samples(

@@ -283,3 +283,38 @@ def test_merging_is_idempotent(mask: list[bool], tau_min: float) -> None:
     assert again.merged == () and again.unmerged == ()
     # and merging the merged outages with nothing short left is the identity
     assert merge_outages(once.outages, ()).outages == once.outages
+
+
+def test_a_log_judged_under_the_strict_reading_reviews_on_its_own_outages() -> None:
+    """A ``/summary`` written before the merged reading failed on the short reconnection and
+    lists the link's own outages: the review compares those with the samples' outages (they
+    agree: no inconsistency) and states what the log said; a tampered one still disagrees."""
+    from telemetry.review import _against_logged, judged_strictly
+    from telemetry.summary import OutageSummary, ShortReconnect
+
+    trace = tiled(TWO)
+    now = summarise(_judge(trace, 7.0, 2.0), trace, scenario="t", method="m", airframe="a", seed=0)
+    raw = tuple(OutageSummary(**o.to_json(7.0)) for o in trace.outages)  # type: ignore[arg-type]
+    (recon,) = trace.short_reconnects(2.0)
+    old = dataclasses.replace(
+        now,
+        verdict="fail",
+        reason="1 reconnection(s) shorter than 2 s; first 0.50 s at t = 13.0 s",
+        outages=raw,
+        flown_longest_outage_s=3.0,
+        flown_longest_outage_m=150.0,
+        short_reconnects=(ShortReconnect(recon.start_s, recon.duration_s, recon.start_m),),
+        merged_reconnects=(),
+    )
+    assert judged_strictly(now, old) and not judged_strictly(now, now)
+    got, disagreements = _against_logged(now, old, trace)
+    assert got.verdict == "pass" and disagreements == ()
+    assert "strict reading of tau_min, says fail on 1 reconnection(s)" in got.reason
+    tampered = dataclasses.replace(
+        old, outages=(raw[0], dataclasses.replace(raw[1], duration_s=2.0))
+    )
+    got, disagreements = _against_logged(now, tampered, trace)
+    assert got.verdict == "fail" and disagreements
+    # a summary of this version that merely disagrees is compared as it is
+    got, disagreements = _against_logged(now, dataclasses.replace(now, verdict="fail"), trace)
+    assert got.verdict == "fail" and disagreements == ("verdict: recomputed 'pass', logged 'fail'",)
