@@ -12,11 +12,11 @@ default: every station's radius at 95% coverage), and each plan is flown with th
 ``tether run --method flyable --verify N`` flies (the scenario's seed + i).
 
 Per map and variant it prints the plan (or why none), the dB margins kept, the length, the
-flights that pass, how the others fail (an outage over ``tau_max``, a reconnection under
-``tau_min``) and the worst flown outage, the flown outages per flight, and the flown SNR of
-the planned reconnections (per connected stretch planned after an outage, the highest
-best-station SNR flown along it, less ``S_min``): its 5th percentile, median and the share
-at or above ``S_min``.
+flights that pass, how many had an outage over ``tau_max`` and how many had reconnections
+under ``tau_min`` merged (the verdict's merged reading), the worst judged outage, the judged
+outages per flight, and the flown SNR of the planned reconnections (per connected stretch
+planned after an outage, the highest best-station SNR flown along it, less ``S_min``): its
+5th percentile, median and the share at or above ``S_min``.
 
 Usage: ``python benchmarks/link_margins.py [--maps 6] [--flights 10] [--workers 2]
 [--json FILE]``; progress on stderr.
@@ -126,15 +126,15 @@ def job(args: tuple[Scenario, str, int]) -> dict[str, Any]:
         f = fly_once(p, sc, sc.seed + i, sc.uav.airframe)
         passed += f.verdict.passed
         over += f.verdict.flown_longest_outage_s > sc.mission.max_disconnect_s
-        short += bool(f.verdict.short_reconnects)
-        outages.append(len(f.trace.outages))
-        worst = max(worst, f.trace.longest_outage_s)
+        short += bool(f.verdict.merged_reconnects)  # a short reconnection, merged
+        outages.append(len(f.verdict.outages))
+        worst = max(worst, f.verdict.flown_longest_outage_s)
         snr.extend(reconnection_margins_db(f, p))
     row.update(
         flights=flights,
         passed=passed,
         over_tau_max=over,
-        short_tau_min=short,
+        merged_tau_min=short,
         outages_per_flight=float(np.mean(outages)),
         worst_outage_s=worst,
         reconnect_snr_db=snr,
@@ -157,7 +157,8 @@ def fmt(r: dict[str, Any], base_len: float | None) -> str:
         else "none"
     )
     fails = (
-        f"{r['over_tau_max']} tau_max, {r['short_tau_min']} tau_min; {r['worst_outage_s']:.1f} s"
+        f"{r['over_tau_max']} over tau_max, {r['merged_tau_min']} with reconnections under "
+        f"tau_min merged; {r['worst_outage_s']:.1f} s"
     )
     return (
         head + f" {db} | {r['length_m']:.0f} m ({cost}) | {r['passed']}/{r['flights']} | "
