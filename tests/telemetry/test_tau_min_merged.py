@@ -318,3 +318,14 @@ def test_a_log_judged_under_the_strict_reading_reviews_on_its_own_outages() -> N
     # a summary of this version that merely disagrees is compared as it is
     got, disagreements = _against_logged(now, dataclasses.replace(now, verdict="fail"), trace)
     assert got.verdict == "fail" and disagreements == ("verdict: recomputed 'pass', logged 'fail'",)
+
+
+def test_the_run_and_review_table_counts_the_merged_reconnections() -> None:
+    from telemetry.report import planned_vs_flown
+
+    trace = tiled(TWO)
+    s = summarise(_judge(trace, 7.0, 2.0), trace, scenario="t", method="m", airframe="a", seed=0)
+    row = [r for r in planned_vs_flown(s).splitlines() if "short reconnections merged" in r]
+    assert len(row) == 1 and row[0].rstrip().endswith("1 (shortest 0.50 s)")
+    none = summarise(_judge(trace, 7.0, 0.0), trace, scenario="t", method="m", airframe="a", seed=0)
+    assert "short reconnections merged" not in planned_vs_flown(none)  # no tau_min, no row
