@@ -354,7 +354,7 @@ class Aerial3gpp:
     def at(self, pos_enu_m: NDArray[np.float64]) -> LinkSample:
         """The link at ``pos_enu_m`` ``(N, 3)``: the same wherever and whenever asked."""
         n, k = len(pos_enu_m), len(self.stations)
-        d2, _ = _distances(pos_enu_m, self.stations)
+        d2, d3 = _distances(pos_enu_m, self.stations)
         h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
         p = los_probability(self.env, d2, h)
         # each field is evaluated only where it is read (the others' values stay 0): the LoS
@@ -365,7 +365,7 @@ class Aerial3gpp:
         sf = self.link.shadowing
         z_sf = f.where(pos_enu_m, 1, los & sf)
         z_sf_nlos = f.where(pos_enu_m, 2, ~los & sf)
-        return self.snr_db(pos_enu_m, z_los, z_sf, z_sf_nlos)
+        return self._sample(pos_enu_m, d3, h, los, z_sf, z_sf_nlos)
 
     def snr_db(
         self,
@@ -380,6 +380,20 @@ class Aerial3gpp:
         d2, d3 = _distances(pos_enu_m, self.stations)
         h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
         los = _kernels.std_normal_cdf(z_los) < los_probability(self.env, d2, h)
+        return self._sample(pos_enu_m, d3, h, los, z_sf, z_sf_nlos)
+
+    def _sample(
+        self,
+        pos_enu_m: NDArray[np.float64],
+        d3: NDArray[np.float64],
+        h: NDArray[np.float64],
+        los: NDArray[np.bool_],
+        z_sf: NDArray[np.float64],
+        z_sf_nlos: NDArray[np.float64] | None,
+    ) -> LinkSample:
+        """The link given the 3-D distances and heights ``(N, K)``, the LoS states and the
+        unit shadowing fields there (:meth:`snr_db`'s, with the geometry already at hand)."""
+        n, k = len(pos_enu_m), len(self.stations)
         pl = path_loss_db(self.env, los, d3, h, self.link.carrier_ghz)
         if self.link.shadowing:
             z = z_sf if z_sf_nlos is None else np.where(los, z_sf, z_sf_nlos)
@@ -545,10 +559,10 @@ class ShadowFields:
         p = np.ascontiguousarray(pos_enu_m[:, :2])
         out = np.zeros((len(p), len(self.kx)))
         if len(rows):
-            out[:, rows] = _field.evaluate(
+            out[:, rows] = _field.evaluate_where(
                 np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]),
                 np.ascontiguousarray(self.kx[rows]), np.ascontiguousarray(self.ky[rows]),
-                np.ascontiguousarray(self.phase[rows]),
+                np.ascontiguousarray(self.phase[rows]), np.ones((len(p), len(rows)), np.bool_),
             )  # fmt: skip
         return out
 

@@ -27,6 +27,14 @@ from telemetry.link import evaluate
 from tests.helpers import polyline_track
 
 
+def _field_at(
+    p: np.ndarray, kx: np.ndarray, ky: np.ndarray, ph: np.ndarray
+) -> np.ndarray:
+    """The fields at the points ``p`` ``(N, 2)`` as the link reads them (the fast kernel)."""
+    mask = np.ones((len(p), len(kx)), dtype=np.bool_)
+    return _field.evaluate_where(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph, mask)
+
+
 def test_field_autocorrelation_is_exponential() -> None:
     """Over many fields (fixed seeds), the mean of ``z(p) z(p + d)`` is ``exp(-d / d_corr)``.
 
@@ -44,10 +52,10 @@ def test_field_autocorrelation_is_exponential() -> None:
         kx, ky, ph = _field.draw_features(rng, np.array([d_corr]))
         p = rng.uniform(-1e5, 1e5, (64, 2))
         ang = rng.uniform(0.0, 2.0 * math.pi, 64)
-        z0 = _field.evaluate(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph)[:, 0]
+        z0 = _field_at(p, kx, ky, ph)[:, 0]
         for j, d in enumerate(lags):
             q = p + d * np.column_stack([np.cos(ang), np.sin(ang)])
-            z1 = _field.evaluate(q[:, 0].copy(), q[:, 1].copy(), kx, ky, ph)[:, 0]
+            z1 = _field_at(q, kx, ky, ph)[:, 0]
             sums[j] += float(np.sum(z0 * z1))
             sq[j] += float(np.sum((z0 * z1) ** 2))
         n += 64
@@ -60,10 +68,66 @@ def test_field_autocorrelation_is_exponential() -> None:
 def test_field_is_close_to_standard_normal() -> None:
     kx, ky, ph = _field.draw_features(np.random.default_rng(3), np.array([37.0]))
     p = np.random.default_rng(4).uniform(-1e6, 1e6, (20000, 2))
-    z = _field.evaluate(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph)[:, 0]
+    z = _field_at(p, kx, ky, ph)[:, 0]
     assert abs(z.mean()) < 0.05 and abs(z.std() - 1.0) < 0.05
     # Gaussian tails: P(|z| > 2) = 0.0455
     assert abs(np.mean(np.abs(z) > 2.0) - 0.0455) < 0.01
+
+
+def test_cos_kernel_is_the_cosine_to_float_rounding() -> None:
+    """The vectorisable cosine against the C library's on random phases of every size the
+    fields reach (up to 1e6 rad), next to multiples of pi / 2 (where the reduction cancels)
+    and past the reduction's limit (where it hands over to ``math.cos``): within 4e-16
+    absolute, the bound the module docstring argues."""
+    rng = np.random.default_rng(7)
+    x = np.concatenate(
+        [
+            rng.uniform(-4.0, 4.0, 20000),
+            rng.uniform(-1e3, 1e3, 20000),
+            rng.uniform(-1.6e6, 1.6e6, 20000),
+            np.arange(-3000, 3000) * (math.pi / 2) + rng.uniform(-1e-9, 1e-9, 6000),
+            np.arange(0, 1 << 20, 997) * (math.pi / 2),
+            rng.uniform(-1e9, 1e9, 2000),  # beyond the reduction's limit
+            [0.0, -0.0, math.pi / 4, -math.pi / 4, _field.REDUCTION_LIMIT],
+        ]
+    )
+    out = _field.cosines(x, np.empty_like(x))
+    assert np.max(np.abs(out - np.cos(x))) <= 4e-16
+    assert np.isnan(_field.cosines(np.array([np.nan]), np.empty(1))[0])
+
+
+@pytest.mark.parametrize("features", [128, 37])
+def test_fast_field_is_the_plain_evaluate_to_float_rounding(features: int) -> None:
+    """The link's kernel (:func:`_field.evaluate_where`) against the plain
+    :func:`_field.evaluate` on random fields, points and masks: the same values to 1e-12
+    where asked (the module docstring bounds the difference by about 3e-14 for 128
+    cosines), exactly 0 elsewhere; ``features = 37`` runs the partial sums' tail."""
+    rng = np.random.default_rng(11)
+    kx, ky, ph = _field.draw_features(rng, rng.uniform(5.0, 200.0, 6), features)
+    p = rng.uniform(-2e4, 2e4, (500, 2))
+    mask = rng.random((500, 6)) < 0.6
+    fast = _field.evaluate_where(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph, mask)
+    plain = _field.evaluate(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph)
+    np.testing.assert_allclose(fast[mask], plain[mask], rtol=0.0, atol=1e-12)
+    assert np.all(fast[~mask] == 0.0)
+    assert np.max(np.abs(plain[mask])) > 1.0  # real values, not a field of zeros
+
+
+def test_fast_field_is_a_function_of_the_place() -> None:
+    """The same point gives the same float however the points are ordered, cut into calls
+    or masked around it."""
+    rng = np.random.default_rng(5)
+    kx, ky, ph = _field.draw_features(rng, np.array([37.0, 50.0, 120.0]))
+    p = rng.uniform(-5e3, 5e3, (300, 2))
+    whole = _field_at(p, kx, ky, ph)
+    order = rng.permutation(300)
+    shuffled = _field_at(p[order], kx, ky, ph)
+    assert np.array_equal(shuffled, whole[order])
+    parts = np.vstack([_field_at(p[a:b], kx, ky, ph) for a, b in ((0, 1), (1, 120), (120, 300))])
+    assert np.array_equal(parts, whole)
+    mask = rng.random((300, 3)) < 0.5
+    some = _field.evaluate_where(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph, mask)
+    assert np.array_equal(some[mask], whole[mask])
 
 
 def _uma(scenario: Scenario, **link: object) -> Scenario:
