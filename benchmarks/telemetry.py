@@ -12,11 +12,14 @@ flight, and MCAP and rrd bytes per simulated minute.
 
     .venv/bin/python benchmarks/telemetry.py [--repeat 9] [--airframe quad --speed-mps 20]
 
-``--link``: the link measurement alone along a 100 s stretch of a flown track (the shadowing
+``--link``: the link measurement alone along (up to) 100 s of a flown track (the shadowing
 field and the radio link monitoring machine, ``[link] outage = "modem"``, with and without a
-50 ms interruption at each handover, beside ``threshold`` on the same field, and free space),
-against the flight's own wall time for those
-100 s; the target is the same 25%.
+50 ms interruption at each handover, beside ``threshold`` on the same field, free space, and
+the modem case with the field's plain ``math.cos`` kernel: the link before the vectorised
+cosine), against the flight's own time for that span, both in CPU time (a shared machine's
+load falls on wall time unevenly); the target is the same 25%. Then the split of the link's
+time by part (field, geometry and path loss, SINR, crossings, L3 filter and A3, the modem
+machine, the rows), after and before.
 
     .venv/bin/python benchmarks/telemetry.py --link [--repeat 9]
 
@@ -247,61 +250,205 @@ LINK_CASES = [
 LINK_SPAN_S = 100.0
 
 
+#: The link's parts the ``--link`` split times: ``(part, [(module or class, attribute)])``,
+#: filled in by :func:`_link_parts` (imports kept out of this module's top).
+LinkParts = list[tuple[str, list[tuple[Any, str]]]]
+
+
+def _link_parts() -> LinkParts:
+    from telemetry import _field, _kernels, channel, link, modem
+
+    return [
+        ("field", [(_field, "evaluate_where"), (_field, "evaluate_where_plain")]),
+        (
+            "geometry, path loss, antenna",
+            [
+                (channel, "_distances"),
+                (channel, "los_probability"),
+                (channel, "path_loss_db"),
+                (channel, "shadow_sigma_db"),
+                (channel, "sector_gain_db"),
+                (_kernels, "std_normal_cdf"),
+            ],
+        ),
+        ("SINR, RSRP", [(channel, "sinr_db"), (channel, "rsrp_dbm")]),
+        ("crossings", [(channel, "margin_intervals")]),
+        ("L3 filter, A3", [(_kernels, "serving_cells"), (_kernels, "l3_filter")]),
+        (
+            "modem machine",
+            [(modem.Monitor, "add"), (modem.Monitor, "code_at"), (link.LinkMeter, "_modem_rows")],
+        ),
+        ("rows, outages", [(link.LinkMeter, "_final_rows")]),
+    ]
+
+
+class _Split:
+    """Exclusive CPU time per part while it is installed: each timed function's time less
+    that of the timed functions it calls."""
+
+    def __init__(self, parts: LinkParts) -> None:
+        self.parts = parts
+        self.cpu = {name: 0.0 for name, _ in parts}
+        self._stack: list[float] = []  # per open call: the time of the timed calls inside
+        self._saved: list[tuple[Any, str, Any]] = []
+
+    def _wrap(self, part: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            self._stack.append(0.0)
+            t0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent = time.process_time() - t0
+                inner = self._stack.pop()
+                self.cpu[part] += spent - inner
+                if self._stack:
+                    self._stack[-1] += spent
+
+        return timed
+
+    def __enter__(self) -> _Split:
+        for part, targets in self.parts:
+            for owner, attr in targets:
+                fn = owner.__dict__[attr]
+                self._saved.append((owner, attr, fn))
+                setattr(owner, attr, self._wrap(part, fn))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for owner, attr, fn in reversed(self._saved):
+            setattr(owner, attr, fn)
+        self._saved.clear()
+
+
+class _PlainField:
+    """While installed, the link reads its fields with the plain kernel (``math.cos``, one
+    running sum): the link as it was before the vectorised cosine, for the before/after."""
+
+    def __enter__(self) -> None:
+        from telemetry import _field
+
+        self._fast = _field.evaluate_where
+        _field.evaluate_where = _field.evaluate_where_plain
+
+    def __exit__(self, *exc: object) -> None:
+        from telemetry import _field
+
+        _field.evaluate_where = self._fast
+
+
 def link_costs(repeat: int) -> int:
     """The ``--link`` table (see the module docstring)."""
+    import contextlib
+
+    from telemetry import _field
     from telemetry.link import LinkMeter, warm_up
 
     warm_up()
+    z, one = np.zeros(1), np.zeros((1, 1))
+    _field.evaluate_where_plain(z, z, one, one, one, np.ones((1, 1), dtype=np.bool_))
     head = (
-        f"{'case':<18} {'variant':<28} {'samples':>7} {'fly 100 s':>9} {'link':>8} "
-        f"{'% of fly':>8} {'outages':>7}"
+        f"{'case':<18} {'variant':<34} {'samples':>7} {'fly CPU':>8} {'link CPU':>9} "
+        f"{'% of fly':>8} {'us/sample':>9} {'outages':>7}"
     )
     print(head)
     print("-" * len(head))
     worst = 0.0
+    splits: list[tuple[str, int, dict[str, float], float]] = []
     for label, name in LINK_CASES:
         sc = library.load(name)
         p = plan(sc, "exact")
-        w0 = time.perf_counter()
-        track = fly_track(p, sc)
-        fly_s = time.perf_counter() - w0
+        track = fly_track(p, sc)  # warm-up: JSBSim's first load of the airframe
+        fly_cpu = []
+        for _ in range(repeat):
+            c0 = time.process_time()
+            track = fly_track(p, sc)
+            fly_cpu.append(time.process_time() - c0)
+        fly_s = statistics.median(fly_cpu)
         sim_s = float(track.t_s[-1] - track.t_s[0])
         n = int(np.searchsorted(track.t_s, track.t_s[0] + LINK_SPAN_S))
         t_s, pos = track.t_s[:n], track.pos_enu_m[:n]
         fly_100 = fly_s * min(LINK_SPAN_S, sim_s) / sim_s
-        variants = [
-            ("3GPP field, modem", sc.with_changes("link", outage="modem")),
+        modem = sc.with_changes("link", outage="modem")
+        variants: list[tuple[str, Scenario, Any]] = [
+            ("3GPP field, modem", modem, contextlib.nullcontext),
+            ("3GPP field, modem, libm cos (before)", modem, _PlainField),
             (
                 "3GPP field, modem, 50 ms HO",
                 sc.with_changes("link", outage="modem", handover_interruption_s=0.05),
+                contextlib.nullcontext,
             ),
-            ("3GPP field, threshold", sc.with_changes("link", outage="threshold")),
-            ("free-space, threshold", sc.with_changes("link", model="free-space")),
+            (
+                "3GPP field, threshold",
+                sc.with_changes("link", outage="threshold"),
+                contextlib.nullcontext,
+            ),
+            (
+                "free-space, threshold",
+                sc.with_changes("link", model="free-space"),
+                contextlib.nullcontext,
+            ),
         ]
-        for vlabel, v in variants:
-            times = []
-            trace = None
-            for _ in range(repeat):
-                t0 = time.perf_counter()
-                meter = LinkMeter.for_scenario(v, np.random.default_rng(0))
-                meter.add(t_s, pos)
-                trace = meter.finish()[1]
-                times.append(time.perf_counter() - t0)
-            med = statistics.median(times)
+
+        def measure(v: Scenario, t_s: Any = t_s, pos: Any = pos) -> LinkTrace:
+            meter = LinkMeter.for_scenario(v, np.random.default_rng(0))
+            meter.add(t_s, pos)
+            return meter.finish()[1]
+
+        times: dict[str, list[float]] = {vl: [] for vl, _, _ in variants}
+        traces: dict[str, LinkTrace] = {}
+        for _ in range(repeat):  # the variants side by side in each round
+            for vlabel, v, ctx in variants:
+                with ctx():
+                    c0 = time.process_time()
+                    traces[vlabel] = measure(v)
+                    times[vlabel].append(time.process_time() - c0)
+        for vlabel, _, _ in variants:
+            med = statistics.median(times[vlabel])
             pct = 100.0 * med / fly_100
-            worst = max(worst, pct)
-            assert trace is not None
+            if "before" not in vlabel:
+                worst = max(worst, pct)
+            trace = traces[vlabel]
             print(
-                f"{label:<18} {vlabel:<28} {trace.n:7d} {fly_100:8.2f}s {1e3 * med:6.1f}ms "
-                f"{pct:7.1f}% {len(trace.outages):7d}"
+                f"{label:<18} {vlabel:<34} {trace.n:7d} {fly_100:7.2f}s {1e3 * med:7.1f}ms "
+                f"{pct:7.1f}% {1e6 * med / trace.n:9.1f} {len(trace.outages):7d}"
             )
-    verdict = "met" if worst <= TARGET_PCT else f"NOT met (worst {worst:.1f}%)"
+        before, after = traces["3GPP field, modem, libm cos (before)"], traces["3GPP field, modem"]
+        diff = float(np.max(np.abs(before.snr_db - after.snr_db)))
+        same = [o.start_s for o in before.outages] == [o.start_s for o in after.outages]
+        print(
+            f"{label:<18} fast vs libm cos: max |SNR difference| {diff:.1e} dB, outages "
+            f"{'the same' if same else 'DIFFER'}; link CPU ratio "
+            f"{statistics.median(times['3GPP field, modem, libm cos (before)']) / statistics.median(times['3GPP field, modem']):.2f}x"  # noqa: E501
+        )
+        for ctx_label, ctx in (("after", contextlib.nullcontext), ("before", _PlainField)):
+            with ctx(), _Split(_link_parts()) as split:
+                c0 = time.process_time()
+                measure(modem)
+                total = time.process_time() - c0
+            splits.append((f"{label} ({ctx_label})", n, split.cpu, total))
     print(
-        f"\nlink: median wall of {repeat} rounds of telemetry.link.LinkMeter on the first "
-        f"{LINK_SPAN_S:g} s of the flown track; fly 100 s: the JSBSim flight's wall time for "
-        f"that span (one flight, scaled).\ntarget <= {TARGET_PCT:g}% of the flight's own time: "
-        f"{verdict}"
+        f"\nlink: CPU time (time.process_time), median of {repeat} rounds of "
+        f"telemetry.link.LinkMeter on the first {LINK_SPAN_S:g} s of the flown track, the "
+        f"variants side by side in each round;\nfly CPU: the JSBSim flight's for that span "
+        f"(median of {repeat} warm flights, scaled to the span).\ntarget <= {TARGET_PCT:g}% "
+        f"of the flight's own time: "
+        + ("met" if worst <= TARGET_PCT else f"NOT met (worst {worst:.1f}%)")
+        + " (the libm-cos row is the link before the vectorised cosine, not counted)"
     )
+    names = [part for part, _ in _link_parts()] + ["other"]
+    print("\nwhere the link's time goes (3GPP field, modem; one timed pass; us per sample):")
+    head = f"{'case':<30} " + " ".join(f"{nm[:14]:>14}" for nm in names) + f" {'total':>8}"
+    print(head)
+    print("-" * len(head))
+    for case, n_s, cpu, total in splits:
+        other = total - sum(cpu.values())
+        cells = [cpu[nm] for nm in names[:-1]] + [other]
+        print(
+            f"{case:<30} "
+            + " ".join(f"{1e6 * c / n_s:8.1f} {100 * c / total:3.0f}%" for c in cells)
+            + f" {1e6 * total / n_s:8.1f}"
+        )
     return 0
 
 

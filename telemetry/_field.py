@@ -13,8 +13,9 @@ track, in any blocks, in any order, reads the same value at the same point.
 written in arithmetic alone so that the compiler vectorises the loop over the features (the
 C library's ``cos`` is a call per element), then the sum in four fixed partial sums. Each
 point's value depends on that point alone (never on the block it came in or its neighbours),
-so the field stays a function of the place. :func:`evaluate` is the plain form (``math.cos``
-and one running sum), kept as the reference the tests hold the fast kernel to.
+so the field stays a function of the place. :func:`evaluate` and :func:`evaluate_where_plain`
+are the plain form (``math.cos`` and one running sum), kept as the reference the tests hold
+the fast kernel to (and the benchmark times it against).
 
 :func:`cos_kernel`'s error: the phase is reduced by ``n = round(x 2 / pi)`` with ``pi / 2``
 split in three parts (Cody-Waite: the first two 33-bit parts, so ``n`` times each is exact
@@ -116,6 +117,26 @@ def evaluate(x, y, kx, ky, phase):
     out = np.empty((n, f))
     for i in range(n):
         for j in range(f):
+            s = 0.0
+            for q in range(m):
+                s += math.cos(kx[j, q] * x[i] + ky[j, q] * y[i] + phase[j, q])
+            out[i, j] = scale * s
+    return out
+
+
+@njit(cache=True)
+def evaluate_where_plain(x, y, kx, ky, phase, mask):
+    """:func:`evaluate` where ``mask`` ``(N, F)`` is true, 0 elsewhere (the plain reference
+    of :func:`evaluate_where`: the same floats as :func:`evaluate`'s)."""
+    n = x.shape[0]
+    f = kx.shape[0]
+    m = kx.shape[1]
+    scale = math.sqrt(2.0 / m)
+    out = np.zeros((n, f))
+    for i in range(n):
+        for j in range(f):
+            if not mask[i, j]:
+                continue
             s = 0.0
             for q in range(m):
                 s += math.cos(kx[j, q] * x[i] + ky[j, q] * y[i] + phase[j, q])

@@ -27,9 +27,7 @@ from telemetry.link import evaluate
 from tests.helpers import polyline_track
 
 
-def _field_at(
-    p: np.ndarray, kx: np.ndarray, ky: np.ndarray, ph: np.ndarray
-) -> np.ndarray:
+def _field_at(p: np.ndarray, kx: np.ndarray, ky: np.ndarray, ph: np.ndarray) -> np.ndarray:
     """The fields at the points ``p`` ``(N, 2)`` as the link reads them (the fast kernel)."""
     mask = np.ones((len(p), len(kx)), dtype=np.bool_)
     return _field.evaluate_where(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph, mask)
@@ -110,6 +108,8 @@ def test_fast_field_is_the_plain_evaluate_to_float_rounding(features: int) -> No
     plain = _field.evaluate(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph)
     np.testing.assert_allclose(fast[mask], plain[mask], rtol=0.0, atol=1e-12)
     assert np.all(fast[~mask] == 0.0)
+    reference = _field.evaluate_where_plain(p[:, 0].copy(), p[:, 1].copy(), kx, ky, ph, mask)
+    assert np.array_equal(reference, np.where(mask, plain, 0.0))
     assert np.max(np.abs(plain[mask])) > 1.0  # real values, not a field of zeros
 
 
