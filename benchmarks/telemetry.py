@@ -261,7 +261,7 @@ def _link_parts() -> LinkParts:
     return [
         ("field", [(_field, "evaluate_where"), (_field, "evaluate_where_plain")]),
         (
-            "geometry, path loss, antenna",
+            "path loss",
             [
                 (channel, "_distances"),
                 (channel, "los_probability"),
@@ -271,14 +271,14 @@ def _link_parts() -> LinkParts:
                 (_kernels, "std_normal_cdf"),
             ],
         ),
-        ("SINR, RSRP", [(channel, "sinr_db"), (channel, "rsrp_dbm")]),
+        ("SINR/RSRP", [(channel, "sinr_db"), (channel, "rsrp_dbm")]),
         ("crossings", [(channel, "margin_intervals")]),
-        ("L3 filter, A3", [(_kernels, "serving_cells"), (_kernels, "l3_filter")]),
+        ("L3/A3", [(_kernels, "serving_cells"), (_kernels, "l3_filter")]),
         (
-            "modem machine",
+            "modem",
             [(modem.Monitor, "add"), (modem.Monitor, "code_at"), (link.LinkMeter, "_modem_rows")],
         ),
-        ("rows, outages", [(link.LinkMeter, "_final_rows")]),
+        ("rows", [(link.LinkMeter, "_final_rows")]),
     ]
 
 
@@ -348,7 +348,7 @@ def link_costs(repeat: int) -> int:
     z, one = np.zeros(1), np.zeros((1, 1))
     _field.evaluate_where_plain(z, z, one, one, one, np.ones((1, 1), dtype=np.bool_))
     head = (
-        f"{'case':<18} {'variant':<34} {'samples':>7} {'fly CPU':>8} {'link CPU':>9} "
+        f"{'case':<18} {'variant':<36} {'samples':>7} {'fly CPU':>8} {'link CPU':>9} "
         f"{'% of fly':>8} {'us/sample':>9} {'outages':>7}"
     )
     print(head)
@@ -410,7 +410,7 @@ def link_costs(repeat: int) -> int:
                 worst = max(worst, pct)
             trace = traces[vlabel]
             print(
-                f"{label:<18} {vlabel:<34} {trace.n:7d} {fly_100:7.2f}s {1e3 * med:7.1f}ms "
+                f"{label:<18} {vlabel:<36} {trace.n:7d} {fly_100:7.2f}s {1e3 * med:7.1f}ms "
                 f"{pct:7.1f}% {1e6 * med / trace.n:9.1f} {len(trace.outages):7d}"
             )
         before, after = traces["3GPP field, modem, libm cos (before)"], traces["3GPP field, modem"]
@@ -437,16 +437,23 @@ def link_costs(repeat: int) -> int:
         + " (the libm-cos row is the link before the vectorised cosine, not counted)"
     )
     names = [part for part, _ in _link_parts()] + ["other"]
-    print("\nwhere the link's time goes (3GPP field, modem; one timed pass; us per sample):")
-    head = f"{'case':<30} " + " ".join(f"{nm[:14]:>14}" for nm in names) + f" {'total':>8}"
+    print(
+        "\nwhere the link's time goes (3GPP field, modem; one timed pass; CPU us per sample, "
+        "share): field: the LoS and shadowing fields; path loss: geometry, LoS probability, "
+        "path loss,\nshadow spread, sector gain; SINR/RSRP; crossings: the covered "
+        "intervals; L3/A3: the L3 filter and the handover kernel; modem: the radio link "
+        "monitoring machine\nand its merging; rows: the rows and outages; other: the rest "
+        "(the meter's Python)"
+    )
+    head = f"{'case':<26} " + " ".join(f"{nm:>13}" for nm in names) + f" {'total':>8}"
     print(head)
     print("-" * len(head))
     for case, n_s, cpu, total in splits:
         other = total - sum(cpu.values())
         cells = [cpu[nm] for nm in names[:-1]] + [other]
         print(
-            f"{case:<30} "
-            + " ".join(f"{1e6 * c / n_s:8.1f} {100 * c / total:3.0f}%" for c in cells)
+            f"{case:<26} "
+            + " ".join(f"{1e6 * c / n_s:7.1f} {100 * c / total:4.0f}%" for c in cells)
             + f" {1e6 * total / n_s:8.1f}"
         )
     return 0
