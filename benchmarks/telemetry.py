@@ -14,12 +14,12 @@ flight, and MCAP and rrd bytes per simulated minute.
 
 ``--link``: the link measurement alone along (up to) 100 s of a flown track (the shadowing
 field and the radio link monitoring machine, ``[link] outage = "modem"``, with and without a
-50 ms interruption at each handover, beside ``threshold`` on the same field, free space, and
-the modem case with the field's plain ``math.cos`` kernel: the link before the vectorised
-cosine), against the flight's own time for that span, both in CPU time (a shared machine's
-load falls on wall time unevenly); the target is the same 25%. Then the split of the link's
-time by part (field, geometry and path loss, SINR, crossings, L3 filter and A3, the modem
-machine, the rows), after and before.
+50 ms interruption at each handover, fed in the flight's 3 s blocks as a run streams it,
+beside ``threshold`` on the same field, free space, and the modem case with the field's plain
+``math.cos`` kernel: the link before the vectorised cosine), against the flight's own time
+for that span, both in CPU time (a shared machine's load falls on wall time unevenly); the
+target is the same 25%. Then the split of the link's time by part (field, geometry and path
+loss, SINR, crossings, L3 filter and A3, the modem machine, the rows), after and before.
 
     .venv/bin/python benchmarks/telemetry.py --link [--repeat 9]
 
@@ -341,6 +341,7 @@ def link_costs(repeat: int) -> int:
     """The ``--link`` table (see the module docstring)."""
     import contextlib
 
+    from flightsim.simulate import BLOCK_S
     from telemetry import _field
     from telemetry.link import LinkMeter, warm_up
 
@@ -373,6 +374,7 @@ def link_costs(repeat: int) -> int:
         variants: list[tuple[str, Scenario, Any]] = [
             ("3GPP field, modem", modem, contextlib.nullcontext),
             ("3GPP field, modem, libm cos (before)", modem, _PlainField),
+            (f"3GPP field, modem, {BLOCK_S:g} s blocks", modem, contextlib.nullcontext),
             (
                 "3GPP field, modem, 50 ms HO",
                 sc.with_changes("link", outage="modem", handover_interruption_s=0.05),
@@ -390,9 +392,16 @@ def link_costs(repeat: int) -> int:
             ),
         ]
 
-        def measure(v: Scenario, t_s: Any = t_s, pos: Any = pos) -> LinkTrace:
+        # the cuts of the flight's blocks (every BLOCK_S simulated seconds, as a run streams)
+        cuts = np.searchsorted(t_s, np.arange(t_s[0], t_s[-1], BLOCK_S)[1:])
+
+        def measure(v: Scenario, t_s: Any = t_s, pos: Any = pos, blocks: Any = None) -> LinkTrace:
             meter = LinkMeter.for_scenario(v, np.random.default_rng(0))
-            meter.add(t_s, pos)
+            if blocks is None:
+                meter.add(t_s, pos)
+            else:
+                for a, b in zip([0, *blocks], [*blocks, len(t_s)], strict=True):
+                    meter.add(t_s[a:b], pos[a:b])
             return meter.finish()[1]
 
         times: dict[str, list[float]] = {vl: [] for vl, _, _ in variants}
@@ -401,7 +410,7 @@ def link_costs(repeat: int) -> int:
             for vlabel, v, ctx in variants:
                 with ctx():
                     c0 = time.process_time()
-                    traces[vlabel] = measure(v)
+                    traces[vlabel] = measure(v, blocks=cuts if "blocks" in vlabel else None)
                     times[vlabel].append(time.process_time() - c0)
         for vlabel, _, _ in variants:
             med = statistics.median(times[vlabel])

@@ -572,17 +572,28 @@ class ShadowFields:
         """Field ``which`` (0: LoS state, 1: shadowing in LoS, 2: in NLoS) of each station's
         site ``(N, K)`` at the points, where ``mask`` ``(N, K)`` holds for some station of the
         site (0 elsewhere; the values are those of :meth:`at`)."""
-        n, n_sites = len(pos_enu_m), len(self.kx) // 3
-        need = np.zeros((n, n_sites), dtype=np.bool_)
-        for s in range(n_sites):
-            need[:, s] = mask[:, self.site == s].any(axis=1)
-        rows = 3 * np.arange(n_sites) + which
+        need = (mask.astype(np.float64) @ self._members) > 0.0
+        kx, ky, phase = self._kind[which]
         z = _field.evaluate_where(
             np.ascontiguousarray(pos_enu_m[:, 0]), np.ascontiguousarray(pos_enu_m[:, 1]),
-            np.ascontiguousarray(self.kx[rows]), np.ascontiguousarray(self.ky[rows]),
-            np.ascontiguousarray(self.phase[rows]), need,
+            kx, ky, phase, need,
         )  # fmt: skip
         return z[:, self.site]
+
+    @functools.cached_property
+    def _members(self) -> NDArray[np.float64]:
+        """``(K, S)`` 1 where station ``k`` is of site ``s``."""
+        n_sites = len(self.kx) // 3
+        return (self.site[:, None] == np.arange(n_sites)[None, :]).astype(np.float64)
+
+    @functools.cached_property
+    def _kind(self) -> list[tuple[NDArray[np.float64], ...]]:
+        """Per field kind (0: LoS state, 1: shadowing in LoS, 2: in NLoS), the ``(S, M)``
+        wave vectors and phases of every site's field of that kind (contiguous)."""
+        rows = [3 * np.arange(len(self.kx) // 3) + which for which in range(3)]
+        return [
+            tuple(np.ascontiguousarray(a[r]) for a in (self.kx, self.ky, self.phase)) for r in rows
+        ]
 
     def at(
         self, pos_enu_m: NDArray[np.float64], need: NDArray[np.bool_] | None = None

@@ -130,6 +130,28 @@ def test_fast_field_is_a_function_of_the_place() -> None:
     assert np.array_equal(some[mask], whole[mask])
 
 
+def test_the_link_on_the_fast_field_is_the_link_on_the_plain_one(
+    scenario: Scenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A UMa-AV flight (LoS states of both kinds, shadowing, the modem) measured with the
+    fast field and with the plain ``math.cos`` one: the same LoS states and outages, the SNR
+    to 1e-12 dB (float rounding: the module docstring's 3e-14 per field times a few dB)."""
+    sc = _uma(scenario)
+    track = polyline_track(np.array([[100.0, 300.0], [2900.0, 1200.0], [300.0, 1400.0]]),
+                           50.0, 90.0, 10.0)  # fmt: skip
+    fast = evaluate(track, sc, np.random.default_rng(1))
+    monkeypatch.setattr(_field, "evaluate_where", _field.evaluate_where_plain)
+    plain = evaluate(track, sc, np.random.default_rng(1))
+    assert 0 < plain.los.sum() < plain.los.size
+    assert np.array_equal(fast.los, plain.los)
+    np.testing.assert_allclose(fast.snr_db, plain.snr_db, rtol=0.0, atol=1e-12)
+    assert not np.array_equal(fast.snr_db, plain.snr_db)  # two kernels, really
+    assert len(fast.outages) == len(plain.outages) > 0
+    for a, b in zip(fast.outages, plain.outages, strict=True):
+        assert a.start_s == pytest.approx(b.start_s, abs=1e-9)
+        assert a.end_s == pytest.approx(b.end_s, abs=1e-9)
+
+
 def _uma(scenario: Scenario, **link: object) -> Scenario:
     return scenario.with_changes("link", model="3gpp-uma-av", min_snr_db=50.0, **link)
 
