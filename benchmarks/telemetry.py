@@ -241,7 +241,7 @@ def fly_track(p: Any, sc: Scenario) -> FlownTrack:
     return fly(p, sc, None, rng_streams(sc.seed)[0])
 
 
-#: (label, scenario) of the link-only cases: the 3GPP examples (7 RMa sites; 3 UMa masts of
+#: (label, scenario) of the link-only cases: the 3GPP examples (7 RMa sites; 9 UMa masts of
 #: 3 sectors each)
 LINK_CASES = [
     ("rural-corridor", "examples/rural-corridor"),
