@@ -198,6 +198,29 @@ def test_sectors_of_one_site_share_their_fields(scenario: Scenario) -> None:
         assert not np.array_equal(z[:, 0], z[:, 3])
 
 
+def test_a_field_is_read_where_some_station_of_its_site_needs_it(scenario: Scenario) -> None:
+    """``ShadowFields.where``: each kind's field of a site where the mask holds for any of the
+    site's stations (the values of ``at``), 0 where it holds for none."""
+    st = scenario.stations
+    sectors = tuple(dataclasses.replace(st[0], azimuth_deg=a) for a in (0.0, 120.0, 240.0))
+    sc = dataclasses.replace(_uma(scenario), stations=(st[1], *sectors, st[2]))
+    model = model_for(sc)
+    assert isinstance(model, Aerial3gpp)
+    f = model.fields
+    rng = np.random.default_rng(8)
+    pos = np.column_stack([rng.uniform(0, 3000, 80), rng.uniform(0, 1500, 80), np.full(80, 90.0)])
+    every = f.at(pos)
+    site = f.site
+    for which in range(3):
+        mask = rng.random((80, len(site))) < 0.3
+        need = np.array([[mask[i, site == site[k]].any() for k in range(len(site))]
+                         for i in range(80)])  # fmt: skip
+        z = f.where(pos, which, mask)
+        assert np.array_equal(z[need], every[which][need])
+        assert np.all(z[~need] == 0.0)
+        assert need.any() and not need.all()
+
+
 def test_sinr_of_two_stations_at_equal_distance_is_s_over_n_plus_load_s(
     scenario: Scenario,
 ) -> None:
