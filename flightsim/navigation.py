@@ -6,6 +6,11 @@ fixed length). :class:`NavFilter` is a Kalman filter (filterpy's equations) over
 ``[east, north, up, v_east, v_north, v_up]`` driven by the accelerometer (modelled as the
 true ENU acceleration plus a constant bias and white noise) and corrected by each fix. Both
 take their randomness from a ``numpy.random.Generator`` handed in by the caller.
+
+filterpy is the reference the tests hold the filter to, not an import of this module: its
+package imports every filter it has (the UKF's and the statistics' SciPy, about a second of
+CPU), and a flight needs none of them; the one formula taken from it, the discrete white
+noise of :func:`white_noise_q`, is written out.
 """
 
 from __future__ import annotations
@@ -14,7 +19,6 @@ import functools
 from collections.abc import Callable
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
 from numpy.typing import NDArray
 
 from flightsim import _navkernels
@@ -23,6 +27,17 @@ from scenarios.model import Gnss
 #: Accelerometer white noise per sample (m/s^2) and the spread of its constant bias.
 IMU_NOISE_MPS2 = 0.05
 IMU_BIAS_SIGMA_MPS2 = 0.01
+
+
+def white_noise_q(dt_s: float, var: float, block_size: int) -> NDArray[np.float64]:
+    """The process noise ``(2 b, 2 b)`` of ``b = block_size`` axes of a constant-velocity
+    model driven by white acceleration of variance ``var`` held over each step of ``dt_s``
+    (Bar-Shalom, Li and Kirubarajan 2001, p. 274), ordered by derivative
+    (``[x, y, z, x', y', z']``): filterpy's ``Q_discrete_white_noise(dim=2, dt, var,
+    block_size, order_by_dim=False)``, computed the same way (so the same floats)."""
+    q2 = np.array([[0.25 * dt_s**4, 0.5 * dt_s**3], [0.5 * dt_s**3, dt_s**2]])
+    q: NDArray[np.float64] = np.kron(q2, np.eye(block_size)) * var
+    return q
 
 
 class GnssReceiver:
@@ -146,8 +161,8 @@ class NavFilter:
     m/s^2): position, velocity and the accelerometer's bias. The measured acceleration
     drives the prediction (``u``), the bias is subtracted from it, and each GNSS fix
     corrects position (and, through the correlations, velocity and bias). The equations are
-    filterpy's ``KalmanFilter`` (its process noise from filterpy's
-    ``Q_discrete_white_noise``), stepped by the numba kernels of
+    filterpy's ``KalmanFilter`` (its process noise filterpy's ``Q_discrete_white_noise``:
+    :func:`white_noise_q`), stepped by the numba kernels of
     :mod:`flightsim._navkernels` (the update in Joseph form, as filterpy's) on one packed
     array (``F``, ``B``, ``Q``, ``R``, ``x`` and ``P`` are views of it).
 
@@ -176,9 +191,7 @@ class NavFilter:
         self.H = np.hstack([i3, z3, z3])
         self.Q = m[K.Q_ROWS]
         # accelerometer white noise enters position and velocity; the bias drifts slowly
-        self.Q[:6, :6] = Q_discrete_white_noise(
-            dim=2, dt=dt_s, var=4.0 * IMU_NOISE_MPS2**2, block_size=3, order_by_dim=False
-        )
+        self.Q[:6, :6] = white_noise_q(dt_s, 4.0 * IMU_NOISE_MPS2**2, 3)
         self.Q[6:, 6:] = i3 * (1e-4 * IMU_BIAS_SIGMA_MPS2) ** 2 * dt_s
         r = np.array([gnss.sigma_h_m, gnss.sigma_h_m, gnss.sigma_v_m]) ** 2
         self.R = m[K.R_ROWS, :3]
