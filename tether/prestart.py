@@ -2,11 +2,10 @@
 
 ``tether run --verify N --workers W`` (``N``, ``W`` > 1) and ``tether calibrate`` fly their
 seeds in processes forked from a server warmed for flights (:mod:`tether.sweep.warm_flight`:
-JSBSim, filterpy and its SciPy, numba and the flight's kernels, about 2 s of CPU). Nothing
-can fly before the plan, and the plan comes after the command's own imports (numpy, numba,
-the planners), so the server is started here, from a glance at the arguments
-(:func:`pool_wanted`, without importing them), and warms on the second core while this
-process imports and plans.
+JSBSim, numba and the flight's kernels, about 1 s of CPU). Nothing can fly before the plan,
+and the plan comes after the command's own imports (numpy, numba, the planners), so the server
+is started here, from a glance at the arguments (:func:`pool_wanted`, without importing
+them), and warms on the second core while this process imports and plans.
 
 A glance that is wrong costs a server started for nothing (it ends with the command), or one
 started later by the command itself (``tether.sweep.pool.prestart``).

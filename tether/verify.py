@@ -154,9 +154,10 @@ def wilson_interval(passed: int, n: int, z: float = Z95) -> tuple[float, float]:
 
     Written out rather than taken from ``scipy.stats.binomtest(...).proportion_ci("wilson")``,
     which gives the same interval (within 4e-16 for every ``n < 200``, tested): SciPy is no
-    dependency of Tether's (it comes only through filterpy, for the flight), its import costs
-    seconds in a command that plans or draws figures only, and it refuses ``n = 0``. The
-    formula is tested against Newcombe (1998)'s published values."""
+    dependency of Tether's (it comes only through filterpy, the tests' reference for the
+    flight's filter), ``scipy.stats``'s import costs seconds in a command that plans or draws
+    figures only, and it refuses ``n = 0``. The formula is tested against Newcombe (1998)'s
+    published values."""
     if n <= 0:
         return 0.0, 1.0
     p = passed / n

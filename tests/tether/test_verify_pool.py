@@ -124,11 +124,13 @@ def test_verify_refused_when_the_flights_do_not_fit_in_memory(
 
 
 #: Run in a fresh interpreter, as a pool worker starts: the fork server's warm-up imported,
-#: then the pickled tasks flown; prints each kernel the flights still had to load.
+#: then the pickled tasks flown by the pool's worker loop; prints each kernel the flights
+#: still had to load, and each module the loop and the flights imported.
 _WORKER = """
 import pickle, sys
 import tether.sweep.warm_flight as warm
 from numba.core.dispatcher import Dispatcher
+modules = set(sys.modules)
 
 def loaded():
     return {
@@ -139,20 +141,23 @@ def loaded():
         if isinstance(v, Dispatcher)
     }
 
-from tether.verify import fly_seed
+from tether.sweep.pool import _worker_main
+from tether.verify import attempt_seed
 before = loaded()
 tasks = pickle.load(sys.stdin.buffer)
-results = [fly_seed(t) for t in tasks]
+results = [attempt_seed(t) for t in tasks]
 after = loaded()
 print(warm.WARM_S > 0, [r.error for r in results])
 print(sorted(f"{n}.{k}" for (n, k), c in after.items() if before.get((n, k)) != c))
+print(sorted(set(sys.modules) - modules))
 """
 
 
 def test_the_warmed_fork_server_leaves_a_worker_no_kernel_to_load() -> None:
     """A worker forked from the warmed server flies a fixed-wing in turbulence and a quad,
     each measured along its track, without loading or compiling a single numba kernel (the
-    first load in a process also pays numba's own start-up)."""
+    first load in a process also pays numba's own start-up) or importing a single module
+    (the pool's worker loop among them)."""
     import pickle
     import subprocess
     import sys
@@ -170,7 +175,7 @@ def test_the_warmed_fork_server_leaves_a_worker_no_kernel_to_load() -> None:
         check=True,
         cwd=Path(__file__).resolve().parents[2],
     ).stdout.decode()
-    assert out.splitlines() == ["True ['', '']", "[]"], out
+    assert out.splitlines() == ["True ['', '']", "[]", "[]"], out
 
 
 def test_pool_results_are_the_ones_flown_here_with_their_cost() -> None:
