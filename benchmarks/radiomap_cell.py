@@ -9,11 +9,12 @@ halving it moves both by under 1%.
 
 ``--regional`` measures instead where the automatic cell is coarser
 (``telemetry.radiomap.default_cell_m``: areas over 400 km2): the 1000-station regional map
-(``benchmarks/planning.py``'s, 1960 km2) on its free-space disks and on RMa-AV omni masts, each
-at its automatic cell and at half of it (``--cells`` does not apply).
+(``benchmarks/planning.py``'s, 1960 km2) on the channels ``--channel`` names (its free-space
+disks, RMa-AV omni masts, UMa-AV 3-sector masts), each at its automatic cell and at half of
+it (``--cells`` does not apply).
 
     .venv/bin/python benchmarks/radiomap_cell.py [--cells 20,10,5] [--random 4]
-    .venv/bin/python benchmarks/radiomap_cell.py --regional
+    .venv/bin/python benchmarks/radiomap_cell.py --regional [--channel free-space,rma,uma]
 """
 
 from __future__ import annotations
@@ -73,13 +74,32 @@ def random_map(seed: int) -> Scenario:
     )
 
 
+#: ``--channel``'s names: the regional map's own link, and :func:`random_map`'s two 3GPP ones
+CHANNELS = ("free-space", "rma", "uma")
+
+
 def regional_map(channel: str) -> Scenario:
     """The 1000-station regional map of ``benchmarks/planning.py`` (its limit 1.3x the disks'
-    smallest), on its free-space link or (``rma``) on RMa-AV omni masts with
-    :func:`random_map`'s odd-seed link."""
+    smallest), on its free-space link, on RMa-AV omni masts (``rma``: :func:`random_map`'s
+    odd-seed link) or on UMa-AV 3-sector masts (``uma``: its even-seed link, each station a
+    mast of three sectors)."""
     from benchmarks.planning import regional_limit_s, regional_mapping
 
     data = regional_mapping(1000, regional_limit_s(1000))
+    if channel == "uma":
+        data["name"] = "regional-1000-uma"
+        data["link"] = {
+            "model": "3gpp-uma-av",
+            "ref_snr_db": 80.0,
+            "min_snr_db": 16.0,
+            "tx_power_dbm": 16.0,
+            "antenna": "sector",
+        }
+        data["stations"] = [
+            dict(st, height_m=25.0, azimuth_deg=az, name=f"{st.get('name', i)}-{int(az)}")
+            for i, st in enumerate(data["stations"])
+            for az in (0.0, 120.0, 240.0)
+        ]
     if channel == "rma":
         data["name"] = "regional-1000-rma"
         data["link"] = {
@@ -110,16 +130,24 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="the 1000-station regional map at its automatic cell and half of it",
     )
+    ap.add_argument(
+        "--channel",
+        default="free-space,rma",
+        help=f"--regional's channels, comma-separated, of {', '.join(CHANNELS)} [free-space,rma]",
+    )
     args = ap.parse_args(argv)
+    channels = [c.strip() for c in args.channel.split(",") if c.strip()]
+    if bad := [c for c in channels if c not in CHANNELS]:
+        ap.error(f"--channel: {', '.join(bad)} not one of {', '.join(CHANNELS)}")
     cells = [float(c) for c in args.cells.split(",")]
     cases: list[tuple[str, Any]] = [
         ("map2-uma-sectors", lambda: load("examples/map2-uma-sectors")),
         ("rural-corridor", lambda: load("examples/rural-corridor")),
     ] + [(f"random-{s}", lambda s=s: random_map(s)) for s in range(args.random)]
     if args.regional:
+        names = {"free-space": "regional-1000", "rma": "regional-1000-rma"}
         cases = [
-            ("regional-1000", lambda: regional_map("free-space")),
-            ("regional-1000-rma", lambda: regional_map("rma")),
+            (names.get(c, f"regional-1000-{c}"), lambda c=c: regional_map(c)) for c in channels
         ]
     head = (
         f"{'case':<18} {'cell m':>6} {'covered':>8} {'length m':>10} {'min lim s':>9} "
@@ -132,7 +160,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.regional:
             auto = radiomap.default_cell_m(sc)
             cells = [auto, auto / 2.0]
+        t0 = time.process_time()
         maps = [radiomap.computed_map(sc, cell) for cell in cells]
+        print(f"{label}: maps at {cells} m in {time.process_time() - t0:.1f} s CPU", flush=True)
         limits = [plan(sc, args.method, radio_map=m).min_feasible_disconnect_s for m in maps]
         known = [v for v in limits if v is not None]
         tau = 1.25 * max(known) if known else sc.mission.max_disconnect_s

@@ -1,7 +1,7 @@
 """``--verify`` on every core: its seeds flown on 1 worker beside 2 (or more).
 
-Usage: ``.venv/bin/python benchmarks/verify.py [--flights 20] [--workers 2] [--repeat 3]
-[--end-to-end 3]``
+Usage: ``.venv/bin/python benchmarks/verify.py [--flights 20] [--workers 2] [--repeat 5]
+[--end-to-end 5]``
 
 Map 2 as bundled (the c172x at 50 m/s): its plan is made once, then the seeds
 ``S .. S + N - 1`` are flown as ``tether run --verify N`` flies them
@@ -252,13 +252,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=20)
     ap.add_argument("--workers", type=int, default=max(2, cpu_count()))
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument(
         "--end-to-end",
         type=int,
-        default=3,
+        default=5,
         metavar="R",
-        help="tether run end to end, R times per worker count (0: not run) [default: 3]",
+        help="tether run end to end, R times per worker count (0: not run) [default: 5]",
     )
     ap.add_argument("--no-step", action="store_true", help="only the end-to-end rows")
     args = ap.parse_args(argv)
