@@ -11,7 +11,8 @@ which rows it already has (:mod:`tether.sweep.store`), and executors
 
 Rows are flat records (scalars only: they go to Parquet and CSV): the plan's figures and,
 for a flown task, the scalar fields of the run's :class:`telemetry.summary.Summary` under
-the same names (its tuples as counts: ``outages``, ``handovers``, ``short_reconnects``).
+the same names (its tuples as counts: ``outages``, ``handovers``, ``short_reconnects``,
+``merged_reconnects``).
 """
 
 from __future__ import annotations
@@ -251,6 +252,7 @@ class Row:
     outages: int | None
     handovers: int | None
     short_reconnects: int | None
+    merged_reconnects: int | None
     verdict: str
     reason: str
 
@@ -283,6 +285,7 @@ SUMMARY_FIELDS = (
     "outages",
     "handovers",
     "short_reconnects",
+    "merged_reconnects",
     "verdict",
     "reason",
 )
@@ -296,7 +299,7 @@ _EMPTY: dict[str, Any] = {
 def _from_summary(summary: Summary) -> dict[str, Any]:
     d = summary.to_json()
     out = {k: d[k] for k in SUMMARY_FIELDS}
-    for k in ("outages", "short_reconnects"):
+    for k in ("outages", "short_reconnects", "merged_reconnects"):
         out[k] = len(d[k])
     return out
 
