@@ -117,6 +117,167 @@ def _holds(cx, cy, r, x, y):
 
 
 @njit(cache=True, inline="always")
+def _exit(cx, cy, r, x, y, ux, uy):
+    """How far the ray from ``(x, y)`` along the unit ``(ux, uy)`` stays in the disk ``(cx,
+    cy, r + COVER_TOL_M / 2)`` that holds the point (:func:`_holds`): ``0`` when it leaves at
+    once."""
+    rr = r + 0.5 * COVER_TOL_M
+    px = x - cx
+    py = y - cy
+    b = px * ux + py * uy
+    disc = b * b - (px * px + py * py - rr * rr)
+    if disc <= 0.0:
+        return 0.0
+    return max(-b + math.sqrt(disc), 0.0)
+
+
+@njit(cache=True, inline="always")
+def _homes_bridge(home, u, v, px, py, geo, reach):
+    """Whether the disks holding ``u`` and ``v`` (:func:`_points`' ``home``) cover segment
+    u->v but for at most ``reach`` metres less a micrometre: its stretch from ``u`` inside
+    ``u``'s disk and its stretch to ``v`` inside ``v``'s (each a single interval, the disks
+    being convex) leave at most that much uncovered, so no outage run along it is longer,
+    whatever other disks cover. Both disks lie inside the coverage kernel's (a radius larger
+    by half its tolerance), and the micrometre's margin over its rounding makes the kernel
+    accept every segment this accepts; ``v`` is then covered with no open run."""
+    if home[u, 2] < 0.0 or home[v, 2] < 0.0 or geo <= 0.0:
+        return False
+    ux = (px[v] - px[u]) / geo
+    uy = (py[v] - py[u]) / geo
+    tu = _exit(home[u, 0], home[u, 1], home[u, 2], px[u], py[u], ux, uy)
+    tv = _exit(home[v, 0], home[v, 1], home[v, 2], px[v], py[v], -ux, -uy)
+    return geo - tu - tv <= reach - 1e-6
+
+
+@njit(cache=True, inline="always")
+def _quick_cost_ok(gp):
+    """Whether :func:`_surely_longer` applies to the time rule ``gp``: in the wind with ``V``
+    the airspeed and the wind at most 0.9 of it (a ground speed of at least a tenth of ``V``,
+    so the two formulas of a leg's cost agree far within their margin)."""
+    return (
+        gp.shape[0] > 0
+        and gp[4] != 0.0
+        and gp[5] <= 0.0
+        and (math.hypot(gp[1], gp[2]) <= 0.9 * gp[3])
+    )
+
+
+@njit(cache=True, inline="always")
+def _surely_longer(gp, dx, dy, du, hv, best_v, bound):
+    """Whether the leg ``(dx, dy)`` from a point at ``du`` surely fails the search's test
+    ``du + cost + hv > bound or best_v <= du + cost``, its cost in metres at V from the wind
+    triangle in one square root and one division, ``V |d|^2 / (w.d + sqrt(V^2 |d|^2 -
+    (w x d)^2))`` (:func:`_quick_cost_ok`), lowered by a relative ``1e-9`` (far above the
+    rounding of either formula): where this says so, :func:`planning._wind.leg_scale`'s cost
+    fails the test too, so skipping the leg changes nothing the search decides."""
+    g2 = dx * dx + dy * dy
+    cr = gp[1] * dy - gp[2] * dx
+    disc = gp[3] * gp[3] * g2 - cr * cr
+    if not disc > 0.0:
+        return False
+    den = gp[1] * dx + gp[2] * dy + math.sqrt(disc)
+    if not den > 0.0:
+        return False
+    low = du + gp[0] * g2 / den * (1.0 - 1e-9)
+    return best_v <= low or low + hv > bound
+
+
+#: Direction bins of :func:`_gap_table` (each 360 / FIRST_GAP_BINS degrees).
+FIRST_GAP_BINS = 128
+#: :func:`_gap_table` looks at most this many index cells either side of the point (a
+#: longer reach, as with a limit of hours, builds no table: the kernel decides every edge).
+FIRST_GAP_CELLS = 4
+#: A settled point's gap table is built once this many of its edges needed the kernel
+#: (a table costs about as much as a dozen kernel calls; most points need only a few).
+FIRST_GAP_AFTER = 8
+#: How many disks may hold a point for :func:`_gap_table` to describe it (more: no table).
+FIRST_GAP_HOLDERS = 4
+
+
+@njit(cache=True, inline="always")
+def _bin_of(dx, dy):
+    """The direction bin of ``(dx, dy)`` (:data:`FIRST_GAP_BINS` bins over ``[-pi, pi]``)."""
+    b = int((math.atan2(dy, dx) + math.pi) * (FIRST_GAP_BINS / (2.0 * math.pi)))
+    return min(max(b, 0), FIRST_GAP_BINS - 1)
+
+
+@njit(cache=True)
+def _gap_table(index, x, y, reach, lb, holders):
+    """What a ray from ``(x, y)`` can meet within ``reach`` metres, for refusing edges without
+    the coverage kernel: the disks holding the point (at most :data:`FIRST_GAP_HOLDERS`, their
+    ``(cx, cy, r)`` into ``holders``, shape ``(FIRST_GAP_HOLDERS, 3)``) and, per direction
+    bin, a lower bound ``lb`` (shape ``(FIRST_GAP_BINS,)``) on how far along any ray in it
+    another disk begins (each disk's angular extent seen from the point, widened for
+    rounding; ``reach`` where none is nearer). The coverage kernel's radius
+    (``r + COVER_TOL_M``) is used throughout, and each bound lowered by a millimetre, so the
+    kernel covers nothing the table does not. Returns the number of holders, ``-1`` when
+    there are more (no table)."""
+    cx, cy, r, x0, y0, cell, nx, ny, start, items, stamp, gx, gy, gr = index
+    if not reach <= FIRST_GAP_CELLS * cell:
+        return -1
+    for b in range(FIRST_GAP_BINS):
+        lb[b] = reach - 1e-3
+    i0 = max(int(math.floor((x - reach - x0) / cell)), 0)
+    i1 = min(int(math.floor((x + reach - x0) / cell)), nx - 1)
+    j0 = max(int(math.floor((y - reach - y0) / cell)), 0)
+    j1 = min(int(math.floor((y + reach - y0) / cell)), ny - 1)
+    kq = stamp.shape[0] - 1
+    stamp[kq] += 1
+    qid = stamp[kq]
+    nh = 0
+    scale = FIRST_GAP_BINS / (2.0 * math.pi)
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            c = j * nx + i
+            for q in range(start[c], start[c + 1]):
+                d = items[q]
+                if stamp[d] == qid or r[d] <= 0.0:
+                    continue
+                stamp[d] = qid
+                rr = r[d] + COVER_TOL_M
+                ox = cx[d] - x
+                oy = cy[d] - y
+                dist = math.hypot(ox, oy)
+                if dist <= rr + 1e-6:  # holds the point (or nearly: see _first_gap_refuses)
+                    if nh == FIRST_GAP_HOLDERS:
+                        return -1
+                    holders[nh, 0] = cx[d]
+                    holders[nh, 1] = cy[d]
+                    holders[nh, 2] = r[d]
+                    nh += 1
+                    continue
+                near = dist - rr - 1e-3
+                if near >= reach:
+                    continue
+                phi = math.atan2(oy, ox)
+                half = math.asin(rr / dist) + 1e-7
+                b0 = int(math.floor((phi - half + math.pi) * scale))
+                b1 = int(math.floor((phi + half + math.pi) * scale))
+                for b in range(b0, b1 + 1):
+                    k = b % FIRST_GAP_BINS
+                    if near < lb[k]:
+                        lb[k] = near
+    return nh
+
+
+@njit(cache=True, inline="always")
+def _first_gap_refuses(lb, holders, nh, ax, ay, dx, dy, geo, reach):
+    """Whether segment A->(A + (dx, dy)) (length ``geo``) has an uncovered stretch longer
+    than ``reach`` (plus a micrometre) right after the disks holding A: from where the last
+    of them ends along it (:func:`_exit`, at the kernel's radius) to where
+    :func:`_gap_table`'s bound says any other disk can begin (or the segment's end). Such a
+    segment is one the coverage kernel refuses, whatever the state it starts in."""
+    ux = dx / geo
+    uy = dy / geo
+    t0 = 0.0
+    for k in range(nh):
+        # a disk 10 um larger: holds every touch of the kernel's disk near the point
+        t0 = max(t0, _exit(holders[k, 0], holders[k, 1], holders[k, 2] + 1e-5, ax, ay, ux, uy))
+    far = min(lb[_bin_of(dx, dy)], geo)
+    return far - t0 > reach + 1e-6
+
+
+@njit(cache=True, inline="always")
 def _points(px, py, finish, index, h_in):
     """Per point: the A* heuristic (``h_in`` when it has a value a point, else the
     straight-line distance to ``finish``), whether it is covered, and a disk holding it
@@ -352,6 +513,11 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
     hk, hv, hn = heap_push(hk, hv, 0, h[start], start)
     labels = 1
     edges = 0
+    quick = _quick_cost_ok(gp)
+    # per settled point, what rays from it meet (refusing edges without the coverage kernel)
+    g_reach = d_max / min_scale(gp) + index.cell
+    g_lb = np.empty(FIRST_GAP_BINS)
+    g_hold = np.empty((FIRST_GAP_HOLDERS, 3))
     while hn > 0:
         key, u, hn = heap_pop(hk, hv, hn)
         if settled[u] or key != best[u] + h[u]:
@@ -372,10 +538,14 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
         du = best[u]
         ucov = at_cov[u]
         urun = at_run[u]
+        g_n = -2  # the point's gap table: not built yet
+        g_k = 0  # the point's edges that needed more than the shortcuts
         m = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
         for q in range(m):
             v = cand[q]
             if v in (u, start) or settled[v]:
+                continue
+            if quick and _surely_longer(gp, px[v] - px[u], py[v] - py[u], du, h[v], best[v], bound):
                 continue
             sc = leg_scale(gp, px[v] - px[u], py[v] - py[u])
             if sc == np.inf:
@@ -395,9 +565,18 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
                 continue
             if geo * rs <= d_max and (ucov or urun == 0.0) and (cov[v] or v == finish):
                 ok, ncov, nrun = True, cov[v], 0.0
-            elif home[u, 2] >= 0.0 and _holds(home[u, 0], home[u, 1], home[u, 2], px[v], py[v]):
+            elif (
+                home[u, 2] >= 0.0 and _holds(home[u, 0], home[u, 1], home[u, 2], px[v], py[v])
+            ) or (ucov and _homes_bridge(home, u, v, px, py, geo, d_max / rs)):
                 ok, ncov, nrun = True, True, 0.0
             else:
+                g_k += 1
+                if g_n == -2 and g_k > FIRST_GAP_AFTER:
+                    g_n = _gap_table(index, px[u], py[u], g_reach, g_lb, g_hold)
+                if g_n >= 0 and _first_gap_refuses(
+                    g_lb, g_hold, g_n, px[u], py[u], px[v] - px[u], py[v] - py[u], geo, d_max / rs
+                ):
+                    continue
                 cx, cy, r = _near(index, px[u], py[u], px[v], py[v])
                 ok, ncov, _, nrun, _ = timed_step_state(
                     px[u], py[u], px[v], py[v], cx, cy, r, lo, hi, ucov, 0.0, urun, d_max, 0.0, rs
