@@ -12,6 +12,7 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
     .venv/bin/python benchmarks/planning.py --rows "map2 tau=2 " --no-regional  # some rows
     .venv/bin/python benchmarks/planning.py --country  # 1000 to 10,000 stations
     .venv/bin/python benchmarks/planning.py --country --wind  # the same, still air and wind
+    .venv/bin/python benchmarks/planning.py --parts    # exact's CPU time by part, 1000 stations
 
 Regional scale: seeded maps with one station per 1.4 km x 1.4 km (coverage radius
 494 m) on a square of ``sqrt(K) x 1.4`` km, corner to corner, the limit at 1.3x the smallest
@@ -444,6 +445,97 @@ def country(repeat: int, wind: bool = False) -> None:
             )
 
 
+#: The parts :func:`parts` times: ``(module, attribute, label)``, each wrapped so that its
+#: CPU time excludes the wrapped parts it calls.
+PARTS = (
+    ("planning.api", "plan", "plan: the rest"),
+    ("planning.api", "_finish", "judging the path (checker, wind timing)"),
+    ("planning.api", "_limits", "smallest feasible limits"),
+    ("planning.exact", "solve", "exact.solve: the rest"),
+    ("planning.bottleneck", "solve", "bottleneck (cached per problem)"),
+    ("planning.exact", "_line_feasible", "straight-line check"),
+    ("planning.exact", "build_nodes", "graph nodes"),
+    ("planning.exact", "search", "stage-1 search"),
+    ("planning.exact", "tube_pass", "tube pass and polish: the rest"),
+    ("planning.polish", "search", "tube pass and polish: searches"),
+    ("planning.exact", "polish_path", "polish without a tube"),
+    ("planning.exact", "_refused", "final check"),
+)
+
+
+def _parts_worker(row: Row, repeat: int, out: Any) -> None:
+    import importlib
+    from collections import Counter
+
+    from planning.api import PlanOptions
+
+    acc: Counter[str] = Counter()
+    stack: list[float] = []
+
+    def wrapped(f: Any, label: str) -> Any:
+        def g(*a: Any, **k: Any) -> Any:
+            c0 = time.process_time()
+            stack.append(0.0)
+            try:
+                return f(*a, **k)
+            finally:
+                dt = time.process_time() - c0
+                acc[label] += dt - stack.pop()
+                if stack:
+                    stack[-1] += dt
+
+        return g
+
+    for mod, name, label in PARTS:
+        m = importlib.import_module(mod)
+        setattr(m, name, wrapped(getattr(m, name), label))
+    from planning import api
+
+    tiny = _random_scenario(3)
+    api.plan(tiny, "exact", PlanOptions(cell_m=500.0))
+    sc = _scenario(row)
+    opts = PlanOptions(airspeed_hold=row.wind is not None, wind_mps=row.wind)
+    api.plan(sc, row.method, opts)  # warm-up, untimed
+    per: dict[str, list[float]] = {label: [] for _, _, label in PARTS}
+    total = []
+    for _ in range(repeat):
+        acc.clear()
+        c0 = time.process_time()
+        api.plan(sc, row.method, opts)
+        total.append(time.process_time() - c0)
+        for label in per:
+            per[label].append(acc[label])
+    med = {k: statistics.median(v) for k, v in per.items()}
+    out.put({"parts": med, "total": statistics.median(total)})
+
+
+def parts(repeat: int, scenario: str = "regional:1000", tau_s: float | None = None) -> None:
+    """CPU time per part of ``exact`` (medians over ``repeat`` plans after a warm-up), in
+    still air and in the wind :data:`WIND_MPS` side by side, each in a fresh process."""
+    res: dict[bool, dict[str, Any]] = {}
+    for w in (None, WIND_MPS):
+        row = Row("parts", scenario, "exact", tau_s, wind=w)
+        ctx = mp.get_context("spawn")
+        q = ctx.Queue()
+        proc = ctx.Process(target=_parts_worker, args=(row, repeat, q))
+        proc.start()
+        res[w is not None] = q.get()
+        proc.join()
+    head = (
+        f"{'part (CPU s, median of ' + str(repeat) + ')':<42} {'still':>8} {'wind':>8} {'ratio':>6}"
+    )
+    print(head)
+    print("-" * len(head))
+    for _, _, label in PARTS:
+        a, b = res[False]["parts"][label], res[True]["parts"][label]
+        if a == 0.0 and b == 0.0:
+            continue
+        ratio = f"{b / a:6.2f}" if a > 0.0 else f"{'-':>6}"
+        print(f"{label:<42} {a:8.4f} {b:8.4f} {ratio}")
+    a, b = res[False]["total"], res[True]["total"]
+    print(f"{'the whole plan':<42} {a:8.4f} {b:8.4f} {b / a:6.2f}")
+
+
 def _slope(pts: list[tuple[int, float]]) -> float:
     """Least-squares slope of log(time) against log(stations)."""
     xs = [math.log(k) for k, _ in pts]
@@ -472,6 +564,11 @@ def main(argv: list[str] | None = None) -> int:
         help="with --country: the regional rows in still air and in the forecast wind",
     )
     ap.add_argument(
+        "--parts",
+        action="store_true",
+        help="only the CPU time per part of exact on the 1000-station map, still air and wind",
+    )
+    ap.add_argument(
         "--stations",
         default=",".join(map(str, REGIONAL_STATIONS)),
         help="regional maps' station counts [%(default)s]",
@@ -490,6 +587,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.country:
         country(args.repeat or 1, args.wind)
+        return 0
+    if args.parts:
+        parts(repeat)
         return 0
     results: dict[str, dict[str, Any]] = {}
     head = (
