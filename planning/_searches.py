@@ -217,10 +217,11 @@ def _gap_table(index, x, y, reach, lb, holders):
         return -1
     for b in range(FIRST_GAP_BINS):
         lb[b] = reach - 1e-3
-    i0 = max(int(math.floor((x - reach - x0) / cell)), 0)
-    i1 = min(int(math.floor((x + reach - x0) / cell)), nx - 1)
-    j0 = max(int(math.floor((y - reach - y0) / cell)), 0)
-    j1 = min(int(math.floor((y + reach - y0) / cell)), ny - 1)
+    # clamped as floats first: a point far outside the index's cells must not overflow
+    i0 = int(math.floor(min(max((x - reach - x0) / cell, 0.0), nx - 1.0)))
+    i1 = int(math.floor(min(max((x + reach - x0) / cell, 0.0), nx - 1.0)))
+    j0 = int(math.floor(min(max((y - reach - y0) / cell, 0.0), ny - 1.0)))
+    j1 = int(math.floor(min(max((y + reach - y0) / cell, 0.0), ny - 1.0)))
     kq = stamp.shape[0] - 1
     stamp[kq] += 1
     qid = stamp[kq]
@@ -267,6 +268,8 @@ def _first_gap_refuses(lb, holders, nh, ax, ay, dx, dy, geo, reach):
     of them ends along it (:func:`_exit`, at the kernel's radius) to where
     :func:`_gap_table`'s bound says any other disk can begin (or the segment's end). Such a
     segment is one the coverage kernel refuses, whatever the state it starts in."""
+    if not geo > 0.0:
+        return False
     ux = dx / geo
     uy = dy / geo
     t0 = 0.0

@@ -125,6 +125,8 @@ def test_the_tangent_disk_is_a_touch_the_table_respects() -> None:
     geo = math.hypot(dx, dy)
     lo = np.empty(64)
     hi = np.empty(64)
+    # two graph points on one spot: a leg of no length, refused by nothing (no division)
+    assert not _first_gap_refuses(lb, hold, nh, px[0], py[0], 0.0, 0.0, 0.0, 1.0)
     for reach in np.linspace(0.5 * geo, geo, 40):
         ok = step_state(px[0], py[0], px[7], py[7], cx, cy, r, lo, hi, True, 0.0, 0.0, reach, 0.0)
         if nh >= 0 and _first_gap_refuses(lb, hold, nh, px[0], py[0], dx, dy, geo, reach):
