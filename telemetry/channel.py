@@ -353,9 +353,7 @@ class Aerial3gpp:
 
     def at(self, pos_enu_m: NDArray[np.float64]) -> LinkSample:
         """The link at ``pos_enu_m`` ``(N, 3)``: the same wherever and whenever asked."""
-        n, k = len(pos_enu_m), len(self.stations)
-        d2, d3 = _distances(pos_enu_m, self.stations)
-        h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
+        d2, d3, h = self._geometry(pos_enu_m)
         p = los_probability(self.env, d2, h)
         # each field is evaluated only where it is read (the others' values stay 0): the LoS
         # state where 0 < P_LoS < 1, then the shadowing of the state each link is in
@@ -376,11 +374,17 @@ class Aerial3gpp:
     ) -> LinkSample:
         """The SNR at ``pos_enu_m`` given the unit LoS and shadowing fields there (``z_sf``
         in LoS, ``z_sf_nlos`` in NLoS; ``None``: ``z_sf`` in both)."""
-        n, k = len(pos_enu_m), len(self.stations)
-        d2, d3 = _distances(pos_enu_m, self.stations)
-        h = np.broadcast_to(pos_enu_m[:, 2:3], (n, k))
+        d2, d3, h = self._geometry(pos_enu_m)
         los = _kernels.std_normal_cdf(z_los) < los_probability(self.env, d2, h)
         return self._sample(pos_enu_m, d3, h, los, z_sf, z_sf_nlos)
+
+    def _geometry(
+        self, pos_enu_m: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The 2-D and 3-D distances to each station and the UAV's height, ``(N, K)``."""
+        d2, d3 = _distances(pos_enu_m, self.stations)
+        h = np.broadcast_to(pos_enu_m[:, 2:3], (len(pos_enu_m), len(self.stations)))
+        return d2, d3, h
 
     def _sample(
         self,
