@@ -168,9 +168,9 @@ def _path(li, l_par, l_node):
     return path
 
 
-#: The most entries :func:`search`'s queue may hold (16 bytes each: 1 GiB), so that a search
-#: that cannot finish stops with a message instead of filling the machine's memory (each
-#: label pushes one entry per candidate edge of its node).
+#: The most entries :func:`search`'s queue may hold (16 bytes each). The queue holds at most
+#: one entry per label (its cursor's edge), so the label budget binds first; a caller may set
+#: a smaller one.
 QUEUE_ENTRIES = 1 << 26
 
 #: what :func:`_add_label` says besides the new label's index
@@ -212,20 +212,44 @@ def _add_label(
     return nl
 
 
+@njit(cache=True, inline="always")
+def _heap_replace_top(keys, vals, n, key, val):
+    """Replace the smallest entry of a heap of size ``n >= 1`` by ``(key, val)`` (one
+    sift-down: a pop and a push in one)."""
+    keys[0] = key
+    vals[0] = val
+    i = 0
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            break
+        b = a + 1
+        m = b if b < n and keys[b] < keys[a] else a
+        if keys[m] >= keys[i]:
+            break
+        keys[m], keys[i] = keys[i], keys[m]
+        vals[m], vals[i] = vals[i], vals[m]
+        i = m
+
+
 @njit(cache=True)
 def search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
     max_entries=QUEUE_ENTRIES,
 ):  # fmt: skip
-    """Label-setting A* from node 0 to node 1, edges evaluated lazily: ``(status, path,
-    cost, labels)``; the cells walked by the striding walk (``clear``: the mask's
+    """Label-setting A* from node 0 to node 1, edges evaluated lazily from one queue entry
+    per label: ``(status, path, cost, labels, peak)``, ``peak`` the most entries the queue
+    held; the cells walked by the striding walk (``clear``: the mask's
     :func:`planning._raster_kernels.clearance`, the same intervals to the bit).
 
-    An edge's cost is its metres times its leg scale, known without walking its cells, so
-    expanding a label pushes one heap entry per candidate edge keyed by the A* key its new
-    label would have; the edge's cells are walked (once, cached for the node's other labels)
-    only when that entry is popped, and an entry whose key exceeds the optimum never is.
-    Labels are created in key order, as :func:`search_eager` pops them.
+    An edge's cost is its metres times its leg scale, known without walking its cells, so a
+    node's candidate edges are sorted once (on its first expansion) by the A* key a label
+    there would give the edge's far node, ``cost + h(far)``. Each label holds one queue
+    entry, a cursor into its node's sorted edges keyed ``D + cost + h`` of the edge it points
+    at; popping it moves the cursor on (the entry goes back keyed by the next edge, never
+    smaller) and evaluates the edge: its cells are walked (once, cached for the node's other
+    labels) and the new label made. Labels are created in key order, as
+    :func:`search_eager` pops them, and the queue never holds more entries than labels.
 
     Edges longer than ``short`` (m) are outage chords only: they must leave their first node
     into an uncovered cell and reach the second out of one (a longer edge through coverage is
@@ -234,8 +258,7 @@ def search(
     Labels ``(D, c)`` per node, Pareto-optimal (``D`` the cost in metres at V, ``c`` the
     connected length carried, saturated at ``m_r``; one label per node when ``m_r`` is 0),
     ``eps`` the dominance slack (m). ``status``: 1 found, 0 no path, -1 label budget spent,
-    -2 queue budget spent (an expansion would leave more than ``max_entries`` heap entries
-    waiting, 16 bytes each: the search's memory).
+    -2 queue budget spent (more than ``max_entries`` entries waiting, 16 bytes each).
     """
     n = px.shape[0]
     size = radius if radius < np.inf else 1.0
@@ -245,45 +268,38 @@ def search(
     fy = py[1]
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
+    l_cur = np.empty(cap, dtype=np.int64)  # each label's cursor into its node's sorted edges
     keys, vals = new_heap(1024)
     hn = 0
+    peak = 0
     cand = np.empty(n, dtype=np.int64)
+    t_v = np.empty(n, dtype=np.int64)
+    t_cost = np.empty(n)
+    t_key = np.empty(n)
     kb = mask.shape[0] + mask.shape[1] + 8
     lo = np.empty(kb)
     hi = np.empty(kb)
     prof = np.empty(8)
-    # each node's candidate edges (listed on its first expansion): the far node, the cost,
-    # and the profile's slot (-1 not walked yet, -2 useless whatever the state)
+    # each node's candidate edges (listed and sorted on its first expansion): the far node,
+    # the cost, the sort key (cost + h(far)) and the profile's slot (-1 not walked yet, -2
+    # useless whatever the state)
     e_first = np.full(n, -1, dtype=np.int64)
     e_count = np.zeros(n, dtype=np.int64)
     e_v = np.empty(1024, dtype=np.int64)
     e_cost = np.empty(1024)
+    e_key = np.empty(1024)
     e_slot = np.empty(1024, dtype=np.int64)
     ne = 0
     p_rows = np.empty((1024, 8))
     npr = 0
-    # label 0 at the start, expanded at once; an entry ``li * n + q``: label li along the
-    # q-th candidate edge of its node
     nl = 1
-    li = 0
+    li = 0  # label 0 at the start, expanded at once
     while True:
-        # expand label li: list its node's edges once, push one entry per edge
+        # a new label li: list and sort its node's edges once, queue its first edge
         u = l_node[li]
         if e_first[u] < 0:
             m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)
-            if ne + m > e_v.shape[0]:
-                grow = max(2 * e_v.shape[0], ne + m)
-                v2 = np.empty(grow, dtype=np.int64)
-                c2 = np.empty(grow)
-                s2 = np.empty(grow, dtype=np.int64)
-                for q in range(ne):
-                    v2[q] = e_v[q]
-                    c2[q] = e_cost[q]
-                    s2[q] = e_slot[q]
-                e_v = v2
-                e_cost = c2
-                e_slot = s2
-            e_first[u] = ne
+            k = 0
             for q in range(m):
                 v = cand[q]
                 if v == 0:
@@ -293,27 +309,55 @@ def search(
                 sc, _ = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
                 if sc == np.inf:
                     continue
-                e_v[ne] = v
-                e_cost[ne] = math.sqrt(ddx * ddx + ddy * ddy) * sc
+                t_v[k] = v
+                t_cost[k] = math.sqrt(ddx * ddx + ddy * ddy) * sc
+                t_key[k] = t_cost[k] + math.hypot(fx - px[v], fy - py[v]) * ms
+                k += 1
+            if ne + k > e_v.shape[0]:
+                grow = max(2 * e_v.shape[0], ne + k)
+                v2 = np.empty(grow, dtype=np.int64)
+                c2 = np.empty(grow)
+                k2 = np.empty(grow)
+                s2 = np.empty(grow, dtype=np.int64)
+                for q in range(ne):
+                    v2[q] = e_v[q]
+                    c2[q] = e_cost[q]
+                    k2[q] = e_key[q]
+                    s2[q] = e_slot[q]
+                e_v = v2
+                e_cost = c2
+                e_key = k2
+                e_slot = s2
+            srt = np.argsort(t_key[:k], kind="mergesort")
+            e_first[u] = ne
+            for q in range(k):
+                a = srt[q]
+                e_v[ne] = t_v[a]
+                e_cost[ne] = t_cost[a]
+                e_key[ne] = t_key[a]
                 e_slot[ne] = -1
                 ne += 1
-            e_count[u] = ne - e_first[u]
-        base = e_first[u]
-        if hn + e_count[u] > max_entries:
-            return -2, np.empty(0, dtype=np.int64), np.inf, nl
-        for q in range(e_count[u]):
-            v = e_v[base + q]
-            key = l_d[li] + e_cost[base + q] + math.hypot(fx - px[v], fy - py[v]) * ms
-            keys, vals, hn = heap_push(keys, vals, hn, key, li * n + q)
-        # the next label: the smallest entry whose edge is usable and whose label survives
+            e_count[u] = k
+        if e_count[u] > 0:
+            if hn + 1 > max_entries:
+                return -2, np.empty(0, dtype=np.int64), np.inf, nl, peak
+            l_cur[li] = 0
+            keys, vals, hn = heap_push(keys, vals, hn, l_d[li] + e_key[e_first[u]], li)
+            peak = max(peak, hn)
+        # the next label: from the smallest entry whose edge is usable and whose label lives
         found = False
         while hn > 0:
-            _, ent, hn = heap_pop(keys, vals, hn)
-            pl = ent // n
+            pl = vals[0]
             if l_dead[pl]:
+                _, _, hn = heap_pop(keys, vals, hn)
                 continue
             u = l_node[pl]
-            e = e_first[u] + ent % n
+            e = e_first[u] + l_cur[pl]
+            if l_cur[pl] + 1 < e_count[u]:  # the label's next edge goes back in its place
+                l_cur[pl] += 1
+                _heap_replace_top(keys, vals, hn, l_d[pl] + e_key[e + 1], pl)
+            else:
+                _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
             if e_slot[e] == -1:
                 ddx = px[v] - px[u]
@@ -356,15 +400,15 @@ def search(
             if got == DOMINATED:
                 continue
             if got == FULL:
-                return -1, np.empty(0, dtype=np.int64), np.inf, nl
+                return -1, np.empty(0, dtype=np.int64), np.inf, nl, peak
             li = nl
             nl += 1
             found = True
             break
         if not found:
-            return 0, np.empty(0, dtype=np.int64), np.inf, nl
+            return 0, np.empty(0, dtype=np.int64), np.inf, nl, peak
         if l_node[li] == 1:
-            return 1, _path(li, l_par, l_node), l_d[li], nl
+            return 1, _path(li, l_par, l_node), l_d[li], nl, peak
 
 
 @njit(cache=True)

@@ -167,7 +167,7 @@ def solve(
     px, py = np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1])
     eps = LABEL_EPS_M if m_r > 0.0 else 0.0
     short = math.inf if math.isinf(radius) else MIN_RADIUS_CELLS * cell
-    status, path, length, labels = interrupt.call(
+    status, path, length, labels, peak = interrupt.call(
         rs.search,
         px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, MAX_LABELS, short, clear,
     )  # fmt: skip
@@ -175,6 +175,7 @@ def solve(
         graph_nodes=len(px),
         edge_radius_m=None if math.isinf(radius) else radius,
         labels=int(labels),
+        queue_peak=int(peak),
     )
     if status < 0:
         grew = f"{MAX_LABELS} labels" if status == -1 else f"{rs.QUEUE_ENTRIES} queued edges"

@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from planning import _raster_search as rs
 from planning._raster_kernels import (
@@ -163,7 +165,7 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
         radius, short = (math.inf, math.inf) if trial % 3 else (45.0, 25.0)
         args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, 0.0, 10**6, short)
         s_e, path_e, cost_e, _ = rs.search_eager(*args)
-        s_l, path_l, cost_l, _ = rs.search(*args, clearance(m))
+        s_l, path_l, cost_l, _, _ = rs.search(*args, clearance(m))
         assert s_l == s_e
         if s_e != 1:
             continue
@@ -177,24 +179,77 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
     assert found >= 10
 
 
-def test_a_search_whose_queue_outgrows_its_budget_stops_and_says_so():
-    """The lazy search holds at most ``max_entries`` queued edges (its memory): a search that
-    needs more stops with status -2, one that fits is untouched, and the planner turns the
-    stop into a one-line :class:`~scenarios.errors.PlanningError` naming the queue."""
-    rng = np.random.default_rng(5)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    shape=st.tuples(st.integers(3, 12), st.integers(3, 14)),
+    blobs=st.booleans(),
+    d_max=st.floats(5.0, 40.0),
+    m_r=st.one_of(st.just(0.0), st.floats(1.0, 25.0)),
+    wind=st.booleans(),
+    radius=st.sampled_from([math.inf, 35.0, 60.0]),
+)
+def test_the_lean_queue_finds_the_eager_optimum(seed, shape, blobs, d_max, m_r, wind, radius):
+    """Hypothesis: on random rasters, limits, ``tau_min`` (exact and epsilon dominance),
+    wind and edge radii, the one-entry-per-label search finds a path exactly when the eager
+    reference does, of the same cost, a path feasible at that cost; and its queue never
+    held more entries than it made labels."""
+    rng = np.random.default_rng(seed)
+    ny, nx = shape
+    c = 10.0
+    mask = _blob_mask(rng, ny, nx) if blobs else _random_mask(rng, ny, nx, 0.5)
+    start, finish = (0.0, 0.0), (nx * c, ny * c)
+    px, py, cover = _graph(mask, c, start, finish)
+    m, x0, y0, cell = cover.args
+    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
+    gp = _wind_rule(rng) if wind else np.zeros(0)
+    eps = 0.0 if m_r == 0.0 or rng.random() < 0.5 else 0.5
+    short = math.inf if math.isinf(radius) else radius / 2.0
+    args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 10**6, short)
+    s_e, _, cost_e, _ = rs.search_eager(*args)
+    s_l, path_l, cost_l, labels, peak = rs.search(*args, clearance(m))
+    assert s_l == s_e
+    assert peak <= labels
+    if s_e != 1:
+        return
+    assert math.isclose(cost_l, cost_e, rel_tol=1e-12, abs_tol=1e-9)
+    assert path_l[0] == 0 and path_l[-1] == 1
+    ok, cost = rs.path_cost(
+        px[path_l], py[path_l], m, x0, y0, cell, cov0, d_max, m_r, gp, clearance(m)
+    )
+    assert ok and math.isclose(cost, cost_l, rel_tol=1e-9, abs_tol=1e-6)
+
+
+def _wind_rule(rng: np.random.Generator) -> np.ndarray:
+    """A forecast wind's time rule (:mod:`planning._wind`'s ``gp``): V = airspeed = 10 m/s,
+    a wind of 1-6 m/s, a forecast error of 0 or 1 m/s."""
+    w = float(rng.uniform(1.0, 6.0))
+    a = float(rng.uniform(0.0, 2.0 * math.pi))
+    err = float(rng.choice([0.0, 1.0]))
+    return np.array([10.0, w * math.cos(a), w * math.sin(a), 10.0, 1.0, err])
+
+
+def test_the_queue_holds_one_entry_per_label_where_one_per_edge_outgrew_it():
+    """On a map where every node sees every other one, the search that queued one entry per
+    candidate edge queued ``n - 1`` on its first expansion, so a budget of ``n - 3`` stopped
+    it (status -2); the lean queue holds one entry per label, so under that budget it finds
+    the unbudgeted optimum (``tau_min`` on, Pareto labels), its peak (counted, not timed)
+    within its label count; and a budget under its peak still stops it."""
+    rng = np.random.default_rng(8)
     c = 10.0
     mask = _blob_mask(rng, 14, 18)
     px, py, cover = _graph(mask, c, (0.0, 0.0), (170.0, 130.0))
     m, x0, y0, cell = cover.args
     cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
-    args = (px, py, m, x0, y0, cell, cov0, 1e9, 0.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
-    s_full, _, cost_full, _ = rs.search(*args, clearance(m))
-    assert s_full == 1
-    # every node but the two ends sees the others: one expansion queues ~n entries
-    s_small, *_ = rs.search(*args, clearance(m), len(px) // 2)
-    assert s_small == -2
-    s_fits, _, cost_fits, _ = rs.search(*args, clearance(m), 10**7)
-    assert s_fits == 1 and cost_fits == cost_full
+    args = (px, py, m, x0, y0, cell, cov0, 40.0, 10.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
+    s_full, _, cost_full, labels, peak_full = rs.search(*args, clearance(m))
+    assert s_full == 1 and peak_full <= labels
+    assert labels > 20  # not the straight line: the search expands labels
+    budget = len(px) - 3
+    s_small, _, cost_small, _, peak = rs.search(*args, clearance(m), budget)
+    assert s_small == 1 and cost_small == cost_full and peak <= budget
+    s_tiny, *_ = rs.search(*args, clearance(m), peak_full - 1)
+    assert s_tiny == -2
 
 
 def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
