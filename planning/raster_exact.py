@@ -47,7 +47,8 @@ EDGE_SAMPLES = 1
 COMPLETE_NODES = 1500
 #: The polish's smallest slide (m).
 POLISH_TOL_M = 0.01
-#: Label budget of the search (memory: about 60 bytes a label).
+#: Label budget of the search (memory: about 70 bytes a label; its queue holds at most one
+#: entry per label).
 MAX_LABELS = 20_000_000
 #: Epsilon-dominance of the labels under ``tau_min`` (m).
 LABEL_EPS_M = 0.5
@@ -178,7 +179,7 @@ def solve(
         queue_peak=int(peak),
     )
     if status < 0:
-        grew = f"{MAX_LABELS} labels" if status == -1 else f"{rs.QUEUE_ENTRIES} queued edges"
+        grew = f"{MAX_LABELS} labels" if status == -1 else f"{rs.QUEUE_ENTRIES} queue entries"
         raise PlanningError(
             f"exact on the radio map: the search grew to {grew} and was stopped "
             "(a smaller --min-reconnect-s, or a coarser map)"

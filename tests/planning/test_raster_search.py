@@ -1,5 +1,6 @@
-"""The map's ``exact`` search: the lazy search against the eager one, the bounded walk
-against the full walk, the striding walk against the cell-by-cell one.
+"""The map's ``exact`` search: the lean (one queue entry per label) lazy search against the
+eager one, the bounded walk against the full walk, the striding walk against the cell-by-cell
+one.
 
 References: :func:`planning._raster_search.search_eager` walks every candidate edge of a node
 on its first expansion (the search before edges were evaluated lazily); the full walk is
@@ -147,7 +148,7 @@ def _graph(mask: np.ndarray, c: float, start, finish):
 
 
 def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
-    """On random rasters, limits and ``tau_min`` (exact dominance): the lazy search finds a
+    """On random rasters, limits and ``tau_min`` (exact dominance): the lean search finds a
     path exactly when the eager one does, of the same cost, and its path is feasible at that
     cost (:func:`planning._raster_search.path_cost`); with an edge radius too."""
     rng = np.random.default_rng(17)
@@ -270,5 +271,5 @@ def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
         return real(*args, 4)
 
     monkeypatch.setattr(rx.rs, "search", tiny)
-    with pytest.raises(PlanningError, match="queued edges"):
+    with pytest.raises(PlanningError, match="queue entries"):
         plan(sc, "exact", radio_map=rm)
