@@ -172,6 +172,9 @@ def _path(li, l_par, l_node):
 #: one entry per label (its cursor's edge), so the label budget binds first; a caller may set
 #: a smaller one.
 QUEUE_ENTRIES = 1 << 26
+#: The most queue entries :func:`search` may pop (each evaluates one edge): its work, so that
+#: a search whose labels grow without reaching the label budget still stops with a message.
+EDGE_POPS = 1 << 26
 
 #: what :func:`_add_label` says besides the new label's index
 DOMINATED = -1
@@ -235,7 +238,7 @@ def _heap_replace_top(keys, vals, n, key, val):
 @njit(cache=True)
 def search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
-    max_entries=QUEUE_ENTRIES,
+    max_entries=QUEUE_ENTRIES, max_pops=EDGE_POPS,
 ):  # fmt: skip
     """Label-setting A* from node 0 to node 1, edges evaluated lazily from one queue entry
     per label: ``(status, path, cost, labels, peak)``, ``peak`` the most entries the queue
@@ -258,7 +261,8 @@ def search(
     Labels ``(D, c)`` per node, Pareto-optimal (``D`` the cost in metres at V, ``c`` the
     connected length carried, saturated at ``m_r``; one label per node when ``m_r`` is 0),
     ``eps`` the dominance slack (m). ``status``: 1 found, 0 no path, -1 label budget spent,
-    -2 queue budget spent (more than ``max_entries`` entries waiting, 16 bytes each).
+    -2 queue budget spent (more than ``max_entries`` entries waiting, 16 bytes each), -3
+    work budget spent (more than ``max_pops`` entries popped).
     """
     n = px.shape[0]
     size = radius if radius < np.inf else 1.0
@@ -272,6 +276,7 @@ def search(
     keys, vals = new_heap(1024)
     hn = 0
     peak = 0
+    pops = 0
     cand = np.empty(n, dtype=np.int64)
     t_v = np.empty(n, dtype=np.int64)
     t_cost = np.empty(n)
@@ -347,6 +352,9 @@ def search(
         # the next label: from the smallest entry whose edge is usable and whose label lives
         found = False
         while hn > 0:
+            pops += 1
+            if pops > max_pops:
+                return -3, np.empty(0, dtype=np.int64), np.inf, nl, peak
             pl = vals[0]
             if l_dead[pl]:
                 _, _, hn = heap_pop(keys, vals, hn)

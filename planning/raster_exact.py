@@ -179,7 +179,11 @@ def solve(
         queue_peak=int(peak),
     )
     if status < 0:
-        grew = f"{MAX_LABELS} labels" if status == -1 else f"{rs.QUEUE_ENTRIES} queue entries"
+        grew = {
+            -1: f"{MAX_LABELS} labels",
+            -2: f"{rs.QUEUE_ENTRIES} queue entries",
+            -3: f"{rs.EDGE_POPS} evaluated edges",
+        }[int(status)]
         raise PlanningError(
             f"exact on the radio map: the search grew to {grew} and was stopped "
             "(a smaller --min-reconnect-s, or a coarser map)"

@@ -253,6 +253,41 @@ def test_the_queue_holds_one_entry_per_label_where_one_per_edge_outgrew_it():
     assert s_tiny == -2
 
 
+def test_a_search_over_its_work_budget_stops_and_says_so(monkeypatch):
+    """Each pop evaluates one edge: a search allowed fewer pops than it needs stops with
+    status -3 (one that fits is untouched), and the planner turns the stop into a one-line
+    :class:`~scenarios.errors.PlanningError` naming the evaluated edges."""
+    import planning.raster_exact as rx
+    from planning.api import plan
+    from scenarios.errors import PlanningError
+    from tests.planning.test_raster import _scenario_on
+
+    rng = np.random.default_rng(8)
+    mask = _blob_mask(rng, 14, 18)
+    px, py, cover = _graph(mask, 10.0, (0.0, 0.0), (170.0, 130.0))
+    m, x0, y0, cell = cover.args
+    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
+    args = (px, py, m, x0, y0, cell, cov0, 40.0, 10.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
+    s_full, _, cost_full, labels, _ = rs.search(*args, clearance(m))
+    assert s_full == 1 and labels > 20
+    s_few, *_ = rs.search(*args, clearance(m), rs.QUEUE_ENTRIES, labels // 2)
+    assert s_few == -3
+    s_fits, _, cost_fits, _, _ = rs.search(*args, clearance(m), rs.QUEUE_ENTRIES, 10**7)
+    assert s_fits == 1 and cost_fits == cost_full
+
+    mask = _blob_mask(np.random.default_rng(11), 14, 18)
+    sc, rm = _scenario_on(mask, 10.0, (0.0, 0.0), (170.0, 130.0), 4.5)
+    assert plan(sc, "exact", radio_map=rm).feasible
+    real: Any = rs.search
+
+    def few(*a: Any) -> Any:
+        return real(*a, rs.QUEUE_ENTRIES, 3)
+
+    monkeypatch.setattr(rx.rs, "search", few)
+    with pytest.raises(PlanningError, match="evaluated edges"):
+        plan(sc, "exact", radio_map=rm)
+
+
 def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
     """``exact`` on a map whose search outgrows a (shrunk) queue budget: one
     :class:`~scenarios.errors.PlanningError` line that names the queue, not a memory error."""
