@@ -174,7 +174,7 @@ def _path(li, l_par, l_node):
 QUEUE_ENTRIES = 1 << 26
 #: The most queue entries :func:`search` may pop (each evaluates one edge): its work, so that
 #: a search whose labels grow without reaching the label budget still stops with a message.
-EDGE_POPS = 1 << 26
+EDGE_POPS = 1 << 22
 
 #: what :func:`_add_label` says besides the new label's index
 DOMINATED = -1
