@@ -47,7 +47,8 @@ EDGE_SAMPLES = 1
 COMPLETE_NODES = 1500
 #: The polish's smallest slide (m).
 POLISH_TOL_M = 0.01
-#: Label budget of the search (memory: about 60 bytes a label).
+#: Label budget of the search (memory: about 70 bytes a label; its queue holds at most one
+#: entry per label).
 MAX_LABELS = 20_000_000
 #: Epsilon-dominance of the labels under ``tau_min`` (m).
 LABEL_EPS_M = 0.5
@@ -167,7 +168,7 @@ def solve(
     px, py = np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1])
     eps = LABEL_EPS_M if m_r > 0.0 else 0.0
     short = math.inf if math.isinf(radius) else MIN_RADIUS_CELLS * cell
-    status, path, length, labels = interrupt.call(
+    status, path, length, labels, peak = interrupt.call(
         rs.search,
         px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, MAX_LABELS, short, clear,
     )  # fmt: skip
@@ -175,9 +176,14 @@ def solve(
         graph_nodes=len(px),
         edge_radius_m=None if math.isinf(radius) else radius,
         labels=int(labels),
+        queue_peak=int(peak),
     )
     if status < 0:
-        grew = f"{MAX_LABELS} labels" if status == -1 else f"{rs.QUEUE_ENTRIES} queued edges"
+        grew = {
+            -1: f"{MAX_LABELS} labels",
+            -2: f"{rs.QUEUE_ENTRIES} queue entries",
+            -3: f"{rs.EDGE_POPS} evaluated edges",
+        }[int(status)]
         raise PlanningError(
             f"exact on the radio map: the search grew to {grew} and was stopped "
             "(a smaller --min-reconnect-s, or a coarser map)"
