@@ -3,7 +3,7 @@
 The heap is two arrays, ``keys`` (float64) and ``vals`` (int64), and a size ``n`` the caller
 keeps; :func:`heap_push` grows the arrays when they are full and returns them.
 
-The three are inlined into each caller (``inline="always"``): compiled apart, each was compiled,
+Each is inlined into its callers (``inline="always"``): compiled apart, each was compiled,
 optimised and linked into every search on a first run, ``heap_push`` twice (once for the
 literal ``0`` of a search's first push, once for ``int64``).
 """
@@ -46,6 +46,23 @@ def heap_push(keys, vals, n, key, val):
 
 
 @njit(cache=True, inline="always")
+def _sift_down(keys, vals, n):
+    """Restore the heap order of a heap of size ``n`` whose top entry may be too large."""
+    i = 0
+    while True:
+        a = 2 * i + 1
+        if a >= n:
+            break
+        b = a + 1
+        m = b if b < n and keys[b] < keys[a] else a
+        if keys[m] >= keys[i]:
+            break
+        keys[m], keys[i] = keys[i], keys[m]
+        vals[m], vals[i] = vals[i], vals[m]
+        i = m
+
+
+@njit(cache=True, inline="always")
 def heap_pop(keys, vals, n):
     """Pop the smallest key from a heap of size ``n >= 1``: ``(key, val, new_size)``."""
     key = keys[0]
@@ -54,16 +71,14 @@ def heap_pop(keys, vals, n):
     if n > 0:
         keys[0] = keys[n]
         vals[0] = vals[n]
-        i = 0
-        while True:
-            a = 2 * i + 1
-            if a >= n:
-                break
-            b = a + 1
-            m = b if b < n and keys[b] < keys[a] else a
-            if keys[m] >= keys[i]:
-                break
-            keys[m], keys[i] = keys[i], keys[m]
-            vals[m], vals[i] = vals[i], vals[m]
-            i = m
+        _sift_down(keys, vals, n)
     return key, val, n
+
+
+@njit(cache=True, inline="always")
+def heap_replace_top(keys, vals, n, key, val):
+    """Replace the smallest entry of a heap of size ``n >= 1`` by ``(key, val)`` (one
+    sift-down: a pop and a push in one)."""
+    keys[0] = key
+    vals[0] = val
+    _sift_down(keys, vals, n)

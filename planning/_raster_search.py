@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planning._heap import heap_pop, heap_push, new_heap
+from planning._heap import heap_pop, heap_push, heap_replace_top, new_heap
 from planning._raster_kernels import (
     point_covered,
     raster_cover,
@@ -215,26 +215,6 @@ def _add_label(
     return nl
 
 
-@njit(cache=True, inline="always")
-def _heap_replace_top(keys, vals, n, key, val):
-    """Replace the smallest entry of a heap of size ``n >= 1`` by ``(key, val)`` (one
-    sift-down: a pop and a push in one)."""
-    keys[0] = key
-    vals[0] = val
-    i = 0
-    while True:
-        a = 2 * i + 1
-        if a >= n:
-            break
-        b = a + 1
-        m = b if b < n and keys[b] < keys[a] else a
-        if keys[m] >= keys[i]:
-            break
-        keys[m], keys[i] = keys[i], keys[m]
-        vals[m], vals[i] = vals[i], vals[m]
-        i = m
-
-
 @njit(cache=True)
 def search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
@@ -363,7 +343,7 @@ def search(
             e = e_first[u] + l_cur[pl]
             if l_cur[pl] + 1 < e_count[u]:  # the label's next edge goes back in its place
                 l_cur[pl] += 1
-                _heap_replace_top(keys, vals, hn, l_d[pl] + e_key[e + 1], pl)
+                heap_replace_top(keys, vals, hn, l_d[pl] + e_key[e + 1], pl)
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
