@@ -194,11 +194,11 @@ class LinkTrace:
 
     @property
     def longest_outage_s(self) -> float:
-        return max((o.duration_s for o in self.outages), default=0.0)
+        return longest_outage_s(self.outages)
 
     @property
     def longest_outage_m(self) -> float:
-        return max((o.length_m for o in self.outages), default=0.0)
+        return longest_outage_m(self.outages)
 
     @property
     def length_m(self) -> float:
@@ -206,7 +206,7 @@ class LinkTrace:
 
     def time_over_limit_s(self, max_disconnect_s: float) -> float:
         """Total time spent in outages beyond ``max_disconnect_s`` (s)."""
-        return float(sum(max(0.0, o.duration_s - max_disconnect_s) for o in self.outages))
+        return time_over_limit_s(self.outages, max_disconnect_s)
 
     def short_reconnects(self, min_reconnect_s: float) -> tuple[FlownStretch, ...]:
         """Connected stretches after an outage, not at the finish, shorter than tau_min."""
@@ -221,6 +221,21 @@ class LinkTrace:
     def merged(self, min_reconnect_s: float) -> MergedOutages:
         """The outages under the merged reading of tau_min (:func:`merge_outages`)."""
         return merge_outages(self.outages, self.short_reconnects(min_reconnect_s))
+
+
+def longest_outage_s(outages: tuple[FlownOutage, ...]) -> float:
+    """The longest of ``outages`` (s; 0 when there is none)."""
+    return max((o.duration_s for o in outages), default=0.0)
+
+
+def longest_outage_m(outages: tuple[FlownOutage, ...]) -> float:
+    """The longest of ``outages`` along the track (m; 0 when there is none)."""
+    return max((o.length_m for o in outages), default=0.0)
+
+
+def time_over_limit_s(outages: tuple[FlownOutage, ...], max_disconnect_s: float) -> float:
+    """Total time spent in ``outages`` beyond ``max_disconnect_s`` (s)."""
+    return float(sum(max(0.0, o.duration_s - max_disconnect_s) for o in outages))
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,15 @@ from __future__ import annotations
 
 from flightsim.track import FlownTrack
 from planning.records import Plan
-from telemetry.records import TIME_TOL_S, LinkTrace, Verdict, duration_text
+from telemetry.records import (
+    TIME_TOL_S,
+    LinkTrace,
+    Verdict,
+    duration_text,
+    longest_outage_m,
+    longest_outage_s,
+    time_over_limit_s,
+)
 
 
 def judge(
@@ -87,11 +95,9 @@ def judge(
         planned_length_m=planned_length_m,
         flown_length_m=trace.length_m,
         planned_longest_outage_s=planned_longest_outage_s,
-        flown_longest_outage_s=max((o.duration_s for o in judged.outages), default=0.0),
-        flown_longest_outage_m=max((o.length_m for o in judged.outages), default=0.0),
-        time_over_limit_s=float(
-            sum(max(0.0, o.duration_s - max_disconnect_s) for o in judged.outages)
-        ),
+        flown_longest_outage_s=longest_outage_s(judged.outages),
+        flown_longest_outage_m=longest_outage_m(judged.outages),
+        time_over_limit_s=time_over_limit_s(judged.outages, max_disconnect_s),
         short_reconnects=short,
         flight_status=flight_status,
         flight_reason=flight_reason,
