@@ -499,12 +499,55 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
     per point (a kernel of its own, so commands that never plan with ``tau_min`` never compile
     the label store). Same candidate edges, coverage, ``bound``, time rule ``gp`` and
     visiting order as :func:`graph_search`. Returns ``(path, length, labels, edges)``
-    (``labels``: how often a point's distance was set)."""
+    (``labels``: how often a point's distance was set).
+
+    With a finite ``radius`` and no layers the points are searched renumbered in the order
+    of the candidate grid's cells (:func:`_cell_order`), so that the candidates of a point,
+    and their coordinates, heuristic and distances, lie side by side in memory; the
+    renumbering keeps every point's order within its cell, so the candidates are tried in
+    the same order and the search decides exactly what it decides on the points as given."""
+    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
+    if radius == np.inf or np.any(layer >= 0):  # candidates in index order: as numbered
+        return _shortest_path(
+            px, py, layer, max_skip, start, finish, index, radius, d_max, bound, gp, grid
+        )
+    order, grid_q = _cell_order(grid)
+    pos = np.empty(order.shape[0], dtype=np.int64)
+    pos[order] = np.arange(order.shape[0])
+    path, length, labels, edges = _shortest_path(
+        px[order],
+        py[order],
+        layer,
+        max_skip,
+        pos[start],
+        pos[finish],
+        index,
+        radius,
+        d_max,
+        bound,
+        gp,
+        grid_q,
+    )
+    return order[path], length, labels, edges
+
+
+@njit(cache=True, inline="always")
+def _cell_order(grid):
+    """The points in the order of :func:`_point_grid`'s cells (within a cell, their own
+    order) and the grid of the points renumbered so: ``(order, grid)``, ``order[q]`` the
+    point numbered ``q``; each cell then holds a run of consecutive numbers."""
+    x0, y0, cell, nx, ny, start, items = grid
+    return items, (x0, y0, cell, nx, ny, start, np.arange(items.shape[0]))
+
+
+@njit(cache=True, nogil=True)
+def _shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, bound, gp, grid):
+    """:func:`shortest_path` on the points as numbered, with their candidate ``grid``
+    (:func:`_point_grid`)."""
     n = px.shape[0]
     h, cov, home, lo, hi = _points(px, py, finish, index, np.zeros(0))
     _wind_heuristic(px, py, finish, gp, h)
     lstart = _layer_starts(layer)
-    grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
     cand = np.empty(n, dtype=np.int64)
     best = np.full(n, np.inf)
     prev = np.full(n, -1, dtype=np.int64)
