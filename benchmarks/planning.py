@@ -13,6 +13,7 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
     .venv/bin/python benchmarks/planning.py --country  # 1000 to 10,000 stations
     .venv/bin/python benchmarks/planning.py --country --wind  # the same, still air and wind
     .venv/bin/python benchmarks/planning.py --parts    # exact's CPU time by part, 1000 stations
+    .venv/bin/python benchmarks/planning.py --parts --parts-map paper/map2 --parts-tau-s 12
 
 Regional scale: seeded maps with one station per 1.4 km x 1.4 km (coverage radius
 494 m) on a square of ``sqrt(K) x 1.4`` km, corner to corner, the limit at 1.3x the smallest
@@ -569,6 +570,17 @@ def main(argv: list[str] | None = None) -> int:
         help="only the CPU time per part of exact on the 1000-station map, still air and wind",
     )
     ap.add_argument(
+        "--parts-map",
+        default="regional:1000",
+        help="with --parts: the map (a bundled name or regional:K) [%(default)s]",
+    )
+    ap.add_argument(
+        "--parts-tau-s",
+        type=float,
+        default=None,
+        help="with --parts: tau_max (s) [the map's own]",
+    )
+    ap.add_argument(
         "--stations",
         default=",".join(map(str, REGIONAL_STATIONS)),
         help="regional maps' station counts [%(default)s]",
@@ -589,7 +601,7 @@ def main(argv: list[str] | None = None) -> int:
         country(args.repeat or 1, args.wind)
         return 0
     if args.parts:
-        parts(repeat)
+        parts(repeat, args.parts_map, args.parts_tau_s)
         return 0
     results: dict[str, dict[str, Any]] = {}
     head = (
