@@ -361,3 +361,114 @@ def free_space_up(xs, ys, alt, st, ref_db, az_deg, tilt_deg, sector, thr_db, r3_
                     out[i, j] = 1.0
                     break
     return out
+
+
+@njit(cache=True)
+def _phi_up(m, sigma, shadowing):
+    """One state's coverage probability at median excess ``m`` (dB)."""
+    if shadowing:
+        return _phi(m / sigma)
+    return 1.0 if m >= 0.0 else 0.0
+
+
+@njit(cache=True)
+def site_bounds(gap, dz, base_max, los_c, pl_c, sigma_los, sigma_nlos, shadowing):
+    """``(S,)`` an upper bound on each site's coverage probability anywhere in a tile whose
+    nearest cell centre is ``gap`` ``(S,)`` metres (horizontally) from the site: its state
+    probabilities ``Phi(m / sigma)`` at the tile's least 3-D distance (``dz`` ``(S,)`` the
+    height difference), with ``base_max`` ``(S,)`` its sectors' best ``P_tx - N - threshold +
+    G_max`` (dB; ``G_max`` the sector peak, 0 omni). The path loss grows with the distance in
+    both states and ``P_LoS Phi_LoS + (1 - P_LoS) Phi_NLoS`` is at most the larger of the two
+    (the LoS one alone where the LoS probability is 1 at every distance, ``los_c[0]``)."""
+    s_n = gap.shape[0]
+    flat = los_c[0] > 0.5
+    a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
+    out = np.empty(s_n)
+    for s in range(s_n):
+        d3 = math.sqrt(gap[s] * gap[s] + dz[s] * dz[s])
+        ld = math.log10(max(d3, 10.0))
+        pl_los = a_l * ld + b_l
+        pl_nlos = a_n * ld + b_n
+        if floor and pl_nlos < pl_los:
+            pl_nlos = pl_los
+        u = _phi_up(base_max[s] - pl_los, sigma_los, shadowing)
+        if not flat:
+            u = max(u, _phi_up(base_max[s] - pl_nlos, sigma_nlos, shadowing))
+        out[s] = u
+    return out
+
+
+@njit(cache=True)
+def sites_up(
+    xs, ys, alt, pos, az_deg, tilt_deg, base_db, sector, los_c, pl_c,
+    start, order, sigma_los, sigma_nlos, shadowing, exit_down,
+):  # fmt: skip
+    """``(len(ys), len(xs))`` :func:`any_server`'s probability at the cell centres ``(xs[j],
+    ys[i])`` at height ``alt``, computed site by site without the ``(N, K)`` medians: the
+    stations ``start[s] .. start[s + 1] - 1`` are site ``s``'s (``pos`` ``(K, 3)`` their
+    antennas, ``az_deg, tilt_deg, base_db`` ``(K,)`` as in :func:`medians`), taken in the
+    order ``order`` (sites); the medians are :func:`medians`'s, the site's probability and
+    the product :func:`any_server`'s. A cell stops once the sites so far leave it down with
+    probability at most ``exit_down``: the rest can raise ``p_up`` by no more than that."""
+    ny = ys.shape[0]
+    nx = xs.shape[0]
+    flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
+    a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
+    deg = 180.0 / math.pi
+    out = np.empty((ny, nx))
+    for i in range(ny):
+        for j in range(nx):
+            down = 1.0
+            for o in range(order.shape[0]):
+                s = order[o]
+                best_l = -np.inf
+                best_n = -np.inf
+                pl = 0.0
+                m_l = 0.0
+                m_n = 0.0
+                el = 0.0
+                be = 0.0
+                for t in range(start[s], start[s + 1]):
+                    if t == start[s] or (
+                        pos[t, 0] != pos[t - 1, 0]
+                        or pos[t, 1] != pos[t - 1, 1]
+                        or pos[t, 2] != pos[t - 1, 2]
+                    ):
+                        dx = xs[j] - pos[t, 0]
+                        dy = ys[i] - pos[t, 1]
+                        dz = alt - pos[t, 2]
+                        d2 = math.hypot(dx, dy)
+                        d3 = math.sqrt(d2 * d2 + dz * dz)
+                        ld = math.log10(max(d3, 10.0))
+                        pl_los = a_l * ld + b_l
+                        pl_nlos = a_n * ld + b_n
+                        if floor and pl_nlos < pl_los:
+                            pl_nlos = pl_los
+                        m_l = -pl_los
+                        m_n = -pl_nlos
+                        d = max(d2, 1e-9)
+                        if flat or d <= d1:
+                            pl = 1.0
+                        else:
+                            pl = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+                        if sector:
+                            el = math.atan2(dz, d2) * deg
+                            be = math.atan2(dx, dy) * deg
+                    g = 0.0
+                    if sector:
+                        phi = be - az_deg[t] + 180.0
+                        phi = phi - 360.0 * math.floor(phi / 360.0) - 180.0
+                        ev = (el + tilt_deg[t]) / 65.0
+                        a_v = min(12.0 * ev * ev, 30.0)
+                        eh = phi / 65.0
+                        a_h = min(12.0 * eh * eh, 30.0)
+                        g = 8.0 - min(a_v + a_h, 30.0)
+                    best_l = max(best_l, base_db[t] + g + m_l)
+                    best_n = max(best_n, base_db[t] + g + m_n)
+                a = _phi_up(best_l, sigma_los, shadowing)
+                b = _phi_up(best_n, sigma_nlos, shadowing)
+                down *= 1.0 - (pl * a + (1.0 - pl) * b)
+                if down <= exit_down:
+                    break
+            out[i, j] = min(max(1.0 - down, 0.0), 1.0)
+    return out

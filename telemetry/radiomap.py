@@ -94,6 +94,9 @@ NEGLECT_P = 1e-6
 #: Side (cells) of the square tiles the culled map is computed in, each with the stations
 #: that can reach it.
 TILE_CELLS = 64
+#: A cell of the culled 3GPP map stops adding sites once the ones so far leave its link down
+#: with probability at most this (the rest can raise its ``p_up`` by no more).
+EXIT_DOWN = 1e-12
 
 
 def default_cell_m(scenario: Scenario) -> float:
@@ -301,8 +304,11 @@ def computed_map(
     p = np.zeros(len(pts))
     load = scenario.link.load
     if scenario.stations and load == 0.0 and cull:
-        assert isinstance(model, FreeSpace | Aerial3gpp)
-        p = _culled(model, xs, ys, alt, thr, reach_bound_m(model, thr, alt)).ravel()
+        if isinstance(model, Aerial3gpp):
+            p = _culled_3gpp(model, xs, ys, alt, thr).ravel()
+        else:
+            assert isinstance(model, FreeSpace)
+            p = _culled(model, xs, ys, alt, thr, reach_bound_m(model, thr, alt)).ravel()
     elif scenario.stations:
         site = sites(scenario.stations)
         n_sites = int(site.max()) + 1
@@ -419,6 +425,75 @@ def _culled(
             site = sites(sub.stations)
             block = _block(sub, pts, thr, site, int(site.max()) + 1, 0.0, None)
             p[r0:r1, c0:c1] = block.reshape(r1 - r0, c1 - c0)
+    return p
+
+
+def _culled_3gpp(
+    model: Aerial3gpp,
+    xs: NDArray[np.float64],
+    ys: NDArray[np.float64],
+    alt: float,
+    thr: float,
+) -> NDArray[np.float64]:
+    """``(ny, nx)`` the load-0 map of a 3GPP model at the cell centres ``xs, ys``, tile by
+    tile: each tile from the sites left once the ones whose bounds
+    (:func:`telemetry._radiomap.site_bounds`, at the tile's nearest cell) sum to at most
+    :data:`NEGLECT_P` are left out (the smallest bounds first), the rest taken largest bound
+    first so that a cell stops at :data:`EXIT_DOWN` (:func:`telemetry._radiomap.sites_up`).
+    The map moves by at most the sum of the left-out sites' probabilities, and by at most
+    the down probability where a cell stops, so it is within :data:`NEGLECT_P` of the map
+    over every station at every cell (and equal to it without shadowing, where a left-out
+    site's bound is 0)."""
+    link = model.link
+    stations = model.stations
+    site = sites(stations)
+    by_site = np.argsort(site, kind="stable")
+    n_sites = int(site.max()) + 1
+    start = np.searchsorted(site[by_site], np.arange(n_sites + 1)).astype(np.int64)
+    pos = np.ascontiguousarray(station_positions(stations)[by_site])
+    power = np.array(
+        [link.tx_power_dbm if s.tx_power_dbm is None else s.tx_power_dbm for s in stations]
+    )[by_site]
+    base = power - noise_dbm(link.bandwidth_mhz, link.noise_figure_db) - thr
+    az = np.array([stations[i].azimuth_deg for i in by_site], dtype=np.float64)
+    tilt = np.array(
+        [
+            link.downtilt_deg if stations[i].downtilt_deg is None else stations[i].downtilt_deg
+            for i in by_site
+        ],
+        dtype=np.float64,
+    )
+    gmax = SECTOR_PEAK_DBI if link.antenna == "sector" else 0.0
+    first = start[:-1]
+    sxy = pos[first, :2]
+    base_max = np.maximum.reduceat(base, first) + gmax
+    dz = np.minimum.reduceat(np.abs(alt - pos[:, 2]), first)
+    los_c, pl_c = kernel_constants(model.env, alt, link.carrier_ghz)
+    h = np.array(alt)
+    sig_l = float(shadow_sigma_db(model.env, True, h))
+    sig_n = float(shadow_sigma_db(model.env, False, h))
+    shadowing = bool(link.shadowing)
+    ny, nx = len(ys), len(xs)
+    p = np.zeros((ny, nx))
+    t = TILE_CELLS
+    for r0 in range(0, ny, t):
+        r1 = min(r0 + t, ny)
+        gap_y = np.maximum(np.maximum(ys[r0] - sxy[:, 1], sxy[:, 1] - ys[r1 - 1]), 0.0)
+        for c0 in range(0, nx, t):
+            c1 = min(c0 + t, nx)
+            gap_x = np.maximum(np.maximum(xs[c0] - sxy[:, 0], sxy[:, 0] - xs[c1 - 1]), 0.0)
+            u = _radiomap.site_bounds(
+                np.hypot(gap_x, gap_y), dz, base_max, los_c, pl_c, sig_l, sig_n, shadowing
+            )
+            rank = np.argsort(u, kind="stable")
+            left_out = int(np.searchsorted(np.cumsum(u[rank]), NEGLECT_P, side="right"))
+            keep = np.ascontiguousarray(rank[left_out:][::-1], dtype=np.int64)
+            if not len(keep):
+                continue
+            p[r0:r1, c0:c1] = _radiomap.sites_up(
+                xs[c0:c1], ys[r0:r1], alt, pos, az, tilt, base, link.antenna == "sector",
+                los_c, pl_c, start, keep, sig_l, sig_n, shadowing, EXIT_DOWN,
+            )  # fmt: skip
     return p
 
 
