@@ -11,9 +11,9 @@ halving it moves both by under 1%.
 (``telemetry.radiomap.default_cell_m``: areas over 400 km2): the 1000-station regional map
 (``benchmarks/planning.py``'s, 1960 km2) on the channels ``--channel`` names (its free-space
 disks, RMa-AV omni masts, UMa-AV 3-sector masts), each at its automatic cell and at half of
-it (``--cells`` does not apply).
+it, or at ``--cells`` when given. ``--uma-omni N`` adds ``N`` seeded random UMa-AV omni maps.
 
-    .venv/bin/python benchmarks/radiomap_cell.py [--cells 20,10,5] [--random 4]
+    .venv/bin/python benchmarks/radiomap_cell.py [--cells 20,10,5] [--random 4] [--uma-omni 0]
     .venv/bin/python benchmarks/radiomap_cell.py --regional [--channel free-space,rma,uma]
 """
 
@@ -36,15 +36,16 @@ from scenarios.model import Scenario, from_mapping
 from telemetry import radiomap
 
 
-def random_map(seed: int) -> Scenario:
+def random_map(seed: int, uma_omni: bool = False) -> Scenario:
     """A seeded 4 km x 3 km map: 5-8 three-sector UMa-AV masts (or RMa-AV omni ones on odd
-    seeds) at 16 dBm, corner to corner, the limit generous enough to plan."""
+    seeds) at 16 dBm, corner to corner, the limit generous enough to plan; with ``uma_omni``
+    UMa-AV omni masts on every seed (at 20 dBm: about the 3-sector maps' covered fraction)."""
     rng = np.random.default_rng(9_000 + seed)
-    uma = seed % 2 == 0
+    uma = seed % 2 == 0 or uma_omni
     masts = rng.uniform([300.0, 300.0], [3700.0, 2700.0], size=(int(rng.integers(5, 9)), 2))
     stations: list[dict[str, Any]] = []
     for i, (x, y) in enumerate(masts):
-        azs = (0.0, 120.0, 240.0) if uma else (0.0,)
+        azs = (0.0, 120.0, 240.0) if uma and not uma_omni else (0.0,)
         for az in azs:
             stations.append(
                 {"x_m": float(x), "y_m": float(y), "height_m": 25.0, "azimuth_deg": az,
@@ -52,14 +53,14 @@ def random_map(seed: int) -> Scenario:
             )  # fmt: skip
     return from_mapping(
         {
-            "name": f"random-{seed}",
+            "name": f"random-{seed}" + ("-uma-omni" if uma_omni else ""),
             "area": {"width_m": 4000.0, "height_m": 3000.0},
             "link": {
                 "model": "3gpp-uma-av" if uma else "3gpp-rma-av",
                 "ref_snr_db": 80.0,
                 "min_snr_db": 16.0 if uma else -3.0,
-                "tx_power_dbm": 16.0 if uma else 0.0,
-                "antenna": "sector" if uma else "omni",
+                "tx_power_dbm": (20.0 if uma_omni else 16.0) if uma else 0.0,
+                "antenna": "sector" if uma and not uma_omni else "omni",
             },
             "uav": {"altitude_m": 90.0, "speed_mps": 20.0},
             "mission": {
@@ -122,8 +123,15 @@ def rel(a: float | None, b: float | None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cells", default="20,10,5", help="cell sizes (m), coarse to fine")
+    ap.add_argument(
+        "--cells",
+        default=None,
+        help="cell sizes (m), coarse to fine [20,10,5; --regional: its automatic cell and half]",
+    )
     ap.add_argument("--random", type=int, default=4, help="seeded random maps [4]")
+    ap.add_argument(
+        "--uma-omni", type=int, default=0, help="seeded random UMa-AV omni maps besides [0]"
+    )
     ap.add_argument("--method", default="exact", help="planner [exact]")
     ap.add_argument(
         "--regional",
@@ -139,11 +147,15 @@ def main(argv: list[str] | None = None) -> int:
     channels = [c.strip() for c in args.channel.split(",") if c.strip()]
     if bad := [c for c in channels if c not in CHANNELS]:
         ap.error(f"--channel: {', '.join(bad)} not one of {', '.join(CHANNELS)}")
-    cells = [float(c) for c in args.cells.split(",")]
+    cells = [float(c) for c in (args.cells or "20,10,5").split(",")]
     cases: list[tuple[str, Any]] = [
         ("map2-uma-sectors", lambda: load("examples/map2-uma-sectors")),
         ("rural-corridor", lambda: load("examples/rural-corridor")),
     ] + [(f"random-{s}", lambda s=s: random_map(s)) for s in range(args.random)]
+    cases += [
+        (f"random-{s}-uma-omni", lambda s=s: random_map(s, uma_omni=True))
+        for s in range(args.uma_omni)
+    ]
     if args.regional:
         names = {"free-space": "regional-1000", "rma": "regional-1000-rma"}
         cases = [
@@ -157,12 +169,18 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(head))
     for label, make in cases:
         sc = make()
-        if args.regional:
+        if args.regional and args.cells is None:
             auto = radiomap.default_cell_m(sc)
             cells = [auto, auto / 2.0]
-        t0 = time.process_time()
-        maps = [radiomap.computed_map(sc, cell) for cell in cells]
-        print(f"{label}: maps at {cells} m in {time.process_time() - t0:.1f} s CPU", flush=True)
+        maps = []
+        for cell in cells:
+            t0 = time.process_time()
+            maps.append(radiomap.computed_map(sc, cell))
+            print(
+                f"{label}: map at {cell:.2f} m ({maps[-1].p_up.size} cells) in "
+                f"{time.process_time() - t0:.1f} s CPU",
+                flush=True,
+            )
         limits = [plan(sc, args.method, radio_map=m).min_feasible_disconnect_s for m in maps]
         known = [v for v in limits if v is not None]
         tau = 1.25 * max(known) if known else sc.mission.max_disconnect_s

@@ -378,10 +378,12 @@ def site_bounds(gap, dz, base_max, los_c, pl_c, sigma_los, sigma_nlos, shadowing
     probabilities ``Phi(m / sigma)`` at the tile's least 3-D distance (``dz`` ``(S,)`` the
     height difference), with ``base_max`` ``(S,)`` its sectors' best ``P_tx - N - threshold +
     G_max`` (dB; ``G_max`` the sector peak, 0 omni). The path loss grows with the distance in
-    both states and ``P_LoS Phi_LoS + (1 - P_LoS) Phi_NLoS`` is at most the larger of the two
-    (the LoS one alone where the LoS probability is 1 at every distance, ``los_c[0]``)."""
+    both states, and so does ``1 - P_LoS`` (TR 36.777's LoS probability falls with ``d_2D``):
+    with ``P_LoS <= P_max`` (its value at ``gap``), ``P_LoS Phi_LoS + (1 - P_LoS) Phi_NLoS``
+    is at most ``max(Phi_NLoS, P_max Phi_LoS + (1 - P_max) Phi_NLoS)`` of the bounds (``Phi_LoS``
+    alone where the LoS probability is 1 at every distance, ``los_c[0]``)."""
     s_n = gap.shape[0]
-    flat = los_c[0] > 0.5
+    flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
     a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
     out = np.empty(s_n)
     for s in range(s_n):
@@ -391,10 +393,13 @@ def site_bounds(gap, dz, base_max, los_c, pl_c, sigma_los, sigma_nlos, shadowing
         pl_nlos = a_n * ld + b_n
         if floor and pl_nlos < pl_los:
             pl_nlos = pl_los
-        u = _phi_up(base_max[s] - pl_los, sigma_los, shadowing)
-        if not flat:
-            u = max(u, _phi_up(base_max[s] - pl_nlos, sigma_nlos, shadowing))
-        out[s] = u
+        a = _phi_up(base_max[s] - pl_los, sigma_los, shadowing)
+        b = _phi_up(base_max[s] - pl_nlos, sigma_nlos, shadowing)
+        d = max(gap[s], 1e-9)
+        p_max = 1.0
+        if not (flat or d <= d1):
+            p_max = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+        out[s] = a if flat else max(b, p_max * a + (1.0 - p_max) * b)
     return out
 
 

@@ -428,6 +428,77 @@ def _culled(
     return p
 
 
+@dataclass(frozen=True)
+class SiteTable:
+    """A 3GPP model's stations grouped by site for :func:`telemetry._radiomap.sites_up`:
+    ``start`` ``(S + 1,)`` (site ``s``'s stations are rows ``start[s] .. start[s + 1] - 1``),
+    per station ``pos_m`` ``(K, 3)``, ``az_deg``, ``tilt_deg``, ``base_db`` ``(K,)``
+    (``P_tx - N - threshold``); per site ``xy_m`` ``(S, 2)``, ``dz_m`` ``(S,)`` (the least
+    height difference to the flight altitude) and ``base_max_db`` ``(S,)`` (its best
+    ``base_db`` plus the pattern's peak gain); the kernels' constants."""
+
+    start: NDArray[np.int64]
+    pos_m: NDArray[np.float64]
+    az_deg: NDArray[np.float64]
+    tilt_deg: NDArray[np.float64]
+    base_db: NDArray[np.float64]
+    xy_m: NDArray[np.float64]
+    dz_m: NDArray[np.float64]
+    base_max_db: NDArray[np.float64]
+    sector: bool
+    los_c: NDArray[np.float64]
+    pl_c: NDArray[np.float64]
+    sigma_los_db: float
+    sigma_nlos_db: float
+    shadowing: bool
+
+    def bounds(self, gap_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(S,)`` :func:`telemetry._radiomap.site_bounds` at horizontal distances ``gap_m``
+        ``(S,)`` from each site."""
+        return np.asarray(
+            _radiomap.site_bounds(
+                np.ascontiguousarray(gap_m, dtype=np.float64), self.dz_m, self.base_max_db,
+                self.los_c, self.pl_c, self.sigma_los_db, self.sigma_nlos_db, self.shadowing,
+            )
+        )  # fmt: skip
+
+
+def sites_of(model: Aerial3gpp, altitude_m: float, thr_db: float) -> SiteTable:
+    """``model``'s :class:`SiteTable` at ``altitude_m`` against the threshold ``thr_db``."""
+    link = model.link
+    stations = model.stations
+    site = sites(stations)
+    by_site = np.argsort(site, kind="stable")
+    n_sites = int(site.max()) + 1
+    start = np.searchsorted(site[by_site], np.arange(n_sites + 1)).astype(np.int64)
+    pos = np.ascontiguousarray(station_positions(stations)[by_site])
+    power = np.array(
+        [link.tx_power_dbm if s.tx_power_dbm is None else s.tx_power_dbm for s in stations]
+    )[by_site]
+    base = power - noise_dbm(link.bandwidth_mhz, link.noise_figure_db) - thr_db
+    tilts = [link.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations]
+    first = start[:-1]
+    gmax = SECTOR_PEAK_DBI if link.antenna == "sector" else 0.0
+    los_c, pl_c = kernel_constants(model.env, altitude_m, link.carrier_ghz)
+    h = np.array(altitude_m)
+    return SiteTable(
+        start=start,
+        pos_m=pos,
+        az_deg=np.array([stations[i].azimuth_deg for i in by_site], dtype=np.float64),
+        tilt_deg=np.array([tilts[i] for i in by_site], dtype=np.float64),
+        base_db=base,
+        xy_m=np.ascontiguousarray(pos[first, :2]),
+        dz_m=np.minimum.reduceat(np.abs(altitude_m - pos[:, 2]), first),
+        base_max_db=np.maximum.reduceat(base, first) + gmax,
+        sector=link.antenna == "sector",
+        los_c=los_c,
+        pl_c=pl_c,
+        sigma_los_db=float(shadow_sigma_db(model.env, True, h)),
+        sigma_nlos_db=float(shadow_sigma_db(model.env, False, h)),
+        shadowing=bool(link.shadowing),
+    )
+
+
 def _culled_3gpp(
     model: Aerial3gpp,
     xs: NDArray[np.float64],
@@ -444,35 +515,8 @@ def _culled_3gpp(
     the down probability where a cell stops, so it is within :data:`NEGLECT_P` of the map
     over every station at every cell (and equal to it without shadowing, where a left-out
     site's bound is 0)."""
-    link = model.link
-    stations = model.stations
-    site = sites(stations)
-    by_site = np.argsort(site, kind="stable")
-    n_sites = int(site.max()) + 1
-    start = np.searchsorted(site[by_site], np.arange(n_sites + 1)).astype(np.int64)
-    pos = np.ascontiguousarray(station_positions(stations)[by_site])
-    power = np.array(
-        [link.tx_power_dbm if s.tx_power_dbm is None else s.tx_power_dbm for s in stations]
-    )[by_site]
-    base = power - noise_dbm(link.bandwidth_mhz, link.noise_figure_db) - thr
-    az = np.array([stations[i].azimuth_deg for i in by_site], dtype=np.float64)
-    tilt = np.array(
-        [
-            link.downtilt_deg if stations[i].downtilt_deg is None else stations[i].downtilt_deg
-            for i in by_site
-        ],
-        dtype=np.float64,
-    )
-    gmax = SECTOR_PEAK_DBI if link.antenna == "sector" else 0.0
-    first = start[:-1]
-    sxy = pos[first, :2]
-    base_max = np.maximum.reduceat(base, first) + gmax
-    dz = np.minimum.reduceat(np.abs(alt - pos[:, 2]), first)
-    los_c, pl_c = kernel_constants(model.env, alt, link.carrier_ghz)
-    h = np.array(alt)
-    sig_l = float(shadow_sigma_db(model.env, True, h))
-    sig_n = float(shadow_sigma_db(model.env, False, h))
-    shadowing = bool(link.shadowing)
+    st = sites_of(model, alt, thr)
+    sxy = st.xy_m
     ny, nx = len(ys), len(xs)
     p = np.zeros((ny, nx))
     t = TILE_CELLS
@@ -482,17 +526,16 @@ def _culled_3gpp(
         for c0 in range(0, nx, t):
             c1 = min(c0 + t, nx)
             gap_x = np.maximum(np.maximum(xs[c0] - sxy[:, 0], sxy[:, 0] - xs[c1 - 1]), 0.0)
-            u = _radiomap.site_bounds(
-                np.hypot(gap_x, gap_y), dz, base_max, los_c, pl_c, sig_l, sig_n, shadowing
-            )
+            u = st.bounds(np.hypot(gap_x, gap_y))
             rank = np.argsort(u, kind="stable")
             left_out = int(np.searchsorted(np.cumsum(u[rank]), NEGLECT_P, side="right"))
             keep = np.ascontiguousarray(rank[left_out:][::-1], dtype=np.int64)
             if not len(keep):
                 continue
             p[r0:r1, c0:c1] = _radiomap.sites_up(
-                xs[c0:c1], ys[r0:r1], alt, pos, az, tilt, base, link.antenna == "sector",
-                los_c, pl_c, start, keep, sig_l, sig_n, shadowing, EXIT_DOWN,
+                xs[c0:c1], ys[r0:r1], alt, st.pos_m, st.az_deg, st.tilt_deg, st.base_db,
+                st.sector, st.los_c, st.pl_c, st.start, keep, st.sigma_los_db,
+                st.sigma_nlos_db, st.shadowing, EXIT_DOWN,
             )  # fmt: skip
     return p
 

@@ -3,6 +3,7 @@ and the flown link read from a file map's SINR."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -248,3 +249,39 @@ def test_a_p_up_map_leaves_the_flown_link_the_models(tmp_path: Path) -> None:
     a, b = _fly(sc0), _fly(_track_scenario(path))
     np.testing.assert_array_equal(a.connected, b.connected)
     assert a.model == b.model
+
+
+@pytest.mark.parametrize("tx_dbm", [16.0, 40.0])
+@pytest.mark.parametrize(
+    ("model", "antenna", "shadowing"), [c for c in CASES if c[0] != "free-space"]
+)
+def test_a_sites_bound_holds_over_its_tile(
+    model: str, antenna: str, shadowing: bool, tx_dbm: float
+) -> None:
+    """The culled 3GPP map's per-site bound at a tile's nearest cell is at least that site's
+    own map (computed alone, uncapped) at every cell of the tile, and it is small far away
+    (the cull has sites to leave out at 16 dBm); at 40 dBm the NLoS state counts too near
+    the mast."""
+    sc = _many(model, antenna, shadowing, k=3, tx_dbm=tx_dbm)
+    mast = [s for s in sc.stations if s.name.startswith("m")]  # one 3-sector site
+    for stations in (sc.stations[:1], tuple(mast)):
+        one = dataclasses.replace(sc, stations=stations)
+        full = rm.computed_map(one, 250.0, cull=False).p_up
+        table = rm.sites_of(model_for(one), one.uav.altitude_m, rm.threshold_db(one.link))  # type: ignore[arg-type]
+        assert len(table.xy_m) == 1
+        xs = (np.arange(full.shape[1]) + 0.5) * 250.0
+        ys = (np.arange(full.shape[0]) + 0.5) * 250.0
+        sx, sy = table.xy_m[0]
+        t = 4
+        smallest = 1.0
+        for r0 in range(0, len(ys), t):
+            for c0 in range(0, len(xs), t):
+                tx, ty = xs[c0 : c0 + t], ys[r0 : r0 + t]
+                gap = math.hypot(
+                    max(tx[0] - sx, sx - tx[-1], 0.0), max(ty[0] - sy, sy - ty[-1], 0.0)
+                )
+                bound = float(table.bounds(np.array([gap]))[0])
+                assert full[r0 : r0 + t, c0 : c0 + t].max() <= bound + 1e-12, (r0, c0, bound)
+                smallest = min(smallest, bound)
+        assert full.max() > 0.0
+        assert smallest < rm.NEGLECT_P or tx_dbm > 20.0
