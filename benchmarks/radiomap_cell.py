@@ -31,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np
 
 from planning.api import plan
+from scenarios.errors import PlanningError
 from scenarios.library import load
 from scenarios.model import Scenario, from_mapping
 from telemetry import radiomap
@@ -115,6 +116,15 @@ def regional_map(channel: str) -> Scenario:
     return from_mapping(data, f"<regional:{channel}>")
 
 
+def _limit(sc: Scenario, method: str, rmap: radiomap.RadioMap) -> float | None:
+    """``method``'s smallest feasible limit on ``rmap``, ``None`` where its search stops."""
+    try:
+        return plan(sc, method, radio_map=rmap).min_feasible_disconnect_s
+    except PlanningError as e:
+        print(f"{sc.name}: {e}", flush=True)
+        return None
+
+
 def rel(a: float | None, b: float | None) -> str:
     if a is None or b is None:
         return "-"
@@ -181,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{time.process_time() - t0:.1f} s CPU",
                 flush=True,
             )
-        limits = [plan(sc, args.method, radio_map=m).min_feasible_disconnect_s for m in maps]
+        limits = [_limit(sc, args.method, m) for m in maps]
         known = [v for v in limits if v is not None]
         tau = 1.25 * max(known) if known else sc.mission.max_disconnect_s
         feasible = dataclasses.replace(
@@ -190,9 +200,13 @@ def main(argv: list[str] | None = None) -> int:
         prev: tuple[float | None, float | None] | None = None
         for cell, rmap, limit in zip(cells, maps, limits, strict=True):
             t0 = time.process_time()
-            p = plan(feasible, args.method, radio_map=rmap)
+            try:
+                p = plan(feasible, args.method, radio_map=rmap)
+                length = p.check.length_m if p.feasible and p.check else None
+            except PlanningError as e:  # a search budget spent: no length at this cell
+                print(f"{label} at {cell:.1f} m: {e}", flush=True)
+                length = None
             dt = time.process_time() - t0
-            length = p.check.length_m if p.feasible and p.check else None
             d_len = rel(length, prev[0]) if prev else ""
             d_lim = rel(limit, prev[1]) if prev else ""
             cov = float(rmap.covered(sc.plan.coverage_confidence).mean())

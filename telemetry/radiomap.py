@@ -55,6 +55,7 @@ from scenarios.model import Link, Scenario
 from scenarios.radiomap import RadioMap
 from telemetry import _radiomap
 from telemetry.channel import (
+    SECTOR_BEAMWIDTH_DEG,
     SECTOR_PEAK_DBI,
     Aerial3gpp,
     Environment,
@@ -79,6 +80,11 @@ Level = Literal["auto", "qout", "qin"]
 DEFAULT_CELL_M = 10.0
 #: The automatic cell grows beyond :data:`DEFAULT_CELL_M` only to keep at most this many cells.
 MAX_AUTO_CELLS = 4_000_000
+#: The vertical attenuation (dB) that makes the hole above a downtilted sector
+#: (:func:`hole_radius_m`).
+HOLE_ATTENUATION_DB = 10.0
+#: With sector antennas the automatic cell is at most the hole's radius over this.
+HOLE_CELLS = 6.0
 #: Joint draws per cell for the SINR (``[link] load > 0``).
 DEFAULT_SAMPLES = 256
 #: Cell centres evaluated per block (bounds the ``(N, K)`` temporaries).
@@ -99,16 +105,39 @@ TILE_CELLS = 64
 EXIT_DOWN = 1e-12
 
 
+def hole_radius_m(scenario: Scenario) -> float:
+    """The radius (m) of the narrowest hole a sector antenna's pattern cuts in the coverage
+    at the flight altitude: over every sector, ``|dz| cot(theta_10)``, ``dz`` the flight's
+    height above the antenna and ``theta_10`` the elevation (on the flight's side) at which
+    the element's vertical attenuation ``12 ((theta + tilt) / 65)^2`` (TR 38.901 Table
+    7.3-1) reaches :data:`HOLE_ATTENUATION_DB`, clipped to 5-85 degrees; ``inf`` without
+    sector antennas."""
+    if scenario.link.antenna != "sector" or not scenario.stations:
+        return math.inf
+    edge = SECTOR_BEAMWIDTH_DEG * math.sqrt(HOLE_ATTENUATION_DB / 12.0)
+    out = math.inf
+    for st in scenario.stations:
+        tilt = scenario.link.downtilt_deg if st.downtilt_deg is None else st.downtilt_deg
+        dz = scenario.uav.altitude_m - st.height_m
+        theta = min(max(edge - math.copysign(tilt, dz), 5.0), 85.0)
+        out = min(out, abs(dz) / math.tan(math.radians(theta)))
+    return out
+
+
 def default_cell_m(scenario: Scenario) -> float:
     """The cell size (m) used when the scenario does not set one: ``[plan] radio_map_cell_m``,
     else :data:`DEFAULT_CELL_M` (halving it moves ``exact``'s length and smallest feasible
     limit by under 1% on the bundled 3GPP examples and seeded random maps:
     ``benchmarks/radiomap_cell.py``, ``docs/radio-maps.md``), coarsened only so that the map
-    has at most :data:`MAX_AUTO_CELLS` cells."""
+    has at most :data:`MAX_AUTO_CELLS` cells, and with sector antennas no coarser than
+    :func:`hole_radius_m` over :data:`HOLE_CELLS` (nor finer than :data:`DEFAULT_CELL_M` for
+    it): a coarser cell resolves the coverage's shape but not the holes above downtilted masts
+    and the sector edges, which halving then moves (``docs/radio-maps.md``, "The cell")."""
     if scenario.plan.radio_map_cell_m > 0.0:
         return scenario.plan.radio_map_cell_m
     area = scenario.area.width_m * scenario.area.height_m
-    return max(DEFAULT_CELL_M, math.sqrt(area / MAX_AUTO_CELLS))
+    cell = max(DEFAULT_CELL_M, math.sqrt(area / MAX_AUTO_CELLS))
+    return max(DEFAULT_CELL_M, min(cell, hole_radius_m(scenario) / HOLE_CELLS))
 
 
 def threshold_db(link: Link, level: Level = "auto") -> float:

@@ -15,7 +15,7 @@ from scenarios.coverage import coverage_disks
 from scenarios.library import load
 from scenarios.model import Scenario, from_mapping
 from telemetry import radiomap as rm
-from telemetry.channel import Aerial3gpp, model_for
+from telemetry.channel import SECTOR_PEAK_DBI, Aerial3gpp, model_for, sector_gain_db
 
 
 def _scenario(
@@ -250,6 +250,41 @@ def test_default_cell_and_bundled_example() -> None:
     big = sc.with_changes("plan", radio_map_cell_m=0.0)
     assert rm.default_cell_m(big) == 10.0
     assert rm.default_cell_m(sc.with_changes("plan", radio_map_cell_m=5.0)) == 5.0
+
+
+@pytest.mark.parametrize(("height_m", "tilt_deg"), [(12.5, 10.0), (25.0, 4.0), (150.0, 10.0)])
+def test_the_hole_radius_is_where_the_pattern_is_10_db_down(
+    height_m: float, tilt_deg: float
+) -> None:
+    """On the boresight at the flight altitude, the channel's own element gain
+    (``sector_gain_db``) is 10 dB under its peak at ``hole_radius_m``: more inside, less
+    outside (above the mast and, for a mast over the flight, below it)."""
+    sc = load("examples/map2-uma-sectors")
+    st = dataclasses.replace(sc.stations[0], height_m=height_m, downtilt_deg=tilt_deg)
+    one = dataclasses.replace(sc, stations=(st,))
+    r = rm.hole_radius_m(one)
+    az = math.radians(st.azimuth_deg)
+    for f, inside in ((0.999, True), (1.001, False)):
+        pos = np.array([[st.x_m + f * r * math.sin(az), st.y_m + f * r * math.cos(az), 90.0]])
+        down = SECTOR_PEAK_DBI - sector_gain_db(pos, one.stations, sc.link.downtilt_deg)[0, 0]
+        assert (down > rm.HOLE_ATTENUATION_DB) == inside, (f, down)
+    assert rm.hole_radius_m(one.with_changes("link", antenna="omni")) == math.inf
+
+
+def test_the_automatic_cell_keeps_sectors_fine_on_a_large_area() -> None:
+    """Over 400 km2 the automatic cell coarsens to at most 4 million cells, but with sector
+    antennas not beyond the hole radius over ``HOLE_CELLS`` (and never under 10 m)."""
+    sc = load("examples/map2-uma-sectors")
+    big = dataclasses.replace(
+        sc, area=dataclasses.replace(sc.area, width_m=40_000.0, height_m=40_000.0)
+    )
+    assert rm.default_cell_m(big.with_changes("link", antenna="omni")) == pytest.approx(20.0)
+    hole = rm.hole_radius_m(big)
+    assert 6.0 * rm.HOLE_CELLS < hole < 20.0 * rm.HOLE_CELLS
+    assert rm.default_cell_m(big) == pytest.approx(hole / rm.HOLE_CELLS)
+    low = big.with_changes("uav", altitude_m=40.0)  # 27.5 m over the masts: a narrow hole
+    assert rm.hole_radius_m(low) < 10.0 * rm.HOLE_CELLS
+    assert rm.default_cell_m(low) == 10.0
 
 
 @pytest.mark.parametrize("min_snr_db", [5.0, 16.0, 40.0])
