@@ -85,6 +85,8 @@ MAX_AUTO_CELLS = 4_000_000
 HOLE_ATTENUATION_DB = 10.0
 #: With sector antennas the automatic cell is at most the hole's radius over this.
 HOLE_CELLS = 6.0
+#: On UMa-AV the automatic cell is at most this (m).
+UMA_MAX_CELL_M = 11.0
 #: Joint draws per cell for the SINR (``[link] load > 0``).
 DEFAULT_SAMPLES = 256
 #: Cell centres evaluated per block (bounds the ``(N, K)`` temporaries).
@@ -129,15 +131,20 @@ def default_cell_m(scenario: Scenario) -> float:
     else :data:`DEFAULT_CELL_M` (halving it moves ``exact``'s length and smallest feasible
     limit by under 1% on the bundled 3GPP examples and seeded random maps:
     ``benchmarks/radiomap_cell.py``, ``docs/radio-maps.md``), coarsened only so that the map
-    has at most :data:`MAX_AUTO_CELLS` cells, and with sector antennas no coarser than
-    :func:`hole_radius_m` over :data:`HOLE_CELLS` (nor finer than :data:`DEFAULT_CELL_M` for
-    it): a coarser cell resolves the coverage's shape but not the holes above downtilted masts
-    and the sector edges, which halving then moves (``docs/radio-maps.md``, "The cell")."""
+    has at most :data:`MAX_AUTO_CELLS` cells, but never coarser than the channel allows
+    (nor finer than :data:`DEFAULT_CELL_M` for it): with sector antennas :func:`hole_radius_m`
+    over :data:`HOLE_CELLS` (a coarser cell does not resolve the holes above downtilted masts
+    and the sector edges), on UMa-AV :data:`UMA_MAX_CELL_M` (its LoS probability and NLoS loss
+    give its covered lobes sharp edges); free space and RMa-AV omni masts coarsen freely
+    (``docs/radio-maps.md``, "The cell")."""
     if scenario.plan.radio_map_cell_m > 0.0:
         return scenario.plan.radio_map_cell_m
     area = scenario.area.width_m * scenario.area.height_m
     cell = max(DEFAULT_CELL_M, math.sqrt(area / MAX_AUTO_CELLS))
-    return max(DEFAULT_CELL_M, min(cell, hole_radius_m(scenario) / HOLE_CELLS))
+    cell = min(cell, hole_radius_m(scenario) / HOLE_CELLS)
+    if scenario.link.model == "3gpp-uma-av":
+        cell = min(cell, UMA_MAX_CELL_M)
+    return max(DEFAULT_CELL_M, cell)
 
 
 def threshold_db(link: Link, level: Level = "auto") -> float:

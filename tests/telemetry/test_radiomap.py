@@ -271,17 +271,23 @@ def test_the_hole_radius_is_where_the_pattern_is_10_db_down(
     assert rm.hole_radius_m(one.with_changes("link", antenna="omni")) == math.inf
 
 
-def test_the_automatic_cell_keeps_sectors_fine_on_a_large_area() -> None:
+def test_the_automatic_cell_keeps_sectors_and_uma_fine_on_a_large_area() -> None:
     """Over 400 km2 the automatic cell coarsens to at most 4 million cells, but with sector
-    antennas not beyond the hole radius over ``HOLE_CELLS`` (and never under 10 m)."""
+    antennas not beyond the hole radius over ``HOLE_CELLS``, on UMa-AV not beyond
+    ``UMA_MAX_CELL_M`` (and never under 10 m); free space and RMa-AV omni coarsen freely."""
     sc = load("examples/map2-uma-sectors")
     big = dataclasses.replace(
         sc, area=dataclasses.replace(sc.area, width_m=40_000.0, height_m=40_000.0)
     )
-    assert rm.default_cell_m(big.with_changes("link", antenna="omni")) == pytest.approx(20.0)
-    hole = rm.hole_radius_m(big)
+    for model in ("free-space", "3gpp-rma-av"):
+        omni = big.with_changes("link", antenna="omni", model=model)
+        assert rm.default_cell_m(omni) == pytest.approx(20.0)
+    assert rm.default_cell_m(big.with_changes("link", antenna="omni")) == rm.UMA_MAX_CELL_M
+    rma = big.with_changes("link", model="3gpp-rma-av")
+    hole = rm.hole_radius_m(rma)
     assert 6.0 * rm.HOLE_CELLS < hole < 20.0 * rm.HOLE_CELLS
-    assert rm.default_cell_m(big) == pytest.approx(hole / rm.HOLE_CELLS)
+    assert rm.default_cell_m(rma) == pytest.approx(hole / rm.HOLE_CELLS)
+    assert rm.default_cell_m(big) == pytest.approx(min(hole / rm.HOLE_CELLS, rm.UMA_MAX_CELL_M))
     low = big.with_changes("uav", altitude_m=40.0)  # 27.5 m over the masts: a narrow hole
     assert rm.hole_radius_m(low) < 10.0 * rm.HOLE_CELLS
     assert rm.default_cell_m(low) == 10.0
