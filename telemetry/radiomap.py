@@ -36,7 +36,6 @@ map is shared: its arrays are read-only.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import math
 import statistics
@@ -418,14 +417,14 @@ def reach_bound_m(
 
 
 def _culled(
-    model: FreeSpace | Aerial3gpp,
+    model: FreeSpace,
     xs: NDArray[np.float64],
     ys: NDArray[np.float64],
     alt: float,
     thr: float,
     reach: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """``(ny, nx)`` the load-0 map at the cell centres ``xs, ys`` tile by tile, each tile
+    """``(ny, nx)`` the free-space map at the cell centres ``xs, ys`` tile by tile, each tile
     from the stations whose ``reach`` (m, horizontal) comes within it."""
     st3 = station_positions(model.stations)
     st = st3[:, :2]
@@ -433,13 +432,12 @@ def _culled(
     ny, nx = len(ys), len(xs)
     p = np.zeros((ny, nx))
     t = TILE_CELLS
-    if isinstance(model, FreeSpace):
-        az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
-        tilt = np.array(
-            [model.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations],
-            dtype=np.float64,
-        )
-        r3 = max_range_m(model.ref_snr_db, thr) * (1.0 + 1e-9)
+    az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
+    tilt = np.array(
+        [model.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations],
+        dtype=np.float64,
+    )
+    r3 = max_range_m(model.ref_snr_db, thr) * (1.0 + 1e-9)
     for r0 in range(0, ny, t):
         r1 = min(r0 + t, ny)
         gap_y = np.maximum(np.maximum(ys[r0] - st[:, 1], st[:, 1] - ys[r1 - 1]), 0.0)
@@ -449,18 +447,10 @@ def _culled(
             near = np.flatnonzero(np.hypot(gap_x, gap_y) <= reach)
             if not len(near):
                 continue
-            if isinstance(model, FreeSpace):
-                p[r0:r1, c0:c1] = _radiomap.free_space_up(
-                    xs[c0:c1], ys[r0:r1], alt, np.ascontiguousarray(st3[near]),
-                    model.ref_snr_db, az[near], tilt[near], model.sector, thr, r3,
-                )  # fmt: skip
-                continue
-            sub = dataclasses.replace(model, stations=tuple(stations[i] for i in near))
-            gx, gy = np.meshgrid(xs[c0:c1], ys[r0:r1])
-            pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, alt)])
-            site = sites(sub.stations)
-            block = _block(sub, pts, thr, site, int(site.max()) + 1, 0.0, None)
-            p[r0:r1, c0:c1] = block.reshape(r1 - r0, c1 - c0)
+            p[r0:r1, c0:c1] = _radiomap.free_space_up(
+                xs[c0:c1], ys[r0:r1], alt, np.ascontiguousarray(st3[near]),
+                model.ref_snr_db, az[near], tilt[near], model.sector, thr, r3,
+            )  # fmt: skip
     return p
 
 
