@@ -11,7 +11,14 @@ The regional rows: ``benchmarks/planning.py``'s 1000-station map (free space, 44
 at 25 m, the map alone (the full map only with ``--full``: about 870 s), then the whole case
 once: the map (uncached) plus ``exact`` planning on it. Target: at most 20 s.
 
+``--channels rma,uma`` adds the same regional map on RMa-AV omni and UMa-AV 3-sector masts
+(``benchmarks/radiomap_cell.py``'s ``regional_map``), once each: its south-west 11 km corner
+with every station (the full map and the map now, side by side), and with ``--whole`` the
+whole area at its automatic cell (``telemetry.radiomap.default_cell_m``; the map now only),
+in CPU seconds.
+
     .venv/bin/python benchmarks/radiomap.py [--repeats 5] [--cells 10,5] [--first] [--full]
+                                            [--channels rma,uma] [--whole]
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ import numpy as np  # noqa: E402
 from planning.api import plan  # noqa: E402
 from scenarios import library  # noqa: E402
 from scenarios.model import Scenario, from_mapping  # noqa: E402
+from scenarios.radiomap import RadioMap  # noqa: E402
 from telemetry import radiomap  # noqa: E402
 from telemetry.channel import model_for  # noqa: E402
 
@@ -80,12 +88,61 @@ def regional() -> Scenario:
     return from_mapping(regional_mapping(1000, regional_limit_s(1000)), "<regional:1000>")
 
 
+def cpu_s(fn: Callable[[], object]) -> tuple[float, object]:
+    t = time.process_time()
+    out = fn()
+    return time.process_time() - t, out
+
+
+def regional_3gpp(channel: str, whole: bool) -> None:
+    """The regional map on ``channel``: its 11 km corner (every station) full and now, and
+    with ``whole`` the whole area now at its automatic cell, in CPU seconds."""
+    import dataclasses
+
+    from benchmarks.radiomap_cell import regional_map
+
+    sc = regional_map(channel)
+    cell = radiomap.default_cell_m(sc)
+    side = sc.area.width_m / 4.0
+    corner = dataclasses.replace(sc, area=dataclasses.replace(sc.area, width_m=side, height_m=side))
+    radiomap.computed_map(corner, 1000.0)  # compile
+    radiomap.computed_map(corner, 1000.0, cull=False)
+    t_full, full = cpu_s(lambda: radiomap.computed_map(corner, 22.1, cull=False))
+    t_now, now = cpu_s(lambda: radiomap.computed_map(corner, 22.1))
+    assert isinstance(full, RadioMap) and isinstance(now, RadioMap)
+    diff = float(np.abs(full.p_up - now.p_up).max())
+    cov = float(now.covered(sc.plan.coverage_confidence).mean())
+    print(
+        f"{'regional ' + channel + ' 11 km corner':<27} {22.1:>6.1f} {now.p_up.size:>8} "
+        f"{math.nan:>8.3f} {t_full:>8.3f} {t_now:>7.3f} {t_full / t_now:>6.1f} {diff:>9.1e} "
+        f"{cov:>8.3f}   (CPU s)",
+        flush=True,
+    )
+    if not whole:
+        return
+    t_now, rmap = cpu_s(lambda: radiomap.computed_map(sc, cell))
+    assert isinstance(rmap, RadioMap)
+    cov = float(rmap.covered(sc.plan.coverage_confidence).mean())
+    print(
+        f"{'regional ' + channel + ' 1000 masts':<27} {cell:>6.1f} {rmap.p_up.size:>8} "
+        f"{math.nan:>8.3f} {math.nan:>8.3f} {t_now:>7.3f} {math.nan:>6.1f} {math.nan:>9.1e} "
+        f"{cov:>8.3f}   (CPU s)",
+        flush=True,
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="timed runs per variant [default: 5]")
     ap.add_argument("--cells", default="10,5", help="cell sizes (m) [default: 10,5]")
     ap.add_argument("--first", action="store_true", help="also time the first version")
     ap.add_argument("--full", action="store_true", help="also the regional map uncapped")
+    ap.add_argument(
+        "--channels", default="", help="the regional map on 3GPP links too: rma, uma [none]"
+    )
+    ap.add_argument(
+        "--whole", action="store_true", help="--channels: the whole area at its automatic cell"
+    )
     args = ap.parse_args(argv)
     cells = tuple(float(c) for c in args.cells.split(","))
     head = (
@@ -121,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{t_now:>7.3f} {t_full / t_now:>6.1f} {diff:>9.1e} {cov:>8.3f}",
             flush=True,
         )
+    for ch in [c.strip() for c in args.channels.split(",") if c.strip()]:
+        regional_3gpp(ch, args.whole)
     plan(big, "exact", radio_map=radiomap.computed_map(big, 100.0))  # compile the planner
     t0 = time.perf_counter()
     rmap = radiomap.computed_map(big, 25.0)
