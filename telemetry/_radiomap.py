@@ -363,6 +363,10 @@ def free_space_up(xs, ys, alt, st, ref_db, az_deg, tilt_deg, sector, thr_db, r3_
     return out
 
 
+#: ``Phi(-8.3) = 5.2e-17``, under half of float64's spacing below 1.0 (``2^-53 = 1.1e-16``).
+_NEGLIGIBLE_Z = 8.3
+
+
 @njit(cache=True)
 def _phi_up(m, sigma, shadowing):
     """One state's coverage probability at median excess ``m`` (dB)."""
@@ -406,7 +410,7 @@ def site_bounds(gap, dz, base_max, los_c, pl_c, sigma_los, sigma_nlos, shadowing
 @njit(cache=True)
 def sites_up(
     xs, ys, alt, pos, az_deg, tilt_deg, base_db, sector, los_c, pl_c,
-    start, order, sigma_los, sigma_nlos, shadowing, exit_down,
+    start, order, sigma_los, sigma_nlos, shadowing, exit_down, base_max,
 ):  # fmt: skip
     """``(len(ys), len(xs))`` :func:`any_server`'s probability at the cell centres ``(xs[j],
     ys[i])`` at height ``alt``, computed site by site without the ``(N, K)`` medians: the
@@ -414,7 +418,11 @@ def sites_up(
     antennas, ``az_deg, tilt_deg, base_db`` ``(K,)`` as in :func:`medians`), taken in the
     order ``order`` (sites); the medians are :func:`medians`'s, the site's probability and
     the product :func:`any_server`'s. A cell stops once the sites so far leave it down with
-    probability at most ``exit_down``: the rest can raise ``p_up`` by no more than that."""
+    probability at most ``exit_down``: the rest can raise ``p_up`` by no more than that.
+    With shadowing, a site whose best case (``base_max`` ``(S,)``: its best ``base_db`` plus
+    the pattern's peak, at its nearest antenna) is under :data:`_NEGLIGIBLE_Z` spreads in both
+    states is skipped unevaluated: its probability is under ``Phi(-8.3) = 5.2e-17``, so ``1 -
+    p`` is 1.0 in float64 (to within one rounding) and the product moves by under 1e-16."""
     ny = ys.shape[0]
     nx = xs.shape[0]
     flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
@@ -426,6 +434,22 @@ def sites_up(
             down = 1.0
             for o in range(order.shape[0]):
                 s = order[o]
+                if shadowing:
+                    t0 = start[s]
+                    dz0 = alt - pos[t0, 2]
+                    near2 = (xs[j] - pos[t0, 0]) ** 2 + (ys[i] - pos[t0, 1]) ** 2 + dz0 * dz0
+                    for t in range(t0 + 1, start[s + 1]):
+                        dzt = alt - pos[t, 2]
+                        near2 = min(
+                            near2, (xs[j] - pos[t, 0]) ** 2 + (ys[i] - pos[t, 1]) ** 2 + dzt * dzt
+                        )
+                    ld0 = math.log10(max(math.sqrt(near2), 10.0))
+                    top_l = base_max[s] - (a_l * ld0 + b_l)
+                    top_n = base_max[s] - max(
+                        a_n * ld0 + b_n, a_l * ld0 + b_l if floor else -np.inf
+                    )
+                    if top_l < -_NEGLIGIBLE_Z * sigma_los and top_n < -_NEGLIGIBLE_Z * sigma_nlos:
+                        continue
                 best_l = -np.inf
                 best_n = -np.inf
                 pl = 0.0

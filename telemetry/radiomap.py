@@ -561,7 +561,7 @@ def _culled_3gpp(
             p[r0:r1, c0:c1] = _radiomap.sites_up(
                 xs[c0:c1], ys[r0:r1], alt, st.pos_m, st.az_deg, st.tilt_deg, st.base_db,
                 st.sector, st.los_c, st.pl_c, st.start, keep, st.sigma_los_db,
-                st.sigma_nlos_db, st.shadowing, EXIT_DOWN,
+                st.sigma_nlos_db, st.shadowing, EXIT_DOWN, st.base_max_db,
             )  # fmt: skip
     return p
 
