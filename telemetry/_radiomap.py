@@ -361,3 +361,143 @@ def free_space_up(xs, ys, alt, st, ref_db, az_deg, tilt_deg, sector, thr_db, r3_
                     out[i, j] = 1.0
                     break
     return out
+
+
+#: ``Phi(-8.3) = 5.2e-17``, under half of float64's spacing below 1.0 (``2^-53 = 1.1e-16``).
+_NEGLIGIBLE_Z = 8.3
+
+
+@njit(cache=True)
+def _phi_up(m, sigma, shadowing):
+    """One state's coverage probability at median excess ``m`` (dB)."""
+    if shadowing:
+        return _phi(m / sigma)
+    return 1.0 if m >= 0.0 else 0.0
+
+
+@njit(cache=True)
+def site_bounds(gap, dz, base_max, los_c, pl_c, sigma_los, sigma_nlos, shadowing):
+    """``(S,)`` an upper bound on each site's coverage probability anywhere in a tile whose
+    nearest cell centre is ``gap`` ``(S,)`` metres (horizontally) from the site: its state
+    probabilities ``Phi(m / sigma)`` at the tile's least 3-D distance (``dz`` ``(S,)`` the
+    height difference), with ``base_max`` ``(S,)`` its sectors' best ``P_tx - N - threshold +
+    G_max`` (dB; ``G_max`` the sector peak, 0 omni). The path loss grows with the distance in
+    both states, and so does ``1 - P_LoS`` (TR 36.777's LoS probability falls with ``d_2D``):
+    with ``P_LoS <= P_max`` (its value at ``gap``), ``P_LoS Phi_LoS + (1 - P_LoS) Phi_NLoS``
+    is at most ``max(Phi_NLoS, P_max Phi_LoS + (1 - P_max) Phi_NLoS)`` of the bounds (``Phi_LoS``
+    alone where the LoS probability is 1 at every distance, ``los_c[0]``)."""
+    s_n = gap.shape[0]
+    flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
+    a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
+    out = np.empty(s_n)
+    for s in range(s_n):
+        d3 = math.sqrt(gap[s] * gap[s] + dz[s] * dz[s])
+        ld = math.log10(max(d3, 10.0))
+        pl_los = a_l * ld + b_l
+        pl_nlos = a_n * ld + b_n
+        if floor and pl_nlos < pl_los:
+            pl_nlos = pl_los
+        a = _phi_up(base_max[s] - pl_los, sigma_los, shadowing)
+        b = _phi_up(base_max[s] - pl_nlos, sigma_nlos, shadowing)
+        d = max(gap[s], 1e-9)
+        p_max = 1.0
+        if not (flat or d <= d1):
+            p_max = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+        out[s] = a if flat else max(b, p_max * a + (1.0 - p_max) * b)
+    return out
+
+
+@njit(cache=True)
+def sites_up(
+    xs, ys, alt, pos, az_deg, tilt_deg, base_db, sector, los_c, pl_c,
+    start, order, sigma_los, sigma_nlos, shadowing, exit_down, base_max,
+):  # fmt: skip
+    """``(len(ys), len(xs))`` :func:`any_server`'s probability at the cell centres ``(xs[j],
+    ys[i])`` at height ``alt``, computed site by site without the ``(N, K)`` medians: the
+    stations ``start[s] .. start[s + 1] - 1`` are site ``s``'s (``pos`` ``(K, 3)`` their
+    antennas, ``az_deg, tilt_deg, base_db`` ``(K,)`` as in :func:`medians`), taken in the
+    order ``order`` (sites); the medians are :func:`medians`'s, the site's probability and
+    the product :func:`any_server`'s. A cell stops once the sites so far leave it down with
+    probability at most ``exit_down``: the rest can raise ``p_up`` by no more than that.
+    With shadowing, a site whose best case (``base_max`` ``(S,)``: its best ``base_db`` plus
+    the pattern's peak, at its nearest antenna) is under :data:`_NEGLIGIBLE_Z` spreads in both
+    states is skipped unevaluated: its probability is under ``Phi(-8.3) = 5.2e-17``, so ``1 -
+    p`` is 1.0 in float64 (to within one rounding) and the product moves by under 1e-16."""
+    ny = ys.shape[0]
+    nx = xs.shape[0]
+    flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
+    a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
+    deg = 180.0 / math.pi
+    out = np.empty((ny, nx))
+    for i in range(ny):
+        for j in range(nx):
+            down = 1.0
+            for o in range(order.shape[0]):
+                s = order[o]
+                if shadowing:
+                    t0 = start[s]
+                    dz0 = alt - pos[t0, 2]
+                    near2 = (xs[j] - pos[t0, 0]) ** 2 + (ys[i] - pos[t0, 1]) ** 2 + dz0 * dz0
+                    for t in range(t0 + 1, start[s + 1]):
+                        dzt = alt - pos[t, 2]
+                        near2 = min(
+                            near2, (xs[j] - pos[t, 0]) ** 2 + (ys[i] - pos[t, 1]) ** 2 + dzt * dzt
+                        )
+                    ld0 = math.log10(max(math.sqrt(near2), 10.0))
+                    top_l = base_max[s] - (a_l * ld0 + b_l)
+                    top_n = base_max[s] - max(
+                        a_n * ld0 + b_n, a_l * ld0 + b_l if floor else -np.inf
+                    )
+                    if top_l < -_NEGLIGIBLE_Z * sigma_los and top_n < -_NEGLIGIBLE_Z * sigma_nlos:
+                        continue
+                best_l = -np.inf
+                best_n = -np.inf
+                pl = 0.0
+                m_l = 0.0
+                m_n = 0.0
+                el = 0.0
+                be = 0.0
+                for t in range(start[s], start[s + 1]):
+                    if t == start[s] or (
+                        pos[t, 0] != pos[t - 1, 0]
+                        or pos[t, 1] != pos[t - 1, 1]
+                        or pos[t, 2] != pos[t - 1, 2]
+                    ):
+                        dx = xs[j] - pos[t, 0]
+                        dy = ys[i] - pos[t, 1]
+                        dz = alt - pos[t, 2]
+                        d2 = math.hypot(dx, dy)
+                        d3 = math.sqrt(d2 * d2 + dz * dz)
+                        ld = math.log10(max(d3, 10.0))
+                        pl_los = a_l * ld + b_l
+                        pl_nlos = a_n * ld + b_n
+                        if floor and pl_nlos < pl_los:
+                            pl_nlos = pl_los
+                        m_l = -pl_los
+                        m_n = -pl_nlos
+                        d = max(d2, 1e-9)
+                        if flat or d <= d1:
+                            pl = 1.0
+                        else:
+                            pl = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+                        if sector:
+                            el = math.atan2(dz, d2) * deg
+                            be = math.atan2(dx, dy) * deg
+                    g = 0.0
+                    if sector:
+                        phi = be - az_deg[t] + 180.0
+                        phi = phi - 360.0 * math.floor(phi / 360.0) - 180.0
+                        ev = (el + tilt_deg[t]) / 65.0
+                        a_v = min(12.0 * ev * ev, 30.0)
+                        eh = phi / 65.0
+                        a_h = min(12.0 * eh * eh, 30.0)
+                        g = 8.0 - min(a_v + a_h, 30.0)
+                    best_l = max(best_l, base_db[t] + g + m_l)
+                    best_n = max(best_n, base_db[t] + g + m_n)
+                a = _phi_up(best_l, sigma_los, shadowing)
+                b = _phi_up(best_n, sigma_nlos, shadowing)
+                down *= 1.0 - (pl * a + (1.0 - pl) * b)
+                if down <= exit_down:
+                    break
+            out[i, j] = min(max(1.0 - down, 0.0), 1.0)
+    return out

@@ -36,7 +36,6 @@ map is shared: its arrays are read-only.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import math
 import statistics
@@ -55,6 +54,7 @@ from scenarios.model import Link, Scenario
 from scenarios.radiomap import RadioMap
 from telemetry import _radiomap
 from telemetry.channel import (
+    SECTOR_BEAMWIDTH_DEG,
     SECTOR_PEAK_DBI,
     Aerial3gpp,
     Environment,
@@ -79,6 +79,13 @@ Level = Literal["auto", "qout", "qin"]
 DEFAULT_CELL_M = 10.0
 #: The automatic cell grows beyond :data:`DEFAULT_CELL_M` only to keep at most this many cells.
 MAX_AUTO_CELLS = 4_000_000
+#: The vertical attenuation (dB) that makes the hole above a downtilted sector
+#: (:func:`hole_radius_m`).
+HOLE_ATTENUATION_DB = 10.0
+#: With sector antennas the automatic cell is at most the hole's radius over this.
+HOLE_CELLS = 6.0
+#: On UMa-AV the automatic cell is at most this (m).
+UMA_MAX_CELL_M = 11.0
 #: Joint draws per cell for the SINR (``[link] load > 0``).
 DEFAULT_SAMPLES = 256
 #: Cell centres evaluated per block (bounds the ``(N, K)`` temporaries).
@@ -94,6 +101,28 @@ NEGLECT_P = 1e-6
 #: Side (cells) of the square tiles the culled map is computed in, each with the stations
 #: that can reach it.
 TILE_CELLS = 64
+#: A cell of the culled 3GPP map stops adding sites once the ones so far leave its link down
+#: with probability at most this (the rest can raise its ``p_up`` by no more).
+EXIT_DOWN = 1e-12
+
+
+def hole_radius_m(scenario: Scenario) -> float:
+    """The radius (m) of the narrowest hole a sector antenna's pattern cuts in the coverage
+    at the flight altitude: over every sector, ``|dz| cot(theta_10)``, ``dz`` the flight's
+    height above the antenna and ``theta_10`` the elevation (on the flight's side) at which
+    the element's vertical attenuation ``12 ((theta + tilt) / 65)^2`` (TR 38.901 Table
+    7.3-1) reaches :data:`HOLE_ATTENUATION_DB`, clipped to 5-85 degrees; ``inf`` without
+    sector antennas."""
+    if scenario.link.antenna != "sector" or not scenario.stations:
+        return math.inf
+    edge = SECTOR_BEAMWIDTH_DEG * math.sqrt(HOLE_ATTENUATION_DB / 12.0)
+    out = math.inf
+    for st in scenario.stations:
+        tilt = scenario.link.downtilt_deg if st.downtilt_deg is None else st.downtilt_deg
+        dz = scenario.uav.altitude_m - st.height_m
+        theta = min(max(edge - math.copysign(tilt, dz), 5.0), 85.0)
+        out = min(out, abs(dz) / math.tan(math.radians(theta)))
+    return out
 
 
 def default_cell_m(scenario: Scenario) -> float:
@@ -101,11 +130,20 @@ def default_cell_m(scenario: Scenario) -> float:
     else :data:`DEFAULT_CELL_M` (halving it moves ``exact``'s length and smallest feasible
     limit by under 1% on the bundled 3GPP examples and seeded random maps:
     ``benchmarks/radiomap_cell.py``, ``docs/radio-maps.md``), coarsened only so that the map
-    has at most :data:`MAX_AUTO_CELLS` cells."""
+    has at most :data:`MAX_AUTO_CELLS` cells, but never coarser than the channel allows
+    (nor finer than :data:`DEFAULT_CELL_M` for it): with sector antennas :func:`hole_radius_m`
+    over :data:`HOLE_CELLS` (a coarser cell does not resolve the holes above downtilted masts
+    and the sector edges), on UMa-AV :data:`UMA_MAX_CELL_M` (its LoS probability and NLoS loss
+    give its covered lobes sharp edges); free space and RMa-AV omni masts coarsen freely
+    (``docs/radio-maps.md``, "The cell")."""
     if scenario.plan.radio_map_cell_m > 0.0:
         return scenario.plan.radio_map_cell_m
     area = scenario.area.width_m * scenario.area.height_m
-    return max(DEFAULT_CELL_M, math.sqrt(area / MAX_AUTO_CELLS))
+    cell = max(DEFAULT_CELL_M, math.sqrt(area / MAX_AUTO_CELLS))
+    cell = min(cell, hole_radius_m(scenario) / HOLE_CELLS)
+    if scenario.link.model == "3gpp-uma-av":
+        cell = min(cell, UMA_MAX_CELL_M)
+    return max(DEFAULT_CELL_M, cell)
 
 
 def threshold_db(link: Link, level: Level = "auto") -> float:
@@ -301,8 +339,11 @@ def computed_map(
     p = np.zeros(len(pts))
     load = scenario.link.load
     if scenario.stations and load == 0.0 and cull:
-        assert isinstance(model, FreeSpace | Aerial3gpp)
-        p = _culled(model, xs, ys, alt, thr, reach_bound_m(model, thr, alt)).ravel()
+        if isinstance(model, Aerial3gpp):
+            p = _culled_3gpp(model, xs, ys, alt, thr).ravel()
+        else:
+            assert isinstance(model, FreeSpace)
+            p = _culled(model, xs, ys, alt, thr, reach_bound_m(model, thr, alt)).ravel()
     elif scenario.stations:
         site = sites(scenario.stations)
         n_sites = int(site.max()) + 1
@@ -376,14 +417,14 @@ def reach_bound_m(
 
 
 def _culled(
-    model: FreeSpace | Aerial3gpp,
+    model: FreeSpace,
     xs: NDArray[np.float64],
     ys: NDArray[np.float64],
     alt: float,
     thr: float,
     reach: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """``(ny, nx)`` the load-0 map at the cell centres ``xs, ys`` tile by tile, each tile
+    """``(ny, nx)`` the free-space map at the cell centres ``xs, ys`` tile by tile, each tile
     from the stations whose ``reach`` (m, horizontal) comes within it."""
     st3 = station_positions(model.stations)
     st = st3[:, :2]
@@ -391,13 +432,12 @@ def _culled(
     ny, nx = len(ys), len(xs)
     p = np.zeros((ny, nx))
     t = TILE_CELLS
-    if isinstance(model, FreeSpace):
-        az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
-        tilt = np.array(
-            [model.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations],
-            dtype=np.float64,
-        )
-        r3 = max_range_m(model.ref_snr_db, thr) * (1.0 + 1e-9)
+    az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
+    tilt = np.array(
+        [model.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations],
+        dtype=np.float64,
+    )
+    r3 = max_range_m(model.ref_snr_db, thr) * (1.0 + 1e-9)
     for r0 in range(0, ny, t):
         r1 = min(r0 + t, ny)
         gap_y = np.maximum(np.maximum(ys[r0] - st[:, 1], st[:, 1] - ys[r1 - 1]), 0.0)
@@ -407,18 +447,122 @@ def _culled(
             near = np.flatnonzero(np.hypot(gap_x, gap_y) <= reach)
             if not len(near):
                 continue
-            if isinstance(model, FreeSpace):
-                p[r0:r1, c0:c1] = _radiomap.free_space_up(
-                    xs[c0:c1], ys[r0:r1], alt, np.ascontiguousarray(st3[near]),
-                    model.ref_snr_db, az[near], tilt[near], model.sector, thr, r3,
-                )  # fmt: skip
+            p[r0:r1, c0:c1] = _radiomap.free_space_up(
+                xs[c0:c1], ys[r0:r1], alt, np.ascontiguousarray(st3[near]),
+                model.ref_snr_db, az[near], tilt[near], model.sector, thr, r3,
+            )  # fmt: skip
+    return p
+
+
+@dataclass(frozen=True)
+class SiteTable:
+    """A 3GPP model's stations grouped by site for :func:`telemetry._radiomap.sites_up`:
+    ``start`` ``(S + 1,)`` (site ``s``'s stations are rows ``start[s] .. start[s + 1] - 1``),
+    per station ``pos_m`` ``(K, 3)``, ``az_deg``, ``tilt_deg``, ``base_db`` ``(K,)``
+    (``P_tx - N - threshold``); per site ``xy_m`` ``(S, 2)``, ``dz_m`` ``(S,)`` (the least
+    height difference to the flight altitude) and ``base_max_db`` ``(S,)`` (its best
+    ``base_db`` plus the pattern's peak gain); the kernels' constants."""
+
+    start: NDArray[np.int64]
+    pos_m: NDArray[np.float64]
+    az_deg: NDArray[np.float64]
+    tilt_deg: NDArray[np.float64]
+    base_db: NDArray[np.float64]
+    xy_m: NDArray[np.float64]
+    dz_m: NDArray[np.float64]
+    base_max_db: NDArray[np.float64]
+    sector: bool
+    los_c: NDArray[np.float64]
+    pl_c: NDArray[np.float64]
+    sigma_los_db: float
+    sigma_nlos_db: float
+    shadowing: bool
+
+    def bounds(self, gap_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(S,)`` :func:`telemetry._radiomap.site_bounds` at horizontal distances ``gap_m``
+        ``(S,)`` from each site."""
+        return np.asarray(
+            _radiomap.site_bounds(
+                np.ascontiguousarray(gap_m, dtype=np.float64), self.dz_m, self.base_max_db,
+                self.los_c, self.pl_c, self.sigma_los_db, self.sigma_nlos_db, self.shadowing,
+            )
+        )  # fmt: skip
+
+
+def sites_of(model: Aerial3gpp, altitude_m: float, thr_db: float) -> SiteTable:
+    """``model``'s :class:`SiteTable` at ``altitude_m`` against the threshold ``thr_db``."""
+    link = model.link
+    stations = model.stations
+    site = sites(stations)
+    by_site = np.argsort(site, kind="stable")
+    n_sites = int(site.max()) + 1
+    start = np.searchsorted(site[by_site], np.arange(n_sites + 1)).astype(np.int64)
+    pos = np.ascontiguousarray(station_positions(stations)[by_site])
+    power = np.array(
+        [link.tx_power_dbm if s.tx_power_dbm is None else s.tx_power_dbm for s in stations]
+    )[by_site]
+    base = power - noise_dbm(link.bandwidth_mhz, link.noise_figure_db) - thr_db
+    tilts = [link.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations]
+    first = start[:-1]
+    gmax = SECTOR_PEAK_DBI if link.antenna == "sector" else 0.0
+    los_c, pl_c = kernel_constants(model.env, altitude_m, link.carrier_ghz)
+    h = np.array(altitude_m)
+    return SiteTable(
+        start=start,
+        pos_m=pos,
+        az_deg=np.array([stations[i].azimuth_deg for i in by_site], dtype=np.float64),
+        tilt_deg=np.array([tilts[i] for i in by_site], dtype=np.float64),
+        base_db=base,
+        xy_m=np.ascontiguousarray(pos[first, :2]),
+        dz_m=np.minimum.reduceat(np.abs(altitude_m - pos[:, 2]), first),
+        base_max_db=np.maximum.reduceat(base, first) + gmax,
+        sector=link.antenna == "sector",
+        los_c=los_c,
+        pl_c=pl_c,
+        sigma_los_db=float(shadow_sigma_db(model.env, True, h)),
+        sigma_nlos_db=float(shadow_sigma_db(model.env, False, h)),
+        shadowing=bool(link.shadowing),
+    )
+
+
+def _culled_3gpp(
+    model: Aerial3gpp,
+    xs: NDArray[np.float64],
+    ys: NDArray[np.float64],
+    alt: float,
+    thr: float,
+) -> NDArray[np.float64]:
+    """``(ny, nx)`` the load-0 map of a 3GPP model at the cell centres ``xs, ys``, tile by
+    tile: each tile from the sites left once the ones whose bounds
+    (:func:`telemetry._radiomap.site_bounds`, at the tile's nearest cell) sum to at most
+    :data:`NEGLECT_P` are left out (the smallest bounds first), the rest taken largest bound
+    first so that a cell stops at :data:`EXIT_DOWN` (:func:`telemetry._radiomap.sites_up`).
+    The map moves by at most the sum of the left-out sites' probabilities, and by at most
+    the down probability where a cell stops, so it is within :data:`NEGLECT_P` of the map
+    over every station at every cell (and equal to it without shadowing, where a left-out
+    site's bound is 0)."""
+    st = sites_of(model, alt, thr)
+    sxy = st.xy_m
+    ny, nx = len(ys), len(xs)
+    p = np.zeros((ny, nx))
+    t = TILE_CELLS
+    for r0 in range(0, ny, t):
+        r1 = min(r0 + t, ny)
+        gap_y = np.maximum(np.maximum(ys[r0] - sxy[:, 1], sxy[:, 1] - ys[r1 - 1]), 0.0)
+        for c0 in range(0, nx, t):
+            c1 = min(c0 + t, nx)
+            gap_x = np.maximum(np.maximum(xs[c0] - sxy[:, 0], sxy[:, 0] - xs[c1 - 1]), 0.0)
+            u = st.bounds(np.hypot(gap_x, gap_y))
+            rank = np.argsort(u, kind="stable")
+            left_out = int(np.searchsorted(np.cumsum(u[rank]), NEGLECT_P, side="right"))
+            keep = np.ascontiguousarray(rank[left_out:][::-1], dtype=np.int64)
+            if not len(keep):
                 continue
-            sub = dataclasses.replace(model, stations=tuple(stations[i] for i in near))
-            gx, gy = np.meshgrid(xs[c0:c1], ys[r0:r1])
-            pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, alt)])
-            site = sites(sub.stations)
-            block = _block(sub, pts, thr, site, int(site.max()) + 1, 0.0, None)
-            p[r0:r1, c0:c1] = block.reshape(r1 - r0, c1 - c0)
+            p[r0:r1, c0:c1] = _radiomap.sites_up(
+                xs[c0:c1], ys[r0:r1], alt, st.pos_m, st.az_deg, st.tilt_deg, st.base_db,
+                st.sector, st.los_c, st.pl_c, st.start, keep, st.sigma_los_db,
+                st.sigma_nlos_db, st.shadowing, EXIT_DOWN, st.base_max_db,
+            )  # fmt: skip
     return p
 
 
