@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from planning._heap import heap_pop, heap_push, heap_replace_top, new_heap
+from planning._raster_heuristic import block_cells, hops_heuristic
 from planning._raster_kernels import (
     point_covered,
     raster_cover,
@@ -216,6 +217,25 @@ def _add_label(
 
 
 @njit(cache=True)
+def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead):
+    """Whether a label at node ``v`` of cost about ``nd`` (its edge's cost known, its cells not
+    walked) is dominated whatever the edge's profile: ``v`` is not the finish (so the new
+    label is covered, or dropped), and a live covered label there has a saturated connected
+    length (``m_r``: no new label carries more) and a cost within ``eps`` of ``nd``, by a
+    margin above the rounding of ``nd`` (the label's cost is the same sum, formed after
+    the walk). :func:`_add_label` would then return ``DOMINATED``."""
+    if v == 1:
+        return False
+    lim = nd + eps - 1e-9 * (1.0 + abs(nd))
+    j = head[v]
+    while j >= 0:
+        if not l_dead[j] and l_cov[j] and l_c[j] >= m_r and l_d[j] <= lim:
+            return True
+        j = l_next[j]
+    return False
+
+
+@njit(cache=True)
 def search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
     max_entries=QUEUE_ENTRIES, max_pops=EDGE_POPS,
@@ -231,8 +251,15 @@ def search(
     entry, a cursor into its node's sorted edges keyed ``D + cost + h`` of the edge it points
     at; popping it moves the cursor on (the entry goes back keyed by the next edge, never
     smaller) and evaluates the edge: its cells are walked (once, cached for the node's other
-    labels) and the new label made. Labels are created in key order, as
-    :func:`search_eager` pops them, and the queue never holds more entries than labels.
+    labels) and the new label made, unless a label at the far node already dominates any
+    label the edge could make (:func:`_dominated_unwalked`: its cells are then not walked).
+    Labels are created in key order, as :func:`search_eager` pops them, and the queue never
+    holds more entries than labels.
+
+    ``h`` is :func:`planning._raster_heuristic.hops_heuristic`: the straight line to the
+    finish, or the hops through the blocks a path's points may lie in when that is longer
+    (the way round a gap no run crosses); a node it finds cut off from the finish is no
+    edge's far node.
 
     Edges longer than ``short`` (m) are outage chords only: they must leave their first node
     into an uncovered cell and reach the second out of one (a longer edge through coverage is
@@ -247,9 +274,7 @@ def search(
     n = px.shape[0]
     size = radius if radius < np.inf else 1.0
     order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
-    ms = min_scale(gp)
-    fx = px[1]
-    fy = py[1]
+    hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     l_cur = np.empty(cap, dtype=np.int64)  # each label's cursor into its node's sorted edges
@@ -287,8 +312,8 @@ def search(
             k = 0
             for q in range(m):
                 v = cand[q]
-                if v == 0:
-                    continue
+                if v == 0 or hh[v] == np.inf:
+                    continue  # the start, or a node no path leaves for the finish
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
                 sc, _ = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
@@ -296,7 +321,7 @@ def search(
                     continue
                 t_v[k] = v
                 t_cost[k] = math.sqrt(ddx * ddx + ddy * ddy) * sc
-                t_key[k] = t_cost[k] + math.hypot(fx - px[v], fy - py[v]) * ms
+                t_key[k] = t_cost[k] + hh[v]
                 k += 1
             if ne + k > e_v.shape[0]:
                 grow = max(2 * e_v.shape[0], ne + k)
@@ -347,6 +372,10 @@ def search(
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
+            if e_slot[e] == -1 and _dominated_unwalked(
+                v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead
+            ):
+                continue  # whatever its cells, its label would be dominated: not walked
             if e_slot[e] == -1:
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
@@ -400,9 +429,14 @@ def search(
 
 
 @njit(cache=True)
-def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short):
+def search_eager(
+    px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, hops=True
+):  # fmt: skip
     """:func:`search` with every edge of a node profiled on its first expansion (the
-    reference the lazy search is tested against): ``(status, path, cost, labels)``.
+    reference the lazy search is tested against): ``(status, path, cost, labels)``. Its A*
+    heuristic: :func:`search`'s (``hops``, so that both make their labels in the same
+    order), or the straight line to the finish at the fastest scale (an independent
+    reference for that heuristic).
 
     Edges longer than ``short`` (m) are outage chords only: they must leave their first node
     into an uncovered cell and reach the second out of one (a longer edge through coverage is
@@ -415,15 +449,19 @@ def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 
     n = px.shape[0]
     size = radius if radius < np.inf else 1.0
     order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
-    ms = min_scale(gp)
-    fx = px[1]
-    fy = py[1]
+    if hops:
+        hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
+    else:
+        ms = min_scale(gp)
+        hh = np.empty(n)
+        for v in range(n):
+            hh[v] = math.hypot(px[1] - px[v], py[1] - py[v]) * ms
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     keys, vals = new_heap(1024)
     hn = 0
     nl = 1
-    keys, vals, hn = heap_push(keys, vals, hn, math.hypot(fx - px[0], fy - py[0]) * ms, 0)
+    keys, vals, hn = heap_push(keys, vals, hn, hh[0], 0)
     cand = np.empty(n, dtype=np.int64)
     kb = mask.shape[0] + mask.shape[1] + 8
     lo = np.empty(kb)
@@ -455,7 +493,7 @@ def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 
             e_first[u] = ne
             for q in range(m):
                 v = cand[q]
-                if v == 0:
+                if v == 0 or hh[v] == np.inf:
                     continue
                 sc, rs = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
                 if sc == np.inf:
@@ -487,7 +525,7 @@ def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 
                 continue
             if got == FULL:
                 return -1, np.empty(0, dtype=np.int64), np.inf, nl
-            key = nd + math.hypot(fx - px[v], fy - py[v]) * ms
+            key = nd + hh[v]
             keys, vals, hn = heap_push(keys, vals, hn, key, nl)
             nl += 1
     return 0, np.empty(0, dtype=np.int64), np.inf, nl

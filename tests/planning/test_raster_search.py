@@ -308,3 +308,129 @@ def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
     monkeypatch.setattr(rx.rs, "search", tiny)
     with pytest.raises(PlanningError, match="queue entries"):
         plan(sc, "exact", radio_map=rm)
+
+
+def _hops(px, py, cover, d_max, gp):
+    from planning._raster_heuristic import block_cells, hops_heuristic
+
+    m, x0, y0, cell = cover.args
+    return hops_heuristic(px, py, m, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
+
+
+def _from_node(px, py, v):
+    """The nodes with node ``v`` first (the start), the finish second, every other after."""
+    rest = [i for i in range(len(px)) if i not in (v, 1)]
+    order = np.array([v, 1, *rest], dtype=np.int64)
+    return np.ascontiguousarray(px[order]), np.ascontiguousarray(py[order])
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    shape=st.tuples(st.integers(3, 10), st.integers(3, 12)),
+    blobs=st.booleans(),
+    d_max=st.floats(5.0, 60.0),
+    wind=st.booleans(),
+)
+def test_the_hops_heuristic_is_at_most_the_cost_to_the_finish(seed, shape, blobs, d_max, wind):
+    """Hypothesis: on random rasters, limits and winds, each node's heuristic is at most the
+    cost of the best path from it to the finish (the eager search from that node over the
+    complete graph of boundary samples a quarter cell apart, straight-line heuristic), and
+    ``inf`` only where that search finds no path."""
+    rng = np.random.default_rng(seed)
+    ny, nx = shape
+    c = 10.0
+    mask = _blob_mask(rng, ny, nx) if blobs else _random_mask(rng, ny, nx, 0.5)
+    cover = cover_of(RadioMap(0.0, 0.0, c, mask.astype(np.float64), source="test"), 0.5)
+    ends = np.array([(0.0, 0.0), (nx * c, ny * c)], dtype=np.float64)
+    pts = np.vstack([ends, boundary_nodes(cover, c / 4.0)])
+    px, py = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    m, x0, y0, cell = cover.args
+    gp = _wind_rule(rng) if wind else np.zeros(0)
+    hh = _hops(px, py, cover, d_max, gp)
+    assert hh[1] == 0.0
+    for v in [0, *rng.choice(np.arange(2, len(px)), size=min(6, len(px) - 2), replace=False)]:
+        qx, qy = _from_node(px, py, int(v))
+        cov0 = bool(point_covered(qx[0], qy[0], m, x0, y0, cell))
+        args = (qx, qy, m, x0, y0, cell, cov0, d_max, 0.0, gp, math.inf, 0.0, 10**6, math.inf)
+        status, _, cost, _ = rs.search_eager(*args, False)
+        if status == 1:
+            assert hh[v] <= cost + 1e-9
+        if hh[v] == math.inf:
+            assert status == 0
+
+
+def test_the_hops_heuristic_sees_the_detour_round_a_gap():
+    """A U of coverage, the finish across a gap wider than a run from the start: the way
+    round is about three times the straight line, and the heuristic is over twice it (the
+    straight line is all the old heuristic knew), still no more than the best path's cost."""
+    c = 10.0
+    mask = np.zeros((30, 30), dtype=np.uint8)
+    mask[0:4, :] = 1  # the bottom of the U
+    mask[:, 0:4] = 1  # its left arm
+    mask[:, 26:30] = 1  # its right arm
+    cover = cover_of(RadioMap(0.0, 0.0, c, mask.astype(np.float64), source="test"), 0.5)
+    ends = np.array([(20.0, 290.0), (280.0, 290.0)], dtype=np.float64)
+    pts = np.vstack([ends, boundary_nodes(cover, c)])
+    px, py = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    m, x0, y0, cell = cover.args
+    d_max = 60.0
+    hh = _hops(px, py, cover, d_max, np.zeros(0))
+    args = (px, py, m, x0, y0, cell, True, d_max, 0.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
+    status, _, cost, _ = rs.search_eager(*args, False)
+    assert status == 1 and cost > 2.5 * 260.0
+    assert 2.0 * 260.0 < hh[0] <= cost
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    shape=st.tuples(st.integers(3, 12), st.integers(3, 14)),
+    blobs=st.booleans(),
+    d_max=st.floats(5.0, 40.0),
+    m_r=st.one_of(st.just(0.0), st.floats(1.0, 25.0)),
+    wind=st.booleans(),
+    radius=st.sampled_from([math.inf, 35.0, 60.0]),
+)
+def test_the_search_finds_the_straight_line_heuristics_optimum(
+    seed, shape, blobs, d_max, m_r, wind, radius
+):
+    """Hypothesis: with exact dominance (``eps`` 0), the lean search (the hops heuristic,
+    unwalked dominated edges skipped) finds a path exactly when the eager search with the
+    straight-line heuristic does, of the same cost."""
+    rng = np.random.default_rng(seed)
+    ny, nx = shape
+    c = 10.0
+    mask = _blob_mask(rng, ny, nx) if blobs else _random_mask(rng, ny, nx, 0.5)
+    px, py, cover = _graph(mask, c, (0.0, 0.0), (nx * c, ny * c))
+    m, x0, y0, cell = cover.args
+    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
+    gp = _wind_rule(rng) if wind else np.zeros(0)
+    short = math.inf if math.isinf(radius) else radius / 2.0
+    args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, 0.0, 10**6, short)
+    s_e, _, cost_e, _ = rs.search_eager(*args, False)
+    s_l, _, cost_l, _, _ = rs.search(*args, clearance(m))
+    assert s_l == s_e
+    if s_e == 1:
+        assert math.isclose(cost_l, cost_e, rel_tol=1e-12, abs_tol=1e-9)
+
+
+def test_the_hops_heuristic_lets_a_path_cross_a_gap_a_run_can_cross():
+    """Two covered bands 50 m apart: at a limit of 52 m a path crosses, and the heuristic
+    stays finite (at most its cost) everywhere the search reaches; at 48 m no path does."""
+    c = 10.0
+    mask = np.zeros((20, 25), dtype=np.uint8)
+    mask[:, 0:10] = 1
+    mask[:, 15:25] = 1
+    cover = cover_of(RadioMap(0.0, 0.0, c, mask.astype(np.float64), source="test"), 0.5)
+    ends = np.array([(10.0, 100.0), (240.0, 100.0)], dtype=np.float64)
+    pts = np.vstack([ends, boundary_nodes(cover, c)])
+    px, py = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    m, x0, y0, cell = cover.args
+    for d_max, found in ((52.0, True), (48.0, False)):
+        args = (px, py, m, x0, y0, cell, True, d_max, 0.0, np.zeros(0), math.inf, 0.0, 10**6)
+        status, _, cost, _ = rs.search_eager(*args, math.inf, False)
+        assert (status == 1) == found
+        hh = _hops(px, py, cover, d_max, np.zeros(0))
+        if found:
+            assert np.all(np.isfinite(hh)) and hh[0] <= cost
