@@ -98,10 +98,29 @@ class RasterCover:
         }
 
 
+#: The attribute under which a radio map keeps its covers by confidence (on the map, not in
+#: a table here: a cover holds its map, so a table would keep every map alive).
+_COVERS_ATTR = "_planning_covers"
+
+
 def cover_of(radio_map: RadioMap, confidence: float) -> RasterCover:
-    """The covered cells of ``radio_map`` at ``confidence`` (``p_up >= confidence``)."""
-    mask = np.ascontiguousarray(radio_map.covered(confidence), dtype=np.uint8)
-    return RasterCover(radio_map, float(confidence), mask)
+    """The covered cells of ``radio_map`` at ``confidence`` (``p_up >= confidence``); the
+    same object for the same map and confidence when the map's ``p_up`` is read-only (as
+    :func:`telemetry.radiomap.radio_map_for`'s are), so that nothing can change under it."""
+    q = float(confidence)
+    if radio_map.p_up.flags.writeable:
+        return RasterCover(radio_map, q, _mask(radio_map, q))
+    known: dict[float, RasterCover] | None = getattr(radio_map, _COVERS_ATTR, None)
+    if known is None:
+        known = {}
+        object.__setattr__(radio_map, _COVERS_ATTR, known)  # a frozen map: no field of it
+    if q not in known:
+        known[q] = RasterCover(radio_map, q, _mask(radio_map, q))
+    return known[q]
+
+
+def _mask(radio_map: RadioMap, q: float) -> NDArray[np.uint8]:
+    return np.ascontiguousarray(radio_map.covered(q), dtype=np.uint8)
 
 
 def segment_cover_of(

@@ -411,3 +411,26 @@ def test_flyable_on_a_map_is_judged_at_the_confidence_it_planned_at():
     assert f.check is not None and len(f.check.outages) == 1  # the island is no reconnection
     at_q0 = check_path(f.waypoints_m, cover_of(rm, 0.95), (2000.0, 400.0))
     assert len(at_q0.outages) == 2  # at 0.95 the island splits the outage
+
+
+def test_a_read_only_maps_cover_is_made_once_and_dies_with_the_map():
+    """The same cover for the same read-only map and confidence (what plans on it remember
+    per cover is reused), a new one for a writable map (whose cells may change), and the
+    map is freed once nothing else holds it."""
+    import gc
+    import weakref
+
+    p = np.zeros((4, 5))
+    p[1:3, 1:4] = 0.9
+    writable = RadioMap(0.0, 0.0, 10.0, p.copy(), source="test")
+    assert cover_of(writable, 0.5) is not cover_of(writable, 0.5)
+    ro = p.copy()
+    ro.flags.writeable = False
+    rmap = RadioMap(0.0, 0.0, 10.0, ro, source="test")
+    a = cover_of(rmap, 0.5)
+    assert cover_of(rmap, 0.5) is a and cover_of(rmap, 0.95) is not a
+    assert int(a.mask.sum()) == 6
+    gone = weakref.ref(rmap)
+    del rmap, a
+    gc.collect()
+    assert gone() is None
