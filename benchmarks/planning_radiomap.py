@@ -7,7 +7,9 @@ Each row plans one scenario with one method twice in one process: on the station
 on the radio map (``telemetry.radiomap.radio_map_for``; a free-space scenario's map is its disks
 rasterised), and prints the medians and their ratio. Targets: the map at most 3x the disks; the
 1000-station regional map on a 25 m raster in at most 20 s. The map's own computation is
-timed apart (``map_s``), not in the planning time. Times are the process's CPU seconds
+timed apart (``map_s``), not in the planning time; the timed plans reuse the map's cover
+(``planning.raster.cover_of``: its clearance, graph nodes and bottlenecks), as the disks'
+plans reuse their disk index. Times are the process's CPU seconds
 (the planners run on one thread: on an idle machine the wall time; on a loaded one, what
 is comparable between runs).
 """
