@@ -15,7 +15,8 @@ from a measured or ray-traced file) is the producer's business; planners read on
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +45,11 @@ class RadioMap:
             raise ValueError(f"cell_m must be a positive number, got {self.cell_m!r}")
         if self.sinr_db is not None and self.sinr_db.shape != p.shape:
             raise ValueError(f"sinr_db has shape {self.sinr_db.shape}, p_up {p.shape}")
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Its fields only: what a layer above keeps on a map (a planner's cover of it) stays
+        in the process that made it, out of pickles sent to workers."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @property
     def shape(self) -> tuple[int, int]:

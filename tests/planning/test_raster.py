@@ -417,7 +417,9 @@ def test_a_read_only_maps_cover_is_made_once_and_dies_with_the_map():
     """The same cover for the same read-only map and confidence (what plans on it remember
     per cover is reused), a new one for a writable map (whose cells may change), and the
     map is freed once nothing else holds it."""
+    import dataclasses
     import gc
+    import pickle
     import weakref
 
     p = np.zeros((4, 5))
@@ -430,6 +432,9 @@ def test_a_read_only_maps_cover_is_made_once_and_dies_with_the_map():
     a = cover_of(rmap, 0.5)
     assert cover_of(rmap, 0.5) is a and cover_of(rmap, 0.95) is not a
     assert int(a.mask.sum()) == 6
+    back = pickle.loads(pickle.dumps(rmap))  # the cover stays out of what workers are sent
+    assert vars(back).keys() == {f.name for f in dataclasses.fields(RadioMap)}
+    assert np.array_equal(back.p_up, rmap.p_up) and back.source == "test"
     gone = weakref.ref(rmap)
     del rmap, a
     gc.collect()
