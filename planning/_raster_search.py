@@ -180,30 +180,49 @@ EDGE_POPS = 1 << 22
 DOMINATED = -1
 FULL = -2
 
+#: The most steps :func:`search` may take in all its loops together (its work, see its
+#: docstring): each popped entry, each label compared at a node, each candidate edge listed
+#: and each grid line an edge's walk may cross counts one, so that whatever grows (labels at
+#: a node, candidate edges, long walks) the search stops with a message.
+WORK_STEPS = 1 << 28
+
 
 @njit(cache=True)
 def _add_label(
-    v, nd, nc, nrun, ncov, parent, nl, cap, eps,
+    v, nd, nc, nrun, ncov, parent, nl, cap, eps, eps_c,
     head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
 ):  # fmt: skip
     """Label ``nl`` at node ``v`` (length ``nd``, connected ``nc``, run ``nrun``, covered
-    ``ncov``, from label ``parent``), unless a live label there dominates it (``DOMINATED``)
-    or the budget ``cap`` is spent (``FULL``); the labels it dominates die. Its index, or
-    one of those two."""
+    ``ncov``, from label ``parent``), unless a live label there dominates it to within
+    ``eps`` of length and ``eps_c`` of connected length (``DOMINATED``) or the budget
+    ``cap`` is spent (``FULL``); the labels it dominates exactly die and leave the
+    node's list (``head``/``l_next`` link the live labels only, so a call walks the node's
+    live labels, twice at most). ``(index or one of those two, labels walked)``."""
+    walked = 0
     j = head[v]
     while j >= 0:
+        walked += 1
         same = l_cov[j] == ncov and (ncov or l_run[j] <= nrun)
-        if not l_dead[j] and l_d[j] <= nd + eps and l_c[j] >= nc - 1e-12 and same:
-            return DOMINATED
+        if l_d[j] <= nd + eps and l_c[j] >= nc - eps_c - 1e-12 and same:
+            return DOMINATED, walked
         j = l_next[j]
+    prev = -1
     j = head[v]
     while j >= 0:
+        walked += 1
+        nxt = l_next[j]
         worse = ncov == l_cov[j] and (ncov or nrun <= l_run[j])
-        if not l_dead[j] and nd <= l_d[j] and nc >= l_c[j] and worse:
-            l_dead[j] = True
-        j = l_next[j]
+        if nd <= l_d[j] and nc >= l_c[j] and worse:
+            l_dead[j] = True  # its queue entry is dropped when popped
+            if prev < 0:
+                head[v] = nxt
+            else:
+                l_next[prev] = nxt
+        else:
+            prev = j
+        j = nxt
     if nl >= cap:
-        return FULL
+        return FULL, walked
     l_node[nl] = v
     l_d[nl] = nd
     l_c[nl] = nc
@@ -212,13 +231,41 @@ def _add_label(
     l_par[nl] = parent
     l_next[nl] = head[v]
     head[v] = nl
-    return nl
+    return nl, walked
+
+
+@njit(cache=True)
+def _walk_steps(ax, ay, bx, by, cell):
+    """The most grid lines segment A->B crosses, plus two: a bound of its walk's steps."""
+    return int(abs(bx - ax) / cell) + int(abs(by - ay) / cell) + 4
 
 
 @njit(cache=True)
 def search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
-    max_entries=QUEUE_ENTRIES, max_pops=EDGE_POPS,
+    max_entries=QUEUE_ENTRIES, max_pops=EDGE_POPS, max_work=WORK_STEPS, tally=None, eps_c=0.0,
+):  # fmt: skip
+    """:func:`_search`'s ``(status, path, cost, labels, peak)``; ``tally``: ``None``, or an
+    int64 array ``(4,)`` that receives its work's four counts (entries popped, labels
+    walked, candidate edges listed, grid lines the walks may cross), whatever the status;
+    ``eps_c``: the dominance slack on the connected length carried (m; 0: exact), besides
+    ``eps`` on the length."""
+    status, path, cost, nl, peak, pops, walked, listed, crossed = _search(
+        px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
+        max_entries, max_pops, max_work, eps_c,
+    )  # fmt: skip
+    if tally is not None:
+        tally[0] = pops
+        tally[1] = walked
+        tally[2] = listed
+        tally[3] = crossed
+    return status, path, cost, nl, peak
+
+
+@njit(cache=True)
+def _search(
+    px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
+    max_entries, max_pops, max_work, eps_c,
 ):  # fmt: skip
     """Label-setting A* from node 0 to node 1, edges evaluated lazily from one queue entry
     per label: ``(status, path, cost, labels, peak)``, ``peak`` the most entries the queue
@@ -242,7 +289,14 @@ def search(
     connected length carried, saturated at ``m_r``; one label per node when ``m_r`` is 0),
     ``eps`` the dominance slack (m). ``status``: 1 found, 0 no path, -1 label budget spent,
     -2 queue budget spent (more than ``max_entries`` entries waiting, 16 bytes each), -3
-    work budget spent (more than ``max_pops`` entries popped).
+    edge budget spent (more than ``max_pops`` entries popped), -4 work budget spent (more
+    than ``max_work`` steps in all).
+
+    The work counts every loop: one step per entry popped, per label walked at a node when a
+    label is added (:func:`_add_label`: the node's live labels), per candidate edge listed
+    on a node's first expansion and per grid line an edge's walk may cross
+    (:func:`_walk_steps`); returned besides the answer: ``(status, path, cost, labels, peak,
+    pops, walked, listed, crossed)``.
     """
     n = px.shape[0]
     size = radius if radius < np.inf else 1.0
@@ -257,6 +311,10 @@ def search(
     hn = 0
     peak = 0
     pops = 0
+    walked = 0  # labels walked at a node
+    none = np.empty(0, dtype=np.int64)
+    listed = 0  # candidate edges listed
+    crossed = 0  # grid lines the edges' walks may cross
     cand = np.empty(n, dtype=np.int64)
     t_v = np.empty(n, dtype=np.int64)
     t_cost = np.empty(n)
@@ -284,6 +342,9 @@ def search(
         u = l_node[li]
         if e_first[u] < 0:
             m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)
+            listed += m
+            if pops + walked + listed + crossed > max_work:
+                return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
             k = 0
             for q in range(m):
                 v = cand[q]
@@ -325,7 +386,7 @@ def search(
             e_count[u] = k
         if e_count[u] > 0:
             if hn + 1 > max_entries:
-                return -2, np.empty(0, dtype=np.int64), np.inf, nl, peak
+                return -2, none, np.inf, nl, peak, pops, walked, listed, crossed
             l_cur[li] = 0
             keys, vals, hn = heap_push(keys, vals, hn, l_d[li] + e_key[e_first[u]], li)
             peak = max(peak, hn)
@@ -334,7 +395,9 @@ def search(
         while hn > 0:
             pops += 1
             if pops > max_pops:
-                return -3, np.empty(0, dtype=np.int64), np.inf, nl, peak
+                return -3, none, np.inf, nl, peak, pops, walked, listed, crossed
+            if pops + walked + listed + crossed > max_work:
+                return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
             pl = vals[0]
             if l_dead[pl]:
                 _, _, hn = heap_pop(keys, vals, hn)
@@ -350,6 +413,7 @@ def search(
             if e_slot[e] == -1:
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
+                crossed += _walk_steps(px[u], py[u], px[v], py[v], cell)
                 rs = run_scale(gp, ddx, ddy)
                 k = raster_cover_within_clear(
                     px[u], py[u], px[v], py[v], mask, clear, x0, y0, cell, lo, hi, rs, d_max
@@ -381,22 +445,23 @@ def search(
             if v != 1 and not ncov:
                 continue  # a bend off coverage: never needed (every node but the finish is covered)
             nd = l_d[pl] + row[0]
-            got = _add_label(
-                v, nd, nc, nrun, ncov, pl, nl, cap, eps,
+            got, steps = _add_label(
+                v, nd, nc, nrun, ncov, pl, nl, cap, eps, eps_c,
                 head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
             )  # fmt: skip
+            walked += steps
             if got == DOMINATED:
                 continue
             if got == FULL:
-                return -1, np.empty(0, dtype=np.int64), np.inf, nl, peak
+                return -1, none, np.inf, nl, peak, pops, walked, listed, crossed
             li = nl
             nl += 1
             found = True
             break
         if not found:
-            return 0, np.empty(0, dtype=np.int64), np.inf, nl, peak
+            return 0, none, np.inf, nl, peak, pops, walked, listed, crossed
         if l_node[li] == 1:
-            return 1, _path(li, l_par, l_node), l_d[li], nl, peak
+            return 1, _path(li, l_par, l_node), l_d[li], nl, peak, pops, walked, listed, crossed
 
 
 @njit(cache=True)
@@ -479,8 +544,8 @@ def search_eager(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 
             if v != 1 and not ncov:
                 continue  # a bend off coverage: never needed (every node but the finish is covered)
             nd = l_d[li] + row[0]
-            got = _add_label(
-                v, nd, nc, nrun, ncov, li, nl, cap, eps,
+            got, _ = _add_label(
+                v, nd, nc, nrun, ncov, li, nl, cap, eps, 0.0,
                 head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
             )  # fmt: skip
             if got == DOMINATED:

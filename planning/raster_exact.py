@@ -135,10 +135,12 @@ def _cover(problem: Problem) -> RasterCover:
 
 
 def solve(
-    problem: Problem, polish: bool = True
+    problem: Problem, polish: bool = True, reconnect_eps_m: float = 0.0
 ) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
     """The shortest feasible path on the raster: waypoints ``(N, 2)`` or ``None``, stats,
-    and the reason when there is none."""
+    and the reason when there is none. ``reconnect_eps_m``: under ``tau_min``, the labels'
+    dominance slack on the connected length carried (0: exact; a path found is feasible
+    whatever it is, but may be longer than the graph's shortest, or missed)."""
     cover = _cover(problem)
     mask, x0, y0, cell = cover.args
     sx, sy = problem.start_m
@@ -168,21 +170,27 @@ def solve(
     px, py = np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1])
     eps = LABEL_EPS_M if m_r > 0.0 else 0.0
     short = math.inf if math.isinf(radius) else MIN_RADIUS_CELLS * cell
+    tally = np.zeros(4, dtype=np.int64)
+    eps_c = reconnect_eps_m if m_r > 0.0 else 0.0
     status, path, length, labels, peak = interrupt.call(
         rs.search,
         px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, MAX_LABELS, short, clear,
+        rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, tally, eps_c,
     )  # fmt: skip
     stats.update(
         graph_nodes=len(px),
         edge_radius_m=None if math.isinf(radius) else radius,
         labels=int(labels),
         queue_peak=int(peak),
+        search_work=int(tally.sum()),
+        labels_walked=int(tally[1]),
     )
     if status < 0:
         grew = {
             -1: f"{MAX_LABELS} labels",
             -2: f"{rs.QUEUE_ENTRIES} queue entries",
             -3: f"{rs.EDGE_POPS} evaluated edges",
+            -4: f"{rs.WORK_STEPS} steps of work ({int(tally[1])} label comparisons)",
         }[int(status)]
         raise PlanningError(
             f"exact on the radio map: the search grew to {grew} and was stopped "

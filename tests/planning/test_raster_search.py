@@ -280,8 +280,8 @@ def test_a_search_over_its_work_budget_stops_and_says_so(monkeypatch):
     assert plan(sc, "exact", radio_map=rm).feasible
     real: Any = rs.search
 
-    def few(*a: Any) -> Any:
-        return real(*a, rs.QUEUE_ENTRIES, 3)
+    def few(*a: Any) -> Any:  # the problem's 15 arguments, then the budgets
+        return real(*a[:15], rs.QUEUE_ENTRIES, 3)
 
     monkeypatch.setattr(rx.rs, "search", few)
     with pytest.raises(PlanningError, match="evaluated edges"):
@@ -302,8 +302,8 @@ def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
     assert plan(sc, "exact", radio_map=rm).feasible  # the map plans with the real budget
     real: Any = rs.search  # a numba dispatcher: its extra argument is the queue budget
 
-    def tiny(*args: Any) -> Any:
-        return real(*args, 4)
+    def tiny(*args: Any) -> Any:  # the problem's 15 arguments, then the budgets
+        return real(*args[:15], 4)
 
     monkeypatch.setattr(rx.rs, "search", tiny)
     with pytest.raises(PlanningError, match="queue entries"):
