@@ -60,6 +60,9 @@ class PlanOptions:
     samples_per_circle: int | None = None
     #: ``exact``: slide the bends to the continuous optimum (off: the graph path).
     polish: bool = True
+    #: ``exact`` on a radio map under ``tau_min``: the labels' dominance slack on the
+    #: connected length carried (m; 0: exact). ``flyable`` sets its base's.
+    reconnect_eps_m: float = 0.0
     #: ``flyable``: margins and the turn radius (callers fill the radius from the airframe).
     flyable: FlyableOptions = field(default_factory=FlyableOptions)
     #: ``V`` is the airspeed the aircraft holds (a fixed-wing: ground speed from the wind
@@ -184,7 +187,9 @@ def _grid_exact(problem: Problem, options: PlanOptions, ctx: Context) -> Planner
 
 def _exact(problem: Problem, options: PlanOptions, ctx: Context | None = None) -> PlannerResult:
     if problem.raster is not None:
-        pts, stats, reason = raster_exact.solve(for_search(problem), options.polish)
+        pts, stats, reason = raster_exact.solve(
+            for_search(problem), options.polish, options.reconnect_eps_m
+        )
         return PlannerResult(pts, stats, reason)
     pts, stats, reason = exact.solve(
         for_search(problem), options.samples_per_circle, options.polish
@@ -194,7 +199,11 @@ def _exact(problem: Problem, options: PlanOptions, ctx: Context | None = None) -
 
 def _flyable(problem: Problem, options: PlanOptions, ctx: Context) -> PlannerResult:
     def base(p: Problem) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
-        r = _exact(p, options)
+        cell = p.raster.cell_m if p.raster is not None else 0.0
+        slack = dataclasses.replace(
+            options, reconnect_eps_m=flyable.BASE_RECONNECT_EPS_CELLS * cell
+        )
+        r = _exact(p, slack)
         return r.waypoints_m, r.stats, r.reason
 
     def bound(p: Problem) -> float:  # below it ``exact`` refuses: its bottleneck

@@ -78,7 +78,7 @@ from planning.flyable_options import (
     FlyableOptions,
 )
 from planning.problem import Problem
-from scenarios.errors import InputError
+from scenarios.errors import InputError, PlanningError
 
 __all__ = [
     "DEFAULT_MARGIN_DB",
@@ -119,6 +119,15 @@ LIMIT_STEP_S = 0.01
 #: How much deeper inside the disks the base plans, each time the rounded path lost what
 #: the base path had (m).
 CORNER_SHRINK_M = 10.0
+#: The dominance slack on the connected length carried, in cells of the radio map, of the
+#: base's search on a map under ``tau_min`` (``exact``'s own is 0): a label there is dropped
+#: when another at its node is at most ``LABEL_EPS_M`` longer and carries at most this much
+#: less connected length (docs/radio-maps.md, "flyable under tau_min"). Half a cell: the
+#: map places the coverage's edge to half a cell's diagonal.
+BASE_RECONNECT_EPS_CELLS = 0.5
+#: What a short reconnection adds to the reconnection asked of the base, besides its
+#: shortfall (m): the next round asks for more even when the shortfall is tiny.
+RECONNECT_STEP_M = 1.0
 #: Bisection steps on the margins' scale (precision ``(1 - min_scale) / 2**steps``).
 SCALE_STEPS = 4
 
@@ -406,7 +415,10 @@ def _attempt(
             max_disconnect_m=d_max,
             min_reconnect_m=reconnect_m,
         )
-        pts, base_stats, why = base(inner)
+        try:
+            pts, base_stats, why = base(inner)
+        except PlanningError as exc:  # the base's search spent its budget: no path here
+            pts, base_stats, why = None, {}, str(exc)
         if pts is None:  # the base's reason is in its own terms: metres, on the shrunk disks
             terms = "in metres" if problem.still else "in the forecast wind"
             why = f"the base plan, {terms} on the shrunk disks: {why}"
@@ -452,8 +464,9 @@ def _attempt(
             for s, d in zip(timing.check.connected, timing.connected_s, strict=True)
             if s.after_outage and not s.at_finish and d < reconnect_s
         ]
-        if short:
-            reconnect_m *= 1.005 * reconnect_s / max(min(short), 1e-3 * reconnect_s)
+        if short:  # ask the base for the shortfall more (in its metres), and a little
+            per_s = gs_max if problem.still else v
+            reconnect_m += 1.005 * (reconnect_s - min(short)) * per_s + RECONNECT_STEP_M
     return _Attempt(scale, None, None, options.max_rounds, base_stats, reason, 0, 0.0, frac, need)
 
 
