@@ -31,7 +31,9 @@ with ``tether run --seed``).
 
 Usage: ``python benchmarks/fidelity.py [--channels both|free-space|3gpp] [--maps 20]
 [--maps-3gpp 20] [--airframes c172x,quad] [--flights 30] [--baseline-flights 30]
-[--calm-flights 3] [--workers 2] [--json FILE]``; progress on stderr. The free-space part
+[--calm-flights 3] [--workers 2] [--seeds 5006,5007] [--methods flyable] [--json FILE]``
+(``--seeds``: only those 3GPP maps; ``--methods``: only those methods; each row has its plan's
+CPU time, ``plan_cpu_s``); progress on stderr. The free-space part
 takes about 10-15 minutes on 2 cores (3960 flights; 558 s measured on a quiet machine).
 """
 
@@ -121,6 +123,7 @@ def job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
     condition, method, sc, flights = args
     airframe = sc.uav.airframe
     t0 = time.perf_counter()
+    c0 = time.process_time()
     try:  # as the application plans: on the radio map for a 3GPP link (tether/coverage.py)
         p = plan(sc, method, with_flight(PlanOptions(), sc, airframe), radio_map=planning_map(sc))
     except TetherError as exc:  # a method that does not take this mission (paper-dp, tau_min)
@@ -142,6 +145,7 @@ def job(args: tuple[str, str, Scenario, int]) -> dict[str, Any]:
         "flight_s": p.flight_time_s,
         "planned_longest_s": p.longest_outage_s,
         "plan_s": time.perf_counter() - t0,
+        "plan_cpu_s": time.process_time() - c0,
         "reason": p.reason,
         "stats": {k: v for k, v in p.stats.items() if isinstance(v, int | float | str)},
         "passed": 0,
@@ -224,6 +228,7 @@ def _unplanned(condition: str, method: str, sc: Scenario, reason: str) -> dict[s
         "flight_s": None,
         "planned_longest_s": None,
         "plan_s": 0.0,
+        "plan_cpu_s": 0.0,
         "reason": reason,
         "stats": {},
         "passed": 0,
@@ -453,6 +458,12 @@ def targets_3gpp(rows: list[dict[str, Any]]) -> list[str]:
             f"  over maps (the independent unit; a world per flight): every flight passes on {k} "
             f"of the {n} maps flown = {k / n:.0%} (95% Wilson {mlo:.0%}-{mhi:.0%})"
         )
+    cpu = sorted((r.get("plan_cpu_s", 0.0), r["map"]) for r in fl)
+    if cpu:
+        lines.append(
+            f"  flyable's planning CPU per map: median {median(c for c, _ in cpu):.1f} s, "
+            f"most {cpu[-1][0]:.1f} s ({cpu[-1][1]})"
+        )
     for r in fl:
         if not r["returned"]:
             tau = r["stats"].get("smallest_flyable_disconnect_s")
@@ -492,6 +503,14 @@ def main() -> int:
     ap.add_argument(
         "--airframes", default=",".join(AIRFRAMES), help="comma-separated, of: c172x, quad"
     )
+    ap.add_argument(
+        "--seeds",
+        default="",
+        help="comma-separated: only the 3GPP maps of these seeds (of the --maps-3gpp drawn)",
+    )
+    ap.add_argument(
+        "--methods", default=",".join(METHODS), help=f"comma-separated, of: {', '.join(METHODS)}"
+    )
     ap.add_argument("--json", metavar="FILE", help="also write every row (as they come)")
     ap.add_argument("--report", metavar="FILE", help="only print the tables of a --json file")
     a = ap.parse_args()
@@ -503,6 +522,14 @@ def main() -> int:
     for x in airframes:
         if x not in AIRFRAMES:
             ap.error(f"--airframes: unknown airframe {x!r} (choose from {', '.join(AIRFRAMES)})")
+    methods = [x for x in a.methods.split(",") if x]
+    for x in methods:
+        if x not in METHODS:
+            ap.error(f"--methods: unknown method {x!r} (choose from {', '.join(METHODS)})")
+    try:
+        seeds = {int(x) for x in a.seeds.split(",") if x.strip()}
+    except ValueError:
+        ap.error(f"--seeds: comma-separated integers, got {a.seeds!r}")
     jobs = []
     conditions = (
         [] if a.channels == "3gpp" else [("disturbed", a.flights), ("calm", a.calm_flights)]
@@ -513,13 +540,15 @@ def main() -> int:
         base = a.baseline_flights if condition == "disturbed" else flights
         for airframe in airframes:
             for sc in maps(a.maps, airframe, condition == "calm"):
-                jobs += [(condition, m, sc, flights if m == "flyable" else base) for m in METHODS]
+                jobs += [(condition, m, sc, flights if m == "flyable" else base) for m in methods]
     if a.channels != "free-space" and a.flights > 0:
         for airframe in airframes:
             for _, sc in maps_3gpp(a.maps_3gpp, airframe):
+                if seeds and sc.seed not in seeds:
+                    continue
                 jobs += [
                     ("3gpp", m, sc, a.flights if m == "flyable" else a.baseline_flights)
-                    for m in METHODS
+                    for m in methods
                 ]
     # the longest first (the most flights, the quad's), for balance
     jobs.sort(key=lambda j: (-j[3], j[2].uav.airframe != "quad"))
