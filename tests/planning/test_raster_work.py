@@ -114,8 +114,8 @@ def _case(seed: int = 8) -> tuple[tuple[Any, ...], np.ndarray, Any]:
 def test_the_work_budget_binds_on_the_counted_work():
     """The search's tally counts its pops, the labels walked, the candidate edges listed and
     the grid lines its walks may cross; given exactly that much work it finds the same path,
-    given half of it, it stops with status -4 as soon as its count passes the budget (the
-    count is of the search's own loops, not a time)."""
+    given less, it stops with status -4 within one step of passing the budget, wherever the
+    budget falls (the count is of the search's own loops, not a time)."""
     args, clear, _ = _case()
     tally = np.zeros(4, dtype=np.int64)
     s_full, path, cost, labels, _ = rs.search(
@@ -131,12 +131,16 @@ def test_the_work_budget_binds_on_the_counted_work():
     )
     assert s_fits == 1 and cost2 == cost and list(path2) == list(path)
     assert list(t2) == list(tally)
-    half = work // 2
-    s_less, *_ = rs.search(*args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, half, t2)
-    assert s_less == -4
-    # it stopped at the first check past the budget: the same search, cut short
-    assert half < int(t2.sum()) <= work
-    assert all(int(a) <= int(b) for a, b in zip(t2, tally, strict=True))
+    # cut short anywhere, it stops at the first check past the budget: within one step's
+    # work (a pop, one edge walked, one label added, one node's candidates listed)
+    px, py, m = args[0], args[1], args[2]
+    step = 1 + (m.shape[0] + m.shape[1] + 4) + 2 * labels + len(px)
+    for frac in (0.5, 0.7, 0.8, 0.9, 0.95):
+        budget = int(frac * work)
+        s_less, *_ = rs.search(*args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, budget, t2)
+        assert s_less == -4
+        assert budget < int(t2.sum()) <= budget + step
+        assert all(int(a) <= int(b) for a, b in zip(t2, tally, strict=True))
 
 
 def test_the_planner_names_the_work_budget_when_its_search_stops(monkeypatch):
