@@ -18,6 +18,9 @@ from planning import _raster_search as rs
 from planning._raster_kernels import clearance, point_covered
 from tests.planning.test_raster_search import _blob_mask, _graph
 
+#: the numba dispatcher, untyped (its optional arguments are beyond mypy's view of it)
+_search: Any = rs.search
+
 
 def _store(cap: int, n: int) -> tuple[Any, ...]:
     return rs._new_labels(cap, n, 5.0, True)
@@ -118,7 +121,7 @@ def test_the_work_budget_binds_on_the_counted_work():
     budget falls (the count is of the search's own loops, not a time)."""
     args, clear, _ = _case()
     tally = np.zeros(4, dtype=np.int64)
-    s_full, path, cost, labels, _ = rs.search(
+    s_full, path, cost, labels, _ = _search(
         *args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, tally
     )
     assert s_full == 1 and labels > 20
@@ -126,18 +129,16 @@ def test_the_work_budget_binds_on_the_counted_work():
     assert pops > 0 and walked > 0 and listed > 0 and crossed > 0
     work = int(tally.sum())
     t2 = np.zeros(4, dtype=np.int64)
-    s_fits, path2, cost2, _, _ = rs.search(
-        *args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, work, t2
-    )
+    s_fits, path2, cost2, _, _ = _search(*args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, work, t2)
     assert s_fits == 1 and cost2 == cost and list(path2) == list(path)
     assert list(t2) == list(tally)
     # cut short anywhere, it stops at the first check past the budget: within one step's
     # work (a pop, one edge walked, one label added, one node's candidates listed)
-    px, py, m = args[0], args[1], args[2]
+    px, m = args[0], args[2]
     step = 1 + (m.shape[0] + m.shape[1] + 4) + 2 * labels + len(px)
     for frac in (0.5, 0.7, 0.8, 0.9, 0.95):
         budget = int(frac * work)
-        s_less, *_ = rs.search(*args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, budget, t2)
+        s_less, *_ = _search(*args, clear, rs.QUEUE_ENTRIES, rs.EDGE_POPS, budget, t2)
         assert s_less == -4
         assert budget < int(t2.sum()) <= budget + step
         assert all(int(a) <= int(b) for a, b in zip(t2, tally, strict=True))
@@ -184,9 +185,9 @@ def test_slack_on_the_connected_length_keeps_paths_feasible():
         m_r = float(rng.uniform(10.0, 40.0))
         args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, np.zeros(0), math.inf, 0.0, 10**6)
         clear = clearance(m)
-        s0, _, cost0, _, _ = rs.search(*args, math.inf, clear)
+        s0, _, cost0, _, _ = _search(*args, math.inf, clear)
         budgets = (rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, None)
-        s1, path1, cost1, _, _ = rs.search(*args, math.inf, clear, *budgets, 3.0)
+        s1, path1, cost1, _, _ = _search(*args, math.inf, clear, *budgets, 3.0)
         if s1 != 1:
             continue
         found += 1
