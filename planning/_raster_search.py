@@ -184,7 +184,7 @@ FULL = -2
 #: docstring): each popped entry, each label compared at a node, each candidate edge listed
 #: and each grid line an edge's walk may cross counts one, so that whatever grows (labels at
 #: a node, candidate edges, long walks) the search stops with a message.
-WORK_STEPS = 1 << 28
+WORK_STEPS = 1 << 29
 
 
 @njit(cache=True)
