@@ -248,16 +248,19 @@ def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead):
     label is covered, or dropped), and a live covered label there has a saturated connected
     length (``m_r``: no new label carries more) and a cost within ``eps`` of ``nd``, by a
     margin above the rounding of ``nd`` (the label's cost is the same sum, formed after
-    the walk). :func:`_add_label` would then return ``DOMINATED``."""
+    the walk). :func:`_add_label` would then return ``DOMINATED``. Returns ``(dominated,
+    walked)``, ``walked`` the labels looked at (the search's work counts them)."""
     if v == 1:
-        return False
+        return False, 0
     lim = nd + eps - 1e-9 * (1.0 + abs(nd))
     j = head[v]
+    k = 0
     while j >= 0:
+        k += 1
         if not l_dead[j] and l_cov[j] and l_c[j] >= m_r and l_d[j] <= lim:
-            return True
+            return True, k
         j = l_next[j]
-    return False
+    return False, k
 
 
 @njit(cache=True)
@@ -320,7 +323,8 @@ def _search(
     than ``max_work`` steps in all).
 
     The work counts every loop: one step per entry popped, per label walked at a node when a
-    label is added (:func:`_add_label`: the node's live labels), per candidate edge listed
+    label is added (:func:`_add_label`: the node's live labels) or an unwalked edge is checked
+    for dominance (:func:`_dominated_unwalked`), per candidate edge listed
     on a node's first expansion and per grid line an edge's walk may cross
     (:func:`_walk_steps`); returned besides the answer: ``(status, path, cost, labels, peak,
     pops, walked, listed, crossed)``.
@@ -435,10 +439,13 @@ def _search(
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
-            if e_slot[e] == -1 and _dominated_unwalked(
-                v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead
-            ):
-                continue  # whatever its cells, its label would be dominated: not walked
+            if e_slot[e] == -1:
+                dom, seen = _dominated_unwalked(
+                    v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead
+                )
+                walked += seen
+                if dom:
+                    continue  # whatever its cells, its label would be dominated: not walked
             if e_slot[e] == -1:
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
