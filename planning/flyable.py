@@ -419,9 +419,10 @@ def _attempt(
             pts, base_stats, why = base(inner)
         except PlanningError as exc:  # the base's search spent its budget: no path here
             pts, base_stats, why = None, {}, str(exc)
-        if pts is None:  # the base's reason is in its own terms: metres, on the shrunk disks
+        if pts is None:  # the base's reason is in its own terms: metres, on the shrunk cover
             terms = "in metres" if problem.still else "in the forecast wind"
-            why = f"the base plan, {terms} on the shrunk disks: {why}"
+            shrunk = "map" if problem.raster is not None else "disks"
+            why = f"the base plan, {terms} on the shrunk {shrunk}: {why}"
             return _Attempt(scale, None, None, rnd, base_stats, why, 0, 0.0, frac, need)
         # the rounded path through the base's bends, else the plain fillets: the shorter
         # that passes, else the first for the diagnosis

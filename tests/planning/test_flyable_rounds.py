@@ -60,3 +60,24 @@ def test_a_base_stopped_by_its_budget_is_a_refused_attempt():
     assert pts is None and calls > 1 and reason.count("\n") == 0
     assert "the search grew to 5 steps of work" in reason
     assert stats["smallest_flyable_disconnect_s"] is None
+
+
+def test_a_refused_base_names_the_coverage_it_planned_on():
+    """The base's reason is given on what it searched: the shrunk disks, or on a radio map
+    the shrunk map (its covered cells eroded), never disks a map does not have."""
+    import dataclasses
+
+    from planning.raster import cover_of
+    from scenarios.radiomap import RadioMap
+
+    def base(p: Problem) -> tuple[Any, dict[str, Any], str]:
+        return None, {}, "no path exists"
+
+    p_up = np.zeros((60, 100))
+    p_up[20:40, 40:60] = 1.0
+    on_map = dataclasses.replace(
+        _PROBLEM, raster=cover_of(RadioMap(0.0, 0.0, 10.0, p_up, source="test"), 0.95)
+    )
+    for problem, shrunk in ((_PROBLEM, "the shrunk disks"), (on_map, "the shrunk map")):
+        pts, _, reason = flyable.solve(problem, _OPTIONS, base)
+        assert pts is None and f"metres on {shrunk}: no path exists" in reason, reason
