@@ -159,6 +159,47 @@ def sinr_sampled(lin_los, lin_nlos, p_los, site, u, f_los, f_nlos, threshold, lo
     return out
 
 
+@njit(cache=True, inline="always")
+def _mast_terms(dx, dy, dz, flat, d1, p1, a_l, b_l, a_n, b_n, floor, sector):
+    """One antenna seen from a point ``(dx, dy, dz)`` away (m, point minus antenna):
+    ``(m_los, m_nlos, p_los, el_deg, bearing_deg)``, the negated path losses, the LoS
+    probability, and (where ``sector``, else 0) the elevation and bearing the pattern reads;
+    the coefficients as :func:`medians` takes them."""
+    d2 = math.hypot(dx, dy)
+    d3 = math.sqrt(d2 * d2 + dz * dz)
+    ld = math.log10(max(d3, 10.0))
+    pl_los = a_l * ld + b_l
+    pl_nlos = a_n * ld + b_n
+    if floor and pl_nlos < pl_los:
+        pl_nlos = pl_los
+    d = max(d2, 1e-9)
+    if flat or d <= d1:
+        p_los = 1.0
+    else:
+        p_los = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+    el = 0.0
+    be = 0.0
+    if sector:
+        deg = 180.0 / math.pi
+        el = math.atan2(dz, d2) * deg
+        be = math.atan2(dx, dy) * deg
+    return -pl_los, -pl_nlos, p_los, el, be
+
+
+@njit(cache=True, inline="always")
+def _sector_gain(el, be, az_deg, tilt_deg):
+    """The 3GPP element's gain (dBi) toward elevation ``el`` and bearing ``be`` (deg) of a
+    sector at boresight ``az_deg`` and downtilt ``tilt_deg`` (TR 38.901 Table 7.3-1, as
+    :func:`telemetry.channel.sector_gain_db`)."""
+    phi = be - az_deg + 180.0
+    phi = phi - 360.0 * math.floor(phi / 360.0) - 180.0
+    ev = (el + tilt_deg) / 65.0
+    a_v = min(12.0 * ev * ev, 30.0)
+    eh = phi / 65.0
+    a_h = min(12.0 * eh * eh, 30.0)
+    return 8.0 - min(a_v + a_h, 30.0)
+
+
 @njit(cache=True)
 def medians(
     x, y, alt, masts, mast, az_deg, tilt_deg, base_db, sector, los_c, pl_c, out_los, out_nlos, out_p
@@ -179,7 +220,6 @@ def medians(
     na = masts.shape[0]
     flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
     a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
-    deg = 180.0 / math.pi
     m_l = np.empty(na)
     m_n = np.empty(na)
     p_a = np.empty(na)
@@ -187,37 +227,13 @@ def medians(
     be = np.empty(na)
     for i in range(n):
         for a in range(na):
-            dx = x[i] - masts[a, 0]
-            dy = y[i] - masts[a, 1]
-            dz = alt - masts[a, 2]
-            d2 = math.hypot(dx, dy)
-            d3 = math.sqrt(d2 * d2 + dz * dz)
-            ld = math.log10(max(d3, 10.0))
-            pl_los = a_l * ld + b_l
-            pl_nlos = a_n * ld + b_n
-            if floor and pl_nlos < pl_los:
-                pl_nlos = pl_los
-            m_l[a] = -pl_los
-            m_n[a] = -pl_nlos
-            d = max(d2, 1e-9)
-            if flat or d <= d1:
-                p_a[a] = 1.0
-            else:
-                p_a[a] = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
-            if sector:
-                el[a] = math.atan2(dz, d2) * deg
-                be[a] = math.atan2(dx, dy) * deg
+            m_l[a], m_n[a], p_a[a], el[a], be[a] = _mast_terms(
+                x[i] - masts[a, 0], y[i] - masts[a, 1], alt - masts[a, 2],
+                flat, d1, p1, a_l, b_l, a_n, b_n, floor, sector,
+            )  # fmt: skip
         for j in range(k):
             a = mast[j]
-            g = 0.0
-            if sector:
-                phi = be[a] - az_deg[j] + 180.0
-                phi = phi - 360.0 * math.floor(phi / 360.0) - 180.0
-                ev = (el[a] + tilt_deg[j]) / 65.0
-                a_v = min(12.0 * ev * ev, 30.0)
-                eh = phi / 65.0
-                a_h = min(12.0 * eh * eh, 30.0)
-                g = 8.0 - min(a_v + a_h, 30.0)
+            g = _sector_gain(el[a], be[a], az_deg[j], tilt_deg[j]) if sector else 0.0
             out_los[i, j] = base_db[j] + g + m_l[a]
             out_nlos[i, j] = base_db[j] + g + m_n[a]
             out_p[i, j] = p_a[a]
@@ -427,7 +443,6 @@ def sites_up(
     nx = xs.shape[0]
     flat, d1, p1 = los_c[0] > 0.5, los_c[1], los_c[2]
     a_l, b_l, a_n, b_n, floor = pl_c[0], pl_c[1], pl_c[2], pl_c[3], pl_c[4] > 0.5
-    deg = 180.0 / math.pi
     out = np.empty((ny, nx))
     for i in range(ny):
         for j in range(nx):
@@ -463,35 +478,11 @@ def sites_up(
                         or pos[t, 1] != pos[t - 1, 1]
                         or pos[t, 2] != pos[t - 1, 2]
                     ):
-                        dx = xs[j] - pos[t, 0]
-                        dy = ys[i] - pos[t, 1]
-                        dz = alt - pos[t, 2]
-                        d2 = math.hypot(dx, dy)
-                        d3 = math.sqrt(d2 * d2 + dz * dz)
-                        ld = math.log10(max(d3, 10.0))
-                        pl_los = a_l * ld + b_l
-                        pl_nlos = a_n * ld + b_n
-                        if floor and pl_nlos < pl_los:
-                            pl_nlos = pl_los
-                        m_l = -pl_los
-                        m_n = -pl_nlos
-                        d = max(d2, 1e-9)
-                        if flat or d <= d1:
-                            pl = 1.0
-                        else:
-                            pl = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
-                        if sector:
-                            el = math.atan2(dz, d2) * deg
-                            be = math.atan2(dx, dy) * deg
-                    g = 0.0
-                    if sector:
-                        phi = be - az_deg[t] + 180.0
-                        phi = phi - 360.0 * math.floor(phi / 360.0) - 180.0
-                        ev = (el + tilt_deg[t]) / 65.0
-                        a_v = min(12.0 * ev * ev, 30.0)
-                        eh = phi / 65.0
-                        a_h = min(12.0 * eh * eh, 30.0)
-                        g = 8.0 - min(a_v + a_h, 30.0)
+                        m_l, m_n, pl, el, be = _mast_terms(
+                            xs[j] - pos[t, 0], ys[i] - pos[t, 1], alt - pos[t, 2],
+                            flat, d1, p1, a_l, b_l, a_n, b_n, floor, sector,
+                        )  # fmt: skip
+                    g = _sector_gain(el, be, az_deg[t], tilt_deg[t]) if sector else 0.0
                     best_l = max(best_l, base_db[t] + g + m_l)
                     best_n = max(best_n, base_db[t] + g + m_n)
                 a = _phi_up(best_l, sigma_los, shadowing)
