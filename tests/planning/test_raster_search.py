@@ -180,8 +180,8 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
     assert found >= 10
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
+#: the random searches of the hypothesis tests: raster, limits, ``tau_min``, wind, edge radius
+_SEARCHES = given(
     seed=st.integers(0, 2**32 - 1),
     shape=st.tuples(st.integers(3, 12), st.integers(3, 14)),
     blobs=st.booleans(),
@@ -190,6 +190,10 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
     wind=st.booleans(),
     radius=st.sampled_from([math.inf, 35.0, 60.0]),
 )
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@_SEARCHES
 def test_the_lean_queue_finds_the_eager_optimum(seed, shape, blobs, d_max, m_r, wind, radius):
     """Hypothesis: on random rasters, limits, ``tau_min`` (exact and epsilon dominance),
     wind and edge radii, the one-entry-per-label search finds a path exactly when the eager
@@ -383,15 +387,7 @@ def test_the_hops_heuristic_sees_the_detour_round_a_gap():
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    seed=st.integers(0, 2**32 - 1),
-    shape=st.tuples(st.integers(3, 12), st.integers(3, 14)),
-    blobs=st.booleans(),
-    d_max=st.floats(5.0, 40.0),
-    m_r=st.one_of(st.just(0.0), st.floats(1.0, 25.0)),
-    wind=st.booleans(),
-    radius=st.sampled_from([math.inf, 35.0, 60.0]),
-)
+@_SEARCHES
 def test_the_search_finds_the_straight_line_heuristics_optimum(
     seed, shape, blobs, d_max, m_r, wind, radius
 ):
