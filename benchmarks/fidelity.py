@@ -542,14 +542,24 @@ def main() -> int:
             for sc in maps(a.maps, airframe, condition == "calm"):
                 jobs += [(condition, m, sc, flights if m == "flyable" else base) for m in methods]
     if a.channels != "free-space" and a.flights > 0:
+        drawn: set[int] = set()
         for airframe in airframes:
             for _, sc in maps_3gpp(a.maps_3gpp, airframe):
+                drawn.add(sc.seed)
                 if seeds and sc.seed not in seeds:
                     continue
                 jobs += [
                     ("3gpp", m, sc, a.flights if m == "flyable" else a.baseline_flights)
                     for m in methods
                 ]
+        if seeds - drawn:
+            ap.error(
+                f"--seeds: {', '.join(map(str, sorted(seeds - drawn)))} not among the 3GPP "
+                f"maps drawn (--maps-3gpp {a.maps_3gpp} per airframe: seeds "
+                f"{', '.join(map(str, sorted(drawn)))})"
+            )
+    elif seeds:
+        ap.error("--seeds: selects 3GPP maps, and this run flies none (--channels, --flights)")
     # the longest first (the most flights, the quad's), for balance
     jobs.sort(key=lambda j: (-j[3], j[2].uav.airframe != "quad"))
     rows: list[dict[str, Any]] = []
