@@ -173,9 +173,12 @@ def _path(li, l_par, l_node):
 #: one entry per label (its cursor's edge), so the label budget binds first; a caller may set
 #: a smaller one.
 QUEUE_ENTRIES = 1 << 26
-#: The most queue entries :func:`search` may pop (each evaluates one edge): its work, so that
-#: a search whose labels grow without reaching the label budget still stops with a message.
-EDGE_POPS = 1 << 22
+#: The most queue entries :func:`search` may pop (each evaluates one edge). Every pop is also
+#: a step of :data:`WORK_STEPS`, which bounds the search's whole work, so by default this one
+#: never binds first (the same 2^29); a caller may set a smaller one. (At 2^22 it stopped
+#: ``exact`` on a 3GPP map with ``tau_min`` after 19 million steps of work, 1.3 s of CPU,
+#: where the search finds the path.)
+EDGE_POPS = 1 << 29
 
 #: what :func:`_add_label` says besides the new label's index
 DOMINATED = -1
