@@ -173,22 +173,19 @@ def _path(li, l_par, l_node):
 #: one entry per label (its cursor's edge), so the label budget binds first; a caller may set
 #: a smaller one.
 QUEUE_ENTRIES = 1 << 26
-#: The most queue entries :func:`search` may pop (each evaluates one edge). Every pop is also
-#: a step of :data:`WORK_STEPS`, which bounds the search's whole work, so by default this one
-#: never binds first (the same 2^29); a caller may set a smaller one. (At 2^22 it stopped
-#: ``exact`` on a 3GPP map with ``tau_min`` after 19 million steps of work, 1.3 s of CPU,
-#: where the search finds the path.)
-EDGE_POPS = 1 << 29
-
-#: what :func:`_add_label` says besides the new label's index
-DOMINATED = -1
-FULL = -2
-
 #: The most steps :func:`search` may take in all its loops together (its work, see its
 #: docstring): each popped entry, each label compared at a node, each candidate edge listed
 #: and each grid line an edge's walk may cross counts one, so that whatever grows (labels at
 #: a node, candidate edges, long walks) the search stops with a message.
 WORK_STEPS = 1 << 29
+#: The most queue entries :func:`search` may pop (each evaluates one edge). Every pop is also
+#: a step of :data:`WORK_STEPS`, so by default this one never binds first; a caller may set
+#: a smaller one.
+EDGE_POPS = WORK_STEPS
+
+#: what :func:`_add_label` says besides the new label's index
+DOMINATED = -1
+FULL = -2
 
 
 @njit(cache=True)
@@ -245,10 +242,11 @@ def _walk_steps(ax, ay, bx, by, cell):
 
 
 @njit(cache=True)
-def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead):
+def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next):
     """Whether a label at node ``v`` of cost about ``nd`` (its edge's cost known, its cells not
     walked) is dominated whatever the edge's profile: ``v`` is not the finish (so the new
-    label is covered, or dropped), and a live covered label there has a saturated connected
+    label is covered, or dropped), and a covered label there (its list holds the live ones
+    only: :func:`_add_label`) has a saturated connected
     length (``m_r``: no new label carries more) and a cost within ``eps`` of ``nd``, by a
     margin above the rounding of ``nd`` (the label's cost is the same sum, formed after
     the walk). :func:`_add_label` would then return ``DOMINATED``. Returns ``(dominated,
@@ -260,7 +258,7 @@ def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead):
     k = 0
     while j >= 0:
         k += 1
-        if not l_dead[j] and l_cov[j] and l_c[j] >= m_r and l_d[j] <= lim:
+        if l_cov[j] and l_c[j] >= m_r and l_d[j] <= lim:
             return True, k
         j = l_next[j]
     return False, k
@@ -444,7 +442,7 @@ def _search(
             v = e_v[e]
             if e_slot[e] == -1:
                 dom, seen = _dominated_unwalked(
-                    v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next, l_dead
+                    v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
                 )
                 walked += seen
                 if dom:

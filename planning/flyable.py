@@ -122,8 +122,8 @@ CORNER_SHRINK_M = 10.0
 #: The dominance slack on the connected length carried, in cells of the radio map, of the
 #: base's search on a map under ``tau_min`` (``exact``'s own is 0): a label there is dropped
 #: when another at its node is at most ``LABEL_EPS_M`` longer and carries at most this much
-#: less connected length (docs/radio-maps.md, "flyable under tau_min"). Half a cell: the
-#: map places the coverage's edge to half a cell's diagonal.
+#: less connected length (docs/problem.md, "flyable's base under tau_min on a radio map").
+#: Half a cell: the map places the coverage's edge to half a cell's diagonal.
 BASE_RECONNECT_EPS_CELLS = 0.5
 #: What a short reconnection adds to the reconnection asked of the base, besides its
 #: shortfall (m): the next round asks for more even when the shortfall is tiny.
@@ -400,7 +400,8 @@ def _attempt(
     # rule): start from V x the time limits, tighten on what the timing says
     d_max = limit_s * v
     gs_max = float(np.max(speed.ground_speed_mps(*_directions(64))))
-    reconnect_m = reconnect_s * (gs_max if problem.still else v)
+    per_s = gs_max if problem.still else v  # the base's metres a second of reconnection
+    reconnect_m = reconnect_s * per_s
     reason = ""
     base_stats: dict[str, Any] = {}
 
@@ -466,7 +467,6 @@ def _attempt(
             if s.after_outage and not s.at_finish and d < reconnect_s
         ]
         if short:  # ask the base for the shortfall more (in its metres), and a little
-            per_s = gs_max if problem.still else v
             reconnect_m += 1.005 * (reconnect_s - min(short)) * per_s + RECONNECT_STEP_M
     return _Attempt(scale, None, None, options.max_rounds, base_stats, reason, 0, 0.0, frac, need)
 

@@ -160,23 +160,36 @@ def sinr_sampled(lin_los, lin_nlos, p_los, site, u, f_los, f_nlos, threshold, lo
 
 
 @njit(cache=True, inline="always")
+def _path_losses(d3, a_l, b_l, a_n, b_n, floor):
+    """``(pl_los, pl_nlos)`` (dB) at 3-D distance ``d3``: ``a log10(max(d_3D, 10)) + b``, the
+    NLoS one at least the LoS one where ``floor`` (the coefficients as :func:`medians`
+    takes them)."""
+    ld = math.log10(max(d3, 10.0))
+    pl_los = a_l * ld + b_l
+    pl_nlos = a_n * ld + b_n
+    if floor and pl_nlos < pl_los:
+        pl_nlos = pl_los
+    return pl_los, pl_nlos
+
+
+@njit(cache=True, inline="always")
+def _los_probability(d2, flat, d1, p1):
+    """TR 36.777's LoS probability at 2-D distance ``d2`` (as :func:`medians` takes it)."""
+    d = max(d2, 1e-9)
+    if flat or d <= d1:
+        return 1.0
+    return min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
 def _mast_terms(dx, dy, dz, flat, d1, p1, a_l, b_l, a_n, b_n, floor, sector):
     """One antenna seen from a point ``(dx, dy, dz)`` away (m, point minus antenna):
     ``(m_los, m_nlos, p_los, el_deg, bearing_deg)``, the negated path losses, the LoS
     probability, and (where ``sector``, else 0) the elevation and bearing the pattern reads;
     the coefficients as :func:`medians` takes them."""
     d2 = math.hypot(dx, dy)
-    d3 = math.sqrt(d2 * d2 + dz * dz)
-    ld = math.log10(max(d3, 10.0))
-    pl_los = a_l * ld + b_l
-    pl_nlos = a_n * ld + b_n
-    if floor and pl_nlos < pl_los:
-        pl_nlos = pl_los
-    d = max(d2, 1e-9)
-    if flat or d <= d1:
-        p_los = 1.0
-    else:
-        p_los = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+    pl_los, pl_nlos = _path_losses(math.sqrt(d2 * d2 + dz * dz), a_l, b_l, a_n, b_n, floor)
+    p_los = _los_probability(d2, flat, d1, p1)
     el = 0.0
     be = 0.0
     if sector:
@@ -408,17 +421,10 @@ def site_bounds(gap, dz, base_max, los_c, pl_c, sigma_los, sigma_nlos, shadowing
     out = np.empty(s_n)
     for s in range(s_n):
         d3 = math.sqrt(gap[s] * gap[s] + dz[s] * dz[s])
-        ld = math.log10(max(d3, 10.0))
-        pl_los = a_l * ld + b_l
-        pl_nlos = a_n * ld + b_n
-        if floor and pl_nlos < pl_los:
-            pl_nlos = pl_los
+        pl_los, pl_nlos = _path_losses(d3, a_l, b_l, a_n, b_n, floor)
         a = _phi_up(base_max[s] - pl_los, sigma_los, shadowing)
         b = _phi_up(base_max[s] - pl_nlos, sigma_nlos, shadowing)
-        d = max(gap[s], 1e-9)
-        p_max = 1.0
-        if not (flat or d <= d1):
-            p_max = min(max(d1 / d + math.exp(-d / p1) * (1.0 - d1 / d), 0.0), 1.0)
+        p_max = _los_probability(gap[s], flat, d1, p1)
         out[s] = a if flat else max(b, p_max * a + (1.0 - p_max) * b)
     return out
 
@@ -458,11 +464,9 @@ def sites_up(
                         near2 = min(
                             near2, (xs[j] - pos[t, 0]) ** 2 + (ys[i] - pos[t, 1]) ** 2 + dzt * dzt
                         )
-                    ld0 = math.log10(max(math.sqrt(near2), 10.0))
-                    top_l = base_max[s] - (a_l * ld0 + b_l)
-                    top_n = base_max[s] - max(
-                        a_n * ld0 + b_n, a_l * ld0 + b_l if floor else -np.inf
-                    )
+                    pl_l, pl_n = _path_losses(math.sqrt(near2), a_l, b_l, a_n, b_n, floor)
+                    top_l = base_max[s] - pl_l
+                    top_n = base_max[s] - pl_n
                     if top_l < -_NEGLIGIBLE_Z * sigma_los and top_n < -_NEGLIGIBLE_Z * sigma_nlos:
                         continue
                 best_l = -np.inf

@@ -40,7 +40,7 @@ import hashlib
 import math
 import statistics
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -429,29 +429,38 @@ def _culled(
     st3 = station_positions(model.stations)
     st = st3[:, :2]
     stations = model.stations
-    ny, nx = len(ys), len(xs)
-    p = np.zeros((ny, nx))
-    t = TILE_CELLS
+    p = np.zeros((len(ys), len(xs)))
     az = np.array([s.azimuth_deg for s in stations], dtype=np.float64)
     tilt = np.array(
         [model.downtilt_deg if s.downtilt_deg is None else s.downtilt_deg for s in stations],
         dtype=np.float64,
     )
     r3 = max_range_m(model.ref_snr_db, thr) * (1.0 + 1e-9)
-    for r0 in range(0, ny, t):
-        r1 = min(r0 + t, ny)
-        gap_y = np.maximum(np.maximum(ys[r0] - st[:, 1], st[:, 1] - ys[r1 - 1]), 0.0)
-        for c0 in range(0, nx, t):
-            c1 = min(c0 + t, nx)
-            gap_x = np.maximum(np.maximum(xs[c0] - st[:, 0], st[:, 0] - xs[c1 - 1]), 0.0)
-            near = np.flatnonzero(np.hypot(gap_x, gap_y) <= reach)
-            if not len(near):
-                continue
-            p[r0:r1, c0:c1] = _radiomap.free_space_up(
-                xs[c0:c1], ys[r0:r1], alt, np.ascontiguousarray(st3[near]),
-                model.ref_snr_db, az[near], tilt[near], model.sector, thr, r3,
-            )  # fmt: skip
+    for rows, cols, gap in _tiles(xs, ys, st):
+        near = np.flatnonzero(gap <= reach)
+        if not len(near):
+            continue
+        p[rows, cols] = _radiomap.free_space_up(
+            xs[cols], ys[rows], alt, np.ascontiguousarray(st3[near]),
+            model.ref_snr_db, az[near], tilt[near], model.sector, thr, r3,
+        )  # fmt: skip
     return p
+
+
+def _tiles(
+    xs: NDArray[np.float64], ys: NDArray[np.float64], xy_m: NDArray[np.float64]
+) -> Iterator[tuple[slice, slice, NDArray[np.float64]]]:
+    """The :data:`TILE_CELLS`-square tiles of the cell centres ``xs, ys``: ``(rows, cols,
+    gap_m)``, ``gap_m`` ``(P,)`` the horizontal distance from each point of ``xy_m``
+    ``(P, 2)`` to the tile's nearest cell centre."""
+    t = TILE_CELLS
+    for r0 in range(0, len(ys), t):
+        r1 = min(r0 + t, len(ys))
+        gap_y = np.maximum(np.maximum(ys[r0] - xy_m[:, 1], xy_m[:, 1] - ys[r1 - 1]), 0.0)
+        for c0 in range(0, len(xs), t):
+            c1 = min(c0 + t, len(xs))
+            gap_x = np.maximum(np.maximum(xs[c0] - xy_m[:, 0], xy_m[:, 0] - xs[c1 - 1]), 0.0)
+            yield slice(r0, r1), slice(c0, c1), np.hypot(gap_x, gap_y)
 
 
 @dataclass(frozen=True)
@@ -542,27 +551,19 @@ def _culled_3gpp(
     over every station at every cell (and equal to it without shadowing, where a left-out
     site's bound is 0)."""
     st = sites_of(model, alt, thr)
-    sxy = st.xy_m
-    ny, nx = len(ys), len(xs)
-    p = np.zeros((ny, nx))
-    t = TILE_CELLS
-    for r0 in range(0, ny, t):
-        r1 = min(r0 + t, ny)
-        gap_y = np.maximum(np.maximum(ys[r0] - sxy[:, 1], sxy[:, 1] - ys[r1 - 1]), 0.0)
-        for c0 in range(0, nx, t):
-            c1 = min(c0 + t, nx)
-            gap_x = np.maximum(np.maximum(xs[c0] - sxy[:, 0], sxy[:, 0] - xs[c1 - 1]), 0.0)
-            u = st.bounds(np.hypot(gap_x, gap_y))
-            rank = np.argsort(u, kind="stable")
-            left_out = int(np.searchsorted(np.cumsum(u[rank]), NEGLECT_P, side="right"))
-            keep = np.ascontiguousarray(rank[left_out:][::-1], dtype=np.int64)
-            if not len(keep):
-                continue
-            p[r0:r1, c0:c1] = _radiomap.sites_up(
-                xs[c0:c1], ys[r0:r1], alt, st.pos_m, st.az_deg, st.tilt_deg, st.base_db,
-                st.sector, st.los_c, st.pl_c, st.start, keep, st.sigma_los_db,
-                st.sigma_nlos_db, st.shadowing, EXIT_DOWN, st.base_max_db,
-            )  # fmt: skip
+    p = np.zeros((len(ys), len(xs)))
+    for rows, cols, gap in _tiles(xs, ys, st.xy_m):
+        u = st.bounds(gap)
+        rank = np.argsort(u, kind="stable")
+        left_out = int(np.searchsorted(np.cumsum(u[rank]), NEGLECT_P, side="right"))
+        keep = np.ascontiguousarray(rank[left_out:][::-1], dtype=np.int64)
+        if not len(keep):
+            continue
+        p[rows, cols] = _radiomap.sites_up(
+            xs[cols], ys[rows], alt, st.pos_m, st.az_deg, st.tilt_deg, st.base_db,
+            st.sector, st.los_c, st.pl_c, st.start, keep, st.sigma_los_db,
+            st.sigma_nlos_db, st.shadowing, EXIT_DOWN, st.base_max_db,
+        )  # fmt: skip
     return p
 
 
