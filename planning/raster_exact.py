@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planning import _raster_nodes, interrupt
 from planning import _raster_search as rs
-from planning import interrupt
 from planning._raster_kernels import point_covered
 from planning._wind import min_scale
 from planning.problem import Problem
@@ -84,14 +84,24 @@ def _lattice(cover: RasterCover, spacing_m: float) -> NDArray[np.float64]:
     return np.column_stack([xs[keep], ys[keep]]) if len(xs) else np.zeros((0, 2))
 
 
+#: Whether :func:`graph_nodes` leaves out the reflex vertices where
+#: :func:`planning._raster_nodes.prunable` allows it (``False``: every boundary sample, the
+#: reference ``benchmarks/planning_radiomap_nodes.py`` times beside it).
+PRUNE_REFLEX = True
+
+
 def graph_nodes(problem: Problem, cover: RasterCover) -> tuple[NDArray[np.float64], float]:
     """The graph's nodes ``(N, 2)`` (start, finish, then the boundary and lattice points
-    inside the area) and the edge radius (``inf``: every pair)."""
-    pts = _boundary(cover)
+    inside the area) and the edge radius (``inf``: every pair). The boundary's reflex
+    vertices are left out where :func:`planning._raster_nodes.prunable` allows it."""
+    prune = PRUNE_REFLEX and _raster_nodes.prunable(
+        problem.still, problem.min_reconnect_m, problem.max_disconnect_m, cover.cell_m
+    )
+    pts = _boundary(cover, prune)
     radius = math.inf
     if len(pts) > COMPLETE_NODES:
         radius = edge_radius_m(problem, cover)
-        pts = _with_lattice(cover)
+        pts = _with_lattice(cover, prune)
     w, h = problem.width_m, problem.height_m
     inside = (pts[:, 0] >= 0.0) & (pts[:, 0] <= w) & (pts[:, 1] >= 0.0) & (pts[:, 1] <= h)
     pts = pts[inside]
@@ -111,21 +121,27 @@ _NODES: weakref.WeakKeyDictionary[RasterCover, dict[str, NDArray[np.float64]]] =
 )
 
 
-def _boundary(cover: RasterCover) -> NDArray[np.float64]:
-    """:func:`planning.raster.boundary_nodes` at :data:`EDGE_SAMPLES`, remembered per cover."""
+def _boundary(cover: RasterCover, prune: bool = False) -> NDArray[np.float64]:
+    """:func:`planning.raster.boundary_nodes` at :data:`EDGE_SAMPLES` (without the reflex
+    vertices when ``prune``), remembered per cover."""
     known = _NODES.setdefault(cover, {})
     if "boundary" not in known:
         known["boundary"] = boundary_nodes(cover, cover.cell_m / EDGE_SAMPLES)
-    return known["boundary"]
+    if not prune:
+        return known["boundary"]
+    if "boundary-pruned" not in known:
+        known["boundary-pruned"] = _raster_nodes.pruned(*cover.args, known["boundary"])
+    return known["boundary-pruned"]
 
 
-def _with_lattice(cover: RasterCover) -> NDArray[np.float64]:
-    """The boundary nodes and the lattice, remembered per cover."""
+def _with_lattice(cover: RasterCover, prune: bool = False) -> NDArray[np.float64]:
+    """The boundary nodes (as :func:`_boundary`) and the lattice, remembered per cover."""
     known = _NODES.setdefault(cover, {})
-    if "lattice" not in known:
+    key = "lattice-pruned" if prune else "lattice"
+    if key not in known:
         lat = _lattice(cover, MIN_RADIUS_CELLS * cover.cell_m / 3.0)
-        known["lattice"] = np.vstack([_boundary(cover), lat])
-    return known["lattice"]
+        known[key] = np.vstack([_boundary(cover, prune), lat])
+    return known[key]
 
 
 def _cover(problem: Problem) -> RasterCover:

@@ -1,0 +1,95 @@
+"""``exact`` on a radio map with and without its reflex vertices, beside the disks (issue 22).
+
+    .venv/bin/python benchmarks/planning_radiomap_nodes.py --repeat 5
+    .venv/bin/python benchmarks/planning_radiomap_nodes.py --rows rural
+
+The ``exact`` rows of ``benchmarks/planning_radiomap.py``, each planned on the stations'
+disks, on the radio map with every boundary sample (``raster_exact.PRUNE_REFLEX`` off) and on
+the map without the reflex vertices (on), the three variants interleaved run by run in one
+process; prints the medians of CPU seconds, the ratios to the disks (target 3x), the graph's
+nodes, the search's work, and the three lengths (the map's two must agree).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks.planning_radiomap import scenarios
+from planning import raster_exact
+from planning.api import plan
+from telemetry.radiomap import radio_map_for
+
+
+def _timed(fn: Any) -> tuple[float, Any]:
+    t0 = time.process_time()
+    out = fn()
+    return time.process_time() - t0, out
+
+
+def _plan_map(sc: Any, rm: Any, prune: bool) -> Any:
+    old = raster_exact.PRUNE_REFLEX
+    raster_exact.PRUNE_REFLEX = prune
+    try:
+        return plan(sc, "exact", radio_map=rm)
+    finally:
+        raster_exact.PRUNE_REFLEX = old
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs per variant [3]")
+    ap.add_argument("--rows", default="", help="only rows whose label contains this text")
+    args = ap.parse_args(argv)
+    head = (
+        f"{'row':<40} {'disks_s':>7} {'all_s':>7} {'pruned_s':>8} {'all_x':>6} {'pruned_x':>8} "
+        f"{'nodes':>13} {'work':>21} {'disks_m':>9} {'all_m':>9} {'pruned_m':>9}"
+    )
+    print(head)
+    print("-" * len(head))
+    for label, make, method, cell in scenarios():
+        if method != "exact" or args.rows not in label:
+            continue
+        sc = make()
+        rm = radio_map_for(sc, cell)
+        plan(sc, method)  # compile and warm every variant before timing
+        _plan_map(sc, rm, False)
+        _plan_map(sc, rm, True)
+        times: dict[str, list[float]] = {"disks": [], "all": [], "pruned": []}
+        out: dict[str, Any] = {}
+        for _ in range(args.repeat):
+            for name, fn in (
+                ("disks", lambda sc=sc: plan(sc, "exact")),
+                ("all", lambda sc=sc, rm=rm: _plan_map(sc, rm, False)),
+                ("pruned", lambda sc=sc, rm=rm: _plan_map(sc, rm, True)),
+            ):
+                t, out[name] = _timed(fn)
+                times[name].append(t)
+        med = {k: statistics.median(v) for k, v in times.items()}
+
+        def length(p: Any) -> str:
+            return f"{p.check.length_m:.1f}" if p.feasible and p.check else "none"
+
+        def stat(p: Any, key: str) -> int:
+            return int((p.stats or {}).get(key, 0) or 0)
+
+        nodes = f"{stat(out['all'], 'graph_nodes')}/{stat(out['pruned'], 'graph_nodes')}"
+        work = f"{stat(out['all'], 'search_work')}/{stat(out['pruned'], 'search_work')}"
+        print(
+            f"{label:<40} {med['disks']:>7.3f} {med['all']:>7.3f} {med['pruned']:>8.3f} "
+            f"{med['all'] / med['disks']:>6.2f} {med['pruned'] / med['disks']:>8.2f} "
+            f"{nodes:>13} {work:>21} {length(out['disks']):>9} {length(out['all']):>9} "
+            f"{length(out['pruned']):>9}",
+            flush=True,
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
