@@ -5,9 +5,10 @@
 
 The ``exact`` rows of ``benchmarks/planning_radiomap.py``, each planned on the stations'
 disks, on the radio map with every boundary sample (``raster_exact.PRUNE_REFLEX`` off) and on
-the map without the reflex vertices (on), the three variants interleaved run by run in one
-process; prints the medians of CPU seconds, the ratios to the disks (target 3x), the graph's
-nodes, the search's work, and the three lengths (the map's two must agree).
+the map without the reflex vertices (on, ``LOCAL_WHEN_WIDE`` off) and without them on a local
+graph where the area is wide (both on, the default), the four variants interleaved run by run
+in one process; prints the medians of CPU seconds, the ratios to the disks (target 3x), the
+graph's nodes, the search's work and the lengths.
 """
 
 from __future__ import annotations
@@ -33,13 +34,13 @@ def _timed(fn: Any) -> tuple[float, Any]:
     return time.process_time() - t0, out
 
 
-def _plan_map(sc: Any, rm: Any, prune: bool) -> Any:
-    old = raster_exact.PRUNE_REFLEX
-    raster_exact.PRUNE_REFLEX = prune
+def _plan_map(sc: Any, rm: Any, prune: bool, local: bool = False) -> Any:
+    old = raster_exact.PRUNE_REFLEX, raster_exact.LOCAL_WHEN_WIDE
+    raster_exact.PRUNE_REFLEX, raster_exact.LOCAL_WHEN_WIDE = prune, local
     try:
         return plan(sc, "exact", radio_map=rm)
     finally:
-        raster_exact.PRUNE_REFLEX = old
+        raster_exact.PRUNE_REFLEX, raster_exact.LOCAL_WHEN_WIDE = old
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,8 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rows", default="", help="only rows whose label contains this text")
     args = ap.parse_args(argv)
     head = (
-        f"{'row':<40} {'disks_s':>7} {'all_s':>7} {'pruned_s':>8} {'all_x':>6} {'pruned_x':>8} "
-        f"{'nodes':>13} {'work':>21} {'disks_m':>9} {'all_m':>9} {'pruned_m':>9}"
+        f"{'row':<38} {'disks_s':>7} {'all_s':>6} {'pruned_s':>8} {'local_s':>7} {'all_x':>6} "
+        f"{'pruned_x':>8} {'local_x':>7} {'nodes':>20} {'work':>29} {'disks_m':>8} "
+        f"{'all_m':>8} {'pruned_m':>8} {'local_m':>8}"
     )
     print(head)
     print("-" * len(head))
@@ -61,13 +63,15 @@ def main(argv: list[str] | None = None) -> int:
         plan(sc, method)  # compile and warm every variant before timing
         _plan_map(sc, rm, False)
         _plan_map(sc, rm, True)
-        times: dict[str, list[float]] = {"disks": [], "all": [], "pruned": []}
+        _plan_map(sc, rm, True, True)
+        times: dict[str, list[float]] = {"disks": [], "all": [], "pruned": [], "local": []}
         out: dict[str, Any] = {}
         for _ in range(args.repeat):
             for name, fn in (
                 ("disks", lambda sc=sc: plan(sc, "exact")),
                 ("all", lambda sc=sc, rm=rm: _plan_map(sc, rm, False)),
                 ("pruned", lambda sc=sc, rm=rm: _plan_map(sc, rm, True)),
+                ("local", lambda sc=sc, rm=rm: _plan_map(sc, rm, True, True)),
             ):
                 t, out[name] = _timed(fn)
                 times[name].append(t)
@@ -79,13 +83,15 @@ def main(argv: list[str] | None = None) -> int:
         def stat(p: Any, key: str) -> int:
             return int((p.stats or {}).get(key, 0) or 0)
 
-        nodes = f"{stat(out['all'], 'graph_nodes')}/{stat(out['pruned'], 'graph_nodes')}"
-        work = f"{stat(out['all'], 'search_work')}/{stat(out['pruned'], 'search_work')}"
+        variants = ("all", "pruned", "local")
+        nodes = "/".join(str(stat(out[k], "graph_nodes")) for k in variants)
+        work = "/".join(str(stat(out[k], "search_work")) for k in variants)
+        x = {k: med[k] / med["disks"] for k in variants}
         print(
-            f"{label:<40} {med['disks']:>7.3f} {med['all']:>7.3f} {med['pruned']:>8.3f} "
-            f"{med['all'] / med['disks']:>6.2f} {med['pruned'] / med['disks']:>8.2f} "
-            f"{nodes:>13} {work:>21} {length(out['disks']):>9} {length(out['all']):>9} "
-            f"{length(out['pruned']):>9}",
+            f"{label:<38} {med['disks']:>7.3f} {med['all']:>6.3f} {med['pruned']:>8.3f} "
+            f"{med['local']:>7.3f} {x['all']:>6.2f} {x['pruned']:>8.2f} {x['local']:>7.2f} "
+            f"{nodes:>20} {work:>29} {length(out['disks']):>8} {length(out['all']):>8} "
+            f"{length(out['pruned']):>8} {length(out['local']):>8}",
             flush=True,
         )
     return 0

@@ -7,8 +7,10 @@ outage run, so an optimal path bends only on the boundary of the covered region,
 of closed raster cells whose boundary is made of cell edges. The planner:
 
 1. **Graph.** Nodes: the start, the finish and every corner of a boundary cell edge (plus
-   samples :data:`EDGE_SAMPLES` per edge), all covered. On a small map every node pair is a
-   candidate edge; on a larger one only pairs within the *edge radius* (an outage's longest
+   samples :data:`EDGE_SAMPLES` per edge), all covered; in still air without ``tau_min`` not
+   the reflex vertices (:mod:`planning._raster_nodes`). On a small map every node pair is a
+   candidate edge; on a larger one (or, without the reflex vertices, a wide one: see
+   :data:`LOCAL_WHEN_WIDE`) only pairs within the *edge radius* (an outage's longest
    possible ground length, :func:`edge_radius_m`) are, and covered cell corners on a lattice
    a third of that radius apart join the nodes so that a path can cross a wide covered region.
    An edge's coverage is walked exactly on the raster
@@ -88,21 +90,30 @@ def _lattice(cover: RasterCover, spacing_m: float) -> NDArray[np.float64]:
 #: :func:`planning._raster_nodes.prunable` allows it (``False``: every boundary sample, the
 #: reference ``benchmarks/planning_radiomap_nodes.py`` times beside it).
 PRUNE_REFLEX = True
+#: Where the reflex vertices are left out, the graph is local (edges within the edge radius,
+#: and the lattice) on an area wider than :data:`WIDE_AREA_RADII` edge radii, however few
+#: its nodes (``False``: local beyond :data:`COMPLETE_NODES` nodes only).
+LOCAL_WHEN_WIDE = True
+#: See :data:`LOCAL_WHEN_WIDE` (the area's diagonal over the edge radius).
+WIDE_AREA_RADII = 2.0
 
 
 def graph_nodes(problem: Problem, cover: RasterCover) -> tuple[NDArray[np.float64], float]:
     """The graph's nodes ``(N, 2)`` (start, finish, then the boundary and lattice points
     inside the area) and the edge radius (``inf``: every pair). The boundary's reflex
-    vertices are left out where :func:`planning._raster_nodes.prunable` allows it."""
+    vertices are left out where :func:`planning._raster_nodes.prunable` allows it, and the
+    graph is then local on a wide area (:data:`LOCAL_WHEN_WIDE`)."""
     prune = PRUNE_REFLEX and _raster_nodes.prunable(
         problem.still, problem.min_reconnect_m, problem.max_disconnect_m, cover.cell_m
     )
     pts = _boundary(cover, prune)
     radius = math.inf
-    if len(pts) > COMPLETE_NODES:
-        radius = edge_radius_m(problem, cover)
-        pts = _with_lattice(cover, prune)
     w, h = problem.width_m, problem.height_m
+    r = edge_radius_m(problem, cover)
+    wide = prune and LOCAL_WHEN_WIDE and math.hypot(w, h) > WIDE_AREA_RADII * r
+    if len(pts) > COMPLETE_NODES or wide:
+        radius = r
+        pts = _with_lattice(cover, prune)
     inside = (pts[:, 0] >= 0.0) & (pts[:, 0] <= w) & (pts[:, 1] >= 0.0) & (pts[:, 1] <= h)
     pts = pts[inside]
     if len(pts) > MAX_NODES:

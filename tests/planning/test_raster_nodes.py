@@ -181,3 +181,50 @@ def test_the_pruned_graph_finds_the_full_graphs_optimum(seed, shape, blobs, dens
             mask, C, (0.0, 0.0), (nx * C, ny * C), problem.max_disconnect_m - 1e-6, 2.5
         )
         assert got <= lattice + 1e-6, (got, ref, lattice)
+
+
+def _islands_mask(rng: np.random.Generator, ny: int, nx: int) -> np.ndarray:
+    """Discs and scattered covered cells (stepping stones) on a mostly uncovered raster."""
+    m = _blob_mask(rng, ny, nx) if rng.random() < 0.7 else np.zeros((ny, nx), dtype=np.uint8)
+    return m | (rng.random((ny, nx)) < rng.uniform(0.02, 0.12)).astype(np.uint8)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    shape=st.tuples(st.integers(36, 44), st.integers(36, 48)),
+    tau_max_s=st.floats(3.0, 6.0),
+)
+def test_the_local_graph_on_a_wide_area_finds_the_complete_graphs_optimum(seed, shape, tau_max_s):
+    """Hypothesis: on rasters more than two edge radii across (where the pruned graph is
+    local: edges within the radius, the lattice through coverage), ``exact`` finds a path
+    exactly when the eager search over the complete graph of every boundary sample does,
+    feasible, at most 0.5% longer than its polished optimum or no longer than a 2.5 m
+    lattice walk."""
+    rng = np.random.default_rng(seed)
+    ny, nx = shape
+    mask = _islands_mask(rng, ny, nx)
+    problem = _problem(mask, tau_max_s)
+    cover = problem.raster
+    assert cover is not None
+    _, radius = raster_exact.graph_nodes(problem, cover)
+    assert math.isfinite(radius)  # the local graph
+    ref = _reference(problem)
+    pts, _, _ = raster_exact.solve(problem)
+    if not math.isfinite(ref):
+        assert pts is None
+        return
+    assert pts is not None, f"no path where every sample finds one of {ref:.1f} m"
+    m, x0, y0, cell = cover.args
+    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
+    ok, _ = rs.path_cost(
+        np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), m, x0, y0, cell,
+        cov0, problem.max_disconnect_m, 0.0, problem.time_rule, clearance(m),
+    )  # fmt: skip
+    assert ok
+    got = _length(pts)
+    if got > ref * 1.005 + 1e-6:
+        lattice = lattice_reference(
+            mask, C, (0.0, 0.0), (nx * C, ny * C), problem.max_disconnect_m - 1e-6, 2.5
+        )
+        assert got <= lattice + 1e-6, (got, ref, lattice)
