@@ -109,12 +109,21 @@ def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
     return not point_covered(px[v] - d * dx, py[v] - d * dy, mask, x0, y0, cell)
 
 
+#: The bucket size that makes :func:`buckets` one bucket (an infinite edge radius: every
+#: pair is a candidate and the buckets are not read).
+ONE_BUCKET = 1e300
+#: The label store's first size (it doubles as labels are made, up to the label budget).
+FIRST_LABELS = 1 << 12
+
+
 @njit(cache=True)
 def _new_labels(cap, n, m_r, cov0):
-    """An empty label store for ``cap`` labels on ``n`` nodes, with label 0 at node 0 (the
-    start: length 0, ``m_r`` connected carried, covered ``cov0``): ``(l_node, l_d, l_c,
-    l_run, l_cov, l_par, l_next, l_dead, head)``, ``head[v]`` the newest label at node
-    ``v`` and ``l_next`` the older ones (``-1`` ends a list)."""
+    """An empty label store with room for ``min(cap, FIRST_LABELS)`` labels on ``n`` nodes
+    (:func:`_grow_labels` makes more), with label 0 at node 0 (the start: length 0, ``m_r``
+    connected carried, covered ``cov0``): ``(l_node, l_d, l_c, l_run, l_cov, l_par,
+    l_next, l_dead, head)``, ``head[v]`` the newest label at node ``v`` and ``l_next`` the
+    older ones (``-1`` ends a list)."""
+    cap = max(min(cap, FIRST_LABELS), 1)
     l_node = np.empty(cap, dtype=np.int64)
     l_d = np.empty(cap)
     l_c = np.empty(cap)
@@ -133,6 +142,192 @@ def _new_labels(cap, n, m_r, cov0):
     l_next[0] = -1
     head[0] = 0
     return l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head
+
+
+@njit(cache=True)
+def _grow_f(a, size):
+    """``a`` copied into a new float array of ``size`` entries."""
+    b = np.empty(size, dtype=a.dtype)
+    for i in range(a.shape[0]):
+        b[i] = a[i]
+    return b
+
+
+@njit(cache=True)
+def _grow_labels(cap, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur):
+    """The label store (and the cursors) in arrays twice as large, at most ``cap``: the
+    same labels, the new entries not yet labels (``l_dead`` False)."""
+    size = min(2 * l_node.shape[0], cap)
+    l_dead2 = np.zeros(size, dtype=np.bool_)
+    for i in range(l_dead.shape[0]):
+        l_dead2[i] = l_dead[i]
+    return (
+        _grow_f(l_node, size), _grow_f(l_d, size), _grow_f(l_c, size), _grow_f(l_run, size),
+        _grow_f(l_cov, size), _grow_f(l_par, size), _grow_f(l_next, size), l_dead2,
+        _grow_f(l_cur, size),
+    )  # fmt: skip
+
+
+#: The most covered components for which :func:`_search` applies the component-chain rule
+#: (:func:`_chain_blocked`; its test walks the components, so it pays where they are few).
+CHAIN_COMPONENTS = 64
+#: The most corner pairs :func:`component_chains` compares (beyond, the boxes' distances).
+CHAIN_WORK = 1 << 22
+
+
+@njit(cache=True)
+def component_chains(mask, px, py, x0, y0, cell, max_k, reach, max_work):
+    """What :func:`_chain_blocked` reads: ``(k, comp, box, gap)``, ``k`` the covered
+    components (8-connected cells; 0 and empty arrays when over ``max_k``), ``comp`` ``(N,)``
+    each node's component (-1 uncovered), ``box`` ``(k, 4)`` each component's cells' bounding
+    box ``(x_lo, x_hi, y_lo, y_hi)`` (m) and ``gap`` ``(k, k)`` a lower bound of the distance
+    between each two components' closed cells (m): their boxes' distance, or, for boxes
+    within ``reach`` (m) of each other while the corner pairs compared stay within
+    ``max_work``, the smallest over their boundary corners, which is the set distance (two
+    unions of grid squares are nearest at a corner of one and a grid point of the other's
+    edge, itself a corner)."""
+    lab, k = components(mask)
+    n = px.shape[0]
+    if k > max_k:
+        return 0, np.full(n, -1, dtype=np.int64), np.zeros((0, 4)), np.zeros((0, 0))
+    comp = np.empty(n, dtype=np.int64)
+    for v in range(n):
+        comp[v] = point_component(lab, x0, y0, cell, px[v], py[v])
+    ny, nx = lab.shape
+    box = np.empty((k, 4))
+    box[:, 0] = np.inf
+    box[:, 1] = -np.inf
+    box[:, 2] = np.inf
+    box[:, 3] = -np.inf
+    # boundary corners (touching a covered and an uncovered cell or the border), per component
+    cnt = np.zeros(k, dtype=np.int64)
+    for i in range(ny + 1):
+        for j in range(nx + 1):
+            cov = 0
+            c = -1
+            for a in range(i - 1, i + 1):
+                for b in range(j - 1, j + 1):
+                    if 0 <= a < ny and 0 <= b < nx and lab[a, b] >= 0:
+                        cov += 1
+                        c = lab[a, b]
+            if 0 < cov < 4:
+                cnt[c] += 1
+    first = np.zeros(k + 1, dtype=np.int64)
+    for c in range(k):
+        first[c + 1] = first[c] + cnt[c]
+    fill = first[:k].copy()
+    cx = np.empty(first[k])
+    cy = np.empty(first[k])
+    for i in range(ny + 1):
+        for j in range(nx + 1):
+            cov = 0
+            c = -1
+            for a in range(i - 1, i + 1):
+                for b in range(j - 1, j + 1):
+                    if 0 <= a < ny and 0 <= b < nx and lab[a, b] >= 0:
+                        cov += 1
+                        c = lab[a, b]
+            if 0 < cov < 4:
+                x = x0 + j * cell
+                y = y0 + i * cell
+                cx[fill[c]] = x
+                cy[fill[c]] = y
+                fill[c] += 1
+                box[c, 0] = min(box[c, 0], x)
+                box[c, 1] = max(box[c, 1], x)
+                box[c, 2] = min(box[c, 2], y)
+                box[c, 3] = max(box[c, 3], y)
+    # the boxes' distance, a lower bound; the corners' where the boxes are within ``reach``
+    # and the pairs' corner products stay within ``max_work`` in all
+    gap = np.zeros((k, k))
+    work = 0
+    for a in range(k):
+        for b in range(a + 1, k):
+            gx = max(box[b, 0] - box[a, 1], box[a, 0] - box[b, 1], 0.0)
+            gy = max(box[b, 2] - box[a, 3], box[a, 2] - box[b, 3], 0.0)
+            w = math.sqrt(gx * gx + gy * gy)
+            pairs = (first[a + 1] - first[a]) * (first[b + 1] - first[b])
+            if w <= reach and work + pairs <= max_work:
+                work += pairs
+                w2 = np.inf
+                for q in range(first[a], first[a + 1]):
+                    for r in range(first[b], first[b + 1]):
+                        ddx = cx[q] - cx[r]
+                        ddy = cy[q] - cy[r]
+                        w2 = min(w2, ddx * ddx + ddy * ddy)
+                w = max(w, math.sqrt(w2))
+            gap[a, b] = w
+            gap[b, a] = w
+    return k, comp, box, gap
+
+
+@njit(cache=True)
+def _meets_box(ax, ay, bx, by, x_lo, x_hi, y_lo, y_hi):
+    """Whether segment A->B meets the closed box (Liang and Barsky's clipping)."""
+    t0 = 0.0
+    t1 = 1.0
+    dx = bx - ax
+    dy = by - ay
+    for e in range(4):
+        if e == 0:
+            p, q = -dx, ax - x_lo
+        elif e == 1:
+            p, q = dx, x_hi - ax
+        elif e == 2:
+            p, q = -dy, ay - y_lo
+        else:
+            p, q = dy, y_hi - ay
+        if p == 0.0:
+            if q < 0.0:
+                return False
+        else:
+            t = q / p
+            if p < 0.0:
+                t0 = max(t0, t)
+            else:
+                t1 = min(t1, t)
+            if t0 > t1:
+                return False
+    return True
+
+
+@njit(cache=True)
+def _chain_blocked(u, v, px, py, comp, box, gap, rs, d_max, tol, seen, stack):
+    """Whether edge u->v (both covered, in different components) is certain to hold an
+    outage over ``d_max`` (times its run scale ``rs``) without walking it: its covered pieces
+    lie in the components whose boxes it meets, two pieces of different components are
+    apart by an uncovered stretch at least as long as their components' ``gap``, so a
+    feasible edge has a chain of such components from u's to v's with every step's gap
+    times ``rs`` at most ``d_max``; blocked when there is none (a search over the components
+    the edge meets; ``tol`` (m) widens the boxes and shortens the gaps, ``seen`` and
+    ``stack``: scratch ``(k,)``)."""
+    k = box.shape[0]
+    cu = comp[u]
+    cv = comp[v]
+    ax = px[u]
+    ay = py[u]
+    bx = px[v]
+    by = py[v]
+    for c in range(k):
+        seen[c] = 1  # not met
+        if _meets_box(ax, ay, bx, by, box[c, 0] - tol, box[c, 1] + tol, box[c, 2] - tol,
+                      box[c, 3] + tol):  # fmt: skip
+            seen[c] = 0  # met, not reached
+    seen[cu] = 2
+    stack[0] = cu
+    top = 1
+    lim = d_max + tol
+    while top > 0:
+        top -= 1
+        a = stack[top]
+        for b in range(k):
+            if seen[b] == 0 and (gap[a, b] - tol) * rs <= lim:
+                if b == cv:
+                    return False
+                seen[b] = 2
+                stack[top] = b
+                top += 1
+    return True
 
 
 @njit(cache=True)
@@ -331,12 +526,20 @@ def _search(
     pops, walked, listed, crossed)``.
     """
     n = px.shape[0]
-    size = radius if radius < np.inf else 1.0
+    size = radius if radius < np.inf else ONE_BUCKET
     order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
     hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
+    kc, ncomp, cbox, cgap = component_chains(
+        mask, px, py, x0, y0, cell, CHAIN_COMPONENTS, d_max / min_scale(gp), CHAIN_WORK
+    )
+    c_seen = np.empty(kc, dtype=np.int64)
+    c_stack = np.empty(kc, dtype=np.int64)
+    c_tol = 1e-6 * cell
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
-    l_cur = np.empty(cap, dtype=np.int64)  # each label's cursor into its node's sorted edges
+    l_cur = np.empty(
+        l_node.shape[0], dtype=np.int64
+    )  # each label's cursor into its node's sorted edges
     keys, vals = new_heap(1024)
     hn = 0
     peak = 0
@@ -382,9 +585,19 @@ def _search(
                     continue  # the start, or a node no path leaves for the finish
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
-                sc, _ = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
+                sc, rs = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
                 if sc == np.inf:
                     continue
+                if (
+                    kc > 0 and ncomp[u] >= 0 and ncomp[v] >= 0 and ncomp[u] != ncomp[v]
+                    and (ddx * ddx + ddy * ddy) * rs * rs > d_max * d_max
+                    and cgap[ncomp[u], ncomp[v]] * rs > d_max
+                ):  # fmt: skip
+                    crossed += kc  # the components' boxes the test reads
+                    if _chain_blocked(
+                        u, v, px, py, ncomp, cbox, cgap, rs, d_max, c_tol, c_seen, c_stack
+                    ):
+                        continue  # an outage over the limit whatever the state: no edge
                 t_v[k] = v
                 t_cost[k] = math.sqrt(ddx * ddx + ddy * ddy) * sc
                 t_key[k] = t_cost[k] + hh[v]
@@ -433,6 +646,37 @@ def _search(
                 _, _, hn = heap_pop(keys, vals, hn)
                 continue
             u = l_node[pl]
+            # the label's edges that make no label, while the next one's key stays below both
+            # of the top's children (the heap would give the top back at once): passed over
+            # in the order the heap gives them, without it
+            child = np.inf
+            if hn > 1:
+                child = keys[1]
+            if hn > 2 and keys[2] < child:
+                child = keys[2]
+            checked = False  # the edge at the cursor: known not dominated
+            while l_cur[pl] + 1 < e_count[u]:
+                e = e_first[u] + l_cur[pl]
+                nk = l_d[pl] + e_key[e + 1]
+                if not nk < child:
+                    break
+                if e_slot[e] == -1:
+                    dom, seen = _dominated_unwalked(
+                        e_v[e], l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
+                    )
+                    walked += seen
+                    if not dom:
+                        checked = True
+                        break
+                elif e_slot[e] != -2:
+                    break
+                l_cur[pl] += 1
+                keys[0] = nk  # the top's key, as the heap would have it
+                pops += 1
+                if pops > max_pops:
+                    return -3, none, np.inf, nl, peak, pops, walked, listed, crossed
+                if pops + walked + listed + crossed > max_work:
+                    return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
             e = e_first[u] + l_cur[pl]
             if l_cur[pl] + 1 < e_count[u]:  # the label's next edge goes back in its place
                 l_cur[pl] += 1
@@ -440,7 +684,7 @@ def _search(
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
-            if e_slot[e] == -1:
+            if e_slot[e] == -1 and not checked:
                 dom, seen = _dominated_unwalked(
                     v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
                 )
@@ -482,6 +726,10 @@ def _search(
             if v != 1 and not ncov:
                 continue  # a bend off coverage: never needed (every node but the finish is covered)
             nd = l_d[pl] + row[0]
+            if nl == l_node.shape[0] and nl < cap:
+                l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur = _grow_labels(
+                    cap, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur
+                )
             got, steps = _add_label(
                 v, nd, nc, nrun, ncov, pl, nl, cap, eps, eps_c,
                 head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
@@ -520,7 +768,7 @@ def search_eager(
     ``eps`` the dominance slack (m). ``status``: 1 found, 0 no path, -1 label budget spent.
     """
     n = px.shape[0]
-    size = radius if radius < np.inf else 1.0
+    size = radius if radius < np.inf else ONE_BUCKET
     order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
     if hops:
         hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
@@ -590,6 +838,10 @@ def search_eager(
             if v != 1 and not ncov:
                 continue  # a bend off coverage: never needed (every node but the finish is covered)
             nd = l_d[li] + row[0]
+            if nl == l_node.shape[0] and nl < cap:
+                l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, _ = _grow_labels(
+                    cap, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_par
+                )
             got, _ = _add_label(
                 v, nd, nc, nrun, ncov, li, nl, cap, eps, 0.0,
                 head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
@@ -609,7 +861,7 @@ def bottleneck(px, py, mask, x0, y0, cell, gp, radius):
     """The smallest largest outage run (metres at V, runs timed with the run scale) over the
     graph's paths from node 0 to node 1 (minimax Dijkstra; ``inf`` when none)."""
     n = px.shape[0]
-    size = radius if radius < np.inf else 1.0
+    size = radius if radius < np.inf else ONE_BUCKET
     order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
     best = np.full(n, np.inf)
     done = np.zeros(n, dtype=np.bool_)
