@@ -92,6 +92,45 @@ def _candidates(u, px, py, layer, lstart, max_skip, radius, grid, out):
 
 
 @njit(cache=True, inline="always")
+def _open_from(nxt, q):
+    """The first point numbered ``q`` or more that is not settled (``nxt``: a forest of
+    skips, ``nxt[v] == v`` for a point not settled, ``nxt[v] > v`` for a settled one, and
+    ``nxt[n] == n``), compressing the skips walked on the way."""
+    root = q
+    while nxt[root] != root:
+        root = nxt[root]
+    while nxt[q] != root:
+        k = nxt[q]
+        nxt[q] = root
+        q = k
+    return root
+
+
+@njit(cache=True, inline="always")
+def _open_candidates(u, px, py, radius, grid, nxt, out):
+    """:func:`_candidates` within a finite ``radius`` on points numbered in the order of the
+    ``grid``'s cells (:func:`_cell_order`: each cell a run of consecutive numbers), leaving
+    out the settled points (:func:`_open_from`'s skips): the same candidates in the same
+    order but the settled ones, whose edges the search never evaluates."""
+    x0, y0, cell, nx, ny, start, items = grid
+    iu = int((px[u] - x0) / cell)
+    ju = int((py[u] - y0) / cell)
+    r2 = radius * radius
+    m = 0
+    for j in range(max(ju - 1, 0), min(ju + 2, ny)):
+        for i in range(max(iu - 1, 0), min(iu + 2, nx)):
+            c = j * nx + i
+            end = start[c + 1]
+            v = _open_from(nxt, start[c])
+            while v < end:
+                if (px[v] - px[u]) ** 2 + (py[v] - py[u]) ** 2 <= r2:
+                    out[m] = v
+                    m += 1
+                v = _open_from(nxt, v + 1)
+    return m
+
+
+@njit(cache=True, inline="always")
 def _layer_starts(layer):
     """``lstart[L]``: the first index whose layer is at least ``L`` (layers sorted; empty
     when there are no layers)."""
@@ -527,6 +566,7 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
         bound,
         gp,
         grid_q,
+        True,
     )
     return order[path], length, labels, edges
 
@@ -541,9 +581,13 @@ def _cell_order(grid):
 
 
 @njit(cache=True, nogil=True)
-def _shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, bound, gp, grid):
+def _shortest_path(
+    px, py, layer, max_skip, start, finish, index, radius, d_max, bound, gp, grid, skip=False
+):
     """:func:`shortest_path` on the points as numbered, with their candidate ``grid``
-    (:func:`_point_grid`)."""
+    (:func:`_point_grid`). ``skip``: the points are numbered in the grid's cell order
+    (:func:`_cell_order`) and the candidate scan skips the settled ones
+    (:func:`_open_candidates`), deciding exactly what the plain scan decides."""
     n = px.shape[0]
     h, cov, home, lo, hi = _points(px, py, finish, index, np.zeros(0))
     _wind_heuristic(px, py, finish, gp, h)
@@ -554,6 +598,7 @@ def _shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max,
     at_cov = cov.copy()
     at_run = np.zeros(n)
     settled = np.zeros(n, dtype=np.bool_)
+    nxt = np.arange(n + 1)  # the skips over settled points (used with ``skip``)
     hk, hv = new_heap(4 * n + 16)
     best[start] = 0.0
     hk, hv, hn = heap_push(hk, hv, 0, h[start], start)
@@ -586,7 +631,11 @@ def _shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max,
         urun = at_run[u]
         g_n = -2  # the point's gap table: not built yet
         g_k = 0  # the point's edges that needed more than the shortcuts
-        m = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
+        if skip:
+            nxt[u] = u + 1
+            m = _open_candidates(u, px, py, radius, grid, nxt, cand)
+        else:
+            m = _candidates(u, px, py, layer, lstart, max_skip, radius, grid, cand)
         for q in range(m):
             v = cand[q]
             if v in (u, start) or settled[v]:
