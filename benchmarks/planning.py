@@ -27,7 +27,9 @@ Wind: the rows marked ``wind`` plan the same map with ``V`` the airspeed in a
 steady forecast wind of :data:`WIND_MPS` (exact and grid-exact then search in flight time),
 beside the still-air rows in one run: Map 2 at 2 s and 12 s and the 1000-station regional map
 (in process, ``--rows "(" --no-regional`` for them alone). Target: the wind costs at most
-2x the still-air planning time; the summary prints the ratios.
+2x the still-air planning time; the summary prints the ratios. The 1000-station wind row keeps
+the still-air limit in seconds (1.14x its smallest feasible limit in the wind, against 1.3x in
+still air); the row ``(wind, 1.3x own limit)`` plans it at 1.3x its limit in the wind.
 
 Targets: ``exact`` on Map 2 under 0.2 s and at least 10x faster than ``paper-dp``
 with ``n_r = 6`` while shorter; ``exact`` with 50 stations over 10 km x 10 km under 3 s.
@@ -70,6 +72,9 @@ class Row:
 
 #: The wind rows' forecast (m/s): 8 m/s from the east-north-east, at Map 2's V = 50 m/s.
 WIND_MPS = (-7.4, -3.0)
+#: The 1000-station map in the wind at 1.3x its own smallest feasible limit in that wind,
+#: compared with the still-air row (each at 1.3x its own limit).
+OWN_LIMIT_ROW = "regional 1000 exact (wind, 1.3x own limit)"
 
 
 def _scenario(row: Row) -> Any:
@@ -77,11 +82,13 @@ def _scenario(row: Row) -> Any:
 
     if row.scenario.startswith("random:"):
         return _random_scenario(int(row.scenario.split(":")[1]))
-    if row.scenario.startswith("regional:"):
+    if row.scenario.startswith(("regional:", "regional-wind:")):
         from scenarios.model import from_mapping
 
         k = int(row.scenario.split(":")[1])
-        return from_mapping(regional_mapping(k, round(regional_limit_s(k), 3)), "<bench>")
+        # the limit 1.3x the smallest feasible one in still air, or in the wind's own
+        own = WIND_MPS if row.scenario.startswith("regional-wind:") else None
+        return from_mapping(regional_mapping(k, round(regional_limit_s(k, own), 3)), "<bench>")
     sc = library.load(row.scenario)
     changes = {}
     if row.tau_max_s is not None:
@@ -332,6 +339,9 @@ def rows(quick: bool) -> list[Row]:
     for w in (None, WIND_MPS):
         tag = "(wind)" if w else "(still air)"
         out.append(Row(f"regional 1000 stations exact {tag}", "regional:1000", "exact", wind=w))
+    # the same map in the wind at 1.3x its smallest feasible limit in that wind (the row
+    # above keeps the still-air limit in seconds: a map 1.14x its limit in the wind)
+    out.append(Row(OWN_LIMIT_ROW, "regional-wind:1000", "exact", wind=WIND_MPS))
     for k in (5, 10, 20, 50) if quick else (5, 10, 20, 50, 100):
         out.append(Row(f"10x10 km, {k} stations, exact", f"random:{k}", "exact"))
     for cell in (100.0, 50.0) if quick else (100.0, 50.0, 25.0, 12.5):
@@ -652,6 +662,12 @@ def main(argv: list[str] | None = None) -> int:
                 f"{label}: {r['median_s'] / calm['median_s']:.2f}x the still-air time "
                 f"(CPU time: {r['cpu_s'] / calm['cpu_s']:.2f}x; target <= 2x)"
             )
+    own, calm = results.get(OWN_LIMIT_ROW), results.get("regional 1000 stations exact (still air)")
+    if own and calm:
+        print(
+            f"{OWN_LIMIT_ROW}: {own['median_s'] / calm['median_s']:.2f}x the still-air time "
+            f"(CPU time: {own['cpu_s'] / calm['cpu_s']:.2f}x), each map at 1.3x its own limit"
+        )
     big = results.get("10x10 km, 50 stations, exact")
     if big:
         print(f"50 stations over 10 x 10 km: exact {big['median_s']:.3f} s (target < 3 s)")
