@@ -546,9 +546,11 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
     renumbering keeps every point's order within its cell, so the candidates are tried in
     the same order and the search decides exactly what it decides on the points as given."""
     grid = _point_grid(px, py, radius if radius < np.inf else 1.0 + px.max() - px.min())
-    if radius == np.inf or np.any(layer >= 0):  # candidates in index order: as numbered
+    # one boolean (not a constant per call: numba would compile a kernel for each literal)
+    renumber = not (radius == np.inf or np.any(layer >= 0))
+    if not renumber:  # candidates in index order: as numbered
         return _shortest_path(
-            px, py, layer, max_skip, start, finish, index, radius, d_max, bound, gp, grid
+            px, py, layer, max_skip, start, finish, index, radius, d_max, bound, gp, grid, renumber
         )
     order, grid_q = _cell_order(grid)
     pos = np.empty(order.shape[0], dtype=np.int64)
@@ -566,7 +568,7 @@ def shortest_path(px, py, layer, max_skip, start, finish, index, radius, d_max, 
         bound,
         gp,
         grid_q,
-        True,
+        renumber,
     )
     return order[path], length, labels, edges
 
