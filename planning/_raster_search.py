@@ -460,6 +460,20 @@ def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next):
 
 
 @njit(cache=True)
+def search_aids(px, py, mask, x0, y0, cell, d_max, gp):
+    """What :func:`search` reads that the nodes ``(N,)``, the mask, the limit and the time
+    rule fix, whatever the label budgets: ``(hh, k, comp, box, gap)``, ``hh`` ``(N,)``
+    the A* heuristic (:func:`planning._raster_heuristic.hops_heuristic`) and the rest
+    :func:`component_chains`'s. A caller planning again on the same nodes and limit may keep
+    them (:func:`search_aided`)."""
+    hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
+    kc, ncomp, cbox, cgap = component_chains(
+        mask, px, py, x0, y0, cell, CHAIN_COMPONENTS, d_max / min_scale(gp), CHAIN_WORK
+    )
+    return hh, kc, ncomp, cbox, cgap
+
+
+@njit(cache=True)
 def search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
     max_entries=QUEUE_ENTRIES, max_pops=EDGE_POPS, max_work=WORK_STEPS, tally=None, eps_c=0.0,
@@ -469,9 +483,23 @@ def search(
     walked, candidate edges listed, grid lines the walks may cross), whatever the status;
     ``eps_c``: the dominance slack on the connected length carried (m; 0: exact), besides
     ``eps`` on the length."""
+    hh, kc, ncomp, cbox, cgap = search_aids(px, py, mask, x0, y0, cell, d_max, gp)
+    return search_aided(
+        px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
+        max_entries, max_pops, max_work, tally, eps_c, hh, kc, ncomp, cbox, cgap,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def search_aided(
+    px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
+    max_entries, max_pops, max_work, tally, eps_c, hh, kc, ncomp, cbox, cgap,
+):  # fmt: skip
+    """:func:`search` with :func:`search_aids`'s answers given (for the same nodes, mask,
+    limit and time rule): the same answer, without their cost."""
     status, path, cost, nl, peak, pops, walked, listed, crossed = _search(
         px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
-        max_entries, max_pops, max_work, eps_c,
+        max_entries, max_pops, max_work, eps_c, hh, kc, ncomp, cbox, cgap,
     )  # fmt: skip
     if tally is not None:
         tally[0] = pops
@@ -484,7 +512,7 @@ def search(
 @njit(cache=True)
 def _search(
     px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, max_labels, short, clear,
-    max_entries, max_pops, max_work, eps_c,
+    max_entries, max_pops, max_work, eps_c, hh, kc, ncomp, cbox, cgap,
 ):  # fmt: skip
     """Label-setting A* from node 0 to node 1, edges evaluated lazily from one queue entry
     per label: ``(status, path, cost, labels, peak)``, ``peak`` the most entries the queue
@@ -528,10 +556,6 @@ def _search(
     n = px.shape[0]
     size = radius if radius < np.inf else ONE_BUCKET
     order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
-    hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
-    kc, ncomp, cbox, cgap = component_chains(
-        mask, px, py, x0, y0, cell, CHAIN_COMPONENTS, d_max / min_scale(gp), CHAIN_WORK
-    )
     c_seen = np.empty(kc, dtype=np.int64)
     c_stack = np.empty(kc, dtype=np.int64)
     c_tol = 1e-6 * cell

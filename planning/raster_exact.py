@@ -27,6 +27,7 @@ samples grow; the planner front end re-checks it on the same raster.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import weakref
 from typing import Any
@@ -199,10 +200,11 @@ def solve(
     short = math.inf if math.isinf(radius) else MIN_RADIUS_CELLS * cell
     tally = np.zeros(4, dtype=np.int64)
     eps_c = reconnect_eps_m if m_r > 0.0 else 0.0
+    aids = _search_aids(cover, px, py, d_max, gp)
     status, path, length, labels, peak = interrupt.call(
-        rs.search,
+        rs.search_aided,
         px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, MAX_LABELS, short, clear,
-        rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, tally, eps_c,
+        rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, tally, eps_c, *aids,
     )  # fmt: skip
     stats.update(
         graph_nodes=len(px),
@@ -252,6 +254,39 @@ def solve(
         stats["polish_fallback"] = True
         return pts, stats, ""
     return np.column_stack([x, y]), stats, ""
+
+
+#: :func:`planning._raster_search.search_aids`'s answers, per cover and (nodes, limit, time
+#: rule): a plan again on the same map, ends and limit (a sweep's missions, a benchmark's
+#: repeats) reuses its heuristic and component chains. At most :data:`AIDS_KEPT` per cover.
+_AIDS: weakref.WeakKeyDictionary[RasterCover, dict[tuple[Any, ...], tuple[Any, ...]]] = (
+    weakref.WeakKeyDictionary()
+)
+#: How many :func:`_search_aids` answers a cover keeps (the oldest goes first).
+AIDS_KEPT = 8
+
+
+def _search_aids(
+    cover: RasterCover,
+    px: NDArray[np.float64],
+    py: NDArray[np.float64],
+    d_max: float,
+    gp: NDArray[np.float64],
+) -> tuple[Any, ...]:
+    """:func:`planning._raster_search.search_aids` for these nodes ``(N,)``, limit (m) and
+    time rule on ``cover``, remembered per cover (keyed by the nodes' bytes, so equal nodes
+    give the same answer whatever array holds them)."""
+    h = hashlib.blake2b(digest_size=16)
+    for a in (px, py, np.asarray(gp, dtype=np.float64)):
+        h.update(np.ascontiguousarray(a).tobytes())
+    key = (h.digest(), len(px), float(d_max))
+    known = _AIDS.setdefault(cover, {})
+    if key not in known:
+        mask, x0, y0, cell = cover.args
+        if len(known) >= AIDS_KEPT:
+            del known[next(iter(known))]
+        known[key] = tuple(interrupt.call(rs.search_aids, px, py, mask, x0, y0, cell, d_max, gp))
+    return known[key]
 
 
 #: :func:`min_feasible_disconnect_m`'s answers, per cover (the planner and the plan's

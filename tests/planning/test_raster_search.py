@@ -282,12 +282,12 @@ def test_a_search_over_its_work_budget_stops_and_says_so(monkeypatch):
     mask = _blob_mask(np.random.default_rng(11), 14, 18)
     sc, rm = _scenario_on(mask, 10.0, (0.0, 0.0), (170.0, 130.0), 4.5)
     assert plan(sc, "exact", radio_map=rm).feasible
-    real: Any = rs.search
+    real: Any = rs.search_aided
 
-    def few(*a: Any) -> Any:  # the problem's 15 arguments, then the budgets
-        return real(*a[:15], rs.QUEUE_ENTRIES, 3)
+    def few(*a: Any) -> Any:  # the problem's 15 arguments, the budgets, then the rest
+        return real(*a[:15], rs.QUEUE_ENTRIES, 3, *a[17:])
 
-    monkeypatch.setattr(rx.rs, "search", few)
+    monkeypatch.setattr(rx.rs, "search_aided", few)
     with pytest.raises(PlanningError, match="evaluated edges"):
         plan(sc, "exact", radio_map=rm)
 
@@ -304,12 +304,12 @@ def test_the_planner_names_the_queue_when_its_search_stops(monkeypatch):
     mask = _blob_mask(rng, 14, 18)
     sc, rm = _scenario_on(mask, 10.0, (0.0, 0.0), (170.0, 130.0), 4.5)
     assert plan(sc, "exact", radio_map=rm).feasible  # the map plans with the real budget
-    real: Any = rs.search  # a numba dispatcher: its extra argument is the queue budget
+    real: Any = rs.search_aided  # a numba dispatcher: argument 16 is the queue budget
 
-    def tiny(*args: Any) -> Any:  # the problem's 15 arguments, then the budgets
-        return real(*args[:15], 4)
+    def tiny(*args: Any) -> Any:  # the problem's 15 arguments, the budgets, then the rest
+        return real(*args[:15], 4, *args[16:])
 
-    monkeypatch.setattr(rx.rs, "search", tiny)
+    monkeypatch.setattr(rx.rs, "search_aided", tiny)
     with pytest.raises(PlanningError, match="queue entries"):
         plan(sc, "exact", radio_map=rm)
 

@@ -155,12 +155,12 @@ def test_the_planner_names_the_work_budget_when_its_search_stops(monkeypatch):
     mask = _blob_mask(np.random.default_rng(11), 14, 18)
     sc, rm = _scenario_on(mask, 10.0, (0.0, 0.0), (170.0, 130.0), 4.5)
     assert plan(sc, "exact", radio_map=rm).feasible
-    real: Any = rs.search
+    real: Any = rs.search_aided
 
-    def little(*a: Any) -> Any:  # the problem's 15 arguments, then the budgets
+    def little(*a: Any) -> Any:  # the problem's 15 arguments, the budgets, then the rest
         return real(*a[:15], rs.QUEUE_ENTRIES, rs.EDGE_POPS, 50, *a[18:])
 
-    monkeypatch.setattr(rx.rs, "search", little)
+    monkeypatch.setattr(rx.rs, "search_aided", little)
     with pytest.raises(PlanningError, match="steps of work"):
         plan(sc, "exact", radio_map=rm)
 
@@ -197,3 +197,33 @@ def test_slack_on_the_connected_length_keeps_paths_feasible():
                                 np.zeros(0), clear)  # fmt: skip
         assert ok and math.isclose(cost, cost1, rel_tol=1e-9, abs_tol=1e-6)
     assert found >= 10 and longer >= 2
+
+
+def test_the_search_aids_kept_per_cover_are_those_of_the_nodes_limit_and_wind():
+    """``raster_exact._search_aids`` remembers :func:`planning._raster_search.search_aids` per
+    cover: asked in turn for other limits, winds and nodes on one cover, each answer is the
+    one computed afresh for them (and they differ, so a key that dropped one would show)."""
+    import planning.raster_exact as rx
+
+    mask = _blob_mask(np.random.default_rng(11), 14, 18)
+    px, py, cover = _graph(mask, 10.0, (0.0, 0.0), (170.0, 130.0))
+    qx, qy = px.copy(), py.copy()
+    qx[1], qy[1] = 20.0, 130.0  # another finish: other nodes
+    m, x0, y0, cell = cover.args
+    still, wind = np.zeros(0), np.array([13.0, 6.0, 0.0, 13.0, 1.0, 0.0])
+    asks = [
+        (px, py, 40.0, still),
+        (px, py, 15.0, still),
+        (px, py, 40.0, wind),
+        (qx, qy, 40.0, still),
+    ]
+    first = []
+    for ax, ay, d_max, gp in asks * 2:  # the second round reads what the first remembered
+        got = rx._search_aids(cover, ax, ay, d_max, gp)
+        fresh = rs.search_aids(ax, ay, m, x0, y0, cell, d_max, gp)
+        assert len(got) == len(fresh) == 5
+        for a, b in zip(got, fresh, strict=True):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+        first.append(np.asarray(got[0]))
+    for i in range(1, len(asks)):  # each ask's heuristic is its own
+        assert not np.array_equal(first[0], first[i])
