@@ -147,7 +147,10 @@ FLIGHT_STATE = obj(
     {
         "t_s": T_S,
         "altitude_m": number("height above the area's ground (m); H is planned"),
-        "airspeed_mps": number("true airspeed, the speed relative to the air mass (m/s)"),
+        "airspeed_mps": number(
+            "true airspeed, the speed relative to the air mass (m/s); absent where the log "
+            "has none (a real flight's log reviewed)"
+        ),
         "ground_speed_mps": number("horizontal speed over the ground (m/s)"),
         "climb_mps": number("vertical speed, up positive (m/s)"),
         "roll_deg": number("roll, right wing down positive (deg)"),
@@ -160,6 +163,17 @@ FLIGHT_STATE = obj(
             "the plan's leg guidance was flying, from 0 (leg i joins waypoints i and i + 1)", 0
         ),
     },
+    required=[
+        "t_s",
+        "altitude_m",
+        "ground_speed_mps",
+        "climb_mps",
+        "roll_deg",
+        "pitch_deg",
+        "heading_deg",
+        "cross_track_m",
+        "active_leg",
+    ],
     title="tether.FlightState",
 )
 PLAN = obj(

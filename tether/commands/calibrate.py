@@ -7,9 +7,11 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterable
+from pathlib import Path
 
 from flightsim.calibration import TABLE_PATH
-from tether.commands._common import int_at_least
+from tether.atomic import write_atomic
+from tether.commands._common import check_output_file, int_at_least
 from tether.prestart import cpus
 from tether.studies.calibrate import SPEEDS, TURBULENCE, calibrate
 
@@ -60,6 +62,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from tether.commands._bars import FlightsBar
 
+    out = Path(args.out)
+    check_output_file("--out", out)  # before the flights, not after
     t0 = time.perf_counter()
     bar: FlightsBar | None = None
 
@@ -83,8 +87,6 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    with open(args.out, "w", encoding="utf-8") as fh:
-        json.dump(tab, fh, indent=1, allow_nan=False)
-        fh.write("\n")
-    print(f"wrote {args.out}")
+    write_atomic(out, json.dumps(tab, indent=1, allow_nan=False) + "\n")
+    print(f"wrote {out}")
     return 0

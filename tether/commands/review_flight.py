@@ -48,7 +48,10 @@ def run(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan) if args.plan else None
     log = read_flight_log(args.log, args.topic)
     out = Path(args.out) if args.out else output_folder(f"review-{Path(args.log).stem}")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
     with output_lock(out):
         for name in (SUMMARY_FILE, REVIEW_FILE):
             check_writable(out / name)

@@ -1,0 +1,134 @@
+"""What a careless user met: outputs under a path that cannot be a folder, a real flight's
+review log read back as Foxglove reads it (every JSON message against its channel's own
+schema), stations that share a name."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+from mcap.reader import make_reader
+
+from tests.helpers import SCENARIO_TOML
+from tether.cli import main
+
+REAL_LOGS = Path(__file__).resolve().parents[3] / "shared" / "real_logs"
+
+
+def _one_error(capsys: pytest.CaptureFixture, command: str) -> str:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"tether {command}: error: "), err
+    return err
+
+
+def _gpx(path: Path) -> Path:
+    """A 20-point GPX track, 1 s apart, 5 m a step east, with times."""
+    points = "".join(
+        f'<trkpt lat="47.4" lon="{8.5 + i * 5 / 75_000:.7f}"><ele>500</ele>'
+        f"<time>2024-05-01T12:00:{i:02d}Z</time></trkpt>"
+        for i in range(20)
+    )
+    path.write_text(
+        '<?xml version="1.0"?><gpx version="1.1" creator="test" '
+        'xmlns="http://www.topografix.com/GPX/1/1">'
+        f"<trk><trkseg>{points}</trkseg></trk></gpx>"
+    )
+    return path
+
+
+@pytest.fixture(scope="module")
+def gpx_review(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """A GPX track and the scenario ``tether scenario around`` writes for it."""
+    root = tmp_path_factory.mktemp("gpx")
+    log = _gpx(root / "walk.gpx")
+    scenario = root / "around.toml"
+    assert main(["scenario", "around", str(log), "--out", str(scenario)]) == 0
+    return log, scenario
+
+
+def test_review_of_a_flight_log_into_an_impossible_folder_is_one_line(
+    gpx_review: tuple[Path, Path], tmp_path: Path, capsys
+) -> None:
+    log, scenario = gpx_review
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code = main(["review", str(log), "--scenario", str(scenario), "--out", str(blocker / "r")])
+    assert code == 2
+    err = _one_error(capsys, "review")
+    assert "--out" in err and str(blocker / "r") in err
+
+
+def test_calibrate_refuses_an_unwritable_out_before_flying(
+    tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tether.commands import calibrate as command
+
+    def fly(*args: object, **kw: object) -> None:
+        raise AssertionError("flew before checking --out")
+
+    monkeypatch.setattr(command, "calibrate", fly)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for out in (blocker / "table.json", tmp_path / "missing" / "table.json", tmp_path):
+        assert main(["calibrate", "--maps", "1", "--flights", "1", "--out", str(out)]) == 2
+        err = _one_error(capsys, "calibrate")
+        assert "--out" in err and str(out) in err
+
+
+def test_calibrate_writes_its_table_whole(
+    tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tether.commands import calibrate as command
+
+    table = {"c172x": {"calm": {"margin_m": 1.5}}}
+    monkeypatch.setattr(command, "calibrate", lambda *a, **k: table)
+    out = tmp_path / "table.json"
+    assert main(["calibrate", "--maps", "1", "--flights", "1", "--out", str(out)]) == 0
+    assert json.loads(out.read_text()) == table
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["table.json"]
+
+
+def _schema_violations(mcap_path: Path) -> dict[str, str]:
+    """Each JSON channel's first message that breaks the channel's own JSON schema."""
+    bad: dict[str, str] = {}
+    with open(mcap_path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            if channel.message_encoding != "json" or channel.topic in bad:
+                continue
+            assert schema is not None and schema.encoding == "jsonschema"
+            try:
+                jsonschema.validate(json.loads(message.data), json.loads(schema.data))
+            except jsonschema.ValidationError as exc:
+                bad[channel.topic] = exc.message
+    return bad
+
+
+def test_a_flight_logs_review_keeps_to_its_schemas(
+    gpx_review: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """A log without airspeed leaves the field out: the schema must not require it."""
+    log, scenario = gpx_review
+    out = tmp_path / "r"
+    main(["review", str(log), "--scenario", str(scenario), "--out", str(out), "--no-rrd"])
+    assert _schema_violations(out / "run.mcap") == {}
+
+
+@pytest.mark.parametrize("name", ["ulog/mission1.ulg", "dataflash/spark404_log.bin"])
+def test_a_real_flight_logs_review_keeps_to_its_schemas(name: str, tmp_path: Path) -> None:
+    log = REAL_LOGS / name
+    if not log.exists():
+        pytest.skip(f"{log} is not here (the real flight logs are not in the repository)")
+    scenario = tmp_path / "around.toml"
+    assert main(["scenario", "around", str(log), "--out", str(scenario)]) == 0
+    out = tmp_path / "r"
+    main(["review", str(log), "--scenario", str(scenario), "--out", str(out), "--no-rrd"])
+    assert _schema_violations(out / "run.mcap") == {}
+
+
+def test_a_simulated_runs_log_keeps_to_its_schemas(tmp_path: Path) -> None:
+    (tmp_path / "s.toml").write_text(SCENARIO_TOML)
+    out = tmp_path / "run"
+    assert main(["run", str(tmp_path / "s.toml"), "--out", str(out), "--no-rrd"]) == 0
+    assert _schema_violations(out / "run.mcap") == {}
