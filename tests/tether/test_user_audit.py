@@ -132,3 +132,24 @@ def test_a_simulated_runs_log_keeps_to_its_schemas(tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert main(["run", str(tmp_path / "s.toml"), "--out", str(out), "--no-rrd"]) == 0
     assert _schema_violations(out / "run.mcap") == {}
+
+
+@pytest.mark.parametrize("command", ["review", "replay"])
+def test_a_flight_log_of_another_tool_without_scenario_says_what_to_do(
+    command: str, gpx_review: tuple[Path, Path], tmp_path: Path, capsys
+) -> None:
+    """``tether review flight.gpx`` (no ``--scenario``) names the format and the option that
+    reads it, instead of "not an MCAP file"."""
+    log, _ = gpx_review
+    args = [command, str(log)] + (["--rrd", str(tmp_path / "x.rrd")] if command == "replay" else [])
+    assert main(args) == 2
+    err = _one_error(capsys, command)
+    assert "GPX" in err and "--scenario" in err and "not an MCAP" not in err
+    assert not (tmp_path / "x.rrd").exists()
+
+
+def test_a_file_that_is_no_log_is_still_not_an_mcap_file(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "notes.txt"
+    bad.write_text("hello, not a log at all")
+    assert main(["review", str(bad)]) == 2
+    assert "not an MCAP file" in _one_error(capsys, "review")

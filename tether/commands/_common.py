@@ -88,6 +88,32 @@ def check_output_file(option: str, path: Path) -> None:
         raise InputError(f"{option}: cannot write {path}: the folder {parent} {what}")
 
 
+#: What ``tether review`` and ``replay`` call the logs of other tools they can tell apart.
+OTHER_LOGS = {
+    "ulog": "a PX4 ULog",
+    "dataflash": "an ArduPilot DataFlash log",
+    "dataflash-text": "an ArduPilot DataFlash log (text)",
+    "tlog": "a MAVLink telemetry log",
+    "gpx": "a GPX track",
+}
+
+
+def check_run_log(path: str, then: str) -> None:
+    """One line when the file at ``path`` is a flight log of another tool (ULog, DataFlash,
+    tlog, GPX) rather than a Tether run's MCAP log: its format and ``then``, what reads it.
+    Anything else (an MCAP, a file that cannot be read) is left to the MCAP reader."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(64 * 1024)
+    except OSError:
+        return
+    from telemetry.flightlogs import detect_format
+
+    kind = OTHER_LOGS.get(detect_format(head) or "")
+    if kind is not None:
+        raise InputError(f"{path}: {kind}, not a Tether run's MCAP log: {then}")
+
+
 def print_json(obj: Any) -> None:
     json.dump(obj, sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from scenarios.errors import InputError
 from telemetry.replay import replay
-from tether.commands._common import check_output_file
+from tether.commands._common import check_output_file, check_run_log
 from tether.outputs import check_not_input
 
 HELP = "build a rerun recording (.rrd) from a run's MCAP log alone"
@@ -26,6 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     log = Path(args.log)
+    check_run_log(args.log, f"tether review {args.log} --scenario SCENARIO writes its run.rrd")
     if args.rrd is not None and not args.rrd.strip():
         raise InputError("--rrd: an empty file name")
     rrd = Path(args.rrd) if args.rrd else log.with_suffix(".replay.rrd")

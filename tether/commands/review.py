@@ -9,7 +9,7 @@ from scenarios.errors import InputError
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from telemetry.review import AGREE_TOL_S, Review, review_log
 from tether import exits
-from tether.commands._common import check_output_file, print_json, table
+from tether.commands._common import check_output_file, check_run_log, print_json, table
 
 HELP = "read a run's MCAP log (a truncated one too), recompute its outages, print planned vs flown"
 
@@ -120,6 +120,11 @@ def run(args: argparse.Namespace) -> int:
     for opt in ("plan", "topic", "out"):
         if getattr(args, opt) is not None:
             raise InputError(f"--{opt}: only with --scenario (a log of another tool)")
+    check_run_log(
+        args.log,
+        "review it against a network with --scenario SCENARIO "
+        f"(tether scenario around {args.log} --out FILE.toml writes one)",
+    )
     plot = plot_path(args.plot) if args.plot is not None else None
     r = review_log(args.log)
     if plot is not None:
