@@ -601,6 +601,17 @@ def _check_cross(s: Scenario) -> None:
                     f"{v:g} m lies more than {off / 1000:g} km outside the area "
                     f"(must be >= {-off:g} and <= {side + off:g} m)",
                 )
+    named: dict[str, int] = {}
+    for i, st in enumerate(s.stations):
+        if st.name in named:
+            raise ScenarioError(
+                s.source,
+                f"stations[{i}].name",
+                f"{st.name!r} is also stations[{named[st.name]}]'s name (logs, handovers and "
+                "plots tell stations apart by name)",
+            )
+        if st.name:
+            named[st.name] = i
     for key in ("start_m", "finish_m"):
         x, y = getattr(s.mission, key)
         if not (0.0 <= x <= s.area.width_m and 0.0 <= y <= s.area.height_m):

@@ -153,3 +153,34 @@ def test_a_file_that_is_no_log_is_still_not_an_mcap_file(tmp_path: Path, capsys)
     bad.write_text("hello, not a log at all")
     assert main(["review", str(bad)]) == 2
     assert "not an MCAP file" in _one_error(capsys, "review")
+
+
+def test_two_stations_of_one_name_are_refused(tmp_path: Path, capsys) -> None:
+    """Logs, handover events and plots tell stations apart by name: two ``west`` made a
+    handover ``west -> west`` and two SNR series of one label."""
+    text = SCENARIO_TOML.replace('name = "middle"', 'name = "west"')
+    path = tmp_path / "dup.toml"
+    path.write_text(text)
+    assert main(["scenario", "check", str(path)]) == 2
+    err = _one_error(capsys, "scenario")
+    assert "stations[1].name" in err and "'west'" in err and "stations[0]" in err
+    path.write_text(SCENARIO_TOML)  # unnamed stations stay allowed, however many
+    assert main(["scenario", "check", str(path)]) == 0
+
+
+def test_from_cells_names_a_cell_seen_at_two_sites_apart(tmp_path: Path, capsys) -> None:
+    """One cell at two positions (an export's stale row) makes two sites: their stations
+    get distinct names, so the file written reads back."""
+    cells = tmp_path / "cells.csv"
+    cells.write_text(
+        "LTE,228,1,100,11,0,8.515,47.310,1500,12,1,1400000000,1500000000,0\n"
+        "LTE,228,1,100,11,0,8.520,47.305,1500,12,1,1400000000,1500000000,0\n"
+    )
+    out = tmp_path / "s.toml"
+    args = ["scenario", "from-cells", str(cells), "--box", "47.30,8.50,47.32,8.53"]
+    assert main([*args, "--out", str(out)]) == 0
+    from scenarios.model import load_text
+
+    names = [s.name for s in load_text(out.read_text(), str(out)).stations]
+    assert len(names) == 2 and len(set(names)) == 2
+    assert all(n.startswith("LTE-228-1-100-11") for n in names)

@@ -73,6 +73,19 @@ def _write(path: Path, text: str) -> None:
         raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
 
 
+def _distinct_names(
+    stations: list[tuple[str, float, float, float]],
+) -> list[tuple[str, float, float, float]]:
+    """``stations`` with a repeated name (one cell at two sites of an export) followed by
+    `` (2)``, `` (3)``...: a scenario's stations have distinct names."""
+    seen: dict[str, int] = {}
+    out = []
+    for name, lat, lon, height in stations:
+        seen[name] = seen.get(name, 0) + 1
+        out.append((name if seen[name] == 1 else f"{name} ({seen[name]})", lat, lon, height))
+    return out
+
+
 def from_cells(args: argparse.Namespace) -> int:
     box = parse_box(args.box)
     out = Path(args.out)
@@ -90,6 +103,7 @@ def from_cells(args: argparse.Namespace) -> int:
          site.lat_deg, site.lon_deg, args.height_m)
         for site in sites
     ]  # fmt: skip
+    stations = _distinct_names(stations)
     name = args.name or Path(args.cells).stem
     text = scenario_toml(
         name,
