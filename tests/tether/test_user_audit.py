@@ -184,3 +184,17 @@ def test_from_cells_names_a_cell_seen_at_two_sites_apart(tmp_path: Path, capsys)
     names = [s.name for s in load_text(out.read_text(), str(out)).stations]
     assert len(names) == 2 and len(set(names)) == 2
     assert all(n.startswith("LTE-228-1-100-11") for n in names)
+
+
+def test_scenario_check_names_unnamed_stations_as_the_logs_do(tmp_path: Path, capsys) -> None:
+    """``scenario check`` called the third, unnamed station ``#2``; the run's log, events and
+    plots call it ``GBS3``."""
+    from telemetry.link import station_names
+    from tests.helpers import small_scenario
+
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO_TOML)
+    capsys.readouterr()
+    assert main(["scenario", "check", str(path), "--json"]) == 0
+    names = [st["name"] for st in json.loads(capsys.readouterr().out)["stations"]]
+    assert names == list(station_names(small_scenario())) == ["west", "middle", "GBS3"]

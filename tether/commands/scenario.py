@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         stations.append(
             {
                 "index": i,
-                "name": st.name or f"#{i}",
+                "name": st.name or f"GBS{i + 1}",  # as telemetry.link.station_names names it
                 "x_m": st.x_m,
                 "y_m": st.y_m,
                 "height_m": st.height_m,
