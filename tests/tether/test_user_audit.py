@@ -198,3 +198,21 @@ def test_scenario_check_names_unnamed_stations_as_the_logs_do(tmp_path: Path, ca
     assert main(["scenario", "check", str(path), "--json"]) == 0
     names = [st["name"] for st in json.loads(capsys.readouterr().out)["stations"]]
     assert names == list(station_names(small_scenario())) == ["west", "middle", "GBS3"]
+
+
+@pytest.mark.parametrize("name", ["mission.gpx", "mission.waypoints", "mission"])
+def test_plan_out_of_an_unknown_suffix_is_refused_before_planning(
+    name: str, tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--out mission.gpx`` wrote the plan's JSON into a file named .gpx."""
+    from tether.commands import plan as command
+
+    def no_plan(*args: object, **kw: object) -> None:
+        raise AssertionError("planned before checking --out")
+
+    monkeypatch.setattr(command, "plan_from_args", no_plan)
+    out = tmp_path / name
+    assert main(["plan", "paper/map2", "--out", str(out)]) == 2
+    err = _one_error(capsys, "plan")
+    assert "--out" in err and "--format" in err and ".plan" in err
+    assert not out.exists()

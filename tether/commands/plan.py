@@ -280,7 +280,7 @@ def _flight_time(p: Plan) -> str:
 
 def export_format(args: argparse.Namespace) -> ExportFormat | None:
     """The format asked for: ``--format``, else json for ``--json``, else the suffix of
-    ``--out`` (json for an unknown one); ``None``: the table only."""
+    ``--out`` (one line for a suffix of no format); ``None``: the table only."""
     if args.json and args.format not in (None, "json"):
         raise InputError(f"--json and --format {args.format}: choose one")
     if args.format is not None:
@@ -288,7 +288,13 @@ def export_format(args: argparse.Namespace) -> ExportFormat | None:
     if args.json:
         return "json"
     if args.out is not None:
-        return SUFFIXES.get(Path(args.out).suffix.lower(), "json")
+        suffix = Path(args.out).suffix
+        if suffix.lower() not in SUFFIXES:
+            raise InputError(
+                f"--out: {args.out}: {f'the suffix {suffix!r}' if suffix else 'no suffix'} "
+                f"names no format: end it in {', '.join(SUFFIXES)} or give --format"
+            )
+        return SUFFIXES[suffix.lower()]
     return None
 
 
