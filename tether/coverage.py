@@ -8,8 +8,13 @@ would be the disks rasterised, only coarser).
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
+from scenarios.errors import InputError
 from scenarios.model import Scenario
 from scenarios.radiomap import RadioMap
+from scenarios.raster_files import RadioMapFileError
 
 
 def plans_on_radio_map(scenario: Scenario) -> bool:
@@ -27,4 +32,15 @@ def planning_map(scenario: Scenario, mode: str | None = None) -> RadioMap | None
         return None
     from telemetry.radiomap import radio_map_for
 
-    return radio_map_for(scenario)
+    with map_file_errors(scenario):
+        return radio_map_for(scenario)
+
+
+@contextlib.contextmanager
+def map_file_errors(scenario: Scenario) -> Iterator[None]:
+    """A radio map file's problem (missing, unreadable, not a map) as one line that names
+    the scenario and its ``[plan] radio_map`` key before the file."""
+    try:
+        yield
+    except RadioMapFileError as exc:
+        raise InputError(f"{scenario.source}: plan.radio_map: {exc}") from None

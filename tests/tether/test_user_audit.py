@@ -216,3 +216,17 @@ def test_plan_out_of_an_unknown_suffix_is_refused_before_planning(
     err = _one_error(capsys, "plan")
     assert "--out" in err and "--format" in err and ".plan" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["plan", "check", "radiomap"])
+def test_a_missing_radio_map_file_names_the_scenario_key(
+    command: str, tmp_path: Path, capsys
+) -> None:
+    """``[plan] radio_map = "nope.tif"``: ``scenario check`` called the file valid, ``plan``
+    said only ``.../nope.tif: no such file``."""
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO_TOML + '\n[plan]\nradio_map = "nope.tif"\n')
+    args = ["scenario", "check", str(path)] if command == "check" else [command, str(path)]
+    assert main(args) == 2
+    err = _one_error(capsys, args[0])
+    assert f"{path}: plan.radio_map: " in err and "nope.tif" in err and "no such file" in err

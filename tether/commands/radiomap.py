@@ -92,7 +92,10 @@ def run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     _check(args, sc)
     q = sc.plan.coverage_confidence if args.confidence is None else args.confidence
-    rmap = radio_map_for(sc, args.cell_m, level=args.level, use_file=not args.model)
+    from tether.coverage import map_file_errors
+
+    with map_file_errors(sc):
+        rmap = radio_map_for(sc, args.cell_m, level=args.level, use_file=not args.model)
     stats = coverage_stats(rmap, q, sc.mission.start_m, sc.mission.finish_m)
     if args.out is not None:
         _write(args.out, sc, rmap, q)

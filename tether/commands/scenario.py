@@ -7,6 +7,7 @@ from typing import Any
 
 from scenarios import library
 from scenarios.coverage import coverage_disks, covered_fraction
+from scenarios.errors import InputError
 from tether.commands._common import load_scenario, print_json, table
 
 HELP = "list bundled scenarios, check a scenario file, or write one from cells or a log"
@@ -56,6 +57,13 @@ def run(args: argparse.Namespace) -> int:
         )
     s = load_scenario(args.scenario)
     check_airframe(s)
+    if s.plan.radio_map:  # the file plan and run read must be there
+        from telemetry.radiomap import map_file
+
+        path = map_file(s)
+        if path is not None and not path.is_file():
+            what = "no such file" if not path.exists() else "not a regular file"
+            raise InputError(f"{s.source}: plan.radio_map: {path}: {what}")
     disks = coverage_disks(s)
     w, h = s.area.width_m, s.area.height_m
     stations: list[dict[str, Any]] = []
