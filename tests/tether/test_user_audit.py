@@ -230,3 +230,20 @@ def test_a_missing_radio_map_file_names_the_scenario_key(
     assert main(args) == 2
     err = _one_error(capsys, args[0])
     assert f"{path}: plan.radio_map: " in err and "nope.tif" in err and "no such file" in err
+
+
+def test_the_sweeps_table_lists_limits_in_order(capsys) -> None:
+    """Groups come in as their tasks finish (on Dask, grid-exact at 8 s before 4 s); the
+    table lists each scenario's methods, each method's limits ascending."""
+    from tether.commands.sweep import report
+    from tether.sweep.runner import Group, Tally
+
+    tally = Tally()
+    for key in [("a", 4.0, "exact"), ("a", 8.0, "grid-exact"), ("a", 8.0, "exact"),
+                ("a", 4.0, "grid-exact"), ("a", None, "exact")]:  # fmt: skip
+        tally.groups[key] = Group(runs=1)
+    report(tally, as_json=True)
+    rows = json.loads(capsys.readouterr().out)
+    got = [(r["method"], r["max_disconnect_s"]) for r in rows]
+    assert got == [("exact", None), ("exact", 4.0), ("exact", 8.0),
+                   ("grid-exact", 4.0), ("grid-exact", 8.0)]  # fmt: skip

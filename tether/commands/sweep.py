@@ -16,7 +16,7 @@ from scenarios.model import seed_problem
 from tether import exits
 from tether.commands._common import add_disturbance_options, int_at_least, print_json
 from tether.sweep.pool import cpu_count
-from tether.sweep.runner import SweepSpec, Tally, run_sweep
+from tether.sweep.runner import Group, SweepSpec, Tally, run_sweep
 from tether.sweep.tasks import MAX_TASKS, Conditions, Method, ScenarioInput
 
 HELP = "run scenarios x limits x methods x seeds (plans, or flights) locally or on Dask"
@@ -316,6 +316,24 @@ def run(args: argparse.Namespace) -> int:
     return code
 
 
+def _in_order(tally: Tally) -> list[tuple[tuple[str, float | None, str], Group]]:
+    """The groups by scenario and method (in the order they first came), each method's
+    limits ascending (the scenario's own limit, ``None``, first)."""
+    scenarios: dict[str, int] = {}
+    methods: dict[str, int] = {}
+    for name, _, method in tally.groups:
+        scenarios.setdefault(name, len(scenarios))
+        methods.setdefault(method, len(methods))
+    return sorted(
+        tally.groups.items(),
+        key=lambda kv: (
+            scenarios[kv[0][0]],
+            methods[kv[0][2]],
+            -math.inf if kv[0][1] is None else kv[0][1],
+        ),
+    )
+
+
 def report(tally: Tally, as_json: bool) -> None:
     rows = [
         {
@@ -329,7 +347,7 @@ def report(tally: Tally, as_json: bool) -> None:
             "passed": g.passed,
             "worst_flown_outage_s": g.worst_flown_outage_s,
         }
-        for (name, tau, method), g in tally.groups.items()
+        for (name, tau, method), g in _in_order(tally)
     ]
     if as_json:
         print_json(rows)
