@@ -247,3 +247,23 @@ def test_the_sweeps_table_lists_limits_in_order(capsys) -> None:
     got = [(r["method"], r["max_disconnect_s"]) for r in rows]
     assert got == [("exact", None), ("exact", 4.0), ("exact", 8.0),
                    ("grid-exact", 4.0), ("grid-exact", 8.0)]  # fmt: skip
+
+
+def test_radiomap_of_no_coverage_says_so(tmp_path: Path, capsys) -> None:
+    """With no station the one gap was "inf m from coverage at its deepest"; the JSON had no
+    depth at all."""
+    alone = tmp_path / "alone.toml"
+    alone.write_text(SCENARIO_TOML.split("[[stations]]")[0])
+    with_stations = tmp_path / "s.toml"
+    with_stations.write_text(SCENARIO_TOML)
+    capsys.readouterr()
+    assert main(["radiomap", str(alone)]) == 0
+    out = capsys.readouterr().out
+    assert "inf m" not in out and "no coverage anywhere" in out
+    assert main(["radiomap", str(alone), "--json"]) == 0
+    assert [g["depth_m"] for g in json.loads(capsys.readouterr().out)["largest_gaps"]] == [None]
+    assert main(["radiomap", str(with_stations), "--json"]) == 0
+    gaps = json.loads(capsys.readouterr().out)["largest_gaps"]
+    assert gaps and all(0 < g["depth_m"] < 3000 for g in gaps)
+    assert main(["radiomap", str(with_stations)]) == 0
+    assert f"{gaps[0]['depth_m']:.0f} m from coverage at its deepest" in capsys.readouterr().out

@@ -111,7 +111,13 @@ def run(args: argparse.Namespace) -> int:
         "covered_fraction": stats.covered_fraction,
         "gap_count": stats.gap_count,
         "largest_gaps": [
-            {"area_m2": g.area_m2, "bbox_m": list(g.bbox_m), "cells": g.cells} for g in stats.gaps
+            {
+                "area_m2": g.area_m2,
+                "bbox_m": list(g.bbox_m),
+                "cells": g.cells,
+                "depth_m": g.depth_m if math.isfinite(g.depth_m) else None,  # None: no coverage
+            }
+            for g in stats.gaps
         ],
         "line_m": stats.line_m,
         "line_uncovered_m": stats.line_uncovered_m,
@@ -135,11 +141,16 @@ def run(args: argparse.Namespace) -> int:
     ]
     for i, g in enumerate(stats.gaps, start=1):
         x0, y0, x1, y1 = g.bbox_m
+        deep = (
+            f"{g.depth_m:.0f} m from coverage at its deepest"
+            if math.isfinite(g.depth_m)
+            else "no coverage anywhere"
+        )
         rows.append(
             (
                 f"  gap {i}",
                 f"{g.area_m2 / 1e6:.3f} km2, east {x0:.0f}-{x1:.0f} m, north {y0:.0f}-{y1:.0f} m, "
-                f"{g.depth_m:.0f} m from coverage at its deepest",
+                + deep,
             )
         )
     rows.append(
