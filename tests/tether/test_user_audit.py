@@ -267,3 +267,60 @@ def test_radiomap_of_no_coverage_says_so(tmp_path: Path, capsys) -> None:
     assert gaps and all(0 < g["depth_m"] < 3000 for g in gaps)
     assert main(["radiomap", str(with_stations)]) == 0
     assert f"{gaps[0]['depth_m']:.0f} m from coverage at its deepest" in capsys.readouterr().out
+
+
+def _overwrite_cases(root: Path) -> dict[str, tuple[list[str], Path]]:
+    """Commands whose output was asked to land on one of their inputs: the args and the
+    input that must survive."""
+    scenario = root / "s.toml"
+    scenario.write_text(SCENARIO_TOML)
+    log = _gpx(root / "walk.gpx")
+    around = root / "around.toml"
+    assert main(["scenario", "around", str(log), "--out", str(around)]) == 0
+    cells = root / "cells.csv"
+    cells.write_text("LTE,228,1,100,11,0,8.515,47.310,1500,12,1,1400000000,1500000000,0\n")
+    run = root / "run"
+    assert main(["run", str(scenario), "--out", str(run), "--no-rrd"]) == 0
+    box = ["--box", "47.30,8.50,47.32,8.53"]
+    npy = root / "m.npy"
+    assert main(["radiomap", str(scenario), "--out", str(npy)]) == 0
+    mapped = root / "mapped.toml"
+    mapped.write_text(SCENARIO_TOML + '\n[plan]\nradio_map = "m.npy"\n')
+    return {
+        "plan-scenario": (["plan", str(scenario), "--format", "json", "--out", str(scenario)],
+                          scenario),
+        "around-log": (["scenario", "around", str(log), "--out", str(log)], log),
+        "from-cells": (["scenario", "from-cells", str(cells), *box, "--out", str(cells)], cells),
+        "review-into-the-logs-folder": (
+            ["review", str(run / "run.mcap"), "--scenario", str(scenario), "--out", str(run)],
+            run / "run.mcap",
+        ),
+        "radiomap-its-file": (["radiomap", str(mapped), "--out", str(npy)], npy),
+        "plan-from-log": (
+            ["plan", str(around), "--from-log", str(log), "--format", "json", "--out", str(log)],
+            log,
+        ),
+    }  # fmt: skip
+
+
+CASES = [
+    "plan-scenario",
+    "around-log",
+    "from-cells",
+    "review-into-the-logs-folder",
+    "plan-from-log",
+    "radiomap-its-file",
+]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_no_command_writes_over_its_input(case: str, tmp_path: Path, capsys) -> None:
+    """``tether scenario around LOG --out LOG`` replaced a flight log with a scenario;
+    ``plan S --format json --out S`` the scenario with its plan."""
+    args, keep = _overwrite_cases(tmp_path)[case]
+    before = keep.read_bytes()
+    capsys.readouterr()
+    assert main(args) == 2
+    err = _one_error(capsys, args[0])
+    assert "--out" in err and "input" in err
+    assert keep.read_bytes() == before

@@ -17,6 +17,7 @@ from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from tether import exits
+from tether.atomic import write_atomic
 from tether.commands._common import (
     add_disturbance_options,
     add_scenario_argument,
@@ -26,6 +27,7 @@ from tether.commands._common import (
     with_flight_overrides,
 )
 from tether.options import with_flight
+from tether.outputs import check_not_input
 
 HELP = "plan the shortest path that keeps every outage within the limit"
 
@@ -300,6 +302,9 @@ def export_format(args: argparse.Namespace) -> ExportFormat | None:
 
 def run(args: argparse.Namespace) -> int:
     fmt = export_format(args)
+    if args.out is not None:
+        inputs = [Path(args.scenario)] + ([Path(args.from_log)] if args.from_log else [])
+        check_not_input("--out", [Path(args.out)], inputs)
     scenario, p = plan_from_args(args)
     if fmt is None:
         print(human(p))
@@ -308,9 +313,6 @@ def run(args: argparse.Namespace) -> int:
         if args.out is None:
             sys.stdout.write(text)
         else:
-            try:
-                Path(args.out).write_text(text)
-            except OSError as exc:
-                raise InputError(f"--out: cannot write {args.out}: {exc.strerror}") from None
+            write_atomic(Path(args.out), text)
             print(human(p))
     return 0 if p.feasible else exits.INFEASIBLE

@@ -84,6 +84,11 @@ def _check(args: argparse.Namespace, scenario: Any) -> None:
         if args.out.suffix.lower() not in OUT_SUFFIXES:
             raise InputError(f"--out: {args.out} must end with one of {', '.join(OUT_SUFFIXES)}")
         check_output_file("--out", args.out)
+        from telemetry.radiomap import map_file
+        from tether.outputs import check_not_input
+
+        the_map = map_file(scenario)  # the file [plan] radio_map names: an input too
+        check_not_input("--out", [args.out], [Path(scenario.source), *filter(None, [the_map])])
 
 
 def run(args: argparse.Namespace) -> int:

@@ -14,13 +14,17 @@ from scenarios.errors import InputError
 from scenarios.model import read_regular_file
 from telemetry.flightlogs import read_flight_log
 from telemetry.flightlogs.review import FlightReview, review_flight
+from telemetry.layout import layout_path, lichtblick_path
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from tether import exits
 from tether.commands._common import load_scenario, print_json, table
 from tether.outputs import (
+    LOG_FILE,
     PLAN_FILE,
+    RRD_FILE,
     SUMMARY_FILE,
     RunLogs,
+    check_not_input,
     check_writable,
     output_folder,
     output_lock,
@@ -52,9 +56,16 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    inputs = [Path(args.log), Path(scenario.source)] + ([Path(args.plan)] if args.plan else [])
     with output_lock(out):
         for name in (SUMMARY_FILE, REVIEW_FILE):
             check_writable(out / name)
+        targets = [out / n for n in (SUMMARY_FILE, REVIEW_FILE, PLAN_FILE, LOG_FILE, RRD_FILE)]
+        check_not_input(
+            "--out",
+            [*targets, layout_path(out / LOG_FILE), lichtblick_path(out / LOG_FILE)],
+            inputs,
+        )
         logs = RunLogs(out, True, not args.no_rrd)
         try:
             r = review_flight(log, scenario, plan, logs.mcap_tmp, logs.rrd_tmp)

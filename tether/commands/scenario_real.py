@@ -14,6 +14,7 @@ from scenarios.errors import InputError
 from scenarios.model import MIN_SPEED_MPS, load_text
 from scenarios.realworld import parse_box, read_cells, scenario_toml
 from tether.commands._common import check_output_file
+from tether.outputs import check_not_input
 
 if TYPE_CHECKING:  # a log is read only by 'around'
     from telemetry.flightlogs import FlightLog
@@ -90,6 +91,7 @@ def from_cells(args: argparse.Namespace) -> int:
     box = parse_box(args.box)
     out = Path(args.out)
     check_output_file("--out", out)
+    check_not_input("--out", [out], [Path(args.cells)])
     if not (math.isfinite(args.height_m) and 0 <= args.height_m < 100_000):
         raise InputError(f"--height-m: must be >= 0 and < 100000, got {args.height_m:g}")
     radios = [r.strip() for r in args.radio.split(",")] if args.radio else []
@@ -129,6 +131,7 @@ def around(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_output_file("--out", out)
+    check_not_input("--out", [out], [Path(args.log)])
     if not (math.isfinite(args.margin_m) and 0 <= args.margin_m <= 100_000):
         raise InputError(f"--margin-m: must be >= 0 and <= 100000, got {args.margin_m:g}")
     log = read_flight_log(args.log, args.topic)
