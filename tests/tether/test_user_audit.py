@@ -324,3 +324,17 @@ def test_no_command_writes_over_its_input(case: str, tmp_path: Path, capsys) -> 
     err = _one_error(capsys, args[0])
     assert "--out" in err and "input" in err
     assert keep.read_bytes() == before
+
+
+@pytest.mark.parametrize("limits", ["1e9", "0:2e6:1e6"])
+def test_a_sweeps_limit_out_of_bounds_is_refused_before_any_task(
+    limits: str, tmp_path: Path, capsys
+) -> None:
+    """``--max-disconnect-s 1e9`` ran every task, each refused by the scenario's bound."""
+    (tmp_path / "s.toml").write_text(SCENARIO_TOML)
+    out = tmp_path / "sweep"
+    args = ["sweep", str(tmp_path / "s.toml"), "--plan-only", "--max-disconnect-s", limits]
+    assert main([*args, "--out", str(out)]) == 2
+    err = _one_error(capsys, "sweep")
+    assert "--max-disconnect-s" in err and "1e+06" in err
+    assert not out.exists()

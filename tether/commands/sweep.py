@@ -12,7 +12,7 @@ from typing import Any
 from flightsim.airframes import get_airframe
 from flightsim.track import IDEAL_AIRFRAME
 from scenarios.errors import InputError
-from scenarios.model import seed_problem
+from scenarios.model import MAX_DISCONNECT_S, seed_problem
 from tether import exits
 from tether.commands._common import add_disturbance_options, int_at_least, print_json
 from tether.sweep.pool import cpu_count
@@ -25,7 +25,7 @@ DEFAULT_METHODS = "exact"
 
 def parse_limits(text: str) -> list[float]:
     """``2,4,8``, ``0:12:1`` (start:stop:step, stop included) or a mix; at most
-    :data:`MAX_TASKS` values, each finite and >= 0."""
+    :data:`MAX_TASKS` values, each finite, >= 0 and within the scenario's bound."""
     out: list[float] = []
     for part in (p.strip() for p in text.split(",")):
         if not part and text.strip():
@@ -63,6 +63,12 @@ def parse_limits(text: str) -> list[float]:
         out.extend(round(a + k * step, 12) for k in range(n))  # 1e-12: LIMIT_RESOLUTION_S
     if not out:
         raise argparse.ArgumentTypeError(f"no limits in {text!r}")
+    over = [v for v in out if v > MAX_DISCONNECT_S]
+    if over:
+        raise argparse.ArgumentTypeError(
+            f"limits must be <= {MAX_DISCONNECT_S:g} s (mission.max_disconnect_s's bound), "
+            f"got {over[0]:g} in {text!r}"
+        )
     return list(dict.fromkeys(out))
 
 
