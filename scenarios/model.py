@@ -581,6 +581,24 @@ def seed_problem(seed: int) -> str | None:
     return f"must be >= 0 and <= 2**64 - 1, got {short(seed)}"
 
 
+def check_station_names(s: Scenario) -> None:
+    """One line naming the second of two stations that share a name: logs, handover events
+    and plots tell stations apart by name. Checked where a scenario is given to plan or fly
+    (``tether.commands._common.load_scenario``, a sweep's tasks), not by :func:`load_text`,
+    so a log written with such a scenario still reads."""
+    named: dict[str, int] = {}
+    for i, st in enumerate(s.stations):
+        if st.name in named:
+            raise ScenarioError(
+                s.source,
+                f"stations[{i}].name",
+                f"{st.name!r} is also stations[{named[st.name]}]'s name (logs, handovers and "
+                "plots tell stations apart by name)",
+            )
+        if st.name:
+            named[st.name] = i
+
+
 def _check_cross(s: Scenario) -> None:
     """Checks that involve more than one field."""
     if s.mission.start_m == s.mission.finish_m:
@@ -601,17 +619,6 @@ def _check_cross(s: Scenario) -> None:
                     f"{v:g} m lies more than {off / 1000:g} km outside the area "
                     f"(must be >= {-off:g} and <= {side + off:g} m)",
                 )
-    named: dict[str, int] = {}
-    for i, st in enumerate(s.stations):
-        if st.name in named:
-            raise ScenarioError(
-                s.source,
-                f"stations[{i}].name",
-                f"{st.name!r} is also stations[{named[st.name]}]'s name (logs, handovers and "
-                "plots tell stations apart by name)",
-            )
-        if st.name:
-            named[st.name] = i
     for key in ("start_m", "finish_m"):
         x, y = getattr(s.mission, key)
         if not (0.0 <= x <= s.area.width_m and 0.0 <= y <= s.area.height_m):

@@ -338,3 +338,20 @@ def test_a_sweeps_limit_out_of_bounds_is_refused_before_any_task(
     err = _one_error(capsys, "sweep")
     assert "--max-disconnect-s" in err and "1e+06" in err
     assert not out.exists()
+
+
+def test_a_log_of_stations_sharing_a_name_still_reads(tmp_path: Path, capsys) -> None:
+    """The check is the command line's, not the reader's: a log written with such a scenario
+    (by an earlier version) reviews and replays."""
+    from scenarios.model import load_text
+
+    text = SCENARIO_TOML.replace('name = "middle"', 'name = "west"')
+    assert [s.name for s in load_text(text, "dup.toml").stations][:2] == ["west", "west"]
+    path = tmp_path / "dup.toml"
+    path.write_text(text)
+    for args in (["run", str(path), "--out", str(tmp_path / "r")], ["plan", str(path)]):
+        assert main(args) == 2
+        assert "stations[1].name" in _one_error(capsys, args[0])
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(path), "--plan-only", "--out", str(out)]) == 2
+    assert "stations[1].name" in capsys.readouterr().err

@@ -13,7 +13,7 @@ from typing import Any, get_args
 from scenarios import library
 from scenarios.errors import InputError, ScenarioError
 from scenarios.fields import integer_of_digits
-from scenarios.model import Scenario, Turbulence, seed_problem
+from scenarios.model import Scenario, Turbulence, check_station_names, seed_problem
 
 
 def add_scenario_argument(p: argparse.ArgumentParser, optional: bool = False) -> None:
@@ -48,7 +48,11 @@ def finite_float(option: str) -> Any:
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    return library.load(name_or_path)
+    """The scenario file or bundled scenario named, with the checks a scenario to plan or
+    fly gets beyond the file's own (:func:`scenarios.model.check_station_names`)."""
+    s = library.load(name_or_path)
+    check_station_names(s)
+    return s
 
 
 def with_mission_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:

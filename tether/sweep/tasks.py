@@ -32,7 +32,7 @@ from typing import Any
 from planning import PLANNERS, PlanOptions
 from scenarios import library
 from scenarios.errors import InputError, TetherError
-from scenarios.model import Scenario, load_text
+from scenarios.model import Scenario, check_station_names, load_text
 from telemetry.summary import Summary
 from tether.atomic import replacing
 
@@ -334,6 +334,7 @@ def run_task(task: Task) -> Row:
     t0, c0 = time.perf_counter(), time.process_time()
     try:
         s = load_text(task.scenario.text, task.scenario.source)
+        check_station_names(s)
         if task.max_disconnect_s is not None:
             if not task.max_disconnect_s >= 0:
                 raise InputError(f"--max-disconnect-s: must be >= 0, got {task.max_disconnect_s}")
