@@ -105,7 +105,10 @@ OTHER_LOGS = {
 def check_run_log(path: str, then: str) -> None:
     """One line when the file at ``path`` is a flight log of another tool (ULog, DataFlash,
     tlog, GPX) rather than a Tether run's MCAP log: its format and ``then``, what reads it.
-    Anything else (an MCAP, a file that cannot be read) is left to the MCAP reader."""
+    Anything else (an MCAP, a file that cannot be read, a FIFO or a device, which opening
+    could block on) is left to the MCAP reader."""
+    if not Path(path).is_file():
+        return
     try:
         with open(path, "rb") as f:
             head = f.read(64 * 1024)
