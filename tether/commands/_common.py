@@ -13,7 +13,7 @@ from typing import Any, get_args
 from scenarios import library
 from scenarios.errors import InputError, ScenarioError
 from scenarios.fields import integer_of_digits
-from scenarios.model import Scenario, Turbulence, seed_problem
+from scenarios.model import Scenario, Turbulence, check_station_names, seed_problem
 
 
 def add_scenario_argument(p: argparse.ArgumentParser, optional: bool = False) -> None:
@@ -48,7 +48,11 @@ def finite_float(option: str) -> Any:
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    return library.load(name_or_path)
+    """The scenario file or bundled scenario named, with the checks a scenario to plan or
+    fly gets beyond the file's own (:func:`scenarios.model.check_station_names`)."""
+    s = library.load(name_or_path)
+    check_station_names(s)
+    return s
 
 
 def with_mission_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:
@@ -86,6 +90,35 @@ def check_output_file(option: str, path: Path) -> None:
     if not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"
         raise InputError(f"{option}: cannot write {path}: the folder {parent} {what}")
+
+
+#: What ``tether review`` and ``replay`` call the logs of other tools they can tell apart.
+OTHER_LOGS = {
+    "ulog": "a PX4 ULog",
+    "dataflash": "an ArduPilot DataFlash log",
+    "dataflash-text": "an ArduPilot DataFlash log (text)",
+    "tlog": "a MAVLink telemetry log",
+    "gpx": "a GPX track",
+}
+
+
+def check_run_log(path: str, then: str) -> None:
+    """One line when the file at ``path`` is a flight log of another tool (ULog, DataFlash,
+    tlog, GPX) rather than a Tether run's MCAP log: its format and ``then``, what reads it.
+    Anything else (an MCAP, a file that cannot be read, a FIFO or a device, which opening
+    could block on) is left to the MCAP reader."""
+    if not Path(path).is_file():
+        return
+    try:
+        with open(path, "rb") as f:
+            head = f.read(64 * 1024)
+    except OSError:
+        return
+    from telemetry.flightlogs import detect_format
+
+    kind = OTHER_LOGS.get(detect_format(head) or "")
+    if kind is not None:
+        raise InputError(f"{path}: {kind}, not a Tether run's MCAP log: {then}")
 
 
 def print_json(obj: Any) -> None:

@@ -17,6 +17,7 @@ from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import Scenario
 from tether import exits
+from tether.atomic import write_atomic
 from tether.commands._common import (
     add_disturbance_options,
     add_scenario_argument,
@@ -26,6 +27,7 @@ from tether.commands._common import (
     with_flight_overrides,
 )
 from tether.options import with_flight
+from tether.outputs import check_not_input
 
 HELP = "plan the shortest path that keeps every outage within the limit"
 
@@ -280,7 +282,7 @@ def _flight_time(p: Plan) -> str:
 
 def export_format(args: argparse.Namespace) -> ExportFormat | None:
     """The format asked for: ``--format``, else json for ``--json``, else the suffix of
-    ``--out`` (json for an unknown one); ``None``: the table only."""
+    ``--out`` (one line for a suffix of no format); ``None``: the table only."""
     if args.json and args.format not in (None, "json"):
         raise InputError(f"--json and --format {args.format}: choose one")
     if args.format is not None:
@@ -288,12 +290,21 @@ def export_format(args: argparse.Namespace) -> ExportFormat | None:
     if args.json:
         return "json"
     if args.out is not None:
-        return SUFFIXES.get(Path(args.out).suffix.lower(), "json")
+        suffix = Path(args.out).suffix
+        if suffix.lower() not in SUFFIXES:
+            raise InputError(
+                f"--out: {args.out}: {f'the suffix {suffix!r}' if suffix else 'no suffix'} "
+                f"names no format: end it in {', '.join(SUFFIXES)} or give --format"
+            )
+        return SUFFIXES[suffix.lower()]
     return None
 
 
 def run(args: argparse.Namespace) -> int:
     fmt = export_format(args)
+    if args.out is not None:
+        inputs = [Path(args.scenario)] + ([Path(args.from_log)] if args.from_log else [])
+        check_not_input("--out", [Path(args.out)], inputs)
     scenario, p = plan_from_args(args)
     if fmt is None:
         print(human(p))
@@ -302,9 +313,6 @@ def run(args: argparse.Namespace) -> int:
         if args.out is None:
             sys.stdout.write(text)
         else:
-            try:
-                Path(args.out).write_text(text)
-            except OSError as exc:
-                raise InputError(f"--out: cannot write {args.out}: {exc.strerror}") from None
+            write_atomic(Path(args.out), text)
             print(human(p))
     return 0 if p.feasible else exits.INFEASIBLE

@@ -84,6 +84,11 @@ def _check(args: argparse.Namespace, scenario: Any) -> None:
         if args.out.suffix.lower() not in OUT_SUFFIXES:
             raise InputError(f"--out: {args.out} must end with one of {', '.join(OUT_SUFFIXES)}")
         check_output_file("--out", args.out)
+        from telemetry.radiomap import map_file
+        from tether.outputs import check_not_input
+
+        the_map = map_file(scenario)  # the file [plan] radio_map names: an input too
+        check_not_input("--out", [args.out], [Path(scenario.source), *filter(None, [the_map])])
 
 
 def run(args: argparse.Namespace) -> int:
@@ -92,7 +97,10 @@ def run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     _check(args, sc)
     q = sc.plan.coverage_confidence if args.confidence is None else args.confidence
-    rmap = radio_map_for(sc, args.cell_m, level=args.level, use_file=not args.model)
+    from tether.coverage import map_file_errors
+
+    with map_file_errors(sc):
+        rmap = radio_map_for(sc, args.cell_m, level=args.level, use_file=not args.model)
     stats = coverage_stats(rmap, q, sc.mission.start_m, sc.mission.finish_m)
     if args.out is not None:
         _write(args.out, sc, rmap, q)
@@ -108,7 +116,13 @@ def run(args: argparse.Namespace) -> int:
         "covered_fraction": stats.covered_fraction,
         "gap_count": stats.gap_count,
         "largest_gaps": [
-            {"area_m2": g.area_m2, "bbox_m": list(g.bbox_m), "cells": g.cells} for g in stats.gaps
+            {
+                "area_m2": g.area_m2,
+                "bbox_m": list(g.bbox_m),
+                "cells": g.cells,
+                "depth_m": g.depth_m if math.isfinite(g.depth_m) else None,  # None: no coverage
+            }
+            for g in stats.gaps
         ],
         "line_m": stats.line_m,
         "line_uncovered_m": stats.line_uncovered_m,
@@ -132,11 +146,16 @@ def run(args: argparse.Namespace) -> int:
     ]
     for i, g in enumerate(stats.gaps, start=1):
         x0, y0, x1, y1 = g.bbox_m
+        deep = (
+            f"{g.depth_m:.0f} m from coverage at its deepest"
+            if math.isfinite(g.depth_m)
+            else "no coverage anywhere"
+        )
         rows.append(
             (
                 f"  gap {i}",
                 f"{g.area_m2 / 1e6:.3f} km2, east {x0:.0f}-{x1:.0f} m, north {y0:.0f}-{y1:.0f} m, "
-                f"{g.depth_m:.0f} m from coverage at its deepest",
+                + deep,
             )
         )
     rows.append(

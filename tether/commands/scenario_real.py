@@ -14,6 +14,7 @@ from scenarios.errors import InputError
 from scenarios.model import MIN_SPEED_MPS, load_text
 from scenarios.realworld import parse_box, read_cells, scenario_toml
 from tether.commands._common import check_output_file
+from tether.outputs import check_not_input
 
 if TYPE_CHECKING:  # a log is read only by 'around'
     from telemetry.flightlogs import FlightLog
@@ -73,10 +74,24 @@ def _write(path: Path, text: str) -> None:
         raise InputError(f"--out: cannot write {path}: {exc.strerror or exc}") from None
 
 
+def _distinct_names(
+    stations: list[tuple[str, float, float, float]],
+) -> list[tuple[str, float, float, float]]:
+    """``stations`` with a repeated name (one cell at two sites of an export) followed by
+    `` (2)``, `` (3)``...: a scenario's stations have distinct names."""
+    seen: dict[str, int] = {}
+    out = []
+    for name, lat, lon, height in stations:
+        seen[name] = seen.get(name, 0) + 1
+        out.append((name if seen[name] == 1 else f"{name} ({seen[name]})", lat, lon, height))
+    return out
+
+
 def from_cells(args: argparse.Namespace) -> int:
     box = parse_box(args.box)
     out = Path(args.out)
     check_output_file("--out", out)
+    check_not_input("--out", [out], [Path(args.cells)])
     if not (math.isfinite(args.height_m) and 0 <= args.height_m < 100_000):
         raise InputError(f"--height-m: must be >= 0 and < 100000, got {args.height_m:g}")
     radios = [r.strip() for r in args.radio.split(",")] if args.radio else []
@@ -90,6 +105,7 @@ def from_cells(args: argparse.Namespace) -> int:
          site.lat_deg, site.lon_deg, args.height_m)
         for site in sites
     ]  # fmt: skip
+    stations = _distinct_names(stations)
     name = args.name or Path(args.cells).stem
     text = scenario_toml(
         name,
@@ -115,6 +131,7 @@ def around(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_output_file("--out", out)
+    check_not_input("--out", [out], [Path(args.log)])
     if not (math.isfinite(args.margin_m) and 0 <= args.margin_m <= 100_000):
         raise InputError(f"--margin-m: must be >= 0 and <= 100000, got {args.margin_m:g}")
     log = read_flight_log(args.log, args.topic)

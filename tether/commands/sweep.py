@@ -12,11 +12,11 @@ from typing import Any
 from flightsim.airframes import get_airframe
 from flightsim.track import IDEAL_AIRFRAME
 from scenarios.errors import InputError
-from scenarios.model import seed_problem
+from scenarios.model import MAX_DISCONNECT_S, seed_problem
 from tether import exits
 from tether.commands._common import add_disturbance_options, int_at_least, print_json
 from tether.sweep.pool import cpu_count
-from tether.sweep.runner import SweepSpec, Tally, run_sweep
+from tether.sweep.runner import Group, SweepSpec, Tally, run_sweep
 from tether.sweep.tasks import MAX_TASKS, Conditions, Method, ScenarioInput
 
 HELP = "run scenarios x limits x methods x seeds (plans, or flights) locally or on Dask"
@@ -25,7 +25,7 @@ DEFAULT_METHODS = "exact"
 
 def parse_limits(text: str) -> list[float]:
     """``2,4,8``, ``0:12:1`` (start:stop:step, stop included) or a mix; at most
-    :data:`MAX_TASKS` values, each finite and >= 0."""
+    :data:`MAX_TASKS` values, each finite, >= 0 and within the scenario's bound."""
     out: list[float] = []
     for part in (p.strip() for p in text.split(",")):
         if not part and text.strip():
@@ -63,6 +63,12 @@ def parse_limits(text: str) -> list[float]:
         out.extend(round(a + k * step, 12) for k in range(n))  # 1e-12: LIMIT_RESOLUTION_S
     if not out:
         raise argparse.ArgumentTypeError(f"no limits in {text!r}")
+    over = [v for v in out if v > MAX_DISCONNECT_S]
+    if over:
+        raise argparse.ArgumentTypeError(
+            f"limits must be <= {MAX_DISCONNECT_S:g} s (mission.max_disconnect_s's bound), "
+            f"got {over[0]:g} in {text!r}"
+        )
     return list(dict.fromkeys(out))
 
 
@@ -316,6 +322,24 @@ def run(args: argparse.Namespace) -> int:
     return code
 
 
+def _in_order(tally: Tally) -> list[tuple[tuple[str, float | None, str], Group]]:
+    """The groups by scenario and method (in the order they first came), each method's
+    limits ascending (the scenario's own limit, ``None``, first)."""
+    scenarios: dict[str, int] = {}
+    methods: dict[str, int] = {}
+    for name, _, method in tally.groups:
+        scenarios.setdefault(name, len(scenarios))
+        methods.setdefault(method, len(methods))
+    return sorted(
+        tally.groups.items(),
+        key=lambda kv: (
+            scenarios[kv[0][0]],
+            methods[kv[0][2]],
+            -math.inf if kv[0][1] is None else kv[0][1],
+        ),
+    )
+
+
 def report(tally: Tally, as_json: bool) -> None:
     rows = [
         {
@@ -329,7 +353,7 @@ def report(tally: Tally, as_json: bool) -> None:
             "passed": g.passed,
             "worst_flown_outage_s": g.worst_flown_outage_s,
         }
-        for (name, tau, method), g in tally.groups.items()
+        for (name, tau, method), g in _in_order(tally)
     ]
     if as_json:
         print_json(rows)
