@@ -117,8 +117,9 @@ def build_index(cx, cy, r, cell):
 
 
 @njit(cache=True, inline="always")
-def _clip(ax, ay, bx, by, x0, y0, x1, y1):
-    """The parameter range ``[t0, t1]`` of A->B inside the rectangle (t0 > t1: none)."""
+def clip_segment(ax, ay, bx, by, x0, y0, x1, y1):
+    """The parameter range ``[t0, t1]`` of A->B inside the closed rectangle (Liang and
+    Barsky's clipping; t0 > t1: none)."""
     t0 = 0.0
     t1 = 1.0
     dx = bx - ax
@@ -145,7 +146,7 @@ def gather(index, ax, ay, bx, by):
     kq = stamp.shape[0] - 1
     stamp[kq] += 1
     qid = stamp[kq]
-    t0, t1 = _clip(ax, ay, bx, by, x0, y0, x0 + nx * cell, y0 + ny * cell)
+    t0, t1 = clip_segment(ax, ay, bx, by, x0, y0, x0 + nx * cell, y0 + ny * cell)
     if t0 > t1:
         return 0
     dx = bx - ax

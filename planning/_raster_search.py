@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
+from planning._disk_index import clip_segment
 from planning._heap import heap_pop, heap_push, heap_replace_top, new_heap
 from planning._raster_heuristic import block_cells, hops_heuristic
 from planning._raster_kernels import (
@@ -175,6 +176,21 @@ CHAIN_COMPONENTS = 64
 CHAIN_WORK = 1 << 22
 
 
+@njit(cache=True, inline="always")
+def _corner_cells(lab, i, j):
+    """Grid vertex ``(i, j)``'s covered cells among the four around it (``lab``: the
+    components' labels, -1 uncovered) and the component of the last one: ``(count, c)``."""
+    ny, nx = lab.shape
+    cov = 0
+    c = -1
+    for a in range(i - 1, i + 1):
+        for b in range(j - 1, j + 1):
+            if 0 <= a < ny and 0 <= b < nx and lab[a, b] >= 0:
+                cov += 1
+                c = lab[a, b]
+    return cov, c
+
+
 @njit(cache=True)
 def component_chains(mask, px, py, x0, y0, cell, max_k, reach, max_work):
     """What :func:`_chain_blocked` reads: ``(k, comp, box, gap)``, ``k`` the covered
@@ -203,13 +219,7 @@ def component_chains(mask, px, py, x0, y0, cell, max_k, reach, max_work):
     cnt = np.zeros(k, dtype=np.int64)
     for i in range(ny + 1):
         for j in range(nx + 1):
-            cov = 0
-            c = -1
-            for a in range(i - 1, i + 1):
-                for b in range(j - 1, j + 1):
-                    if 0 <= a < ny and 0 <= b < nx and lab[a, b] >= 0:
-                        cov += 1
-                        c = lab[a, b]
+            cov, c = _corner_cells(lab, i, j)
             if 0 < cov < 4:
                 cnt[c] += 1
     first = np.zeros(k + 1, dtype=np.int64)
@@ -220,13 +230,7 @@ def component_chains(mask, px, py, x0, y0, cell, max_k, reach, max_work):
     cy = np.empty(first[k])
     for i in range(ny + 1):
         for j in range(nx + 1):
-            cov = 0
-            c = -1
-            for a in range(i - 1, i + 1):
-                for b in range(j - 1, j + 1):
-                    if 0 <= a < ny and 0 <= b < nx and lab[a, b] >= 0:
-                        cov += 1
-                        c = lab[a, b]
+            cov, c = _corner_cells(lab, i, j)
             if 0 < cov < 4:
                 x = x0 + j * cell
                 y = y0 + i * cell
@@ -263,32 +267,9 @@ def component_chains(mask, px, py, x0, y0, cell, max_k, reach, max_work):
 
 @njit(cache=True)
 def _meets_box(ax, ay, bx, by, x_lo, x_hi, y_lo, y_hi):
-    """Whether segment A->B meets the closed box (Liang and Barsky's clipping)."""
-    t0 = 0.0
-    t1 = 1.0
-    dx = bx - ax
-    dy = by - ay
-    for e in range(4):
-        if e == 0:
-            p, q = -dx, ax - x_lo
-        elif e == 1:
-            p, q = dx, x_hi - ax
-        elif e == 2:
-            p, q = -dy, ay - y_lo
-        else:
-            p, q = dy, y_hi - ay
-        if p == 0.0:
-            if q < 0.0:
-                return False
-        else:
-            t = q / p
-            if p < 0.0:
-                t0 = max(t0, t)
-            else:
-                t1 = min(t1, t)
-            if t0 > t1:
-                return False
-    return True
+    """Whether segment A->B meets the closed box."""
+    t0, t1 = clip_segment(ax, ay, bx, by, x_lo, y_lo, x_hi, y_hi)
+    return t0 <= t1
 
 
 @njit(cache=True)

@@ -26,26 +26,17 @@ from planning.raster import boundary_nodes, cover_of
 from scenarios.radiomap import RadioMap
 from tests.planning.scenario_factory import scenario
 from tests.planning.test_raster import lattice_reference
+from tests.planning.test_raster_search import _blob_mask as _discs
+from tests.planning.test_raster_search import _random_mask
 
 C = 10.0  # the cell (m)
 V = 10.0  # the speed (m/s): limits in metres are 10 x seconds
 
 
-def _random_mask(rng: np.random.Generator, ny: int, nx: int, p: float) -> np.ndarray:
-    return (rng.random((ny, nx)) < p).astype(np.uint8)
-
-
 def _blob_mask(rng: np.random.Generator, ny: int, nx: int) -> np.ndarray:
-    """A few covered discs, sometimes with scattered cells flipped (holes, notches, specks)."""
-    yy, xx = np.mgrid[0:ny, 0:nx]
-    m = np.zeros((ny, nx), dtype=np.uint8)
-    for _ in range(int(rng.integers(1, 5))):
-        cy, cx = rng.uniform(0, ny), rng.uniform(0, nx)
-        r = rng.uniform(1.0, max(ny, nx) / 2)
-        m |= ((yy + 0.5 - cy) ** 2 + (xx + 0.5 - cx) ** 2 < r * r).astype(np.uint8)
-    if rng.random() < 0.5:
-        m ^= (rng.random((ny, nx)) < 0.05).astype(np.uint8)
-    return m
+    """:func:`tests.planning.test_raster_search._blob_mask` with more flipped cells (holes,
+    notches, specks: more reflex vertices)."""
+    return _discs(rng, ny, nx, 0.5, 0.05)
 
 
 def _problem(mask: np.ndarray, tau_max_s: float, tau_min_s: float = 0.0) -> Problem:
@@ -98,6 +89,32 @@ def _reference(problem: Problem) -> float:
 
 def _length(pts: np.ndarray) -> float:
     return float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+
+
+def _assert_as_good(problem: Problem, mask: np.ndarray, pts: np.ndarray | None, ref: float) -> None:
+    """``pts``, the planner's answer, against ``ref``, the reference's polished optimum (inf:
+    none): a path exactly when the reference has one, feasible on the raster, at most 0.5%
+    longer or else no longer than the shortest walk on a 2.5 m lattice."""
+    if not math.isfinite(ref):
+        assert pts is None
+        return
+    assert pts is not None, f"no path where every sample finds one of {ref:.1f} m"
+    cover = problem.raster
+    assert cover is not None
+    m, x0, y0, cell = cover.args
+    ny, nx = mask.shape
+    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
+    ok, _ = rs.path_cost(
+        np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), m, x0, y0, cell,
+        cov0, problem.max_disconnect_m, 0.0, problem.time_rule, clearance(m),
+    )  # fmt: skip
+    assert ok
+    got = _length(pts)
+    if got > ref * 1.005 + 1e-6:
+        lattice = lattice_reference(
+            mask, C, (0.0, 0.0), (nx * C, ny * C), problem.max_disconnect_m - 1e-6, 2.5
+        )
+        assert got <= lattice + 1e-6, (got, ref, lattice)
 
 
 def test_reflex_vertices_are_those_with_three_covered_cells_around():
@@ -162,25 +179,7 @@ def test_the_pruned_graph_finds_the_full_graphs_optimum(seed, shape, blobs, dens
     problem = _problem(mask, tau_max_s)
     ref = _reference(problem)
     pts, _, _ = raster_exact.solve(problem)
-    if not math.isfinite(ref):
-        assert pts is None
-        return
-    assert pts is not None, f"no path where every sample finds one of {ref:.1f} m"
-    cover = problem.raster
-    assert cover is not None
-    m, x0, y0, cell = cover.args
-    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
-    ok, cost = rs.path_cost(
-        np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), m, x0, y0, cell,
-        cov0, problem.max_disconnect_m, 0.0, problem.time_rule, clearance(m),
-    )  # fmt: skip
-    assert ok
-    got = _length(pts)
-    if got > ref * 1.005 + 1e-6:
-        lattice = lattice_reference(
-            mask, C, (0.0, 0.0), (nx * C, ny * C), problem.max_disconnect_m - 1e-6, 2.5
-        )
-        assert got <= lattice + 1e-6, (got, ref, lattice)
+    _assert_as_good(problem, mask, pts, ref)
 
 
 def _islands_mask(rng: np.random.Generator, ny: int, nx: int) -> np.ndarray:
@@ -211,20 +210,4 @@ def test_the_local_graph_on_a_wide_area_finds_the_complete_graphs_optimum(seed, 
     assert math.isfinite(radius)  # the local graph
     ref = _reference(problem)
     pts, _, _ = raster_exact.solve(problem)
-    if not math.isfinite(ref):
-        assert pts is None
-        return
-    assert pts is not None, f"no path where every sample finds one of {ref:.1f} m"
-    m, x0, y0, cell = cover.args
-    cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
-    ok, _ = rs.path_cost(
-        np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), m, x0, y0, cell,
-        cov0, problem.max_disconnect_m, 0.0, problem.time_rule, clearance(m),
-    )  # fmt: skip
-    assert ok
-    got = _length(pts)
-    if got > ref * 1.005 + 1e-6:
-        lattice = lattice_reference(
-            mask, C, (0.0, 0.0), (nx * C, ny * C), problem.max_disconnect_m - 1e-6, 2.5
-        )
-        assert got <= lattice + 1e-6, (got, ref, lattice)
+    _assert_as_good(problem, mask, pts, ref)

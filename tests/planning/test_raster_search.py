@@ -35,17 +35,20 @@ def _random_mask(rng: np.random.Generator, ny: int, nx: int, p: float) -> np.nda
     return (rng.random((ny, nx)) < p).astype(np.uint8)
 
 
-def _blob_mask(rng: np.random.Generator, ny: int, nx: int) -> np.ndarray:
-    """A few covered discs, sometimes with scattered cells flipped: wide uniform regions
-    (where the striding walk strides) and ragged boundaries."""
+def _blob_mask(
+    rng: np.random.Generator, ny: int, nx: int, p_flip: float = 0.3, flip: float = 0.03
+) -> np.ndarray:
+    """A few covered discs; with probability ``p_flip`` a fraction ``flip`` of the cells
+    flipped: wide uniform regions (where the striding walk strides) and ragged boundaries
+    (holes, notches, specks)."""
     yy, xx = np.mgrid[0:ny, 0:nx]
     m = np.zeros((ny, nx), dtype=np.uint8)
     for _ in range(int(rng.integers(1, 5))):
         cy, cx = rng.uniform(0, ny), rng.uniform(0, nx)
         r = rng.uniform(1.0, max(ny, nx) / 2)
         m |= ((yy + 0.5 - cy) ** 2 + (xx + 0.5 - cx) ** 2 < r * r).astype(np.uint8)
-    if rng.random() < 0.3:
-        m ^= (rng.random((ny, nx)) < 0.03).astype(np.uint8)
+    if rng.random() < p_flip:
+        m ^= (rng.random((ny, nx)) < flip).astype(np.uint8)
     return m
 
 
