@@ -5,8 +5,9 @@
 
 Each row plans one scenario with one method twice in one process: on the stations' disks and
 on the radio map (``telemetry.radiomap.radio_map_for``; a free-space scenario's map is its disks
-rasterised), and prints the medians and their ratio. Targets: the map at most 3x the disks; the
-1000-station regional map on a 25 m raster in at most 20 s. The map's own computation is
+rasterised), and prints the medians (the two variants timed alternately, so that a shared
+machine's drifting speed falls on both) and their ratio. Targets: the map at most 3x the
+disks; the 1000-station regional map on a 25 m raster in at most 20 s. The map's own computation is
 timed apart (``map_s``), not in the planning time; the timed plans reuse the map's cover
 (``planning.raster.cover_of``: its clearance, graph nodes and bottlenecks), as the disks'
 plans reuse their disk index. Times are the process's CPU seconds
@@ -70,13 +71,22 @@ def scenarios() -> list[tuple[str, Any, str, float | None]]:
     ]
 
 
-def _time(fn: Any, repeat: int) -> tuple[float, Any]:
-    ts, out = [], None
+def _time_pair(a: Any, b: Any, repeat: int) -> tuple[float, Any, float, Any]:
+    """Medians of ``repeat`` CPU timings of ``a()`` and of ``b()``, taken alternately (a
+    shared machine's speed drifts: both variants see the same drift), and their answers."""
+    ta: list[float] = []
+    tb: list[float] = []
+    out_a = out_b = None
     for _ in range(repeat):
-        t0 = time.process_time()
-        out = fn()
-        ts.append(time.process_time() - t0)
-    return statistics.median(ts), out
+        for fn, ts in ((a, ta), (b, tb)):
+            t0 = time.process_time()
+            out = fn()
+            ts.append(time.process_time() - t0)
+            if fn is a:
+                out_a = out
+            else:
+                out_b = out
+    return statistics.median(ta), out_a, statistics.median(tb), out_b
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,9 +109,10 @@ def main(argv: list[str] | None = None) -> int:
         map_s = time.perf_counter() - t0
         plan(sc, method)  # compile and warm both variants before timing
         plan(sc, method, radio_map=rm)
-        td, pd = _time(lambda sc=sc, method=method: plan(sc, method), args.repeat)
-        tm, pm = _time(
-            lambda sc=sc, method=method, rm=rm: plan(sc, method, radio_map=rm), args.repeat
+        td, pd, tm, pm = _time_pair(
+            lambda sc=sc, method=method: plan(sc, method),
+            lambda sc=sc, method=method, rm=rm: plan(sc, method, radio_map=rm),
+            args.repeat,
         )
 
         def length(p: Any) -> str:
