@@ -22,6 +22,7 @@ import dataclasses
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -71,22 +72,24 @@ def scenarios() -> list[tuple[str, Any, str, float | None]]:
     ]
 
 
-def _time_pair(a: Any, b: Any, repeat: int) -> tuple[float, Any, float, Any]:
-    """Medians of ``repeat`` CPU timings of ``a()`` and of ``b()``, taken alternately (a
-    shared machine's speed drifts: both variants see the same drift), and their answers."""
-    ta: list[float] = []
-    tb: list[float] = []
-    out_a = out_b = None
+def alternated(
+    variants: dict[str, Callable[[], Any]], repeat: int
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """Each variant's median of ``repeat`` CPU timings and its answer, the variants taken in
+    turn run by run (a shared machine's speed drifts: every variant sees the same drift)."""
+    times: dict[str, list[float]] = {k: [] for k in variants}
+    out: dict[str, Any] = {}
     for _ in range(repeat):
-        for fn, ts in ((a, ta), (b, tb)):
+        for name, fn in variants.items():
             t0 = time.process_time()
-            out = fn()
-            ts.append(time.process_time() - t0)
-            if fn is a:
-                out_a = out
-            else:
-                out_b = out
-    return statistics.median(ta), out_a, statistics.median(tb), out_b
+            out[name] = fn()
+            times[name].append(time.process_time() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}, out
+
+
+def length_text(p: Any) -> str:
+    """A plan's checked length (m) for a table, or ``none``."""
+    return f"{p.check.length_m:.1f}" if p.feasible and p.check else "none"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,14 +112,14 @@ def main(argv: list[str] | None = None) -> int:
         map_s = time.perf_counter() - t0
         plan(sc, method)  # compile and warm both variants before timing
         plan(sc, method, radio_map=rm)
-        td, pd, tm, pm = _time_pair(
-            lambda sc=sc, method=method: plan(sc, method),
-            lambda sc=sc, method=method, rm=rm: plan(sc, method, radio_map=rm),
+        med, out = alternated(
+            {
+                "disks": lambda sc=sc, method=method: plan(sc, method),
+                "map": lambda sc=sc, method=method, rm=rm: plan(sc, method, radio_map=rm),
+            },
             args.repeat,
         )
-
-        def length(p: Any) -> str:
-            return f"{p.check.length_m:.1f}" if p.feasible and p.check else "none"
+        td, tm, pd, pm = med["disks"], med["map"], out["disks"], out["map"]
 
         def lim(p: Any) -> str:
             v = p.min_feasible_disconnect_s
@@ -124,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
 
         print(
             f"{label:<42} {map_s:>6.2f} {td:>8.3f} {tm:>10.3f} {tm / td:>6.2f} "
-            f"{length(pd):>11} {length(pm):>10} {lim(pd):>11} {lim(pm):>9}",
+            f"{length_text(pd):>11} {length_text(pm):>10} {lim(pd):>11} {lim(pm):>9}",
             flush=True,
         )
     return 0

@@ -14,24 +14,16 @@ graph's nodes, the search's work and the lengths.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.planning_radiomap import scenarios
+from benchmarks.planning_radiomap import alternated, length_text, scenarios
 from planning import raster_exact
 from planning.api import plan
 from telemetry.radiomap import radio_map_for
-
-
-def _timed(fn: Any) -> tuple[float, Any]:
-    t0 = time.process_time()
-    out = fn()
-    return time.process_time() - t0, out
 
 
 def _plan_map(sc: Any, rm: Any, prune: bool, local: bool = False) -> Any:
@@ -64,21 +56,15 @@ def main(argv: list[str] | None = None) -> int:
         _plan_map(sc, rm, False)
         _plan_map(sc, rm, True)
         _plan_map(sc, rm, True, True)
-        times: dict[str, list[float]] = {"disks": [], "all": [], "pruned": [], "local": []}
-        out: dict[str, Any] = {}
-        for _ in range(args.repeat):
-            for name, fn in (
-                ("disks", lambda sc=sc: plan(sc, "exact")),
-                ("all", lambda sc=sc, rm=rm: _plan_map(sc, rm, False)),
-                ("pruned", lambda sc=sc, rm=rm: _plan_map(sc, rm, True)),
-                ("local", lambda sc=sc, rm=rm: _plan_map(sc, rm, True, True)),
-            ):
-                t, out[name] = _timed(fn)
-                times[name].append(t)
-        med = {k: statistics.median(v) for k, v in times.items()}
-
-        def length(p: Any) -> str:
-            return f"{p.check.length_m:.1f}" if p.feasible and p.check else "none"
+        med, out = alternated(
+            {
+                "disks": lambda sc=sc: plan(sc, "exact"),
+                "all": lambda sc=sc, rm=rm: _plan_map(sc, rm, False),
+                "pruned": lambda sc=sc, rm=rm: _plan_map(sc, rm, True),
+                "local": lambda sc=sc, rm=rm: _plan_map(sc, rm, True, True),
+            },
+            args.repeat,
+        )
 
         def stat(p: Any, key: str) -> int:
             return int((p.stats or {}).get(key, 0) or 0)
@@ -90,8 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{label:<38} {med['disks']:>7.3f} {med['all']:>6.3f} {med['pruned']:>8.3f} "
             f"{med['local']:>7.3f} {x['all']:>6.2f} {x['pruned']:>8.2f} {x['local']:>7.2f} "
-            f"{nodes:>20} {work:>29} {length(out['disks']):>8} {length(out['all']):>8} "
-            f"{length(out['pruned']):>8} {length(out['local']):>8}",
+            f"{nodes:>20} {work:>29} {length_text(out['disks']):>8} {length_text(out['all']):>8} "
+            f"{length_text(out['pruned']):>8} {length_text(out['local']):>8}",
             flush=True,
         )
     return 0
