@@ -862,57 +862,6 @@ def search_eager(
 
 
 @njit(cache=True)
-def bottleneck(px, py, mask, x0, y0, cell, gp, radius):
-    """The smallest largest outage run (metres at V, runs timed with the run scale) over the
-    graph's paths from node 0 to node 1 (minimax Dijkstra; ``inf`` when none)."""
-    n = px.shape[0]
-    size = radius if radius < np.inf else ONE_BUCKET
-    order, starts, nbx, nby, bx0, by0 = buckets(px, py, max(size, 1e-9))
-    best = np.full(n, np.inf)
-    done = np.zeros(n, dtype=np.bool_)
-    best[0] = 0.0
-    keys, vals = new_heap(1024)
-    hn = 0
-    keys, vals, hn = heap_push(keys, vals, hn, 0.0, 0)
-    cand = np.empty(n, dtype=np.int64)
-    kb = mask.shape[0] + mask.shape[1] + 8
-    lo = np.empty(kb)
-    hi = np.empty(kb)
-    prof = np.empty(8)
-    while hn > 0:
-        b, u, hn = heap_pop(keys, vals, hn)
-        if done[u]:
-            continue
-        done[u] = True
-        if u == 1:
-            return b
-        m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)
-        for q in range(m):
-            v = cand[q]
-            if done[v]:
-                continue
-            ddx = px[v] - px[u]
-            ddy = py[v] - py[u]
-            rs = run_scale(gp, ddx, ddy)
-            if rs == np.inf:
-                continue
-            raster_step_profile(px[u], py[u], px[v], py[v], mask, x0, y0, cell, lo, hi, prof)
-            if prof[1] == 0:
-                if v != 1:
-                    continue
-                w = prof[0] * rs
-            else:
-                w = max(prof[2], prof[5], prof[7]) * rs
-                if v != 1 and prof[7] > 0.0:
-                    continue
-            nb = max(b, w)
-            if nb < best[v]:
-                best[v] = nb
-                keys, vals, hn = heap_push(keys, vals, hn, nb, v)
-    return np.inf
-
-
-@njit(cache=True)
 def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear):
     """``(ok, cost)`` of the polyline ``(px, py)`` on the mask: whether every outage run fits
     ``d_max`` and every reconnection ``m_r`` (the stretch at the finish exempt), and its cost
