@@ -13,6 +13,7 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
     .venv/bin/python benchmarks/planning.py --country  # 1000 to 10,000 stations
     .venv/bin/python benchmarks/planning.py --country --wind  # the same, still air and wind
     .venv/bin/python benchmarks/planning.py --parts    # exact's CPU time by part, 1000 stations
+    .venv/bin/python benchmarks/planning.py --alternate --repeat 41  # wind pairs, alternated
     .venv/bin/python benchmarks/planning.py --parts --parts-map paper/map2 --parts-tau-s 12
 
 Regional scale: seeded maps with one station per 1.4 km x 1.4 km (coverage radius
@@ -30,6 +31,8 @@ beside the still-air rows in one run: Map 2 at 2 s and 12 s and the 1000-station
 2x the still-air planning time; the summary prints the ratios. The 1000-station wind row keeps
 the still-air limit in seconds (1.14x its smallest feasible limit in the wind, against 1.3x in
 still air); the row ``(wind, 1.3x own limit)`` plans it at 1.3x its limit in the wind.
+Rows run one after the other, so on a machine whose speed drifts their ratios drift too;
+``--alternate`` times each wind row and its still-air row in turn in one process instead.
 
 Targets: ``exact`` on Map 2 under 0.2 s and at least 10x faster than ``paper-dp``
 with ``n_r = 6`` while shorter; ``exact`` with 50 stations over 10 km x 10 km under 3 s.
@@ -48,6 +51,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -75,6 +79,56 @@ WIND_MPS = (-7.4, -3.0)
 #: The 1000-station map in the wind at 1.3x its own smallest feasible limit in that wind,
 #: compared with the still-air row (each at 1.3x its own limit).
 OWN_LIMIT_ROW = "regional 1000 exact (wind, 1.3x own limit)"
+
+
+def alternated(
+    variants: dict[str, Callable[[], Any]], repeat: int
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """Each variant's median of ``repeat`` CPU timings and its answer, the variants taken in
+    turn run by run (a shared machine's speed drifts: every variant sees the same drift)."""
+    times: dict[str, list[float]] = {k: [] for k in variants}
+    out: dict[str, Any] = {}
+    for _ in range(repeat):
+        for name, fn in variants.items():
+            t0 = time.process_time()
+            out[name] = fn()
+            times[name].append(time.process_time() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}, out
+
+
+def wind_pairs(repeat: int, only: str = "") -> None:
+    """The wind rows beside their still-air rows, each pair in this one process with the two
+    timed alternately (:func:`alternated`; the regional pair a fifth as often, at least 3):
+    CPU medians and their ratio (target <= 2x)."""
+    from planning import plan
+    from planning.api import PlanOptions
+
+    by = {r.label: r for r in rows(False)}
+    print(f"{'rows':<36} {'still_s':>8} {'wind_s':>8} {'ratio':>6} {'runs':>5}")
+    for label in by:
+        if not label.endswith("(wind)") or only not in label:
+            continue
+        base = label.removesuffix(" (wind)")
+        calls = {}
+        for tag, row in (("still", by[f"{base} (still air)"]), ("wind", by[label])):
+            sc = _scenario(row)
+            opts = PlanOptions(
+                cell_m=row.cell_m,
+                neighbor_range=row.neighbor_range,
+                samples_per_circle=row.samples,
+                polish=row.polish,
+                airspeed_hold=row.wind is not None,
+                wind_mps=row.wind,
+            )
+            plan(sc, row.method, opts)  # warm-up, untimed
+            calls[tag] = lambda sc=sc, m=row.method, o=opts: plan(sc, m, o)
+        n = max(3, repeat // 5) if base.startswith("regional") else repeat
+        med, _ = alternated(calls, n)
+        print(
+            f"{base:<36} {med['still']:>8.4f} {med['wind']:>8.4f} "
+            f"{med['wind'] / med['still']:>5.2f}x {n:>5}",
+            flush=True,
+        )
 
 
 def _scenario(row: Row) -> Any:
@@ -580,6 +634,11 @@ def main(argv: list[str] | None = None) -> int:
         help="only the CPU time per part of exact on the 1000-station map, still air and wind",
     )
     ap.add_argument(
+        "--alternate",
+        action="store_true",
+        help="only the wind rows beside their still-air rows, timed in turn in one process",
+    )
+    ap.add_argument(
         "--parts-map",
         default="regional:1000",
         help="with --parts: the map (a bundled name or regional:K) [%(default)s]",
@@ -612,6 +671,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.parts:
         parts(repeat, args.parts_map, args.parts_tau_s)
+        return 0
+    if args.alternate:
+        wind_pairs(repeat, args.rows)
         return 0
     results: dict[str, dict[str, Any]] = {}
     head = (

@@ -19,15 +19,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import statistics
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks.planning import alternated
 from planning.api import plan
 from scenarios.library import load
 from scenarios.model import Scenario, from_mapping
@@ -70,21 +69,6 @@ def scenarios() -> list[tuple[str, Any, str, float | None]]:
         ),
         ("regional 1000 stations exact, 25 m map", regional, "exact", 25.0),
     ]
-
-
-def alternated(
-    variants: dict[str, Callable[[], Any]], repeat: int
-) -> tuple[dict[str, float], dict[str, Any]]:
-    """Each variant's median of ``repeat`` CPU timings and its answer, the variants taken in
-    turn run by run (a shared machine's speed drifts: every variant sees the same drift)."""
-    times: dict[str, list[float]] = {k: [] for k in variants}
-    out: dict[str, Any] = {}
-    for _ in range(repeat):
-        for name, fn in variants.items():
-            t0 = time.process_time()
-            out[name] = fn()
-            times[name].append(time.process_time() - t0)
-    return {k: statistics.median(v) for k, v in times.items()}, out
 
 
 def length_text(p: Any) -> str:

@@ -20,7 +20,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.planning_radiomap import alternated, length_text, scenarios
+from benchmarks.planning import alternated
+from benchmarks.planning_radiomap import length_text, scenarios
 from planning import raster_exact
 from planning.api import plan
 from telemetry.radiomap import radio_map_for
