@@ -893,60 +893,6 @@ def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear):
 
 
 @njit(cache=True)
-def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
-    """Shorten a feasible polyline in place of its bends: drop a bend where the path stays
-    feasible, else slide it along either axis (the boundary's edges are axis-aligned) by
-    steps halving from one cell down to ``tol`` metres, keeping every move that is feasible
-    and cheaper (``clear``: the mask's clearance, for the striding walk). Returns
-    ``(x, y, cost, rounds)``; the ends never move."""
-    x = px.copy()
-    y = py.copy()
-    ok, best = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
-    if not ok:
-        return x, y, np.inf, 0
-    rounds = 0
-    step = cell
-    while step >= tol:
-        improved = True
-        while improved:
-            improved = False
-            rounds += 1
-            i = 1
-            while i < x.shape[0] - 1:
-                # drop bend i
-                xd = np.concatenate((x[:i], x[i + 1 :]))
-                yd = np.concatenate((y[:i], y[i + 1 :]))
-                ok, cst = path_cost(xd, yd, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
-                if ok and cst <= best + 1e-12:
-                    x, y, best = xd, yd, cst
-                    improved = True
-                    continue
-                for mv in range(4):
-                    ox = x[i]
-                    oy = y[i]
-                    if mv == 0:
-                        x[i] = min(ox + step, w)
-                    elif mv == 1:
-                        x[i] = max(ox - step, 0.0)
-                    elif mv == 2:
-                        y[i] = min(oy + step, h)
-                    else:
-                        y[i] = max(oy - step, 0.0)
-                    ok, cst = path_cost(x, y, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear)
-                    if ok and cst < best - 1e-9:
-                        best = cst
-                        improved = True
-                    else:
-                        x[i] = ox
-                        y[i] = oy
-                i += 1
-            if rounds > 10000:
-                break
-        step *= 0.5
-    return x, y, best, rounds
-
-
-@njit(cache=True)
 def components(mask):
     """8-connected components of the covered cells: ``(labels (ny, nx) int64, -1 where
     uncovered; count)`` (closed cells touching at a corner are connected)."""

@@ -19,7 +19,7 @@ of closed raster cells whose boundary is made of cell edges. The planner:
    ``(cost, connected length)`` under ``tau_min`` (one label a node without it).
 2. **Polish.** Bends are dropped where the path stays feasible, else slid along the axes (the
    boundary's edges) by steps halving from one cell down to :data:`POLISH_TOL_M`; every move
-   kept is feasible and cheaper (:func:`planning._raster_search.polish`).
+   kept is feasible and cheaper (:func:`planning._raster_polish.polish`).
 
 The answer is an upper bound of the continuous optimum on the raster that converges as the
 samples grow; the planner front end re-checks it on the same raster.
@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning import _raster_nodes, interrupt
+from planning import _raster_polish as rp
 from planning import _raster_search as rs
 from planning._raster_kernels import point_covered
 from planning._wind import min_scale
@@ -233,7 +234,7 @@ def solve(
         stats["polish_rounds"] = 0
         return pts, stats, ""
     x, y, best, rounds = interrupt.call(
-        rs.polish,
+        rp.polish,
         np.ascontiguousarray(pts[:, 0]),
         np.ascontiguousarray(pts[:, 1]),
         mask,

@@ -20,6 +20,7 @@ from planning import _raster_nodes as rn
 from planning import _raster_search as rs
 from planning import raster_exact
 from planning._raster_kernels import clearance, point_covered
+from planning._raster_polish import polish
 from planning.api import on_radio_map
 from planning.problem import Problem, problem_from
 from planning.raster import boundary_nodes, cover_of
@@ -80,7 +81,7 @@ def _reference(problem: Problem) -> float:
     )
     if status != 1:
         return math.inf
-    _, _, best, _ = rs.polish(
+    _, _, best, _ = polish(
         np.ascontiguousarray(px[path]), np.ascontiguousarray(py[path]), m, x0, y0, cell,
         cov0, d, mr, gp, problem.width_m, problem.height_m, raster_exact.POLISH_TOL_M, clear,
     )  # fmt: skip
