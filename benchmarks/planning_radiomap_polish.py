@@ -98,10 +98,11 @@ def main(argv: list[str] | None = None) -> int:
             and new[2] == old[2]
             and new[3] == old[3]
         )
+        bends = f"{len(pa[0]) - 2}>{len(new[0]) - 2}"
         length = float(np.sum(np.hypot(np.diff(new[0]), np.diff(new[1]))))
         print(
             f"{label:<40} {med['plan']:>7.4f} {med['old']:>8.5f} {med['new']:>8.5f} "
-            f"{med['old'] / med['new']:>6.2f} {new[3]:>6d} {len(pa[0]) - 2:>4d}>{len(new[0]) - 2:<4d} "
+            f"{med['old'] / med['new']:>6.2f} {new[3]:>6d} {bends:>9} "
             f"{length:>9.1f} {'yes' if same else 'NO':>5}",
             flush=True,
         )

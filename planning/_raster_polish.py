@@ -17,6 +17,8 @@ start in path order, as ``path_cost`` sums them, so each trial's ``(feasible, co
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -39,6 +41,16 @@ def _leg_profile(ax, ay, bx, by, mask, clear, x0, y0, cell, gp, lo, hi, out):
     _clear_step_profile(ax, ay, bx, by, mask, clear, x0, y0, cell, lo, hi, out)
     scale_profile(out, sc, rs)
     return True
+
+
+@njit(cache=True)
+def _leg_cost(ax, ay, bx, by, gp):
+    """Leg A->B's cost in metres at V, as :func:`_leg_profile` puts it in ``out[0]`` (its
+    length times its scale, ``inf`` when it cannot be flown): a leg's cost depends on its
+    ends only, so a trial's cost is known before any cell is walked."""
+    dx = bx - ax
+    dy = by - ay
+    return math.sqrt(dx * dx + dy * dy) * leg_scale(gp, dx, dy)
 
 
 @njit(cache=True)
@@ -91,13 +103,16 @@ def _trial(
 
 
 @njit(cache=True)
-def _trial_cost(i, drop, pa, pb, lc, pre, m):
-    """The trial path's cost, its legs' costs summed from the start in path order (as
-    :func:`planning._raster_search.path_cost` sums them): ``pre[i - 1]``, the old legs before
-    the change summed, then the changed legs, then the old legs after them."""
-    cst = pre[i - 1] + pa[0]
-    if not drop:
-        cst += pb[0]
+def _trial_cost(i, drop, qx, qy, x, y, gp, lc, pre, m):
+    """The cost of the path of ``m`` waypoints with bend ``i`` dropped (``drop``) or moved to
+    ``(qx, qy)``: its legs' costs summed from the start in path order, as
+    :func:`planning._raster_search.path_cost` sums them (``pre[i - 1]``, the old legs before
+    the change summed, then the changed legs, then the old legs after them)."""
+    if drop:
+        cst = pre[i - 1] + _leg_cost(x[i - 1], y[i - 1], x[i + 1], y[i + 1], gp)
+    else:
+        cst = pre[i - 1] + _leg_cost(x[i - 1], y[i - 1], qx, qy, gp)
+        cst += _leg_cost(qx, qy, x[i + 1], y[i + 1], gp)
     for k in range(i + 1, m - 1):
         cst += lc[k]
     return cst
@@ -146,7 +161,9 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
     best = 0.0
     for k in range(n - 1):
         row = prof[k]
-        if not _leg_profile(x[k], y[k], x[k + 1], y[k + 1], mask, clear, x0, y0, cell, gp, lo, hi, row):
+        if not _leg_profile(
+            x[k], y[k], x[k + 1], y[k + 1], mask, clear, x0, y0, cell, gp, lo, hi, row
+        ):
             return x, y, np.inf, 0
         ok, cov, c, run, _ = apply_profile(row, cov, c, run, d_max, m_r, False)
         if not ok:
@@ -167,34 +184,38 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
             rounds += 1
             i = 1
             while i < m - 1:
-                # drop bend i
-                ok, upto = _trial(
-                    i, True, 0.0, 0.0, x, y, m, prof, s_cov, s_c, s_run,
-                    mask, clear, x0, y0, cell, gp, d_max, m_r, lo, hi, pa, pb, t_cov, t_c, t_run,
-                )  # fmt: skip
+                # drop bend i: kept when feasible and no costlier (the cost first: it needs
+                # no walk)
+                cst = _trial_cost(i, True, 0.0, 0.0, x, y, gp, lc, pre, m)
+                ok = False
+                upto = 0
+                if cst <= best + 1e-12:
+                    ok, upto = _trial(
+                        i, True, 0.0, 0.0, x, y, m, prof, s_cov, s_c, s_run,
+                        mask, clear, x0, y0, cell, gp, d_max, m_r, lo, hi, pa, pb,
+                        t_cov, t_c, t_run,
+                    )  # fmt: skip
                 if ok:
-                    cst = _trial_cost(i, True, pa, pb, lc, pre, m)
-                    if cst <= best + 1e-12:
-                        for k in range(i + 1, upto):
-                            s_cov[k] = t_cov[k]
-                            s_c[k] = t_c[k]
-                            s_run[k] = t_run[k]
-                        prof[i - 1, :] = pa
-                        lc[i - 1] = pa[0]
-                        for k in range(i, m - 1):
-                            x[k] = x[k + 1]
-                            y[k] = y[k + 1]
-                            s_cov[k] = s_cov[k + 1]
-                            s_c[k] = s_c[k + 1]
-                            s_run[k] = s_run[k + 1]
-                            if k < m - 2:
-                                prof[k, :] = prof[k + 1, :]
-                                lc[k] = lc[k + 1]
-                        m -= 1
-                        _sums(lc, pre, m)
-                        best = cst
-                        improved = True
-                        continue
+                    for k in range(i + 1, upto):
+                        s_cov[k] = t_cov[k]
+                        s_c[k] = t_c[k]
+                        s_run[k] = t_run[k]
+                    prof[i - 1, :] = pa
+                    lc[i - 1] = pa[0]
+                    for k in range(i, m - 1):
+                        x[k] = x[k + 1]
+                        y[k] = y[k + 1]
+                        s_cov[k] = s_cov[k + 1]
+                        s_c[k] = s_c[k + 1]
+                        s_run[k] = s_run[k + 1]
+                        if k < m - 2:
+                            prof[k, :] = prof[k + 1, :]
+                            lc[k] = lc[k + 1]
+                    m -= 1
+                    _sums(lc, pre, m)
+                    best = cst
+                    improved = True
+                    continue
                 for mv in range(4):
                     qx = x[i]
                     qy = y[i]
@@ -206,15 +227,15 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
                         qy = min(qy + step, h)
                     else:
                         qy = max(qy - step, 0.0)
+                    cst = _trial_cost(i, False, qx, qy, x, y, gp, lc, pre, m)
+                    if not cst < best - 1e-9:
+                        continue  # kept only when cheaper (and feasible)
                     ok, upto = _trial(
                         i, False, qx, qy, x, y, m, prof, s_cov, s_c, s_run,
                         mask, clear, x0, y0, cell, gp, d_max, m_r, lo, hi, pa, pb,
                         t_cov, t_c, t_run,
                     )  # fmt: skip
-                    if not ok:
-                        continue
-                    cst = _trial_cost(i, False, pa, pb, lc, pre, m)
-                    if cst < best - 1e-9:
+                    if ok:
                         x[i] = qx
                         y[i] = qy
                         for k in range(i, upto):

@@ -224,6 +224,8 @@ def test_a_path_infeasible_from_the_start_is_returned_as_it_is():
     mask = np.zeros((4, 4), dtype=np.uint8)
     px = np.array([0.0, 20.0, 40.0])
     py = np.array([0.0, 20.0, 40.0])
-    got = polish(px, py, mask, 0.0, 0.0, C, False, 5.0, 0.0, np.zeros(0), 40.0, 40.0, 0.01, clearance(mask))
+    got = polish(
+        px, py, mask, 0.0, 0.0, C, False, 5.0, 0.0, np.zeros(0), 40.0, 40.0, 0.01, clearance(mask)
+    )
     assert math.isinf(got[2]) and got[3] == 0
     assert np.array_equal(got[0], px) and np.array_equal(got[1], py)
