@@ -10,8 +10,10 @@ forecast wind's time rule, the search's limits), takes the search's unpolished p
 :func:`planning._raster_polish.polish` (each trial walks the legs it changes, ``new``) and with
 ``tests.planning.test_raster_polish.reference_polish`` (each trial path walked whole, ``old``),
 timed in turn (``benchmarks.planning.alternated``: medians of CPU seconds), with the whole plan
-(``plan``, with the new polish) beside them. ``same`` says whether the two polishes returned the
-same waypoints, cost and rounds bit for bit. Target: the new polish at least 3x cheaper.
+beside them (``plan_old_s``: ``plan`` with the reference polish in ``exact``'s place,
+``plan_s``: with the new one). ``same`` says whether the two polishes returned the
+same waypoints, cost and rounds bit for bit, and the two plans the same checked length.
+Target: the new polish at least 3x cheaper.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+import types
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks.planning import alternated
-from benchmarks.planning_radiomap import scenarios
+from benchmarks.planning_radiomap import length_text, scenarios
 from planning import raster_exact
 from planning._raster_kernels import point_covered
 from planning._raster_polish import polish
@@ -60,14 +63,24 @@ def polish_args(sc: Any, rm: Any) -> tuple[Any, ...] | None:
     )  # fmt: skip
 
 
+def old_plan(sc: Any, rm: Any) -> Any:
+    """``plan(sc, "exact", radio_map=rm)`` with the reference polish in ``exact``'s place."""
+    kept = raster_exact.rp
+    raster_exact.rp = types.SimpleNamespace(polish=reference_polish)  # type: ignore[assignment]
+    try:
+        return plan(sc, "exact", radio_map=rm)
+    finally:
+        raster_exact.rp = kept
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=11, help="timed runs per variant [11]")
     ap.add_argument("--rows", default="", help="only rows whose label contains this text")
     args = ap.parse_args(argv)
     head = (
-        f"{'row':<40} {'plan_s':>7} {'old_s':>8} {'new_s':>8} {'ratio':>6} {'rounds':>6} "
-        f"{'bends':>9} {'length_m':>9} {'same':>5}"
+        f"{'row':<40} {'plan_old_s':>10} {'plan_s':>7} {'old_s':>8} {'new_s':>8} {'ratio':>6} "
+        f"{'rounds':>6} {'bends':>9} {'length_m':>9} {'same':>5}"
     )
     print(head)
     print("-" * len(head))
@@ -83,8 +96,10 @@ def main(argv: list[str] | None = None) -> int:
         polish(*pa)  # compile and warm
         reference_polish(*pa)
         plan(sc, method, radio_map=rm)
+        old_plan(sc, rm)
         med, out = alternated(
             {
+                "plan_old": lambda sc=sc, rm=rm: old_plan(sc, rm),
                 "plan": lambda sc=sc, rm=rm: plan(sc, "exact", radio_map=rm),
                 "old": lambda pa=pa: reference_polish(*pa),
                 "new": lambda pa=pa: polish(*pa),
@@ -92,8 +107,10 @@ def main(argv: list[str] | None = None) -> int:
             args.repeat,
         )
         new, old = out["new"], out["old"]
+        lens = {length_text(out["plan_old"]), length_text(out["plan"])}
         same = (
-            np.array_equal(new[0], old[0])
+            len(lens) == 1
+            and np.array_equal(new[0], old[0])
             and np.array_equal(new[1], old[1])
             and new[2] == old[2]
             and new[3] == old[3]
@@ -101,8 +118,8 @@ def main(argv: list[str] | None = None) -> int:
         bends = f"{len(pa[0]) - 2}>{len(new[0]) - 2}"
         length = float(np.sum(np.hypot(np.diff(new[0]), np.diff(new[1]))))
         print(
-            f"{label:<40} {med['plan']:>7.4f} {med['old']:>8.5f} {med['new']:>8.5f} "
-            f"{med['old'] / med['new']:>6.2f} {new[3]:>6d} {bends:>9} "
+            f"{label:<40} {med['plan_old']:>10.4f} {med['plan']:>7.4f} {med['old']:>8.5f} "
+            f"{med['new']:>8.5f} {med['old'] / med['new']:>6.2f} {new[3]:>6d} {bends:>9} "
             f"{length:>9.1f} {'yes' if same else 'NO':>5}",
             flush=True,
         )
