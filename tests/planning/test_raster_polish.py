@@ -9,6 +9,7 @@ side by side)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -20,8 +21,12 @@ from planning import _raster_search as rs
 from planning import raster_exact
 from planning._raster_kernels import clearance, point_covered
 from planning._raster_polish import polish
+from planning.api import on_radio_map
 from planning.checker import SpeedModel
-from planning.problem import time_rule
+from planning.problem import problem_from, time_rule
+from planning.raster import cover_of
+from scenarios.radiomap import RadioMap
+from tests.planning.scenario_factory import scenario
 from tests.planning.test_raster_search import _blob_mask, _random_mask
 
 C = 10.0  # the cell (m)
@@ -77,11 +82,11 @@ def reference_polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol
     return x, y, best, rounds
 
 
-def _feasible(px, py, mask, cov0, d, mr, gp, clear):  # type: ignore[no-untyped-def]
+def _feasible(px, py, mask, cov0, d, mr, gp, clear):
     return bool(rs.path_cost(px, py, mask, 0.0, 0.0, C, cov0, d, mr, gp, clear)[0])
 
 
-def _limits(px, py, mask, cov0, gp, clear, rng):  # type: ignore[no-untyped-def]
+def _limits(px, py, mask, cov0, gp, clear, rng):
     """Limits ``(d_max, m_r)`` under which the polyline is feasible and tight: ``m_r`` a
     random fraction of the largest it allows (0 with probability a half), ``d_max`` the
     smallest it then allows (bisection) times ``1 + u``, ``u`` in ``[0, 0.3)``; ``None`` when
@@ -103,7 +108,7 @@ def _limits(px, py, mask, cov0, gp, clear, rng):  # type: ignore[no-untyped-def]
     return hi * (1.0 + float(rng.uniform(0.0, 0.3))), mr
 
 
-def _case(seed: int, wind: bool, graph: bool):  # type: ignore[no-untyped-def]
+def _case(seed: int, wind: bool, graph: bool):
     """A small raster and a feasible polyline on it: ``graph``, the radio-map search's
     unpolished path between two corners at a limit a little above the smallest; else a
     random polyline (3-9 waypoints, on cell corners or anywhere) under limits that make it
@@ -122,12 +127,6 @@ def _case(seed: int, wind: bool, graph: bool):  # type: ignore[no-untyped-def]
         gp = time_rule(speed, float(rng.choice([0.0, 1.0])))
     clear = clearance(mask)
     if graph:
-        from planning.api import on_radio_map
-        from planning.problem import problem_from
-        from planning.raster import cover_of
-        from scenarios.radiomap import RadioMap
-        from tests.planning.scenario_factory import scenario
-
         tau_min = float(rng.choice([0.0, 0.0, 1.0, 3.0]))
         sc = scenario(
             [(w / 2.0, h / 2.0)], (0.0, 0.0), (w, h), width=w, height=h,
@@ -135,8 +134,6 @@ def _case(seed: int, wind: bool, graph: bool):  # type: ignore[no-untyped-def]
         )  # fmt: skip
         rm = RadioMap(0.0, 0.0, C, mask.astype(np.float64), source="test")
         base = on_radio_map(problem_from(sc), cover_of(rm, 0.5))
-        import dataclasses
-
         base = dataclasses.replace(base, time_rule=gp)
         bn = raster_exact.min_feasible_disconnect_m(base)
         if not math.isfinite(bn):
@@ -151,13 +148,11 @@ def _case(seed: int, wind: bool, graph: bool):  # type: ignore[no-untyped-def]
         return px, py, mask, cov0, d, prob.min_reconnect_m, gp, w, h, clear
     k = int(rng.integers(3, 10))
     if rng.random() < 0.5:
-        px = rng.integers(0, nx + 1, k) * C
-        py = rng.integers(0, ny + 1, k) * C
+        rx, ry = rng.integers(0, nx + 1, k) * C, rng.integers(0, ny + 1, k) * C
     else:
-        px = rng.uniform(0.0, w, k)
-        py = rng.uniform(0.0, h, k)
-    px = np.ascontiguousarray(px, dtype=np.float64)
-    py = np.ascontiguousarray(py, dtype=np.float64)
+        rx, ry = rng.uniform(0.0, w, k), rng.uniform(0.0, h, k)
+    px = np.ascontiguousarray(rx, dtype=np.float64)
+    py = np.ascontiguousarray(ry, dtype=np.float64)
     cov0 = bool(point_covered(px[0], py[0], mask, 0.0, 0.0, C))
     lim = _limits(px, py, mask, cov0, gp, clear, rng)
     if lim is None:
@@ -165,13 +160,13 @@ def _case(seed: int, wind: bool, graph: bool):  # type: ignore[no-untyped-def]
     return px, py, mask, cov0, lim[0], lim[1], gp, w, h, clear
 
 
-def _both(case, tol: float):  # type: ignore[no-untyped-def]
+def _both(case, tol: float):
     px, py, mask, cov0, d, mr, gp, w, h, clear = case
     args = (mask, 0.0, 0.0, C, cov0, d, mr, gp, w, h, tol, clear)
     return polish(px, py, *args), reference_polish(px, py, *args)
 
 
-def _assert_same(got, ref) -> None:  # type: ignore[no-untyped-def]
+def _assert_same(got, ref) -> None:
     gx, gy, gc, gr = got
     rx, ry, rc, rr = ref
     assert np.array_equal(gx, rx) and np.array_equal(gy, ry), (gx, gy, rx, ry)
