@@ -7,12 +7,14 @@ intervals, :func:`planning._steps.fill_step_profile`, scaled by its wind scales)
 its two ends only, and the state after the leg on the profile and the state before it only
 (:func:`planning._steps.apply_profile`). So the polish keeps, for the last accepted path,
 each leg's profile and cost and the state at each waypoint. A trial move of bend ``i``
-(drop it, or slide it) changes legs ``i - 1`` and ``i`` (one leg, when dropped): it walks
-them on the cells from the state at waypoint ``i - 1``, then re-applies the kept profiles of
-the legs after them until its state at a waypoint equals the old state there; from there on
-the walk is the old path's, known feasible. Its cost is the legs' costs summed from the
-start in path order, as ``path_cost`` sums them, so each trial's ``(feasible, cost)`` is
-``path_cost``'s on the trial path bit for bit and the polish takes the same moves.
+(drop it, or slide it) changes legs ``i - 1`` and ``i`` (one leg, when dropped). Its cost
+comes first, the legs' costs (length times wind scale, known from their ends) summed from
+the start in path order as ``path_cost`` sums them; a trial that is not cheaper is rejected
+without a walk. Otherwise it walks its changed legs on the cells from the state at waypoint
+``i - 1``, then re-applies the kept profiles of the legs after them until its state at a
+waypoint equals the old state there; from there on the walk is the old path's, known
+feasible. So each trial's ``(feasible, cost)`` decides as ``path_cost``'s on the trial path
+would, bit for bit, and the polish takes the same moves.
 """
 
 from __future__ import annotations
