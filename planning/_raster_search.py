@@ -18,7 +18,7 @@ from planning._disk_index import clip_segment
 from planning._heap import heap_pop, heap_push, heap_replace_top, new_heap
 from planning._raster_heuristic import block_cells, hops_heuristic
 from planning._raster_kernels import (
-    point_covered,
+    _covered_at,
     raster_cover,
     raster_cover_clear,
     raster_cover_within_clear,
@@ -97,7 +97,7 @@ def _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, out)
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
     """Whether segment u->v leaves u into an uncovered cell and reaches v out of one (a
     hundredth of a cell from each end)."""
@@ -105,9 +105,9 @@ def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
     dy = py[v] - py[u]
     n = math.sqrt(dx * dx + dy * dy)
     d = 0.01 * cell / n
-    if point_covered(px[u] + d * dx, py[u] + d * dy, mask, x0, y0, cell):
+    if _covered_at(mask, (px[u] + d * dx - x0) / cell, (py[u] + d * dy - y0) / cell):
         return False
-    return not point_covered(px[v] - d * dx, py[v] - d * dy, mask, x0, y0, cell)
+    return not _covered_at(mask, (px[v] - d * dx - x0) / cell, (py[v] - d * dy - y0) / cell)
 
 
 #: The bucket size that makes :func:`buckets` one bucket (an infinite edge radius: every
@@ -542,9 +542,10 @@ def _search(
     c_tol = 1e-6 * cell
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
-    l_cur = np.empty(
-        l_node.shape[0], dtype=np.int64
-    )  # each label's cursor into its node's sorted edges
+    # each label's cursor into the edge list it reads, and that list's end (indices into
+    # the ``e_*`` arrays)
+    l_cur = np.empty(l_node.shape[0], dtype=np.int64)
+    l_end = np.empty(l_node.shape[0], dtype=np.int64)
     keys, vals = new_heap(1024)
     hn = 0
     peak = 0
@@ -563,9 +564,12 @@ def _search(
     prof = np.empty(8)
     # each node's candidate edges (listed and sorted on its first expansion): the far node,
     # the cost, the sort key (cost + h(far)) and the profile's slot (-1 not walked yet, -2
-    # useless whatever the state)
+    # useless whatever the state); ``e_d``: the length of the label the list was made for
+    # (it holds every edge a label of that length or more may need: see the docstring)
     e_first = np.full(n, -1, dtype=np.int64)
     e_count = np.zeros(n, dtype=np.int64)
+    e_d = np.full(n, np.inf)
+    s_buf = np.empty(n, dtype=np.int64)
     e_v = np.empty(1024, dtype=np.int64)
     e_cost = np.empty(1024)
     e_key = np.empty(1024)
@@ -578,7 +582,7 @@ def _search(
     while True:
         # a new label li: list and sort its node's edges once, queue its first edge
         u = l_node[li]
-        if e_first[u] < 0:
+        if l_d[li] < e_d[u]:
             m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)
             listed += m
             if pops + walked + listed + crossed > max_work:
@@ -590,12 +594,28 @@ def _search(
                     continue  # the start, or a node no path leaves for the finish
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
-                sc, rs = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
+                d2 = ddx * ddx + ddy * ddy
+                sc = leg_scale(gp, ddx, ddy)
                 if sc == np.inf:
+                    continue
+                cost = math.sqrt(d2) * sc
+                dom, seen = _dominated_unwalked(
+                    v, l_d[li] + cost, eps, m_r, head, l_d, l_c, l_cov, l_next
+                )
+                walked += seen
+                if dom:
+                    continue  # a label there dominates whatever this node's labels bring
+                if (
+                    d2 > short * short and v != 1 and u != 0
+                    and not _leaves_uncovered(px, py, u, v, mask, x0, y0, cell)
+                ):  # fmt: skip
+                    continue  # long, and no outage chord
+                rs = run_scale(gp, ddx, ddy)
+                if rs == np.inf:
                     continue
                 if (
                     kc > 0 and ncomp[u] >= 0 and ncomp[v] >= 0 and ncomp[u] != ncomp[v]
-                    and (ddx * ddx + ddy * ddy) * rs * rs > d_max * d_max
+                    and d2 * rs * rs > d_max * d_max
                     and cgap[ncomp[u], ncomp[v]] * rs > d_max
                 ):  # fmt: skip
                     crossed += kc  # the components' boxes the test reads
@@ -604,9 +624,11 @@ def _search(
                     ):
                         continue  # an outage over the limit whatever the state: no edge
                 t_v[k] = v
-                t_cost[k] = math.sqrt(ddx * ddx + ddy * ddy) * sc
-                t_key[k] = t_cost[k] + hh[v]
+                t_cost[k] = cost
+                t_key[k] = cost + hh[v]
                 k += 1
+            if pops + walked + listed + crossed > max_work:
+                return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
             if ne + k > e_v.shape[0]:
                 grow = max(2 * e_v.shape[0], ne + k)
                 v2 = np.empty(grow, dtype=np.int64)
@@ -624,6 +646,7 @@ def _search(
                 e_slot = s2
             srt = np.argsort(t_key[:k], kind="mergesort")
             e_first[u] = ne
+            e_d[u] = l_d[li]
             for q in range(k):
                 a = srt[q]
                 e_v[ne] = t_v[a]
@@ -635,7 +658,8 @@ def _search(
         if e_count[u] > 0:
             if hn + 1 > max_entries:
                 return -2, none, np.inf, nl, peak, pops, walked, listed, crossed
-            l_cur[li] = 0
+            l_cur[li] = e_first[u]
+            l_end[li] = e_first[u] + e_count[u]
             keys, vals, hn = heap_push(keys, vals, hn, l_d[li] + e_key[e_first[u]], li)
             peak = max(peak, hn)
         # the next label: from the smallest entry whose edge is usable and whose label lives
@@ -660,8 +684,8 @@ def _search(
             if hn > 2 and keys[2] < child:
                 child = keys[2]
             checked = False  # the edge at the cursor: known not dominated
-            while l_cur[pl] + 1 < e_count[u]:
-                e = e_first[u] + l_cur[pl]
+            while l_cur[pl] + 1 < l_end[pl]:
+                e = l_cur[pl]
                 nk = l_d[pl] + e_key[e + 1]
                 if not nk < child:
                     break
@@ -682,8 +706,8 @@ def _search(
                     return -3, none, np.inf, nl, peak, pops, walked, listed, crossed
                 if pops + walked + listed + crossed > max_work:
                     return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
-            e = e_first[u] + l_cur[pl]
-            if l_cur[pl] + 1 < e_count[u]:  # the label's next edge goes back in its place
+            e = l_cur[pl]
+            if e + 1 < l_end[pl]:  # the label's next edge goes back in its place
                 l_cur[pl] += 1
                 heap_replace_top(keys, vals, hn, l_d[pl] + e_key[e + 1], pl)
             else:
@@ -735,6 +759,7 @@ def _search(
                 l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur = _grow_labels(
                     cap, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur
                 )
+                l_end = _grow_f(l_end, l_cur.shape[0])
             got, steps = _add_label(
                 v, nd, nc, nrun, ncov, pl, nl, cap, eps, eps_c,
                 head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
