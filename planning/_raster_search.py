@@ -411,6 +411,58 @@ def _add_label(
     return nl, walked
 
 
+#: :func:`_stable_order` sorts runs of this many keys by insertion before merging them.
+SORT_RUN = 16
+
+
+@njit(cache=True)
+def _stable_order(key, k, out, buf):
+    """The indices ``0..k-1`` in the order of ``key[:k]``, equal keys in index order (the
+    order ``np.argsort(key[:k], kind="mergesort")`` gives): ``out[:k]`` (``buf``: scratch of
+    ``k`` entries or more). Insertion sort of short runs, then merges, without allocating."""
+    for i in range(k):
+        out[i] = i
+    for r0 in range(0, k, SORT_RUN):
+        r1 = min(r0 + SORT_RUN, k)
+        for i in range(r0 + 1, r1):
+            a = out[i]
+            ka = key[a]
+            j = i - 1
+            while j >= r0 and key[out[j]] > ka:
+                out[j + 1] = out[j]
+                j -= 1
+            out[j + 1] = a
+    src = out
+    dst = buf
+    w = SORT_RUN
+    while w < k:
+        for lo in range(0, k, 2 * w):
+            mid = min(lo + w, k)
+            hi = min(lo + 2 * w, k)
+            i = lo
+            j = mid
+            o = lo
+            while i < mid and j < hi:
+                if key[src[j]] < key[src[i]]:
+                    dst[o] = src[j]
+                    j += 1
+                else:
+                    dst[o] = src[i]
+                    i += 1
+                o += 1
+            while i < mid:
+                dst[o] = src[i]
+                i += 1
+                o += 1
+            while j < hi:
+                dst[o] = src[j]
+                j += 1
+                o += 1
+        src, dst = dst, src
+        w *= 2
+    return src
+
+
 @njit(cache=True)
 def _walk_steps(ax, ay, bx, by, cell):
     """The most grid lines segment A->B crosses, plus two: a bound of its walk's steps."""
@@ -569,6 +621,7 @@ def _search(
     e_first = np.full(n, -1, dtype=np.int64)
     e_count = np.zeros(n, dtype=np.int64)
     e_d = np.full(n, np.inf)
+    s_ord = np.empty(n, dtype=np.int64)  # scratch of the sort of a node's edges
     s_buf = np.empty(n, dtype=np.int64)
     e_v = np.empty(1024, dtype=np.int64)
     e_cost = np.empty(1024)
@@ -644,7 +697,7 @@ def _search(
                 e_cost = c2
                 e_key = k2
                 e_slot = s2
-            srt = np.argsort(t_key[:k], kind="mergesort")
+            srt = _stable_order(t_key, k, s_ord, s_buf)
             e_first[u] = ne
             e_d[u] = l_d[li]
             for q in range(k):
@@ -675,45 +728,32 @@ def _search(
                 _, _, hn = heap_pop(keys, vals, hn)
                 continue
             u = l_node[pl]
-            # the label's edges that make no label, while the next one's key stays below both
-            # of the top's children (the heap would give the top back at once): passed over
-            # in the order the heap gives them, without it
-            child = np.inf
-            if hn > 1:
-                child = keys[1]
-            if hn > 2 and keys[2] < child:
-                child = keys[2]
-            checked = False  # the edge at the cursor: known not dominated
-            while l_cur[pl] + 1 < l_end[pl]:
-                e = l_cur[pl]
-                nk = l_d[pl] + e_key[e + 1]
-                if not nk < child:
-                    break
-                if e_slot[e] == -1:
+            e = l_cur[pl]
+            # the label's edges after this one that make no label, whatever the search does
+            # next (known useless, or dominated by a label at their far node now: it stays
+            # dominated), passed over before the entry goes back keyed by the next edge
+            f = e + 1
+            while f < l_end[pl]:
+                if e_slot[f] != -2:
                     dom, seen = _dominated_unwalked(
-                        e_v[e], l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
+                        e_v[f], l_d[pl] + e_cost[f], eps, m_r, head, l_d, l_c, l_cov, l_next
                     )
                     walked += seen
                     if not dom:
-                        checked = True
                         break
-                elif e_slot[e] != -2:
-                    break
-                l_cur[pl] += 1
-                keys[0] = nk  # the top's key, as the heap would have it
+                f += 1
                 pops += 1
                 if pops > max_pops:
                     return -3, none, np.inf, nl, peak, pops, walked, listed, crossed
                 if pops + walked + listed + crossed > max_work:
                     return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
-            e = l_cur[pl]
-            if e + 1 < l_end[pl]:  # the label's next edge goes back in its place
-                l_cur[pl] += 1
-                heap_replace_top(keys, vals, hn, l_d[pl] + e_key[e + 1], pl)
+            if f < l_end[pl]:  # the label's next edge goes back in its place
+                l_cur[pl] = f
+                heap_replace_top(keys, vals, hn, l_d[pl] + e_key[f], pl)
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
-            if e_slot[e] == -1 and not checked:
+            if e_slot[e] == -1:
                 dom, seen = _dominated_unwalked(
                     v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
                 )
