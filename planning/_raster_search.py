@@ -553,15 +553,21 @@ def _search(
     :func:`planning._raster_kernels.clearance`, the same intervals to the bit).
 
     An edge's cost is its metres times its leg scale, known without walking its cells, so a
-    node's candidate edges are sorted once (on its first expansion) by the A* key a label
-    there would give the edge's far node, ``cost + h(far)``. Each label holds one queue
-    entry, a cursor into its node's sorted edges keyed ``D + cost + h`` of the edge it points
-    at; popping it moves the cursor on (the entry goes back keyed by the next edge, never
-    smaller) and evaluates the edge: its cells are walked (once, cached for the node's other
-    labels) and the new label made, unless a label at the far node already dominates any
-    label the edge could make (:func:`_dominated_unwalked`: its cells are then not walked).
-    Labels are created in key order, as :func:`search_eager` pops them, and the queue never
-    holds more entries than labels.
+    node's candidate edges are listed and sorted once, when a label of length ``D0`` first
+    expands it, by the A* key a label there would give the edge's far node, ``cost + h(far)``;
+    an edge into a node whose label already dominates any label the edge could make from a
+    label of length ``D0`` or more (:func:`_dominated_unwalked`) is left out. A later label
+    at the node of length ``D0`` or more reads the same list; a shorter one (``h`` is not
+    consistent, so a node's first label need not be its shortest) gets a list of its own,
+    made at its length. Each label holds one queue entry, a cursor into its list keyed
+    ``D + cost + h`` of the edge it points at; popping it evaluates that edge and moves the
+    cursor on past the edges that make no label whatever the search does next (known
+    useless, or dominated now: a dominated edge stays dominated), the entry going back keyed
+    by the next edge (never smaller). Evaluating an edge walks its cells (once, cached for the
+    other labels reading the list) and makes the new label, unless a label at the far node
+    already dominates any label the edge could make (its cells are then not walked). Labels
+    are created in key order, as :func:`search_eager` pops them (entries of equal key may come
+    in another order), and the queue never holds more entries than labels.
 
     ``h`` is :func:`planning._raster_heuristic.hops_heuristic`: the straight line to the
     finish, or the hops through the blocks a path's points may lie in when that is longer
@@ -579,10 +585,10 @@ def _search(
     edge budget spent (more than ``max_pops`` entries popped), -4 work budget spent (more
     than ``max_work`` steps in all).
 
-    The work counts every loop: one step per entry popped, per label walked at a node when a
-    label is added (:func:`_add_label`: the node's live labels) or an unwalked edge is checked
-    for dominance (:func:`_dominated_unwalked`), per candidate edge listed
-    on a node's first expansion and per grid line an edge's walk may cross
+    The work counts every loop: one step per entry popped or edge passed over, per label
+    walked at a node when a label is added (:func:`_add_label`: the node's live labels) or an
+    edge is checked for dominance (:func:`_dominated_unwalked`), per candidate edge listed
+    when a list is made and per grid line an edge's walk may cross
     (:func:`_walk_steps`); returned besides the answer: ``(status, path, cost, labels, peak,
     pops, walked, listed, crossed)``.
     """
@@ -614,7 +620,7 @@ def _search(
     lo = np.empty(kb)
     hi = np.empty(kb)
     prof = np.empty(8)
-    # each node's candidate edges (listed and sorted on its first expansion): the far node,
+    # each node's newest list of candidate edges (``e_first``, ``e_count``): the far node,
     # the cost, the sort key (cost + h(far)) and the profile's slot (-1 not walked yet, -2
     # useless whatever the state); ``e_d``: the length of the label the list was made for
     # (it holds every edge a label of that length or more may need: see the docstring)
@@ -633,7 +639,8 @@ def _search(
     nl = 1
     li = 0  # label 0 at the start, expanded at once
     while True:
-        # a new label li: list and sort its node's edges once, queue its first edge
+        # a new label li: its node's list (made now when none holds every edge li may need),
+        # and its first edge queued
         u = l_node[li]
         if l_d[li] < e_d[u]:
             m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)

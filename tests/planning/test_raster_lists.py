@@ -11,6 +11,7 @@ first expansion, nothing dropped); a path's feasibility and cost,
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from hypothesis import given, settings
@@ -19,6 +20,9 @@ from hypothesis import strategies as st
 from planning import _raster_search as rs
 from planning._raster_kernels import clearance, point_covered
 from tests.planning.test_raster_search import _blob_mask, _graph, _random_mask, _wind_rule
+
+#: the search with its aids given (a numba dispatcher: mypy sees no signature)
+_aided: Any = rs.search_aided
 
 
 @settings(max_examples=200, deadline=None)
@@ -42,7 +46,7 @@ def test_the_edge_sort_is_numpys_stable_sort(keys, extra):
 def _scrambled(rng: np.random.Generator, hh: np.ndarray) -> np.ndarray:
     """``hh`` times a factor in [0, 1] per node (0 at some): still at most the cost to the
     finish, no longer consistent (an edge's ends may differ by far more than its cost)."""
-    f = rng.random(hh.shape[0])
+    f = np.asarray(rng.random(hh.shape[0]))
     f[rng.random(hh.shape[0]) < 0.2] = 0.0
     fin = np.isfinite(hh)  # a node no path leaves for the finish stays one
     return np.where(fin, np.where(fin, hh, 0.0) * f, np.inf)
@@ -82,7 +86,7 @@ def test_the_lists_keep_the_optimum_under_an_inconsistent_heuristic():
         s_e, _, cost_e, _ = rs.search_eager(*args)
         hh, kc, comp, box, gap = rs.search_aids(px, py, m, x0, y0, cell, d_max, gp)
         tally = np.zeros(4, dtype=np.int64)
-        s_l, path_l, cost_l, labels, peak = rs.search_aided(
+        s_l, path_l, cost_l, labels, peak = _aided(
             *args, clearance(m), rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, tally, 0.0,
             _scrambled(rng, hh), kc, comp, box, gap,
         )  # fmt: skip
