@@ -18,7 +18,7 @@ from planning._disk_index import clip_segment
 from planning._heap import heap_pop, heap_push, heap_replace_top, new_heap
 from planning._raster_heuristic import block_cells, hops_heuristic
 from planning._raster_kernels import (
-    point_covered,
+    _covered_at,
     raster_cover,
     raster_cover_clear,
     raster_cover_within_clear,
@@ -97,7 +97,7 @@ def _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, out)
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
     """Whether segment u->v leaves u into an uncovered cell and reaches v out of one (a
     hundredth of a cell from each end)."""
@@ -105,9 +105,9 @@ def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
     dy = py[v] - py[u]
     n = math.sqrt(dx * dx + dy * dy)
     d = 0.01 * cell / n
-    if point_covered(px[u] + d * dx, py[u] + d * dy, mask, x0, y0, cell):
+    if _covered_at(mask, (px[u] + d * dx - x0) / cell, (py[u] + d * dy - y0) / cell):
         return False
-    return not point_covered(px[v] - d * dx, py[v] - d * dy, mask, x0, y0, cell)
+    return not _covered_at(mask, (px[v] - d * dx - x0) / cell, (py[v] - d * dy - y0) / cell)
 
 
 #: The bucket size that makes :func:`buckets` one bucket (an infinite edge radius: every
@@ -411,6 +411,58 @@ def _add_label(
     return nl, walked
 
 
+#: :func:`_stable_order` sorts runs of this many keys by insertion before merging them.
+SORT_RUN = 16
+
+
+@njit(cache=True)
+def _stable_order(key, k, out, buf):
+    """The indices ``0..k-1`` in the order of ``key[:k]``, equal keys in index order (the
+    order ``np.argsort(key[:k], kind="mergesort")`` gives): ``out[:k]`` (``buf``: scratch of
+    ``k`` entries or more). Insertion sort of short runs, then merges, without allocating."""
+    for i in range(k):
+        out[i] = i
+    for r0 in range(0, k, SORT_RUN):
+        r1 = min(r0 + SORT_RUN, k)
+        for i in range(r0 + 1, r1):
+            a = out[i]
+            ka = key[a]
+            j = i - 1
+            while j >= r0 and key[out[j]] > ka:
+                out[j + 1] = out[j]
+                j -= 1
+            out[j + 1] = a
+    src = out
+    dst = buf
+    w = SORT_RUN
+    while w < k:
+        for lo in range(0, k, 2 * w):
+            mid = min(lo + w, k)
+            hi = min(lo + 2 * w, k)
+            i = lo
+            j = mid
+            o = lo
+            while i < mid and j < hi:
+                if key[src[j]] < key[src[i]]:
+                    dst[o] = src[j]
+                    j += 1
+                else:
+                    dst[o] = src[i]
+                    i += 1
+                o += 1
+            while i < mid:
+                dst[o] = src[i]
+                i += 1
+                o += 1
+            while j < hi:
+                dst[o] = src[j]
+                j += 1
+                o += 1
+        src, dst = dst, src
+        w *= 2
+    return src
+
+
 @njit(cache=True)
 def _walk_steps(ax, ay, bx, by, cell):
     """The most grid lines segment A->B crosses, plus two: a bound of its walk's steps."""
@@ -501,15 +553,21 @@ def _search(
     :func:`planning._raster_kernels.clearance`, the same intervals to the bit).
 
     An edge's cost is its metres times its leg scale, known without walking its cells, so a
-    node's candidate edges are sorted once (on its first expansion) by the A* key a label
-    there would give the edge's far node, ``cost + h(far)``. Each label holds one queue
-    entry, a cursor into its node's sorted edges keyed ``D + cost + h`` of the edge it points
-    at; popping it moves the cursor on (the entry goes back keyed by the next edge, never
-    smaller) and evaluates the edge: its cells are walked (once, cached for the node's other
-    labels) and the new label made, unless a label at the far node already dominates any
-    label the edge could make (:func:`_dominated_unwalked`: its cells are then not walked).
-    Labels are created in key order, as :func:`search_eager` pops them, and the queue never
-    holds more entries than labels.
+    node's candidate edges are listed and sorted once, when a label of length ``D0`` first
+    expands it, by the A* key a label there would give the edge's far node, ``cost + h(far)``;
+    an edge into a node whose label already dominates any label the edge could make from a
+    label of length ``D0`` or more (:func:`_dominated_unwalked`) is left out. A later label
+    at the node of length ``D0`` or more reads the same list; a shorter one (``h`` is not
+    consistent, so a node's first label need not be its shortest) gets a list of its own,
+    made at its length. Each label holds one queue entry, a cursor into its list keyed
+    ``D + cost + h`` of the edge it points at; popping it evaluates that edge and moves the
+    cursor on past the edges that make no label whatever the search does next (known
+    useless, or dominated now: a dominated edge stays dominated), the entry going back keyed
+    by the next edge (never smaller). Evaluating an edge walks its cells (once, cached for the
+    other labels reading the list) and makes the new label, unless a label at the far node
+    already dominates any label the edge could make (its cells are then not walked). Labels
+    are created in key order, as :func:`search_eager` pops them (entries of equal key may come
+    in another order), and the queue never holds more entries than labels.
 
     ``h`` is :func:`planning._raster_heuristic.hops_heuristic`: the straight line to the
     finish, or the hops through the blocks a path's points may lie in when that is longer
@@ -527,10 +585,10 @@ def _search(
     edge budget spent (more than ``max_pops`` entries popped), -4 work budget spent (more
     than ``max_work`` steps in all).
 
-    The work counts every loop: one step per entry popped, per label walked at a node when a
-    label is added (:func:`_add_label`: the node's live labels) or an unwalked edge is checked
-    for dominance (:func:`_dominated_unwalked`), per candidate edge listed
-    on a node's first expansion and per grid line an edge's walk may cross
+    The work counts every loop: one step per entry popped or edge passed over, per label
+    walked at a node when a label is added (:func:`_add_label`: the node's live labels) or an
+    edge is checked for dominance (:func:`_dominated_unwalked`), per candidate edge listed
+    when a list is made and per grid line an edge's walk may cross
     (:func:`_walk_steps`); returned besides the answer: ``(status, path, cost, labels, peak,
     pops, walked, listed, crossed)``.
     """
@@ -542,9 +600,10 @@ def _search(
     c_tol = 1e-6 * cell
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
-    l_cur = np.empty(
-        l_node.shape[0], dtype=np.int64
-    )  # each label's cursor into its node's sorted edges
+    # each label's cursor into the edge list it reads, and that list's end (indices into
+    # the ``e_*`` arrays)
+    l_cur = np.empty(l_node.shape[0], dtype=np.int64)
+    l_end = np.empty(l_node.shape[0], dtype=np.int64)
     keys, vals = new_heap(1024)
     hn = 0
     peak = 0
@@ -561,11 +620,15 @@ def _search(
     lo = np.empty(kb)
     hi = np.empty(kb)
     prof = np.empty(8)
-    # each node's candidate edges (listed and sorted on its first expansion): the far node,
+    # each node's newest list of candidate edges (``e_first``, ``e_count``): the far node,
     # the cost, the sort key (cost + h(far)) and the profile's slot (-1 not walked yet, -2
-    # useless whatever the state)
+    # useless whatever the state); ``e_d``: the length of the label the list was made for
+    # (it holds every edge a label of that length or more may need: see the docstring)
     e_first = np.full(n, -1, dtype=np.int64)
     e_count = np.zeros(n, dtype=np.int64)
+    e_d = np.full(n, np.inf)
+    s_ord = np.empty(n, dtype=np.int64)  # scratch of the sort of a node's edges
+    s_buf = np.empty(n, dtype=np.int64)
     e_v = np.empty(1024, dtype=np.int64)
     e_cost = np.empty(1024)
     e_key = np.empty(1024)
@@ -576,9 +639,10 @@ def _search(
     nl = 1
     li = 0  # label 0 at the start, expanded at once
     while True:
-        # a new label li: list and sort its node's edges once, queue its first edge
+        # a new label li: its node's list (made now when none holds every edge li may need),
+        # and its first edge queued
         u = l_node[li]
-        if e_first[u] < 0:
+        if l_d[li] < e_d[u]:
             m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)
             listed += m
             if pops + walked + listed + crossed > max_work:
@@ -590,12 +654,28 @@ def _search(
                     continue  # the start, or a node no path leaves for the finish
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
-                sc, rs = _edge_scales(px, py, u, v, mask, x0, y0, cell, gp, short)
+                d2 = ddx * ddx + ddy * ddy
+                sc = leg_scale(gp, ddx, ddy)
                 if sc == np.inf:
+                    continue
+                cost = math.sqrt(d2) * sc
+                dom, seen = _dominated_unwalked(
+                    v, l_d[li] + cost, eps, m_r, head, l_d, l_c, l_cov, l_next
+                )
+                walked += seen
+                if dom:
+                    continue  # a label there dominates whatever this node's labels bring
+                if (
+                    d2 > short * short and v != 1 and u != 0
+                    and not _leaves_uncovered(px, py, u, v, mask, x0, y0, cell)
+                ):  # fmt: skip
+                    continue  # long, and no outage chord
+                rs = run_scale(gp, ddx, ddy)
+                if rs == np.inf:
                     continue
                 if (
                     kc > 0 and ncomp[u] >= 0 and ncomp[v] >= 0 and ncomp[u] != ncomp[v]
-                    and (ddx * ddx + ddy * ddy) * rs * rs > d_max * d_max
+                    and d2 * rs * rs > d_max * d_max
                     and cgap[ncomp[u], ncomp[v]] * rs > d_max
                 ):  # fmt: skip
                     crossed += kc  # the components' boxes the test reads
@@ -604,9 +684,11 @@ def _search(
                     ):
                         continue  # an outage over the limit whatever the state: no edge
                 t_v[k] = v
-                t_cost[k] = math.sqrt(ddx * ddx + ddy * ddy) * sc
-                t_key[k] = t_cost[k] + hh[v]
+                t_cost[k] = cost
+                t_key[k] = cost + hh[v]
                 k += 1
+            if pops + walked + listed + crossed > max_work:
+                return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
             if ne + k > e_v.shape[0]:
                 grow = max(2 * e_v.shape[0], ne + k)
                 v2 = np.empty(grow, dtype=np.int64)
@@ -622,8 +704,9 @@ def _search(
                 e_cost = c2
                 e_key = k2
                 e_slot = s2
-            srt = np.argsort(t_key[:k], kind="mergesort")
+            srt = _stable_order(t_key, k, s_ord, s_buf)
             e_first[u] = ne
+            e_d[u] = l_d[li]
             for q in range(k):
                 a = srt[q]
                 e_v[ne] = t_v[a]
@@ -635,7 +718,8 @@ def _search(
         if e_count[u] > 0:
             if hn + 1 > max_entries:
                 return -2, none, np.inf, nl, peak, pops, walked, listed, crossed
-            l_cur[li] = 0
+            l_cur[li] = e_first[u]
+            l_end[li] = e_first[u] + e_count[u]
             keys, vals, hn = heap_push(keys, vals, hn, l_d[li] + e_key[e_first[u]], li)
             peak = max(peak, hn)
         # the next label: from the smallest entry whose edge is usable and whose label lives
@@ -651,45 +735,32 @@ def _search(
                 _, _, hn = heap_pop(keys, vals, hn)
                 continue
             u = l_node[pl]
-            # the label's edges that make no label, while the next one's key stays below both
-            # of the top's children (the heap would give the top back at once): passed over
-            # in the order the heap gives them, without it
-            child = np.inf
-            if hn > 1:
-                child = keys[1]
-            if hn > 2 and keys[2] < child:
-                child = keys[2]
-            checked = False  # the edge at the cursor: known not dominated
-            while l_cur[pl] + 1 < e_count[u]:
-                e = e_first[u] + l_cur[pl]
-                nk = l_d[pl] + e_key[e + 1]
-                if not nk < child:
-                    break
-                if e_slot[e] == -1:
+            e = l_cur[pl]
+            # the label's edges after this one that make no label, whatever the search does
+            # next (known useless, or dominated by a label at their far node now: it stays
+            # dominated), passed over before the entry goes back keyed by the next edge
+            f = e + 1
+            while f < l_end[pl]:
+                if e_slot[f] != -2:
                     dom, seen = _dominated_unwalked(
-                        e_v[e], l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
+                        e_v[f], l_d[pl] + e_cost[f], eps, m_r, head, l_d, l_c, l_cov, l_next
                     )
                     walked += seen
                     if not dom:
-                        checked = True
                         break
-                elif e_slot[e] != -2:
-                    break
-                l_cur[pl] += 1
-                keys[0] = nk  # the top's key, as the heap would have it
+                f += 1
                 pops += 1
                 if pops > max_pops:
                     return -3, none, np.inf, nl, peak, pops, walked, listed, crossed
                 if pops + walked + listed + crossed > max_work:
                     return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
-            e = e_first[u] + l_cur[pl]
-            if l_cur[pl] + 1 < e_count[u]:  # the label's next edge goes back in its place
-                l_cur[pl] += 1
-                heap_replace_top(keys, vals, hn, l_d[pl] + e_key[e + 1], pl)
+            if f < l_end[pl]:  # the label's next edge goes back in its place
+                l_cur[pl] = f
+                heap_replace_top(keys, vals, hn, l_d[pl] + e_key[f], pl)
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
-            if e_slot[e] == -1 and not checked:
+            if e_slot[e] == -1:
                 dom, seen = _dominated_unwalked(
                     v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
                 )
@@ -735,6 +806,7 @@ def _search(
                 l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur = _grow_labels(
                     cap, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, l_cur
                 )
+                l_end = _grow_f(l_end, l_cur.shape[0])
             got, steps = _add_label(
                 v, nd, nc, nrun, ncov, pl, nl, cap, eps, eps_c,
                 head, l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead,
