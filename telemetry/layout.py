@@ -11,6 +11,11 @@ filter's estimate ``/nav/estimate`` in their own colours, and the ``/map`` layer
 bottom: SNR to each station with ``S_min``; the current outage against ``tau_max``; the link
 state, the serving station and the active leg; airspeed and ground speed; altitude and
 cross-track error; the event log (``/events``).
+
+Each layout is drawn for the topics its log has (:func:`panels`'s ``topics``): a topic the log
+lacks (``/gnss/fix`` and ``/nav/estimate`` of a flight without a navigation filter, the radio
+map of a run without one) is left out of every panel, and a panel left with nothing to show
+is left out.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from collections.abc import Collection
 from typing import Any, Literal
 
 import foxglove.layouts as fl
@@ -72,6 +78,8 @@ class Split:
     items: tuple[tuple[float, Panel | Split], ...]
 
 
+#: The topic the map follows (the true position).
+FOLLOW_TOPIC = "/uav/fix"
 #: The map's topics and colours.
 MAP_COLORS = {"/uav/fix": _hex(GREY), "/gnss/fix": _hex(ORANGE), "/nav/estimate": _hex(BLUE)}
 #: What the 3-D panel draws (Lichtblick shows a topic only when its config says so).
@@ -92,8 +100,34 @@ EVENTS_TOPIC = "/events"
 MAP_ZOOM = 14.0
 
 
-def panels(station_names: tuple[str, ...]) -> Split:
-    """The layout for a log of stations ``station_names`` (one SNR series each)."""
+def panels(station_names: tuple[str, ...], topics: Collection[str] | None = None) -> Split:
+    """The layout for a log of stations ``station_names`` (one SNR series each) whose
+    topics are ``topics`` (``None``: every topic a run can log); see :func:`keep`."""
+    return keep(_all_panels(station_names), topics)
+
+
+def keep(node: Split, topics: Collection[str] | None) -> Split:
+    """``node`` naming only ``topics``: each panel's series and topics on others are
+    dropped, then each panel left without any (and each split left empty)."""
+    if topics is None:
+        return node
+    have = set(topics)
+
+    def prune(item: Panel | Split) -> Panel | Split | None:
+        if isinstance(item, Split):
+            kept = tuple((w, k) for w, i in item.items if (k := prune(i)) is not None)
+            return Split(item.direction, kept) if kept else None
+        series = tuple(s for s in item.series if s.topic in have)
+        named = tuple(t for t in item.topics if t in have)
+        if not series and not named:
+            return None
+        return Panel(item.kind, item.key, item.title, series=series, topics=named)
+
+    kept = prune(node)
+    return kept if isinstance(kept, Split) else Split(node.direction, ())
+
+
+def _all_panels(station_names: tuple[str, ...]) -> Split:
     snr = tuple(
         Series(f"/link/snr.snr_db[{i}]", f"{name} (dB)") for i, name in enumerate(station_names)
     ) + (Series("/link/snr.min_snr_db", "S_min (dB)", _hex(RED), dashed=True),)
@@ -177,7 +211,9 @@ def _foxglove_panel(p: Panel) -> Any:
         return fl.MapPanel(
             title=p.title,
             config=fl.MapConfig(
-                follow_topic="/uav/fix", zoom_level=MAP_ZOOM, topic_colors=dict(MAP_COLORS)
+                follow_topic=FOLLOW_TOPIC if FOLLOW_TOPIC in p.topics else None,
+                zoom_level=MAP_ZOOM,
+                topic_colors=_map_colors(p),
             ),
         )
     if p.kind == "3d":
@@ -188,7 +224,7 @@ def _foxglove_panel(p: Panel) -> Any:
                 fixed_frame=FRAME,
                 follow_mode="follow-position",
                 topics={
-                    RADIO_MAP_TOPIC: fl.BaseRendererGridTopicSettings(
+                    t: fl.BaseRendererGridTopicSettings(
                         visible=True,
                         color_mode="colormap",
                         color_map="turbo",
@@ -198,6 +234,8 @@ def _foxglove_panel(p: Panel) -> Any:
                         explicit_alpha=0.6,
                         frame_locked=True,
                     )
+                    for t in p.topics
+                    if t == RADIO_MAP_TOPIC
                 },
             ),
         )
@@ -216,6 +254,11 @@ def _foxglove_panel(p: Panel) -> Any:
     return fl.LogPanel(title=p.title, config=fl.LogConfig(topic_to_render=p.topics[0]))
 
 
+def _map_colors(p: Panel) -> dict[str, str]:
+    """The map panel's coloured topics among those it names."""
+    return {t: c for t, c in MAP_COLORS.items() if t in p.topics}
+
+
 def _foxglove(node: Panel | Split) -> Any:
     if isinstance(node, Panel):
         return _foxglove_panel(node)
@@ -225,9 +268,12 @@ def _foxglove(node: Panel | Split) -> Any:
     )
 
 
-def run_layout(station_names: tuple[str, ...]) -> fl.Layout:
-    """The Foxglove layout (``run.layout.json``) for a log of stations ``station_names``."""
-    return fl.Layout(content=_foxglove(panels(station_names)))
+def run_layout(
+    station_names: tuple[str, ...], topics: Collection[str] | None = None
+) -> fl.Layout:
+    """The Foxglove layout (``run.layout.json``) for a log of stations ``station_names``
+    whose topics are ``topics`` (:func:`panels`)."""
+    return fl.Layout(content=_foxglove(panels(station_names, topics)))
 
 
 # -- Lichtblick ----------------------------------------------------------------------------
@@ -251,8 +297,8 @@ CAMERA = {"distance": 600.0, "phi": 50.0, "thetaOffset": 45.0, "far": 20000.0}
 def _lichtblick_config(p: Panel) -> dict[str, Any]:
     if p.kind == "map":  # panels/Map/config.ts, Config
         return {
-            "followTopic": "/uav/fix",
-            "topicColors": dict(MAP_COLORS),
+            "followTopic": FOLLOW_TOPIC if FOLLOW_TOPIC in p.topics else "",  # "": none
+            "topicColors": _map_colors(p),
             "zoomLevel": MAP_ZOOM,
             "layer": "map",
             "disabledTopics": [],
@@ -328,12 +374,14 @@ def lichtblick_id(p: Panel) -> str:
     return f"{LICHTBLICK_TYPES[p.kind]}!{p.key}"
 
 
-def _mosaic(node: Panel | Split) -> str | dict[str, Any]:
+def _mosaic(node: Panel | Split) -> str | dict[str, Any] | None:
     """A react-mosaic tree (binary: ``direction``, ``first``, ``second``,
     ``splitPercentage`` of the first): an n-way split becomes nested halves with the same
-    shares."""
+    shares; ``None`` for no panel at all."""
     if isinstance(node, Panel):
         return lichtblick_id(node)
+    if not node.items:
+        return None
     (w, first), *rest = node.items
     if not rest:
         return _mosaic(first)
@@ -347,12 +395,15 @@ def _mosaic(node: Panel | Split) -> str | dict[str, Any]:
     }
 
 
-def lichtblick_layout(station_names: tuple[str, ...]) -> dict[str, Any]:
+def lichtblick_layout(
+    station_names: tuple[str, ...], topics: Collection[str] | None = None
+) -> dict[str, Any]:
     """Lichtblick's layout data (``context/CurrentLayoutContext/actions.ts``, ``LayoutData``)
-    for a log of stations ``station_names``: ``configById`` (panel id -> its config),
+    for a log of stations ``station_names`` whose topics are ``topics`` (:func:`panels`):
+    ``configById`` (panel id -> its config),
     ``globalVariables``, ``userNodes``, ``playbackConfig`` (real time) and the mosaic
     ``layout`` whose leaves are the ids of ``configById``."""
-    tree = panels(station_names)
+    tree = panels(station_names, topics)
     return {
         "configById": {
             lichtblick_id(p): {**_lichtblick_config(p), TITLE_KEY: p.title} for p in leaves(tree)
@@ -379,18 +430,23 @@ def lichtblick_path(mcap_path: str | Path) -> Path:
     return p.with_name(p.stem + LICHTBLICK_SUFFIX)
 
 
-def write_layout(mcap_path: str | Path, station_names: tuple[str, ...]) -> Path:
-    """Write the Foxglove layout beside the log at ``mcap_path``; returns its path. An
-    ``OSError`` is the caller's to report."""
+def write_layout(
+    mcap_path: str | Path, station_names: tuple[str, ...], topics: Collection[str] | None = None
+) -> Path:
+    """Write the Foxglove layout beside the log at ``mcap_path`` (whose topics are
+    ``topics``); returns its path. An ``OSError`` is the caller's to report."""
     path = layout_path(mcap_path)
-    text = json.dumps(json.loads(run_layout(station_names).to_json()), indent=2) + "\n"
+    text = json.dumps(json.loads(run_layout(station_names, topics).to_json()), indent=2) + "\n"
     path.write_text(text, encoding="utf-8")
     return path
 
 
-def write_lichtblick_layout(mcap_path: str | Path, station_names: tuple[str, ...]) -> Path:
-    """Write the Lichtblick layout beside the log at ``mcap_path``; returns its path. An
-    ``OSError`` is the caller's to report."""
+def write_lichtblick_layout(
+    mcap_path: str | Path, station_names: tuple[str, ...], topics: Collection[str] | None = None
+) -> Path:
+    """Write the Lichtblick layout beside the log at ``mcap_path`` (whose topics are
+    ``topics``); returns its path. An ``OSError`` is the caller's to report."""
     path = lichtblick_path(mcap_path)
-    path.write_text(json.dumps(lichtblick_layout(station_names), indent=2) + "\n", "utf-8")
+    data = lichtblick_layout(station_names, topics)
+    path.write_text(json.dumps(data, indent=2) + "\n", "utf-8")
     return path

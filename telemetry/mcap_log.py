@@ -183,6 +183,8 @@ class LogWriter:
             raise InputError(f"{p}: cannot write the MCAP log: {exc}") from None
         self._flush_every_ns = flush_every_ns
         self.count = 0
+        #: The topics written so far (at least one message each).
+        self.topics: set[str] = set()
         self._last = -1
         self._window_end = -1  # the log time at which the open chunk is closed
         self._typed = [make(topic, context=ctx) for topic, make in FOXGLOVE_CHANNELS.items()]
@@ -215,7 +217,7 @@ class LogWriter:
         LogWriteError
             The file could not be written (one line).
         """
-        log, every = self._log, self._flush_every_ns
+        log, every, topics = self._log, self._flush_every_ns, self.topics
         count, last, window_end = self.count, self._last, self._window_end
         try:
             for t_ns, topic, msg in messages:
@@ -230,6 +232,7 @@ class LogWriter:
                 except KeyError:
                     raise ValueError(f"unknown topic {topic!r}") from None
                 send(msg, log_time=t_ns)
+                topics.add(topic)
                 count += 1
                 last = t_ns
         finally:

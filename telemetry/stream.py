@@ -170,6 +170,7 @@ class RunTelemetry:
         self._stopped = False  # a non-finite position came: the rest is not measured
         self._measure_s = self._mcap_s = self._rrd_s = 0.0
         self._log: LogWriter | None = None
+        self._written: LogWriter | None = None  # the log opened, even if lost later
         self._messages: RunMessages | None = None
         self._rrd: RecordingWriter | None = None
         self._log_error = ""
@@ -193,12 +194,7 @@ class RunTelemetry:
 
             rmap = log_map(sc, setup.radio_map)
         if setup.mcap_path is not None:
-            from telemetry.layout import (
-                layout_path,
-                lichtblick_path,
-                write_layout,
-                write_lichtblick_layout,
-            )
+            from telemetry.layout import layout_path, lichtblick_path
             from telemetry.mcap_log import LogWriteError, LogWriter
 
             self._claim(Path(setup.mcap_path))
@@ -220,17 +216,9 @@ class RunTelemetry:
                     epoch_ns(sc.mission.start_time),
                     radio_map=rmap,
                 )
-                self._claim(layout_path(setup.mcap_path))
+                self._written = self._log
+                self._claim(layout_path(setup.mcap_path))  # written when the log is closed
                 self._claim(lichtblick_path(setup.mcap_path))
-                try:
-                    self._layout = write_layout(setup.mcap_path, names)
-                    self._lichtblick = write_lichtblick_layout(setup.mcap_path, names)
-                except OSError as exc:
-                    self._lost_log(
-                        LogWriteError(
-                            f"{setup.mcap_path}: cannot write its layout: {exc.strerror or exc}"
-                        )
-                    )
         t1 = time.perf_counter()
         if setup.rrd_path is not None:
             from telemetry.rerun_log import RecordingWriter
@@ -316,6 +304,7 @@ class RunTelemetry:
                 self._lost_log(exc)
             assert self._setup.mcap_path is not None  # the log exists because of it
             files["mcap"] = Path(self._setup.mcap_path)
+        self._write_layouts()
         if self._layout is not None:
             files["layout"] = self._layout
         if self._lichtblick is not None:
@@ -355,6 +344,8 @@ class RunTelemetry:
                 record = {FLIGHT_METADATA: end.record()} if end and self._meter.n else None
                 with contextlib.suppress(LogWriteError):  # the run's own error is the news
                     self._log.close(record)
+            if self._meter.n:
+                self._write_layouts()
         finally:
             if self._rrd is not None:
                 from telemetry.rerun_log import RecordingWriteError
@@ -375,6 +366,24 @@ class RunTelemetry:
             for path in self._touched + opened:
                 with contextlib.suppress(OSError):
                     path.unlink(missing_ok=True)
+
+    def _write_layouts(self) -> None:
+        """Write the viewers' layouts beside the log, naming the topics it has (once the log
+        is closed: which topics it has is known then). A layout that cannot be written is
+        the run's log error (the log itself is kept)."""
+        log, path = self._written, self._setup.mcap_path
+        if log is None or path is None or self._layout is not None:
+            return
+        from telemetry.layout import write_layout, write_lichtblick_layout
+
+        names = self._meter.names
+        try:
+            self._layout = write_layout(path, names, log.topics)
+            self._lichtblick = write_lichtblick_layout(path, names, log.topics)
+        except OSError as exc:
+            self._log_error = self._log_error or (
+                f"{path}: cannot write its layout: {exc.strerror or exc}"
+            )
 
     def _lost_log(self, exc: Exception) -> None:
         """The MCAP log failed (a full disk): keep what it holds, stop writing it, and let the

@@ -123,13 +123,42 @@ def path_problems(log: LogContent, path: str) -> list[str]:
     return out
 
 
-@pytest.fixture(scope="module")
-def flown(tmp_path_factory: pytest.TempPathFactory, scenario) -> tuple[Path, LogContent]:
-    """A c172x run of the test scenario (GNSS fixes and the filter's estimate logged)."""
+def _gpx_review(root: Path) -> Path:
+    """``tether review`` of a GPX track (no filter, no GNSS topic, no radio map): the
+    folder it wrote."""
+    from tether.cli import main
+
+    points = "".join(
+        f'<trkpt lat="47.4" lon="{8.5 + i * 5 / 75_000:.7f}"><ele>500</ele>'
+        f"<time>2024-05-01T12:00:{i:02d}Z</time></trkpt>"
+        for i in range(20)
+    )
+    log = root / "walk.gpx"
+    log.write_text(
+        '<?xml version="1.0"?><gpx version="1.1" creator="test" '
+        'xmlns="http://www.topografix.com/GPX/1/1">'
+        f"<trk><trkseg>{points}</trkseg></trk></gpx>"
+    )
+    scenario = root / "around.toml"
+    assert main(["scenario", "around", str(log), "--out", str(scenario)]) == 0
+    out = root / "review"
+    main(["review", str(log), "--scenario", str(scenario), "--out", str(out), "--no-rrd"])
+    return out
+
+
+@pytest.fixture(scope="module", params=["c172x", "ideal", "review"])
+def flown(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory, scenario
+) -> tuple[Path, LogContent]:
+    """A c172x run of the test scenario (GNSS fixes and the filter's estimate logged), an
+    ideal one (neither logged) and a flight log's review (neither, nor a radio map)."""
     from tether.run import RunOptions, run
 
     out = tmp_path_factory.mktemp("flown")
-    run(scenario, RunOptions(airframe="c172x", out_dir=out, write_rrd=False))
+    if request.param == "review":
+        out = _gpx_review(out)
+    else:
+        run(scenario, RunOptions(airframe=request.param, out_dir=out, write_rrd=False))
     return out, read_log(out / "run.mcap")
 
 
@@ -161,7 +190,7 @@ def test_the_lichtblick_layout_passes_lichtblicks_import(flown) -> None:
     # panels/ThreeDeeRender/renderables/FoxgloveGrid.ts draws foxglove.Grid (the radio map)
     assert {log.schemas[t] for t in cfg["3D!scene"]["topics"]} == {
         "foxglove.SceneUpdate",
-        "foxglove.Grid",
+        *(["foxglove.Grid"] if "/radio/map" in log.messages else []),
     }
     frames = {f.child_frame_id for _, m in log.messages["/tf"] for f in m.transforms}
     assert cfg["3D!scene"]["followTf"] in frames
@@ -189,12 +218,37 @@ def test_every_topic_and_path_a_layout_names_is_in_the_log(flown, name: str) -> 
     )
     assert len(paths) >= 8 and topics
     assert topics - set(log.messages) == set()
-    assert [q for p in sorted(paths) for q in path_problems(log, p)] == []
+    # a GPX track has no airspeed: /flight/state leaves the field out (its schema allows it)
+    optional = {"/flight/state.airspeed_mps"} if (out / "review.json").exists() else set()
+    assert [q for p in sorted(paths - optional) for q in path_problems(log, p)] == []
+    # what the log has, the map shows: a filter's fixes and estimates when flown with one
+    gnss = {"/gnss/fix", "/nav/estimate"}
+    assert gnss <= topics if gnss <= set(log.messages) else not gnss & topics
+
+
+def test_a_layout_for_fewer_topics_leaves_out_what_is_missing() -> None:
+    """A panel keeps the series on topics the log has; a panel with none is left out."""
+    from telemetry.layout import leaves, panels
+
+    full = panels(("a", "b"))
+    some = panels(("a", "b"), {"/uav/fix", "/map", "/link/snr", "/events"})
+    assert {p.key for p in leaves(full)} == {
+        "map", "scene", "snr", "outage", "link", "speeds", "flight", "events"
+    }  # fmt: skip
+    assert {p.key for p in leaves(some)} == {"map", "snr", "events"}
+    by_key = {p.key: p for p in leaves(some)}
+    assert by_key["map"].topics == ("/uav/fix", "/map")
+    assert len(by_key["snr"].series) == 3
+    data = lichtblick_layout(("a", "b"), {"/link/snr"})
+    assert list(data["configById"]) == ["Plot!snr"] and data["layout"] == "Plot!snr"
+    assert validate_layout_data(lichtblick_layout(("a",), set())) == []
 
 
 def test_path_problems_sees_a_missing_field_and_index(flown) -> None:
     _, log = flown
     n = len(log.messages["/link/snr"][0][1]["snr_db"])
+    if not n:
+        pytest.skip("a log without stations has no SNR series to index")
     assert path_problems(log, f"/link/snr.snr_db[{n - 1}]") == []
     assert path_problems(log, f"/link/snr.snr_db[{n}]")
     assert path_problems(log, "/link/snr.snr_dB[0]")
