@@ -24,6 +24,7 @@ from scenarios.errors import InputError, PlanningError
 from scenarios.fields import integer_of_digits
 from scenarios.model import Scenario
 from scenarios.radiomap import RadioMap
+from scenarios.wind import check_wind as wind_rule
 
 #: Work limits, checked before anything is allocated (``estimate_work``). Each is far above
 #: what a real mission needs: the defaults use 2000 graph nodes and a 28-neighbour stencil.
@@ -293,30 +294,22 @@ def wind_error(scenario: Scenario, options: PlanOptions) -> float:
 
 
 def check_wind(speed: SpeedModel, scenario: Scenario, options: PlanOptions) -> None:
-    """Refuse a wind the aircraft cannot make way against: at or above the airspeed (``V``
-    when it is the airspeed, the ceiling when ``V`` is the ground speed under one), the
-    forecast's error added. The line names the options and the scenario keys."""
-    w = math.hypot(*speed.wind_mps)
-    e = wind_error(scenario, options)
-    if speed.airspeed_hold:
-        air, what = speed.speed_mps, f"the airspeed V = {speed.speed_mps:g} m/s"
-    elif speed.max_airspeed_mps is not None and (speed.ceiling_binds or e > 0.0):
-        cap = speed.max_airspeed_mps
-        if speed.speed_mps + w + e <= cap:
-            return
-        air, what = cap, f"the aircraft's top airspeed {cap:g} m/s"
-    else:
-        return
-    if w + e >= air:
-        where = "--wind-mps"
-        if options.wind_mps is None:
-            where = f"--wind-mps or {scenario.source}: flight.wind_mps"
-        if e > 0.0:
-            where += " with --wind-error-mps / flight.wind_error_mps"
-            wind = f"a wind of {w:g} m/s give or take {e:g} m/s"
-        else:
-            wind = f"a wind of {w:g} m/s"
-        raise InputError(f"{where}: {wind} is at or above {what}: no path can be flown into it")
+    """Refuse a wind the aircraft cannot make way against (:func:`scenarios.wind.check_wind`:
+    at or above the airspeed ``V`` when it is the airspeed, the ceiling when ``V`` is the
+    ground speed under one), the forecast's error added. The line names the options and the
+    scenario keys."""
+    where = "--wind-mps"
+    if options.wind_mps is None:
+        where = f"--wind-mps or {scenario.source}: flight.wind_mps"
+    wind_rule(
+        speed.speed_mps,
+        speed.wind_mps,
+        wind_error(scenario, options),
+        speed.airspeed_hold,
+        speed.max_airspeed_mps,
+        where,
+        "--wind-error-mps / flight.wind_error_mps",
+    )
 
 
 def searched_problem(scenario: Scenario, method: str, options: PlanOptions) -> Problem:

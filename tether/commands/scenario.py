@@ -8,6 +8,7 @@ from typing import Any
 from scenarios import library
 from scenarios.coverage import coverage_disks, covered_fraction
 from scenarios.errors import InputError
+from scenarios.wind import check_wind
 from tether.commands._common import load_scenario, print_json, table
 
 HELP = "list bundled scenarios, check a scenario file, or write one from cells or a log"
@@ -32,13 +33,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def check_airframe(s: Any) -> None:
     """The checks ``plan`` and ``run`` make of ``[uav] airframe`` beyond the file's own: a
-    known airframe (or ``ideal``) that flies the scenario's ``V``; one line otherwise."""
+    known airframe (or ``ideal``) that flies the scenario's ``V`` and makes way against the
+    scenario's ``[flight] wind_mps`` (:func:`scenarios.wind.check_wind`, the rule ``plan``
+    holds); one line otherwise."""
     from flightsim.airframes import get_airframe
 
     if s.uav.airframe == "ideal":  # tether.run.IDEAL_AIRFRAME, the perfect flyer
         return
     where = f"{s.source}: uav.airframe"
-    get_airframe(s.uav.airframe, where).check_speed(s.uav.speed_mps, f"{s.source}: uav.speed_mps")
+    airframe = get_airframe(s.uav.airframe, where)
+    airframe.check_speed(s.uav.speed_mps, f"{s.source}: uav.speed_mps")
+    fixed_wing = airframe.kind == "fixed-wing"  # holds V as its airspeed (tether.options)
+    check_wind(
+        s.uav.speed_mps,
+        s.flight.wind_mps,
+        s.flight.wind_error_mps,
+        fixed_wing,
+        None if fixed_wing else airframe.max_speed_mps,
+        f"{s.source}: flight.wind_mps",
+        "flight.wind_error_mps",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
