@@ -59,3 +59,49 @@ def test_the_ideal_flyer_holds_its_speed_in_any_wind(tmp_path: Path) -> None:
     text = path.read_text().replace("[uav]\n", '[uav]\nairframe = "ideal"\n', 1)
     path.write_text(text)
     assert main(["scenario", "check", str(path)]) == 0
+
+
+@pytest.fixture()
+def quick_scheduler(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``tether sweep`` giving up on a scheduler after 1 s (not 10)."""
+    import functools
+
+    from tether.commands import sweep as command
+
+    monkeypatch.setattr(command, "run_sweep", functools.partial(command.run_sweep,
+                                                                connect_timeout_s=1.0))
+
+
+def test_a_sweep_that_ran_nothing_leaves_nothing_in_the_way(
+    quick_scheduler: None, tmp_path: Path, capsys
+) -> None:
+    """An unreachable scheduler left ``sweep.json`` behind: the retry with other options
+    was refused as "a sweep with other options"."""
+    from tests.helpers import SCENARIO_TOML
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(SCENARIO_TOML)
+    base = ["sweep", str(scenario), "--plan-only", "--no-figures"]
+    out = tmp_path / "new"
+    assert main([*base, "--scheduler", "tcp://127.0.0.1:1", "--out", str(out)]) == 2
+    assert "--scheduler" in _one_error(capsys, "sweep")
+    assert not out.exists()  # it made the folder: it removes it
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    assert main([*base, "--scheduler", "tcp://127.0.0.1:1", "--out", str(mine)]) == 2
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]  # what was there stays
+    for folder in (out, mine):
+        assert main([*base, "--max-disconnect-s", "4", "--out", str(folder)]) == 0
+    capsys.readouterr()
+    # a sweep that has rows keeps them, and its manifest, when its resume cannot start
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert "sweep.json" in before and "rows.csv" in before
+    resume = [*base, "--max-disconnect-s", "4,8", "--scheduler", "tcp://127.0.0.1:1"]
+    assert main([*resume, "--out", str(out)]) == 2
+    assert "holds a sweep with other options" in _one_error(capsys, "sweep")
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert main([*base, "--max-disconnect-s", "4", "--scheduler", "tcp://127.0.0.1:1",
+                 "--out", str(out)]) == 2  # fmt: skip
+    assert "--scheduler: cannot reach" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -167,6 +167,7 @@ def run_sweep(
     tally = Tally(total=spec.size)
     store = RowStore.open(out, spec.options())
     t0 = time.perf_counter()
+    finished = False
     try:
         if store.count:
             for row in iter_csv(out / "rows.csv"):
@@ -196,8 +197,9 @@ def run_sweep(
                 tally.add(row)
                 if on_row is not None:
                     on_row(row)
+        finished = True
     finally:
-        store.close()
+        store.close(discard=not finished)  # stopped before any row: no trace of it left
         tally.wall_s = time.perf_counter() - t0
         tally.write_s = store.write_s
         tally.duplicates = store.duplicates

@@ -115,11 +115,20 @@ class RowStore:
     """Rows of one sweep folder, appended as they come; :meth:`done` says which tasks are."""
 
     def __init__(
-        self, folder: Path, done: set[str], fresh_parquet: bool, lock: contextlib.ExitStack
+        self,
+        folder: Path,
+        done: set[str],
+        fresh_parquet: bool,
+        lock: contextlib.ExitStack,
+        created: tuple[Path, ...] = (),
     ) -> None:
         self.folder = folder
         self._lock = lock
         self._done = done
+        #: what opening the store created (the folder last): what :meth:`close` removes
+        #: with ``discard``, when no row was added
+        self._created = created
+        self._added = False
         self._pending: list[Row] = []
         self._csv = (folder / CSV_FILE).open("a", newline="", encoding="utf-8")
         self._writer = csv.writer(self._csv, lineterminator="\n")
@@ -136,6 +145,7 @@ class RowStore:
     def open(cls, folder: Path, options: Mapping[str, Any]) -> RowStore:
         """Open ``folder`` for the sweep whose options are ``options`` (JSON-ready): new, or
         the same sweep resumed. Another sweep's folder is one line."""
+        made = not os.path.lexists(folder)
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -145,8 +155,12 @@ class RowStore:
         lock = contextlib.ExitStack()  # the store holds it until close()
         try:
             lock.enter_context(output_lock(folder))  # refused (one line) while another holds it
+            kept = {p.name for p in folder.iterdir()}
             done, fresh = _prepare(folder, options)
-            return cls(folder, done, fresh_parquet=fresh, lock=lock)
+            store = cls(folder, done, fresh_parquet=fresh, lock=lock)
+            new = [p for p in folder.iterdir() if p.name not in kept]  # the lock is in kept
+            store._created = (*new, *((folder,) if made else ()))
+            return store
         except BaseException:
             lock.close()
             raise
@@ -172,6 +186,7 @@ class RowStore:
         self._csv.write(buf.getvalue())  # one line, one write
         self._csv.flush()
         self._done.add(row.task_id)
+        self._added = True
         self._pending.append(row)
         now = time.monotonic()
         if len(self._pending) >= _BATCH or now - self._last_flush >= max(
@@ -199,15 +214,30 @@ class RowStore:
         self._flush_cost = time.perf_counter() - t0
         self._last_flush = time.monotonic()
 
-    def close(self) -> None:
+    def close(self, discard: bool = False) -> None:
+        """Bring the files up to date and release the folder. ``discard``: if no row was
+        added since :meth:`open` (the sweep stopped before any task ended: an unreachable
+        scheduler, a Ctrl-C), remove what opening created, so that nothing of this sweep
+        (its manifest above all) stands in the way of another into the same folder."""
         t0 = time.perf_counter()
+        remove = discard and not self._added
         try:
             self.flush()
         finally:
             with contextlib.suppress(OSError):
                 os.fsync(self._csv.fileno())
             self._csv.close()
-            self._lock.close()
+            try:
+                if remove:
+                    for path in self._created:
+                        if path != self.folder:
+                            with contextlib.suppress(OSError):
+                                path.unlink()
+            finally:
+                self._lock.close()
+            if remove and self.folder in self._created:
+                with contextlib.suppress(OSError):
+                    self.folder.rmdir()  # only if empty: nothing else is removed
         self.write_s += time.perf_counter() - t0
 
     def _rebuild_parquet(self) -> None:
