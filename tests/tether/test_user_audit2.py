@@ -105,3 +105,61 @@ def test_a_sweep_that_ran_nothing_leaves_nothing_in_the_way(
                  "--out", str(out)]) == 2  # fmt: skip
     assert "--scheduler: cannot reach" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def _c172x(tmp_path: Path) -> Path:
+    """The small test scenario flown by a c172x (V = 50 m/s, its airspeed)."""
+    from tests.helpers import SCENARIO_TOML
+
+    path = tmp_path / "c172x.toml"
+    path.write_text(SCENARIO_TOML.replace('airframe = "ideal"', 'airframe = "c172x"'))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (["--wind-mps", "-60,0", "--airframe", "c172x"], "--wind-mps with --airframe c172x"),
+        (["--wind-mps", "-60,0"], "--wind-mps ("),
+        (["--wind-mps", "-40,0", "--wind-error-mps", "10"], "with --wind-error-mps"),
+        (["--wind-error-mps", "50"], "c172x.toml: flight.wind_mps ("),
+    ],
+)
+def test_a_sweeps_wind_no_airframe_flies_into_is_refused_before_any_task(
+    options: list[str], named: str, tmp_path: Path, capsys, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--wind-mps -60,0 --airframe c172x`` ran every task, each a row with the error, and
+    failed at the end; ``--wind-error-mps`` was not used at all."""
+    from tether.sweep import tasks
+
+    def no_task(*args: object, **kw: object) -> None:
+        raise AssertionError("a task ran")
+
+    monkeypatch.setattr(tasks, "run_task", no_task)
+    path = _c172x(tmp_path)
+    out = tmp_path / "sweep"
+    args = ["sweep", str(path), "--plan-only", "--no-figures", "--workers", "1", *options]
+    assert main([*args, "--out", str(out)]) == 2
+    err = _one_error(capsys, "sweep")
+    assert named in err and "at or above the airspeed V = 50 m/s" in err
+    assert "c172x.toml)" in err  # the scenario it is too strong for
+    assert not out.exists()
+
+
+def test_a_sweeps_wind_error_reaches_its_tasks(tmp_path: Path) -> None:
+    """The error is one of the sweep's options (a resume with another is another sweep) and
+    the scenario each task plans holds it; without it, the options are as before it."""
+    import json
+
+    from scenarios.model import load_text
+    from tether.sweep.tasks import Conditions
+
+    path = _c172x(tmp_path)
+    out = tmp_path / "sweep"
+    args = ["sweep", str(path), "--plan-only", "--no-figures", "--workers", "1"]
+    assert main([*args, "--wind-error-mps", "2", "--out", str(out)]) == 0
+    options = json.loads((out / "sweep.json").read_text())["options"]
+    assert options["wind_error_mps"] == 2.0
+    s = load_text(path.read_text(), str(path))
+    assert Conditions(wind_error_mps=2.0).apply(s).flight.wind_error_mps == 2.0
+    assert "wind_error_mps" not in Conditions().to_json()

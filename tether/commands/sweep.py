@@ -11,8 +11,9 @@ from typing import Any
 
 from flightsim.airframes import get_airframe
 from flightsim.track import IDEAL_AIRFRAME
-from scenarios.errors import InputError
-from scenarios.model import MAX_DISCONNECT_S, seed_problem
+from scenarios.errors import InputError, TetherError
+from scenarios.model import MAX_DISCONNECT_S, load_text, seed_problem
+from scenarios.wind import check_wind
 from tether import exits
 from tether.commands._common import add_disturbance_options, int_at_least, print_json
 from tether.sweep.pool import cpu_count
@@ -212,6 +213,7 @@ def spec_from_args(args: argparse.Namespace) -> SweepSpec:
     conditions = Conditions(
         airframe=args.airframe,
         wind_mps=args.wind_mps,
+        wind_error_mps=args.wind_error_mps,
         turbulence=args.turbulence,
         gnss_sigma_m=args.gnss_sigma_m,
         plan_only=args.plan_only,
@@ -225,7 +227,44 @@ def spec_from_args(args: argparse.Namespace) -> SweepSpec:
         conditions=conditions,
     )
     _ = spec.size  # over the limit: one line, before anything is written
+    check_sweep_wind(spec, args)
     return spec
+
+
+def check_sweep_wind(spec: SweepSpec, args: argparse.Namespace) -> None:
+    """Refuse, before any task, a ``--wind-mps`` / ``--wind-error-mps`` / ``--airframe``
+    that makes a scenario's wind one its airframe cannot make way against
+    (:func:`scenarios.wind.check_wind`, the rule every task's plan holds): one line naming
+    the option and the scenario, not a row of that error per task. A scenario that does not
+    parse is left to its tasks (rows with the error)."""
+    c = spec.conditions
+    if c.wind_mps is None and c.wind_error_mps is None and c.airframe is None:
+        return
+    for si in spec.scenarios:
+        try:
+            s = c.apply(load_text(si.text, si.source))
+        except TetherError:
+            continue
+        name = c.airframe or s.uav.airframe
+        if name == IDEAL_AIRFRAME:
+            continue
+        try:
+            airframe = get_airframe(name, "--airframe" if c.airframe else "uav.airframe")
+        except TetherError:
+            continue  # an unknown airframe of the file's own: its tasks say so
+        fixed_wing = airframe.kind == "fixed-wing"
+        where = "--wind-mps" if c.wind_mps is not None else f"{si.source}: flight.wind_mps"
+        if c.airframe is not None:
+            where += f" with --airframe {c.airframe}"
+        check_wind(
+            s.uav.speed_mps,
+            s.flight.wind_mps,
+            s.flight.wind_error_mps,
+            fixed_wing,
+            None if fixed_wing else airframe.max_speed_mps,
+            f"{where} ({si.name})",
+            "flight.wind_error_mps" if c.wind_error_mps is None else "--wind-error-mps",
+        )
 
 
 def describe(spec: SweepSpec) -> str:

@@ -86,6 +86,7 @@ class Conditions:
 
     airframe: str | None = None
     wind_mps: tuple[float, float] | None = None
+    wind_error_mps: float | None = None
     turbulence: str | None = None
     gnss_sigma_m: float | None = None
     plan_only: bool = False
@@ -95,12 +96,16 @@ class Conditions:
     def to_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["wind_mps"] = list(self.wind_mps) if self.wind_mps is not None else None
+        if self.wind_error_mps is None:  # unset: the options (and task ids) of before it
+            del d["wind_error_mps"]
         return d
 
     def apply(self, s: Scenario) -> Scenario:
         """``s`` under these conditions (each value validated by the scenario's own checks)."""
         if self.wind_mps is not None:
             s = s.with_changes("flight", wind_mps=tuple(self.wind_mps))
+        if self.wind_error_mps is not None:
+            s = s.with_changes("flight", wind_error_mps=float(self.wind_error_mps))
         if self.turbulence is not None:
             s = s.with_changes("flight", turbulence=self.turbulence)
         if self.gnss_sigma_m is not None:
