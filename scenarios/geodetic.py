@@ -11,7 +11,9 @@ east/north metres every other part of Tether works in.
 - ``[[stations]] lat_deg``/``lon_deg`` instead of ``x_m``/``y_m`` (``height_m`` stays the
   antenna's height above the ground).
 
-A table gives one form or the other, never both; every problem is one
+A table gives one form or the other, never both, and an area given by ``box_deg`` has every
+position in degrees (a start, finish or station in metres beside it is refused: its metres
+would be from a corner the file never names); every problem is one
 :class:`~scenarios.errors.ScenarioError` line naming the key.
 """
 
@@ -32,6 +34,8 @@ EDGE_TOL_M = 1.0
 EDGE_SAMPLES = 33
 
 _AREA_METRIC = ("width_m", "height_m", "origin_lat_deg", "origin_lon_deg")
+#: A position in metres beside ``[area] box_deg``.
+_MIXED = "metres beside area.box_deg (degrees): give {} as the area is given"
 
 
 def _number(v: Any) -> bool:
@@ -88,7 +92,8 @@ def resolve_geodetic(data: Mapping[str, Any], source: str) -> Mapping[str, Any]:
         raise ScenarioError(source, "area", "missing table (latitude/longitude need its origin)")
     alt = area.get("origin_alt_m", 0.0)
     alt = float(alt) if _number(alt) else 0.0
-    if "box_deg" in area:
+    boxed = "box_deg" in area
+    if boxed:
         both = [k for k in _AREA_METRIC if k in area]
         if both:
             raise ScenarioError(source, f"area.{both[0]}", "give box_deg or this, not both")
@@ -141,6 +146,8 @@ def resolve_geodetic(data: Mapping[str, Any], source: str) -> Mapping[str, Any]:
         width, height = area.get("width_m"), area.get("height_m")
         for key in ("start", "finish"):
             if f"{key}_deg" not in m:
+                if boxed and f"{key}_m" in m:
+                    raise ScenarioError(source, f"mission.{key}_m", _MIXED.format(f"{key}_deg"))
                 continue
             if f"{key}_m" in m:
                 raise ScenarioError(
@@ -168,6 +175,38 @@ def resolve_geodetic(data: Mapping[str, Any], source: str) -> Mapping[str, Any]:
                         raise ScenarioError(source, f"{where}.{k}", "missing (lat_deg and lon_deg)")
                 lat, lon = _lat_lon(source, where, st.pop("lat_deg"), st.pop("lon_deg"))
                 st["x_m"], st["y_m"] = enu(lat, lon)
+            elif boxed and isinstance(st, dict) and ("x_m" in st or "y_m" in st):
+                key = "x_m" if "x_m" in st else "y_m"
+                raise ScenarioError(source, f"stations[{i}].{key}", _MIXED.format("lat_deg/lon_deg"))
             new.append(st)
         out["stations"] = new
     return out
+
+
+def has_origin(text: str) -> bool:
+    """Whether the scenario file ``text`` places its area on the Earth: ``[area] box_deg``,
+    or both ``origin_lat_deg`` and ``origin_lon_deg`` (without them the area's corner is
+    the default origin, a placeholder that no real position is near). A scenario without
+    its text (built in code) is taken as placed."""
+    if not text:
+        return True
+    import tomllib
+
+    try:
+        area = tomllib.loads(text).get("area")
+    except tomllib.TOMLDecodeError:
+        return True  # not a file's text: nothing to say
+    if not isinstance(area, dict):
+        return False
+    return "box_deg" in area or ("origin_lat_deg" in area and "origin_lon_deg" in area)
+
+
+def no_origin_error(source: str, what: str) -> ScenarioError:
+    """The one line for a scenario without an origin (:func:`has_origin`) that was asked to
+    place ``what`` (positions in latitude and longitude), which fell outside its area."""
+    return ScenarioError(
+        source,
+        "area",
+        "no geographic origin (origin_lat_deg and origin_lon_deg, or box_deg) to place "
+        f"{what} by: placed by the default origin, they lie outside the area",
+    )

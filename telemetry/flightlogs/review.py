@@ -23,6 +23,7 @@ from flightsim.geodesy import geodetic_to_enu
 from flightsim.track import FlownTrack
 from planning.records import Plan
 from scenarios.errors import InputError, TetherError
+from scenarios.geodetic import has_origin, no_origin_error
 from scenarios.model import Scenario
 from telemetry.encoding import epoch_ns, ns, to_json
 from telemetry.flightlogs.measured import Agreement, agreement
@@ -128,7 +129,9 @@ def review_flight(
     rrd_path: Path | None = None,
 ) -> FlightReview:
     """Measure the link along ``log``'s track with ``scenario``'s stations and link model, judge
-    it against ``plan`` (or :func:`no_plan`), and write the logs asked for."""
+    it against ``plan`` (or :func:`no_plan`), and write the logs asked for
+    (:func:`check_placed` first)."""
+    check_placed(log, scenario)
     sc = scenario
     if log.start_utc is not None:
         try:
@@ -195,7 +198,8 @@ def measured_series(log: FlightLog) -> tuple[str, NDArray[np.float64], NDArray[n
 
 def mission_from_log(scenario: Scenario, log: FlightLog) -> Scenario:
     """``scenario`` with its mission's start and finish at the log's first and last fix (one
-    line when they lie outside its area, or coincide)."""
+    line when they lie outside its area, or coincide; when they lie outside an area without
+    a geographic origin, the line says that)."""
     e, n, _ = geodetic_to_enu(
         scenario.area, log.lat_deg[[0, -1]], log.lon_deg[[0, -1]], log.alt_m[[0, -1]]
     )
@@ -206,4 +210,20 @@ def mission_from_log(scenario: Scenario, log: FlightLog) -> Scenario:
     try:
         return scenario.with_mission(start_m=start, finish_m=finish)
     except TetherError as exc:
+        if not has_origin(scenario.text):
+            what = f"the first and last fix of --from-log {log.path}"
+            raise no_origin_error(scenario.source, what) from None
         raise InputError(f"--from-log: {log.path}: {exc}") from None
+
+
+def check_placed(log: FlightLog, scenario: Scenario) -> None:
+    """One line when no fix of ``log`` lies in ``scenario``'s area and the scenario has no
+    geographic origin (:func:`scenarios.geodetic.has_origin`): its area is the default
+    origin's, nowhere near the flight. A scenario with an origin is reviewed as it is (the
+    fixes outside its area are counted)."""
+    if has_origin(scenario.text):
+        return
+    a = scenario.area
+    e, n, _ = geodetic_to_enu(a, log.lat_deg, log.lon_deg, log.alt_m)
+    if not np.any((e >= 0) & (n >= 0) & (e <= a.width_m) & (n <= a.height_m)):
+        raise no_origin_error(scenario.source, f"the fixes of {log.path}")

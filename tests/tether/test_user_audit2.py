@@ -163,3 +163,90 @@ def test_a_sweeps_wind_error_reaches_its_tasks(tmp_path: Path) -> None:
     s = load_text(path.read_text(), str(path))
     assert Conditions(wind_error_mps=2.0).apply(s).flight.wind_error_mps == 2.0
     assert "wind_error_mps" not in Conditions().to_json()
+
+
+def _gpx(path: Path) -> Path:
+    """A 20-point GPX track near Zurich, 1 s apart, 5 m a step east."""
+    points = "".join(
+        f'<trkpt lat="47.4" lon="{8.5 + i * 5 / 75_000:.7f}"><ele>500</ele>'
+        f"<time>2024-05-01T12:00:{i:02d}Z</time></trkpt>"
+        for i in range(20)
+    )
+    path.write_text(
+        '<?xml version="1.0"?><gpx version="1.1" creator="test" '
+        'xmlns="http://www.topografix.com/GPX/1/1">'
+        f"<trk><trkseg>{points}</trkseg></trk></gpx>"
+    )
+    return path
+
+
+@pytest.mark.parametrize("command", ["plan", "review"])
+def test_a_log_against_a_scenario_without_an_origin_is_one_line(
+    command: str, tmp_path: Path, capsys
+) -> None:
+    """``plan S --from-log LOG`` said the start lay at (4.5e6, 3.8e6) m, outside the area;
+    ``review LOG --scenario S`` judged a track thousands of km away. Both need the origin."""
+    from tests.helpers import SCENARIO_TOML
+
+    log = _gpx(tmp_path / "walk.gpx")
+    bare = tmp_path / "bare.toml"
+    bare.write_text(SCENARIO_TOML)
+    out = tmp_path / "out"
+    args = {
+        "plan": ["plan", str(bare), "--from-log", str(log)],
+        "review": ["review", str(log), "--scenario", str(bare), "--out", str(out), "--no-rrd"],
+    }[command]
+    assert main(args) == 2
+    err = _one_error(capsys, command)
+    assert f"{bare}: area: no geographic origin" in err and "box_deg" in err and str(log) in err
+    assert "mission.start_m" not in err and not out.exists()
+    # with the origin given, the same area holds the log's fixes
+    placed = tmp_path / "placed.toml"
+    placed.write_text(
+        SCENARIO_TOML.replace("height_m = 1500.0", "height_m = 1500.0\norigin_lat_deg = 47.395\n"
+                              "origin_lon_deg = 8.49\norigin_alt_m = 500.0", 1)
+    )  # fmt: skip
+    args = [placed if a == str(bare) else a for a in args]
+    assert main([str(a) for a in args]) != 2, capsys.readouterr().err
+
+
+def _geo_text(**over: str) -> str:
+    """``tests.scenarios.test_geodetic``'s scenario in degrees, flown by the ideal flyer."""
+    from tests.scenarios.test_geodetic import geo_text
+
+    return geo_text(**over).replace("speed_mps = 10.0", 'speed_mps = 10.0\nairframe = "ideal"')
+
+
+@pytest.mark.parametrize(
+    ("table", "key"),
+    [
+        ("[[stations]]\nx_m = 500.0\ny_m = 500.0\nheight_m = 25.0\n", "stations[1].x_m"),
+        ("[[stations]]\ny_m = 500.0\nheight_m = 25.0\n", "stations[1].y_m"),
+    ],
+)
+def test_metres_beside_a_box_in_degrees_are_refused(
+    table: str, key: str, tmp_path: Path, capsys
+) -> None:
+    """``box_deg`` with a station at ``x_m``: the metres were silently taken from the box's
+    south-west corner."""
+    path = tmp_path / "mixed.toml"
+    path.write_text(_geo_text() + table)
+    assert main(["scenario", "check", str(path)]) == 2
+    err = _one_error(capsys, "scenario")
+    assert f"{path}: {key}: metres beside area.box_deg" in err and "lat_deg/lon_deg" in err
+    path.write_text(_geo_text())
+    assert main(["scenario", "check", str(path)]) == 0
+
+
+def test_a_start_in_metres_beside_a_box_is_refused(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "mixed.toml"
+    mission = "start_m = [10.0, 10.0]\nfinish_deg = [47.319, 8.529]\nmax_disconnect_s = 5.0"
+    path.write_text(_geo_text(mission=mission))
+    assert main(["scenario", "check", str(path)]) == 2
+    err = _one_error(capsys, "scenario")
+    assert "mission.start_m: metres beside area.box_deg" in err and "start_deg" in err
+    # metres beside an origin given in degrees stay allowed (the metric form)
+    metric = _geo_text(area="width_m = 2500.0\nheight_m = 2500.0\norigin_lat_deg = 47.30\n"
+                      "origin_lon_deg = 8.50", mission=mission)  # fmt: skip
+    path.write_text(metric)
+    assert main(["scenario", "check", str(path)]) == 0

@@ -13,7 +13,7 @@ from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import read_regular_file
 from telemetry.flightlogs import read_flight_log
-from telemetry.flightlogs.review import FlightReview, review_flight
+from telemetry.flightlogs.review import FlightReview, check_placed, review_flight
 from telemetry.layout import layout_path, lichtblick_path
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from tether import exits
@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     plan = read_plan(args.plan) if args.plan else None
     log = read_flight_log(args.log, args.topic)
+    check_placed(log, scenario)  # before anything is written
     out = Path(args.out) if args.out else output_folder(f"review-{Path(args.log).stem}")
     try:
         out.mkdir(parents=True, exist_ok=True)
