@@ -177,7 +177,9 @@ def resolve_geodetic(data: Mapping[str, Any], source: str) -> Mapping[str, Any]:
                 st["x_m"], st["y_m"] = enu(lat, lon)
             elif boxed and isinstance(st, dict) and ("x_m" in st or "y_m" in st):
                 key = "x_m" if "x_m" in st else "y_m"
-                raise ScenarioError(source, f"stations[{i}].{key}", _MIXED.format("lat_deg/lon_deg"))
+                raise ScenarioError(
+                    source, f"stations[{i}].{key}", _MIXED.format("lat_deg/lon_deg")
+                )
             new.append(st)
         out["stations"] = new
     return out

@@ -21,9 +21,9 @@ is left out.
 from __future__ import annotations
 
 import json
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Collection
 from typing import Any, Literal
 
 import foxglove.layouts as fl
@@ -268,9 +268,7 @@ def _foxglove(node: Panel | Split) -> Any:
     )
 
 
-def run_layout(
-    station_names: tuple[str, ...], topics: Collection[str] | None = None
-) -> fl.Layout:
+def run_layout(station_names: tuple[str, ...], topics: Collection[str] | None = None) -> fl.Layout:
     """The Foxglove layout (``run.layout.json``) for a log of stations ``station_names``
     whose topics are ``topics`` (:func:`panels`)."""
     return fl.Layout(content=_foxglove(panels(station_names, topics)))

@@ -48,6 +48,7 @@ PROFILE = ""  # no ROS profile
 SCENARIO_ATTACHMENT = "scenario.toml"
 RUN_METADATA = "tether.run"  # the run's facts, written first
 FLIGHT_METADATA = "tether.flight"  # how the flight ended, written last
+FLIGHT_LOG_METADATA = "tether.flight_log"  # a review's flight log: file, format, problem
 
 #: Foxglove topic -> the SDK's typed channel.
 FOXGLOVE_CHANNELS: dict[str, Callable[..., Any]] = {

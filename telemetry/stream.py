@@ -76,6 +76,9 @@ class TelemetrySetup:
     #: The radio map both logs show under the track (``None``: ``radio_map_for(scenario)``;
     #: either no finer than ``telemetry.radiomap.LOG_MAX_CELLS``).
     radio_map: RadioMap | None = None
+    #: ``(name, record)``: metadata records the MCAP log gets beside ``tether.flight`` when
+    #: it is closed (a reviewed flight log's ``tether.flight_log``).
+    log_metadata: tuple[tuple[str, dict[str, str]], ...] = ()
 
 
 #: ``FlightEnd.status`` of a run stopped before its logs were done (Ctrl-C, SIGTERM, a failure
@@ -297,9 +300,10 @@ class RunTelemetry:
         if self._log is not None and self._messages is not None:
             from telemetry.mcap_log import FLIGHT_METADATA, LogWriteError
 
+            sc_meta = self._setup.log_metadata
             try:
                 self._log.write(self._messages.end(summ))
-                self._log.close({FLIGHT_METADATA: end.record()})
+                self._log.close({FLIGHT_METADATA: end.record(), **dict(sc_meta)})
             except LogWriteError as exc:
                 self._lost_log(exc)
             assert self._setup.mcap_path is not None  # the log exists because of it
@@ -341,7 +345,11 @@ class RunTelemetry:
             if self._log is not None:
                 from telemetry.mcap_log import FLIGHT_METADATA, LogWriteError
 
-                record = {FLIGHT_METADATA: end.record()} if end and self._meter.n else None
+                record = (
+                    {FLIGHT_METADATA: end.record(), **dict(self._setup.log_metadata)}
+                    if end and self._meter.n
+                    else None
+                )
                 with contextlib.suppress(LogWriteError):  # the run's own error is the news
                     self._log.close(record)
             if self._meter.n:

@@ -9,6 +9,11 @@ pymavlink cannot open some old text logs (ArduCopter 3.0's ``GPS`` has no ``Week
 are read by :func:`read_dataflash_text`, a plain parse of the ``FMT`` lines and the ``GPS``
 rows.
 
+A file cut short reads up to its last whole message; its ``problem`` says where it ends: a
+binary log whose last message runs past the end of the file (:func:`dataflash_end_problem`:
+the messages walked by the lengths of their ``FMT`` records, as pymavlink read them), a text
+log whose last line has no end.
+
 MAVLink: ``GPS_RAW_INT`` (fixes ``fix_type >= 3``; 1e-7 degrees, mm above MSL), else
 ``GLOBAL_POSITION_INT`` (every message a fix); time: the capture time the log writes before
 every message.
@@ -42,9 +47,12 @@ def read_dataflash(path: str, binary: bool) -> FlightLog:
 
     if not binary and _old_text_gps(path):
         return read_dataflash_text(path, "GPS rows without Week, which pymavlink cannot clock")
+    lengths: dict[int, int] = {}
     try:
         with _quiet():
             log = DFReader.DFReader_binary(path) if binary else DFReader.DFReader_text(path)
+            if binary:
+                lengths = _lengths(log)
             rows = _messages(log, ("GPS", "RAD", "RSSI"))
     except Exception as exc:  # pymavlink raises what it meets (TypeError on ArduCopter 3.0)
         if binary:
@@ -54,10 +62,83 @@ def read_dataflash(path: str, binary: bool) -> FlightLog:
             ) from None
         return read_dataflash_text(path, f"pymavlink: {type(exc).__name__}")
     gps = [(t, r) for t, r in rows if r.get("mavpackettype") == "GPS"]
+    cut_line = None if binary else _cut_line(path)  # pymavlink reads no unended last line
     track = _dataflash_track(path, "dataflash" if binary else "dataflash-text", gps)
+    ended = dataflash_end_problem(path, lengths) if binary else _text_end_problem(cut_line)
+    if ended:
+        track = dataclasses.replace(
+            track, problem="; ".join(x for x in (track.problem, ended) if x)
+        )
     if not track.source.startswith("GPS (TimeUS"):  # the link rows are on the boot clock
         return track
     return dataclasses.replace(track, link=_dataflash_link(rows, track.t0_s))
+
+
+#: The two bytes every DataFlash message begins with (ArduPilot's ``HEAD_BYTE1/2``).
+DATAFLASH_HEAD = b"\xa3\x95"
+
+
+def _lengths(log: Any) -> dict[int, int]:
+    """Message type -> length (with the header) of a binary log's ``FMT`` records, as
+    pymavlink read them (its ``formats``)."""
+    out: dict[int, int] = {}
+    for t, f in getattr(log, "formats", {}).items():
+        with contextlib.suppress(TypeError, ValueError, AttributeError):
+            out[int(t)] = int(f.len)
+    return out
+
+
+def dataflash_end_problem(path: str, lengths: dict[int, int]) -> str:
+    """How the binary DataFlash log at ``path`` ends early, or ``""``: its messages walked by
+    ``lengths`` (message type -> length with its 3-byte header, from the log's ``FMT``
+    records), skipping bytes that begin no known message (as pymavlink does), until one runs
+    past the end of the file. Trailing bytes that begin no message (a block-based log's
+    unused space) are not a cut."""
+    import mmap
+
+    if not lengths:
+        return ""
+    try:
+        with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
+            n, pos = len(data), 0
+            while True:
+                pos = data.find(DATAFLASH_HEAD, pos)
+                if pos < 0 or pos + 3 > n:
+                    return ""
+                length = lengths.get(data[pos + 2])
+                if length is None or length < 3:
+                    pos += 1
+                    continue
+                if pos + length > n:
+                    return (
+                        f"the file ends early: its last message is cut ({pos + length - n} of "
+                        f"its {length} bytes missing at byte {n})"
+                    )
+                pos += length
+    except (OSError, ValueError):  # unreadable now, or empty
+        return ""
+
+
+def _cut_line(path: str) -> str | None:
+    """The last line of a text log when it has no line end (the file was cut inside it),
+    else ``None``."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, 2)
+            size = f.tell()
+            f.seek(max(0, size - 4096))
+            tail = f.read()
+    except OSError:
+        return None
+    if not tail or tail.endswith(b"\n"):
+        return None
+    return tail.rsplit(b"\n", 1)[-1].decode("latin-1").strip()
+
+
+def _text_end_problem(cut_line: str | None) -> str:
+    """The ``problem`` of a text log whose last line was cut (:func:`_cut_line`): that line
+    is not read."""
+    return "" if cut_line is None else "the file ends early: its last line is cut, not read"
 
 
 def _dataflash_link(rows: list[tuple[float, dict[str, Any]]], t0_s: float) -> LinkQuality | None:
@@ -161,7 +242,9 @@ def read_dataflash_text(path: str, why: str = "") -> FlightLog:
         raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
     columns: list[str] | None = None
     rows: list[tuple[float, dict[str, Any]]] = []
-    for line in text.splitlines():
+    cut_line = _cut_line(path)
+    lines = text.splitlines()
+    for line in lines[:-1] if cut_line is not None else lines:
         parts = [p.strip() for p in line.split(",")]
         if parts[0] == "FMT" and len(parts) >= 6 and parts[3] == "GPS":
             columns = parts[5:]
@@ -172,7 +255,13 @@ def read_dataflash_text(path: str, why: str = "") -> FlightLog:
     if not rows:
         raise InputError(f"{path}: a text DataFlash log with no GPS rows")
     how = "plain-text parse" + (f" ({why})" if why else "")
-    return _dataflash_track(path, "dataflash-text", rows, how)
+    track = _dataflash_track(path, "dataflash-text", rows, how)
+    ended = _text_end_problem(cut_line)
+    if ended:
+        track = dataclasses.replace(
+            track, problem="; ".join(x for x in (track.problem, ended) if x)
+        )
+    return track
 
 
 def read_tlog(path: str) -> FlightLog:

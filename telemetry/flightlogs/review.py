@@ -28,6 +28,7 @@ from scenarios.model import Scenario
 from telemetry.encoding import epoch_ns, ns, to_json
 from telemetry.flightlogs.measured import Agreement, agreement
 from telemetry.flightlogs.track import FlightLog
+from telemetry.mcap_log import FLIGHT_LOG_METADATA
 from telemetry.review import FOREIGN_AIRFRAME_PREFIX
 from telemetry.stream import FlightEnd, RunTelemetry, TelemetryResult, TelemetrySetup
 
@@ -157,6 +158,7 @@ def review_flight(
         rrd_path=rrd_path,
         extra_messages=measured_messages(log, sc),
         measured_series=measured_series(log),
+        log_metadata=((FLIGHT_LOG_METADATA, flight_log_record(log)),),
     )
     sink = RunTelemetry(setup)
     try:
@@ -167,6 +169,18 @@ def review_flight(
         raise
     measured = None if log.link is None else agreement(log.link, result.trace)
     return FlightReview(log, sc, setup.plan, plan is not None, track, result, outside, measured)
+
+
+def flight_log_record(log: FlightLog) -> dict[str, str]:
+    """The review log's ``tether.flight_log`` metadata record: the flight log's file name
+    (never its path: logs are shared), format, source, and ``problem`` (how the file ended
+    early or was damaged; empty when it read whole)."""
+    return {
+        "file": Path(log.path).name,
+        "format": log.format,
+        "source": log.source,
+        "problem": log.problem,
+    }
 
 
 def measured_messages(log: FlightLog, scenario: Scenario) -> tuple[tuple[int, str, bytes], ...]:

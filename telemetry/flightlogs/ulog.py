@@ -6,6 +6,11 @@ above MSL) or new (``latitude_deg``, ``longitude_deg``, ``altitude_msl_m``). A l
 neither topic falls back to the estimator's ``vehicle_global_position`` (degrees and metres,
 every sample a fix). Times are the topic's ``timestamp`` (microseconds).
 
+A file cut short (a log copied while written, a download stopped) still reads up to its last
+whole message; its ``problem`` says where it ends (:func:`ulog_end_problem`: the messages'
+own sizes, walked from the header, run past the end of the file) or that pyulog met corrupt
+data (its ``file_corruption``).
+
 Link quality: the modem's ``cellular_status`` in the unit its layout defines
 (:func:`cellular_fields`: SINR in dB, RSRP in dBm, or a percentage), else the telemetry
 radio's ``radio_status`` RSSI on the radio's own scale.
@@ -17,6 +22,7 @@ import contextlib
 import dataclasses
 import datetime as dt
 import io
+import struct
 from typing import Any
 
 import numpy as np
@@ -85,12 +91,49 @@ def read_ulog(path: str) -> FlightLog:
             cell = ulog.message_formats.get(CELLULAR)
             cell_fields = {} if cell is None else {name: ty for ty, _, name in cell.fields}
             link_fields = (*cellular_fields(cell_fields), *RADIO_FIELDS)
-            return dataclasses.replace(log, link=_link(found, log.t0_s, link_fields))
+            ended = (
+                "pyulog met corrupt data and skipped it"
+                if ulog.file_corruption
+                else ulog_end_problem(path)
+            )
+            problem = "; ".join(x for x in (log.problem, ended) if x)
+            return dataclasses.replace(
+                log, link=_link(found, log.t0_s, link_fields), problem=problem
+            )
     names = sorted({d.name for d in ulog.data_list})
     raise InputError(
         f"{path}: a ULog with no GNSS position topic ({', '.join((*GNSS_TOPICS, ESTIMATE_TOPIC))}"
         f"){': it has ' + ', '.join(names) if names else ''}"
     )
+
+
+#: The ULog file header's size: the magic (7 bytes), the version and a uint64 timestamp
+#: (PX4's "ULog File Format", Header).
+ULOG_HEADER_BYTES = 16
+
+
+def ulog_end_problem(path: str) -> str:
+    """How the ULog at ``path`` ends early, or ``""``: each message is a ``uint16 msg_size``,
+    a ``uint8 msg_type`` and ``msg_size`` bytes (PX4's "ULog File Format", Definitions and
+    Data sections), so the sizes walked from the header land exactly on the file's end unless
+    the last message was cut. A file cut between two messages cannot be told from a whole
+    one."""
+    import mmap
+
+    try:
+        with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
+            n = len(data)
+            pos = ULOG_HEADER_BYTES
+            size = struct.Struct("<H").unpack_from
+            while pos + 3 <= n:
+                pos += 3 + size(data, pos)[0]
+    except (OSError, ValueError):  # unreadable now, or empty (mmap refuses 0 bytes)
+        return ""
+    if pos == n:
+        return ""
+    if pos < n:
+        return f"the file ends early: cut inside a message header at byte {n}"
+    return f"the file ends early: its last message is cut ({pos - n} bytes missing at byte {n})"
 
 
 def _track(path: str, topic: str, d: dict[str, Any]) -> FlightLog:

@@ -22,7 +22,9 @@ def _one_error(capsys: pytest.CaptureFixture, command: str) -> str:
 def _map2(tmp_path: Path, extra: str, name: str = "s.toml") -> Path:
     """paper/map2 (a c172x at V = 50 m/s) with ``extra`` TOML appended."""
     path = tmp_path / name
-    path.write_text((Path(scenarios.__file__).parent / "paper" / "map2.toml").read_text() + "\n" + extra)
+    path.write_text(
+        (Path(scenarios.__file__).parent / "paper" / "map2.toml").read_text() + "\n" + extra
+    )
     return path
 
 
@@ -68,8 +70,9 @@ def quick_scheduler(monkeypatch: pytest.MonkeyPatch) -> None:
 
     from tether.commands import sweep as command
 
-    monkeypatch.setattr(command, "run_sweep", functools.partial(command.run_sweep,
-                                                                connect_timeout_s=1.0))
+    monkeypatch.setattr(
+        command, "run_sweep", functools.partial(command.run_sweep, connect_timeout_s=1.0)
+    )
 
 
 def test_a_sweep_that_ran_nothing_leaves_nothing_in_the_way(

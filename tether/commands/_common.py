@@ -218,3 +218,10 @@ def with_flight_overrides(scenario: Scenario, args: argparse.Namespace) -> Scena
     if getattr(args, "seed", None) is not None:  # tether plan has no --seed
         sc = dataclasses.replace(sc, seed=args.seed)
     return sc
+
+
+def warn_problem(command: str, path: str, problem: str) -> None:
+    """The warning line ``tether COMMAND`` prints on stderr for a flight log read with a
+    ``problem`` (cut short, damaged): what can be read is used, and the user is told."""
+    if problem:
+        print(f"tether {command}: warning: {path}: {problem}", file=sys.stderr)

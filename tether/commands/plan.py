@@ -24,6 +24,7 @@ from tether.commands._common import (
     finite_float,
     load_scenario,
     table,
+    warn_problem,
     with_flight_overrides,
 )
 from tether.options import with_flight
@@ -172,7 +173,9 @@ def plan_from_args(args: argparse.Namespace) -> tuple[Scenario, Plan]:
         from telemetry.flightlogs import read_flight_log
         from telemetry.flightlogs.review import mission_from_log
 
-        scenario = mission_from_log(scenario, read_flight_log(args.from_log))
+        log = read_flight_log(args.from_log)
+        warn_problem("plan", log.path, log.problem)  # its last fix is the finish
+        scenario = mission_from_log(scenario, log)
     where = f"{scenario.source}: uav.airframe"
     options = with_flight(plan_options_from_args(args), scenario, where=where)
     from tether.coverage import planning_map

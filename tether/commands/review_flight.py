@@ -17,7 +17,7 @@ from telemetry.flightlogs.review import FlightReview, check_placed, review_fligh
 from telemetry.layout import layout_path, lichtblick_path
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from tether import exits
-from tether.commands._common import load_scenario, print_json, table
+from tether.commands._common import load_scenario, print_json, table, warn_problem
 from tether.outputs import (
     LOG_FILE,
     PLAN_FILE,
@@ -52,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan) if args.plan else None
     log = read_flight_log(args.log, args.topic)
     check_placed(log, scenario)  # before anything is written
+    warn_problem("review", log.path, log.problem)
     out = Path(args.out) if args.out else output_folder(f"review-{Path(args.log).stem}")
     try:
         out.mkdir(parents=True, exist_ok=True)

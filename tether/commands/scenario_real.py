@@ -13,7 +13,7 @@ import numpy as np
 from scenarios.errors import InputError
 from scenarios.model import MIN_SPEED_MPS, load_text
 from scenarios.realworld import parse_box, read_cells, scenario_toml
-from tether.commands._common import check_output_file
+from tether.commands._common import check_output_file, warn_problem
 from tether.outputs import check_not_input
 
 if TYPE_CHECKING:  # a log is read only by 'around'
@@ -135,6 +135,7 @@ def around(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.margin_m) and 0 <= args.margin_m <= 100_000):
         raise InputError(f"--margin-m: must be >= 0 and <= 100000, got {args.margin_m:g}")
     log = read_flight_log(args.log, args.topic)
+    warn_problem("scenario", log.path, log.problem)  # the box holds what could be read
     lat0, lat1, lon0, lon1 = log.box_deg
     dlat = args.margin_m / M_PER_DEG + 1e-6
     dlon = args.margin_m / (M_PER_DEG * max(0.01, math.cos(math.radians((lat0 + lat1) / 2)))) + 1e-6
