@@ -253,3 +253,35 @@ def test_a_start_in_metres_beside_a_box_is_refused(tmp_path: Path, capsys) -> No
                       "origin_lon_deg = 8.50", mission=mission)  # fmt: skip
     path.write_text(metric)
     assert main(["scenario", "check", str(path)]) == 0
+
+
+CELL = "LTE,228,1,100,11,0,8.515,47.310,1500,12,1,1400000000,1500000000,0\n"
+
+
+@pytest.mark.parametrize(
+    ("cells", "extra", "words"),
+    [
+        ("", [], "no cell rows"),
+        ("radio,mcc,net,area,cell,unit,lon,lat,range\n", [], "no cell rows"),
+        (CELL, ["--box", "8.50,47.30,8.53,47.32"], "none of the 1 cells"),  # lon,lat swapped
+        (CELL, ["--radio", "NR"], "with --radio NR"),
+    ],
+)
+def test_from_cells_that_finds_no_cell_writes_nothing(
+    cells: str, extra: list[str], words: str, tmp_path: Path, capsys
+) -> None:
+    """An empty export, a box given lon-first or a filter that matches nothing wrote a
+    scenario of no station, exit 0."""
+    path = tmp_path / "cells.csv"
+    path.write_text(cells)
+    out = tmp_path / "s.toml"
+    box = ["--box", "47.30,8.50,47.32,8.53"]
+    args = ["scenario", "from-cells", str(path), *box, *extra, "--out", str(out)]
+    assert main(args) == 2
+    assert words in _one_error(capsys, "scenario")
+    assert not out.exists()
+
+
+def test_a_sweep_of_a_folder_says_it_is_one(tmp_path: Path, capsys) -> None:
+    assert main(["sweep", str(tmp_path), "--plan-only", "--out", str(tmp_path / "o")]) == 2
+    assert "is a directory, not a scenario file" in _one_error(capsys, "sweep")

@@ -98,6 +98,18 @@ def from_cells(args: argparse.Namespace) -> int:
     sites, rows = read_cells(
         args.cells, box, radios, _ints("--mcc", args.mcc), _ints("--net", args.net)
     )
+    if not rows:
+        raise InputError(f"{args.cells}: no cell rows (an OpenCellID or MLS export's columns)")
+    if not sites:  # a scenario of no station: a box or a filter that missed
+        asked = " and ".join(
+            f"{o} {v}" for o, v in (("--radio", args.radio), ("--mcc", args.mcc),
+                                   ("--net", args.net)) if v
+        )  # fmt: skip
+        raise InputError(
+            f"--box: none of the {rows} cells of {args.cells} lies in {args.box}"
+            + (f" with {asked}" if asked else "")
+            + " (the box is south,west,north,east in degrees)"
+        )
     s, w, n, e = box
     inset_lat, inset_lon = 0.05 * (n - s), 0.05 * (e - w)
     stations = [

@@ -134,9 +134,14 @@ class ScenarioInput:
         path = Path(name)
         if path.exists() or name.endswith(".toml") or path.is_absolute():
             if not path.is_file():
-                raise InputError(
-                    f"{name}: no such file" if not path.exists() else f"{name}: not a regular file"
+                what = (
+                    "no such file"
+                    if not path.exists()
+                    else "is a directory, not a scenario file"
+                    if path.is_dir()
+                    else "not a regular file"
                 )
+                raise InputError(f"{name}: {what}")
             try:
                 return cls(name, str(path), path.read_text(encoding="utf-8"))
             except (OSError, UnicodeDecodeError) as exc:
