@@ -69,6 +69,20 @@ def write_json(path: Path, obj: Any) -> Path:
     return write_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
+def make_folder(out: Path, option: str = "--out") -> None:
+    """Create the output folder ``out`` (and its parents); one line naming ``option`` when
+    it cannot be: a file where the folder should be (or where one of its parents should be),
+    a refused write."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise InputError(f"{option}: {out} is a file, not a folder") from None
+    except NotADirectoryError:
+        raise InputError(f"{option}: cannot create {out}: a part of its path is a file") from None
+    except OSError as exc:
+        raise InputError(f"{option}: cannot create {out}: {exc.strerror or exc}") from None
+
+
 def output_folder(name: str, root: Path = Path("out")) -> Path:
     """The default output folder of a scenario named ``name``: ``root/<slug>``. The slug keeps
     letters, digits, ``.``, ``_`` and ``-`` (anything else becomes ``-``), drops leading dots

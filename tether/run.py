@@ -59,6 +59,7 @@ from tether.outputs import (
     RunLogs,
     check_not_input,
     check_writable,
+    make_folder,
     output_lock,
     write_json,
 )
@@ -231,10 +232,7 @@ def run(
         check_run_speed(scenario, scenario.uav.airframe or DEFAULT_AIRFRAME, options)
     if out is None:
         return _run(scenario, options, flyer, None, on_plan)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    make_folder(out)
     if scenario.source and not scenario.source.startswith(("bundled:", "<")):
         from telemetry.layout import layout_path
 

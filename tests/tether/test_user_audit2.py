@@ -285,3 +285,18 @@ def test_from_cells_that_finds_no_cell_writes_nothing(
 def test_a_sweep_of_a_folder_says_it_is_one(tmp_path: Path, capsys) -> None:
     assert main(["sweep", str(tmp_path), "--plan-only", "--out", str(tmp_path / "o")]) == 2
     assert "is a directory, not a scenario file" in _one_error(capsys, "sweep")
+
+
+@pytest.mark.parametrize("under", [False, True])
+def test_run_out_at_a_file_says_it_is_a_file(under: bool, tmp_path: Path, capsys) -> None:
+    """``run S --out S`` said "cannot create S: File exists"."""
+    from tests.helpers import SCENARIO_TOML
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(SCENARIO_TOML)
+    out = scenario / "run" if under else scenario
+    assert main(["run", str(scenario), "--out", str(out)]) == 2
+    err = _one_error(capsys, "run")
+    assert f"--out: {out}" in err or f"--out: cannot create {out}" in err
+    assert ("a part of its path is a file" if under else "is a file, not a folder") in err
+    assert scenario.read_text() == SCENARIO_TOML

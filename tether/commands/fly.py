@@ -27,6 +27,7 @@ from tether.outputs import (
     LOCK_FILE,
     check_not_input,
     check_writable,
+    make_folder,
     output_lock,
     partial_name,
     remove_partials,
@@ -318,10 +319,7 @@ def run(args: argparse.Namespace) -> int:
     if out is None:
         track, wall = _fly(fly, p, sc, options, args, None)
     else:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+        make_folder(out)
         with output_lock(out):
             check_writable(out / TRACK_FILE)  # before flying, not after
             file = _TrackFile(out / TRACK_FILE)

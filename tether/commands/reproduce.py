@@ -10,7 +10,7 @@ from pathlib import Path
 
 from scenarios.errors import InputError
 from tether.commands._common import int_at_least
-from tether.outputs import output_lock
+from tether.outputs import make_folder, output_lock
 from tether.studies.reproduce import Setup, claims_table, reproduce
 from tether.sweep.pool import cpu_count
 from tether.sweep.runner import SweepSpec
@@ -79,10 +79,7 @@ def run(args: argparse.Namespace) -> int:
     def announce(name: str, spec: SweepSpec) -> None:
         print(f"tether reproduce: {name}: {spec.size} tasks", file=sys.stderr)
 
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    make_folder(out)
     try:
         with output_lock(out):  # a run, sweep or reproduce writing there keeps this one out
             result = reproduce(

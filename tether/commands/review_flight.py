@@ -26,6 +26,7 @@ from tether.outputs import (
     RunLogs,
     check_not_input,
     check_writable,
+    make_folder,
     output_folder,
     output_lock,
     write_json,
@@ -54,10 +55,7 @@ def run(args: argparse.Namespace) -> int:
     check_placed(log, scenario)  # before anything is written
     warn_problem("review", log.path, log.problem)
     out = Path(args.out) if args.out else output_folder(f"review-{Path(args.log).stem}")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    make_folder(out)
     inputs = [Path(args.log), Path(scenario.source)] + ([Path(args.plan)] if args.plan else [])
     with output_lock(out):
         for name in (SUMMARY_FILE, REVIEW_FILE):
