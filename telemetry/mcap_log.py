@@ -357,7 +357,9 @@ def read_log(path: str | Path, topics: Iterable[str] | None = None) -> LogConten
     except FileNotFoundError:
         raise InputError(f"{p}: no such file") from None
     except IsADirectoryError:
-        raise InputError(f"{p}: is a directory, not an MCAP log") from None
+        logs = sorted(p.glob("*.mcap"))[:2]  # a run's folder: name the log it holds
+        hint = f" (it holds {logs[0]})" if len(logs) == 1 else ""
+        raise InputError(f"{p}: is a directory, not an MCAP log{hint}") from None
     except OSError as exc:
         raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
     wanted = None if topics is None else set(topics)

@@ -300,3 +300,17 @@ def test_run_out_at_a_file_says_it_is_a_file(under: bool, tmp_path: Path, capsys
     assert f"--out: {out}" in err or f"--out: cannot create {out}" in err
     assert ("a part of its path is a file" if under else "is a file, not a folder") in err
     assert scenario.read_text() == SCENARIO_TOML
+
+
+@pytest.mark.parametrize("command", ["review", "replay"])
+def test_a_runs_folder_given_for_its_log_names_the_log(
+    command: str, run_dir, tmp_path: Path, capsys
+) -> None:
+    """``tether review out/demo`` (the folder, not ``out/demo/run.mcap``)."""
+    _, out = run_dir
+    args = [command, str(out)] + (["--rrd", str(tmp_path / "x.rrd")] if command == "replay" else [])
+    assert main(args) == 2
+    err = _one_error(capsys, command)
+    assert "is a directory, not an MCAP log" in err and f"(it holds {out / 'run.mcap'})" in err
+    assert main([command, str(tmp_path)] + args[2:]) == 2  # an empty folder: no hint
+    assert "(it holds" not in _one_error(capsys, command)
