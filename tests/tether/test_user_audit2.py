@@ -209,8 +209,8 @@ def test_a_log_against_a_scenario_without_an_origin_is_one_line(
         SCENARIO_TOML.replace("height_m = 1500.0", "height_m = 1500.0\norigin_lat_deg = 47.395\n"
                               "origin_lon_deg = 8.49\norigin_alt_m = 500.0", 1)
     )  # fmt: skip
-    args = [placed if a == str(bare) else a for a in args]
-    assert main([str(a) for a in args]) != 2, capsys.readouterr().err
+    args = [str(placed) if a == str(bare) else a for a in args]
+    assert main(args) != 2, capsys.readouterr().err
 
 
 def _geo_text(**over: str) -> str:
