@@ -48,6 +48,7 @@ PROFILE = ""  # no ROS profile
 SCENARIO_ATTACHMENT = "scenario.toml"
 RUN_METADATA = "tether.run"  # the run's facts, written first
 FLIGHT_METADATA = "tether.flight"  # how the flight ended, written last
+FLIGHT_LOG_METADATA = "tether.flight_log"  # a review's flight log: file, format, problem
 
 #: Foxglove topic -> the SDK's typed channel.
 FOXGLOVE_CHANNELS: dict[str, Callable[..., Any]] = {
@@ -183,6 +184,8 @@ class LogWriter:
             raise InputError(f"{p}: cannot write the MCAP log: {exc}") from None
         self._flush_every_ns = flush_every_ns
         self.count = 0
+        #: The topics written so far (at least one message each).
+        self.topics: set[str] = set()
         self._last = -1
         self._window_end = -1  # the log time at which the open chunk is closed
         self._typed = [make(topic, context=ctx) for topic, make in FOXGLOVE_CHANNELS.items()]
@@ -215,7 +218,7 @@ class LogWriter:
         LogWriteError
             The file could not be written (one line).
         """
-        log, every = self._log, self._flush_every_ns
+        log, every, topics = self._log, self._flush_every_ns, self.topics
         count, last, window_end = self.count, self._last, self._window_end
         try:
             for t_ns, topic, msg in messages:
@@ -230,6 +233,7 @@ class LogWriter:
                 except KeyError:
                     raise ValueError(f"unknown topic {topic!r}") from None
                 send(msg, log_time=t_ns)
+                topics.add(topic)
                 count += 1
                 last = t_ns
         finally:
@@ -353,7 +357,9 @@ def read_log(path: str | Path, topics: Iterable[str] | None = None) -> LogConten
     except FileNotFoundError:
         raise InputError(f"{p}: no such file") from None
     except IsADirectoryError:
-        raise InputError(f"{p}: is a directory, not an MCAP log") from None
+        logs = sorted(p.glob("*.mcap"))[:2]  # a run's folder: name the log it holds
+        hint = f" (it holds {logs[0]})" if len(logs) == 1 else ""
+        raise InputError(f"{p}: is a directory, not an MCAP log{hint}") from None
     except OSError as exc:
         raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
     wanted = None if topics is None else set(topics)

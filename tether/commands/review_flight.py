@@ -13,11 +13,11 @@ from planning.records import Plan
 from scenarios.errors import InputError
 from scenarios.model import read_regular_file
 from telemetry.flightlogs import read_flight_log
-from telemetry.flightlogs.review import FlightReview, review_flight
+from telemetry.flightlogs.review import FlightReview, check_placed, review_flight
 from telemetry.layout import layout_path, lichtblick_path
 from telemetry.report import outage_rows, planned_vs_flown, verdict_line
 from tether import exits
-from tether.commands._common import load_scenario, print_json, table
+from tether.commands._common import load_scenario, print_json, table, warn_problem
 from tether.outputs import (
     LOG_FILE,
     PLAN_FILE,
@@ -26,6 +26,7 @@ from tether.outputs import (
     RunLogs,
     check_not_input,
     check_writable,
+    make_folder,
     output_folder,
     output_lock,
     write_json,
@@ -51,11 +52,10 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     plan = read_plan(args.plan) if args.plan else None
     log = read_flight_log(args.log, args.topic)
+    check_placed(log, scenario)  # before anything is written
+    warn_problem("review", log.path, log.problem)
     out = Path(args.out) if args.out else output_folder(f"review-{Path(args.log).stem}")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out: cannot create {out}: {exc.strerror or exc}") from None
+    make_folder(out)
     inputs = [Path(args.log), Path(scenario.source)] + ([Path(args.plan)] if args.plan else [])
     with output_lock(out):
         for name in (SUMMARY_FILE, REVIEW_FILE):
