@@ -13,9 +13,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from planning import bottleneck
+from planning import bottleneck, interrupt
 from planning._kernels import near_polyline
-from planning.exact_graph import Nodes, cost_m, edge_radius_m, inside_all, search
+from planning._polish_kernels import polish_rounds, slide_rows, tube_polish
+from planning.exact_graph import Nodes, cost_m, disk_index, edge_radius_m, inside_all, search
 from planning.problem import Problem
 
 #: Under tau_min, a search that makes more labels than this gives up (a polish round then
@@ -55,6 +56,23 @@ POLISH_COARSE_SIDE = 4
 POLISH_MAX_ROUNDS = 400
 #: ... or when this many rounds in a row shortened the path by less than the gain.
 POLISH_STALE_ROUNDS = 25
+#: Without tau_min, stage 2 runs as one numba kernel (:mod:`planning._polish_kernels`,
+#: bit for bit the Python rounds); ``False``: the Python rounds (the reference the tests
+#: compare the kernel with, and the benchmark's old path).
+KERNEL = True
+
+
+def _kernel_constants() -> tuple[int, int, float, float, float, int, int]:
+    """The polish's constants as :func:`planning._polish_kernels.polish_rounds` takes them."""
+    return (
+        POLISH_SIDE,
+        POLISH_COARSE_ROUNDS,
+        POLISH_FINE_SHRINK,
+        POLISH_TOL_M,
+        POLISH_GAIN_M,
+        POLISH_MAX_ROUNDS,
+        POLISH_STALE_ROUNDS,
+    )
 
 
 def pulled(
@@ -84,10 +102,36 @@ def polish(
     The bends are arrays: points ``bx, by`` and slide rows (``s_bend`` the bend, sorted;
     ``s_circ``, ``s_ang`` its circle and angle there, ``s_win`` the window either side), one
     row per circle a bend may slide on (none for the start, the finish and points that
-    cannot slide; two for an intersection point)."""
+    cannot slide; two for an intersection point). Without ``tau_min`` (and :data:`KERNEL`)
+    the rounds run in :func:`planning._polish_kernels.polish_rounds`."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     w, h = problem.width_m, problem.height_m
     idx = np.asarray(path, dtype=np.int64)
+    if KERNEL and problem.min_reconnect_m <= 0.0:
+        s_bend, s_circ, s_ang = slide_rows(
+            np.array(nodes.ca, dtype=np.int64)[idx],
+            np.array(nodes.ta, dtype=np.float64)[idx],
+            np.array(nodes.cb, dtype=np.int64)[idx],
+            np.array(nodes.tb, dtype=np.float64)[idx],
+        )
+        kx, ky, k_rounds = polish_rounds(
+            np.array(nodes.x, dtype=np.float64)[idx],
+            np.array(nodes.y, dtype=np.float64)[idx],
+            s_bend,
+            s_circ,
+            s_ang,
+            float(window0),
+            cx,
+            cy,
+            r,
+            float(w),
+            float(h),
+            disk_index(problem),
+            float(problem.max_disconnect_m),
+            problem.time_rule,
+            *_kernel_constants(),
+        )
+        return np.column_stack([kx, ky]).astype(np.float64), np.zeros(len(kx)), int(k_rounds)
     bx = np.array(nodes.x)[idx]
     by = np.array(nodes.y)[idx]
     ca, ta = np.array(nodes.ca)[idx], np.array(nodes.ta)[idx]
@@ -262,10 +306,36 @@ def tube_pass(
     bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     if not problem.still:  # the search counts in metres at V
         bound = TUBE_BOUND * cost_m(problem, pts)
-    no_layers = np.full(len(x), -1, dtype=np.int64)
     radius = TUBE_EDGE_RADII * edge_radius_m(problem)
     if complete_graph:
         bound = radius = math.inf
+    if KERNEL and problem.min_reconnect_m <= 0.0:
+        found, kx, ky, k_rounds = interrupt.call(
+            tube_polish,
+            x,
+            y,
+            np.array(tube.ca, dtype=np.int64),
+            np.array(tube.ta, dtype=np.float64),
+            np.array(tube.cb, dtype=np.int64),
+            np.array(tube.tb, dtype=np.float64),
+            float(radius),
+            float(bound),
+            2.0 * math.pi / fine,
+            problem.cx,
+            problem.cy,
+            problem.r,
+            float(problem.width_m),
+            float(problem.height_m),
+            disk_index(problem),
+            float(problem.max_disconnect_m),
+            problem.time_rule,
+            *_kernel_constants(),
+        )
+        if not found:
+            return None, math.inf, 0
+        out = np.column_stack([kx, ky]).astype(np.float64)
+        return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T))), int(k_rounds)
+    no_layers = np.full(len(x), -1, dtype=np.int64)
     path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
     if len(path) == 0:
         return None, math.inf, 0

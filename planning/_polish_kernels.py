@@ -1,0 +1,296 @@
+"""Stage 2 of ``exact`` without ``tau_min`` as one numba kernel (no Python per round).
+
+:func:`tube_polish` is :func:`planning.polish.tube_pass` after its tube's nodes are chosen:
+the search over the tube, the string pulling (:func:`planning.polish.pulled`) and the polish
+rounds (:func:`planning.polish.polish`), each round's corridor built point for point as the
+Python rounds build it (the same order, the same arithmetic) and searched with the same
+kernel (:func:`planning._searches.shortest_path`), so every decision and every coordinate
+is bit for bit that of the Python code (``tests/planning/test_polish_kernel.py`` compares
+the two). The constants are :mod:`planning.polish`'s, passed in by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planning._searches import shortest_path
+
+#: Area test slack (m), as :data:`planning.exact_graph.AREA_TOL_M`.
+AREA_TOL_M = 1e-7
+
+
+@njit(cache=True, inline="always")
+def _inside(x, y, w, h):
+    """:func:`planning.exact_graph.inside` of one point."""
+    return (x >= -AREA_TOL_M) & (x <= w + AREA_TOL_M) & (y >= -AREA_TOL_M) & (y <= h + AREA_TOL_M)
+
+
+@njit(cache=True)
+def slide_rows(ca, ta, cb, tb):
+    """The slide rows of a path's bends (:func:`planning.polish.polish`): for each bend in
+    order its row on circle ``ca`` (when ``>= 0``) then on ``cb``: ``(s_bend, s_circ,
+    s_ang)`` (shapes ``(S,)``). ``ca, ta, cb, tb``: shape ``(N,)``, the bends' nodes'."""
+    n = ca.shape[0]
+    s = 0
+    for i in range(n):
+        s += (ca[i] >= 0) + (cb[i] >= 0)
+    s_bend = np.empty(s, dtype=np.int64)
+    s_circ = np.empty(s, dtype=np.int64)
+    s_ang = np.empty(s)
+    q = 0
+    for i in range(n):
+        if ca[i] >= 0:
+            s_bend[q] = i
+            s_circ[q] = ca[i]
+            s_ang[q] = ta[i]
+            q += 1
+        if cb[i] >= 0:
+            s_bend[q] = i
+            s_circ[q] = cb[i]
+            s_ang[q] = tb[i]
+            q += 1
+    return s_bend, s_circ, s_ang
+
+
+@njit(cache=True)
+def polish_rounds(
+    bx,
+    by,
+    s_bend,
+    s_circ,
+    s_ang,
+    window0,
+    cx,
+    cy,
+    r,
+    w,
+    h,
+    index,
+    d_max,
+    gp,
+    side,
+    coarse_rounds,
+    fine_shrink,
+    tol,
+    gain,
+    max_rounds,
+    stale_rounds,
+):
+    """:func:`planning.polish.polish` without ``tau_min``: the bends ``bx, by`` (shape
+    ``(N,)``, the start and finish included) and their slide rows (:func:`slide_rows`), every
+    window ``window0`` (rad) at first. Returns ``(bx, by, rounds)``, the best path found."""
+    m = side
+    ks = np.empty(2 * m)
+    q = 0
+    for k in range(-m, m + 1):
+        if k != 0:
+            ks[q] = k
+            q += 1
+    kq = ks / m
+    s_win = np.full(s_bend.shape[0], window0)
+    best_len = np.inf
+    best_x = bx
+    best_y = by
+    stale = 0
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):
+        fine = rounds > coarse_rounds
+        shrink = fine_shrink if fine else 2.0
+        nb = bx.shape[0]
+        ns = s_bend.shape[0]
+        # the corridor, in the order of its layers: each copy's own point, then the samples
+        # of each of its bend's slide rows (in row order), in the order of the offsets
+        cap = 2 * nb - 2 + 2 * ns * 2 * m
+        xs = np.empty(cap)
+        ys = np.empty(cap)
+        lay = np.empty(cap, dtype=np.int64)
+        src_row = np.empty(cap, dtype=np.int64)
+        src_k = np.empty(cap, dtype=np.int64)
+        src_bend = np.empty(cap, dtype=np.int64)
+        src_ang = np.empty(cap)
+        n = 0
+        j0 = 0  # the first slide row of the bend of the layer
+        for lv in range(2 * nb - 2):
+            b = 0 if lv == 0 else (nb - 1 if lv == 2 * nb - 3 else (lv + 1) // 2)
+            xs[n] = bx[b]
+            ys[n] = by[b]
+            lay[n] = lv
+            src_row[n] = -1
+            src_k[n] = 0
+            src_bend[n] = b
+            src_ang[n] = 0.0
+            n += 1
+            if b == 0 or b == nb - 1:
+                continue
+            while j0 < ns and s_bend[j0] < b:
+                j0 += 1
+            j = j0
+            while j < ns and s_bend[j] == b:
+                c = s_circ[j]
+                for k in range(2 * m):
+                    a = s_ang[j] + s_win[j] * kq[k]
+                    x = cx[c] + r[c] * math.cos(a)
+                    y = cy[c] + r[c] * math.sin(a)
+                    if _inside(x, y, w, h):
+                        xs[n] = x
+                        ys[n] = y
+                        lay[n] = lv
+                        src_row[n] = j
+                        src_k[n] = k
+                        src_bend[n] = b
+                        src_ang[n] = a
+                        n += 1
+                j += 1
+        p, length, _, _ = shortest_path(
+            xs[:n],
+            ys[:n],
+            lay[:n],
+            1 if fine else 3,
+            0,
+            n - 1,
+            index,
+            np.inf,
+            d_max,
+            np.inf,
+            gp,
+        )
+        if p.shape[0] == 0:
+            break
+        # both copies of a bend at one point: one bend (the first copy's)
+        nq = 1
+        for i in range(1, p.shape[0]):
+            if xs[p[i]] != xs[p[i - 1]] or ys[p[i]] != ys[p[i - 1]]:
+                nq += 1
+        qq = np.empty(nq, dtype=np.int64)
+        qq[0] = p[0]
+        t = 1
+        for i in range(1, p.shape[0]):
+            if xs[p[i]] != xs[p[i - 1]] or ys[p[i]] != ys[p[i - 1]]:
+                qq[t] = p[i]
+                t += 1
+        # the new slide rows: a bend that moved keeps the circle it moved on, its window
+        # shrunk unless it moved to the window's edge; one that stayed keeps its rows, every
+        # window shrunk
+        cnt = 0
+        for i in range(nq):
+            e = qq[i]
+            if src_row[e] >= 0:
+                cnt += 1
+            else:
+                b = src_bend[e]
+                for j in range(ns):
+                    if s_bend[j] == b:
+                        cnt += 1
+        n_bend = np.empty(cnt, dtype=np.int64)
+        n_circ = np.empty(cnt, dtype=np.int64)
+        n_ang = np.empty(cnt)
+        n_win = np.empty(cnt)
+        t = 0
+        for i in range(nq):
+            e = qq[i]
+            j = src_row[e]
+            if j >= 0:
+                n_bend[t] = i
+                n_circ[t] = s_circ[j]
+                n_ang[t] = src_ang[e]
+                n_win[t] = s_win[j] if abs(ks[src_k[e]]) == m else s_win[j] / shrink
+                t += 1
+            else:
+                b = src_bend[e]
+                for j in range(ns):
+                    if s_bend[j] == b:
+                        n_bend[t] = i
+                        n_circ[t] = s_circ[j]
+                        n_ang[t] = s_ang[j]
+                        n_win[t] = s_win[j] / shrink
+                        t += 1
+        s_bend, s_circ, s_ang, s_win = n_bend, n_circ, n_ang, n_win
+        bx = xs[qq]
+        by = ys[qq]
+        improved = length < best_len - gain
+        if length < best_len:
+            best_x = bx
+            best_y = by
+        stale = 0 if improved else stale + 1
+        best_len = min(best_len, length)
+        widest = 0.0
+        for j in range(s_bend.shape[0]):
+            if s_bend[j] > 0 and s_bend[j] < nq - 1:
+                widest = max(widest, s_win[j] * r[s_circ[j]])
+        if (widest < tol and not improved) or stale >= stale_rounds:
+            break
+    return best_x, best_y, rounds
+
+
+@njit(cache=True, nogil=True)
+def tube_polish(
+    x,
+    y,
+    ca,
+    ta,
+    cb,
+    tb,
+    radius,
+    bound,
+    window0,
+    cx,
+    cy,
+    r,
+    w,
+    h,
+    index,
+    d_max,
+    gp,
+    side,
+    coarse_rounds,
+    fine_shrink,
+    tol,
+    gain,
+    max_rounds,
+    stale_rounds,
+):
+    """:func:`planning.polish.tube_pass` on the tube's nodes (shape ``(N,)`` each, as
+    :class:`planning.exact_graph.Nodes` holds them): the search within ``bound`` over edges
+    up to ``radius``, the string pulling, then :func:`polish_rounds`. Returns ``(found, bx,
+    by, rounds)``."""
+    no_layers = np.full(x.shape[0], -1, dtype=np.int64)
+    path, _, _, _ = shortest_path(x, y, no_layers, 0, 0, 1, index, radius, d_max, bound, gp)
+    if path.shape[0] == 0:
+        return False, np.zeros(0), np.zeros(0), 0
+    # the string pulling (planning.polish.pulled)
+    n = path.shape[0]
+    sx = np.ascontiguousarray(x[path])
+    sy = np.ascontiguousarray(y[path])
+    keep, _, _, _ = shortest_path(
+        sx, sy, np.arange(n), n, 0, n - 1, index, np.inf, d_max, np.inf, gp
+    )
+    if keep.shape[0]:
+        path = path[keep]
+    s_bend, s_circ, s_ang = slide_rows(ca[path], ta[path], cb[path], tb[path])
+    bx, by, rounds = polish_rounds(
+        x[path],
+        y[path],
+        s_bend,
+        s_circ,
+        s_ang,
+        window0,
+        cx,
+        cy,
+        r,
+        w,
+        h,
+        index,
+        d_max,
+        gp,
+        side,
+        coarse_rounds,
+        fine_shrink,
+        tol,
+        gain,
+        max_rounds,
+        stale_rounds,
+    )
+    return True, bx, by, rounds
