@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planning import bottleneck, exact, flyable, grid_exact, paper_dp, raster_exact
+from planning import bottleneck, checker, exact, flyable, grid_exact, paper_dp, raster_exact
 from planning.checker import LENGTH_TOL_M, Clock, SpeedModel, check_path, time_check
 from planning.flyable import DisksAt, FlyableOptions
 from planning.prepare import fold, for_search
@@ -380,7 +380,19 @@ def plan(
     """Plan ``scenario`` with ``method`` and re-verify the path with the checker.
 
     ``radio_map``: plan on its covered cells at ``[plan] coverage_confidence`` instead of the
-    stations' disks (``docs/problem.md``, "Planning on a radio map"); ``None``: the disks."""
+    stations' disks (``docs/problem.md``, "Planning on a radio map"); ``None``: the disks.
+    The plan's checks of one path are done once (:func:`planning.checker.shared`)."""
+    with checker.shared():
+        return _plan(scenario, method, options, radio_map)
+
+
+def _plan(
+    scenario: Scenario,
+    method: str,
+    options: PlanOptions | None,
+    radio_map: RadioMap | None,
+) -> Plan:
+    """:func:`plan`."""
     if method not in PLANNERS:
         raise InputError(f"--method: unknown method {method!r} (choose from {', '.join(PLANNERS)})")
     options = options or PlanOptions()

@@ -19,8 +19,10 @@ ends a run mathematically, but no real flight would keep a link through it, so i
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,6 +37,9 @@ from scenarios.coverage import COVER_TOL_M, GRAZE_M, MERGE_TOL_M
 #: a path over a limit, and the checker judges with no slack at all: a plan called feasible
 #: never has a run over ``tau_max`` (nor a reconnection under ``tau_min``) as measured here.
 LENGTH_TOL_M = 1e-6
+#: How many answers of :func:`check_path` (on disks), :meth:`Clock.along` and
+#: :func:`time_check` :func:`shared` keeps, the oldest dropped first.
+CHECKS_KEPT = 8
 #: Covered intervals closer than :data:`MERGE_TOL_M` (1 nm) are one: a vertex on a circle must
 #: not open a rounding-sized outage between the segments that meet there.
 
@@ -199,7 +204,17 @@ class Clock:
 
     @classmethod
     def along(cls, waypoints_m: ArrayLike, speed: SpeedModel) -> Clock:
+        """The clock of the polyline ``waypoints_m`` ``(N, 2)`` under ``speed`` (within
+        :func:`shared`, kept by the waypoints' values and the speed model)."""
         pts = _as_points(waypoints_m)
+        key = (pts.tobytes(), speed)
+        got = _kept(_CLOCKS, key)
+        if got is not None:
+            return got
+        return _keep(_CLOCKS, key, cls._along(pts, speed))
+
+    @classmethod
+    def _along(cls, pts: NDArray[np.float64], speed: SpeedModel) -> Clock:
         d = np.diff(pts, axis=0)
         # the checker's own arclength (covered_intervals): the same formula, summed in order
         seg = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
@@ -245,6 +260,9 @@ class Clock:
         return float(self.t_s[-1])
 
 
+_CLOCKS: dict[tuple[bytes, SpeedModel], Clock] = {}
+
+
 @dataclass(frozen=True)
 class TimedCheck:
     """A :class:`PathCheck` with the duration of every run and stretch (s), in order."""
@@ -287,14 +305,39 @@ class TimedCheck:
 
 
 def time_check(check: PathCheck, clock: Clock) -> TimedCheck:
-    """The durations of ``check``'s runs and stretches along ``clock`` (the same path)."""
-    return TimedCheck(
-        check,
-        tuple(clock.duration_s(o.start_m, o.length_m) for o in check.outages),
-        tuple(clock.duration_s(s.start_m, s.length_m) for s in check.connected),
-        clock.duration_s(0.0, check.length_m),
-        clock.speed_mps,
+    """The durations of ``check``'s runs and stretches along ``clock`` (the same path): each
+    :meth:`Clock.duration_s`, the times at all the ends taken in one call (within
+    :func:`shared`, kept by the two objects)."""
+    key = (id(check), id(clock))
+    got = _kept(_TIMED, key)
+    if got is not None and got[0] is check and got[1] is clock:
+        return got[2]
+    runs, stretches = check.outages, check.connected
+    starts = [o.start_m for o in runs] + [s.start_m for s in stretches] + [0.0]
+    lengths = [o.length_m for o in runs] + [s.length_m for s in stretches] + [check.length_m]
+    d = _durations(clock, starts, lengths)
+    n = len(runs)
+    out = TimedCheck(check, d[:n], d[n:-1], d[-1], clock.speed_mps)
+    _keep(_TIMED, key, (check, clock, out))
+    return out
+
+
+def _durations(clock: Clock, starts_m: list[float], lengths_m: list[float]) -> tuple[float, ...]:
+    """``clock.duration_s(start, length)`` of each pair, element for element the same
+    arithmetic (:meth:`Clock.time_at` of all the starts and of all the ends at once)."""
+    if clock.constant:
+        return tuple(length / clock.speed_mps for length in lengths_m)
+    a_m = np.array(starts_m, dtype=np.float64)
+    b_m = a_m + np.array(lengths_m, dtype=np.float64)
+    a = clock.time_at(a_m)
+    b = clock.time_at(b_m)
+    return tuple(
+        float(b[i] - a[i]) if math.isfinite(b[i]) else clock.duration_s(starts_m[i], lengths_m[i])
+        for i in range(len(starts_m))
     )
+
+
+_TIMED: dict[tuple[int, int], tuple[PathCheck, Clock, TimedCheck]] = {}
 
 
 def timed_check(
@@ -357,8 +400,34 @@ def check_path(
 ) -> PathCheck:
     """Check polyline ``waypoints_m`` (shape ``(N, 2)``, N >= 1) against ``disks_m``
     (shape ``(K, 3)``: x, y, radius), or a radio map's covered cells (a
-    :class:`planning.raster.RasterCover`). ``area_m = (width, height)`` adds the area test."""
+    :class:`planning.raster.RasterCover`). ``area_m = (width, height)`` adds the area test.
+
+    On disks and within :func:`shared`, kept by the waypoints', the disks' and the area's
+    values."""
     pts = _as_points(waypoints_m)
+    key = None
+    if not isinstance(disks_m, _raster.RasterCover):
+        d = np.ascontiguousarray(disks_m, dtype=np.float64)
+        area_key = None if area_m is None else (float(area_m[0]), float(area_m[1]))
+        key = (pts.tobytes(), d.tobytes(), d.size, area_key)
+        got = _kept(_CHECKS, key)
+        if got is not None:
+            return got
+    out = _check_path(pts, disks_m, area_m)
+    if key is not None:
+        _keep(_CHECKS, key, out)
+    return out
+
+
+_CHECKS: dict[tuple[bytes, bytes, int, tuple[float, float] | None], PathCheck] = {}
+
+
+def _check_path(
+    pts: NDArray[np.float64],
+    disks_m: ArrayLike | _raster.RasterCover,
+    area_m: tuple[float, float] | None,
+) -> PathCheck:
+    """:func:`check_path` computed."""
     total, cov = covered_intervals(pts, disks_m)
     outages: list[OutageRun] = []
     connected: list[Stretch] = []
@@ -383,6 +452,42 @@ def check_path(
             and np.all(pts[:, 1] <= h + eps)
         )
     return PathCheck(float(total), tuple(outages), tuple(connected), inside)
+
+
+_SHARING = [0]
+
+
+@contextmanager
+def shared() -> Iterator[None]:
+    """Within it, :func:`check_path` (on disks), :meth:`Clock.along` and :func:`time_check`
+    keep their last :data:`CHECKS_KEPT` answers and give them again for the same arguments
+    (keyed by their values; :func:`time_check` by the very objects, which are frozen): one
+    plan's final check and its judging check one path once. Everything kept is dropped when
+    the outermost ``shared`` closes, so nothing outlives the plan."""
+    _SHARING[0] += 1
+    try:
+        yield
+    finally:
+        _SHARING[0] -= 1
+        if _SHARING[0] == 0:
+            _CHECKS.clear()
+            _CLOCKS.clear()
+            _TIMED.clear()
+
+
+def _kept(cache: dict[Any, Any], key: Any) -> Any:
+    """The answer ``cache`` keeps for ``key`` within :func:`shared` (``None``: none)."""
+    return cache.get(key) if _SHARING[0] else None
+
+
+def _keep(cache: dict[Any, Any], key: Any, value: Any) -> Any:
+    """Keep ``value`` for ``key`` within :func:`shared` (the oldest dropped past
+    :data:`CHECKS_KEPT`); returns ``value``."""
+    if _SHARING[0]:
+        if len(cache) >= CHECKS_KEPT:
+            cache.pop(next(iter(cache)))
+        cache[key] = value
+    return value
 
 
 def _as_points(waypoints_m: ArrayLike) -> NDArray[np.float64]:
