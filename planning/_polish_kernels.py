@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from planning._kernels import near_polyline
 from planning._searches import shortest_path
 
 #: Area test slack (m), as :data:`planning.exact_graph.AREA_TOL_M`.
@@ -26,6 +27,95 @@ AREA_TOL_M = 1e-7
 def _inside(x, y, w, h):
     """:func:`planning.exact_graph.inside` of one point."""
     return (x >= -AREA_TOL_M) & (x <= w + AREA_TOL_M) & (y >= -AREA_TOL_M) & (y <= h + AREA_TOL_M)
+
+
+@njit(cache=True)
+def tube_arrays(nx, ny, nca, nta, ncb, ntb, vx, vy, use, cx, cy, r, w, h, fine, stride, tube_m):
+    """:func:`planning.polish.tube_nodes` as arrays: the nodes ``(nx, ny, nca, nta, ncb,
+    ntb)`` (shape ``(N,)`` each) within ``tube_m`` of the path ``(vx, vy)`` (the first two
+    always), then the samples of ``fine`` per circle within it on the circles ``use`` (a
+    mask ``(K,)``, the usable disks), tested first every ``stride``-th; the same points in
+    the same order, from the same arithmetic. Returns ``(x, y, ca, ta, cb, tb)``."""
+    t = 2.0 * math.pi * np.arange(fine) / fine
+    keep = near_polyline(nx, ny, vx, vy, np.full(nx.shape[0], tube_m))
+    keep[:2] = True
+    near_c_disk = near_polyline(cx, cy, vx, vy, r + tube_m)
+    nk = 0
+    for k in range(cx.shape[0]):
+        if use[k] and near_c_disk[k]:
+            nk += 1
+    ks = np.empty(nk, dtype=np.int64)
+    q = 0
+    for k in range(cx.shape[0]):
+        if use[k] and near_c_disk[k]:
+            ks[q] = k
+            q += 1
+    if fine % stride != 0:
+        stride = 1
+    nc = (fine + stride - 1) // stride
+    qx = np.empty(nk * nc)
+    qy = np.empty(nk * nc)
+    slack = np.empty(nk * nc)
+    for a in range(nk):
+        k = ks[a]
+        sl = tube_m + r[k] * math.pi * stride / fine
+        for b in range(nc):
+            tc = t[b * stride]
+            qx[a * nc + b] = cx[k] + r[k] * math.cos(tc)
+            qy[a * nc + b] = cy[k] + r[k] * math.sin(tc)
+            slack[a * nc + b] = sl
+    near_c = near_polyline(qx, qy, vx, vy, slack)
+    # fine sample j's nearest coarse sample is round(j / stride), cyclically
+    cand = 0
+    for a in range(nk):
+        for j in range(fine):
+            if near_c[a * nc + ((j + stride // 2) // stride) % nc]:
+                cand += 1
+    px = np.empty(cand)
+    py = np.empty(cand)
+    pk = np.empty(cand, dtype=np.int64)
+    pt = np.empty(cand)
+    q = 0
+    for a in range(nk):
+        k = ks[a]
+        for j in range(fine):
+            if near_c[a * nc + ((j + stride // 2) // stride) % nc]:
+                px[q] = cx[k] + r[k] * math.cos(t[j])
+                py[q] = cy[k] + r[k] * math.sin(t[j])
+                pk[q] = k
+                pt[q] = t[j]
+                q += 1
+    near_p = near_polyline(px, py, vx, vy, np.full(cand, tube_m))
+    n0 = 0
+    for i in range(nx.shape[0]):
+        n0 += keep[i]
+    n1 = 0
+    for i in range(cand):
+        n1 += near_p[i] and _inside(px[i], py[i], w, h)
+    x = np.empty(n0 + n1)
+    y = np.empty(n0 + n1)
+    ca = np.empty(n0 + n1, dtype=np.int64)
+    ta = np.empty(n0 + n1)
+    cb = np.full(n0 + n1, -1, dtype=np.int64)
+    tb = np.zeros(n0 + n1)
+    q = 0
+    for i in range(nx.shape[0]):
+        if keep[i]:
+            x[q] = nx[i]
+            y[q] = ny[i]
+            ca[q] = nca[i]
+            ta[q] = nta[i]
+            cb[q] = ncb[i]
+            tb[q] = ntb[i]
+            q += 1
+    for i in range(cand):
+        if near_p[i] and _inside(px[i], py[i], w, h):
+            x[q] = px[i]
+            y[q] = py[i]
+            ca[q] = pk[i]
+            ta[q] = pt[i]
+            q += 1
+    return x, y, ca, ta, cb, tb
 
 
 @njit(cache=True)
@@ -227,12 +317,18 @@ def polish_rounds(
 
 @njit(cache=True, nogil=True)
 def tube_polish(
-    x,
-    y,
-    ca,
-    ta,
-    cb,
-    tb,
+    nx,
+    ny,
+    nca,
+    nta,
+    ncb,
+    ntb,
+    vx,
+    vy,
+    use,
+    fine,
+    stride,
+    tube_m,
     radius,
     bound,
     window0,
@@ -252,10 +348,13 @@ def tube_polish(
     max_rounds,
     stale_rounds,
 ):
-    """:func:`planning.polish.tube_pass` on the tube's nodes (shape ``(N,)`` each, as
-    :class:`planning.exact_graph.Nodes` holds them): the search within ``bound`` over edges
-    up to ``radius``, the string pulling, then :func:`polish_rounds`. Returns ``(found, bx,
-    by, rounds)``."""
+    """:func:`planning.polish.tube_pass` from the stage-1 nodes (shape ``(N,)`` each, as
+    :class:`planning.exact_graph.Nodes` holds them) and the path ``(vx, vy)``: the tube's
+    nodes (:func:`tube_arrays`), the search within ``bound`` over edges up to ``radius``,
+    the string pulling, then :func:`polish_rounds`. Returns ``(found, bx, by, rounds)``."""
+    x, y, ca, ta, cb, tb = tube_arrays(
+        nx, ny, nca, nta, ncb, ntb, vx, vy, use, cx, cy, r, w, h, fine, stride, tube_m
+    )
     no_layers = np.full(x.shape[0], -1, dtype=np.int64)
     path, _, _, _ = shortest_path(x, y, no_layers, 0, 0, 1, index, radius, d_max, bound, gp)
     if path.shape[0] == 0:

@@ -300,8 +300,6 @@ def tube_pass(
     polish rounds, or ``(None, inf, 0)``. The search keeps routes within
     :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
     radii long, or (``complete_graph``) any route over every pair."""
-    tube = tube_nodes(problem, nodes, pts, fine)
-    x, y = np.array(tube.x), np.array(tube.y)
     # only a route near the path's length can polish into a shorter one
     bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     if not problem.still:  # the search counts in metres at V
@@ -312,12 +310,18 @@ def tube_pass(
     if KERNEL and problem.min_reconnect_m <= 0.0:
         found, kx, ky, k_rounds = interrupt.call(
             tube_polish,
-            x,
-            y,
-            np.array(tube.ca, dtype=np.int64),
-            np.array(tube.ta, dtype=np.float64),
-            np.array(tube.cb, dtype=np.int64),
-            np.array(tube.tb, dtype=np.float64),
+            np.array(nodes.x, dtype=np.float64),
+            np.array(nodes.y, dtype=np.float64),
+            np.array(nodes.ca, dtype=np.int64),
+            np.array(nodes.ta, dtype=np.float64),
+            np.array(nodes.cb, dtype=np.int64),
+            np.array(nodes.tb, dtype=np.float64),
+            np.ascontiguousarray(pts[:, 0], dtype=np.float64),
+            np.ascontiguousarray(pts[:, 1], dtype=np.float64),
+            bottleneck.usable_disks(problem),
+            int(fine),
+            TUBE_STRIDE,
+            TUBE_M,
             float(radius),
             float(bound),
             2.0 * math.pi / fine,
@@ -335,6 +339,8 @@ def tube_pass(
             return None, math.inf, 0
         out = np.column_stack([kx, ky]).astype(np.float64)
         return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T))), int(k_rounds)
+    tube = tube_nodes(problem, nodes, pts, fine)
+    x, y = np.array(tube.x), np.array(tube.y)
     no_layers = np.full(len(x), -1, dtype=np.int64)
     path, _, _, _, _ = search(problem, x, y, no_layers, 0, 1, radius_m=radius, bound_m=bound)
     if len(path) == 0:

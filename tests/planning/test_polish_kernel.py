@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planning import bottleneck, exact, plan, polish
+from planning._polish_kernels import tube_arrays
 from planning.api import PlanOptions
 from planning.checker import SpeedModel
 from planning.exact_graph import TIGHT_SAMPLES_TUBE, build_nodes, edge_radius_m, search
@@ -103,3 +104,34 @@ def test_map2_plans_are_the_same_with_the_kernel(
     assert new.feasible
     if wind is not None:  # in the wind both rows run the polish
         assert new.stats["polish_rounds"] > 0
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    k=st.integers(1, 8),
+    n_pts=st.integers(2, 9),
+    fine=st.sampled_from([64, 128, 512, 520]),
+)
+def test_the_kernels_tube_is_the_python_tube(seed: int, k: int, n_pts: int, fine: int) -> None:
+    p = _problem(seed, k, 0.0, 30.0)
+    rng = np.random.default_rng(seed + 1)
+    nodes = build_nodes(p, 16, bottleneck.solve(p))
+    pts = rng.uniform((0.0, 0.0), (p.width_m, p.height_m), size=(n_pts, 2))
+    want = polish.tube_nodes(p, nodes, pts, fine)
+    got = tube_arrays(
+        *(np.array(v) for v in (nodes.x, nodes.y, nodes.ca, nodes.ta, nodes.cb, nodes.tb)),
+        np.ascontiguousarray(pts[:, 0]),
+        np.ascontiguousarray(pts[:, 1]),
+        bottleneck.usable_disks(p),
+        p.cx,
+        p.cy,
+        p.r,
+        p.width_m,
+        p.height_m,
+        fine,
+        polish.TUBE_STRIDE,
+        polish.TUBE_M,
+    )
+    for a, b in zip(got, (want.x, want.y, want.ca, want.ta, want.cb, want.tb), strict=True):
+        assert a.tolist() == b
