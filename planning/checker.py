@@ -18,6 +18,7 @@ ends a run mathematically, but no real flight would keep a link through it, so i
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -327,14 +328,36 @@ def _durations(clock: Clock, starts_m: list[float], lengths_m: list[float]) -> t
     arithmetic (:meth:`Clock.time_at` of all the starts and of all the ends at once)."""
     if clock.constant:
         return tuple(length / clock.speed_mps for length in lengths_m)
-    a_m = np.array(starts_m, dtype=np.float64)
-    b_m = a_m + np.array(lengths_m, dtype=np.float64)
-    a = clock.time_at(a_m)
-    b = clock.time_at(b_m)
+    ends_m = [a + n for a, n in zip(starts_m, lengths_m, strict=True)]
+    a = _times_at(clock, starts_m)
+    b = _times_at(clock, ends_m)
     return tuple(
-        float(b[i] - a[i]) if math.isfinite(b[i]) else clock.duration_s(starts_m[i], lengths_m[i])
+        b[i] - a[i] if math.isfinite(b[i]) else clock.duration_s(starts_m[i], lengths_m[i])
         for i in range(len(starts_m))
     )
+
+
+def _times_at(clock: Clock, s_m: list[float]) -> list[float]:
+    """:meth:`Clock.time_at` of the finite arclengths ``s_m`` on Python floats: the same
+    clipping, the same segment (the last vertex at or before), the same division (by a
+    zero speed: ``inf``) and the same sum, so the same values, without numpy's overhead on
+    a few points."""
+    if len(clock.v_mps) == 0:
+        return [0.0] * len(s_m)
+    s_at = clock.s_m.tolist()
+    t_at = clock.t_s.tolist()
+    v = clock.v_mps.tolist()
+    end = s_at[-1]
+    last = len(v) - 1
+    out = []
+    for x in s_m:
+        x = min(max(x, 0.0), end)
+        i = min(max(bisect.bisect_right(s_at, x) - 1, 0), last)
+        dt = 0.0
+        if x > s_at[i]:
+            dt = (x - s_at[i]) / v[i] if v[i] != 0.0 else math.inf
+        out.append(t_at[i] + dt)
+    return out
 
 
 _TIMED: dict[tuple[int, int], tuple[PathCheck, Clock, TimedCheck]] = {}

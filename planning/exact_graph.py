@@ -114,51 +114,54 @@ def build_nodes(
     sy = (cy[idx][:, None] + r[idx][:, None] * np.sin(t)[None, :]).ravel()
     sel = np.flatnonzero(inside_all(sx, sy, w, h))
     nodes.extend(sx[sel], sy[sel], np.repeat(idx, samples)[sel], np.tile(t, len(idx))[sel])
-    for k in idx:
+    # the scalar loops below on Python floats (the same IEEE arithmetic as numpy's scalars)
+    lcx, lcy, lr = cx.tolist(), cy.tolist(), r.tolist()
+    for k in idx.tolist():
         # circle-edge intersections
         for ex in (0.0, w):
-            s2 = r[k] ** 2 - (ex - cx[k]) ** 2
+            s2 = lr[k] ** 2 - (ex - lcx[k]) ** 2
             if s2 >= 0:
                 for sg in (-1.0, 1.0):
-                    y = cy[k] + sg * math.sqrt(s2)
+                    y = lcy[k] + sg * math.sqrt(s2)
                     if -AREA_TOL_M <= y <= h + AREA_TOL_M:
-                        nodes.add(ex, y, int(k), math.atan2(y - cy[k], ex - cx[k]))
+                        nodes.add(ex, y, k, math.atan2(y - lcy[k], ex - lcx[k]))
         for ey in (0.0, h):
-            s2 = r[k] ** 2 - (ey - cy[k]) ** 2
+            s2 = lr[k] ** 2 - (ey - lcy[k]) ** 2
             if s2 >= 0:
                 for sg in (-1.0, 1.0):
-                    x = cx[k] + sg * math.sqrt(s2)
+                    x = lcx[k] + sg * math.sqrt(s2)
                     if -AREA_TOL_M <= x <= w + AREA_TOL_M:
-                        nodes.add(x, ey, int(k), math.atan2(ey - cy[k], x - cx[k]))
+                        nodes.add(x, ey, k, math.atan2(ey - lcy[k], x - lcx[k]))
     # pairs of usable disks whose centres are within reach (a coarse filter, 1 m wide, from
     # the disks' grid: the tests below are the exact ones), in the order of nested loops
     ux, uy, ur = cx[idx], cy[idx], r[idx]
     pa_i, pb_i = near_pairs(ux, uy, ur, 1.0)
     # circle-circle intersections
+    lidx = idx.tolist()
     for a_i, b_i in zip(pa_i.tolist(), pb_i.tolist(), strict=True):
-        a, b = idx[a_i], idx[b_i]
-        dx, dy = cx[b] - cx[a], cy[b] - cy[a]
+        a, b = lidx[a_i], lidx[b_i]
+        dx, dy = lcx[b] - lcx[a], lcy[b] - lcy[a]
         dc = math.hypot(dx, dy)
-        if dc == 0.0 or dc >= r[a] + r[b] or dc <= abs(r[a] - r[b]):
+        if dc == 0.0 or dc >= lr[a] + lr[b] or dc <= abs(lr[a] - lr[b]):
             continue
-        along = (r[a] ** 2 - r[b] ** 2 + dc * dc) / (2.0 * dc)
-        half = math.sqrt(max(r[a] ** 2 - along * along, 0.0))
-        mx, my = cx[a] + along * dx / dc, cy[a] + along * dy / dc
+        along = (lr[a] ** 2 - lr[b] ** 2 + dc * dc) / (2.0 * dc)
+        half = math.sqrt(max(lr[a] ** 2 - along * along, 0.0))
+        mx, my = lcx[a] + along * dx / dc, lcy[a] + along * dy / dc
         for sg in (-1.0, 1.0):
             x, y = mx - sg * half * dy / dc, my + sg * half * dx / dc
             if inside(x, y, w, h):
                 nodes.add(
                     x,
                     y,
-                    int(a),
-                    math.atan2(y - cy[a], x - cx[a]),
-                    int(b),
-                    math.atan2(y - cy[b], x - cx[b]),
+                    a,
+                    math.atan2(y - lcy[a], x - lcx[a]),
+                    b,
+                    math.atan2(y - lcy[b], x - lcx[b]),
                 )
     # dense samples where outage chords are tight: on each circle, the arc whose points lie
     # within d_max of another disk (or of an uncovered start/finish) when that arc is short
     base = 2.0 * math.pi / samples
-    targets = [(cx[b], cy[b], r[b]) for b in idx] + [
+    targets = [(lcx[b], lcy[b], lr[b]) for b in lidx] + [
         (px, py, 0.0) for px, py in (problem.start_m, problem.finish_m)
     ]
     arcs: list[tuple[int, float, float]] = []
@@ -171,15 +174,15 @@ def build_nodes(
     near_t = np.concatenate([nb_i, na_i, len(idx) + te_i])
     order = np.lexsort((near_t, near_k))
     for k_i, t_i in zip(near_k[order].tolist(), near_t[order].tolist(), strict=True):
-        k = idx[k_i]
+        k = lidx[k_i]
         tx, ty, tr = targets[t_i]
-        dc = math.hypot(tx - cx[k], ty - cy[k])
-        if dc <= r[k] + tr or dc - r[k] - tr > d_max:
+        dc = math.hypot(tx - lcx[k], ty - lcy[k])
+        if dc <= lr[k] + tr or dc - lr[k] - tr > d_max:
             continue
-        cos_half = (r[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * r[k] * dc)
+        cos_half = (lr[k] ** 2 + dc * dc - (tr + d_max) ** 2) / (2.0 * lr[k] * dc)
         if cos_half <= -1.0:
             continue
-        arcs.append((int(k), math.atan2(ty - cy[k], tx - cx[k]), math.acos(min(cos_half, 1.0))))
+        arcs.append((k, math.atan2(ty - lcy[k], tx - lcx[k]), math.acos(min(cos_half, 1.0))))
     # at most about TIGHT_BUDGET such samples in all
     per_arc = min(tight, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
     short = [(ka, mid, half) for ka, mid, half in arcs if 2.0 * half / per_arc < base]
