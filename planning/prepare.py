@@ -52,9 +52,23 @@ def redundant(disks_m: NDArray[np.float64]) -> NDArray[np.bool_]:
     return drop
 
 
+#: How many disk sets :func:`fold` keeps its mask of (a plan folds its disks more than once).
+FOLDS_KEPT = 8
+_FOLDS: dict[bytes, NDArray[np.bool_]] = {}
+
+
 def fold(problem: Problem) -> Problem:
-    """``problem`` without its redundant disks (:func:`redundant`), the others in order."""
-    drop = redundant(problem.disks_m)
+    """``problem`` without its redundant disks (:func:`redundant`, kept by the disks'
+    values for the last :data:`FOLDS_KEPT` sets), the others in order."""
+    d = np.ascontiguousarray(problem.disks_m, dtype=np.float64)
+    key = d.tobytes() + bytes(str(d.shape), "ascii")
+    drop = _FOLDS.get(key)
+    if drop is None:
+        drop = redundant(d)
+        drop.flags.writeable = False
+        if len(_FOLDS) >= FOLDS_KEPT:
+            _FOLDS.pop(next(iter(_FOLDS)))
+        _FOLDS[key] = drop
     if not drop.any():
         return problem
     return dataclasses.replace(problem, disks_m=np.ascontiguousarray(problem.disks_m[~drop]))
