@@ -317,18 +317,12 @@ def polish_rounds(
 
 @njit(cache=True, nogil=True)
 def tube_polish(
-    nx,
-    ny,
-    nca,
-    nta,
-    ncb,
-    ntb,
-    vx,
-    vy,
-    use,
-    fine,
-    stride,
-    tube_m,
+    x,
+    y,
+    ca,
+    ta,
+    cb,
+    tb,
     radius,
     bound,
     window0,
@@ -348,13 +342,9 @@ def tube_polish(
     max_rounds,
     stale_rounds,
 ):
-    """:func:`planning.polish.tube_pass` from the stage-1 nodes (shape ``(N,)`` each, as
-    :class:`planning.exact_graph.Nodes` holds them) and the path ``(vx, vy)``: the tube's
-    nodes (:func:`tube_arrays`), the search within ``bound`` over edges up to ``radius``,
-    the string pulling, then :func:`polish_rounds`. Returns ``(found, bx, by, rounds)``."""
-    x, y, ca, ta, cb, tb = tube_arrays(
-        nx, ny, nca, nta, ncb, ntb, vx, vy, use, cx, cy, r, w, h, fine, stride, tube_m
-    )
+    """:func:`planning.polish.tube_pass` on the tube's nodes (:func:`tube_arrays`): the
+    search within ``bound`` over edges up to ``radius``, the string pulling, then
+    :func:`polish_rounds`. Returns ``(found, bx, by, rounds)``."""
     no_layers = np.full(x.shape[0], -1, dtype=np.int64)
     path, _, _, _ = shortest_path(x, y, no_layers, 0, 0, 1, index, radius, d_max, bound, gp)
     if path.shape[0] == 0:

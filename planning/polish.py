@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from planning import bottleneck, interrupt
 from planning._kernels import near_polyline
-from planning._polish_kernels import polish_rounds, slide_rows, tube_polish
+from planning._polish_kernels import polish_rounds, slide_rows, tube_arrays, tube_polish
 from planning.exact_graph import Nodes, cost_m, disk_index, edge_radius_m, inside_all, search
 from planning.problem import Problem
 
@@ -32,6 +32,11 @@ TUBE_BOUND = 1.001
 #: ... with edges up to this many times as long as stage 1's (their chains straighten in the
 #: polish that follows).
 TUBE_EDGE_RADII = 1.0
+#: A tube of at most this many nodes is searched and polished on the calling thread, not
+#: through :func:`planning.interrupt.call`: its search tries at most the square of this
+#: many edges (well under a second, so Ctrl-C still answers at once), and handing it to a
+#: worker thread costs more than such a search.
+TUBE_DIRECT_NODES = 400
 #: Bend samples on each side of the current position in a polish round.
 POLISH_SIDE = 4
 #: Polish stops when every window is below this arc length (m) and the last round shortened
@@ -308,8 +313,7 @@ def tube_pass(
     if complete_graph:
         bound = radius = math.inf
     if KERNEL and problem.min_reconnect_m <= 0.0:
-        found, kx, ky, k_rounds = interrupt.call(
-            tube_polish,
+        tube_xy = tube_arrays(
             np.array(nodes.x, dtype=np.float64),
             np.array(nodes.y, dtype=np.float64),
             np.array(nodes.ca, dtype=np.int64),
@@ -319,9 +323,17 @@ def tube_pass(
             np.ascontiguousarray(pts[:, 0], dtype=np.float64),
             np.ascontiguousarray(pts[:, 1], dtype=np.float64),
             bottleneck.usable_disks(problem),
+            problem.cx,
+            problem.cy,
+            problem.r,
+            float(problem.width_m),
+            float(problem.height_m),
             int(fine),
             TUBE_STRIDE,
             TUBE_M,
+        )
+        args = (
+            *tube_xy,
             float(radius),
             float(bound),
             2.0 * math.pi / fine,
@@ -335,6 +347,10 @@ def tube_pass(
             problem.time_rule,
             *_kernel_constants(),
         )
+        if len(tube_xy[0]) <= TUBE_DIRECT_NODES:
+            found, kx, ky, k_rounds = tube_polish(*args)
+        else:
+            found, kx, ky, k_rounds = interrupt.call(tube_polish, *args)
         if not found:
             return None, math.inf, 0
         out = np.column_stack([kx, ky]).astype(np.float64)
