@@ -38,6 +38,8 @@ from scenarios.coverage import COVER_TOL_M, GRAZE_M, MERGE_TOL_M
 #: a path over a limit, and the checker judges with no slack at all: a plan called feasible
 #: never has a run over ``tau_max`` (nor a reconnection under ``tau_min``) as measured here.
 LENGTH_TOL_M = 1e-6
+#: A clock of at most this many legs is computed on Python floats (:meth:`Clock._along`).
+FLOAT_CLOCK_LEGS = 32
 #: How many answers of :func:`check_path` (on disks), :meth:`Clock.along` and
 #: :func:`time_check` :func:`shared` keeps, the oldest dropped first.
 CHECKS_KEPT = 8
@@ -216,6 +218,64 @@ class Clock:
 
     @classmethod
     def _along(cls, pts: NDArray[np.float64], speed: SpeedModel) -> Clock:
+        """:meth:`along` computed: on Python floats for a few legs
+        (:data:`FLOAT_CLOCK_LEGS`, :meth:`_along_floats`), else on arrays."""
+        if len(pts) - 1 <= FLOAT_CLOCK_LEGS:
+            return cls._along_floats(pts, speed)
+        return cls._along_arrays(pts, speed)
+
+    @classmethod
+    def _along_floats(cls, pts: NDArray[np.float64], speed: SpeedModel) -> Clock:
+        """:meth:`_along_arrays` leg by leg on Python floats: the same operations in the same
+        order on the same values (IEEE arithmetic and square roots are exact to the last
+        bit either way; the one library function, the norm that makes a leg's direction a
+        unit vector, is numpy's ``hypot`` on all the legs at once)."""
+        d = np.diff(pts, axis=0)
+        dx, dy = d[:, 0].tolist(), d[:, 1].tolist()
+        v = float(speed.speed_mps)
+        constant = speed.constant
+        if constant:
+            gs = [v] * len(dx)
+        else:
+            norms = np.hypot(d[:, 0], d[:, 1]).tolist()
+            we, wn = speed.wind_mps
+            air = v if speed.airspeed_hold else float(speed.max_airspeed_mps or v)
+            gs = []
+            units = []
+            for x, y, n in zip(dx, dy, norms, strict=True):
+                n = n if n > 0.0 else 1.0
+                ux, uy = x / n, y / n
+                units.append((ux, uy))
+                along = we * ux + wn * uy
+                cross = we * uy - wn * ux
+                disc = air * air - cross * cross
+                g = along + math.sqrt(max(disc, 0.0))
+                gs.append(g if (disc > 0.0 and g > 0.0) else 0.0)
+            if not speed.airspeed_hold:
+                ax = np.array([v * ux - we for ux, _ in units], dtype=np.float64)
+                ay = np.array([v * uy - wn for _, uy in units], dtype=np.float64)
+                need = np.hypot(ax, ay).tolist()
+                gs = [v if q <= air else min(g, v) for q, g in zip(need, gs, strict=True)]
+        s = [0.0]
+        t = [0.0]
+        for x, y, g in zip(dx, dy, gs, strict=True):
+            seg = math.sqrt(x * x + y * y)
+            s.append(s[-1] + seg)
+            dt = 0.0
+            if seg > 0.0:
+                dt = seg / g if g > 0.0 else math.inf
+            t.append(t[-1] + dt)
+        return cls(
+            np.array(s, dtype=np.float64),
+            np.array(t, dtype=np.float64),
+            np.array(gs, dtype=np.float64),
+            v,
+            constant,
+        )
+
+    @classmethod
+    def _along_arrays(cls, pts: NDArray[np.float64], speed: SpeedModel) -> Clock:
+        """:meth:`along` on numpy arrays."""
         d = np.diff(pts, axis=0)
         # the checker's own arclength (covered_intervals): the same formula, summed in order
         seg = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])

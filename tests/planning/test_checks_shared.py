@@ -79,3 +79,26 @@ def test_kernel_calls_reuse_a_worker_thread_and_errors_come_back() -> None:
     else:
         raise AssertionError("the kernel's error did not come back")
     assert interrupt.call(who) == first  # the worker serves again after an error
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    seed=st.integers(0, 100_000),
+    hold=st.booleans(),
+    cap=st.sampled_from([None, 0.9, 1.1, 2.0]),
+    repeat_vertex=st.booleans(),
+)
+def test_the_clock_on_floats_is_the_clock_on_arrays(
+    seed: int, hold: bool, cap: float | None, repeat_vertex: bool
+) -> None:
+    pts, _, speed = _case(seed)
+    if repeat_vertex:  # a zero-length leg
+        pts = np.insert(pts, 1, pts[1], axis=0)
+    ceiling = None if hold or cap is None else cap * speed.speed_mps
+    speed = SpeedModel(speed.speed_mps, speed.wind_mps, hold, ceiling)
+    a = Clock._along_floats(pts, speed)
+    b = Clock._along_arrays(pts, speed)
+    for f in ("s_m", "t_s", "v_mps"):
+        x, y = getattr(a, f), getattr(b, f)
+        assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), f
+    assert (a.speed_mps, a.constant) == (b.speed_mps, b.constant)
