@@ -4,8 +4,10 @@
 the search over the tube, the string pulling (:func:`planning.polish.pulled`) and the polish
 rounds (:func:`planning.polish.polish`), each round's corridor built point for point as the
 Python rounds build it (the same order, the same arithmetic) and searched with the same
-kernel (:func:`planning._searches.shortest_path`), so every decision and every coordinate
-is bit for bit that of the Python code (``tests/planning/test_polish_kernel.py`` compares
+kernel (:func:`planning._searches.shortest_path`, every call with the argument types of
+the stage-1 search's, integers as ``int64`` and never literals, so that no other
+specialisation of it is compiled), so every decision and every coordinate is bit for bit
+that of the Python code (``tests/planning/test_polish_kernel.py`` compares
 the two). The constants are :mod:`planning.polish`'s, passed in by the caller.
 """
 
@@ -238,9 +240,9 @@ def polish_rounds(
             xs[:n],
             ys[:n],
             lay[:n],
-            1 if fine else 3,
-            0,
-            n - 1,
+            np.int64(1 if fine else 3),
+            np.int64(0),
+            np.int64(n - 1),
             index,
             np.inf,
             d_max,
@@ -346,7 +348,8 @@ def tube_polish(
     search within ``bound`` over edges up to ``radius``, the string pulling, then
     :func:`polish_rounds`. Returns ``(found, bx, by, rounds)``."""
     no_layers = np.full(x.shape[0], -1, dtype=np.int64)
-    path, _, _, _ = shortest_path(x, y, no_layers, 0, 0, 1, index, radius, d_max, bound, gp)
+    zero, one = np.int64(0), np.int64(1)
+    path, _, _, _ = shortest_path(x, y, no_layers, zero, zero, one, index, radius, d_max, bound, gp)
     if path.shape[0] == 0:
         return False, np.zeros(0), np.zeros(0), 0
     # the string pulling (planning.polish.pulled)
@@ -354,7 +357,7 @@ def tube_polish(
     sx = np.ascontiguousarray(x[path])
     sy = np.ascontiguousarray(y[path])
     keep, _, _, _ = shortest_path(
-        sx, sy, np.arange(n), n, 0, n - 1, index, np.inf, d_max, np.inf, gp
+        sx, sy, np.arange(n), np.int64(n), zero, np.int64(n - 1), index, np.inf, d_max, np.inf, gp
     )
     if keep.shape[0]:
         path = path[keep]
