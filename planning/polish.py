@@ -304,7 +304,9 @@ def tube_pass(
     skip (:func:`pulled`), then polish. Returns the waypoints, their length (m) and the
     polish rounds, or ``(None, inf, 0)``. The search keeps routes within
     :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
-    radii long, or (``complete_graph``) any route over every pair."""
+    radii long, or (``complete_graph``) any route over every pair. Without ``tau_min`` (and
+    :data:`KERNEL`) all of it runs in :mod:`planning._polish_kernels`, on the calling thread
+    for a tube of at most :data:`TUBE_DIRECT_NODES` nodes."""
     # only a route near the path's length can polish into a shorter one
     bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     if not problem.still:  # the search counts in metres at V
