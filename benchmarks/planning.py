@@ -15,6 +15,8 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
     .venv/bin/python benchmarks/planning.py --parts    # exact's CPU time by part, 1000 stations
     .venv/bin/python benchmarks/planning.py --alternate --repeat 41  # wind pairs, alternated
     .venv/bin/python benchmarks/planning.py --parts --parts-map paper/map2 --parts-tau-s 12
+    .venv/bin/python benchmarks/planning.py --parts --parts-map paper/map2 --parts-tau-s 12 \
+        --parts-against /tmp/old    # beside another checkout (git archive REV | tar -x -C ...)
 
 Regional scale: seeded maps with one station per 1.4 km x 1.4 km (coverage radius
 494 m) on a square of ``sqrt(K) x 1.4`` km, corner to corner, the limit at 1.3x the smallest
@@ -601,6 +603,53 @@ def parts(repeat: int, scenario: str = "regional:1000", tau_s: float | None = No
     print(f"{'the whole plan':<42} {a:8.4f} {b:8.4f} {b / a:6.2f}")
 
 
+# -- wt-wsmall: --parts against another checkout, side by side in one run ----------------
+
+
+def _parts_worker_in(tree: str, row: Row, repeat: int, out: Any) -> None:
+    """:func:`_parts_worker` on the code of the checkout ``tree`` (put first on the path
+    before anything of it is imported; a part the checkout lacks is not timed)."""
+    sys.path.insert(0, tree)
+    import planning
+
+    assert str(Path(planning.__file__).resolve()).startswith(str(Path(tree).resolve()))
+    _parts_worker(row, repeat, out)
+
+
+def parts_against(
+    repeat: int, scenario: str, tau_s: float | None, other: str, rounds: int = 3
+) -> None:
+    """:func:`parts` for the checkout ``other`` (its columns first) and this one, still air
+    and wind, each a fresh process, the four taken in turn ``rounds`` times (a shared
+    machine's drift falls on all alike); each cell the median over the rounds of each
+    process's median of ``repeat`` plans, in CPU ms."""
+    here = str(Path(__file__).resolve().parents[1])
+    ctx = mp.get_context("spawn")
+    res: dict[tuple[str, bool], list[dict[str, Any]]] = {}
+    for _ in range(rounds):
+        for tag, tree in (("other", other), ("this", here)):
+            for w in (None, WIND_MPS):
+                q = ctx.Queue()
+                row = Row("parts", scenario, "exact", tau_s, wind=w)
+                proc = ctx.Process(target=_parts_worker_in, args=(tree, row, repeat, q))
+                proc.start()
+                res.setdefault((tag, w is not None), []).append(q.get())
+                proc.join()
+    cols = [(t, w) for w in (False, True) for t in ("other", "this")]
+    print(f"other: {other}; this: {here}; CPU ms, median of {repeat} plans, of {rounds} runs")
+    names = ("still other", "still this", "wind other", "wind this")
+    head = f"{'part':<42} " + " ".join(f"{n:>11}" for n in names)
+    print(head)
+    print("-" * len(head))
+    for _, _, label in PARTS:
+        v = [1e3 * statistics.median(r["parts"].get(label, 0.0) for r in res[c]) for c in cols]
+        if max(v) > 0.0:
+            print(f"{label:<42} " + " ".join(f"{x:11.3f}" for x in v))
+    v = [1e3 * statistics.median(r["total"] for r in res[c]) for c in cols]
+    print(f"{'the whole plan':<42} " + " ".join(f"{x:11.3f}" for x in v))
+    print(f"wind / still: other {v[2] / v[0]:.2f}x, this {v[3] / v[1]:.2f}x")
+
+
 def _slope(pts: list[tuple[int, float]]) -> float:
     """Least-squares slope of log(time) against log(stations)."""
     xs = [math.log(k) for k, _ in pts]
@@ -650,6 +699,13 @@ def main(argv: list[str] | None = None) -> int:
         help="with --parts: tau_max (s) [the map's own]",
     )
     ap.add_argument(
+        "--parts-against",
+        default=None,
+        metavar="DIR",
+        help="with --parts: also time the checkout DIR (e.g. `git archive REV | tar -x -C "
+        "DIR`), its columns beside this one's, taken in turn",
+    )
+    ap.add_argument(
         "--stations",
         default=",".join(map(str, REGIONAL_STATIONS)),
         help="regional maps' station counts [%(default)s]",
@@ -668,6 +724,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.country:
         country(args.repeat or 1, args.wind)
+        return 0
+    if args.parts and args.parts_against:
+        parts_against(repeat, args.parts_map, args.parts_tau_s, args.parts_against)
         return 0
     if args.parts:
         parts(repeat, args.parts_map, args.parts_tau_s)
