@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from planning import bottleneck, exact, plan, polish
 from planning._polish_kernels import tube_arrays
 from planning.api import PlanOptions
 from planning.checker import SpeedModel
-from planning.exact_graph import TIGHT_SAMPLES_TUBE, build_nodes, edge_radius_m, search
+from planning.exact_graph import TIGHT_SAMPLES_TUBE, Nodes, build_nodes, edge_radius_m, search
 from planning.prepare import for_search
 from planning.problem import Problem, problem_from, time_rule
 from scenarios import library
@@ -34,7 +36,7 @@ def _problem(seed: int, k: int, wind: float, tau_s: float) -> Problem:
     return p
 
 
-def _both(monkeypatch: pytest.MonkeyPatch, fn, *args):  # type: ignore[no-untyped-def]
+def _both(monkeypatch: pytest.MonkeyPatch, fn: Callable[..., Any], *args: Any) -> tuple[Any, Any]:
     monkeypatch.setattr(polish, "KERNEL", True)
     new = fn(*args)
     monkeypatch.setattr(polish, "KERNEL", False)
@@ -43,7 +45,7 @@ def _both(monkeypatch: pytest.MonkeyPatch, fn, *args):  # type: ignore[no-untype
     return new, old
 
 
-def _stage1(p: Problem) -> tuple[object, np.ndarray] | None:
+def _stage1(p: Problem) -> tuple[Nodes, np.ndarray] | None:
     bn = bottleneck.solve(p)
     if bn.value_m > p.max_disconnect_m:
         return None
@@ -119,7 +121,7 @@ def test_the_kernels_tube_is_the_python_tube(seed: int, k: int, n_pts: int, fine
     nodes = build_nodes(p, 16, bottleneck.solve(p))
     pts = rng.uniform((0.0, 0.0), (p.width_m, p.height_m), size=(n_pts, 2))
     want = polish.tube_nodes(p, nodes, pts, fine)
-    got = tube_arrays(
+    got = tube_arrays(  # type: ignore[call-arg]
         *(np.array(v) for v in (nodes.x, nodes.y, nodes.ca, nodes.ta, nodes.cb, nodes.tb)),
         np.ascontiguousarray(pts[:, 0]),
         np.ascontiguousarray(pts[:, 1]),
