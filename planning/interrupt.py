@@ -60,7 +60,10 @@ _IDLE: list[_Worker] = []
 
 
 def _forget_workers() -> None:
-    """In a forked child: the parent's workers' threads do not exist there."""
+    """In a forked child: the parent's workers' threads do not exist there (and the lock
+    may have been held by one of them at the fork)."""
+    global _LOCK
+    _LOCK = threading.Lock()
     _IDLE.clear()
 
 
