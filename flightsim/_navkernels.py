@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numpy.typing import NDArray
 
 
 @njit(cache=True)
@@ -150,11 +149,10 @@ def step(M, do_predict, u0, u1, u2, do_update, z0, z1, z2):
 
 
 def warm() -> None:
-    """Compile (or load from the cache) both kernels on a small input."""
-    x: NDArray[np.float64] = np.zeros(9)
+    """Compile (or load from the cache) :func:`step` on a small input, and with it
+    :func:`predict` and :func:`update_position` for the array layouts it hands them (the
+    only ones a flight uses)."""
     eye = np.eye(9)
-    predict(x, eye.copy(), eye, np.zeros((9, 3)), eye, np.empty((9, 9)), 0.0, 0.0, 0.0)
-    update_position(x, eye.copy(), np.eye(3), np.zeros(3))
     m = np.zeros((N_ROWS, 9))
     m[P_ROWS] = eye
     m[R_ROWS, :3] = np.eye(3)

@@ -345,7 +345,8 @@ def test_prediction_over_f_nonzeros_equals_the_dense_product_bit_for_bit() -> No
         if i % 3 == 0:
             z = rng.normal(size=3) * 5.0
             nav.update(z)
-            _navkernels.update_position(x, P, np.ascontiguousarray(nav.R), z)
+            # nav.R is the view step() hands the kernel: its one compiled specialisation
+            _navkernels.update_position(x, P, nav.R, z)
             np.testing.assert_array_equal(nav.P, P)
 
 

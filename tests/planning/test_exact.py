@@ -189,14 +189,16 @@ def test_start_equal_to_finish(method: str) -> None:
     """The planners take the degenerate mission (the reader refuses it, as bad input: one
     answer for plan, run and fly, see tests/scenarios/test_bounds.py)."""
     sc = scenario(
-        [(500, 500)],
-        (100, 100),
-        (100, 101),
+        [(500.0, 500.0)],
+        (100.0, 100.0),
+        (100.0, 101.0),
         width=1000.0,
         height=1000.0,
         tau_max_s=0.0,
         radius_m=300.0,
     )
-    sc = dataclasses.replace(sc, mission=dataclasses.replace(sc.mission, finish_m=(100, 100)))
+    # floats, as the reader gives them (integers would compile the kernels once more)
+    finish = (100.0, 100.0)
+    sc = dataclasses.replace(sc, mission=dataclasses.replace(sc.mission, finish_m=finish))
     p = plan(sc, method)
     assert p.feasible and p.length_m == 0.0

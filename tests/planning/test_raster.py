@@ -26,11 +26,18 @@ def clip_intervals(
     ax: float, ay: float, bx: float, by: float, mask: np.ndarray, x0: float, y0: float, c: float
 ) -> list[tuple[float, float]]:
     """Merged covered intervals of A->B (metres from A): every covered cell's closed square
-    clipped against the segment (Liang-Barsky), the pieces merged."""
+    clipped against the segment (Liang-Barsky), the pieces merged. Cells a whole cell or more
+    outside the segment's bounding box, which the clipping rejects, are not visited."""
     seg = math.hypot(bx - ax, by - ay)
     out: list[tuple[float, float]] = []
     dx, dy = bx - ax, by - ay
-    for i, j in zip(*np.nonzero(mask), strict=True):
+    ny, nx = mask.shape
+    i0 = max(0, math.floor((min(ay, by) - y0) / c) - 1)
+    i1 = max(i0, min(ny, math.floor((max(ay, by) - y0) / c) + 2))
+    j0 = max(0, math.floor((min(ax, bx) - x0) / c) - 1)
+    j1 = max(j0, min(nx, math.floor((max(ax, bx) - x0) / c) + 2))
+    rows, cols = np.nonzero(mask[i0:i1, j0:j1])
+    for i, j in zip((rows + i0).tolist(), (cols + j0).tolist(), strict=True):
         xa, xb = x0 + j * c, x0 + (j + 1) * c
         ya, yb = y0 + i * c, y0 + (i + 1) * c
         t0, t1 = 0.0, 1.0

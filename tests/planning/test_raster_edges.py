@@ -23,6 +23,7 @@ from planning._raster_kernels import buffers, clearance, point_covered, raster_c
 from planning._wind import min_scale, run_scale
 from planning.raster import boundary_nodes, cover_of
 from scenarios.radiomap import RadioMap
+from tests.planning.raster_calls import search, search_eager
 
 
 def _lobes(rng: np.random.Generator, ny: int, nx: int) -> np.ndarray:
@@ -158,8 +159,8 @@ def test_the_search_with_its_edge_rules_finds_the_eager_optimum(
     gp = _wind_rule(rng) if wind else np.zeros(0)
     short = math.inf if math.isinf(radius) else radius / 2.0
     args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, 0.0, 10**6, short)
-    s_e, _, cost_e, _ = rs.search_eager(*args)
-    s_l, path_l, cost_l, _, _ = rs.search(*args, clearance(m))
+    s_e, _, cost_e, _ = search_eager(*args)
+    s_l, path_l, cost_l, _, _ = search(*args, clearance(m))
     assert s_l == s_e
     if s_e != 1:
         return
@@ -192,7 +193,7 @@ def test_the_chain_rule_blocks_the_edges_that_skip_a_lobe():
     cover = cover_of(RadioMap(0.0, 0.0, c, mask.astype(np.float64), source="test"), 0.5)
     m, x0, y0, cell = cover.args
     sargs = (px, py, m, x0, y0, cell, True, 120.0, 0.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
-    s_e, _, cost_e, _ = rs.search_eager(*sargs)
-    s_l, path, cost_l, _, _ = rs.search(*sargs, clearance(m))
+    s_e, _, cost_e, _ = search_eager(*sargs)
+    s_l, path, cost_l, _, _ = search(*sargs, clearance(m))
     assert s_e == s_l == 1 and math.isclose(cost_l, cost_e, rel_tol=1e-12)
     assert 4 in path or 5 in path

@@ -24,6 +24,7 @@ from planning.api import on_radio_map
 from planning.problem import Problem, problem_from
 from planning.raster import boundary_nodes, cover_of
 from scenarios.radiomap import RadioMap
+from tests.planning.raster_calls import search_eager
 from tests.planning.scenario_factory import scenario
 from tests.planning.test_raster import lattice_reference
 from tests.planning.test_raster_search import _blob_mask as _discs
@@ -75,7 +76,7 @@ def _reference(problem: Problem) -> float:
         return float(cost)
     pts = np.vstack([line, boundary_nodes(cover, cell)])
     px, py = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
-    status, path, cost, _ = rs.search_eager(
+    status, path, cost, _ = search_eager(
         px, py, m, x0, y0, cell, cov0, d, mr, gp, math.inf, 0.0, 10**6, math.inf
     )
     if status != 1:

@@ -29,6 +29,7 @@ from planning._raster_kernels import (
 )
 from planning.raster import boundary_nodes, cover_of
 from scenarios.radiomap import RadioMap
+from tests.planning.raster_calls import search, search_eager
 
 
 def _random_mask(rng: np.random.Generator, ny: int, nx: int, p: float) -> np.ndarray:
@@ -168,8 +169,8 @@ def test_the_lazy_search_finds_the_eager_optimum_on_small_rasters():
         m_r = 0.0 if trial % 2 == 0 else float(rng.uniform(2.0, 15.0))
         radius, short = (math.inf, math.inf) if trial % 3 else (45.0, 25.0)
         args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, 0.0, 10**6, short)
-        s_e, path_e, cost_e, _ = rs.search_eager(*args)
-        s_l, path_l, cost_l, _, _ = rs.search(*args, clearance(m))
+        s_e, path_e, cost_e, _ = search_eager(*args)
+        s_l, path_l, cost_l, _, _ = search(*args, clearance(m))
         assert s_l == s_e
         if s_e != 1:
             continue
@@ -214,8 +215,8 @@ def test_the_lean_queue_finds_the_eager_optimum(seed, shape, blobs, d_max, m_r, 
     eps = 0.0 if m_r == 0.0 or rng.random() < 0.5 else 0.5
     short = math.inf if math.isinf(radius) else radius / 2.0
     args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, eps, 10**6, short)
-    s_e, _, cost_e, _ = rs.search_eager(*args)
-    s_l, path_l, cost_l, labels, peak = rs.search(*args, clearance(m))
+    s_e, _, cost_e, _ = search_eager(*args)
+    s_l, path_l, cost_l, labels, peak = search(*args, clearance(m))
     assert s_l == s_e
     assert peak <= labels
     if s_e != 1:
@@ -250,13 +251,13 @@ def test_the_queue_holds_one_entry_per_label_where_one_per_edge_outgrew_it():
     m, x0, y0, cell = cover.args
     cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
     args = (px, py, m, x0, y0, cell, cov0, 40.0, 10.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
-    s_full, _, cost_full, labels, peak_full = rs.search(*args, clearance(m))
+    s_full, _, cost_full, labels, peak_full = search(*args, clearance(m))
     assert s_full == 1 and peak_full <= labels
     assert labels > 20  # not the straight line: the search expands labels
     budget = len(px) - 3
-    s_small, _, cost_small, _, peak = rs.search(*args, clearance(m), budget)
+    s_small, _, cost_small, _, peak = search(*args, clearance(m), budget)
     assert s_small == 1 and cost_small == cost_full and peak <= budget
-    s_tiny, *_ = rs.search(*args, clearance(m), peak_full - 1)
+    s_tiny, *_ = search(*args, clearance(m), peak_full - 1)
     assert s_tiny == -2
 
 
@@ -275,11 +276,11 @@ def test_a_search_over_its_work_budget_stops_and_says_so(monkeypatch):
     m, x0, y0, cell = cover.args
     cov0 = bool(point_covered(0.0, 0.0, m, x0, y0, cell))
     args = (px, py, m, x0, y0, cell, cov0, 40.0, 10.0, np.zeros(0), math.inf, 0.0, 10**6, math.inf)
-    s_full, _, cost_full, labels, _ = rs.search(*args, clearance(m))
+    s_full, _, cost_full, labels, _ = search(*args, clearance(m))
     assert s_full == 1 and labels > 20
-    s_few, *_ = rs.search(*args, clearance(m), rs.QUEUE_ENTRIES, labels // 2)
+    s_few, *_ = search(*args, clearance(m), rs.QUEUE_ENTRIES, labels // 2)
     assert s_few == -3
-    s_fits, _, cost_fits, _, _ = rs.search(*args, clearance(m), rs.QUEUE_ENTRIES, 10**7)
+    s_fits, _, cost_fits, _, _ = search(*args, clearance(m), rs.QUEUE_ENTRIES, 10**7)
     assert s_fits == 1 and cost_fits == cost_full
 
     mask = _blob_mask(np.random.default_rng(11), 14, 18)
@@ -408,7 +409,7 @@ def test_the_search_finds_the_straight_line_heuristics_optimum(
     short = math.inf if math.isinf(radius) else radius / 2.0
     args = (px, py, m, x0, y0, cell, cov0, d_max, m_r, gp, radius, 0.0, 10**6, short)
     s_e, _, cost_e, _ = rs.search_eager(*args, False)
-    s_l, _, cost_l, _, _ = rs.search(*args, clearance(m))
+    s_l, _, cost_l, _, _ = search(*args, clearance(m))
     assert s_l == s_e
     if s_e == 1:
         assert math.isclose(cost_l, cost_e, rel_tol=1e-12, abs_tol=1e-9)

@@ -16,10 +16,11 @@ import pytest
 
 from planning import _raster_search as rs
 from planning._raster_kernels import clearance, point_covered
+from tests.planning.raster_calls import search
 from tests.planning.test_raster_search import _blob_mask, _graph
 
-#: the numba dispatcher, untyped (its optional arguments are beyond mypy's view of it)
-_search: Any = rs.search
+#: the search, its optional arguments given as the planner gives them
+_search = search
 
 
 def _store(cap: int, n: int) -> tuple[Any, ...]:

@@ -68,6 +68,12 @@ print(json.dumps(seen))
 #: an idle 2-core machine and passed 10 at a load of 100, which no test may fail by
 HANG_S = 3600
 
+#: What is compiled, and for which signatures, is decided by numba's typing before LLVM sees
+#: the code; LLVM's optimisation passes (a quarter of the CPU time of this compile) change
+#: neither. The count on an empty cache skips them (``NUMBA_OPT=0``): the same 27 kernels,
+#: each once, in 35 CPU seconds rather than 48. Its cache is its own and is thrown away.
+UNOPTIMISED = {"NUMBA_OPT": "0"}
+
 
 def _python(code: str, env: dict[str, str] | None = None) -> dict:
     r = subprocess.run(
@@ -92,7 +98,8 @@ def test_no_kernel_is_compiled_twice_on_an_empty_cache(tmp_path: Path) -> None:
 
     cache = tmp_path / "numba-cache"
     cache.mkdir()
-    seen = _python(COMPILES_ON_AN_EMPTY_CACHE, dict(os.environ, NUMBA_CACHE_DIR=str(cache)))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), **UNOPTIMISED)
+    seen = _python(COMPILES_ON_AN_EMPTY_CACHE, env)
     assert "planning._searches.shortest_path" in seen  # it did compile, from nothing
     assert "telemetry._kernels.sphere_cover" in seen
     assert any(cache.rglob("*.nbi"))
