@@ -24,7 +24,7 @@ def search(*args: Any) -> Any:
     """``rs.search(*args)`` with the omitted optional arguments given their defaults, and an
     int64 tally ``(4,)`` for a ``None`` one (as ``planning.raster_exact`` passes)."""
     given = list(args[REQUIRED:])
-    full = [rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, None, 0.0]
+    full: list[Any] = [rs.QUEUE_ENTRIES, rs.EDGE_POPS, rs.WORK_STEPS, None, 0.0]
     full[: len(given)] = given
     if full[3] is None:
         full[3] = np.zeros(4, dtype=np.int64)
@@ -33,4 +33,5 @@ def search(*args: Any) -> Any:
 
 def search_eager(*args: Any) -> Any:
     """``rs.search_eager(*args)`` with ``hops`` given (its default, True) when omitted."""
-    return rs.search_eager(*args, True) if len(args) == 14 else rs.search_eager(*args)
+    eager: Any = rs.search_eager  # a numba dispatcher: its optional argument is beyond mypy
+    return eager(*args, True) if len(args) == 14 else eager(*args)
