@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 
 from planning import _raster_search as rs
 from planning._raster_kernels import clearance, point_covered
+from tests.planning.raster_calls import search_eager
 from tests.planning.test_raster_search import _blob_mask, _graph, _random_mask, _wind_rule
 
 #: the search with its aids given (a numba dispatcher: mypy sees no signature)
@@ -83,7 +84,7 @@ def test_the_lists_keep_the_optimum_under_an_inconsistent_heuristic():
     for seed, wind in [(s, False) for s in range(300)] + [(s, True) for s in range(100)]:
         args, m, rng = _case(seed, wind)
         px, py, _, x0, y0, cell, cov0, d_max, m_r, gp = args[:10]
-        s_e, _, cost_e, _ = rs.search_eager(*args)
+        s_e, _, cost_e, _ = search_eager(*args)
         hh, kc, comp, box, gap = rs.search_aids(px, py, m, x0, y0, cell, d_max, gp)
         tally = np.zeros(4, dtype=np.int64)
         s_l, path_l, cost_l, labels, peak = _aided(
