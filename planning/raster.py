@@ -83,17 +83,23 @@ class RasterCover:
     def _shrunk(self) -> dict[float, RasterCover]:
         return {}
 
-    def covered_fraction(self) -> float:
-        return float(np.mean(self.mask)) if self.mask.size else 0.0
-
     def describe(self) -> dict[str, object]:
-        """What the plan's JSON says of the coverage it planned on."""
+        """What the plan's JSON says of the coverage it planned on (a fresh dict each call)."""
+        d = dict(self._described)
+        d["shape"] = list(self.radio_map.shape)
+        return d
+
+    @functools.cached_property
+    def _described(self) -> dict[str, object]:
+        """:meth:`describe`'s values, computed once per cover: every plan on the map states
+        them, and hashing the map's values (``digest``) costs more than a small plan's
+        search."""
         return {
             "source": self.radio_map.source,
             "cell_m": self.cell_m,
             "coverage_confidence": self.confidence,
             "shape": list(self.radio_map.shape),
-            "covered_fraction": self.covered_fraction(),
+            "covered_fraction": float(np.mean(self.mask)) if self.mask.size else 0.0,
             "digest": self.radio_map.digest(),
         }
 

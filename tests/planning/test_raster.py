@@ -328,6 +328,19 @@ def test_the_plan_says_it_planned_on_a_radio_map():
     info = p.stats["radio_map"]
     assert info["source"] == "test" and info["cell_m"] == 10.0
     assert info["coverage_confidence"] == pytest.approx(0.95)
+    assert info["digest"] == rm.digest() and info["shape"] == [8, 10]
+    assert info["covered_fraction"] == 1.0
+    rm.p_up.setflags(write=False)  # a read-only map's cover (and its description) is kept
+    kept = plan(sc, "exact", radio_map=rm).stats["radio_map"]
+    kept["shape"].append(0)  # a plan's stats are its own: the next plan's are untouched
+    again = plan(sc, "exact", radio_map=rm).stats["radio_map"]
+    assert again["shape"] == [8, 10] and again["digest"] == info["digest"]
+    half = mask.copy()
+    half[:, 5:] = 0
+    sc2, rm2 = _scenario_on(half, 10.0, (5.0, 5.0), (45.0, 75.0), 1.5)
+    other = plan(sc2, "exact", radio_map=rm2).stats["radio_map"]
+    assert other["digest"] == rm2.digest() != info["digest"]
+    assert other["covered_fraction"] == pytest.approx(0.5)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
