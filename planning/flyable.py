@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -154,6 +155,31 @@ class _Attempt:
         return self.waypoints_m is not None
 
 
+class _Work:
+    """What one :func:`solve` spent: its attempts (one scale each), their rounds, the base
+    plans they made and the CPU seconds (``time.process_time``, every thread of the
+    process) in the base and in the attempts around it (rounding, timing)."""
+
+    __slots__ = ("attempts", "rounds", "base_plans", "base_cpu_s", "attempt_cpu_s")
+
+    def __init__(self) -> None:
+        self.attempts = 0
+        self.rounds = 0
+        self.base_plans = 0
+        self.base_cpu_s = 0.0
+        self.attempt_cpu_s = 0.0
+
+    def stats(self) -> dict[str, Any]:
+        """The plan's stats keys (``work_*``)."""
+        return {
+            "work_attempts": self.attempts,
+            "work_rounds": self.rounds,
+            "work_base_plans": self.base_plans,
+            "work_base_cpu_s": self.base_cpu_s,
+            "work_rounding_cpu_s": max(self.attempt_cpu_s - self.base_cpu_s, 0.0),
+        }
+
+
 def solve(
     problem: Problem,
     options: FlyableOptions,
@@ -180,20 +206,25 @@ def solve(
     speed = speed or SpeedModel(problem.speed_mps)
     disks_at = disks_at or (lambda _db: problem.cover)
     tau_max = problem.max_disconnect_m / problem.speed_mps
-    first = _attempt(problem, options, base, speed, disks_at, 1.0, tau_max)
+    work = _Work()
+    first = _attempt(problem, options, base, speed, disks_at, 1.0, tau_max, work=work)
     best = first
     refused: float | None = None  # the smallest scale tried that admitted no path
     if not first.ok:
-        low = _attempt(problem, options, base, speed, disks_at, options.min_scale, tau_max)
+        low = _attempt(
+            problem, options, base, speed, disks_at, options.min_scale, tau_max, work=work
+        )
         lo, hi, db = options.min_scale, 1.0, None
         if not low.ok and options.floor_scale < options.min_scale:
             # the last resort: margins below min_scale (down to floor_scale, no dB margin)
             lo, hi, db = options.floor_scale, options.min_scale, 0.0
-            low = _attempt(problem, options, base, speed, disks_at, lo, tau_max, db)
+            low = _attempt(problem, options, base, speed, disks_at, lo, tau_max, db, work)
         if not low.ok:
             options = dataclasses.replace(options, min_scale=lo)  # the refusal's margins
             stats = _stats(options, low, None, speed, problem, tau_max)
-            tau = smallest_limit_s(problem, options, base, speed, disks_at, lower_bound=lower_bound)
+            tau = smallest_limit_s(
+                problem, options, base, speed, disks_at, lower_bound=lower_bound, work=work
+            )
             # printed rounded up: the limit named is one at which a path was found
             tau = math.ceil(tau * 100.0 - 1e-6) / 100.0 if math.isfinite(tau) else tau
             where = (
@@ -210,6 +241,7 @@ def solve(
                     f"{speed.speed_mps:g} m/s airspeed: legs against it {against})"
                 )
             stats["smallest_flyable_disconnect_s"] = tau if math.isfinite(tau) else None
+            stats.update(work.stats())
             return (
                 None,
                 stats,
@@ -219,13 +251,13 @@ def solve(
         best = low
         for _ in range(SCALE_STEPS):
             mid = 0.5 * (lo + hi)
-            a = _attempt(problem, options, base, speed, disks_at, mid, tau_max, db)
+            a = _attempt(problem, options, base, speed, disks_at, mid, tau_max, db, work)
             if a.ok:
                 best, lo = a, mid
             else:
                 hi = mid
         refused = hi
-    best, capped = _length_capped(problem, options, base, speed, disks_at, best, tau_max)
+    best, capped = _length_capped(problem, options, base, speed, disks_at, best, tau_max, work)
     # the plan's own outages, timed on the real disks: what the pass probability is about
     assert best.waypoints_m is not None
     real = time_check(
@@ -235,6 +267,7 @@ def solve(
     stats = _stats(options, best, real, speed, problem, tau_max)
     stats["margin_scale_refused"] = refused
     stats["db_capped_by_length"] = capped
+    stats.update(work.stats())
     return best.waypoints_m, stats, ""
 
 
@@ -250,6 +283,7 @@ def _length_capped(
     disks_at: DisksAt,
     best: _Attempt,
     tau_max: float,
+    work: _Work | None = None,
 ) -> tuple[_Attempt, bool]:
     """``best``, or where its dB margins lengthen the path by more than
     ``max_db_extra_length`` over the path at its scale without them, the plan at that scale
@@ -257,7 +291,7 @@ def _length_capped(
     _, margin_db, _ = _full(options)
     if best.db_fraction <= 0.0 or not np.any(np.atleast_1d(margin_db) > 0.0):
         return best, False
-    ref = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, 0.0)
+    ref = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, 0.0, work)
     if not ref.ok:
         return best, False
     cap = (1.0 + options.max_db_extra_length) * _length(ref)
@@ -266,7 +300,7 @@ def _length_capped(
     kept, lo, hi = ref, 0.0, best.db_fraction
     for _ in range(SCALE_STEPS):
         mid = 0.5 * (lo + hi)
-        a = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, mid)
+        a = _attempt(problem, options, base, speed, disks_at, best.scale, tau_max, mid, work)
         if a.ok and _length(a) <= cap:
             kept, lo = a, mid
         else:
@@ -297,6 +331,7 @@ def smallest_limit_s(
     disks_at: DisksAt,
     rel_tol: float = 0.0,
     lower_bound: LowerBound | None = None,
+    work: _Work | None = None,
 ) -> float:
     """The smallest ``tau_max`` (s), a multiple of :data:`LIMIT_STEP_S`, at which this
     planner finds a path at the smallest useful margins; ``inf`` when none up to a limit of
@@ -320,7 +355,7 @@ def smallest_limit_s(
     def attempt(n: int) -> _Attempt:
         tau = n * step
         p = dataclasses.replace(problem, max_disconnect_m=tau * v)
-        return _attempt(p, options, base, speed, disks_at, options.min_scale, tau)
+        return _attempt(p, options, base, speed, disks_at, options.min_scale, tau, work=work)
 
     def at_least(tau_s: float) -> int:
         return math.ceil(tau_s / step - 1e-9) if math.isfinite(tau_s) else -1
@@ -381,9 +416,46 @@ def _attempt(
     scale: float,
     tau_max: float,
     db_fraction: float | None = None,
+    work: _Work | None = None,
 ) -> _Attempt:
     """The plan at margin scale ``scale``, the dB margins at ``db_fraction`` of theirs
-    (default :func:`db_scale` of ``scale``)."""
+    (default :func:`db_scale` of ``scale``); what it spent is added to ``work``."""
+    if work is None:
+        return _attempt_at(problem, options, base, speed, disks_at, scale, tau_max, db_fraction)
+    c0 = time.process_time()
+    timed_base = _timed_base(base, work)
+    a = _attempt_at(problem, options, timed_base, speed, disks_at, scale, tau_max, db_fraction)
+    work.attempts += 1
+    work.rounds += a.rounds
+    work.attempt_cpu_s += time.process_time() - c0
+    return a
+
+
+def _timed_base(base: BasePlanner, work: _Work) -> BasePlanner:
+    """``base``, its calls and their CPU seconds counted in ``work``."""
+
+    def timed_base(p: Problem) -> tuple[NDArray[np.float64] | None, dict[str, Any], str]:
+        c0 = time.process_time()
+        try:
+            return base(p)
+        finally:
+            work.base_plans += 1
+            work.base_cpu_s += time.process_time() - c0
+
+    return timed_base
+
+
+def _attempt_at(
+    problem: Problem,
+    options: FlyableOptions,
+    base: BasePlanner,
+    speed: SpeedModel,
+    disks_at: DisksAt,
+    scale: float,
+    tau_max: float,
+    db_fraction: float | None,
+) -> _Attempt:
+    """:func:`_attempt`'s work."""
     frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
     radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps
