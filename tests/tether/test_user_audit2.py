@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 import scenarios
+from tests.tether.test_user_audit import _gpx
 from tether.cli import main
 
 
@@ -166,21 +167,6 @@ def test_a_sweeps_wind_error_reaches_its_tasks(tmp_path: Path) -> None:
     s = load_text(path.read_text(), str(path))
     assert Conditions(wind_error_mps=2.0).apply(s).flight.wind_error_mps == 2.0
     assert "wind_error_mps" not in Conditions().to_json()
-
-
-def _gpx(path: Path) -> Path:
-    """A 20-point GPX track near Zurich, 1 s apart, 5 m a step east."""
-    points = "".join(
-        f'<trkpt lat="47.4" lon="{8.5 + i * 5 / 75_000:.7f}"><ele>500</ele>'
-        f"<time>2024-05-01T12:00:{i:02d}Z</time></trkpt>"
-        for i in range(20)
-    )
-    path.write_text(
-        '<?xml version="1.0"?><gpx version="1.1" creator="test" '
-        'xmlns="http://www.topografix.com/GPX/1/1">'
-        f"<trk><trkseg>{points}</trkseg></trk></gpx>"
-    )
-    return path
 
 
 @pytest.mark.parametrize("command", ["plan", "review"])

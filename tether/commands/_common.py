@@ -14,6 +14,7 @@ from scenarios import library
 from scenarios.errors import InputError, ScenarioError
 from scenarios.fields import integer_of_digits
 from scenarios.model import Scenario, Turbulence, check_station_names, seed_problem
+from scenarios.wind import check_wind
 
 
 def add_scenario_argument(p: argparse.ArgumentParser, optional: bool = False) -> None:
@@ -225,3 +226,20 @@ def warn_problem(command: str, path: str, problem: str) -> None:
     ``problem`` (cut short, damaged): what can be read is used, and the user is told."""
     if problem:
         print(f"tether {command}: warning: {path}: {problem}", file=sys.stderr)
+
+
+def check_airframe_wind(s: Scenario, airframe: Any, where_wind: str, where_error: str) -> None:
+    """:func:`scenarios.wind.check_wind` for scenario ``s`` flown by ``airframe`` (a
+    :class:`flightsim.airframes.Airframe`: a fixed-wing holds ``V`` as its airspeed, a
+    multirotor holds it over the ground up to its top airspeed); one line naming
+    ``where_wind`` (and ``where_error`` with a forecast error) otherwise."""
+    fixed_wing = airframe.kind == "fixed-wing"
+    check_wind(
+        s.uav.speed_mps,
+        s.flight.wind_mps,
+        s.flight.wind_error_mps,
+        fixed_wing,
+        None if fixed_wing else airframe.max_speed_mps,
+        where_wind,
+        where_error,
+    )

@@ -8,8 +8,7 @@ from typing import Any
 from scenarios import library
 from scenarios.coverage import coverage_disks, covered_fraction
 from scenarios.errors import InputError
-from scenarios.wind import check_wind
-from tether.commands._common import load_scenario, print_json, table
+from tether.commands._common import check_airframe_wind, load_scenario, print_json, table
 
 HELP = "list bundled scenarios, check a scenario file, or write one from cells or a log"
 
@@ -43,16 +42,7 @@ def check_airframe(s: Any) -> None:
     where = f"{s.source}: uav.airframe"
     airframe = get_airframe(s.uav.airframe, where)
     airframe.check_speed(s.uav.speed_mps, f"{s.source}: uav.speed_mps")
-    fixed_wing = airframe.kind == "fixed-wing"  # holds V as its airspeed (tether.options)
-    check_wind(
-        s.uav.speed_mps,
-        s.flight.wind_mps,
-        s.flight.wind_error_mps,
-        fixed_wing,
-        None if fixed_wing else airframe.max_speed_mps,
-        f"{s.source}: flight.wind_mps",
-        "flight.wind_error_mps",
-    )
+    check_airframe_wind(s, airframe, f"{s.source}: flight.wind_mps", "flight.wind_error_mps")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -13,9 +13,13 @@ from flightsim.airframes import get_airframe
 from flightsim.track import IDEAL_AIRFRAME
 from scenarios.errors import InputError, TetherError
 from scenarios.model import MAX_DISCONNECT_S, load_text, seed_problem
-from scenarios.wind import check_wind
 from tether import exits
-from tether.commands._common import add_disturbance_options, int_at_least, print_json
+from tether.commands._common import (
+    add_disturbance_options,
+    check_airframe_wind,
+    int_at_least,
+    print_json,
+)
 from tether.sweep.pool import cpu_count
 from tether.sweep.runner import Group, SweepSpec, Tally, run_sweep
 from tether.sweep.tasks import MAX_TASKS, Conditions, Method, ScenarioInput
@@ -252,16 +256,12 @@ def check_sweep_wind(spec: SweepSpec, args: argparse.Namespace) -> None:
             airframe = get_airframe(name, "--airframe" if c.airframe else "uav.airframe")
         except TetherError:
             continue  # an unknown airframe of the file's own: its tasks say so
-        fixed_wing = airframe.kind == "fixed-wing"
         where = "--wind-mps" if c.wind_mps is not None else f"{si.source}: flight.wind_mps"
         if c.airframe is not None:
             where += f" with --airframe {c.airframe}"
-        check_wind(
-            s.uav.speed_mps,
-            s.flight.wind_mps,
-            s.flight.wind_error_mps,
-            fixed_wing,
-            None if fixed_wing else airframe.max_speed_mps,
+        check_airframe_wind(
+            s,
+            airframe,
             f"{where} ({si.name})",
             "flight.wind_error_mps" if c.wind_error_mps is None else "--wind-error-mps",
         )
