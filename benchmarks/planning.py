@@ -103,7 +103,6 @@ def wind_pairs(repeat: int, only: str = "") -> None:
     timed alternately (:func:`alternated`; the regional pair a fifth as often, at least 3):
     CPU medians and their ratio (target <= 2x)."""
     from planning import plan
-    from planning.api import PlanOptions
 
     by = {r.label: r for r in rows(False)}
     print(f"{'rows':<36} {'still_s':>8} {'wind_s':>8} {'ratio':>6} {'runs':>5}")
@@ -114,14 +113,7 @@ def wind_pairs(repeat: int, only: str = "") -> None:
         calls = {}
         for tag, row in (("still", by[f"{base} (still air)"]), ("wind", by[label])):
             sc = _scenario(row)
-            opts = PlanOptions(
-                cell_m=row.cell_m,
-                neighbor_range=row.neighbor_range,
-                samples_per_circle=row.samples,
-                polish=row.polish,
-                airspeed_hold=row.wind is not None,
-                wind_mps=row.wind,
-            )
+            opts = _options(row)
             plan(sc, row.method, opts)  # warm-up, untimed
             calls[tag] = lambda sc=sc, m=row.method, o=opts: plan(sc, m, o)
         n = max(3, repeat // 5) if base.startswith("regional") else repeat
@@ -131,6 +123,20 @@ def wind_pairs(repeat: int, only: str = "") -> None:
             f"{med['wind'] / med['still']:>5.2f}x {n:>5}",
             flush=True,
         )
+
+
+def _options(row: Row) -> Any:
+    """The row's planner options (a :class:`planning.api.PlanOptions`)."""
+    from planning.api import PlanOptions
+
+    return PlanOptions(
+        cell_m=row.cell_m,
+        neighbor_range=row.neighbor_range,
+        samples_per_circle=row.samples,
+        polish=row.polish,
+        airspeed_hold=row.wind is not None,
+        wind_mps=row.wind,
+    )
 
 
 def _scenario(row: Row) -> Any:
@@ -327,14 +333,7 @@ def _measure(row: Row, repeat: int, out: Any) -> None:
         plan(tiny, m, PlanOptions(cell_m=500.0))
     base = _rss_mb()
     sc = _scenario(row)
-    opts = PlanOptions(
-        cell_m=row.cell_m,
-        neighbor_range=row.neighbor_range,
-        samples_per_circle=row.samples,
-        polish=row.polish,
-        airspeed_hold=row.wind is not None,
-        wind_mps=row.wind,
-    )
+    opts = _options(row)
     p = plan(sc, row.method, opts)  # warm-up, untimed
     times, cpus = [], []
     for _ in range(repeat):

@@ -20,9 +20,7 @@ from numba import njit
 
 from planning._kernels import near_polyline
 from planning._searches import shortest_path
-
-#: Area test slack (m), as :data:`planning.exact_graph.AREA_TOL_M`.
-AREA_TOL_M = 1e-7
+from planning.exact_graph import AREA_TOL_M
 
 
 @njit(cache=True, inline="always")

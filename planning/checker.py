@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planning import raster as _raster
 from planning._kernels import buffers, segment_cover
+from planning.kept import keep
 from scenarios.coverage import COVER_TOL_M, GRAZE_M, MERGE_TOL_M
 
 #: The one feasibility tolerance (m; ``docs/problem.md``, "Feasibility tolerance"): the
@@ -566,11 +567,7 @@ def _kept(cache: dict[Any, Any], key: Any) -> Any:
 def _keep(cache: dict[Any, Any], key: Any, value: Any) -> Any:
     """Keep ``value`` for ``key`` within :func:`shared` (the oldest dropped past
     :data:`CHECKS_KEPT`); returns ``value``."""
-    if _SHARING[0]:
-        if len(cache) >= CHECKS_KEPT:
-            cache.pop(next(iter(cache)))
-        cache[key] = value
-    return value
+    return keep(cache, key, value, CHECKS_KEPT) if _SHARING[0] else value
 
 
 def _as_points(waypoints_m: ArrayLike) -> NDArray[np.float64]:

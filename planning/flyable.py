@@ -420,8 +420,7 @@ def _attempt(
 ) -> _Attempt:
     """The plan at margin scale ``scale``, the dB margins at ``db_fraction`` of theirs
     (default :func:`db_scale` of ``scale``); what it spent is added to ``work``."""
-    if work is None:
-        return _attempt_at(problem, options, base, speed, disks_at, scale, tau_max, db_fraction)
+    work = _Work() if work is None else work
     c0 = time.process_time()
     timed_base = _timed_base(base, work)
     a = _attempt_at(problem, options, timed_base, speed, disks_at, scale, tau_max, db_fraction)

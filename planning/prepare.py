@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from planning._disk_index import near_pairs
 from planning.checker import LENGTH_TOL_M
+from planning.kept import keep
 from planning.problem import Problem
 
 #: How far inside another disk's edge (m) a disk must lie to be folded: ten times the
@@ -66,9 +67,7 @@ def fold(problem: Problem) -> Problem:
     if drop is None:
         drop = redundant(d)
         drop.flags.writeable = False
-        if len(_FOLDS) >= FOLDS_KEPT:
-            _FOLDS.pop(next(iter(_FOLDS)))
-        _FOLDS[key] = drop
+        keep(_FOLDS, key, drop, FOLDS_KEPT)
     if not drop.any():
         return problem
     return dataclasses.replace(problem, disks_m=np.ascontiguousarray(problem.disks_m[~drop]))

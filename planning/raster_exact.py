@@ -40,6 +40,7 @@ from planning import _raster_polish as rp
 from planning import _raster_search as rs
 from planning._raster_kernels import point_covered
 from planning._wind import min_scale
+from planning.kept import keep
 from planning.problem import Problem
 from planning.raster import RasterCover, boundary_nodes
 from scenarios.errors import PlanningError
@@ -284,9 +285,8 @@ def _search_aids(
     known = _AIDS.setdefault(cover, {})
     if key not in known:
         mask, x0, y0, cell = cover.args
-        if len(known) >= AIDS_KEPT:
-            del known[next(iter(known))]
-        known[key] = tuple(interrupt.call(rs.search_aids, px, py, mask, x0, y0, cell, d_max, gp))
+        aids = tuple(interrupt.call(rs.search_aids, px, py, mask, x0, y0, cell, d_max, gp))
+        keep(known, key, aids, AIDS_KEPT)
     return known[key]
 
 

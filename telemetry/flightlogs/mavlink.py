@@ -65,10 +65,7 @@ def read_dataflash(path: str, binary: bool) -> FlightLog:
     cut_line = None if binary else _cut_line(path)  # pymavlink reads no unended last line
     track = _dataflash_track(path, "dataflash" if binary else "dataflash-text", gps)
     ended = dataflash_end_problem(path, lengths) if binary else _text_end_problem(cut_line)
-    if ended:
-        track = dataclasses.replace(
-            track, problem="; ".join(x for x in (track.problem, ended) if x)
-        )
+    track = track.with_problem(ended)
     if not track.source.startswith("GPS (TimeUS"):  # the link rows are on the boot clock
         return track
     return dataclasses.replace(track, link=_dataflash_link(rows, track.t0_s))
@@ -256,12 +253,7 @@ def read_dataflash_text(path: str, why: str = "") -> FlightLog:
         raise InputError(f"{path}: a text DataFlash log with no GPS rows")
     how = "plain-text parse" + (f" ({why})" if why else "")
     track = _dataflash_track(path, "dataflash-text", rows, how)
-    ended = _text_end_problem(cut_line)
-    if ended:
-        track = dataclasses.replace(
-            track, problem="; ".join(x for x in (track.problem, ended) if x)
-        )
-    return track
+    return track.with_problem(_text_end_problem(cut_line))
 
 
 def read_tlog(path: str) -> FlightLog:

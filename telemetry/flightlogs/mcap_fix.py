@@ -10,7 +10,6 @@ fix; time: its ``timestamp`` (else its log time).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from collections.abc import Callable
 from typing import Any
@@ -108,10 +107,7 @@ def read_mcap_fixes(path: str, topic: str | None = None) -> FlightLog:
     log = make_log(
         path, "mcap", f"{name} ({kinds[name]})", a[:, 0], a[:, 1], a[:, 2], a[:, 3], fix
     )  # fmt: skip
-    if not problem:
-        return log
-    ends = f"the file ends early ({problem})"
-    return dataclasses.replace(log, problem="; ".join(x for x in (log.problem, ends) if x))
+    return log.with_problem(f"the file ends early ({problem})" if problem else "")
 
 
 def _get(msg: Any, key: str) -> Any:

@@ -12,6 +12,7 @@ before (a fix whose time goes back or repeats is dropped and reported as a time 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -123,6 +124,13 @@ class FlightLog:
     @property
     def span_s(self) -> float:
         return float(self.t_s[-1] - self.t_s[0]) if self.n else 0.0
+
+    def with_problem(self, what: str) -> FlightLog:
+        """This log with ``what`` (how the file ended early or was damaged; ``""``: nothing)
+        added to its ``problem``."""
+        if not what:
+            return self
+        return dataclasses.replace(self, problem="; ".join(x for x in (self.problem, what) if x))
 
     def to_json(self) -> dict[str, object]:
         return {

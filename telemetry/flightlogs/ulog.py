@@ -96,9 +96,8 @@ def read_ulog(path: str) -> FlightLog:
                 if ulog.file_corruption
                 else ulog_end_problem(path)
             )
-            problem = "; ".join(x for x in (log.problem, ended) if x)
             return dataclasses.replace(
-                log, link=_link(found, log.t0_s, link_fields), problem=problem
+                log.with_problem(ended), link=_link(found, log.t0_s, link_fields)
             )
     names = sorted({d.name for d in ulog.data_list})
     raise InputError(
