@@ -100,25 +100,36 @@ EVENTS_TOPIC = "/events"
 MAP_ZOOM = 14.0
 
 
-def panels(station_names: tuple[str, ...], topics: Collection[str] | None = None) -> Split:
+def panels(
+    station_names: tuple[str, ...],
+    topics: Collection[str] | None = None,
+    unwritten: Collection[str] = (),
+) -> Split:
     """The layout for a log of stations ``station_names`` (one SNR series each) whose
-    topics are ``topics`` (``None``: every topic a run can log); see :func:`keep`."""
-    return keep(_all_panels(station_names), topics)
+    topics are ``topics`` (``None``: every topic a run can log) and which left the fields
+    ``unwritten`` (``/topic.field``) out of every message; see :func:`keep`."""
+    return keep(_all_panels(station_names), topics, unwritten)
 
 
-def keep(node: Split, topics: Collection[str] | None) -> Split:
-    """``node`` naming only ``topics``: each panel's series and topics on others are
-    dropped, then each panel left without any (and each split left empty)."""
-    if topics is None:
+def keep(node: Split, topics: Collection[str] | None, unwritten: Collection[str] = ()) -> Split:
+    """``node`` naming only ``topics``: each panel's series on other topics or on a field in
+    ``unwritten`` (``/topic.field``, any index) and its topics on others are dropped, then
+    each panel left without any (and each split left empty)."""
+    if topics is None and not unwritten:
         return node
-    have = set(topics)
+    gone = set(unwritten)
+
+    def shown(s: Series) -> bool:
+        return (topics is None or s.topic in have) and s.value.split("[", 1)[0] not in gone
+
+    have = set(topics or ())
 
     def prune(item: Panel | Split) -> Panel | Split | None:
         if isinstance(item, Split):
             kept = tuple((w, k) for w, i in item.items if (k := prune(i)) is not None)
             return Split(item.direction, kept) if kept else None
-        series = tuple(s for s in item.series if s.topic in have)
-        named = tuple(t for t in item.topics if t in have)
+        series = tuple(s for s in item.series if shown(s))
+        named = tuple(t for t in item.topics if topics is None or t in have)
         if not series and not named:
             return None
         return Panel(item.kind, item.key, item.title, series=series, topics=named)
@@ -268,10 +279,14 @@ def _foxglove(node: Panel | Split) -> Any:
     )
 
 
-def run_layout(station_names: tuple[str, ...], topics: Collection[str] | None = None) -> fl.Layout:
+def run_layout(
+    station_names: tuple[str, ...],
+    topics: Collection[str] | None = None,
+    unwritten: Collection[str] = (),
+) -> fl.Layout:
     """The Foxglove layout (``run.layout.json``) for a log of stations ``station_names``
-    whose topics are ``topics`` (:func:`panels`)."""
-    return fl.Layout(content=_foxglove(panels(station_names, topics)))
+    whose topics are ``topics``, without the fields ``unwritten`` (:func:`panels`)."""
+    return fl.Layout(content=_foxglove(panels(station_names, topics, unwritten)))
 
 
 # -- Lichtblick ----------------------------------------------------------------------------
@@ -394,14 +409,17 @@ def _mosaic(node: Panel | Split) -> str | dict[str, Any] | None:
 
 
 def lichtblick_layout(
-    station_names: tuple[str, ...], topics: Collection[str] | None = None
+    station_names: tuple[str, ...],
+    topics: Collection[str] | None = None,
+    unwritten: Collection[str] = (),
 ) -> dict[str, Any]:
     """Lichtblick's layout data (``context/CurrentLayoutContext/actions.ts``, ``LayoutData``)
-    for a log of stations ``station_names`` whose topics are ``topics`` (:func:`panels`):
+    for a log of stations ``station_names`` whose topics are ``topics``, without the fields
+    ``unwritten`` (:func:`panels`):
     ``configById`` (panel id -> its config),
     ``globalVariables``, ``userNodes``, ``playbackConfig`` (real time) and the mosaic
     ``layout`` whose leaves are the ids of ``configById``."""
-    tree = panels(station_names, topics)
+    tree = panels(station_names, topics, unwritten)
     return {
         "configById": {
             lichtblick_id(p): {**_lichtblick_config(p), TITLE_KEY: p.title} for p in leaves(tree)
@@ -429,22 +447,31 @@ def lichtblick_path(mcap_path: str | Path) -> Path:
 
 
 def write_layout(
-    mcap_path: str | Path, station_names: tuple[str, ...], topics: Collection[str] | None = None
+    mcap_path: str | Path,
+    station_names: tuple[str, ...],
+    topics: Collection[str] | None = None,
+    unwritten: Collection[str] = (),
 ) -> Path:
     """Write the Foxglove layout beside the log at ``mcap_path`` (whose topics are
-    ``topics``); returns its path. An ``OSError`` is the caller's to report."""
+    ``topics``, the fields ``unwritten`` in none of its messages); returns its path. An
+    ``OSError`` is the caller's to report."""
     path = layout_path(mcap_path)
-    text = json.dumps(json.loads(run_layout(station_names, topics).to_json()), indent=2) + "\n"
+    layout = run_layout(station_names, topics, unwritten)
+    text = json.dumps(json.loads(layout.to_json()), indent=2) + "\n"
     path.write_text(text, encoding="utf-8")
     return path
 
 
 def write_lichtblick_layout(
-    mcap_path: str | Path, station_names: tuple[str, ...], topics: Collection[str] | None = None
+    mcap_path: str | Path,
+    station_names: tuple[str, ...],
+    topics: Collection[str] | None = None,
+    unwritten: Collection[str] = (),
 ) -> Path:
     """Write the Lichtblick layout beside the log at ``mcap_path`` (whose topics are
-    ``topics``); returns its path. An ``OSError`` is the caller's to report."""
+    ``topics``, the fields ``unwritten`` in none of its messages); returns its path. An
+    ``OSError`` is the caller's to report."""
     path = lichtblick_path(mcap_path)
-    data = lichtblick_layout(station_names, topics)
+    data = lichtblick_layout(station_names, topics, unwritten)
     path.write_text(json.dumps(data, indent=2) + "\n", "utf-8")
     return path

@@ -232,6 +232,10 @@ class RunMessages:
         self._over = False  # the current outage has passed the limit
         self._ended = False
         self._map: list[dict[str, Any]] | None = None  # /map's static features, made once
+        # the paths (``/topic.field``) of /link/state and /flight/state written, and those
+        # some message carried
+        self._fields: set[str] = set()
+        self._valued: set[str] = set()
         # /link/state: the newest sample's (time, text, kept whatever comes next), held until
         # the next sample is known; the link state (connected, serving) of the newest sample
         self._held_state: tuple[int, bytes, bool] | None = None
@@ -457,7 +461,8 @@ class RunMessages:
         names = [json.dumps(nm).encode() for nm in self._names]
         srows = np.asarray(state_rows, dtype=np.intp)
         serving = link.serving_station[srows].tolist()
-        state = json_rows(
+        state = self._noted(
+            "/link/state",
             [
                 ("t_s", [t_s[i] for i in state_rows]),
                 (
@@ -470,12 +475,13 @@ class RunMessages:
                 ("max_disconnect_s", [b"%r" % self._limit] * len(state_rows)),
                 ("s_m", column(link.s_m[srows], b"%.3f")),
                 ("link_state", [_STATE_JSON[c] for c in self._codes(link)[srows].tolist()]),
-            ]
+            ],
         )
         rows = np.asarray(flight_rows, dtype=np.intp)
         pos, vel = track.pos_enu_m[rows], track.vel_enu_mps[rows]
         att = np.degrees(track.attitude_rad[rows])
-        flight = json_rows(
+        flight = self._noted(
+            "/flight/state",
             [
                 ("t_s", [t_s[i] for i in flight_rows]),
                 ("altitude_m", column(pos[:, 2], b"%.2f")),
@@ -487,9 +493,27 @@ class RunMessages:
                 ("heading_deg", column(np.mod(att[:, 2], 360.0), b"%.2f")),
                 ("cross_track_m", column(track.cross_track_m[rows], b"%.2f")),
                 ("active_leg", [b"%d" % k for k in track.leg[rows].tolist()]),
-            ]
+            ],
         )
         return snr, state, flight
+
+    def _noted(
+        self, topic: str, fields: Sequence[tuple[str, Sequence[bytes | None]]]
+    ) -> list[bytes]:
+        """:func:`json_rows` of ``fields``, noting which fields a row carries."""
+        for key, values in fields:
+            path = f"{topic}.{key}"
+            self._fields.add(path)
+            if path not in self._valued and any(v is not None for v in values):
+                self._valued.add(path)
+        return json_rows(fields)
+
+    @property
+    def unwritten(self) -> frozenset[str]:
+        """The fields (``/topic.field``) of ``/link/state`` and ``/flight/state`` that no
+        message so far has carried: a flight log without airspeed leaves
+        ``/flight/state.airspeed_mps`` out of every row."""
+        return frozenset(self._fields - self._valued)
 
     @staticmethod
     def _codes(link: SampleLink) -> NDArray[np.int8]:

@@ -175,6 +175,7 @@ class RunTelemetry:
         self._log: LogWriter | None = None
         self._written: LogWriter | None = None  # the log opened, even if lost later
         self._messages: RunMessages | None = None
+        self._unwritten: frozenset[str] = frozenset()  # the lost log's fields never carried
         self._rrd: RecordingWriter | None = None
         self._log_error = ""
         self._layout: Path | None = None
@@ -385,9 +386,10 @@ class RunTelemetry:
         from telemetry.layout import write_layout, write_lichtblick_layout
 
         names = self._meter.names
+        gone = self._unwritten if self._messages is None else self._messages.unwritten
         try:
-            self._layout = write_layout(path, names, log.topics)
-            self._lichtblick = write_lichtblick_layout(path, names, log.topics)
+            self._layout = write_layout(path, names, log.topics, gone)
+            self._lichtblick = write_lichtblick_layout(path, names, log.topics, gone)
         except OSError as exc:
             self._log_error = self._log_error or (
                 f"{path}: cannot write its layout: {exc.strerror or exc}"
@@ -397,6 +399,8 @@ class RunTelemetry:
         """The MCAP log failed (a full disk): keep what it holds, stop writing it, and let the
         run finish its other outputs before it says so."""
         self._log_error = self._log_error or str(exc)
+        if self._messages is not None:
+            self._unwritten = self._messages.unwritten
         log, self._log, self._messages = self._log, None, None
         if log is not None:
             with contextlib.suppress(Exception):

@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from telemetry.layout import lichtblick_layout
+from telemetry.layout import Panel, Split, leaves, lichtblick_layout
 from telemetry.mcap_log import LogContent, read_log
 
 #: ``panels/index.ts``: the panel types Lichtblick builds.
@@ -218,9 +218,10 @@ def test_every_topic_and_path_a_layout_names_is_in_the_log(flown, name: str) -> 
     )
     assert len(paths) >= 8 and topics
     assert topics - set(log.messages) == set()
-    # a GPX track has no airspeed: /flight/state leaves the field out (its schema allows it)
-    optional = {"/flight/state.airspeed_mps"} if (out / "review.json").exists() else set()
-    assert [q for p in sorted(paths - optional) for q in path_problems(log, p)] == []
+    # every plotted field is in the log (a GPX track has no airspeed: /flight/state leaves the
+    # field out of every row, and the layouts leave its series out)
+    assert [q for p in sorted(paths) for q in path_problems(log, p)] == []
+    assert ("/flight/state.airspeed_mps" in paths) != (out / "review.json").exists()
     # what the log has, the map shows: a filter's fixes and estimates when flown with one
     gnss = {"/gnss/fix", "/nav/estimate"}
     assert gnss <= topics if gnss <= set(log.messages) else not gnss & topics
@@ -239,9 +240,17 @@ def test_a_layout_for_fewer_topics_leaves_out_what_is_missing() -> None:
     by_key = {p.key: p for p in leaves(some)}
     assert by_key["map"].topics == ("/uav/fix", "/map")
     assert len(by_key["snr"].series) == 3
+    speeds = {p.key: p for p in leaves(panels(("a",), None, {"/flight/state.airspeed_mps"}))}
+    assert [s.value for s in speeds["speeds"].series] == ["/flight/state.ground_speed_mps"]
+    no_snr = panels(("a", "b"), None, {"/link/snr.snr_db"})  # every index of the field
+    assert [s.value for s in by_key_of(no_snr)["snr"].series] == ["/link/snr.min_snr_db"]
     data = lichtblick_layout(("a", "b"), {"/link/snr"})
     assert list(data["configById"]) == ["Plot!snr"] and data["layout"] == "Plot!snr"
     assert validate_layout_data(lichtblick_layout(("a",), set())) == []
+
+
+def by_key_of(tree: Split) -> dict[str, Panel]:
+    return {p.key: p for p in leaves(tree)}
 
 
 def test_path_problems_sees_a_missing_field_and_index(flown) -> None:
