@@ -14,6 +14,7 @@ baseline (the arrays numba allocates are invisible to ``tracemalloc``, so RSS is
     .venv/bin/python benchmarks/planning.py --country --wind  # the same, still air and wind
     .venv/bin/python benchmarks/planning.py --parts    # exact's CPU time by part, 1000 stations
     .venv/bin/python benchmarks/planning.py --alternate --repeat 41  # wind pairs, alternated
+    .venv/bin/python benchmarks/planning.py --bounds   # what A*, bidirectional would settle
     .venv/bin/python benchmarks/planning.py --parts --parts-map paper/map2 --parts-tau-s 12
     .venv/bin/python benchmarks/planning.py --parts --parts-map paper/map2 --parts-tau-s 12 \
         --parts-against /tmp/old    # beside another checkout (git archive REV | tar -x -C ...)
@@ -602,6 +603,89 @@ def parts(repeat: int, scenario: str = "regional:1000", tau_s: float | None = No
     print(f"{'the whole plan':<42} {a:8.4f} {b:8.4f} {b / a:6.2f}")
 
 
+# -- the stage-1 search's reach: what a heuristic or a second direction could save ---------
+
+
+def _stage1_graph(row: Row) -> tuple[Any, Any, Any, float]:
+    """The stage-1 search's problem, points and edge radius when ``exact`` plans ``row``
+    (``planning.exact.search`` wrapped for one plan to keep its first call's arguments)."""
+    from planning import api, exact
+
+    got: list[Any] = []
+    orig = exact.search
+
+    def keep(problem: Any, x: Any, y: Any, *a: Any, **k: Any) -> Any:
+        if not got:
+            got.append((problem, x.copy(), y.copy(), a[6] if len(a) > 6 else k["radius_m"]))
+        return orig(problem, x, y, *a, **k)
+
+    exact.search = keep
+    try:
+        api.plan(_scenario(row), row.method, _options(row))
+    finally:
+        exact.search = orig
+    return got[0]
+
+
+def search_bounds(only: str = "regional 1000") -> None:
+    """How many points each way of searching the stage-1 graph must settle, from the exact
+    distances of every point from the start (``g``) and to the finish (``h*``), two Dijkstras
+    (:func:`planning._searches.all_distances`; from the start in the wind reversed, a leg
+    A->B in the wind ``w`` taking what B->A takes in ``-w``), ``C`` the optimum and ``hf``,
+    ``hb`` the straight line's own time to the finish and from the start: A* on ``hf``
+    (``g + hf < C``), A* backwards on ``hb``, a bidirectional A* on the average potentials
+    (Ikeda; Goldberg and Harrelson) with its optimum's reduced length ``C - L`` split
+    ``a : 1 - a`` between the sides, the least any front-to-end bidirectional search on
+    ``hf`` and ``hb`` must settle (the smallest cover of the pairs it must expand, over
+    splits of ``C`` at ``x``: ``g < x`` forwards, ``h* <= C - x`` backwards), and A* on
+    ``h*`` within a reverse Dijkstra's ball of ``R`` metres and ``max(R, hf)`` beyond it."""
+    import numpy as np
+
+    from planning._searches import all_distances
+    from planning._wind import leg_scale
+    from planning.exact_graph import disk_index
+
+    by = {r.label: r for r in rows(False)}
+    for label in by:
+        if only not in label or not label.startswith("regional") or "own" in label:
+            continue
+        problem, x, y, radius = _stage1_graph(by[label])
+        gp = np.asarray(problem.time_rule, dtype=np.float64)
+        back = gp.copy()
+        if back.shape[0]:
+            back[1:3] = -back[1:3]
+        index = disk_index(problem)
+        d = problem.max_disconnect_m
+        h = all_distances(x, y, 1, index, radius, d, gp)
+        g = all_distances(x, y, 0, index, radius, d, back)
+
+        hf, hb = (
+            np.array([math.hypot(a, b) * leg_scale(gp, a, b) for a, b in zip(dx, dy, strict=True)])
+            for dx, dy in ((x[1] - x, y[1] - y), (x - x[0], y - y[0]))
+        )
+        c, el = float(g[1]), float(hf[0])
+        fwd, bwd = g + hf < c, h + hb < c
+        print(f"{label}: {len(x)} points, optimum {c:.1f} m at V, the line {el:.1f}")
+        print(f"  A* on the line's time (g + hf < C)         {int(fwd.sum()):>7}")
+        dead = int((fwd & ~np.isfinite(h)).sum())
+        print(f"  ... of them no path to the finish          {dead:>7}")
+        print(f"  A* backwards on hb (h* + hb < C)           {int(bwd.sum()):>7}")
+        pf, pb = 2.0 * g + hf - hb, 2.0 * h + hb - hf
+        for a in (0.3, 0.5, 0.7, 0.8, 0.9):
+            n = int(((pf < el + 2 * a * (c - el)) | (pb < el + 2 * (1 - a) * (c - el))).sum())
+            print(f"  bidirectional, average potentials, a={a:<4}  {n:>7}")
+        cover = min(
+            (int((fwd & (g < t)).sum() + (bwd & (h <= c - t)).sum()), t / c)
+            for t in np.linspace(0.0, c, 41)
+        )
+        print(f"  front-to-end bidirectional, least cover    {cover[0]:>7} (x = {cover[1]:.3f} C)")
+        for rr in (4000.0, 8000.0, 16000.0):
+            ball = h <= rr
+            hr = np.where(ball, h, np.maximum(rr, hf))
+            n1, n2 = int(ball.sum()), int((g + hr < c).sum())
+            print(f"  reverse ball R={rr:<7.0f} + A* on it       {n1:>7} + {n2} = {n1 + n2}")
+
+
 # -- wt-wsmall: --parts against another checkout, side by side in one run ----------------
 
 
@@ -682,6 +766,11 @@ def main(argv: list[str] | None = None) -> int:
         help="only the CPU time per part of exact on the 1000-station map, still air and wind",
     )
     ap.add_argument(
+        "--bounds",
+        action="store_true",
+        help="only what each way of searching the 1000-station stage-1 graph must settle",
+    )
+    ap.add_argument(
         "--alternate",
         action="store_true",
         help="only the wind rows beside their still-air rows, timed in turn in one process",
@@ -729,6 +818,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.parts:
         parts(repeat, args.parts_map, args.parts_tau_s)
+        return 0
+    if args.bounds:
+        search_bounds(args.rows or "regional 1000")
         return 0
     if args.alternate:
         wind_pairs(repeat, args.rows)
