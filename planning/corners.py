@@ -98,26 +98,30 @@ def round_corners(
     tight = len(tight_bends(pts, radius_m))
     legs = np.diff(pts, axis=0)
     lens = np.hypot(legs[:, 0], legs[:, 1])
-    out = [pts[0]]
+    # scalar arithmetic on Python floats: the same IEEE operations, in the same order, as
+    # on the arrays' rows, without an array per point
+    xy = pts.tolist()
+    lg = legs.tolist()
+    ln = lens.tolist()
+    out: list[tuple[float, float] | list[float]] = [xy[0]]
     for i in range(1, len(pts) - 1):
         th = float(theta[i - 1])
         if abs(th) < 1e-9 or abs(th) > MAX_ARC_TURN_RAD:
-            out.append(pts[i])
+            out.append(xy[i])
             continue
-        u1 = legs[i - 1] / lens[i - 1]
+        ux, uy = lg[i - 1][0] / ln[i - 1], lg[i - 1][1] / ln[i - 1]  # the incoming leg's unit
         t = float(granted[i - 1])
         r = arc_radius_m(th, t)
-        a = pts[i] - u1 * t
+        ax, ay = xy[i][0] - ux * t, xy[i][1] - uy * t  # where the arc leaves the leg
         side = 1.0 if th > 0 else -1.0
-        normal = np.array([-u1[1], u1[0]]) * side
-        centre = a + normal * r
-        start = math.atan2(a[1] - centre[1], a[0] - centre[0])
+        cx, cy = ax + (-uy * side) * r, ay + (ux * side) * r  # its centre, on the turn's side
+        start = math.atan2(ay - cy, ax - cx)
         steps = max(1, math.ceil(abs(math.degrees(th)) / arc_step_deg))
         for k in range(steps + 1):
             ang = start + side * abs(th) * k / steps
-            out.append(centre + r * np.array([math.cos(ang), math.sin(ang)]))
-    out.append(pts[-1])
-    arr = _dedup(np.array(out))
+            out.append((cx + r * math.cos(ang), cy + r * math.sin(ang)))
+    out.append(xy[-1])
+    arr = _dedup(np.array(out, dtype=np.float64))
     arr[-1] = pts[-1]  # an arc may end a rounding error short of the finish: land on it
     return arr, tight
 
@@ -177,31 +181,70 @@ def loosened(
     accept: Callable[[NDArray[np.float64]], bool],
     arc_step_deg: float = 5.0,
     through: bool = True,
+    memo: bool = True,
 ) -> tuple[NDArray[np.float64], int]:
     """``waypoints_m`` flown (:func:`flown_path`), with its tight bends repaired where a
     repair passes ``accept`` (called with the rounded candidate): a tight bend and a
     neighbour become one bend where their outer legs meet (two bends close together in the
     same sense), or the bend's vertex is dropped (a short zigzag). Greedy: the shortest
     accepted repair first, until no tight bend is left or none can be repaired. Returns the
-    rounded path and the tight bends left."""
+    rounded path and the tight bends left.
+
+    ``memo``: within the call, each distinct candidate (by its coordinates' bytes) is
+    rounded and has its tight bends counted once, and ``accept`` is asked once per distinct
+    rounded path (it must be a function of its argument): merging bend ``i`` with ``i + 1``
+    and ``i + 1`` with ``i`` make the same candidate, and a repair elsewhere leaves the
+    next round's candidates partly the same. The answer is the same, bit for bit, without."""
+    rounds: dict[bytes, tuple[NDArray[np.float64], int]] = {}
+    tights: dict[bytes, NDArray[np.int64]] = {}
+    verdicts: dict[bytes, bool] = {}
+
+    def key(path: NDArray[np.float64]) -> bytes:
+        return np.ascontiguousarray(path).tobytes()
+
+    def flown(path: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
+        if not memo:
+            return flown_path(path, radius_m, arc_step_deg, through)
+        k = key(path)
+        if k not in rounds:
+            rounds[k] = flown_path(path, radius_m, arc_step_deg, through)
+        return rounds[k]
+
+    def tight_of(path: NDArray[np.float64]) -> NDArray[np.int64]:
+        if not memo:
+            return tight_bends(path, radius_m)
+        k = key(path)
+        if k not in tights:
+            tights[k] = tight_bends(path, radius_m)
+        return tights[k]
+
+    def accepted(rounded: NDArray[np.float64]) -> bool:
+        if not memo:
+            return accept(rounded)
+        k = key(rounded)
+        if k not in verdicts:
+            verdicts[k] = bool(accept(rounded))
+        return verdicts[k]
+
     pts = _dedup(np.asarray(waypoints_m, dtype=np.float64))
     for _ in range(len(pts)):
-        tight = tight_bends(pts, radius_m)
+        tight = tight_of(pts)
         if len(tight) == 0:
             break
         best: tuple[float, NDArray[np.float64]] | None = None
         for i in tight:
             for cand in _repairs(pts, int(i)):
-                if len(tight_bends(cand, radius_m)) >= len(tight):
+                if len(tight_of(cand)) >= len(tight):
                     continue
-                rounded, _ = flown_path(cand, radius_m, arc_step_deg, through)
+                rounded, _ = flown(cand)
                 length = float(np.sum(np.hypot(*np.diff(rounded, axis=0).T)))
-                if (best is None or length < best[0]) and accept(rounded):
+                if (best is None or length < best[0]) and accepted(rounded):
                     best = (length, cand)
         if best is None:
             break
         pts = best[1]
-    return flown_path(pts, radius_m, arc_step_deg, through)
+    rounded, left = flown(pts)
+    return rounded.copy(), left
 
 
 def _repairs(pts: NDArray[np.float64], i: int) -> list[NDArray[np.float64]]:

@@ -131,6 +131,10 @@ BASE_RECONNECT_EPS_CELLS = 0.5
 RECONNECT_STEP_M = 1.0
 #: Bisection steps on the margins' scale (precision ``(1 - min_scale) / 2**steps``).
 SCALE_STEPS = 4
+#: Whether an attempt reuses what it already computed at the same inputs (a path's timing
+#: on the attempt's disks; :func:`loosened`'s memo). The answers are the same either way,
+#: bit for bit; off, every repeat is recomputed (the benchmark's and the tests' reference).
+REUSE = True
 
 
 @dataclass(frozen=True)
@@ -476,8 +480,19 @@ def _attempt_at(
     reason = ""
     base_stats: dict[str, Any] = {}
 
+    timings: dict[bytes, TimedCheck] = {}
+
     def timed(path: NDArray[np.float64]) -> TimedCheck:
-        return time_check(check_path(path, disks, area), Clock.along(path, speed))
+        """The path timed on ``disks``; once per distinct path (its bytes) in the attempt
+        (the repair's accepted candidate is timed again as the answer, the base path of a
+        round again for the diagnosis) unless :data:`REUSE` is off."""
+        k = np.ascontiguousarray(path).tobytes()
+        t = timings.get(k) if REUSE else None
+        if t is None:
+            t = time_check(check_path(path, disks, area), Clock.along(path, speed))
+            if REUSE:
+                timings[k] = t
+        return t
 
     extra = 0.0  # the base plans on disks shrunk this much more, for the corners' sake
     need = math.inf
@@ -506,6 +521,7 @@ def _attempt_at(
                 lambda r: not timed(r).violations(limit_s, reconnect_s),
                 options.arc_step_deg,
                 through,
+                memo=REUSE,
             )
             timing = timed(rounded)
             problems = timing.violations(limit_s, reconnect_s)
