@@ -51,8 +51,13 @@ def _bends(pts: NDArray[np.float64], radius_m: float) -> tuple[NDArray[np.float6
     dot = np.clip(np.sum(u[:-1] * u[1:], axis=1), -1.0, 1.0)
     theta = np.arctan2(cross, dot)
     rev = np.abs(theta) > MAX_ARC_TURN_RAD
+    # tangent_length_m's arithmetic on Python floats (the same operations, no call a bend)
+    r = float(radius_m)
     want = np.array(
-        [0.0 if q else tangent_length_m(t, radius_m) for t, q in zip(theta, rev, strict=True)],
+        [
+            0.0 if q else r * math.tan(min(abs(t), MAX_ARC_TURN_RAD) / 2.0)
+            for t, q in zip(theta.tolist(), rev.tolist(), strict=True)
+        ],
         dtype=np.float64,
     )
     # leg j is shared by bend j - 1 (its end) and bend j (its start); bends are 0..n-3
@@ -72,10 +77,15 @@ def tight_bends(waypoints_m: NDArray[np.float64], radius_m: float) -> NDArray[np
     pts = _dedup(np.asarray(waypoints_m, dtype=np.float64))
     if radius_m <= 0 or len(pts) < 3:
         return np.zeros(0, dtype=np.int64)
-    theta, want, granted = _bends(pts, radius_m)
-    rev = np.abs(theta) > MAX_ARC_TURN_RAD
-    tight = rev | (granted < TIGHT_FRACTION * want)
-    return np.flatnonzero(tight) + 1
+    return np.flatnonzero(_tight(*_bends(pts, radius_m))) + 1
+
+
+def _tight(
+    theta: NDArray[np.float64], want: NDArray[np.float64], granted: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Per bend of :func:`_bends`: whether it is tight (a reversal, or granted less than
+    :data:`TIGHT_FRACTION` of the tangent it wants)."""
+    return np.asarray((np.abs(theta) > MAX_ARC_TURN_RAD) | (granted < TIGHT_FRACTION * want))
 
 
 def round_corners(
@@ -95,7 +105,7 @@ def round_corners(
     if radius_m <= 0 or len(pts) < 3:
         return pts.copy(), 0
     theta, want, granted = _bends(pts, radius_m)
-    tight = len(tight_bends(pts, radius_m))
+    tight = int(np.count_nonzero(_tight(theta, want, granted)))  # tight_bends, on pts
     legs = np.diff(pts, axis=0)
     lens = np.hypot(legs[:, 0], legs[:, 1])
     # scalar arithmetic on Python floats: the same IEEE operations, in the same order, as
@@ -181,7 +191,7 @@ def loosened(
     accept: Callable[[NDArray[np.float64]], bool],
     arc_step_deg: float = 5.0,
     through: bool = True,
-    memo: bool = True,
+    memo: bool | RoundingMemo = True,
 ) -> tuple[NDArray[np.float64], int]:
     """``waypoints_m`` flown (:func:`flown_path`), with its tight bends repaired where a
     repair passes ``accept`` (called with the rounded candidate): a tight bend and a
@@ -190,38 +200,30 @@ def loosened(
     accepted repair first, until no tight bend is left or none can be repaired. Returns the
     rounded path and the tight bends left.
 
-    ``memo``: within the call, each distinct candidate (by its coordinates' bytes) is
-    rounded and has its tight bends counted once, and ``accept`` is asked once per distinct
-    rounded path (it must be a function of its argument): merging bend ``i`` with ``i + 1``
-    and ``i + 1`` with ``i`` make the same candidate, and a repair elsewhere leaves the
-    next round's candidates partly the same. The answer is the same, bit for bit, without."""
-    rounds: dict[bytes, tuple[NDArray[np.float64], int]] = {}
-    tights: dict[bytes, NDArray[np.int64]] = {}
+    ``memo``: each distinct candidate (by its coordinates' bytes) is rounded and has its
+    tight bends counted once (within the call, or across the calls sharing a
+    :class:`RoundingMemo`), and ``accept`` is asked once per distinct rounded path within
+    the call (it must be a function of its argument): merging bend ``i`` with ``i + 1`` and
+    ``i + 1`` with ``i`` make the same candidate, and a repair elsewhere leaves the next
+    round's candidates partly the same. The answer is the same, bit for bit, without
+    (``False``)."""
+    shared = memo if isinstance(memo, RoundingMemo) else RoundingMemo() if memo else None
     verdicts: dict[bytes, bool] = {}
 
-    def key(path: NDArray[np.float64]) -> bytes:
-        return np.ascontiguousarray(path).tobytes()
-
     def flown(path: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
-        if not memo:
+        if shared is None:
             return flown_path(path, radius_m, arc_step_deg, through)
-        k = key(path)
-        if k not in rounds:
-            rounds[k] = flown_path(path, radius_m, arc_step_deg, through)
-        return rounds[k]
+        return shared.flown(path, radius_m, arc_step_deg, through)
 
     def tight_of(path: NDArray[np.float64]) -> NDArray[np.int64]:
-        if not memo:
+        if shared is None:
             return tight_bends(path, radius_m)
-        k = key(path)
-        if k not in tights:
-            tights[k] = tight_bends(path, radius_m)
-        return tights[k]
+        return shared.tight(path, radius_m)
 
     def accepted(rounded: NDArray[np.float64]) -> bool:
-        if not memo:
+        if shared is None:
             return accept(rounded)
-        k = key(rounded)
+        k = _key(rounded)
         if k not in verdicts:
             verdicts[k] = bool(accept(rounded))
         return verdicts[k]
@@ -245,6 +247,44 @@ def loosened(
         pts = best[1]
     rounded, left = flown(pts)
     return rounded.copy(), left
+
+
+class RoundingMemo:
+    """:func:`flown_path` and :func:`tight_bends` of the paths seen, by the path's bytes and
+    the rounding's parameters: shared by the :func:`loosened` calls of one plan (its
+    attempts' rounds meet the same base path and candidates again), each path is rounded
+    once. Its answers are the arrays computed the first time (callers must not change them).
+    """
+
+    __slots__ = ("_flown", "_tight")
+
+    def __init__(self) -> None:
+        self._flown: dict[tuple[bytes, float, float, bool], tuple[NDArray[np.float64], int]] = {}
+        self._tight: dict[tuple[bytes, float], NDArray[np.int64]] = {}
+
+    def flown(
+        self, path: NDArray[np.float64], radius_m: float, arc_step_deg: float, through: bool
+    ) -> tuple[NDArray[np.float64], int]:
+        """:func:`flown_path` of ``path`` ``(N, 2)``, computed once."""
+        k = (_key(path), float(radius_m), float(arc_step_deg), bool(through))
+        out = self._flown.get(k)
+        if out is None:
+            out = self._flown[k] = flown_path(path, radius_m, arc_step_deg, through)
+        return out
+
+    def tight(self, path: NDArray[np.float64], radius_m: float) -> NDArray[np.int64]:
+        """:func:`tight_bends` of ``path`` ``(N, 2)``, computed once."""
+        k = (_key(path), float(radius_m))
+        out = self._tight.get(k)
+        if out is None:
+            out = self._tight[k] = tight_bends(path, radius_m)
+        return out
+
+
+def _key(path: NDArray[np.float64]) -> bytes:
+    """A float64 path's identity in a memo: its shape's length and its values' bytes."""
+    a = np.ascontiguousarray(path, dtype=np.float64)
+    return a.shape[0].to_bytes(8, "little") + a.tobytes()
 
 
 def _repairs(pts: NDArray[np.float64], i: int) -> list[NDArray[np.float64]]:

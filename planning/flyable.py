@@ -66,6 +66,7 @@ from planning.checker import Clock, SpeedModel, TimedCheck, check_path, time_che
 from planning.corners import (
     MAX_ARC_TURN_DEG,
     TIGHT_FRACTION,
+    RoundingMemo,
     flown_path,
     loosened,
     round_corners,
@@ -131,9 +132,11 @@ BASE_RECONNECT_EPS_CELLS = 0.5
 RECONNECT_STEP_M = 1.0
 #: Bisection steps on the margins' scale (precision ``(1 - min_scale) / 2**steps``).
 SCALE_STEPS = 4
-#: Whether an attempt reuses what it already computed at the same inputs (a path's timing
-#: on the attempt's disks; :func:`loosened`'s memo). The answers are the same either way,
-#: bit for bit; off, every repeat is recomputed (the benchmark's and the tests' reference).
+#: Whether a plan's attempts reuse what they already computed at the same inputs: a path's
+#: timing on the same coverage (whatever the limit it is judged at), a path's rounding and
+#: tight bends (:class:`~planning.corners.RoundingMemo`, shared by every :func:`loosened`
+#: call of the plan). The answers are the same either way, bit for bit; off, every repeat is
+#: recomputed (the benchmark's and the tests' reference).
 REUSE = True
 
 
@@ -164,7 +167,9 @@ class _Work:
     plans they made and the CPU seconds (``time.process_time``, every thread of the
     process) in the base and in the attempts around it (rounding, timing)."""
 
-    __slots__ = ("attempts", "rounds", "base_plans", "base_cpu_s", "attempt_cpu_s")
+    __slots__ = (
+        "attempts", "rounds", "base_plans", "base_cpu_s", "attempt_cpu_s", "rounding", "timings"
+    )  # fmt: skip
 
     def __init__(self) -> None:
         self.attempts = 0
@@ -172,6 +177,10 @@ class _Work:
         self.base_plans = 0
         self.base_cpu_s = 0.0
         self.attempt_cpu_s = 0.0
+        #: what :data:`REUSE` keeps for the plan's attempts: the paths' roundings, and their
+        #: timings by coverage (the object a radio map's cells are, a disk set's bytes)
+        self.rounding = RoundingMemo()
+        self.timings: dict[tuple[Any, bytes], TimedCheck] = {}
 
     def stats(self) -> dict[str, Any]:
         """The plan's stats keys (``work_*``)."""
@@ -427,7 +436,9 @@ def _attempt(
     work = _Work() if work is None else work
     c0 = time.process_time()
     timed_base = _timed_base(base, work)
-    a = _attempt_at(problem, options, timed_base, speed, disks_at, scale, tau_max, db_fraction)
+    a = _attempt_at(
+        problem, options, timed_base, speed, disks_at, scale, tau_max, db_fraction, work
+    )
     work.attempts += 1
     work.rounds += a.rounds
     work.attempt_cpu_s += time.process_time() - c0
@@ -457,8 +468,10 @@ def _attempt_at(
     scale: float,
     tau_max: float,
     db_fraction: float | None,
+    work: _Work | None = None,
 ) -> _Attempt:
-    """:func:`_attempt`'s work."""
+    """:func:`_attempt`'s work (what it reuses kept in ``work``)."""
+    work = _Work() if work is None else work
     frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
     radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps
@@ -480,18 +493,18 @@ def _attempt_at(
     reason = ""
     base_stats: dict[str, Any] = {}
 
-    timings: dict[bytes, TimedCheck] = {}
+    cover_key = disks if not isinstance(disks, np.ndarray) else disks.tobytes()
 
     def timed(path: NDArray[np.float64]) -> TimedCheck:
-        """The path timed on ``disks``; once per distinct path (its bytes) in the attempt
-        (the repair's accepted candidate is timed again as the answer, the base path of a
-        round again for the diagnosis) unless :data:`REUSE` is off."""
-        k = np.ascontiguousarray(path).tobytes()
-        t = timings.get(k) if REUSE else None
+        """The path timed on ``disks``; once per distinct path (its bytes) and coverage in
+        the plan (the repair's accepted candidate is timed again as the answer, the next
+        limit's attempt meets the same paths) unless :data:`REUSE` is off."""
+        k = (cover_key, np.ascontiguousarray(path).tobytes())
+        t = work.timings.get(k) if REUSE else None
         if t is None:
             t = time_check(check_path(path, disks, area), Clock.along(path, speed))
             if REUSE:
-                timings[k] = t
+                work.timings[k] = t
         return t
 
     extra = 0.0  # the base plans on disks shrunk this much more, for the corners' sake
@@ -521,7 +534,7 @@ def _attempt_at(
                 lambda r: not timed(r).violations(limit_s, reconnect_s),
                 options.arc_step_deg,
                 through,
-                memo=REUSE,
+                memo=work.rounding if REUSE else False,
             )
             timing = timed(rounded)
             problems = timing.violations(limit_s, reconnect_s)

@@ -15,7 +15,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planning import corners, exact, flyable
-from planning.corners import _bends, _dedup, arc_radius_m, loosened, round_corners
+from planning.corners import (
+    RoundingMemo,
+    _bends,
+    _dedup,
+    arc_radius_m,
+    loosened,
+    round_corners,
+)
 from planning.flyable import FlyableOptions
 from planning.problem import Problem, problem_from
 from scenarios import library
@@ -167,3 +174,42 @@ def test_flyable_reuse_on_and_off_plans_the_same(monkeypatch: pytest.MonkeyPatch
         assert got[0].tobytes() == want[0].tobytes()
     assert got[1] == want[1] and got[2] == want[2]
     assert 0 < timings["True"] < timings["False"]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_shared_rounding_memo_gives_each_call_its_own_answer(
+    monkeypatch: pytest.MonkeyPatch, seed: int
+):
+    """One :class:`RoundingMemo` across calls with other verdicts (another limit's attempt on
+    the same base path) and both ``through``: each call's answer is its answer without a
+    memo, and a call repeated rounds nothing again."""
+    w = _zigzag(np.random.default_rng(100 + seed), 8)
+    memo = RoundingMemo()
+    strict = _accept(Counter())
+
+    def lax(rounded: np.ndarray) -> bool:
+        return bool(rounded[:, 1].max() < 600.0)
+
+    for accept in (strict, lax, strict):
+        for through in (True, False):
+            want = loosened(w, 600.0, accept, 5.0, through, memo=False)
+            got = loosened(w, 600.0, accept, 5.0, through, memo=memo)
+            assert got[1] == want[1] and got[0].tobytes() == want[0].tobytes()
+    rounded = _rounded(monkeypatch)
+    again = loosened(w, 600.0, lax, 5.0, True, memo=memo)
+    assert sum(rounded.values()) == 0
+    assert again[0].tobytes() == loosened(w, 600.0, lax, 5.0, True, memo=False)[0].tobytes()
+
+
+@settings(max_examples=100, deadline=None)
+@given(_polyline, st.floats(0.0, 1500.0))
+def test_the_tangents_wanted_are_tangent_length_m_bit_for_bit(
+    pts: list[tuple[float, float]], radius_m: float
+) -> None:
+    w = _dedup(np.array(pts, dtype=np.float64))
+    if len(w) < 3:
+        return
+    theta, want, _ = _bends(w, radius_m)
+    for t, got in zip(theta, want, strict=True):
+        ref = 0.0 if abs(t) > corners.MAX_ARC_TURN_RAD else corners.tangent_length_m(t, radius_m)
+        assert got == ref
