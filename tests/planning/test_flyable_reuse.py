@@ -213,3 +213,31 @@ def test_the_tangents_wanted_are_tangent_length_m_bit_for_bit(
     for t, got in zip(theta, want, strict=True):
         ref = 0.0 if abs(t) > corners.MAX_ARC_TURN_RAD else corners.tangent_length_m(t, radius_m)
         assert got == ref
+
+
+@pytest.mark.parametrize("tau", [2.1, 3.0])
+def test_a_path_met_again_on_other_coverage_is_timed_there(
+    monkeypatch: pytest.MonkeyPatch, tau: float
+):
+    """A base that returns one path whatever the disks (the plan on the unshrunk map): every
+    scale meets the same paths on its own disks, and each is timed there: REUSE on and off
+    give the same plan, stats and reason."""
+    pr = problem_from(library.load("paper/map2").with_mission(max_disconnect_s=tau))
+    fixed, _, _ = exact.solve(pr)
+    assert fixed is not None
+    opts = FlyableOptions(turn_radius_m=441.0, margin_m=15.0, reserve_s=0.5)
+
+    def base(p: Problem) -> tuple[Any, dict[str, Any], str]:
+        return fixed.copy(), {}, ""
+
+    out = {}
+    for reuse in (False, True):
+        monkeypatch.setattr(flyable, "REUSE", reuse)
+        pts, stats, reason = flyable.solve(pr, opts, base)
+        out[reuse] = (
+            None if pts is None else pts.tobytes(),
+            {k: v for k, v in stats.items() if not k.endswith("_cpu_s")},
+            reason,
+        )
+    assert out[True] == out[False]
+    assert out[False][1]["work_attempts"] > 1
