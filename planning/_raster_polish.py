@@ -25,8 +25,13 @@ import numpy as np
 from numba import njit
 
 from planning._raster_search import _clear_step_profile
-from planning._steps import apply_profile
+from planning._steps import NO_PAD, apply_profile
 from planning._wind import leg_scale, run_scale, scale_profile
+
+#: a trial's ``drop``: dropping bend ``i`` (DROP) or moving it (MOVE), both typed ``bool`` (a
+#: literal ``True`` and ``False`` would be two numba types, each trial kernel compiled twice)
+DROP = np.bool_(True)
+MOVE = np.bool_(False)
 
 
 @njit(cache=True)
@@ -73,13 +78,13 @@ def _trial(
             x[i - 1], y[i - 1], x[i + 1], y[i + 1], mask, clear, x0, y0, cell, gp, lo, hi, pa
         ):
             return False, 0
-        ok, cov, c, run, _ = apply_profile(pa, cov, c, run, d_max, m_r, False)
+        ok, cov, c, run, _ = apply_profile(pa, cov, c, run, d_max, m_r, NO_PAD)
         if not ok:
             return False, 0
     else:
         if not _leg_profile(x[i - 1], y[i - 1], qx, qy, mask, clear, x0, y0, cell, gp, lo, hi, pa):
             return False, 0
-        ok, cov, c, run, _ = apply_profile(pa, cov, c, run, d_max, m_r, False)
+        ok, cov, c, run, _ = apply_profile(pa, cov, c, run, d_max, m_r, NO_PAD)
         if not ok:
             return False, 0
         t_cov[i] = cov
@@ -87,7 +92,7 @@ def _trial(
         t_run[i] = run
         if not _leg_profile(qx, qy, x[i + 1], y[i + 1], mask, clear, x0, y0, cell, gp, lo, hi, pb):
             return False, 0
-        ok, cov, c, run, _ = apply_profile(pb, cov, c, run, d_max, m_r, False)
+        ok, cov, c, run, _ = apply_profile(pb, cov, c, run, d_max, m_r, NO_PAD)
         if not ok:
             return False, 0
     k = i + 1  # the state after the changed legs, at old waypoint k
@@ -97,7 +102,7 @@ def _trial(
         t_cov[k] = cov
         t_c[k] = c
         t_run[k] = run
-        ok, cov, c, run, _ = apply_profile(prof[k], cov, c, run, d_max, m_r, False)
+        ok, cov, c, run, _ = apply_profile(prof[k], cov, c, run, d_max, m_r, NO_PAD)
         if not ok:
             return False, 0
         k += 1
@@ -167,7 +172,7 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
             x[k], y[k], x[k + 1], y[k + 1], mask, clear, x0, y0, cell, gp, lo, hi, row
         ):
             return x, y, np.inf, 0
-        ok, cov, c, run, _ = apply_profile(row, cov, c, run, d_max, m_r, False)
+        ok, cov, c, run, _ = apply_profile(row, cov, c, run, d_max, m_r, NO_PAD)
         if not ok:
             return x, y, np.inf, 0
         s_cov[k + 1] = cov
@@ -184,16 +189,18 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
         while improved:
             improved = False
             rounds += 1
-            i = 1
+            # int64 from the start: from the literal 1 numba would type the calls below
+            # once more for Literal[int](1) (and compile each trial kernel apart for it)
+            i = np.int64(1)
             while i < m - 1:
                 # drop bend i: kept when feasible and no costlier (the cost first: it needs
                 # no walk)
-                cst = _trial_cost(i, True, 0.0, 0.0, x, y, gp, lc, pre, m)
+                cst = _trial_cost(i, DROP, 0.0, 0.0, x, y, gp, lc, pre, m)
                 ok = False
                 upto = 0
                 if cst <= best + 1e-12:
                     ok, upto = _trial(
-                        i, True, 0.0, 0.0, x, y, m, prof, s_cov, s_c, s_run,
+                        i, DROP, 0.0, 0.0, x, y, m, prof, s_cov, s_c, s_run,
                         mask, clear, x0, y0, cell, gp, d_max, m_r, lo, hi, pa, pb,
                         t_cov, t_c, t_run,
                     )  # fmt: skip
@@ -229,11 +236,11 @@ def polish(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, w, h, tol, clear):
                         qy = min(qy + step, h)
                     else:
                         qy = max(qy - step, 0.0)
-                    cst = _trial_cost(i, False, qx, qy, x, y, gp, lc, pre, m)
+                    cst = _trial_cost(i, MOVE, qx, qy, x, y, gp, lc, pre, m)
                     if not cst < best - 1e-9:
                         continue  # kept only when cheaper (and feasible)
                     ok, upto = _trial(
-                        i, False, qx, qy, x, y, m, prof, s_cov, s_c, s_run,
+                        i, MOVE, qx, qy, x, y, m, prof, s_cov, s_c, s_run,
                         mask, clear, x0, y0, cell, gp, d_max, m_r, lo, hi, pa, pb,
                         t_cov, t_c, t_run,
                     )  # fmt: skip

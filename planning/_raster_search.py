@@ -23,7 +23,7 @@ from planning._raster_kernels import (
     raster_cover_clear,
     raster_cover_within_clear,
 )
-from planning._steps import apply_profile, fill_step_profile
+from planning._steps import NO_PAD, apply_profile, fill_step_profile
 from planning._wind import leg_scale, min_scale, run_scale, scale_profile
 
 
@@ -500,8 +500,10 @@ def search_aids(px, py, mask, x0, y0, cell, d_max, gp):
     :func:`component_chains`'s. A caller planning again on the same nodes and limit may keep
     them (:func:`search_aided`)."""
     hh = hops_heuristic(px, py, mask, x0, y0, cell, d_max, gp, block_cells(cell, d_max, gp))
+    # the bounds as int64, not two literals: the callers' type (one specialisation)
+    max_k, max_work = np.int64(CHAIN_COMPONENTS), np.int64(CHAIN_WORK)
     kc, ncomp, cbox, cgap = component_chains(
-        mask, px, py, x0, y0, cell, CHAIN_COMPONENTS, d_max / min_scale(gp), CHAIN_WORK
+        mask, px, py, x0, y0, cell, max_k, d_max / min_scale(gp), max_work
     )
     return hh, kc, ncomp, cbox, cgap
 
@@ -636,8 +638,10 @@ def _search(
     ne = 0
     p_rows = np.empty((1024, 8))
     npr = 0
-    nl = 1
-    li = 0  # label 0 at the start, expanded at once
+    # int64 from the start (not the literal 1): numba types a call in the loop with the
+    # first value it sees too, and would compile _add_label apart for Literal[int](1)
+    nl = np.int64(1)
+    li = np.int64(0)  # label 0 at the start, expanded at once (int64: see nl)
     while True:
         # a new label li: its node's list (made now when none holds every edge li may need),
         # and its first edge queued
@@ -704,7 +708,8 @@ def _search(
                 e_cost = c2
                 e_key = k2
                 e_slot = s2
-            srt = _stable_order(t_key, k, s_ord, s_buf)
+            # int64: k's first value is the literal 0, a type of its own (as nl's above)
+            srt = _stable_order(t_key, np.int64(k), s_ord, s_buf)
             e_first[u] = ne
             e_d[u] = l_d[li]
             for q in range(k):
@@ -795,7 +800,7 @@ def _search(
                 continue
             row = p_rows[e_slot[e]]
             ok, ncov, nc, nrun, _ = apply_profile(
-                row, l_cov[pl], l_c[pl], l_run[pl], d_max, m_r, False
+                row, l_cov[pl], l_c[pl], l_run[pl], d_max, m_r, NO_PAD
             )
             if not ok:
                 continue
@@ -858,7 +863,7 @@ def search_eager(
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     keys, vals = new_heap(1024)
     hn = 0
-    nl = 1
+    nl = np.int64(1)  # int64, not Literal[int](1), for _add_label (as in _search)
     keys, vals, hn = heap_push(keys, vals, hn, hh[0], 0)
     cand = np.empty(n, dtype=np.int64)
     kb = mask.shape[0] + mask.shape[1] + 8
@@ -908,7 +913,7 @@ def search_eager(
             v = e_v[q]
             row = e_p[q]  # not ``prof``: the scratch row the next first expansion writes
             ok, ncov, nc, nrun, _ = apply_profile(
-                row, l_cov[li], l_c[li], l_run[li], d_max, m_r, False
+                row, l_cov[li], l_c[li], l_run[li], d_max, m_r, NO_PAD
             )
             if not ok:
                 continue
@@ -957,7 +962,7 @@ def path_cost(px, py, mask, x0, y0, cell, cov0, d_max, m_r, gp, clear):
             px[i], py[i], px[i + 1], py[i + 1], mask, clear, x0, y0, cell, lo, hi, prof
         )
         scale_profile(prof, sc, rs)
-        ok, cov, c, run, _ = apply_profile(prof, cov, c, run, d_max, m_r, False)
+        ok, cov, c, run, _ = apply_profile(prof, cov, c, run, d_max, m_r, NO_PAD)
         if not ok:
             return False, np.inf
         cost += prof[0]

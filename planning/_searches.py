@@ -429,7 +429,9 @@ def graph_search(
     e_p = np.empty((16, 8))
     ne = 0
     prof = np.empty(8)
-    lab, nl = add_label(lab, head, 0, start, -1, 0.0, cov[start], m_r, 0.0, 0.0)
+    # int64, not the literals 0 and -1 (numba would compile add_label apart for them)
+    zero, no_prev = np.int64(0), np.int64(-1)
+    lab, nl = add_label(lab, head, zero, start, no_prev, 0.0, cov[start], m_r, 0.0, 0.0)
     hk, hv, hn = heap_push(hk, hv, 0, h[start], 0)
     edges = 0
     while hn > 0:
@@ -758,7 +760,9 @@ def grid_search_start(nx, cell, n, gs, gf, init_cov, init_c, init_run):
     head = np.full(n, -1, dtype=np.int64)
     count = np.zeros(n, dtype=np.int64)
     hk, hv = new_heap(4 * n + 16)
-    lab, nl = add_label(lab, head, 0, gs, -1, 0.0, init_cov, init_c, init_run, 0.0)
+    # int64, not the literals 0 and -1 (numba would compile add_label apart for them)
+    zero, no_prev = np.int64(0), np.int64(-1)
+    lab, nl = add_label(lab, head, zero, gs, no_prev, 0.0, init_cov, init_c, init_run, 0.0)
     count[gs] = 1
     h0 = cell * math.sqrt((gs % nx - gf % nx) ** 2 + (gs // nx - gf // nx) ** 2)
     hk, hv, hn = heap_push(hk, hv, 0, h0, 0)

@@ -24,6 +24,11 @@ from numba import njit
 
 from planning._kernels import segment_cover
 
+#: ``pad_ok`` False for :func:`apply_profile`, typed ``bool``: a plain ``False`` in a kernel's
+#: call is typed ``Literal[bool](False)`` and would compile :func:`apply_profile` a second
+#: time beside the wind search's ``bool`` (the same code; one specialisation for both)
+NO_PAD = np.bool_(False)
+
 
 @njit(cache=True)
 def step_state(ax, ay, bx, by, cx, cy, r, lo, hi, in_cover, c, run, d_max, m_r):
