@@ -263,8 +263,10 @@ def tube_nodes(
     def near_path(
         qx: NDArray[np.float64], qy: NDArray[np.float64], tol: float | NDArray[np.float64] = TUBE_M
     ) -> NDArray[np.bool_]:
-        tols = np.broadcast_to(np.asarray(tol, dtype=np.float64), qx.shape)
-        return np.asarray(near_polyline(qx, qy, vx, vy, np.ascontiguousarray(tols)))
+        # a writable copy (a broadcast view is read-only, another numba type): the
+        # tolerances' type is the stage-2 kernel's, so near_polyline compiles once
+        tols = np.array(np.broadcast_to(np.asarray(tol, dtype=np.float64), qx.shape))
+        return np.asarray(near_polyline(qx, qy, vx, vy, tols))
 
     keep = near_path(np.array(nodes.x), np.array(nodes.y))
     keep[:2] = True
