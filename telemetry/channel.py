@@ -359,7 +359,8 @@ class Aerial3gpp:
         # state where 0 < P_LoS < 1, then the shadowing of the state each link is in
         f = self.fields
         z_los = f.where(pos_enu_m, 0, (p > 0.0) & (p < 1.0))
-        los = _kernels.std_normal_cdf(z_los) < p
+        # C-contiguous as every call's (a field's columns picked per station are F-ordered)
+        los = _kernels.std_normal_cdf(np.ascontiguousarray(z_los)) < p
         sf = self.link.shadowing
         z_sf = f.where(pos_enu_m, 1, los & sf)
         z_sf_nlos = f.where(pos_enu_m, 2, ~los & sf)
@@ -375,7 +376,9 @@ class Aerial3gpp:
         """The SNR at ``pos_enu_m`` given the unit LoS and shadowing fields there (``z_sf``
         in LoS, ``z_sf_nlos`` in NLoS; ``None``: ``z_sf`` in both)."""
         d2, d3, h = self._geometry(pos_enu_m)
-        los = _kernels.std_normal_cdf(z_los) < los_probability(self.env, d2, h)
+        # C-contiguous as every call's (a field's columns picked per station are F-ordered)
+        p_los = los_probability(self.env, d2, h)
+        los = _kernels.std_normal_cdf(np.ascontiguousarray(z_los)) < p_los
         return self._sample(pos_enu_m, d3, h, los, z_sf, z_sf_nlos)
 
     def _geometry(

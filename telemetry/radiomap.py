@@ -644,7 +644,7 @@ def coverage_stats(
 ) -> CoverageStats:
     """The coverage statistics of ``rmap`` at confidence ``q`` (see :class:`CoverageStats`)."""
     covered = rmap.covered(q)
-    labels, count = _radiomap.label_regions(np.ascontiguousarray(~covered))
+    labels, count = _radiomap.label_regions(np.ascontiguousarray(~covered), False)
     islands = int(_radiomap.label_regions(np.ascontiguousarray(covered), True)[1])
     gaps: list[Gap] = []
     if count:
