@@ -4,6 +4,7 @@ every sample keeps, and its string pulling drops only bends a feasible segment s
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -88,3 +89,29 @@ def test_pulled_drops_every_bend_when_the_straight_line_is_feasible() -> None:
     x, y = np.array(nodes.x), np.array(nodes.y)
     path = np.array([0, 5, 9, 14, 1], dtype=np.int64)
     assert list(pulled(pr, x, y, path)) == [0, 1]
+
+
+def test_the_tube_hands_near_polyline_the_array_type_of_the_stage_2_kernel(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """:func:`planning.polish.tube_nodes` passes :func:`planning._kernels.near_polyline`
+    writable C-contiguous float64 arrays only, the type
+    :mod:`planning._polish_kernels` passes it: one numba specialisation for both (the
+    tolerances broadcast from the disks' radii are a read-only view, another type)."""
+    import numba
+
+    from planning import polish
+
+    seen = set()
+    kernel = polish.near_polyline
+
+    def record(*args: np.ndarray) -> np.ndarray:
+        seen.add(tuple(numba.typeof(a) for a in args))
+        return kernel(*args)
+
+    monkeypatch.setattr(polish, "near_polyline", record)
+    pr, rng = _problem(3, 5)
+    nodes = build_nodes(pr, 16, bottleneck.solve(pr))
+    pts = rng.uniform((0.0, 0.0), (pr.width_m, pr.height_m), size=(4, 2))
+    tube_nodes(pr, nodes, pts, 64)
+    assert seen == {(numba.typeof(np.empty(1)),) * 5}

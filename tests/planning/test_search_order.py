@@ -51,7 +51,7 @@ def test_the_renumbered_search_decides_as_the_search_on_the_points_as_given(
     found = 0
     for d_max in (150.0, 400.0, 900.0, 1600.0):
         got = shortest_path(px, py, layer, 0, 0, 1, index, radius, d_max, np.inf, gp)
-        ref = _shortest_path(px, py, layer, 0, 0, 1, index, radius, d_max, np.inf, gp, grid)
+        ref = _shortest_path(px, py, layer, 0, 0, 1, index, radius, d_max, np.inf, gp, grid, False)
         assert list(got[0]) == list(ref[0])
         assert got[1] == ref[1] or (math.isinf(got[1]) and math.isinf(ref[1]))
         assert (got[2], got[3]) == (ref[2], ref[3])

@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from planning._disk_index import build_index, index_of_no_disks
 from planning.warm import uses_search
+from tests.kernel_calls import CALLERS, KERNEL_PACKAGES, offences, sources
 
 PLAN_AFTER_WARM_UPS = """
 import json
@@ -128,3 +129,81 @@ def test_only_exact_without_tau_min_runs_the_warmed_search() -> None:
     assert uses_search("exact", 0.0)
     assert not uses_search("exact", 30.0)
     assert not [m for m in ("flyable", "grid-exact", "paper-dp") if uses_search(m, 0.0)]
+
+
+def test_no_kernel_is_called_with_a_literal_or_an_omitted_default() -> None:
+    """No call in the packages, the tests or the benchmarks types a kernel's argument as a
+    literal or an omitted default (:mod:`tests.kernel_calls`): each such call would compile
+    the kernel once more beside the ``int64``/``bool`` the other callers pass."""
+    assert offences(sources(CALLERS), sources(KERNEL_PACKAGES)) == []
+
+
+KERNELS_SOURCE = """
+import numpy as np
+from numba import njit
+
+LIMIT = 64
+LIMIT64 = np.int64(64)
+
+@njit(cache=True)
+def g(x, n, flag=False):
+    return x + n if flag else x
+
+@njit(cache=True, inline="always")
+def h(x, n):
+    return x + n
+"""
+
+CALLS_SOURCE = """
+import numpy as np
+from numba import njit
+from m.kernels import LIMIT, LIMIT64, g, h
+from m import kernels as mk
+
+@njit(cache=True)
+def literal(x):
+    return g(x, 0, False) + g(x, -1, True)
+
+@njit(cache=True)
+def constant(x):
+    return mk.g(x, LIMIT, False)
+
+@njit(cache=True)
+def counted(x, m):
+    k = 0
+    s = 0.0
+    for _ in range(m):
+        s += g(x, k, False)
+        k += 1
+    return s
+
+@njit(cache=True)
+def typed(x, m, flag):
+    k = np.int64(0)
+    s = h(x, 0) + g(x, LIMIT64, bool(False)) + g(x, np.int64(-1), flag)
+    for _ in range(m):
+        s += g(x, k, flag)
+        k += 1
+    return s
+
+def from_python(x):
+    return g(x, 3), g(x, 3, False), h(x, 3)
+"""
+
+
+def test_the_literal_check_finds_each_kind_of_call() -> None:
+    """On a made-up module: the literals, a literal constant, a counter first set to a
+    literal and an omitted default are found; ``np.int64``/``bool`` values, a numpy-scalar
+    constant and an inlined kernel are not."""
+    got = offences({"m.calls": CALLS_SOURCE}, {"m.kernels": KERNELS_SOURCE})
+    assert got == [
+        "m.calls:9: g's argument 1 is a literal",
+        "m.calls:9: g's argument 2 is a literal",
+        "m.calls:9: g's argument 1 is a literal",
+        "m.calls:9: g's argument 2 is a literal",
+        "m.calls:13: g's argument 1 is a constant set to a literal",
+        "m.calls:13: g's argument 2 is a literal",
+        "m.calls:20: g's argument 1 is a variable first set to a literal",
+        "m.calls:20: g's argument 2 is a literal",
+        "m.calls:34: g's default left out",
+    ]

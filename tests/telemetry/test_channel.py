@@ -170,3 +170,31 @@ def test_per_station_power_and_tilt_override_the_link(scenario: Scenario) -> Non
     # 90 deg off the north-pointing boresight, ~11 deg up against a beam tilted 20 deg up
     want = 8.0 - min(12.0 * ((elev - 20.0) / 65.0) ** 2 + 12.0 * (90.0 / 65.0) ** 2, 30.0)
     assert g == pytest.approx(want, abs=1e-9)
+
+
+@pytest.mark.parametrize("model", ["3gpp-rma-av", "3gpp-uma-av"])
+def test_the_normal_cdf_kernel_is_handed_one_array_type(
+    scenario: Scenario, model: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The sampler's LoS draw, the SNR at given fields and the coverage probability all hand
+    :func:`telemetry._kernels.std_normal_cdf` a C-contiguous float64 ``(N, K)`` array, so
+    numba compiles it once (a field's columns picked per station come F-ordered)."""
+    import numba
+
+    from telemetry import _kernels
+
+    seen = set()
+    kernel = _kernels.std_normal_cdf
+
+    def record(z: np.ndarray) -> np.ndarray:
+        seen.add(numba.typeof(z))
+        return kernel(z)
+
+    monkeypatch.setattr(_kernels, "std_normal_cdf", record)
+    m = model_for(scenario.with_changes("link", model=model))
+    assert isinstance(m, Aerial3gpp)
+    pos = _line(40, 25.0)
+    assert len(scenario.stations) > 1  # (N, K) with N, K > 1: C and F differ
+    m.sampler(np.random.default_rng(5))(pos)
+    m.coverage_probability(pos)
+    assert seen == {numba.typeof(np.zeros((2, 2)))}

@@ -191,7 +191,7 @@ def test_margin_cover_is_where_some_interpolated_margin_is_non_negative(
     from telemetry._kernels import intervals, margin_cover
 
     m = np.array(rows, dtype=np.float64)
-    cov = intervals(margin_cover(m))
+    cov = intervals(margin_cover(m, 0))
     n = len(m)
     assert np.all(cov[:, 0] <= cov[:, 1])
     assert np.all(cov[1:, 0] > cov[:-1, 1])  # sorted, disjoint, merged
