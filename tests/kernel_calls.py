@@ -84,10 +84,6 @@ def _literal(node: ast.expr | None) -> bool:
     return isinstance(node, ast.Constant) and type(node.value) in (int, bool)
 
 
-def _within(node: ast.AST, outer: ast.AST) -> bool:
-    return outer.lineno <= node.lineno <= (outer.end_lineno or outer.lineno)  # type: ignore[attr-defined]
-
-
 def _parse(modules: Mapping[str, str]) -> dict[str, ast.Module]:
     return {m: ast.parse(text) for m, text in modules.items()}
 
@@ -143,14 +139,35 @@ def _bindings(mod: str, tree: ast.Module) -> tuple[dict[str, tuple[str, str]], d
     return names, modules
 
 
-def _literal_firsts(fn: ast.FunctionDef) -> Iterator[tuple[str, ast.Assign, list[ast.AST]]]:
-    """Each assignment of a literal to a name in ``fn``, with the loops around it."""
-    loops = [s for s in ast.walk(fn) if isinstance(s, ast.For | ast.While)]
+def _names(target: ast.expr) -> Iterator[str]:
+    if isinstance(target, ast.Name):
+        yield target.id
+    elif isinstance(target, ast.Tuple | ast.List):
+        for t in target.elts:
+            yield from _names(t)
+
+
+def _assignments(fn: ast.FunctionDef) -> dict[str, list[tuple[int, bool]]]:
+    """Each name's assignments in ``fn``: ``(line, whether of a literal)``, in line order;
+    ``x += 1`` is none (it carries ``x``'s first type on, into the loop's unification)."""
+    out: dict[str, list[tuple[int, bool]]] = {}
     for s in ast.walk(fn):
-        if isinstance(s, ast.Assign) and _literal(s.value):
+        if isinstance(s, ast.Assign):
             for t in s.targets:
-                if isinstance(t, ast.Name):
-                    yield t.id, s, [lp for lp in loops if _within(s, lp)]
+                for v in _names(t):
+                    out.setdefault(v, []).append((s.lineno, _literal(s.value)))
+        elif isinstance(s, ast.AnnAssign | ast.For):
+            for v in _names(s.target):
+                out.setdefault(v, []).append((s.lineno, False))
+    return {v: sorted(a) for v, a in out.items()}
+
+
+def _set_to_a_literal(name: str, line: int, assigned: dict[str, list[tuple[int, bool]]]) -> bool:
+    """Whether the last assignment of ``name`` above ``line`` is of a literal (a variable
+    first set to a literal, before the loop that counts it on, reaches a call inside it
+    as that literal first)."""
+    before = [lit for at, lit in assigned.get(name, []) if at < line]
+    return bool(before) and before[-1]
 
 
 def offences(callers: Mapping[str, str], kernel_modules: Mapping[str, str]) -> list[str]:
@@ -175,7 +192,7 @@ def offences(callers: Mapping[str, str], kernel_modules: Mapping[str, str]) -> l
             if not _is_kernel(fn):
                 continue
             assert isinstance(fn, ast.FunctionDef)
-            firsts = list(_literal_firsts(fn))
+            assigned = _assignments(fn)
             for c in ast.walk(fn):
                 k = callee(c.func) if isinstance(c, ast.Call) else None
                 if k is None or k.inline:
@@ -187,10 +204,7 @@ def offences(callers: Mapping[str, str], kernel_modules: Mapping[str, str]) -> l
                         why = "a literal"
                     elif name in names and names[name] in consts:
                         why = "a constant set to a literal"
-                    elif any(
-                        v == name and (s.lineno < c.lineno or any(_within(c, lp) for lp in loops))
-                        for v, s, loops in firsts
-                    ):
+                    elif name is not None and _set_to_a_literal(name, c.lineno, assigned):
                         why = "a variable first set to a literal"
                     else:
                         continue

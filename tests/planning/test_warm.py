@@ -184,7 +184,9 @@ def typed(x, m, flag):
     for _ in range(m):
         s += g(x, k, flag)
         k += 1
-    return s
+    j = 0
+    j = m + 1
+    return s + g(x, j, flag)
 
 def from_python(x):
     return g(x, 3), g(x, 3, False), h(x, 3)
@@ -194,7 +196,7 @@ def from_python(x):
 def test_the_literal_check_finds_each_kind_of_call() -> None:
     """On a made-up module: the literals, a literal constant, a counter first set to a
     literal and an omitted default are found; ``np.int64``/``bool`` values, a numpy-scalar
-    constant and an inlined kernel are not."""
+    constant, a variable set again from a non-literal and an inlined kernel are not."""
     got = offences({"m.calls": CALLS_SOURCE}, {"m.kernels": KERNELS_SOURCE})
     assert got == [
         "m.calls:9: g's argument 1 is a literal",
@@ -205,5 +207,5 @@ def test_the_literal_check_finds_each_kind_of_call() -> None:
         "m.calls:13: g's argument 2 is a literal",
         "m.calls:20: g's argument 1 is a variable first set to a literal",
         "m.calls:20: g's argument 2 is a literal",
-        "m.calls:34: g's default left out",
+        "m.calls:36: g's default left out",
     ]
