@@ -20,6 +20,7 @@ from numba import njit
 
 from planning._kernels import near_polyline
 from planning._searches import shortest_path
+from planning._wind import leg_scale
 from planning.exact_graph import AREA_TOL_M
 
 
@@ -384,3 +385,131 @@ def tube_polish(
         stale_rounds,
     )
     return True, bx, by, rounds
+
+
+#: Golden-section steps of :func:`line_bound` along each side of the tube (the bracket
+#: shrinks by 0.618 a step: 60 steps take a 100 km side to 30 nanometres).
+LINE_BOUND_STEPS = 60
+#: Samples on each end cap of the tube in :func:`line_bound`.
+LINE_BOUND_CAP_SAMPLES = 64
+
+
+@njit(cache=True, inline="always")
+def _via(gp, sx, sy, fx, fy, px, py):
+    """``N(p - s) + N(f - p)``: the time (metres at V) of the two legs ``s -> p -> f``."""
+    ax, ay = px - sx, py - sy
+    bx, by = fx - px, fy - py
+    return math.sqrt(ax * ax + ay * ay) * leg_scale(gp, ax, ay) + math.sqrt(
+        bx * bx + by * by
+    ) * leg_scale(gp, bx, by)
+
+
+@njit(cache=True)
+def line_bound(sx, sy, fx, fy, rho, gp):
+    """A lower bound (metres at V) on ``f(p) = N(p - s) + N(f - p)`` over the boundary of
+    the tube of half-width ``rho`` round the segment ``s f`` (its two sides and its two end
+    caps), ``N`` the time rule ``gp``'s leg cost (a norm): every path from ``s`` to ``f``
+    of cost below it lies inside the tube (``docs/wind.md``, "The small-map pipeline").
+
+    On each side ``f`` is convex in the distance along it: a golden-section search
+    brackets its minimum (a discarded stretch never holds a value below the kept one's),
+    and the two chords through the final bracket's points, extended, bound ``f`` from below
+    inside it. On a cap ``f`` is ``2 N_max``-Lipschitz (``N_max`` the largest leg scale,
+    at most ``V / min(V, a - |w|)``, ``a`` the
+    airspeed): its samples less that constant times half
+    their spacing. ``-inf`` for a degenerate segment."""
+    dx, dy = fx - sx, fy - sy
+    ln = math.sqrt(dx * dx + dy * dy)
+    if not ln > 0.0:
+        return -np.inf
+    ux, uy = dx / ln, dy / ln
+    nx, ny = -uy, ux
+    low = np.inf
+    phi = 0.5 * (math.sqrt(5.0) - 1.0)
+    for side in (-1.0, 1.0):
+        ox, oy = sx + side * rho * nx, sy + side * rho * ny
+        a, b = 0.0, ln
+        c = b - phi * (b - a)
+        d = a + phi * (b - a)
+        fa = _via(gp, sx, sy, fx, fy, ox + a * ux, oy + a * uy)
+        fb = _via(gp, sx, sy, fx, fy, ox + b * ux, oy + b * uy)
+        fc = _via(gp, sx, sy, fx, fy, ox + c * ux, oy + c * uy)
+        fd = _via(gp, sx, sy, fx, fy, ox + d * ux, oy + d * uy)
+        for _ in range(LINE_BOUND_STEPS):
+            if fc <= fd:
+                b, fb = d, fd
+                d, fd = c, fc
+                c = b - phi * (b - a)
+                fc = _via(gp, sx, sy, fx, fy, ox + c * ux, oy + c * uy)
+            else:
+                a, fa = c, fc
+                c, fc = d, fd
+                d = a + phi * (b - a)
+                fd = _via(gp, sx, sy, fx, fy, ox + d * ux, oy + d * uy)
+        # the kept bracket [a, b] holds the minimum; m its lower interior point
+        m, fm = (c, fc) if fc <= fd else (d, fd)
+        side_low = min(fa, fb, fm)
+        if m > a and b > m:
+            # left of m, f lies above the chord through m and b; right of m, above the
+            # chord through a and m
+            side_low = min(side_low, fm - (fb - fm) / (b - m) * (m - a))
+            side_low = min(side_low, fm + (fm - fa) / (m - a) * (b - m))
+        low = min(low, side_low)
+    # the caps: behind s (directions with v.u <= 0) and beyond f (v.u >= 0)
+    n_max = 1.0
+    if gp.shape[0] > 0:
+        slow = min(gp[0], gp[3] - math.hypot(gp[1], gp[2]))
+        n_max = gp[0] / slow if slow > 0.0 else np.inf
+    k = LINE_BOUND_CAP_SAMPLES
+    margin = 2.0 * n_max * 0.5 * rho * math.pi / (k - 1)
+    base = math.atan2(ny, nx)
+    for e in range(2):
+        cx, cy = (sx, sy) if e == 0 else (fx, fy)
+        for j in range(k):
+            # from +n round the back of s to -n, or from -n round the front of f to +n
+            a = base + math.pi * j / (k - 1) + (0.0 if e == 0 else math.pi)
+            px, py = cx + rho * math.cos(a), cy + rho * math.sin(a)
+            low = min(low, _via(gp, sx, sy, fx, fy, px, py) - margin)
+    return low
+
+
+@njit(cache=True)
+def line_gap(sx, sy, fx, fy, rho, cx, cy, r):
+    """The longest stretch of the segment ``s f``'s axis, between two covered stretches,
+    over which the strip of half-width ``rho`` round the line meets no disk ``(cx, cy, r)``
+    (shape ``(K,)`` each; the disks grown by a millimetre): a path that stays within
+    ``rho`` of the segment crosses such a stretch uncovered in one run, so it has an outage
+    at least that long (m of the ground). 0 when there is none."""
+    dx, dy = fx - sx, fy - sy
+    ln = math.sqrt(dx * dx + dy * dy)
+    if not ln > 0.0:
+        return 0.0
+    ux, uy = dx / ln, dy / ln
+    lo = np.empty(cx.shape[0])
+    hi = np.empty(cx.shape[0])
+    n = 0
+    for k in range(cx.shape[0]):
+        rk = r[k] + 1e-3
+        if not r[k] > 0.0:
+            continue
+        s = (cx[k] - sx) * ux + (cy[k] - sy) * uy
+        off = abs((cy[k] - sy) * ux - (cx[k] - sx) * uy)
+        if off >= rk + rho:
+            continue
+        # the disk's reach along the axis inside the strip: its whole width when its centre
+        # is in the strip, else its chord on the strip's nearer edge
+        half = rk if off <= rho else math.sqrt(rk * rk - (off - rho) * (off - rho))
+        lo[n] = s - half
+        hi[n] = s + half
+        n += 1
+    if n == 0:
+        return 0.0
+    order = np.argsort(lo[:n])
+    best = 0.0
+    reach = hi[order[0]]
+    for q in range(1, n):
+        k = order[q]
+        if lo[k] > reach and reach > 0.0 and lo[k] < ln:
+            best = max(best, lo[k] - reach)
+        reach = max(reach, hi[k])
+    return best

@@ -67,6 +67,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning import bottleneck
+from planning._kernels import near_polyline
+from planning._polish_kernels import line_gap
+from planning._wind import min_scale
 from planning.budget import MAX_STAGE1_NODES, MAX_STAGE1_WORK, graph_work
 from planning.checker import Clock, PathCheck, check_path, time_check
 from planning.exact_graph import (
@@ -79,7 +82,7 @@ from planning.exact_graph import (
     edge_radius_m,
     search,
 )
-from planning.polish import TAU_MIN_LABEL_BUDGET, tube_pass
+from planning.polish import TAU_MIN_LABEL_BUDGET, TUBE_M, line_pass, tube_pass
 from planning.polish import polish as polish_path
 from planning.problem import Problem
 from scenarios.errors import PlanningError
@@ -100,6 +103,11 @@ TUBE_REFINE = 8
 TUBE_BASE_SAMPLES = 64
 #: Epsilon-dominance (m) of the stage-1 labels under tau_min (the polish is exact).
 TAU_MIN_LABEL_EPS_M = 0.5
+#: In the wind without ``tau_min``, when the straight line breaks the limit, first try the
+#: tube pass round the line itself within its tube's bound (:func:`planning.polish.line_pass`:
+#: when it finds a path, that path is the dense graph's optimum and stage 1 is not needed);
+#: ``False``: always the whole pipeline (the reference the tests compare it with).
+LINE_SHORTCUT = True
 
 
 def default_samples(n_disks: int, tau_min: bool = False) -> int:
@@ -253,11 +261,17 @@ def solve(
         # a leg's time is a norm of its displacement)
         stats.update(graph_nodes=0, graph_edges=0, labels=0, polish_rounds=0, straight=True)
         return line, stats, ""
+    tight = TIGHT_SAMPLES if problem.min_reconnect_m > 0.0 else TIGHT_SAMPLES_TUBE
+    if LINE_SHORTCUT and polish and not problem.still and problem.min_reconnect_m <= 0.0:
+        got = _line_shortcut(problem, samples, bn, use, complete_graph)
+        if got is not None:
+            pts = got.pop("waypoints")
+            stats.update(got)
+            return pts, stats, ""
     refuse_unbounded_graph(problem, samples)
     label_eps = 0.0
     if problem.min_reconnect_m > 0.0:
         label_eps = TAU_MIN_LABEL_EPS_M if label_eps_m is None else label_eps_m
-    tight = TIGHT_SAMPLES if problem.min_reconnect_m > 0.0 else TIGHT_SAMPLES_TUBE
     nodes = build_nodes(problem, samples, bn, tight)
     x, y = np.array(nodes.x), np.array(nodes.y)
     layer = np.full(len(x), -1, dtype=np.int64)
@@ -308,6 +322,50 @@ def solve(
         stats["polish_fallback"] = True
         return coarse, stats, ""
     return pts, stats, ""
+
+
+def _line_shortcut(
+    problem: Problem,
+    samples: int,
+    bn: bottleneck.Bottleneck,
+    use: NDArray[np.bool_],
+    complete_graph: bool,
+) -> dict[str, Any] | None:
+    """The tube pass round the straight line within its tube's bound
+    (:func:`planning.polish.line_pass`) on the stage-1 nodes of the disks that come within
+    :data:`planning.polish.TUBE_M` (and a metre) of the line: the stats and the waypoints
+    (key ``waypoints``) when it finds a path the checker accepts within the bound, else
+    ``None`` (the whole pipeline runs). Not tried when a stretch of the line's tube meets no
+    disk over more than the limit (:func:`planning._polish_kernels.line_gap`): no path
+    inside the tube is feasible."""
+    (sx, sy), (fx, fy) = problem.start_m, problem.finish_m
+    gap = line_gap(
+        float(sx), float(sy), float(fx), float(fy), TUBE_M, problem.cx, problem.cy, problem.r
+    )
+    if gap * float(min_scale(problem.time_rule)) > problem.max_disconnect_m:
+        return None  # no path within the tube fits the limit
+    line = np.array([problem.start_m, problem.finish_m], dtype=np.float64)
+    near = near_polyline(
+        problem.cx,
+        problem.cy,
+        np.ascontiguousarray(line[:, 0]),
+        np.ascontiguousarray(line[:, 1]),
+        problem.r + (TUBE_M + 1.0),
+    )
+    nodes = build_nodes(problem, samples, bn, TIGHT_SAMPLES_TUBE, near)
+    fine = tube_samples(int(use.sum()), samples)
+    pts, bound, rounds = line_pass(problem, nodes, fine, complete_graph)
+    if pts is None or _refused(problem, pts, bound):
+        return None
+    return dict(
+        waypoints=pts,
+        graph_nodes=len(nodes.x),
+        graph_edges=0,
+        labels=0,
+        polish_rounds=rounds,
+        tube_pass=True,
+        line_shortcut=True,
+    )
 
 
 def _line_feasible(problem: Problem, line_check: PathCheck, d_max_m: float) -> bool:

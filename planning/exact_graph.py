@@ -96,27 +96,36 @@ def inside_all(
 
 
 def build_nodes(
-    problem: Problem, samples: int, bn: bottleneck.Bottleneck, tight: int = TIGHT_SAMPLES
+    problem: Problem,
+    samples: int,
+    bn: bottleneck.Bottleneck,
+    tight: int = TIGHT_SAMPLES,
+    near: NDArray[np.bool_] | None = None,
 ) -> Nodes:
     """Nodes of the stage-1 graph (index 0 the start, 1 the finish), with at most ``tight``
-    samples on each short arc where outage chords are tight."""
+    samples on each short arc where outage chords are tight. ``near`` (a mask ``(K,)`` of
+    the disks): only the nodes that lie on or in those disks (and the start and finish),
+    each computed as in the whole graph (a node of two circles when both are near)."""
     w, h = problem.width_m, problem.height_m
     cx, cy, r = problem.cx, problem.cy, problem.r
     use = bottleneck.usable_disks(problem)
+    mine = use if near is None else use & near
     nodes = Nodes([], [], [], [], [], [])
     nodes.add(*problem.start_m)
     nodes.add(*problem.finish_m)
     d_max = reach_m(problem)
     idx = np.flatnonzero(use)
+    own = np.flatnonzero(mine)
     # samples on every usable circle, in the area
     t = 2.0 * math.pi * np.arange(samples) / samples
-    sx = (cx[idx][:, None] + r[idx][:, None] * np.cos(t)[None, :]).ravel()
-    sy = (cy[idx][:, None] + r[idx][:, None] * np.sin(t)[None, :]).ravel()
+    sx = (cx[own][:, None] + r[own][:, None] * np.cos(t)[None, :]).ravel()
+    sy = (cy[own][:, None] + r[own][:, None] * np.sin(t)[None, :]).ravel()
     sel = np.flatnonzero(inside_all(sx, sy, w, h))
-    nodes.extend(sx[sel], sy[sel], np.repeat(idx, samples)[sel], np.tile(t, len(idx))[sel])
+    nodes.extend(sx[sel], sy[sel], np.repeat(own, samples)[sel], np.tile(t, len(own))[sel])
     # the scalar loops below on Python floats (the same IEEE arithmetic as numpy's scalars)
     lcx, lcy, lr = cx.tolist(), cy.tolist(), r.tolist()
-    for k in idx.tolist():
+    lmine = mine.tolist()
+    for k in own.tolist():
         # circle-edge intersections
         for ex in (0.0, w):
             s2 = lr[k] ** 2 - (ex - lcx[k]) ** 2
@@ -140,6 +149,8 @@ def build_nodes(
     lidx = idx.tolist()
     for a_i, b_i in zip(pa_i.tolist(), pb_i.tolist(), strict=True):
         a, b = lidx[a_i], lidx[b_i]
+        if not (lmine[a] and lmine[b]):
+            continue
         dx, dy = lcx[b] - lcx[a], lcy[b] - lcy[a]
         dc = math.hypot(dx, dy)
         if dc == 0.0 or dc >= lr[a] + lr[b] or dc <= abs(lr[a] - lr[b]):
@@ -185,7 +196,9 @@ def build_nodes(
         arcs.append((k, math.atan2(ty - lcy[k], tx - lcx[k]), math.acos(min(cos_half, 1.0))))
     # at most about TIGHT_BUDGET such samples in all
     per_arc = min(tight, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
-    short = [(ka, mid, half) for ka, mid, half in arcs if 2.0 * half / per_arc < base]
+    short = [
+        (ka, mid, half) for ka, mid, half in arcs if 2.0 * half / per_arc < base and lmine[ka]
+    ]
     if short:
         ka_, mid_, half_ = (np.array(v) for v in zip(*short, strict=True))
         q = np.arange(per_arc + 1) / per_arc
@@ -198,7 +211,7 @@ def build_nodes(
     # order of nested loops over the disks, the start and finish after the disks
     kk = len(r)
     if bn.edges is not None:  # in the wind: both ends of the fastest leg each way
-        _add_wind_gaps(nodes, problem, bn)
+        _add_wind_gaps(nodes, problem, bn, near)
         return nodes
     sd = bottleneck.set_distances(problem, d_max)
     close = np.flatnonzero(sd.d_m <= d_max)
@@ -214,10 +227,11 @@ def build_nodes(
         if dist[q] == 0.0 and b < kk:
             # overlapping: only needed when their intersection points lie outside the area
             px, py = first[q]
-            nodes.add(px, py)
+            if near is None or lmine[a]:
+                nodes.add(px, py)
             continue
         for i, (px, py) in ((a, first[q]), (b, second[q])):
-            if i >= kk:
+            if i >= kk or (near is not None and not lmine[i]):
                 continue
             if math.isclose(math.hypot(px - cx[i], py - cy[i]), r[i], abs_tol=1e-6):
                 nodes.add(px, py, int(i), math.atan2(py - cy[i], px - cx[i]))
@@ -226,12 +240,18 @@ def build_nodes(
     return nodes
 
 
-def _add_wind_gaps(nodes: Nodes, problem: Problem, bn: bottleneck.Bottleneck) -> None:
+def _add_wind_gaps(
+    nodes: Nodes,
+    problem: Problem,
+    bn: bottleneck.Bottleneck,
+    near: NDArray[np.bool_] | None = None,
+) -> None:
     """In the wind: the ends of the fastest leg from each set to each other set that fits
     ``d_max`` (metres at V), both directions (the bottleneck path's own points), in the order
-    of nested loops over the sets (the start and finish after the disks). A pair of disks
-    that meet adds one point (their still-air nearest point, needed only when their
-    intersection points lie outside the area); an end on its disk's circle can slide."""
+    of nested loops over the sets (the start and finish after the disks), each end only when
+    the disk it lies on is in ``near`` (a mask ``(K,)``; ``None``: every disk). A pair of disks that meet adds one point (their
+    still-air nearest point, needed only when their intersection points lie outside the
+    area); an end on its disk's circle can slide."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     kk = len(r)
     d_max = problem.max_disconnect_m
@@ -245,6 +265,8 @@ def _add_wind_gaps(nodes: Nodes, problem: Problem, bn: bottleneck.Bottleneck) ->
     pts = np.stack([e.leave_m[sel], e.arrive_m[sel]], axis=1).reshape(-1, 2)
     keep = np.column_stack([(~meet & (a < kk)) | (meet & (a < b)), ~meet & (b < kk)]).ravel()
     keep &= np.repeat((a != b) & ((a < kk) | (b < kk)), 2)
+    if near is not None:
+        keep &= (k < kk) & near[np.where(k < kk, k, 0)]
     plain = np.repeat(meet, 2)[keep]
     k, pts = k[keep], pts[keep]
     kc = np.where(k < kk, k, 0)

@@ -15,7 +15,13 @@ from numpy.typing import NDArray
 
 from planning import bottleneck, interrupt
 from planning._kernels import near_polyline
-from planning._polish_kernels import polish_rounds, slide_rows, tube_arrays, tube_polish
+from planning._polish_kernels import (
+    line_bound,
+    polish_rounds,
+    slide_rows,
+    tube_arrays,
+    tube_polish,
+)
 from planning.exact_graph import Nodes, cost_m, disk_index, edge_radius_m, inside_all, search
 from planning.problem import Problem
 
@@ -299,21 +305,28 @@ def tube_pass(
     pts: NDArray[np.float64],
     fine: int,
     complete_graph: bool = False,
+    bound_m: float | None = None,
 ) -> tuple[NDArray[np.float64] | None, float, int]:
     """Search :func:`tube_nodes` round the path ``pts``, drop the bends a straight segment can
     skip (:func:`pulled`), then polish. Returns the waypoints, their length (m) and the
     polish rounds, or ``(None, inf, 0)``. The search keeps routes within
-    :data:`TUBE_BOUND` of the path's length over edges up to :data:`TUBE_EDGE_RADII` stage-1
-    radii long, or (``complete_graph``) any route over every pair. Without ``tau_min`` (and
-    :data:`KERNEL`) all of it runs in :mod:`planning._polish_kernels`, on the calling thread
-    for a tube of at most :data:`TUBE_DIRECT_NODES` nodes."""
-    # only a route near the path's length can polish into a shorter one
-    bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
-    if not problem.still:  # the search counts in metres at V
-        bound = TUBE_BOUND * cost_m(problem, pts)
+    :data:`TUBE_BOUND` of the path's length (or within ``bound_m``, metres at V, when
+    given) over edges up to :data:`TUBE_EDGE_RADII` stage-1 radii long, or
+    (``complete_graph``) over every pair (and without a bound unless ``bound_m``). Without
+    ``tau_min`` (and :data:`KERNEL`) all of it runs in :mod:`planning._polish_kernels`, on
+    the calling thread for a tube of at most :data:`TUBE_DIRECT_NODES` nodes."""
     radius = TUBE_EDGE_RADII * edge_radius_m(problem)
+    if bound_m is not None:
+        bound = bound_m
+    elif problem.still:
+        # only a route near the path's length can polish into a shorter one
+        bound = TUBE_BOUND * float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+    else:  # the search counts in metres at V
+        bound = TUBE_BOUND * cost_m(problem, pts)
     if complete_graph:
-        bound = radius = math.inf
+        radius = math.inf
+        if bound_m is None:
+            bound = math.inf
     if KERNEL and problem.min_reconnect_m <= 0.0:
         tube_xy = tube_arrays(
             np.array(nodes.x, dtype=np.float64),
@@ -366,3 +379,24 @@ def tube_pass(
     path = pulled(problem, x, y, path)
     out, _, rounds = polish(problem, tube, [int(i) for i in path], 2.0 * math.pi / fine)
     return out, float(np.sum(np.hypot(*np.diff(out, axis=0).T))), rounds
+
+
+def line_pass(
+    problem: Problem, nodes: Nodes, fine: int, complete_graph: bool = False
+) -> tuple[NDArray[np.float64] | None, float, int]:
+    """The tube pass seeded by the straight line from the start to the finish, searched
+    within the line's tube bound (:func:`planning._polish_kernels.line_bound`, metres at V):
+    every path no slower than that bound lies within :data:`TUBE_M` of the line, so a path
+    found is the optimum of the dense graph (``nodes`` and ``fine`` samples per circle, every
+    one of them in the area), polished (``docs/wind.md``, "The small-map pipeline").
+    Returns the waypoints, the bound and the polish rounds, or ``(None, bound, 0)`` when no
+    path of the dense graph is within the bound."""
+    (sx, sy), (fx, fy) = problem.start_m, problem.finish_m
+    bound = float(line_bound(float(sx), float(sy), float(fx), float(fy), TUBE_M, problem.time_rule))
+    # less a margin for the rounding of its own arithmetic
+    bound -= 1e-9 * abs(bound) + 1e-9
+    line = np.array([problem.start_m, problem.finish_m], dtype=np.float64)
+    if not bound > cost_m(problem, line):
+        return None, bound, 0
+    out, _, rounds = tube_pass(problem, nodes, line, fine, complete_graph, bound_m=bound)
+    return out, bound, rounds
