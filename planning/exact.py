@@ -265,9 +265,9 @@ def solve(
     if LINE_SHORTCUT and polish and not problem.still and problem.min_reconnect_m <= 0.0:
         got = _line_shortcut(problem, samples, bn, use, complete_graph)
         if got is not None:
-            pts = got.pop("waypoints")
+            found = got.pop("waypoints")
             stats.update(got)
-            return pts, stats, ""
+            return found, stats, ""
     refuse_unbounded_graph(problem, samples)
     label_eps = 0.0
     if problem.min_reconnect_m > 0.0:

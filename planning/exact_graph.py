@@ -196,9 +196,7 @@ def build_nodes(
         arcs.append((k, math.atan2(ty - lcy[k], tx - lcx[k]), math.acos(min(cos_half, 1.0))))
     # at most about TIGHT_BUDGET such samples in all
     per_arc = min(tight, max(6, TIGHT_BUDGET // max(len(arcs), 1)))
-    short = [
-        (ka, mid, half) for ka, mid, half in arcs if 2.0 * half / per_arc < base and lmine[ka]
-    ]
+    short = [(ka, mid, half) for ka, mid, half in arcs if 2.0 * half / per_arc < base and lmine[ka]]
     if short:
         ka_, mid_, half_ = (np.array(v) for v in zip(*short, strict=True))
         q = np.arange(per_arc + 1) / per_arc
@@ -249,9 +247,9 @@ def _add_wind_gaps(
     """In the wind: the ends of the fastest leg from each set to each other set that fits
     ``d_max`` (metres at V), both directions (the bottleneck path's own points), in the order
     of nested loops over the sets (the start and finish after the disks), each end only when
-    the disk it lies on is in ``near`` (a mask ``(K,)``; ``None``: every disk). A pair of disks that meet adds one point (their
-    still-air nearest point, needed only when their intersection points lie outside the
-    area); an end on its disk's circle can slide."""
+    the disk it lies on is in ``near`` (a mask ``(K,)``; ``None``: every disk). A pair of
+    disks that meet adds one point (their still-air nearest point, needed only when their
+    intersection points lie outside the area); an end on its disk's circle can slide."""
     cx, cy, r = problem.cx, problem.cy, problem.r
     kk = len(r)
     d_max = problem.max_disconnect_m
