@@ -184,8 +184,14 @@ def build_nodes(
     near_k = np.concatenate([na_i, nb_i, ke_i])
     near_t = np.concatenate([nb_i, na_i, len(idx) + te_i])
     order = np.lexsort((near_t, near_k))
+    # with no more candidate pairs than the budget allows at ``tight`` samples an arc, every
+    # arc gets ``tight`` whatever their number: the arcs of circles not in ``mine`` are not
+    # needed then
+    whole = near is None or len(order) > TIGHT_BUDGET // max(tight, 1)
     for k_i, t_i in zip(near_k[order].tolist(), near_t[order].tolist(), strict=True):
         k = lidx[k_i]
+        if not (whole or lmine[k]):
+            continue
         tx, ty, tr = targets[t_i]
         dc = math.hypot(tx - lcx[k], ty - lcy[k])
         if dc <= lr[k] + tr or dc - lr[k] - tr > d_max:
