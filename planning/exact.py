@@ -69,7 +69,7 @@ from numpy.typing import NDArray
 from planning import bottleneck
 from planning._kernels import near_polyline
 from planning._polish_kernels import line_gap
-from planning._wind import min_scale
+from planning._wind import leg_scale, min_scale
 from planning.budget import MAX_STAGE1_NODES, MAX_STAGE1_WORK, graph_work
 from planning.checker import Clock, PathCheck, check_path, time_check
 from planning.exact_graph import (
@@ -106,7 +106,8 @@ TAU_MIN_LABEL_EPS_M = 0.5
 #: In the wind without ``tau_min``, when the straight line breaks the limit, first try the
 #: tube pass round the line itself within its tube's bound (:func:`planning.polish.line_pass`:
 #: when it finds a path, that path is the dense graph's optimum and stage 1 is not needed);
-#: ``False``: always the whole pipeline (the reference the tests compare it with).
+#: ``False``: always the whole pipeline (the reference the tests compare it with), and the
+#: straight line judged by the clock alone (:func:`_line_feasible`).
 LINE_SHORTCUT = True
 
 
@@ -374,6 +375,14 @@ def _line_feasible(problem: Problem, line_check: PathCheck, d_max_m: float) -> b
     durations in the wind."""
     if problem.still:
         return not line_check.violations(d_max_m, problem.min_reconnect_m)
+    (sx, sy), (fx, fy) = problem.start_m, problem.finish_m
+    gp = problem.time_rule
+    if LINE_SHORTCUT and (len(gp) < 6 or gp[5] <= 0.0):
+        # one leg: each outage lasts its length times the leg's scale (metres at V), so a
+        # run clearly over the limit so scaled decides it without the clock
+        scale = float(leg_scale(gp, float(fx - sx), float(fy - sy)))
+        if line_check.longest_outage_m * scale > d_max_m * (1.0 + 1e-9) + 1e-9:
+            return False
     v = problem.speed_mps
     line = np.array([problem.start_m, problem.finish_m], dtype=np.float64)
     timing = time_check(line_check, Clock.along(line, problem.speed))

@@ -238,3 +238,24 @@ def test_the_tube_gap_against_dense_samples_of_the_strip(
     # within the sampling of it
     assert gap <= brute + 0.5 + 1e-9
     assert gap >= brute - 0.5 - 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(near_straight_maps(), st.floats(0.98, 1.02))
+def test_the_lines_quick_refusal_agrees_with_the_clock(problem: Problem, frac: float) -> None:
+    # the straight line judged with its outage times the leg's scale first, then by the
+    # clock, against the clock alone, at limits within 2% of the line's own longest outage
+    # (the quick test may only refuse what the clock refuses)
+    worst = _line_outage_m(problem)
+    p = dataclasses.replace(problem, max_disconnect_m=max(worst * frac, 1.0))
+    line = np.array([p.start_m, p.finish_m])
+    chk = check_path(line, p.disks_m, (p.width_m, p.height_m))
+    old = exact.LINE_SHORTCUT
+    try:
+        exact.LINE_SHORTCUT = False
+        by_clock = exact._line_feasible(p, chk, p.max_disconnect_m)
+        exact.LINE_SHORTCUT = True
+        quick = exact._line_feasible(p, chk, p.max_disconnect_m)
+    finally:
+        exact.LINE_SHORTCUT = old
+    assert quick == by_clock == _feasible(p, line)
