@@ -25,7 +25,7 @@ class Problem:
     the flight altitude (radius 0 for a station that cannot reach it).
 
     ``time_rule``: shape ``(0,)`` when every leg is flown at ``V`` over the ground (still
-    air: lengths are times at ``V``), else shape ``(5,)``, the forecast wind's rule
+    air: lengths are times at ``V``), else shape ``(6,)``, the forecast wind's rule
     (:mod:`planning._wind`, from :func:`time_rule`): the planners that search in the wind
     then count every leg in metres at ``V``, its length times ``V`` over its ground speed.
 
@@ -44,6 +44,11 @@ class Problem:
     speed_mps: float
     time_rule: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     raster: RasterCover | None = None
+
+    def __post_init__(self) -> None:
+        # the kernels index the rule without bounds checks: a short one would read past it
+        if np.shape(self.time_rule) not in ((0,), (6,)):
+            raise ValueError(f"time_rule: shape (0,) or (6,), got {np.shape(self.time_rule)}")
 
     @property
     def cover(self) -> NDArray[np.float64] | RasterCover:

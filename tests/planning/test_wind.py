@@ -222,7 +222,9 @@ def test_no_wind_through_the_wind_code_gives_the_still_air_answer(seed: int) -> 
     sc, _, _ = _random_case(seed)
     p = problem_from(sc)
     # a time rule for a zero wind: every scale is V / V, the wind code's own path
-    zero = dataclasses.replace(p, time_rule=np.array([p.speed_mps, 0.0, 0.0, p.speed_mps, 1.0]))
+    zero = dataclasses.replace(
+        p, time_rule=np.array([p.speed_mps, 0.0, 0.0, p.speed_mps, 1.0, 0.0])
+    )
     a, _, _ = exact.solve(p)
     b, _, _ = exact.solve(zero)
     assert (a is None) == (b is None)
