@@ -10,7 +10,10 @@ machine's drifting speed falls on both) and their ratio. Targets: the map at mos
 disks; the 1000-station regional map on a 25 m raster in at most 20 s. The map's own computation is
 timed apart (``map_s``), not in the planning time; the timed plans reuse the map's cover
 (``planning.raster.cover_of``: its clearance, graph nodes and bottlenecks), as the disks'
-plans reuse their disk index. Times are the process's CPU seconds
+plans reuse their disk index. ``--old-search FILE`` adds a third variant, the map planned with
+the search module ``FILE`` (a copy of ``planning/_raster_search.py`` from another commit, e.g.
+``git show 43ee173:planning/_raster_search.py > /tmp/old_search.py``) in place of the tree's,
+timed in turn with the other two. Times are the process's CPU seconds
 (the planners run on one thread: on an idle machine the wall time; on a loaded one, what
 is comparable between runs).
 """
@@ -18,7 +21,9 @@ is comparable between runs).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import importlib.util
 import sys
 import time
 from pathlib import Path
@@ -76,15 +81,42 @@ def length_text(p: Any) -> str:
     return f"{p.check.length_m:.1f}" if p.feasible and p.check else "none"
 
 
+def _module(path: str) -> Any:
+    """The module of the file ``path`` (imported under a name of its own)."""
+    spec = importlib.util.spec_from_file_location("_old_raster_search", path)
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"--old-search: cannot import {path}")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@contextlib.contextmanager
+def _searching_with(mod: Any) -> Any:
+    """``planning.raster_exact`` planning with the search module ``mod`` meanwhile."""
+    from planning import raster_exact
+
+    real = raster_exact.rs
+    raster_exact.rs = mod
+    try:
+        yield
+    finally:
+        raster_exact.rs = real
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per variant [3]")
     ap.add_argument("--rows", default="", help="only rows whose label contains this text")
+    ap.add_argument("--old-search", default="", help="a search module to time beside [none]")
     args = ap.parse_args(argv)
+    old = _module(args.old_search) if args.old_search else None
     head = (
         f"{'row':<42} {'map_s':>6} {'disks_s':>8} {'map_plan_s':>10} {'ratio':>6} "
         f"{'disks_len_m':>11} {'map_len_m':>10} {'disks_lim_s':>11} {'map_lim_s':>9}"
     )
+    if old is not None:
+        head += f" {'old_plan_s':>10} {'old_ratio':>9} {'old_len_m':>10}"
     print(head)
     print("-" * len(head))
     for label, make, method, cell in scenarios():
@@ -96,24 +128,33 @@ def main(argv: list[str] | None = None) -> int:
         map_s = time.perf_counter() - t0
         plan(sc, method)  # compile and warm both variants before timing
         plan(sc, method, radio_map=rm)
-        med, out = alternated(
-            {
-                "disks": lambda sc=sc, method=method: plan(sc, method),
-                "map": lambda sc=sc, method=method, rm=rm: plan(sc, method, radio_map=rm),
-            },
-            args.repeat,
-        )
+        variants = {
+            "disks": lambda sc=sc, method=method: plan(sc, method),
+            "map": lambda sc=sc, method=method, rm=rm: plan(sc, method, radio_map=rm),
+        }
+        if old is not None:
+
+            def planned_old(sc: Scenario = sc, method: str = method, rm: Any = rm) -> Any:
+                with _searching_with(old):
+                    return plan(sc, method, radio_map=rm)
+
+            planned_old()  # compile it
+            variants["old"] = planned_old
+        med, out = alternated(variants, args.repeat)
         td, tm, pd, pm = med["disks"], med["map"], out["disks"], out["map"]
 
         def lim(p: Any) -> str:
             v = p.min_feasible_disconnect_s
             return "-" if v is None else f"{v:.2f}"
 
-        print(
+        line = (
             f"{label:<42} {map_s:>6.2f} {td:>8.3f} {tm:>10.3f} {tm / td:>6.2f} "
-            f"{length_text(pd):>11} {length_text(pm):>10} {lim(pd):>11} {lim(pm):>9}",
-            flush=True,
+            f"{length_text(pd):>11} {length_text(pm):>10} {lim(pd):>11} {lim(pm):>9}"
         )
+        if old is not None:
+            to = med["old"]
+            line += f" {to:>10.3f} {to / td:>9.2f} {length_text(out['old']):>10}"
+        print(line, flush=True)
     return 0
 
 

@@ -110,6 +110,59 @@ def _leaves_uncovered(px, py, u, v, mask, x0, y0, cell):
     return not _covered_at(mask, (px[v] - d * dx - x0) / cell, (py[v] - d * dy - y0) / cell)
 
 
+#: How near a grid corner (in cells, each axis) a node must be for :func:`corner_cells` to
+#: read its four cells.
+CORNER_TOL = 1e-7
+#: :func:`_leaves_fast` reads the corner's cells for directions whose every component is
+#: over this fraction of the length, squared (the point a hundredth of a cell along is then
+#: a thousand times :data:`CORNER_TOL` off each grid line through the corner).
+AXIS_FRAC2 = 1e-6
+
+
+@njit(cache=True)
+def corner_cells(px, py, mask, x0, y0, cell):
+    """Per node ``(N,)`` int64: ``-1`` unless it lies within :data:`CORNER_TOL` cells of a
+    grid corner, else its four cells' coverage as bits (bit ``a + 2 b`` the cell east of the
+    corner when ``a`` is 1, west when 0, north when ``b`` is 1, south when 0; a cell off the
+    raster uncovered)."""
+    n = px.shape[0]
+    ny, nx = mask.shape
+    out = np.full(n, -1, dtype=np.int64)
+    for w in range(n):
+        fx = (px[w] - x0) / cell
+        fy = (py[w] - y0) / cell
+        jj = round(fx)
+        ii = round(fy)
+        if abs(fx - jj) > CORNER_TOL or abs(fy - ii) > CORNER_TOL:
+            continue
+        j = int(jj)
+        i = int(ii)
+        bits = 0
+        for b in range(2):
+            for a in range(2):
+                ci = i - 1 + b
+                cj = j - 1 + a
+                if 0 <= ci < ny and 0 <= cj < nx and mask[ci, cj]:
+                    bits |= 1 << (a + 2 * b)
+        out[w] = bits
+    return out
+
+
+@njit(cache=True, inline="always")
+def _leaves_fast(px, py, u, v, ddx, ddy, d2, quad, mask, x0, y0, cell):
+    """:func:`_leaves_uncovered` of u->v (``ddx, ddy`` its components, ``d2`` its squared
+    length), read off the ends' corner cells (``quad``: :func:`corner_cells`) where both
+    ends are grid corners and the direction is off the axes (:data:`AXIS_FRAC2`): the point a
+    hundredth of a cell from a corner lies strictly inside one of its four cells, the one
+    the direction points into, so :func:`_covered_at` there reads that cell alone."""
+    qu = quad[u]
+    qv = quad[v]
+    if qu >= 0 and qv >= 0 and ddx * ddx > AXIS_FRAC2 * d2 and ddy * ddy > AXIS_FRAC2 * d2:
+        a = (1 if ddx > 0.0 else 0) + (2 if ddy > 0.0 else 0)
+        return (qu >> a) & 1 == 0 and (qv >> (3 - a)) & 1 == 0
+    return _leaves_uncovered(px, py, u, v, mask, x0, y0, cell)
+
+
 #: The bucket size that makes :func:`buckets` one bucket (an infinite edge radius: every
 #: pair is a candidate and the buckets are not read).
 ONE_BUCKET = 1e300
@@ -416,10 +469,12 @@ SORT_RUN = 16
 
 
 @njit(cache=True)
-def _stable_order(key, k, out, buf):
-    """The indices ``0..k-1`` in the order of ``key[:k]``, equal keys in index order (the
-    order ``np.argsort(key[:k], kind="mergesort")`` gives): ``out[:k]`` (``buf``: scratch of
-    ``k`` entries or more). Insertion sort of short runs, then merges, without allocating."""
+def _stable_order(key, tie, k, out, buf):
+    """The indices ``0..k-1`` in the order of ``(key, tie)`` (``key[:k]``, then ``tie[:k]``
+    where the keys are equal; equal pairs in index order: with ``tie`` the indices, the
+    order ``np.argsort(key[:k], kind="mergesort")`` gives): ``out[:k]`` (``buf``: scratch
+    of ``k`` entries or more). Insertion sort of short runs, then merges, without
+    allocating."""
     for i in range(k):
         out[i] = i
     for r0 in range(0, k, SORT_RUN):
@@ -427,8 +482,9 @@ def _stable_order(key, k, out, buf):
         for i in range(r0 + 1, r1):
             a = out[i]
             ka = key[a]
+            ta = tie[a]
             j = i - 1
-            while j >= r0 and key[out[j]] > ka:
+            while j >= r0 and (key[out[j]] > ka or (key[out[j]] == ka and tie[out[j]] > ta)):
                 out[j + 1] = out[j]
                 j -= 1
             out[j + 1] = a
@@ -443,7 +499,9 @@ def _stable_order(key, k, out, buf):
             j = mid
             o = lo
             while i < mid and j < hi:
-                if key[src[j]] < key[src[i]]:
+                kj = key[src[j]]
+                ki = key[src[i]]
+                if kj < ki or (kj == ki and tie[src[j]] < tie[src[i]]):
                     dst[o] = src[j]
                     j += 1
                 else:
@@ -469,27 +527,79 @@ def _walk_steps(ax, ay, bx, by, cell):
     return int(abs(bx - ax) / cell) + int(abs(by - ay) / cell) + 4
 
 
-@njit(cache=True)
-def _dominated_unwalked(v, nd, eps, m_r, head, l_d, l_c, l_cov, l_next):
+@njit(cache=True, inline="always")
+def _dominated_at(v, nd, eps, best):
     """Whether a label at node ``v`` of cost about ``nd`` (its edge's cost known, its cells not
     walked) is dominated whatever the edge's profile: ``v`` is not the finish (so the new
-    label is covered, or dropped), and a covered label there (its list holds the live ones
-    only: :func:`_add_label`) has a saturated connected
+    label is covered, or dropped), and a live covered label there has a saturated connected
     length (``m_r``: no new label carries more) and a cost within ``eps`` of ``nd``, by a
-    margin above the rounding of ``nd`` (the label's cost is the same sum, formed after
-    the walk). :func:`_add_label` would then return ``DOMINATED``. Returns ``(dominated,
-    walked)``, ``walked`` the labels looked at (the search's work counts them)."""
-    if v == 1:
-        return False, 0
-    lim = nd + eps - 1e-9 * (1.0 + abs(nd))
-    j = head[v]
-    k = 0
-    while j >= 0:
-        k += 1
-        if l_cov[j] and l_c[j] >= m_r and l_d[j] <= lim:
-            return True, k
-        j = l_next[j]
-    return False, k
+    margin above the rounding of ``nd`` (the label's cost is the same sum, formed after the
+    walk): :func:`_add_label` would then return ``DOMINATED``. ``best``: per node, the least
+    cost of such a label (:func:`_lower_best`)."""
+    return v != 1 and best[v] <= nd + eps - 1e-9 * (1.0 + abs(nd))
+
+
+#: The listing's buckets per edge radius (:func:`_list_grid`).
+LIST_BUCKETS = 4
+
+
+@njit(cache=True)
+def _list_grid(px, py, radius):
+    """The bucket size (m) and reach (buckets) of the search's listing: a quarter of the
+    radius (:data:`LIST_BUCKETS`; a quarter of the nodes' span when every pair is a
+    candidate), larger while there would be over ``4 N + 64`` buckets."""
+    wx = px.max() - px.min()
+    wy = py.max() - py.min()
+    span = max(wx, wy, 1e-9)
+    fs = (radius if radius < np.inf else span) / LIST_BUCKETS
+    fs = max(fs, 1e-9)
+    while (int(wx / fs) + 1) * (int(wy / fs) + 1) > 4 * px.shape[0] + 64:
+        fs *= 2.0
+    if radius < np.inf:
+        return fs, int(math.ceil(radius / fs))
+    return fs, int(wx / fs) + int(wy / fs) + 2
+
+
+@njit(cache=True)
+def _new_best(px, py, hh, f_order, f_starts, fnbx, fbx0, fby0, fs):
+    """What :func:`_dominated_at` and the listing's bulk test read, before any label:
+    ``(best, f_of, unl, bmax)``, ``best`` ``(N,)`` inf, ``f_of`` ``(N,)`` each node's
+    bucket, ``unl`` per bucket its nodes that may be far nodes (not the start, a finite
+    heuristic) and have no ``best`` yet, the finish counted for ever (never dominated), and
+    ``bmax`` per bucket, once ``unl`` is 0, at least the largest ``best`` of those nodes."""
+    n = px.shape[0]
+    nb = f_starts.shape[0] - 1
+    best = np.full(n, np.inf)
+    f_of = np.empty(n, dtype=np.int64)
+    unl = np.zeros(nb, dtype=np.int64)
+    bmax = np.full(nb, -np.inf)
+    for w in range(n):
+        f_of[w] = int((py[w] - fby0) / fs) * fnbx + int((px[w] - fbx0) / fs)
+        if w == 1 or (w != 0 and hh[w] < np.inf):
+            unl[f_of[w]] += 1
+    return best, f_of, unl, bmax
+
+
+@njit(cache=True)
+def _lower_best(v, nd, best, hh, f_of, unl, bmax, f_order, f_starts):
+    """A saturated covered label of cost ``nd`` below ``best[v]`` made at ``v``: ``best[v]``
+    becomes ``nd``; its bucket's ``unl`` counts it when it is the node's first, and the
+    bucket's ``bmax`` is set when that was its last (later labels only lower ``best``, so
+    ``bmax`` stays an upper bound). The start, the finish and the nodes of infinite
+    heuristic are no far nodes: not counted."""
+    first = best[v] == np.inf
+    best[v] = nd
+    if not first or v == 0 or v == 1 or hh[v] == np.inf:
+        return
+    b = f_of[v]
+    unl[b] -= 1
+    if unl[b] == 0:
+        mx = -np.inf
+        for q in range(f_starts[b], f_starts[b + 1]):
+            w = f_order[q]
+            if w != 0 and w != 1 and hh[w] < np.inf:
+                mx = max(mx, best[w])
+        bmax[b] = mx
 
 
 @njit(cache=True)
@@ -598,6 +708,19 @@ def _search(
     c_seen = np.empty(kc, dtype=np.int64)
     c_stack = np.empty(kc, dtype=np.int64)
     c_tol = 1e-6 * cell
+    quad = corner_cells(px, py, mask, x0, y0, cell)
+    short2 = short * short
+    rad2 = radius * radius
+    # the candidates' order: their place in the buckets above (the tie-break of the sort)
+    rank = np.empty(n, dtype=np.int64)
+    for q in range(n):
+        rank[order[q]] = q
+    fs, freach = _list_grid(px, py, radius)
+    f_order, f_starts, fnbx, fnby, fbx0, fby0 = buckets(px, py, fs)
+    f_tol = 1e-9 * (fs + abs(fbx0) + abs(fby0) + (px.max() - fbx0) + (py.max() - fby0))
+    r_tol = radius + f_tol
+    ms_lo = min_scale(gp) * (1.0 - 1e-9)
+    best, f_of, unl, bmax = _new_best(px, py, hh, f_order, f_starts, fnbx, fbx0, fby0, fs)
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     # each label's cursor into the edge list it reads, and that list's end (indices into
@@ -612,10 +735,10 @@ def _search(
     none = np.empty(0, dtype=np.int64)
     listed = 0  # candidate edges listed
     crossed = 0  # grid lines the edges' walks may cross
-    cand = np.empty(n, dtype=np.int64)
     t_v = np.empty(n, dtype=np.int64)
     t_cost = np.empty(n)
     t_key = np.empty(n)
+    t_tie = np.empty(n, dtype=np.int64)
     kb = mask.shape[0] + mask.shape[1] + 8
     lo = np.empty(kb)
     hi = np.empty(kb)
@@ -643,50 +766,79 @@ def _search(
         # and its first edge queued
         u = l_node[li]
         if l_d[li] < e_d[u]:
-            m = _candidates(u, px, py, radius, order, starts, nbx, nby, bx0, by0, size, cand)
-            listed += m
-            if pops + walked + listed + crossed > max_work:
-                return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
+            ux = px[u]
+            uy = py[u]
+            d0 = l_d[li]
+            m = 0
             k = 0
-            for q in range(m):
-                v = cand[q]
-                if v == 0 or hh[v] == np.inf:
-                    continue  # the start, or a node no path leaves for the finish
-                ddx = px[v] - px[u]
-                ddy = py[v] - py[u]
-                d2 = ddx * ddx + ddy * ddy
-                sc = leg_scale(gp, ddx, ddy)
-                if sc == np.inf:
+            iu = int((uy - fby0) / fs)
+            ju = int((ux - fbx0) / fs)
+            for by in range(max(iu - freach, 0), min(iu + freach, fnby - 1) + 1):
+                ylo = fby0 + by * fs
+                gy = max(ylo - uy, uy - (ylo + fs), 0.0)
+                if gy > r_tol:
                     continue
-                cost = math.sqrt(d2) * sc
-                dom, seen = _dominated_unwalked(
-                    v, l_d[li] + cost, eps, m_r, head, l_d, l_c, l_cov, l_next
-                )
-                walked += seen
-                if dom:
-                    continue  # a label there dominates whatever this node's labels bring
-                if (
-                    d2 > short * short and v != 1 and u != 0
-                    and not _leaves_uncovered(px, py, u, v, mask, x0, y0, cell)
-                ):  # fmt: skip
-                    continue  # long, and no outage chord
-                rs = run_scale(gp, ddx, ddy)
-                if rs == np.inf:
-                    continue
-                if (
-                    kc > 0 and ncomp[u] >= 0 and ncomp[v] >= 0 and ncomp[u] != ncomp[v]
-                    and d2 * rs * rs > d_max * d_max
-                    and cgap[ncomp[u], ncomp[v]] * rs > d_max
-                ):  # fmt: skip
-                    crossed += kc  # the components' boxes the test reads
-                    if _chain_blocked(
-                        u, v, px, py, ncomp, cbox, cgap, rs, d_max, c_tol, c_seen, c_stack
-                    ):
-                        continue  # an outage over the limit whatever the state: no edge
-                t_v[k] = v
-                t_cost[k] = cost
-                t_key[k] = cost + hh[v]
-                k += 1
+                for bx in range(max(ju - freach, 0), min(ju + freach, fnbx - 1) + 1):
+                    b = by * fnbx + bx
+                    if f_starts[b] == f_starts[b + 1]:
+                        continue
+                    xlo = fbx0 + bx * fs
+                    gx = max(xlo - ux, ux - (xlo + fs), 0.0)
+                    g2 = gx * gx + gy * gy
+                    if g2 > r_tol * r_tol:
+                        continue  # the bucket lies beyond the radius
+                    if unl[b] == 0:
+                        # every node there that may be a far node has a saturated covered
+                        # label of at most ``bmax``; no edge there costs under ``nd_lo``
+                        g = max(math.sqrt(g2) - f_tol, 0.0) * (1.0 - 1e-9)
+                        nd_lo = d0 + g * ms_lo
+                        lim = nd_lo + eps - 1e-9 * (1.0 + nd_lo) - 1e-12 * (1.0 + nd_lo)
+                        if bmax[b] <= lim:
+                            continue  # every edge into the bucket is dominated
+                    for q in range(f_starts[b], f_starts[b + 1]):
+                        v = f_order[q]
+                        if v == u:
+                            continue
+                        ddx = px[v] - ux
+                        ddy = py[v] - uy
+                        d2 = ddx * ddx + ddy * ddy
+                        if d2 > rad2:
+                            continue
+                        m += 1
+                        if v == 0 or hh[v] == np.inf:
+                            continue  # the start, or a node no path leaves for the finish
+                        if (
+                            d2 > short2 and v != 1 and u != 0
+                            and not _leaves_fast(px, py, u, v, ddx, ddy, d2, quad, mask, x0,
+                                                 y0, cell)
+                        ):  # fmt: skip
+                            continue  # long, and no outage chord
+                        sc = leg_scale(gp, ddx, ddy)
+                        if sc == np.inf:
+                            continue
+                        cost = math.sqrt(d2) * sc
+                        if _dominated_at(v, d0 + cost, eps, best):
+                            continue  # a label there dominates whatever this node's labels bring
+                        rs = run_scale(gp, ddx, ddy)
+                        if rs == np.inf:
+                            continue
+                        if (
+                            kc > 0 and ncomp[u] >= 0 and ncomp[v] >= 0 and ncomp[u] != ncomp[v]
+                            and d2 * rs * rs > d_max * d_max
+                            and cgap[ncomp[u], ncomp[v]] * rs > d_max
+                        ):  # fmt: skip
+                            crossed += kc  # the components' boxes the test reads
+                            if _chain_blocked(
+                                u, v, px, py, ncomp, cbox, cgap, rs, d_max, c_tol, c_seen,
+                                c_stack,
+                            ):  # fmt: skip
+                                continue  # an outage over the limit whatever the state
+                        t_v[k] = v
+                        t_cost[k] = cost
+                        t_key[k] = cost + hh[v]
+                        t_tie[k] = rank[v]
+                        k += 1
+            listed += m
             if pops + walked + listed + crossed > max_work:
                 return -4, none, np.inf, nl, peak, pops, walked, listed, crossed
             if ne + k > e_v.shape[0]:
@@ -704,7 +856,7 @@ def _search(
                 e_cost = c2
                 e_key = k2
                 e_slot = s2
-            srt = _stable_order(t_key, k, s_ord, s_buf)
+            srt = _stable_order(t_key, t_tie, k, s_ord, s_buf)
             e_first[u] = ne
             e_d[u] = l_d[li]
             for q in range(k):
@@ -741,13 +893,8 @@ def _search(
             # dominated), passed over before the entry goes back keyed by the next edge
             f = e + 1
             while f < l_end[pl]:
-                if e_slot[f] != -2:
-                    dom, seen = _dominated_unwalked(
-                        e_v[f], l_d[pl] + e_cost[f], eps, m_r, head, l_d, l_c, l_cov, l_next
-                    )
-                    walked += seen
-                    if not dom:
-                        break
+                if e_slot[f] != -2 and not _dominated_at(e_v[f], l_d[pl] + e_cost[f], eps, best):
+                    break
                 f += 1
                 pops += 1
                 if pops > max_pops:
@@ -760,13 +907,8 @@ def _search(
             else:
                 _, _, hn = heap_pop(keys, vals, hn)
             v = e_v[e]
-            if e_slot[e] == -1:
-                dom, seen = _dominated_unwalked(
-                    v, l_d[pl] + e_cost[e], eps, m_r, head, l_d, l_c, l_cov, l_next
-                )
-                walked += seen
-                if dom:
-                    continue  # whatever its cells, its label would be dominated: not walked
+            if e_slot[e] == -1 and _dominated_at(v, l_d[pl] + e_cost[e], eps, best):
+                continue  # whatever its cells, its label would be dominated: not walked
             if e_slot[e] == -1:
                 ddx = px[v] - px[u]
                 ddy = py[v] - py[u]
@@ -818,6 +960,8 @@ def _search(
                 return -1, none, np.inf, nl, peak, pops, walked, listed, crossed
             li = nl
             nl += 1
+            if ncov and nc >= m_r and nd < best[v]:
+                _lower_best(v, nd, best, hh, f_of, unl, bmax, f_order, f_starts)
             found = True
             break
         if not found:

@@ -39,7 +39,7 @@ def test_the_edge_sort_is_numpys_stable_sort(keys, extra):
     key = np.array(keys + [-1.0] * extra, dtype=np.float64)
     out = np.empty(k + extra, dtype=np.int64)
     buf = np.empty(k + extra, dtype=np.int64)
-    got = rs._stable_order(key, k, out, buf)
+    got = rs._stable_order(key, np.arange(k + extra), k, out, buf)
     want = np.argsort(key[:k], kind="mergesort")
     assert list(got[:k]) == list(want)
 
