@@ -102,3 +102,55 @@ def test_the_lists_keep_the_optimum_under_an_inconsistent_heuristic():
         )
         assert ok and math.isclose(cost, cost_l, rel_tol=1e-9, abs_tol=1e-6), seed
     assert found >= 150
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    keys=st.lists(st.sampled_from([0.0, 0.5, 1.0, 7.25, -3.0]), max_size=90),
+    seed=st.integers(0, 2**16),
+)
+def test_the_edge_sort_breaks_ties_by_the_tie_key(keys, seed):
+    """``_stable_order`` with distinct tie keys in random order (the candidates' places in
+    the radius buckets): the permutation of ``np.lexsort`` by key, then tie key."""
+    k = len(keys)
+    key = np.array(keys, dtype=np.float64)
+    tie = np.random.default_rng(seed).permutation(k).astype(np.int64)
+    got = rs._stable_order(key, tie, k, np.empty(k, np.int64), np.empty(k, np.int64))
+    assert list(got[:k]) == list(np.lexsort((tie, key)))
+
+
+def test_the_long_edge_test_off_the_corner_cells_is_the_walked_one():
+    """``_leaves_fast`` (read off the ends' corner cells, :func:`corner_cells`) against
+    ``_leaves_uncovered`` (the two points a hundredth of a cell from the ends) on every pair
+    of nodes of random rasters: grid corners, points on a grid line between corners, points
+    inside cells, pairs along the axes and a hair off them, the raster's origin off zero."""
+    rng = np.random.default_rng(5)
+    fast_read = 0
+    for _ in range(12):
+        ny, nx = int(rng.integers(3, 9)), int(rng.integers(3, 9))
+        mask = (rng.random((ny, nx)) < 0.5).astype(np.uint8)
+        cell = float(rng.choice([1.0, 2.5, 10.0]))
+        x0, y0 = float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50))
+        jj, ii = np.meshgrid(np.arange(-1, nx + 2), np.arange(-1, ny + 2))
+        pts = [np.column_stack([x0 + jj.ravel() * cell, y0 + ii.ravel() * cell])]
+        pts.append(np.column_stack([x0 + rng.integers(0, nx, 8) * cell,
+                                    y0 + rng.uniform(0, ny, 8) * cell]))  # fmt: skip
+        pts.append(np.column_stack([x0 + rng.uniform(0, nx, 8) * cell,
+                                    y0 + rng.uniform(0, ny, 8) * cell]))  # fmt: skip
+        p = np.vstack(pts)
+        p = np.vstack([p, p[:6] + [1e-7 * cell, 0.0], p[:6] + [0.0, 1e-9 * cell]])
+        px, py = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+        quad = rs.corner_cells(px, py, mask, x0, y0, cell)
+        for u in range(len(px)):
+            for v in range(len(px)):
+                if u == v:
+                    continue
+                ddx, ddy = px[v] - px[u], py[v] - py[u]
+                d2 = ddx * ddx + ddy * ddy
+                want = rs._leaves_uncovered(px, py, u, v, mask, x0, y0, cell)
+                got = rs._leaves_fast(px, py, u, v, ddx, ddy, d2, quad, mask, x0, y0, cell)
+                assert got == want, (u, v)
+                fast_read += int(
+                    quad[u] >= 0 and quad[v] >= 0 and min(ddx * ddx, ddy * ddy) > 1e-6 * d2
+                )
+    assert fast_read > 10_000
