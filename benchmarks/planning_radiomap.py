@@ -23,9 +23,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import importlib.util
 import sys
 import time
+import types
 from pathlib import Path
 from typing import Any
 
@@ -82,12 +82,16 @@ def length_text(p: Any) -> str:
 
 
 def _module(path: str) -> Any:
-    """The module of the file ``path`` (imported under a name of its own)."""
-    spec = importlib.util.spec_from_file_location("_old_raster_search", path)
-    if spec is None or spec.loader is None:
-        raise SystemExit(f"--old-search: cannot import {path}")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    """The module of the file ``path``, under a name of its own, its kernels compiled without
+    numba's disk cache (a module made from a file numba cannot import again by name)."""
+    try:
+        src = Path(path).read_text()
+    except OSError as exc:
+        raise SystemExit(f"--old-search: cannot read {path}: {exc.strerror}") from None
+    mod = types.ModuleType("_old_raster_search")
+    mod.__file__ = path
+    sys.modules[mod.__name__] = mod
+    exec(compile(src.replace("cache=True", "cache=False"), path, "exec"), mod.__dict__)
     return mod
 
 
