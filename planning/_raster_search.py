@@ -666,7 +666,7 @@ def _search(
     node's candidate edges are listed and sorted once, when a label of length ``D0`` first
     expands it, by the A* key a label there would give the edge's far node, ``cost + h(far)``;
     an edge into a node whose label already dominates any label the edge could make from a
-    label of length ``D0`` or more (:func:`_dominated_unwalked`) is left out. A later label
+    label of length ``D0`` or more (:func:`_dominated_at`) is left out. A later label
     at the node of length ``D0`` or more reads the same list; a shorter one (``h`` is not
     consistent, so a node's first label need not be its shortest) gets a list of its own,
     made at its length. Each label holds one queue entry, a cursor into its list keyed
@@ -695,10 +695,17 @@ def _search(
     edge budget spent (more than ``max_pops`` entries popped), -4 work budget spent (more
     than ``max_work`` steps in all).
 
+    A list's candidates are read from buckets a quarter of the radius wide
+    (:func:`_list_grid`), those beyond the radius not read, nor those whose every node has a
+    label dominating any edge into it (``bmax`` within the margin of ``D0`` plus the box's
+    distance at the fastest scale); the sort breaks equal keys by a candidate's place in
+    the radius-wide buckets (``rank``), the order a scan of those buckets lists them in.
+
     The work counts every loop: one step per entry popped or edge passed over, per label
-    walked at a node when a label is added (:func:`_add_label`: the node's live labels) or an
-    edge is checked for dominance (:func:`_dominated_unwalked`), per candidate edge listed
-    when a list is made and per grid line an edge's walk may cross
+    walked at a node when a label is added (:func:`_add_label`: the node's live labels; a
+    dominance test reads the node's best label, :func:`_dominated_at`), per candidate edge
+    within the radius listed from the buckets read when a list is made and per grid line an
+    edge's walk may cross
     (:func:`_walk_steps`); returned besides the answer: ``(status, path, cost, labels, peak,
     pops, walked, listed, crossed)``.
     """
