@@ -561,7 +561,7 @@ def _list_grid(px, py, radius):
 
 
 @njit(cache=True)
-def _new_best(px, py, hh, f_order, f_starts, fnbx, fbx0, fby0, fs):
+def _new_best(px, py, hh, f_starts, fnbx, fbx0, fby0, fs):
     """What :func:`_dominated_at` and the listing's bulk test read, before any label:
     ``(best, f_of, unl, bmax)``, ``best`` ``(N,)`` inf, ``f_of`` ``(N,)`` each node's
     bucket, ``unl`` per bucket its nodes that may be far nodes (not the start, a finite
@@ -729,7 +729,7 @@ def _search(
     f_tol = 1e-9 * (fs + abs(fbx0) + abs(fby0) + (px.max() - fbx0) + (py.max() - fby0))
     r_tol = radius + f_tol
     ms_lo = min_scale(gp) * (1.0 - 1e-9)
-    best, f_of, unl, bmax = _new_best(px, py, hh, f_order, f_starts, fnbx, fbx0, fby0, fs)
+    best, f_of, unl, bmax = _new_best(px, py, hh, f_starts, fnbx, fbx0, fby0, fs)
     cap = max_labels
     l_node, l_d, l_c, l_run, l_cov, l_par, l_next, l_dead, head = _new_labels(cap, n, m_r, cov0)
     # each label's cursor into the edge list it reads, and that list's end (indices into

@@ -468,10 +468,9 @@ def _attempt_at(
     scale: float,
     tau_max: float,
     db_fraction: float | None,
-    work: _Work | None = None,
+    work: _Work,
 ) -> _Attempt:
     """:func:`_attempt`'s work (what it reuses kept in ``work``)."""
-    work = _Work() if work is None else work
     frac = db_scale(scale, options.min_scale) if db_fraction is None else db_fraction
     radius = float(options.turn_radius_m or 0.0)
     v = problem.speed_mps

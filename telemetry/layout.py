@@ -117,12 +117,10 @@ def keep(node: Split, topics: Collection[str] | None, unwritten: Collection[str]
     each panel left without any (and each split left empty)."""
     if topics is None and not unwritten:
         return node
-    gone = set(unwritten)
+    have, gone = set(topics or ()), set(unwritten)
 
     def shown(s: Series) -> bool:
         return (topics is None or s.topic in have) and s.value.split("[", 1)[0] not in gone
-
-    have = set(topics or ())
 
     def prune(item: Panel | Split) -> Panel | Split | None:
         if isinstance(item, Split):
